@@ -1,0 +1,464 @@
+"""The inverse sliding problem: which initial twist slides the object a wanted displacement.
+
+For an axisymmetric object the slide is a straight line along v0, so the problem is
+(d, alpha) -> (|v0|, omega0) (paper §2.1). Two solvers:
+
+* :func:`inverse_subdivision` — the paper's method, exactly as described: a bounding
+  rectangle from Property 1, subdivided, with sub-rectangles eliminated by the monotonicity
+  of Property 2. Every corner is a full forward integration. This is the baseline.
+* :class:`SlideTable` — the scaling law (§3.1) makes the final pose ``s0^2`` times a function
+  of the twist direction ``phi = atan2(rho |omega0|, |v0|)`` alone, and the displacement
+  direction ``psi = atan2(rho |theta_f|, d)`` a monotone function of ``phi``. One vectorised
+  integration tabulates both; forward slides and the inverse are then a spline lookup and a
+  Newton polish (``s0`` is the speed norm sqrt(|v0|^2 + (rho omega0)^2), rho the gyration radius).
+
+For nonaxisymmetric objects (§2.1.1) :func:`inverse_slide` offers the paper's approach (ignore
+the motion normal to v0: match the along-track distance and the rotation) and a full root find
+on all three displacement components; the result reports the former's lateral miss.
+"""
+
+from __future__ import annotations
+
+import math
+from bisect import bisect_right
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+from scipy.integrate import solve_ivp
+from scipy.optimize import brentq, root
+
+from taptraj.errors import InfeasibleError, SolveError
+from taptraj.model.friction import DiskFriction, TorqueScaled
+from taptraj.model.slider import Slider
+from taptraj.model.sliding import U_END, _add_tail, _rate_in_u, slide
+
+
+# --------------------------------------------------------------------------- closed forms
+def spin_torque(slider: Slider) -> float:
+    """Frictional torque of pure rotation per unit mu M g (m): t(v=0, omega=1), Property 1."""
+    return float(-slider.friction.wrench(0.0, 0.0, 1.0)[2])
+
+
+def pure_translation_distance(slider: Slider, speed: float) -> float:
+    """Distance (m) of a slide started in pure translation: v0^2 / (2 mu g |f|)."""
+    f = np.hypot(*slider.friction.wrench(1.0, 0.0, 0.0)[:2])
+    return speed**2 / (2 * slider.mu * slider.g * f)
+
+
+def pure_rotation_angle(slider: Slider, omega: float) -> float:
+    """Rotation (rad) of a slide started in pure rotation: I omega0^2 / (2 mu M g t_spin)."""
+    b = slider.body
+    return math.copysign(b.inertia * omega**2 / (2 * slider.mu * b.mass * slider.g * spin_torque(slider)), omega)
+
+
+# --------------------------------------------------------------------------- the fast table
+class _Cubic:
+    """Piecewise cubic from scipy's CubicSpline, evaluated in plain Python (a few microseconds)."""
+
+    def __init__(self, spline: CubicSpline):
+        self.x = spline.x.tolist()
+        self.c = spline.c.T.tolist()
+
+    def __call__(self, x: float) -> float:
+        i = min(max(bisect_right(self.x, x) - 1, 0), len(self.c) - 1)
+        a, b, c, d = self.c[i]
+        h = x - self.x[i]
+        return ((a * h + b) * h + c) * h + d
+
+    def slope(self, x: float) -> float:
+        i = min(max(bisect_right(self.x, x) - 1, 0), len(self.c) - 1)
+        a, b, c, _ = self.c[i]
+        h = x - self.x[i]
+        return (3 * a * h + 2 * b) * h + c
+
+
+@dataclass(frozen=True)
+class TableAccuracy:
+    """Largest error of a :class:`SlideTable` against direct integrations at test directions."""
+
+    samples: int
+    distance: float  # relative to the pure-translation distance
+    rotation: float  # relative to the pure-rotation angle
+    time: float  # relative to the pure-translation stop time
+
+
+class SlideTable:
+    """Final pose and stop time of an axisymmetric slider as functions of the twist direction.
+
+    With ``s0 = sqrt(|v0|^2 + (rho omega0)^2)`` and ``phi = atan2(rho |omega0|, |v0|)`` in
+    [0, pi/2], a slide travels ``s0^2 X(phi)`` along v0, turns ``sign(omega0) s0^2 Theta(phi)``
+    and stops after ``s0 T(phi)`` (scaling law, §3.1).
+
+    How it is built. Along a slide the direction obeys ``dphi/du = g(phi)`` (u = ln(s0/s)), and
+    the remaining travel per s^2 obeys ``dX/du = 2 X - h_x(phi)`` (likewise Theta; ``dT/du =
+    T - h_t``), h being the rates of :func:`~taptraj.model.sliding._rate_in_u` at s = 1. So
+    ``dX/dphi = (2 X - h_x) / g``: one ODE in phi from each attracting direction (where the
+    slide ends, X = h_x / 2) out to the neighbouring repelling ones (pure translation, pure
+    rotation). Two short integrations give the whole table, sampled into cubic splines; the
+    build then checks ``samples`` directions against full slides (:attr:`accuracy`).
+    """
+
+    def __init__(self, slider: Slider, rtol: float = 1e-12, nodes: int = 800, samples: int = 12):
+        if not (slider.friction.axisymmetric and slider.friction.homogeneous):
+            raise ValueError("SlideTable needs an axisymmetric, homogeneous friction law")
+        self.slider = slider
+        self.rho = slider.rho
+        phi, X, TH, T = _direction_table(slider, rtol, nodes)
+        self.phi, self.X, self.THETA, self.T = phi, X, TH, T
+        self._X, self._TH, self._T = (_Cubic(CubicSpline(phi, q)) for q in (X, TH, T))
+        # displacement direction psi(phi) = atan2(rho Theta, X), strictly increasing 0 -> pi/2
+        psi = np.arctan2(self.rho * TH, X)
+        if np.any(np.diff(psi) <= 0):
+            raise SolveError("displacement ratio is not monotone in the velocity ratio (Property 4 fails)")
+        self._phi_of_psi = _Cubic(CubicSpline(psi, phi))
+        self.accuracy = self._check(samples) if samples else None
+
+    def _check(self, n: int) -> TableAccuracy:
+        """Compare with direct integrations at ``n`` directions between the nodes."""
+        rng = np.random.default_rng(0)
+        test = np.sort(rng.uniform(0, np.pi / 2, n))
+        X, TH, T = _slide_directions(self.slider, test)
+        x_ref, th_ref, t_ref = self.X[0], self.THETA[-1], self.T[0]
+        return TableAccuracy(
+            n,
+            max(abs(self._X(p) - x) for p, x in zip(test, X)) / x_ref,
+            max(abs(self._TH(p) - x) for p, x in zip(test, TH)) / th_ref,
+            max(abs(self._T(p) - x) for p, x in zip(test, T)) / t_ref,
+        )
+
+    # ----------------------------------------------------------------- forward
+    def final(self, v0, omega0: float, pose0=(0.0, 0.0, 0.0)) -> tuple[np.ndarray, float]:
+        """Final pose (3,) and stop time (s) of a slide; ``v0`` (2,) world COM velocity."""
+        vx, vy = float(v0[0]), float(v0[1])
+        v = math.hypot(vx, vy)
+        w = self.rho * abs(omega0)
+        s2 = v * v + w * w
+        phi = math.atan2(w, v)
+        d = s2 * self._X(phi)
+        th = math.copysign(s2 * self._TH(phi), omega0) if omega0 else 0.0
+        x0, y0, h0 = (float(p) for p in pose0)
+        ex, ey = (vx / v, vy / v) if v > 0 else (0.0, 0.0)
+        return np.array([x0 + d * ex, y0 + d * ey, h0 + th]), math.sqrt(s2) * self._T(phi)
+
+    # ----------------------------------------------------------------- inverse
+    def inverse(self, distance: float, rotation: float) -> tuple[float, float]:
+        """Speed |v0| (m/s) and spin omega0 (rad/s) that slide ``distance`` (m, >= 0) and turn
+        ``rotation`` (rad)."""
+        if distance < 0:
+            raise ValueError("distance must be >= 0")
+        a = abs(rotation)
+        if distance == 0 and a == 0:
+            return 0.0, 0.0
+        psi = math.atan2(self.rho * a, distance)
+        phi = self._phi_of_psi(psi)
+        # Newton polish of psi(phi) = atan2(rho Theta(phi), X(phi)) on the forward splines
+        for _ in range(3):
+            X, TH = self._X(phi), self._TH(phi)
+            dX, dTH = self._X.slope(phi), self._TH.slope(phi)
+            r2 = X * X + (self.rho * TH) ** 2
+            g = math.atan2(self.rho * TH, X) - psi
+            dg = self.rho * (X * dTH - TH * dX) / r2
+            if dg <= 0:
+                break
+            phi = min(max(phi - g / dg, 0.0), math.pi / 2)
+        X, TH = self._X(phi), self._TH(phi)
+        # s0^2 from both components (least squares: well conditioned at either end)
+        s2 = (distance * X + self.rho**2 * a * TH) / (X * X + self.rho**2 * TH * TH)
+        s0 = math.sqrt(s2)
+        return s0 * math.cos(phi), math.copysign(s0 * math.sin(phi) / self.rho, rotation)
+
+
+def _direction_rates(slider: Slider, phi: float):
+    """(g, h_x, h_theta, h_t) at twist direction phi with s = 1: the slide ODE's own rates."""
+    y = np.array([0.0, 0.0, 0.0, math.cos(phi), 0.0, math.sin(phi), 0.0])
+    r = _rate_in_u(0.0, y, slider, 1.0)
+    g = math.cos(phi) * r[5] - math.sin(phi) * r[3]  # dphi/du from dn/du
+    return g, r[0], r[2], r[6]
+
+
+def _direction_table(slider: Slider, rtol: float, nodes: int):
+    """phi (ascending) and X, Theta, T on it, from the ODEs in phi (see :class:`SlideTable`)."""
+    ends = (0.0, math.pi / 2)
+    grid = np.linspace(*ends, 401)[1:-1]
+    gs = np.array([_direction_rates(slider, p)[0] for p in grid])
+    fixed = [ends[0]]
+    for i in np.nonzero(np.sign(gs[:-1]) != np.sign(gs[1:]))[0]:
+        fixed.append(brentq(lambda p: _direction_rates(slider, p)[0], grid[i], grid[i + 1], xtol=1e-15))
+    fixed.append(ends[1])
+    step = 1e-7
+    pieces = []
+    for lo, hi in zip(fixed[:-1], fixed[1:]):
+        g_mid = _direction_rates(slider, (lo + hi) / 2)[0]
+        start, stop = (hi, lo) if g_mid > 0 else (lo, hi)  # the flow runs towards ``start``
+        pieces.append(_table_piece(slider, start, stop, rtol, nodes, step))
+    phi = np.concatenate([p[0] for p in pieces])
+    order = np.argsort(phi)
+    phi, vals = phi[order], np.concatenate([p[1] for p in pieces], axis=1)[:, order]
+    keep = np.concatenate([[True], np.diff(phi) > 1e-12])
+    return phi[keep], vals[0][keep], vals[1][keep], vals[2][keep]
+
+
+def _table_piece(slider: Slider, attractor: float, stop: float, rtol: float, nodes: int, step: float):
+    """Integrate dX/dphi = (2X - h)/g from the attracting direction out to ``stop``."""
+    def at_rest(p):  # the slide ends in direction p: remaining travel is the frozen-direction stop
+        g, hx, hth, ht = _direction_rates(slider, p)
+        return np.array([hx / 2, hth / 2, ht]), g
+
+    sgn = 1.0 if stop > attractor else -1.0
+    # leave the singular point along its linearisation, X' = h' / (2 - g') (and T' = h_t' / (1 - g'))
+    y_a, _ = at_rest(attractor)
+    d = 1e-6 * sgn
+    g1, *h1 = _direction_rates(slider, attractor + d)
+    g0, *h0 = _direction_rates(slider, attractor - d)
+    dg = (g1 - g0) / (2 * d)
+    dh = (np.array(h1) - np.array(h0)) / (2 * d)
+    slope = np.array([dh[0] / (2 - dg), dh[1] / (2 - dg), dh[2] / (1 - dg)])
+    p_start = attractor + sgn * step
+    y_start = y_a + slope * (p_start - attractor)
+
+    def rate(p, y):
+        g, hx, hth, ht = _direction_rates(slider, p)
+        return [(2 * y[0] - hx) / g, (2 * y[1] - hth) / g, (y[2] - ht) / g]
+
+    p_end = stop - sgn * step
+    sol = solve_ivp(rate, (p_start, p_end), y_start, method="DOP853", rtol=rtol,
+                    atol=rtol * np.abs(y_a).max(), dense_output=True)
+    if not sol.success:
+        raise SolveError(f"table integration failed: {sol.message}")
+    # nodes clustered at both ends of the piece, plus the exact values at the ends
+    c = (1 - np.cos(np.linspace(0, np.pi, nodes))) / 2
+    p = p_start + (p_end - p_start) * c
+    y = sol.sol(p)
+    y_stop, _ = at_rest(stop)
+    return np.concatenate([[attractor], p, [stop]]), np.column_stack([y_a, y, y_stop])
+
+
+def _slide_directions(slider: Slider, phi: np.ndarray, rtol: float = 1e-12):
+    """X, Theta, T at twist directions ``phi`` (rad): one vectorised integration with s0 = 1."""
+    m = len(phi)
+    y0 = np.zeros((7, m))
+    y0[3], y0[5] = np.cos(phi), np.sin(phi)
+
+    def rate(u, y):
+        return _rate_in_u(u, y.reshape(7, m), slider, 1.0).ravel()
+
+    L = 1 / (slider.mu * slider.g)
+    atol = np.repeat(rtol * np.array([L, L, L / slider.rho, 1, 1, 1, L]), m)
+    sol = solve_ivp(rate, (0.0, U_END), y0.ravel(), method="DOP853", rtol=rtol, atol=atol)
+    if not sol.success:
+        raise SolveError(f"table integration failed: {sol.message}")
+    yU = sol.y[:, -1].reshape(7, m)
+    out = np.array([_add_tail(slider, yU[:, j], math.exp(-U_END)) for j in range(m)], dtype=object)
+    com = np.stack(out[:, 0])
+    return com[:, 0], com[:, 2], out[:, 1].astype(float)
+
+
+# --------------------------------------------------------------------------- the paper's method
+@dataclass
+class SubdivisionResult:
+    """(|v0|, omega0) found by subdivision, with the number of forward integrations used."""
+
+    speed: float
+    omega0: float
+    evaluations: int
+    levels: int
+
+
+def inverse_subdivision(
+    slider: Slider, distance: float, rotation: float, tol: float = 1e-7, forward=None, max_levels: int = 60
+) -> SubdivisionResult:
+    """The paper's subdivision method (§2.1) for an axisymmetric slider.
+
+    The solution lies in the rectangle ``[0, v_max] x [0, w_max]`` whose sides are the pure
+    translation and pure rotation intercepts (Property 1). Each rectangle is split in four; a
+    sub-rectangle is dropped when its lower-left corner already slides too far or turns too
+    much, or its upper-right corner does neither far enough (Property 2). Splitting stops when
+    the surviving rectangles are ``tol`` (relative to the bounds) wide.
+
+    ``forward(speed, omega) -> (distance, rotation)`` defaults to a full integration.
+    """
+    if distance < 0:
+        raise ValueError("distance must be >= 0")
+    a = abs(rotation)
+    if distance == 0 or a == 0:  # Property 1: the uncoupled arcs have closed forms
+        f_trans = math.hypot(*slider.friction.wrench(1.0, 0.0, 0.0)[:2])
+        v = math.sqrt(distance * 2 * slider.mu * slider.g * f_trans) if distance else 0.0
+        w = math.sqrt(a * 2 * slider.mu * slider.body.mass * slider.g * spin_torque(slider) / slider.body.inertia)
+        return SubdivisionResult(v, math.copysign(w, rotation), 0, 0)
+    if forward is None:
+
+        def forward(v, w):
+            p = slide(slider, (v, 0.0), w, rtol=min(1e-10, tol * 1e-3)).final_pose
+            return p[0], p[2]
+
+    f_trans = math.hypot(*slider.friction.wrench(1.0, 0.0, 0.0)[:2])
+    v_max = math.sqrt(2 * slider.mu * slider.g * f_trans * distance)
+    w_max = math.sqrt(2 * slider.mu * slider.body.mass * slider.g * spin_torque(slider) * a / slider.body.inertia)
+    cache: dict[tuple[int, int], tuple[float, float]] = {}
+    unit = 2**max_levels
+
+    def at(i: int, j: int):
+        if (i, j) not in cache:
+            cache[(i, j)] = forward(v_max * i / unit, w_max * j / unit)
+        return cache[(i, j)]
+
+    cells = [(0, 0, unit)]  # lower-left corner (integer grid) and size
+    level = 0
+    while cells[0][2] / unit > tol and level < max_levels:
+        level += 1
+        children = []
+        for i, j, size in cells:
+            h = size // 2
+            for ci, cj in ((i, j), (i + h, j), (i, j + h), (i + h, j + h)):
+                x_lo, th_lo = at(ci, cj)
+                x_hi, th_hi = at(ci + h, cj + h)
+                if x_lo > distance or th_lo > a:  # everything up-right of this corner overshoots
+                    continue
+                if x_hi < distance or th_hi < a:  # everything down-left of this corner falls short
+                    continue
+                children.append((ci, cj, h))
+        if not children:
+            raise SolveError(f"subdivision lost the solution at level {level} (tolerance too tight?)")
+        cells = children
+    # centre of the surviving cells
+    v = float(np.mean([(i + s / 2) for i, _, s in cells])) * v_max / unit
+    w = float(np.mean([(j + s / 2) for _, j, s in cells])) * w_max / unit
+    return SubdivisionResult(v, math.copysign(w, rotation), len(cache), level)
+
+
+# --------------------------------------------------------------------------- the general solver
+@dataclass(frozen=True)
+class InverseSlide:
+    """An initial twist for a wanted displacement, checked by a forward slide.
+
+    ``v0`` (2,) m/s world-frame COM velocity, ``omega0`` rad/s; ``goal_pose`` and
+    ``verified_pose`` (3,) footprint-centre poses; ``lateral_error`` (m) is the verified
+    pose's miss normal to the goal direction; ``method`` names the solver.
+    """
+
+    v0: np.ndarray
+    omega0: float
+    method: str
+    goal_pose: np.ndarray
+    verified_pose: np.ndarray
+    stop_time: float
+    lateral_error: float
+    ignore_normal_lateral_error: float | None = None
+    evaluations: int = 0
+
+    @property
+    def residual(self) -> np.ndarray:
+        """verified - goal pose (m, m, rad)."""
+        return self.verified_pose - self.goal_pose
+
+
+@dataclass(eq=False)
+class InverseSolver:
+    """Inverse sliding for one slider, caching its fast table (axisymmetric) or initial guess."""
+
+    slider: Slider
+    table_tol: float = 1e-9
+    _cache: dict = field(default_factory=dict, repr=False)
+
+    @cached_property
+    def table(self) -> SlideTable:
+        """The fast table: the slider's own law if axisymmetric, else an equivalent disk's."""
+        s = self.slider
+        if s.friction.axisymmetric and s.friction.homogeneous:
+            return SlideTable(s, self.table_tol)
+        return SlideTable(s.with_law(equivalent_disk_law(s)), samples=0)
+
+    def solve(self, distance: float, rotation: float, direction: float = 0.0, pose0=(0.0, 0.0, 0.0),
+              method: str = "auto", rtol: float = 1e-10) -> InverseSlide:
+        """Twist sliding from ``pose0`` by ``distance`` (m) along world angle ``direction`` (rad)
+        while turning ``rotation`` (rad).
+
+        ``method``: ``table`` or ``subdivision`` (axisymmetric), ``ignore-normal`` or ``full``
+        (any object); ``auto`` picks ``table`` for axisymmetric sliders, else ``full``.
+        """
+        if distance < 0:
+            raise InfeasibleError(f"distance must be >= 0 (got {distance}); reverse the direction instead")
+        pose0 = np.asarray(pose0, dtype=float)
+        e = np.array([math.cos(direction), math.sin(direction)])
+        goal = pose0 + np.array([distance * e[0], distance * e[1], rotation])
+        axi = self.slider.friction.axisymmetric and self.slider.friction.homogeneous
+        if method == "auto":
+            method = "table" if axi else "full"
+        if method in ("table", "subdivision") and not axi:
+            raise InfeasibleError(f"method {method!r} needs an axisymmetric object; use 'ignore-normal' or 'full'")
+        evals = 0
+        ign_err = None
+        if method == "table":
+            v, w = self.table.inverse(distance, rotation)
+            v0 = v * e
+        elif method == "subdivision":
+            r = inverse_subdivision(self.slider, distance, rotation)
+            v0, w, evals = r.speed * e, r.omega0, r.evaluations
+        elif method in ("ignore-normal", "full"):
+            v0, w, evals = self._ignore_normal(distance, rotation, e, pose0, rtol)
+            if method == "full":
+                ign = slide(self.slider, v0, w, pose0, rtol).final_pose
+                ign_err = _lateral(ign - goal, e)
+                v0, w, n = self._full(goal, v0, w, pose0, rtol)
+                evals += n + 1
+        else:
+            raise ValueError(f"unknown method {method!r}")
+        check = slide(self.slider, v0, w, pose0, rtol)
+        lat = _lateral(check.final_pose - goal, e)
+        if method == "ignore-normal":
+            ign_err = lat
+        return InverseSlide(np.asarray(v0, float), float(w), method, goal, check.final_pose,
+                            check.stop_time, lat, ign_err, evals)
+
+    def _ignore_normal(self, distance, rotation, e, pose0, rtol):
+        """Paper §2.1.1: v0 along the goal direction; match along-track distance and rotation."""
+        v_guess, w_guess = self.table.inverse(distance, rotation)
+        if self.slider.friction.axisymmetric:
+            return v_guess * e, w_guess, 0
+        scale = np.array([max(v_guess, 1e-3), max(abs(w_guess), 1e-3 / self.slider.rho)])
+        count = [0]
+
+        def resid(z):
+            count[0] += 1
+            v, w = z * scale
+            p = slide(self.slider, v * e, w, pose0, rtol).final_pose - pose0
+            return [(p[:2] @ e - distance) / max(distance, self.slider.body.footprint.size),
+                    (p[2] - rotation) / max(abs(rotation), 1e-2)]
+
+        sol = root(resid, [v_guess / scale[0], w_guess / scale[1]], method="hybr", options={"xtol": 1e-12})
+        if not sol.success and np.max(np.abs(sol.fun)) > 1e-8:
+            raise SolveError(f"ignore-normal inverse did not converge: {sol.message}")
+        v, w = sol.x * scale
+        return v * e, float(w), count[0]
+
+    def _full(self, goal, v0, w0, pose0, rtol):
+        """Full root find on (dx, dy, dtheta) from the ignore-normal solution."""
+        size = self.slider.body.footprint.size
+        sv = max(float(np.hypot(*v0)), 1e-3)
+        sw = max(abs(w0), 1e-3 / self.slider.rho)
+        count = [0]
+        d_scale = max(float(np.hypot(*(goal[:2] - pose0[:2]))), size)
+
+        def resid(z):
+            count[0] += 1
+            p = slide(self.slider, z[:2] * sv, z[2] * sw, pose0, rtol).final_pose - goal
+            return [p[0] / d_scale, p[1] / d_scale, p[2] / max(abs(goal[2] - pose0[2]), 1e-2)]
+
+        sol = root(resid, [v0[0] / sv, v0[1] / sv, w0 / sw], method="hybr", options={"xtol": 1e-12})
+        if not sol.success and np.max(np.abs(sol.fun)) > 1e-8:
+            raise SolveError(f"full inverse did not converge: {sol.message} (residual {np.max(np.abs(sol.fun)):.2e})")
+        return sol.x[:2] * sv, float(sol.x[2] * sw), count[0]
+
+
+def equivalent_disk_law(slider: Slider):
+    """An axisymmetric stand-in: the uniform disk with the same support moment sum w |r|^2."""
+    sup = slider.body.support
+    r2 = float(sup.weights @ np.sum((sup.points - slider.body.com) ** 2, axis=1))
+    law = DiskFriction(math.sqrt(2 * r2))
+    return law if slider.torque_scale == 1.0 else TorqueScaled(law, slider.torque_scale)
+
+
+def _lateral(miss: np.ndarray, e: np.ndarray) -> float:
+    return float(-miss[0] * e[1] + miss[1] * e[0])

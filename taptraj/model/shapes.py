@@ -1,0 +1,327 @@
+"""Footprints, support pressure distributions and mass properties of a planar slider.
+
+Frames and units (used throughout taptraj):
+
+* Lengths in m, masses in kg, angles in rad (counter-clockwise positive), time in s.
+* The **body frame** has its origin at the footprint centre (the disk centre, or the area
+  centroid of a polygon) and its axes fixed to the object. A pose ``(x, y, theta)`` is the
+  position of that origin and the heading of the body x axis in the world frame.
+* The centre of mass may be offset from the footprint centre by ``com`` (body frame). The
+  dynamics are written about the centre of mass; ``inertia`` is the moment about it (kg m^2).
+* A **support distribution** is the normal pressure between footprint and table, normalised to
+  unit total load. For a rigid body at rest its centre of pressure lies below the centre of
+  mass, so weights that would put it elsewhere are corrected (uniform, ring) or refused
+  (explicit weights).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+
+from taptraj.errors import ConfigError
+
+
+# --------------------------------------------------------------------------- footprints
+@dataclass(frozen=True)
+class Disk:
+    """A circular footprint of ``radius`` (m), centred on the body origin."""
+
+    radius: float
+
+    @property
+    def area(self) -> float:
+        return np.pi * self.radius**2
+
+    @property
+    def polar_moment(self) -> float:
+        """Mean of r^2 over the area about the centre (m^2): the uniform lamina's I / M."""
+        return self.radius**2 / 2
+
+    @property
+    def size(self) -> float:
+        """Circumradius (m): a length scale for tolerances and plots."""
+        return self.radius
+
+    def outline(self, n: int = 96) -> np.ndarray:
+        """Closed outline, shape (n, 2), body frame, counter-clockwise."""
+        a = np.linspace(0.0, 2 * np.pi, n, endpoint=False)
+        return self.radius * np.column_stack([np.cos(a), np.sin(a)])
+
+    def boundary_point(self, s: float) -> tuple[np.ndarray, np.ndarray]:
+        """Point and outward unit normal at polar angle ``s`` (rad), body frame."""
+        n = np.array([np.cos(s), np.sin(s)])
+        return self.radius * n, n
+
+    def contains(self, p: np.ndarray, tol: float = 1e-12) -> np.ndarray:
+        p = np.atleast_2d(p)
+        return np.hypot(p[:, 0], p[:, 1]) <= self.radius * (1 + tol)
+
+    def quadrature(self, n_radial: int = 24, n_angular: int = 96) -> tuple[np.ndarray, np.ndarray]:
+        """Points (N, 2) and weights (N,) summing to 1 for the uniform disk.
+
+        Gauss-Legendre in r (weight r dr) times the periodic trapezoid rule in angle,
+        which is spectrally accurate for smooth periodic integrands.
+        """
+        return _annulus_quadrature(0.0, self.radius, n_radial, n_angular)
+
+
+@dataclass(frozen=True)
+class Polygon:
+    """A convex polygonal footprint; ``vertices`` (m) counter-clockwise about the area centroid.
+
+    Build with :func:`polygon` (which validates, orders and centres the vertices).
+    ``kind`` records how the user named it (square, rectangle or polygon).
+    """
+
+    vertices: tuple[tuple[float, float], ...]
+    kind: str = "polygon"
+
+    @cached_property
+    def _v(self) -> np.ndarray:
+        return np.asarray(self.vertices, dtype=float)
+
+    @property
+    def area(self) -> float:
+        return _polygon_area(self._v)
+
+    @property
+    def polar_moment(self) -> float:
+        """Mean of r^2 over the area about the centroid (m^2)."""
+        v, w = self._v, np.roll(self._v, -1, axis=0)
+        cross = v[:, 0] * w[:, 1] - w[:, 0] * v[:, 1]
+        ixx = np.sum(cross * (v[:, 1] ** 2 + v[:, 1] * w[:, 1] + w[:, 1] ** 2)) / 12
+        iyy = np.sum(cross * (v[:, 0] ** 2 + v[:, 0] * w[:, 0] + w[:, 0] ** 2)) / 12
+        return float((ixx + iyy) / self.area)
+
+    @property
+    def size(self) -> float:
+        """Circumradius about the centroid (m)."""
+        return float(np.max(np.hypot(self._v[:, 0], self._v[:, 1])))
+
+    def outline(self, n: int | None = None) -> np.ndarray:
+        """The vertices, shape (k, 2), body frame, counter-clockwise."""
+        return self._v.copy()
+
+    def boundary_point(self, s: float) -> tuple[np.ndarray, np.ndarray]:
+        """Point and outward edge normal at arclength fraction ``s`` in [0, 1) of the perimeter.
+
+        Edge ``i`` runs from vertex ``i`` to vertex ``i + 1``; at a vertex the normal of the
+        edge that starts there is returned.
+        """
+        v, w = self._v, np.roll(self._v, -1, axis=0)
+        lengths = np.hypot(*(w - v).T)
+        cum = np.concatenate([[0.0], np.cumsum(lengths)])
+        arc = (s % 1.0) * cum[-1]
+        i = min(int(np.searchsorted(cum, arc, side="right") - 1), len(v) - 1)
+        e = (w[i] - v[i]) / lengths[i]
+        return v[i] + (arc - cum[i]) * e, np.array([e[1], -e[0]])
+
+    def contains(self, p: np.ndarray, tol: float = 1e-12) -> np.ndarray:
+        p = np.atleast_2d(p)
+        v, w = self._v, np.roll(self._v, -1, axis=0)
+        e = w - v
+        side = e[None, :, 0] * (p[:, None, 1] - v[None, :, 1]) - e[None, :, 1] * (p[:, None, 0] - v[None, :, 0])
+        return np.all(side >= -tol * self.size**2, axis=1)
+
+    def quadrature(self, resolution: int = 16) -> tuple[np.ndarray, np.ndarray]:
+        """Points (N, 2) and weights (N,) summing to 1 for the uniform polygon.
+
+        The fan of triangles from the centroid is split into ``resolution^2`` similar
+        sub-triangles each, integrated by the 3-point degree-2 rule; points are spread
+        uniformly, all weights positive.
+        """
+        pts, wts = [], []
+        m = resolution
+        # barycentric grid of sub-triangles on the reference triangle (0,0),(1,0),(0,1)
+        ref_p, ref_w = _subdivided_triangle_rule(m)
+        for a, b in zip(self._v, np.roll(self._v, -1, axis=0)):
+            jac = np.column_stack([a, b])  # maps reference (s, t) -> s*a + t*b (apex at centroid)
+            pts.append(ref_p @ jac.T)
+            wts.append(ref_w * abs(np.linalg.det(jac)))
+        w = np.concatenate(wts)
+        return np.concatenate(pts), w / w.sum()
+
+
+Footprint = Disk | Polygon
+
+
+def polygon(vertices, kind: str = "polygon", where: str = "vertices") -> Polygon:
+    """Validate a convex polygon, order it counter-clockwise and centre it on its centroid."""
+    v = np.asarray(vertices, dtype=float)
+    if v.ndim != 2 or v.shape[1] != 2 or len(v) < 3:
+        raise ConfigError(f"{where}: need at least 3 [x, y] vertices")
+    if not np.all(np.isfinite(v)):
+        raise ConfigError(f"{where}: vertices must be finite numbers")
+    area = _polygon_area(v)
+    if abs(area) < 1e-14:
+        raise ConfigError(f"{where}: polygon has zero area")
+    if area < 0:
+        v = v[::-1]
+        area = -area
+    e = np.roll(v, -1, axis=0) - v
+    turn = e[:, 0] * np.roll(e, -1, axis=0)[:, 1] - e[:, 1] * np.roll(e, -1, axis=0)[:, 0]
+    scale = np.max(np.hypot(e[:, 0], e[:, 1])) ** 2
+    if np.any(turn < -1e-12 * scale):
+        raise ConfigError(f"{where}: polygon is not convex")
+    if np.any(np.hypot(e[:, 0], e[:, 1]) < 1e-12 * np.sqrt(scale)):
+        raise ConfigError(f"{where}: polygon has repeated vertices")
+    # area centroid
+    w = np.roll(v, -1, axis=0)
+    cross = v[:, 0] * w[:, 1] - w[:, 0] * v[:, 1]
+    c = np.array([np.sum((v[:, 0] + w[:, 0]) * cross), np.sum((v[:, 1] + w[:, 1]) * cross)]) / (6 * area)
+    return Polygon(tuple(map(tuple, (v - c).tolist())), kind=kind)
+
+
+def rectangle(length: float, width: float, kind: str = "rectangle") -> Polygon:
+    """Rectangle with sides ``length`` along body x and ``width`` along body y (m)."""
+    a, b = length / 2, width / 2
+    return Polygon(((-a, -b), (a, -b), (a, b), (-a, b)), kind=kind)
+
+
+# --------------------------------------------------------------------------- support
+@dataclass(frozen=True, eq=False)
+class Support:
+    """Normal pressure over the footprint as weighted points about the footprint centre.
+
+    ``kind`` is ``uniform``, ``ring`` or ``points``; ``inner_radius`` (m) is the ring's hole.
+    ``points`` (N, 2) in m, body frame; ``weights`` (N,) sum to 1. For uniform and ring
+    supports of a disk the points are a quadrature only; the friction law uses the exact
+    closed form instead (:mod:`taptraj.model.friction`).
+    """
+
+    kind: str
+    points: np.ndarray
+    weights: np.ndarray
+    inner_radius: float = 0.0
+
+    @property
+    def centre_of_pressure(self) -> np.ndarray:
+        return self.weights @ self.points
+
+
+def uniform_support(fp: Footprint, resolution: int = 16) -> Support:
+    p, w = fp.quadrature() if isinstance(fp, Disk) else fp.quadrature(resolution)
+    return Support("uniform", p, w)
+
+
+def ring_support(fp: Disk, inner_radius: float) -> Support:
+    p, w = _annulus_quadrature(inner_radius, fp.radius, 16, 96)
+    return Support("ring", p, w, inner_radius=inner_radius)
+
+
+def point_support(points, weights=None) -> Support:
+    p = np.asarray(points, dtype=float).reshape(-1, 2)
+    w = np.full(len(p), 1.0 / len(p)) if weights is None else np.asarray(weights, dtype=float)
+    return Support("points", p, w / w.sum())
+
+
+def shift_pressure_to(support: Support, com: np.ndarray, where: str = "object.com") -> Support:
+    """Tilt the pressure linearly, p_i -> w_i (1 + b . (r_i - r_cp)), so its centre lies at ``com``.
+
+    This is the least-squares change of a distribution that restores vertical moment balance
+    when the centre of mass is offset (a rigid body's pressure is statically indeterminate;
+    the linear tilt is the usual choice). Fails if some pressure would become negative.
+    """
+    p, w = support.points, support.weights
+    cp = w @ p
+    d = np.asarray(com, dtype=float) - cp
+    if np.hypot(*d) < 1e-12 * max(1e-3, np.max(np.abs(p))):
+        return support
+    q = p - cp
+    S = (w[:, None] * q).T @ q
+    if abs(np.linalg.det(S)) < 1e-30:
+        raise ConfigError(f"{where}: support points are collinear; cannot carry an offset centre of mass")
+    b = np.linalg.solve(S, d)
+    w2 = w * (1 + q @ b)
+    if np.any(w2 < -1e-12):
+        raise ConfigError(
+            f"{where}: centre of mass {list(np.round(com, 6))} is too far from the centre of "
+            "support for a linear pressure distribution (pressure would be negative)"
+        )
+    w2 = np.clip(w2, 0.0, None)
+    return Support(support.kind + "+tilted", p, w2 / w2.sum(), support.inner_radius)
+
+
+# --------------------------------------------------------------------------- the body
+@dataclass(frozen=True, eq=False)
+class Body:
+    """A rigid planar slider: footprint, mass (kg), inertia about the COM (kg m^2), support.
+
+    ``com`` (m, body frame) is the centre of mass relative to the footprint centre;
+    ``height`` (m) is kept for effects that need it (load transfer), else 0.
+    """
+
+    footprint: Footprint
+    mass: float
+    inertia: float
+    support: Support
+    com: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    height: float = 0.0
+
+    @property
+    def gyration_radius(self) -> float:
+        """rho = sqrt(I / M) (m): the length that makes rho*omega a speed."""
+        return float(np.sqrt(self.inertia / self.mass))
+
+    @property
+    def axisymmetric(self) -> bool:
+        """True if the pressure depends on radius only and the COM is on the axis."""
+        return (
+            isinstance(self.footprint, Disk)
+            and self.support.kind in ("uniform", "ring")
+            and not np.any(self.com)
+        )
+
+
+def make_body(
+    footprint: Footprint,
+    mass: float,
+    support: Support,
+    inertia: float | None = None,
+    com=(0.0, 0.0),
+    height: float = 0.0,
+) -> Body:
+    """A :class:`Body` with inertia defaulted to the uniform lamina's and pressure balanced."""
+    com = np.asarray(com, dtype=float)
+    if inertia is None:
+        inertia = mass * footprint.polar_moment
+    support = shift_pressure_to(support, com) if support.kind != "points" else support
+    return Body(footprint, float(mass), float(inertia), support, com, float(height))
+
+
+# --------------------------------------------------------------------------- quadrature rules
+def _polygon_area(v: np.ndarray) -> float:
+    w = np.roll(v, -1, axis=0)
+    return float(np.sum(v[:, 0] * w[:, 1] - w[:, 0] * v[:, 1]) / 2)
+
+
+def _annulus_quadrature(r_in: float, r_out: float, n_radial: int, n_angular: int):
+    x, wx = np.polynomial.legendre.leggauss(n_radial)
+    r = r_in + (r_out - r_in) * (x + 1) / 2
+    wr = wx * r * (r_out - r_in) / 2
+    a = (np.arange(n_angular) + 0.5) * 2 * np.pi / n_angular
+    R, A = np.meshgrid(r, a, indexing="ij")
+    W = np.repeat(wr[:, None], n_angular, axis=1)
+    pts = np.column_stack([(R * np.cos(A)).ravel(), (R * np.sin(A)).ravel()])
+    w = W.ravel()
+    return pts, w / w.sum()
+
+
+def _subdivided_triangle_rule(m: int):
+    """Points and weights on the reference triangle from m^2 sub-triangles, 3-point rule each."""
+    rule = np.array([[1 / 6, 1 / 6], [2 / 3, 1 / 6], [1 / 6, 2 / 3]])
+    pts = []
+    for i in range(m):
+        for j in range(m - i):
+            # upright sub-triangle with corner (i, j)
+            base = np.array([i, j], float)
+            pts.append((base + rule) / m)
+            if i + j < m - 1:
+                # inverted sub-triangle: corners (i+1, j), (i, j+1), (i+1, j+1)
+                c = np.array([[i + 1, j], [i, j + 1], [i + 1, j + 1]], float)
+                pts.append((rule[:, :1] * (c[1] - c[0]) + rule[:, 1:] * (c[2] - c[0]) + c[0]) / m)
+    p = np.concatenate(pts)
+    return p, np.full(len(p), 1.0 / len(p))

@@ -1,0 +1,91 @@
+"""A slider: a body on a surface, with its friction law. The one object every model consumer uses.
+
+Units and frames as in :mod:`taptraj.model.shapes`. ``mu`` is the support friction coefficient,
+``g`` gravity (m/s^2), ``torque_scale`` the paper's §2.3 factor on the frictional torque.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+
+from taptraj.model.friction import FrictionLaw, friction_law
+from taptraj.model.shapes import Body
+
+G_DEFAULT = 9.81
+
+
+@dataclass(frozen=True, eq=False)
+class Slider:
+    """A body sliding on a support surface under Coulomb friction.
+
+    Parameters
+    ----------
+    body : Body
+        Footprint, mass, inertia, centre of mass and support distribution.
+    mu : float
+        Coefficient of friction between object and table.
+    torque_scale : float
+        Factor on the frictional torque (paper §2.3); 1 is the plain Coulomb model.
+    g : float
+        Gravity, m/s^2.
+    law : FrictionLaw, optional
+        Override the friction law (else built from the body and ``torque_scale``).
+    """
+
+    body: Body
+    mu: float
+    torque_scale: float = 1.0
+    g: float = G_DEFAULT
+    law: FrictionLaw | None = field(default=None)
+
+    @cached_property
+    def friction(self) -> FrictionLaw:
+        return self.law if self.law is not None else friction_law(self.body, self.torque_scale)
+
+    @property
+    def rho(self) -> float:
+        """Radius of gyration (m); the speed norm is s = sqrt(|v|^2 + (rho omega)^2)."""
+        return self.body.gyration_radius
+
+    @property
+    def axisymmetric(self) -> bool:
+        return self.friction.axisymmetric
+
+    def with_law(self, law: FrictionLaw) -> "Slider":
+        """The same body and surface with another friction law (for studies and diagnosis)."""
+        return Slider(self.body, self.mu, self.torque_scale, self.g, law)
+
+    def acceleration(self, theta, vx, vy, omega):
+        """World-frame accelerations ``(ax, ay, alpha)`` of the COM for a world-frame twist.
+
+        Works on numpy arrays (broadcast) and on CasADi expressions alike.
+        """
+        c, s = _cos(theta), _sin(theta)
+        # twist into the body frame, friction there, force back to the world frame
+        bx, by = c * vx + s * vy, -s * vx + c * vy
+        fx, fy, t = self.friction.wrench(bx, by, omega) if _is_numeric(vx) else self.friction.symbolic(bx, by, omega)
+        k = self.mu * self.g
+        return k * (c * fx - s * fy), k * (s * fx + c * fy), k * self.body.mass * t / self.body.inertia
+
+
+def _is_numeric(x) -> bool:
+    return isinstance(x, (int, float, np.ndarray, np.generic))
+
+
+def _cos(x):
+    if _is_numeric(x):
+        return np.cos(x)
+    import casadi as ca
+
+    return ca.cos(x)
+
+
+def _sin(x):
+    if _is_numeric(x):
+        return np.sin(x)
+    import casadi as ca
+
+    return ca.sin(x)

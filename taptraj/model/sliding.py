@@ -1,0 +1,188 @@
+"""Sliding to rest: the planar equations of motion integrated through the rest singularity.
+
+State and frames. A slide starts at the footprint-centre pose ``pose0 = (x, y, theta)``
+(world frame) with the twist ``(vx, vy, omega)``: velocity of the centre of mass and angular
+velocity, world frame. The equations of motion are the paper's eq. (3)-(4) in the plane,
+
+    M dv/dt = mu M g f(twist),    I domega/dt = mu M g t(twist),
+
+with the friction law ``(f, t)`` of :mod:`taptraj.model.friction`.
+
+The rest singularity. Friction stays finite as the object stops while the twist direction
+jumps, so time is a poor independent variable near rest. With the speed norm
+``s = sqrt(|v|^2 + (rho omega)^2)`` (rho the gyration radius: s^2 is twice the kinetic energy
+per unit mass) and the unit twist direction ``n``, we integrate in ``u = ln(s0 / s)`` from 0 to
+infinity. The direction ``n(u)`` then obeys an ODE free of ``s`` (for homogeneous laws), the
+time and displacements decay like ``e^{-u}`` and ``e^{-2u}``, and the remainder after
+``u = U`` is the closed-form stop of a frozen direction. Pure translation and pure rotation
+are ordinary, non-singular solutions (Property 1).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from taptraj.errors import SolveError
+from taptraj.model.slider import Slider
+
+U_END = 20.0  # e^{-2U} ~ 4e-18 of the displacement is left to the frozen-direction tail
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """Samples of a slide. ``t`` (N,) s; ``pose`` (N, 3) footprint-centre pose; ``twist``
+    (N, 3) world-frame COM velocity (m/s) and angular velocity (rad/s)."""
+
+    t: np.ndarray
+    pose: np.ndarray
+    twist: np.ndarray
+
+    @property
+    def speed(self) -> np.ndarray:
+        return np.hypot(self.twist[:, 0], self.twist[:, 1])
+
+
+@dataclass(frozen=True, eq=False)
+class Slide:
+    """A slide to rest. ``final_pose`` (3,) and ``stop_time`` (s); :meth:`sample` for the path."""
+
+    slider: Slider
+    pose0: np.ndarray
+    twist0: np.ndarray
+    final_pose: np.ndarray
+    stop_time: float
+    _solution: object = None  # scipy OdeSolution in u, or None for a slide from rest
+    _s0: float = 0.0
+
+    @property
+    def displacement(self) -> np.ndarray:
+        """Final minus initial pose (m, m, rad), world frame."""
+        return self.final_pose - self.pose0
+
+    def sample(self, rate_hz: float | None = None, times=None) -> Trajectory:
+        """Poses and twists at ``times`` (s) or every ``1 / rate_hz`` s up to and including rest."""
+        if times is None:
+            if not rate_hz or rate_hz <= 0:
+                raise ValueError("give rate_hz > 0 or times")
+            n = int(np.floor(self.stop_time * rate_hz + 1e-9)) + 1
+            times = np.concatenate([np.arange(n) / rate_hz, [self.stop_time]])
+            times = np.unique(times)
+        times = np.asarray(times, dtype=float)
+        if self._solution is None:
+            pose = np.tile(self.final_pose, (len(times), 1))
+            return Trajectory(times, pose, np.zeros((len(times), 3)))
+        u = _invert_time(self, times)
+        y = self._solution(u)
+        moving = times < self.stop_time
+        pose = _pose_from_com(self.slider, y[:3].T)
+        pose[~moving] = self.final_pose
+        s = self._s0 * np.exp(-u)
+        n = y[3:6] / np.linalg.norm(y[3:6], axis=0)
+        twist = np.column_stack([s * n[0], s * n[1], s * n[2] / self.slider.rho])
+        twist[~moving] = 0.0
+        return Trajectory(times, pose, twist)
+
+
+def slide(slider: Slider, v0, omega0: float, pose0=(0.0, 0.0, 0.0), rtol: float = 1e-10) -> Slide:
+    """Slide ``slider`` from ``pose0`` with COM velocity ``v0`` (m/s, world) and spin ``omega0``.
+
+    Parameters
+    ----------
+    slider : Slider
+    v0 : array_like, shape (2,)
+        Initial velocity of the centre of mass, world frame, m/s.
+    omega0 : float
+        Initial angular velocity, rad/s (counter-clockwise positive).
+    pose0 : array_like, shape (3,)
+        Initial footprint-centre pose (m, m, rad).
+    rtol : float
+        Relative tolerance of the integration (final pose error is about this size).
+
+    Returns
+    -------
+    Slide
+        With ``final_pose``, ``stop_time`` and :meth:`Slide.sample`.
+
+    Examples
+    --------
+    >>> from taptraj.config import slider_from_blocks
+    >>> s = slider_from_blocks({"shape": "disk", "radius": 0.05, "mass": 0.2}, {"mu": 0.3})
+    >>> r = slide(s, [0.5, 0.0], 0.0)
+    >>> round(r.final_pose[0], 6)  # v0^2 / (2 mu g)
+    0.042474
+    """
+    pose0 = np.asarray(pose0, dtype=float)
+    v0 = np.asarray(v0, dtype=float)
+    rho = slider.rho
+    s0 = float(np.sqrt(v0 @ v0 + (rho * omega0) ** 2))
+    twist0 = np.array([v0[0], v0[1], omega0], dtype=float)
+    if s0 == 0.0:
+        return Slide(slider, pose0, twist0, pose0.copy(), 0.0)
+    com0 = pose0[:2] + _rot(pose0[2]) @ slider.body.com
+    y0 = np.array([com0[0], com0[1], pose0[2], v0[0] / s0, v0[1] / s0, rho * omega0 / s0, 0.0])
+    L = s0**2 / (slider.mu * slider.g)
+    atol = rtol * np.array([L, L, L / rho, 1, 1, 1, s0 / (slider.mu * slider.g)])
+    sol = solve_ivp(
+        _rate_in_u, (0.0, U_END), y0, method="DOP853", rtol=rtol, atol=atol,
+        dense_output=True, args=(slider, s0),
+    )
+    if not sol.success:
+        raise SolveError(f"slide integration failed: {sol.message}")
+    yU = sol.y[:, -1]
+    final_com, stop_time = _add_tail(slider, yU, s0 * np.exp(-U_END))
+    final_pose = _pose_from_com(slider, final_com[None, :])[0]
+    return Slide(slider, pose0, twist0, final_pose, stop_time, sol.sol, s0)
+
+
+def _rate_in_u(u, y, slider: Slider, s0):
+    """d/du of (X, Y, theta, n_x, n_y, n_w, t), u = ln(s0/s); arrays (7, ...) broadcast."""
+    theta, n = y[2], y[3:6] / np.sqrt(y[3] ** 2 + y[4] ** 2 + y[5] ** 2)
+    s = s0 * np.exp(-u)
+    rho = slider.rho
+    ax, ay, alpha = slider.acceleration(theta, s * n[0], s * n[1], s * n[2] / rho)
+    a = np.array([ax, ay, rho * alpha])
+    na = n[0] * a[0] + n[1] * a[1] + n[2] * a[2]  # ds/dt = n.a < 0 (dissipation)
+    dn = -(a - na * n) / na
+    dt = -s / na
+    return np.array([s * n[0] * dt, s * n[1] * dt, s * n[2] / rho * dt, dn[0], dn[1], dn[2], dt])
+
+
+def _add_tail(slider: Slider, y, s):
+    """Close the slide from speed norm ``s`` with the direction frozen: speed falls linearly."""
+    n = y[3:6] / np.linalg.norm(y[3:6])
+    rho = slider.rho
+    ax, ay, alpha = slider.acceleration(y[2], s * n[0], s * n[1], s * n[2] / rho)
+    na = n[0] * ax + n[1] * ay + n[2] * rho * alpha
+    dt = s / -na
+    travel = s * dt / 2
+    com = np.array([y[0] + n[0] * travel, y[1] + n[1] * travel, y[2] + n[2] / rho * travel])
+    return com, float(y[6] + dt)
+
+
+def _invert_time(sl: Slide, times: np.ndarray) -> np.ndarray:
+    """u at which the slide reaches each time (Newton on the dense solution, clamped to U_END)."""
+    grid = np.linspace(0.0, U_END, 801)
+    tg = sl._solution(grid)[6]
+    u = np.interp(np.minimum(times, tg[-1]), tg, grid)
+    for _ in range(4):
+        y = sl._solution(u)
+        dt_du = _rate_in_u(u, y, sl.slider, sl._s0)[6]
+        u = np.clip(u - (y[6] - np.minimum(times, tg[-1])) / dt_du, 0.0, U_END)
+    return u
+
+
+def _rot(theta: float) -> np.ndarray:
+    c, s = np.cos(theta), np.sin(theta)
+    return np.array([[c, -s], [s, c]])
+
+
+def _pose_from_com(slider: Slider, com: np.ndarray) -> np.ndarray:
+    """Footprint-centre poses (N, 3) from COM poses (N, 3)."""
+    c = slider.body.com
+    th = com[:, 2]
+    x = com[:, 0] - (np.cos(th) * c[0] - np.sin(th) * c[1])
+    y = com[:, 1] - (np.sin(th) * c[0] + np.cos(th) * c[1])
+    return np.column_stack([x, y, th])

@@ -1,0 +1,1 @@
+"""taptraj's Rerun layer (installed as ``taptraj.viz``). See viz/README.md for the schema."""
