@@ -7,7 +7,17 @@ import csv
 
 import numpy as np
 
-from taptraj.cli.common import angle, angular_rate, emit_json, fmt_pose, new_file, refuse_overwrite
+from taptraj.cli.common import (
+    add_recording_flags,
+    angle,
+    angular_rate,
+    emit_json,
+    fmt_pose,
+    new_file,
+    open_recording,
+    recording_note,
+    refuse_overwrite,
+)
 from taptraj.config import load_slider
 from taptraj.errors import TaptrajError
 from taptraj.model.inverse_sliding import InverseSolver
@@ -27,11 +37,13 @@ def register(sub) -> None:
                    help="initial angular velocity (rad/s; or e.g. 300deg/s, 60rpm)")
     p.add_argument("--pose", nargs=3, type=float, default=(0.0, 0.0, 0.0), metavar=("X", "Y", "THETA"),
                    help="initial footprint-centre pose (m, m, rad); default 0 0 0")
-    p.add_argument("--rate", type=float, metavar="HZ", help="sample the trajectory at this rate (with --csv)")
+    p.add_argument("--rate", type=float, metavar="HZ",
+                   help="sample the trajectory at this rate (--csv needs it; --rrd defaults to 100 Hz)")
     p.add_argument("--csv", type=new_file, metavar="PATH", help="write the sampled trajectory (t,x,y,theta,vx,vy,omega)")
-    p.add_argument("--force", action="store_true", help="allow --csv to replace an existing file")
+    p.add_argument("--force", action="store_true", help="allow --csv and --rrd to replace existing files")
     p.add_argument("--rtol", type=float, default=1e-10, help="integration tolerance (default 1e-10)")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
+    add_recording_flags(p, force=False)
     p.set_defaults(run=run_slide)
 
     q = sub.add_parser(
@@ -49,6 +61,7 @@ def register(sub) -> None:
     q.add_argument("--method", default="auto", choices=["auto", "table", "subdivision", "ignore-normal", "full"],
                    help="table/subdivision (axisymmetric), ignore-normal/full (any); default auto")
     q.add_argument("--json", action="store_true", help="print the result as JSON")
+    add_recording_flags(q)
     q.set_defaults(run=run_inverse)
 
 
@@ -63,14 +76,21 @@ def run_slide(args: argparse.Namespace) -> int:
     if not np.all(np.isfinite(list(args.v0) + [args.omega0] + list(args.pose))):
         raise TaptrajError("--v0, --omega0 and --pose must be finite numbers")
     refuse_overwrite(args.csv, args.force)
-    result = slide(slider, args.v0, args.omega0, args.pose, rtol=args.rtol)
-    if args.csv is not None:
-        traj = result.sample(rate_hz=args.rate)
-        with open(args.csv, "w", newline="") as fh:
-            w = csv.writer(fh)
-            w.writerow(["t", "x", "y", "theta", "vx", "vy", "omega"])
-            for t, p, v in zip(traj.t, traj.pose, traj.twist):
-                w.writerow([f"{t:.6f}", *(f"{q:.9g}" for q in p), *(f"{q:.9g}" for q in v)])
+    with open_recording(args, "slide", rate_hz=args.rate) as rec:
+        result = slide(slider, args.v0, args.omega0, args.pose, rtol=args.rtol)
+        if args.csv is not None:
+            traj = result.sample(rate_hz=args.rate)
+            with open(args.csv, "w", newline="") as fh:
+                w = csv.writer(fh)
+                w.writerow(["t", "x", "y", "theta", "vx", "vy", "omega"])
+                for t, p, v in zip(traj.t, traj.pose, traj.twist):
+                    w.writerow([f"{t:.6f}", *(f"{q:.9g}" for q in p), *(f"{q:.9g}" for q in v)])
+        lines = [f"final pose   {fmt_pose(result.final_pose)}", f"stop time    {result.stop_time:.6f} s"]
+        if rec is not None:
+            rec.log_slide(result)
+            x, y, theta = result.final_pose
+            rec.log_results({"stop_time": result.stop_time, "final_x": x, "final_y": y, "final_theta": theta},
+                            text=_summary(args, lines))
     out = {
         "final_pose": result.final_pose,
         "stop_time": result.stop_time,
@@ -79,13 +99,16 @@ def run_slide(args: argparse.Namespace) -> int:
         "v0": result.twist0[:2],
         "omega0": result.twist0[2],
     }
+    if args.rrd is not None:
+        out["recording"] = str(args.rrd)
     if args.json:
         emit_json(out)
     else:
-        print(f"final pose   {fmt_pose(result.final_pose)}")
-        print(f"stop time    {result.stop_time:.6f} s")
         if args.csv is not None:
-            print(f"trajectory   {args.csv} at {args.rate:g} Hz")
+            lines.append(f"trajectory   {args.csv} at {args.rate:g} Hz")
+        if recording_note(args):
+            lines.append(recording_note(args))
+        print("\n".join(lines))
     return 0
 
 
@@ -95,7 +118,17 @@ def run_inverse(args: argparse.Namespace) -> int:
         raise TaptrajError(f"--distance: must be a finite number >= 0 (got {args.distance})")
     solver = InverseSolver(slider)
     pose0 = (0.0, 0.0, args.heading)
-    sol = solver.solve(args.distance, args.rotation, args.direction, pose0, method=args.method)
+    with open_recording(args, "inverse") as rec:
+        sol = solver.solve(args.distance, args.rotation, args.direction, pose0, method=args.method)
+        lines = _inverse_lines(sol)
+        if rec is not None:
+            # the forward slide that verified the answer, and the goal it was asked to reach
+            rec.log_slide(slide(slider, sol.v0, sol.omega0, pose0))
+            rec.log_goal(sol.goal_pose, t=0.0)
+            r = sol.residual
+            rec.log_results({"speed": float(np.hypot(*sol.v0)), "omega0": sol.omega0, "stop_time": sol.stop_time,
+                             "residual_position": float(np.hypot(r[0], r[1])), "residual_theta": abs(r[2]),
+                             "lateral_error": sol.lateral_error}, text=_summary(args, lines))
     out = {
         "v0": sol.v0,
         "omega0": sol.omega0,
@@ -108,15 +141,30 @@ def run_inverse(args: argparse.Namespace) -> int:
     }
     if sol.ignore_normal_lateral_error is not None:
         out["ignore_normal_lateral_error"] = sol.ignore_normal_lateral_error
+    if args.rrd is not None:
+        out["recording"] = str(args.rrd)
     if args.json:
         emit_json(out)
     else:
-        print(f"v0           ({sol.v0[0]:+.6f}, {sol.v0[1]:+.6f}) m/s   |v0| = {np.hypot(*sol.v0):.6f} m/s")
-        print(f"omega0       {sol.omega0:+.6f} rad/s")
-        print(f"method       {sol.method}")
-        print(f"verified     {fmt_pose(sol.verified_pose)}  (forward slide, {sol.stop_time:.4f} s)")
-        r = sol.residual
-        print(f"residual     {np.hypot(r[0], r[1]):.2e} m, {abs(r[2]):.2e} rad")
-        if sol.ignore_normal_lateral_error is not None:
-            print(f"lateral miss of the paper's ignore-normal solution: {sol.ignore_normal_lateral_error:+.3e} m")
+        print("\n".join(lines + ([recording_note(args)] if recording_note(args) else [])))
     return 0
+
+
+def _inverse_lines(sol) -> list[str]:
+    r = sol.residual
+    lines = [
+        f"v0           ({sol.v0[0]:+.6f}, {sol.v0[1]:+.6f}) m/s   |v0| = {np.hypot(*sol.v0):.6f} m/s",
+        f"omega0       {sol.omega0:+.6f} rad/s",
+        f"method       {sol.method}",
+        f"verified     {fmt_pose(sol.verified_pose)}  (forward slide, {sol.stop_time:.4f} s)",
+        f"residual     {np.hypot(r[0], r[1]):.2e} m, {abs(r[2]):.2e} rad",
+    ]
+    if sol.ignore_normal_lateral_error is not None:
+        lines.append(f"lateral miss of the paper's ignore-normal solution: {sol.ignore_normal_lateral_error:+.3e} m")
+    return lines
+
+
+def _summary(args: argparse.Namespace, lines: list[str]) -> str:
+    """The recording's text summary (markdown): the command's file and its printed result."""
+    body = "\n".join(lines)
+    return f"**taptraj {args.command}** `{args.file}`\n\n```\n{body}\n```\n"

@@ -1,0 +1,269 @@
+"""The Rerun layer: recordings written by the API and the CLI, opened offline and checked.
+
+Each test writes an .rrd into tmp_path, checks it with ``rerun rrd verify`` (the CLI bundled with
+rerun-sdk), and reads its chunks with the SDK's ``rerun.chunk.RrdReader`` to count rows per
+entity path. No viewer is started.
+"""
+
+import math
+import re
+import subprocess
+import sys
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+import pytest
+from rerun.chunk import RrdReader
+
+from taptraj.cli import main
+from taptraj.config import load_slider
+from taptraj.model.sliding import slide
+from taptraj.viz import Recording, schema
+
+ROOT = Path(__file__).resolve().parents[1]
+DISK = ROOT / "problems" / "aluminium_disk.yaml"
+SQUARE = ROOT / "problems" / "square_block.yaml"
+
+
+class Rows:
+    """Row counts of one entity path in a recording."""
+
+    def __init__(self):
+        self.static = 0
+        self.temporal = 0
+        self.timelines: set[str] = set()
+        self.components: set[str] = set()
+
+
+def read(path: Path) -> dict[str, Rows]:
+    """Entity path (without the leading /) -> its rows, from the recording store of ``path``."""
+    out: dict[str, Rows] = defaultdict(Rows)
+    for chunk in RrdReader(path).stream():
+        e = out[chunk.entity_path.lstrip("/") or "/"]
+        if chunk.is_static:
+            e.static += chunk.num_rows
+        else:
+            e.temporal += chunk.num_rows
+        e.timelines |= set(chunk.timeline_names)
+        e.components |= set(chunk.to_record_batch().schema.names)
+    return dict(out)
+
+
+def time_values(path: Path, entity: str) -> np.ndarray:
+    """The ``time`` timeline values (s) of an entity's temporal rows, sorted."""
+    ns = []
+    for chunk in RrdReader(path).stream():
+        if chunk.entity_path.lstrip("/") == entity and not chunk.is_static:
+            ns.extend(chunk.to_record_batch().column(schema.TIME).cast("int64").to_pylist())
+    return np.sort(ns) / 1e9
+
+
+def verify(path: Path) -> None:
+    done = subprocess.run([sys.executable, "-m", "rerun_cli", "rrd", "verify", str(path)],
+                          capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    assert "verified without error" in done.stdout + done.stderr
+
+
+@pytest.fixture(scope="module")
+def disk():
+    return load_slider(DISK)
+
+
+@pytest.fixture(scope="module")
+def square():
+    return load_slider(SQUARE)
+
+
+# --------------------------------------------------------------------------- the API
+def test_slide_recording_holds_world_and_time_series(tmp_path, disk):
+    s = slide(disk, [0.5, 0.1], 8.0, (0.01, 0.02, 0.3))
+    path = tmp_path / "slide.rrd"
+    with Recording("slide", save=path, rate_hz=50) as rec:
+        traj = rec.log_slide(s, tap=0)
+    verify(path)
+    rows = read(path)
+    n = len(traj.t)
+    assert n == math.floor(s.stop_time * 50) + 2  # every 1/50 s, and the rest instant
+    for entity in (schema.OBJECT, schema.CSPACE_OBJECT, schema.SERIES_V, schema.SERIES_OMEGA):
+        assert rows[entity].temporal == n, entity
+        assert rows[entity].timelines >= {schema.TIME, schema.TAP}
+    assert "Transform3D:quaternion" in rows[schema.OBJECT].components
+    assert "Scalars:scalars" in rows[schema.SERIES_V].components
+    # static geometry: once, on no timeline
+    for entity in (schema.OBJECT_OUTLINE, schema.OBJECT_COM, schema.ROOT, schema.CSPACE):
+        assert rows[entity].static == 1 and rows[entity].temporal == 0, entity
+    assert rows[schema.tap_part(0, "path")].temporal == 1
+    assert rows[schema.tap_part(0, "rest")].temporal == 1
+    assert rows[schema.cspace_tap_path(0)].temporal == 1
+    t = time_values(path, schema.OBJECT)
+    assert t[0] == pytest.approx(0.0) and t[-1] == pytest.approx(s.stop_time, abs=1e-9)
+    # the layout travels with the recording
+    assert len(RrdReader(path).blueprints()) == 1
+
+
+def test_consecutive_taps_lie_end_to_end_and_geometry_is_logged_once(tmp_path, square):
+    first = slide(square, [0.4, 0.0], 5.0)
+    second = slide(square, [0.0, 0.3], -3.0, first.final_pose)
+    path = tmp_path / "taps.rrd"
+    with Recording("taps", save=path, rate_hz=40) as rec:
+        a = rec.log_tap(0, [-0.03, -0.005, 0.0], [-0.03, -0.005], [0.08, 0.0], 0.6, slide=first,
+                        normal=[1.0, 0.0], mu_contact=0.3)
+        b = rec.log_tap(1, [first.final_pose[0], first.final_pose[1] - 0.03, np.pi / 2],
+                        [first.final_pose[0], first.final_pose[1] - 0.03], [0.0, 0.06], 0.4, slide=second)
+        assert a is None and b is None
+        assert rec.clock == pytest.approx(first.stop_time + second.stop_time)
+    verify(path)
+    rows = read(path)
+    n1, n2 = (len(s.sample(rate_hz=40).t) for s in (first, second))
+    assert rows[schema.OBJECT].temporal == n1 + n2
+    assert rows[schema.SERIES_OMEGA].temporal == n1 + n2
+    assert rows[schema.OBJECT_OUTLINE].static == 1
+    for k in (0, 1):
+        for part in ("device", "contact", "impulse", "path", "rest"):
+            e = rows[schema.tap_part(k, part)]
+            assert e.temporal == 1 and schema.TAP in e.timelines, (k, part)
+    assert rows[schema.tap_part(0, "normal")].temporal == 1
+    assert rows[schema.tap_part(0, "friction_cone")].temporal == 1
+    assert schema.tap_part(1, "normal") not in rows
+    # hover values on the device and impulse
+    assert any("striker_speed" in c for c in rows[schema.tap_part(0, "device")].components)
+    assert any("impulse" in c for c in rows[schema.tap_part(1, "impulse")].components)
+    # the second slide starts where the first came to rest
+    t = time_values(path, schema.OBJECT)
+    assert t[-1] == pytest.approx(first.stop_time + second.stop_time, abs=1e-9)
+    assert time_values(path, schema.tap_part(1, "device"))[0] == pytest.approx(first.stop_time, abs=1e-9)
+
+
+def test_cones_sets_goal_and_results(tmp_path, disk):
+    path = tmp_path / "cspace.rrd"
+    with Recording("cone", save=path) as rec:
+        rec.log_cone("start", apex=[0.0, 0.0], slopes=[-9.0, 9.0], extent=0.03)
+        rec.log_cone("goal-back", apex=[0.01, 0.17], slopes=[9.0, -9.0], extent=-0.03)
+        rec.log_cspace_set("two-tap", [[0.0, 0.0], [0.01, 0.1], [0.01, 0.17], [0.0, 0.05]])
+        rec.log_object(disk.body)
+        rec.log_goal([0.01, 0.0, 0.17])
+        rec.log_results({"speed": 0.3, "omega0": 2.0}, text="**done**")
+    verify(path)
+    rows = read(path)
+    for entity in (schema.cone("start"), schema.cone("goal-back"), schema.cspace_set("two-tap"), schema.GOAL,
+                   schema.CSPACE_GOAL, schema.result("speed"), schema.result("omega0"), schema.RESULTS_SUMMARY):
+        assert rows[entity].temporal == 1, entity
+    assert "LineStrips3D:strips" in rows[schema.cone("start")].components
+    # the cone's ring: apex, the two ray ends at x = apex + extent, back to the apex
+    chunk = next(c for c in RrdReader(path).stream() if c.entity_path == "/" + schema.cone("goal-back"))
+    ring = np.array(chunk.to_record_batch().column("LineStrips3D:strips").to_pylist()[0][0])
+    assert ring[:, :2] == pytest.approx(np.array([[0.01, 0.17], [-0.02, 0.17 + 0.27], [-0.02, 0.17 - 0.27],
+                                                  [0.01, 0.17]]))
+
+
+def test_everything_logged_is_in_the_schema_and_the_schema_is_documented(tmp_path, square):
+    path = tmp_path / "all.rrd"
+    s = slide(square, [0.3, 0.1], 4.0)
+    with Recording("all", save=path) as rec:
+        rec.log_tap(0, [-0.03, 0.0, 0.0], [-0.03, 0.0], [0.05, 0.01], 0.5, slide=s, normal=[1, 0], mu_contact=0.2)
+        rec.log_goal(s.final_pose)
+        rec.log_cone("c0", [0.0, 0.0], [-5.0, 5.0], 0.05)
+        rec.log_cspace_set("s0", [[0, 0], [1, 0], [0, 1]])
+        rec.log_results({"stop_time": s.stop_time}, text="x")
+    logged = {p for p in read(path) if not p.startswith("__")}
+    unknown = sorted(p for p in logged if schema.entity_for(p) is None)
+    assert not unknown
+    assert all(any(e.matches(p) for p in logged) for e in schema.ENTITIES), "every schema row is exercised"
+    readme = (ROOT / "viz" / "README.md").read_text()
+    section = readme.split("## Entity paths", 1)[1].split("\n## ", 1)[0]
+    table = set(re.findall(r"^\| `([^`]+)` \|", section, flags=re.M))
+    assert table == {e.pattern for e in schema.ENTITIES}
+    for root in (schema.PLAN, schema.DIAGNOSIS, schema.EXPERIMENT, "cspace/sets", "world/plan"):
+        assert f"`{root}/" in readme
+
+
+def test_several_recordings_at_once_and_bad_input(tmp_path, disk):
+    s = slide(disk, [0.2, 0.0], 0.0)
+    with Recording("a", save=tmp_path / "a.rrd") as a, Recording("b", save=tmp_path / "b.rrd") as b:
+        a.log_slide(s)
+        b.log_slide(s)
+        b.log_slide(s)
+        with pytest.raises(ValueError, match="one object per recording"):
+            a.log_object(load_slider(SQUARE).body)
+        with pytest.raises(ValueError, match="apex"):
+            a.log_cone("x", [0.0], [0, 1], 0.1)
+        with pytest.raises(ValueError, match="entity name"):
+            a.log_cone("has space", [0, 0], [0, 1], 0.1)
+        with pytest.raises(ValueError, match="tap index"):
+            a.log_tap(-1, [0, 0, 0], [0, 0], [1, 0], 1.0)
+    assert read(tmp_path / "a.rrd")[schema.OBJECT].temporal * 2 == read(tmp_path / "b.rrd")[schema.OBJECT].temporal
+
+
+def test_a_failed_run_leaves_no_file(tmp_path):
+    path = tmp_path / "failed.rrd"
+    with pytest.raises(RuntimeError):
+        with Recording("x", save=path):
+            raise RuntimeError("solver blew up")
+    assert not path.exists()
+
+
+# --------------------------------------------------------------------------- the CLI
+def test_cli_slide_rrd(tmp_path, capsys):
+    path = tmp_path / "out.rrd"
+    code = main(["slide", str(DISK), "--v0", "0.5", "0", "--omega0", "10", "--rate", "60", "--rrd", str(path)])
+    out = capsys.readouterr().out
+    assert code == 0 and f"rerun {path}" in out
+    verify(path)
+    rows = read(path)
+    n = len(slide(load_slider(DISK), [0.5, 0.0], 10.0).sample(rate_hz=60).t)
+    assert rows[schema.OBJECT].temporal == n
+    assert rows[schema.SERIES_V].temporal == n and rows[schema.SERIES_OMEGA].temporal == n
+    assert rows[schema.OBJECT_OUTLINE].static == 1
+    assert rows[schema.result("stop_time")].temporal == 1 and rows[schema.RESULTS_SUMMARY].temporal == 1
+
+
+def test_cli_inverse_rrd_logs_the_verified_slide_and_goal(tmp_path, capsys):
+    path = tmp_path / "inv.rrd"
+    code = main(["inverse", str(DISK), "--distance", "0.02", "--rotation", "10deg", "--direction", "30deg",
+                 "--rrd", str(path), "--json"])
+    assert code == 0 and '"recording"' in capsys.readouterr().out
+    verify(path)
+    rows = read(path)
+    assert rows[schema.OBJECT].temporal > 5 and rows[schema.GOAL].temporal == 1
+    assert rows[schema.result("lateral_error")].temporal == 1
+
+
+def test_cli_rrd_refuses_to_overwrite(tmp_path, capsys):
+    path = tmp_path / "out.rrd"
+    path.write_bytes(b"mine")
+    argv = ["inverse", str(DISK), "--distance", "0.01", "--rotation", "3deg", "--rrd", str(path)]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert "refusing to overwrite" in err and err.count("\n") == 1 and path.read_bytes() == b"mine"
+    assert main(argv + ["--force"]) == 0
+    verify(path)
+    assert main(["slide", str(DISK), "--v0", "1", "0", "--omega0", "0", "--rrd", str(tmp_path / "no" / "x.rrd")]) == 2
+    assert "does not exist" in capsys.readouterr().err
+
+
+def test_cli_spawn_without_a_display_warns_once_and_still_saves(tmp_path, capsys, monkeypatch):
+    for var in ("DISPLAY", "WAYLAND_DISPLAY", "WAYLAND_SOCKET"):
+        monkeypatch.delenv(var, raising=False)
+    monkeypatch.setattr(sys, "platform", "linux")
+    path = tmp_path / "out.rrd"
+    code = main(["slide", str(DISK), "--v0", "0.3", "0", "--omega0", "2", "--spawn", "--rrd", str(path)])
+    err = capsys.readouterr().err
+    assert code == 0
+    assert err.count("\n") == 1 and "warning: --spawn: no display" in err and "Traceback" not in err
+    verify(path)
+    assert main(["slide", str(DISK), "--v0", "0.3", "0", "--omega0", "2", "--spawn"]) == 0
+    assert capsys.readouterr().err.count("warning") == 1
+
+
+def test_physics_and_plain_commands_never_import_rerun():
+    code = (
+        "import sys, taptraj.model.sliding, taptraj.model.inverse_sliding, taptraj.config\n"
+        "from taptraj.cli import main\n"
+        f"main(['slide', {str(DISK)!r}, '--v0', '0.2', '0', '--omega0', '1', '--json'])\n"
+        "assert not any(m == 'rerun' or m.startswith('rerun.') for m in sys.modules), 'rerun imported'\n"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, timeout=60)
+    for source in (ROOT / "taptraj" / "model").glob("*.py"):
+        assert not re.search(r"^\s*(import|from)\s+rerun", source.read_text(), flags=re.M), source

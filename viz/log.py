@@ -1,0 +1,359 @@
+"""Loggers: taptraj's results written into a Rerun recording, on the schema of :mod:`taptraj.viz.schema`.
+
+Frames and units as in :mod:`taptraj.model.shapes`: world frame x, y on the table (m), angles
+rad CCW, poses are footprint-centre poses ``(x, y, theta)``. Configuration-space points are
+``(x, theta)`` (m, rad). Every spatial entity lies in the plane z = 0.
+
+Timing. A :class:`Logger` keeps a clock (s) and a current tap index. A slide logged without an
+explicit start begins at the clock, and the clock moves to its stop time, so consecutive taps
+lie end to end on the ``time`` timeline. Taps, cones, sets, goals and results logged without an
+explicit time are stamped with the current tap index and the clock.
+
+Taps and cones take plain numbers and arrays, so any model (the impact model, a planner, a
+measurement) can log them without this layer knowing its classes.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+import rerun as rr
+
+from taptraj.viz import schema
+from taptraj.viz.blueprint import Extent
+
+OBJECT_COLOR = (80, 170, 255)
+REST_COLOR = (150, 150, 150)
+GOAL_COLOR = (80, 220, 120)
+PATH_COLOR = (255, 200, 60)
+DEVICE_COLOR = (220, 90, 220)
+CONTACT_COLOR = (255, 255, 255)
+IMPULSE_COLOR = (255, 80, 60)
+NORMAL_COLOR = (180, 180, 180)
+CONE_COLOR = (120, 200, 255)
+SET_COLOR = (200, 160, 255)
+V_COLOR = (255, 160, 40)
+OMEGA_COLOR = (80, 200, 255)
+
+#: rate (Hz) at which slides are sampled unless told
+DEFAULT_RATE_HZ = 100.0
+#: display length (m) of devices and arrows before an object has been logged
+DEFAULT_LENGTH = 0.05
+_LINE = rr.Radius.ui_points(1.5)
+_THIN = rr.Radius.ui_points(1.0)
+_DOT = rr.Radius.ui_points(4.0)
+
+
+class Logger:
+    """Writes slides, taps, cones and results into one Rerun recording stream.
+
+    Parameters
+    ----------
+    stream : rerun.RecordingStream
+        Where to log (a stream object, never the global recording).
+    rate_hz : float
+        Rate (Hz) at which slides are sampled for the ``time`` timeline.
+    impulse_scale : float, optional
+        Drawing scale of impulse arrows (m per N s). Default: the first tap's arrow is one
+        object size long, and later taps keep that scale.
+
+    Examples
+    --------
+    >>> import rerun as rr
+    >>> from taptraj.config import slider_from_blocks
+    >>> from taptraj.model.sliding import slide
+    >>> s = slider_from_blocks({"shape": "disk", "radius": 0.05, "mass": 0.2}, {"mu": 0.3})
+    >>> log = Logger(rr.RecordingStream("taptraj"))
+    >>> traj = log.log_slide(slide(s, [0.5, 0.0], 2.0), tap=0)
+    >>> round(log.clock, 3) == round(traj.t[-1], 3)
+    True
+    """
+
+    def __init__(self, stream: rr.RecordingStream, rate_hz: float = DEFAULT_RATE_HZ, impulse_scale: float | None = None):
+        if not rate_hz > 0:
+            raise ValueError(f"rate_hz must be > 0 (got {rate_hz})")
+        self.stream = stream
+        self.rate_hz = float(rate_hz)
+        self.impulse_scale = impulse_scale
+        self.clock = 0.0
+        self.tap = 0
+        self.world = Extent()
+        self.cspace = Extent()
+        self._body = None
+        self._outline = None
+        self.cspace_scale = 1.0  # m/rad: theta is drawn as cspace_scale * theta
+        self._log_frames()
+
+    # ------------------------------------------------------------------ static geometry
+    def _log_frames(self) -> None:
+        """Static, once per stream: the planes' axes (z up), the cspace marker, the series styles."""
+        self.stream.log(schema.ROOT, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+        self.stream.log(schema.CSPACE_OBJECT_MARKER, rr.Points3D([[0, 0, 0]], colors=OBJECT_COLOR, radii=_DOT),
+                        static=True)
+        self.stream.log(schema.SERIES_V, rr.SeriesLines(names="|v| (m/s)", colors=V_COLOR), static=True)
+        self.stream.log(schema.SERIES_OMEGA, rr.SeriesLines(names="omega (rad/s)", colors=OMEGA_COLOR), static=True)
+
+    def log_object(self, body) -> None:
+        """Log the object's static geometry (outline with a heading tick, centre of mass) once.
+
+        Parameters
+        ----------
+        body : taptraj.model.shapes.Body
+            The slider's body; a second call with the same body does nothing, with another
+            body it is an error (one object per recording).
+        """
+        if self._body is body:
+            return
+        if self._body is not None:
+            raise ValueError("this recording already holds another object (one object per recording)")
+        fp = body.footprint
+        outline = np.asarray(fp.outline(), dtype=float)
+        # the outline closed, and a tick from the centre along body x so rotation shows on a disk
+        strips = [np.vstack([outline, outline[:1]]), np.array([[0.0, 0.0], [0.5 * fp.size, 0.0]])]
+        self._body, self._outline = body, strips
+        # configuration space is drawn with theta scaled by the gyration radius: both axes in m
+        self.cspace_scale = body.gyration_radius
+        self.stream.log(schema.CSPACE, rr.Transform3D(scale=[1.0, self.cspace_scale, 1.0]), static=True)
+        self.stream.log(schema.OBJECT_OUTLINE, rr.LineStrips3D([_z0(s) for s in strips], colors=OBJECT_COLOR,
+                                                                radii=_LINE), static=True)
+        self.stream.log(schema.OBJECT_COM, rr.Points3D([_z0(body.com)], colors=OBJECT_COLOR, radii=_DOT,
+                                                       labels=["COM"]), static=True)
+
+    # ------------------------------------------------------------------ slides
+    def log_slide(self, slide, tap: int | None = None, t_start: float | None = None, rate_hz: float | None = None):
+        """Log a slide to rest: object pose and configuration over time, v(t), omega(t), paths.
+
+        Parameters
+        ----------
+        slide : taptraj.model.sliding.Slide
+            The slide; its body is logged first if it was not yet.
+        tap : int, optional
+            Tap index (``tap`` timeline); default the current one.
+        t_start : float, optional
+            Time (s, ``time`` timeline) at which the slide starts; default the clock.
+        rate_hz : float, optional
+            Sampling rate (Hz); default the logger's.
+
+        Returns
+        -------
+        taptraj.model.sliding.Trajectory
+            The samples that were logged (times relative to the slide's start).
+        """
+        self.log_object(slide.slider.body)
+        traj = slide.sample(rate_hz=rate_hz or self.rate_hz)
+        k = self._set_tap(tap)
+        t0 = self.clock if t_start is None else float(t_start)
+        n = len(traj.t)
+        index = [rr.TimeColumn(schema.TAP, sequence=np.full(n, k)), rr.TimeColumn(schema.TIME, duration=t0 + traj.t)]
+        x, y, theta = traj.pose.T
+        zero = np.zeros(n)
+        half = theta / 2
+        self.stream.send_columns(schema.OBJECT, indexes=index, columns=rr.Transform3D.columns(
+            translation=np.column_stack([x, y, zero]),
+            quaternion=np.column_stack([zero, zero, np.sin(half), np.cos(half)]),  # xyzw, about z
+        ))
+        self.stream.send_columns(schema.CSPACE_OBJECT, indexes=index,
+                                 columns=rr.Transform3D.columns(translation=np.column_stack([x, theta, zero])))
+        self.stream.send_columns(schema.SERIES_V, indexes=index, columns=rr.Scalars.columns(scalars=traj.speed))
+        self.stream.send_columns(schema.SERIES_OMEGA, indexes=index, columns=rr.Scalars.columns(scalars=traj.twist[:, 2]))
+
+        # the whole path when the slide starts, the resting outline when it stops
+        self._at(k, t0)
+        self.stream.log(schema.tap_part(k, "path"), rr.LineStrips3D([np.column_stack([x, y, zero])],
+                                                                    colors=PATH_COLOR, radii=_THIN))
+        self.stream.log(schema.cspace_tap_path(k), rr.LineStrips3D([np.column_stack([x, theta, zero])],
+                                                                   colors=PATH_COLOR, radii=_THIN))
+        self._at(k, t0 + slide.stop_time)
+        self.stream.log(schema.tap_part(k, "rest"), rr.LineStrips3D(
+            [_z0(s) for s in self._placed(slide.final_pose)], colors=REST_COLOR, radii=_THIN, labels=[f"rest {k}"]))
+
+        size = slide.slider.body.footprint.size
+        self.world.include(traj.pose[:, :2], pad=size)
+        self.cspace.include(np.column_stack([x, theta]))
+        self.clock = t0 + slide.stop_time
+        return traj
+
+    # ------------------------------------------------------------------ taps
+    def log_tap(
+        self,
+        tap: int,
+        device_pose,
+        contact_point,
+        impulse,
+        speed: float,
+        slide=None,
+        *,
+        t: float | None = None,
+        normal=None,
+        mu_contact: float | None = None,
+    ) -> None:
+        """Log one tap: tapping device, contact point, impulse; and the slide it starts.
+
+        Parameters
+        ----------
+        tap : int
+            Tap index k (``tap`` timeline); entities go under ``world/taps/{k}/``.
+        device_pose : array_like, shape (3,)
+            Device pose at impact, world frame: striker tip ``(x, y)`` (m) and heading (rad),
+            the direction the striker moves.
+        contact_point : array_like, shape (2,)
+            Contact point on the object's boundary, world frame, m.
+        impulse : array_like, shape (2,)
+            Impulse applied to the object, world frame, N s.
+        speed : float
+            Striker speed at impact, m/s.
+        slide : taptraj.model.sliding.Slide, optional
+            The slide the tap starts; logged from the tap's time on.
+        t : float, optional
+            Time of the tap (s); default the clock (the rest time of the previous slide).
+        normal : array_like, shape (2,), optional
+            Inward unit contact normal (into the object), world frame.
+        mu_contact : float, optional
+            Striker-object friction coefficient; with ``normal`` draws the friction cone.
+        """
+        if slide is not None:
+            self.log_object(slide.slider.body)
+        k = self._set_tap(tap)
+        t = self.clock if t is None else float(t)
+        pose = _vec(device_pose, 3, "device_pose")
+        contact = _vec(contact_point, 2, "contact_point")
+        p = _vec(impulse, 2, "impulse")
+        length = self._display_length()
+        self._at(k, t)
+
+        heading = np.array([np.cos(pose[2]), np.sin(pose[2])])
+        centre = pose[:2] - heading * length / 2  # the device's front face sits at the striker tip
+        self.stream.log(
+            schema.tap_part(k, "device"),
+            rr.Boxes3D(centers=[_z0(centre)], half_sizes=[[length / 2, length / 8, length / 16]],
+                       rotation_axis_angles=[rr.RotationAxisAngle(axis=[0, 0, 1], radians=pose[2])],
+                       colors=DEVICE_COLOR, radii=_THIN, labels=[f"tap {k}: {speed:.3g} m/s"]),
+            rr.AnyValues(striker_speed=float(speed), heading=float(pose[2])),
+        )
+        self.stream.log(schema.tap_part(k, "contact"), rr.Points3D([_z0(contact)], colors=CONTACT_COLOR, radii=_DOT))
+        magnitude = float(np.hypot(*p))
+        if self.impulse_scale is None and magnitude > 0:
+            self.impulse_scale = length / magnitude
+        scale = self.impulse_scale or 0.0
+        self.stream.log(
+            schema.tap_part(k, "impulse"),
+            rr.Arrows3D(origins=[_z0(contact)], vectors=[_z0(p * scale)], colors=IMPULSE_COLOR, radii=_LINE,
+                        labels=[f"P = {magnitude:.3g} N s"]),
+            rr.AnyValues(impulse=p.tolist(), impulse_scale=scale),
+        )
+        self.world.include(np.vstack([pose[:2], centre - heading * length / 2, contact, contact + p * scale]),
+                           pad=length / 4)
+        if normal is not None:
+            n = _vec(normal, 2, "normal")
+            n = n / np.hypot(*n)
+            self.stream.log(schema.tap_part(k, "normal"),
+                            rr.Arrows3D(origins=[_z0(contact)], vectors=[_z0(0.6 * length * n)],
+                                        colors=NORMAL_COLOR, radii=_THIN))
+            if mu_contact is not None:
+                half = np.arctan(mu_contact)
+                edges = [np.array([contact, contact + 0.6 * length * _rotate(n, s * half)]) for s in (-1, 1)]
+                self.stream.log(schema.tap_part(k, "friction_cone"),
+                                rr.LineStrips3D([_z0(e) for e in edges], colors=NORMAL_COLOR, radii=_THIN))
+        elif mu_contact is not None:
+            raise ValueError("mu_contact needs the contact normal")
+        if slide is not None:
+            self.log_slide(slide, tap=k, t_start=t)
+
+    # ------------------------------------------------------------------ configuration space
+    def log_cone(self, name: str, apex, slopes, extent: float, *, tap: int | None = None,
+                 t: float | None = None) -> None:
+        """Log a reachable displacement cone in configuration space at ``cspace/cones/{name}``.
+
+        Parameters
+        ----------
+        name : str
+            Path segment naming the cone (letters, digits, ``_.+-``).
+        apex : array_like, shape (2,)
+            Apex configuration ``(x, theta)``, m and rad.
+        slopes : array_like, shape (2,)
+            Smallest and largest displacement ratio dtheta/dx of the cone's rays, rad/m.
+        extent : float
+            Signed x-length (m) of the drawn rays: > 0 opens towards +x (a reachable cone),
+            < 0 towards -x (a backprojection placed at a goal).
+        """
+        a = _vec(apex, 2, "apex")
+        lo, hi = sorted(_vec(slopes, 2, "slopes"))
+        if not np.isfinite(extent) or extent == 0:
+            raise ValueError(f"extent must be a finite non-zero length (got {extent})")
+        corners = [a, a + extent * np.array([1.0, lo]), a + extent * np.array([1.0, hi])]
+        self._polygon(schema.cone(name), corners, CONE_COLOR, name, tap, t,
+                      rr.AnyValues(apex=a.tolist(), slopes=[lo, hi], extent=float(extent)))
+
+    def log_cspace_set(self, name: str, vertices, *, tap: int | None = None, t: float | None = None) -> None:
+        """Log a set of configurations as a closed polygon ``(k, 2)`` in (x, theta) at ``cspace/sets/{name}``."""
+        v = np.asarray(vertices, dtype=float)
+        if v.ndim != 2 or v.shape[1] != 2 or len(v) < 3 or not np.all(np.isfinite(v)):
+            raise ValueError("vertices: need at least 3 finite (x, theta) rows")
+        self._polygon(schema.cspace_set(name), list(v), SET_COLOR, name, tap, t)
+
+    def _polygon(self, path, corners, color, label, tap, t, *extra) -> None:
+        self._at(self._set_tap(tap), t)
+        ring = np.vstack([*corners, corners[0]])
+        self.stream.log(path, rr.LineStrips3D([_z0(ring)], colors=color, radii=_LINE, labels=[label]), *extra)
+        self.cspace.include(ring)
+
+    # ------------------------------------------------------------------ goals and results
+    def log_goal(self, pose, *, tap: int | None = None, t: float | None = None) -> None:
+        """Log a goal pose ``(x, y, theta)``: the outline placed there, and its (x, theta) point."""
+        if self._body is None:
+            raise ValueError("log the object (log_object or log_slide) before a goal")
+        g = _vec(pose, 3, "pose")
+        self._at(self._set_tap(tap), t)
+        self.stream.log(schema.GOAL, rr.LineStrips3D([_z0(s) for s in self._placed(g)], colors=GOAL_COLOR,
+                                                     radii=_LINE, labels=["goal"]))
+        self.stream.log(schema.CSPACE_GOAL, rr.Points3D([[g[0], g[2], 0.0]], colors=GOAL_COLOR, radii=_DOT,
+                                                        labels=["goal"]))
+        self.world.include(g[:2], pad=self._body.footprint.size)
+        self.cspace.include([g[0], g[2]])
+
+    def log_results(self, values: Mapping[str, float], text: str | None = None, *, tap: int | None = None,
+                    t: float | None = None) -> None:
+        """Log scalar results (``results/{name}``, SI units) and an optional markdown summary."""
+        self._at(self._set_tap(tap), t)
+        for key, value in values.items():
+            self.stream.log(schema.result(key), rr.Scalars(float(value)))
+        if text is not None:
+            self.stream.log(schema.RESULTS_SUMMARY, rr.TextDocument(text, media_type=rr.MediaType.MARKDOWN))
+
+    # ------------------------------------------------------------------ helpers
+    def _set_tap(self, tap) -> int:
+        if tap is not None:
+            self.tap = schema.tap_index(tap)
+        return self.tap
+
+    def _at(self, k: int, t: float | None) -> None:
+        self.stream.set_time(schema.TAP, sequence=k)
+        self.stream.set_time(schema.TIME, duration=self.clock if t is None else float(t))
+
+    def _display_length(self) -> float:
+        return self._body.footprint.size if self._body is not None else DEFAULT_LENGTH
+
+    def _placed(self, pose) -> list[np.ndarray]:
+        """The outline strips moved to ``pose`` (world frame)."""
+        c, s = np.cos(pose[2]), np.sin(pose[2])
+        rot = np.array([[c, -s], [s, c]])
+        return [strip @ rot.T + pose[:2] for strip in self._outline]
+
+
+def _z0(p) -> np.ndarray:
+    """Plane points (..., 2) lifted to z = 0."""
+    p = np.asarray(p, dtype=float)
+    return np.concatenate([p, np.zeros(p.shape[:-1] + (1,))], axis=-1)
+
+
+def _vec(v, n: int, what: str) -> np.ndarray:
+    a = np.asarray(v, dtype=float).reshape(-1)
+    if a.shape != (n,) or not np.all(np.isfinite(a)):
+        raise ValueError(f"{what}: need {n} finite numbers (got {v!r})")
+    return a
+
+
+def _rotate(v: np.ndarray, angle: float) -> np.ndarray:
+    c, s = np.cos(angle), np.sin(angle)
+    return np.array([c * v[0] - s * v[1], s * v[0] + c * v[1]])

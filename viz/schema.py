@@ -1,0 +1,173 @@
+"""The one entity-path schema of taptraj's Rerun recordings (documented in viz/README.md).
+
+Frames and units. Two spatial roots, each a right-handed plane drawn top-down:
+
+* ``world/``: the table, metres, x and y on the table, z up; angles rad CCW. Poses are
+  footprint-centre poses ``(x, y, theta)`` as in :mod:`taptraj.model.shapes`.
+* ``cspace/``: the configuration plane ``(x, theta)`` of the paper's §3.2 (first axis m, second
+  axis rad), drawn as the plane z = 0 with ``theta`` along the second axis. Data are logged in
+  (x, theta); a static scale on ``cspace`` draws theta as ``rho * theta`` (rho the gyration
+  radius) so that the view is not a sliver.
+
+Everything else is non-spatial and sits under its own root: ``series/`` (time series),
+``results/`` (scalar results and a text summary), and, for later capabilities, ``plan/``,
+``diagnosis/`` and ``experiment/``. Geometry a plan or a diagnosis draws goes under the spatial
+roots (``world/plan/...``, ``cspace/plan/...``, ``world/diagnosis/...``) so that the default
+views show it without being told.
+
+Timelines: ``tap`` (sequence, the tap index k = 0, 1, ...) and ``time`` (duration, seconds
+since the start of the run; slide k starts where slide k - 1 came to rest). Static entities
+carry no timeline and are logged once.
+
+``ENTITIES`` lists every path the loggers write; viz/README.md's table is the same list and a
+test keeps the two equal.
+"""
+
+from __future__ import annotations
+
+import operator
+import re
+from dataclasses import dataclass
+
+#: sequence timeline: the tap index
+TAP = "tap"
+#: duration timeline: seconds since the start of the run
+TIME = "time"
+
+ROOT = "/"
+WORLD = "world"
+CSPACE = "cspace"
+SERIES = "series"
+RESULTS = "results"
+#: roots kept for later capabilities (see viz/README.md for their layout)
+PLAN = "plan"
+DIAGNOSIS = "diagnosis"
+EXPERIMENT = "experiment"
+
+OBJECT = "world/object"
+OBJECT_OUTLINE = "world/object/outline"
+OBJECT_COM = "world/object/com"
+GOAL = "world/goal"
+CSPACE_OBJECT = "cspace/object"
+CSPACE_OBJECT_MARKER = "cspace/object/marker"
+CSPACE_GOAL = "cspace/goal"
+SERIES_V = "series/v"
+SERIES_OMEGA = "series/omega"
+RESULTS_SUMMARY = "results/summary"
+
+#: parts of one tap under world/taps/{k}/
+TAP_PARTS = ("device", "contact", "impulse", "normal", "friction_cone", "path", "rest")
+
+_NAME = re.compile(r"^[A-Za-z0-9_.+\-]+$")
+
+
+def name(text: str) -> str:
+    """A user-chosen path segment (cone, set or result name): letters, digits and ``_.+-``."""
+    if not isinstance(text, str) or not _NAME.match(text):
+        raise ValueError(f"entity name {text!r}: use letters, digits and _ . + - only")
+    return text
+
+
+def tap_part(k: int, part: str) -> str:
+    """``world/taps/{k}/{part}``: what tap ``k`` logged in the world frame."""
+    if part not in TAP_PARTS:
+        raise ValueError(f"tap part {part!r}: one of {', '.join(TAP_PARTS)}")
+    return f"world/taps/{tap_index(k)}/{part}"
+
+
+def cspace_tap_path(k: int) -> str:
+    """``cspace/taps/{k}/path``: the (x, theta) path of slide ``k``."""
+    return f"cspace/taps/{tap_index(k)}/path"
+
+
+def cone(cone_name: str) -> str:
+    """``cspace/cones/{name}``: a reachable displacement cone (or its backprojection)."""
+    return f"cspace/cones/{name(cone_name)}"
+
+
+def cspace_set(set_name: str) -> str:
+    """``cspace/sets/{name}``: any other set of configurations, a closed polygon in (x, theta)."""
+    return f"cspace/sets/{name(set_name)}"
+
+
+def result(result_name: str) -> str:
+    """``results/{name}``: one scalar result (any name but ``summary``)."""
+    if result_name == "summary":
+        raise ValueError("result name 'summary' is taken by the text summary (results/summary)")
+    return f"results/{name(result_name)}"
+
+
+def tap_index(k) -> int:
+    try:
+        if isinstance(k, bool):
+            raise TypeError
+        k = operator.index(k)
+    except TypeError:
+        raise ValueError(f"tap index {k!r}: must be an integer") from None
+    if k < 0:
+        raise ValueError(f"tap index {k}: must be >= 0")
+    return k
+
+
+@dataclass(frozen=True)
+class Entity:
+    """One row of the schema: path pattern, Rerun archetype, timelines, static or not, meaning."""
+
+    pattern: str
+    archetype: str
+    timelines: str
+    static: bool
+    what: str
+
+    def matches(self, path: str) -> bool:
+        """True if an entity path (with or without the leading ``/``) fits this pattern."""
+        if self.pattern == ROOT:
+            return path == ROOT
+        return re.fullmatch(_pattern_regex(self.pattern), path.lstrip("/")) is not None
+
+
+def _pattern_regex(pattern: str) -> str:
+    parts = re.split(r"(\{\w+\})", pattern)
+    return "".join(
+        r"\d+" if p == "{k}" else r"[A-Za-z0-9_.+\-]+" if p.startswith("{") else re.escape(p) for p in parts
+    )
+
+
+_T = "tap, time"
+#: every entity the loggers write (the table in viz/README.md)
+ENTITIES: tuple[Entity, ...] = (
+    Entity(ROOT, "ViewCoordinates", "-", True, "right-handed, z up: both planes are seen from above"),
+    Entity(OBJECT, "Transform3D", _T, False, "object pose over time: footprint centre (x, y, 0), rotation theta about z"),
+    Entity(OBJECT_OUTLINE, "LineStrips3D", "-", True, "footprint outline and a heading tick, body frame, m"),
+    Entity(OBJECT_COM, "Points3D", "-", True, "centre of mass, body frame, m"),
+    Entity(GOAL, "LineStrips3D", _T, False, "goal pose: the outline placed at the goal"),
+    Entity("world/taps/{k}/device", "Boxes3D + AnyValues", _T, False,
+           "tapping device at tap k: its front face centred on (x, y), long axis along the heading; "
+           "hover: striker speed (m/s), heading (rad)"),
+    Entity("world/taps/{k}/contact", "Points3D", _T, False, "contact point of tap k, world frame, m"),
+    Entity("world/taps/{k}/impulse", "Arrows3D + AnyValues", _T, False,
+           "impulse on the object at the contact, drawn at a fixed scale (m per N s); hover: impulse (N s)"),
+    Entity("world/taps/{k}/normal", "Arrows3D", _T, False, "inward contact normal of tap k (when given)"),
+    Entity("world/taps/{k}/friction_cone", "LineStrips3D", _T, False, "edges of the contact friction cone (when given)"),
+    Entity("world/taps/{k}/path", "LineStrips3D", _T, False, "footprint-centre path of slide k (logged at its start)"),
+    Entity("world/taps/{k}/rest", "LineStrips3D", _T, False, "outline at the rest pose of slide k (logged at its stop)"),
+    Entity(CSPACE, "Transform3D", "-", True,
+           "drawing scale (1, rho, 1), logged with the object: theta is drawn as rho * theta (rho the "
+           "gyration radius, m) so both axes are lengths; the data below stay (x m, theta rad)"),
+    Entity(CSPACE_OBJECT, "Transform3D", _T, False, "object configuration (x, theta) over time"),
+    Entity(CSPACE_OBJECT_MARKER, "Points3D", "-", True, "marker drawn at the object configuration"),
+    Entity(CSPACE_GOAL, "Points3D", _T, False, "goal configuration (x, theta)"),
+    Entity("cspace/taps/{k}/path", "LineStrips3D", _T, False, "(x, theta) path of slide k"),
+    Entity("cspace/cones/{name}", "LineStrips3D + AnyValues", _T, False,
+           "reachable displacement cone: apex, two rays of slope dtheta/dx (rad/m); hover: apex, slopes"),
+    Entity("cspace/sets/{name}", "LineStrips3D", _T, False, "a closed polygon of configurations (x, theta)"),
+    Entity(SERIES_V, "Scalars (+ static SeriesLines)", _T, False, "speed of the centre of mass, the norm of v(t), m/s"),
+    Entity(SERIES_OMEGA, "Scalars (+ static SeriesLines)", _T, False, "angular velocity omega(t), rad/s"),
+    Entity(RESULTS_SUMMARY, "TextDocument", _T, False, "text summary of the run (markdown)"),
+    Entity("results/{name}", "Scalars", _T, False, "one scalar result, SI units (named in the summary)"),
+)
+
+
+def entity_for(path: str) -> Entity | None:
+    """The schema row an entity path belongs to, or None."""
+    return next((e for e in ENTITIES if e.matches(path)), None)
