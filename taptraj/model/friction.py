@@ -19,6 +19,7 @@ Every law evaluates on numpy arrays (any broadcastable shapes) and, through
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from fractions import Fraction
 from math import comb
@@ -26,12 +27,27 @@ from math import comb
 import numpy as np
 from scipy.special import elliprd, elliprf
 
-from taptraj.model.shapes import Body, Disk, Support
+from taptraj.model.shapes import Body, Disk, Polygon, Support
 
 
 # --------------------------------------------------------------------------- array backends
 class _NumpyOps:
     sqrt = staticmethod(np.sqrt)
+    log = staticmethod(np.log)
+    fabs = staticmethod(np.abs)
+    sign = staticmethod(np.sign)
+    fmax = staticmethod(np.maximum)
+    where = staticmethod(np.where)
+    asinh = staticmethod(np.arcsinh)
+
+    @staticmethod
+    def drop(x):
+        """Undo :meth:`lift` (the trailing axis of length 1)."""
+        return x[..., 0]
+
+    @staticmethod
+    def total(x):
+        return np.sum(x, axis=-1)
 
     @staticmethod
     def const(a):
@@ -42,8 +58,9 @@ class _NumpyOps:
         return np.asarray(x, dtype=float)[..., None]
 
     @staticmethod
-    def total(x):
-        return np.sum(x, axis=-1)
+    def wsum(w, x):
+        """sum_i w_i x_i over the last axis."""
+        return x @ w
 
 
 class _CasadiOps:
@@ -51,7 +68,16 @@ class _CasadiOps:
         import casadi as ca
 
         self.ca = ca
-        self.sqrt = ca.sqrt
+        self.sqrt, self.log, self.fabs, self.sign, self.fmax = ca.sqrt, ca.log, ca.fabs, ca.sign, ca.fmax
+        self.where = ca.if_else
+        self.asinh = ca.asinh
+
+    @staticmethod
+    def drop(x):
+        return x
+
+    def total(self, x):
+        return self.ca.sum1(x)
 
     def const(self, a):
         return self.ca.DM(np.asarray(a, dtype=float))
@@ -60,8 +86,8 @@ class _CasadiOps:
     def lift(x):
         return x
 
-    def total(self, x):
-        return self.ca.sum1(x)
+    def wsum(self, w, x):
+        return self.ca.dot(w, x)
 
 
 def _ops_for(x):
@@ -99,29 +125,34 @@ class FrictionLaw:
 
 @dataclass(frozen=True, eq=False)
 class PointSupportFriction(FrictionLaw):
-    """Coulomb friction at weighted support points; ``points`` (N, 2) about the COM (m)."""
+    """Coulomb friction at weighted support points; ``points`` (N, 2) about the COM (m).
+
+    ``patch`` (m) is the size of the area each point stands for when the points are a
+    quadrature of a continuous pressure (0 for true point contacts such as legs). An element's
+    speed is then taken as sqrt(|v_i|^2 + (patch omega)^2): the mean over its patch is smooth
+    where the instantaneous centre of rotation crosses it, as the continuous integral is, so the
+    integrator is not slowed by kinks that only the discretisation put there.
+    """
 
     points: np.ndarray
     weights: np.ndarray
+    patch: float = 0.0
     axisymmetric: bool = False
-    #: speed below which an element's direction is regularised (relative to |twist|)
-    regularisation: float = 1e-12
 
     def wrench(self, vx, vy, omega):
         ops = _ops_for(vx)
         X, Y, W = ops.const(self.points[:, 0]), ops.const(self.points[:, 1]), ops.const(self.weights)
         vx, vy, om = ops.lift(vx), ops.lift(vy), ops.lift(omega)
-        scale = float(np.max(np.abs(self.points))) or 1.0
         # element velocities v_i = v + omega z x r_i
         ux = vx - om * Y
         uy = vy + om * X
-        tiny = self.regularisation * (vx * vx + vy * vy + (scale * om) ** 2)
-        norm = ops.sqrt(ux * ux + uy * uy + tiny)
+        # smoothing over the element's patch, plus a floor that only matters at exact rest
+        norm = ops.sqrt(ux * ux + uy * uy + (self.patch * om) ** 2 + 1e-300)
         ux, uy = ux / norm, uy / norm
         # eq. (1)-(2): f = -sum w u, t = -sum w (r x u)
-        fx = -ops.total(W * ux)
-        fy = -ops.total(W * uy)
-        t = -ops.total(W * (X * uy - Y * ux))
+        fx = -ops.wsum(W, ux)
+        fy = -ops.wsum(W, uy)
+        t = -ops.wsum(W, X * uy - Y * ux)
         return fx, fy, t
 
 
@@ -147,6 +178,8 @@ class DiskFriction(FrictionLaw):
     axisymmetric: bool = True
 
     def wrench(self, vx, vy, omega):
+        if np.ndim(vx) == 0 and np.ndim(vy) == 0 and np.ndim(omega) == 0:
+            return self._wrench_scalar(float(vx), float(vy), float(omega))
         vx, vy, omega = np.broadcast_arrays(*(np.asarray(q, dtype=float) for q in (vx, vy, omega)))
         speed = np.hypot(vx, vy)
         R, r = self.radius, self.inner_radius
@@ -159,11 +192,106 @@ class DiskFriction(FrictionLaw):
         out = -f * ex, -f * ey, -np.sign(omega) * t
         return tuple(o[()] if o.ndim == 0 else o for o in out)
 
+    def _wrench_scalar(self, vx: float, vy: float, omega: float):
+        speed = math.hypot(vx, vy)
+        R, r = self.radius, self.inner_radius
+        f, t = _disk_force_torque_scalar(speed, abs(omega), R)
+        if r > 0:
+            fi, ti = _disk_force_torque_scalar(speed, abs(omega), r)
+            f, t = (R**2 * f - r**2 * fi) / (R**2 - r**2), (R**2 * t - r**2 * ti) / (R**2 - r**2)
+        ex, ey = (vx / speed, vy / speed) if speed > 0 else (0.0, 0.0)
+        return -f * ex, -f * ey, -math.copysign(t, omega) if omega else 0.0
+
     def symbolic(self, vx, vy, omega):
         from taptraj.model.shapes import _annulus_quadrature
 
         p, w = _annulus_quadrature(self.inner_radius, self.radius, 32, 128)
         return PointSupportFriction(p, w).wrench(vx, vy, omega)
+
+
+@dataclass(frozen=True, eq=False)
+class PolygonFriction(FrictionLaw):
+    """Exact limit surface of a uniformly loaded convex polygon (closed form, numpy and CasADi).
+
+    With the instantaneous centre of rotation c = z x v / omega, the element directions are
+    u = sign(omega) z x (r - c) / |r - c|, so the wrench needs only Phi = int |r - c| dA and
+    G = int (r - c) / |r - c| dA:
+
+        f = -sign(omega) z x G / A,    t = -sign(omega) (Phi + c . G) / A.
+
+    Both are sums over edges of the triangles (c, a, b) in polar coordinates about c. For an
+    edge at signed distance h from c, with s the arclength coordinate along it and r = |p|,
+
+        Phi_e = [h r s + h^3 asinh(s/|h|)] / 6,    G_e = [h^2 n asinh(s/|h|) + h t r] / 2
+
+    taken between the edge's ends (n its outward normal, t its direction). These cancel more and
+    more as c recedes; when |c| > 10 L (L the circumradius) the integrand is analytic over the
+    polygon and a collapsed Gauss rule of high degree (``gauss_order``^2 points per fan triangle)
+    is used instead: its error there is below 1e-11. ``vertices`` (K, 2): counter-clockwise
+    about the COM.
+    """
+
+    vertices: np.ndarray
+    gauss_order: int = 8
+    axisymmetric: bool = False
+
+    def __post_init__(self):
+        v = np.asarray(self.vertices, dtype=float)
+        w = np.roll(v, -1, axis=0)
+        e = w - v
+        length = np.hypot(e[:, 0], e[:, 1])
+        area = np.sum(v[:, 0] * w[:, 1] - w[:, 0] * v[:, 1]) / 2
+        size = float(np.max(np.hypot(v[:, 0], v[:, 1])))
+        pts, wts = _fan_gauss_rule(v, self.gauss_order)
+        far = PointSupportFriction(pts, wts)
+        object.__setattr__(self, "_geometry", dict(a=v, b=w, t=e / length[:, None], area=area, size=size, far=far))
+
+    def wrench(self, vx, vy, omega):
+        ops = _ops_for(vx)
+        g = self._geometry
+        A, L = g["area"], g["size"]
+        ax, ay, bx, by = (ops.const(q) for q in (g["a"][:, 0], g["a"][:, 1], g["b"][:, 0], g["b"][:, 1]))
+        tx, ty = ops.const(g["t"][:, 0]), ops.const(g["t"][:, 1])
+        nx, ny = ty, -tx  # outward normals of a counter-clockwise polygon
+        is_far = (vx * vx + vy * vy) >= (10 * L * omega) ** 2  # includes pure translation
+        scalar = ops is _NumpyOps and np.ndim(is_far) == 0
+        if scalar and is_far:
+            return g["far"].wrench(vx, vy, omega)
+        far = None if scalar else g["far"].wrench(vx, vy, omega)
+        vx, vy, om = ops.lift(vx), ops.lift(vy), ops.lift(omega)
+        om_ = ops.where(ops.lift(is_far), 1.0, om)
+        cx, cy = -vy / om_, vx / om_  # instantaneous centre of rotation
+        # edge ends relative to c, and their coordinates along the edge's normal and direction
+        pax, pay, pbx, pby = ax - cx, ay - cy, bx - cx, by - cy
+        h = pax * nx + pay * ny
+        sa, sb = pax * tx + pay * ty, pbx * tx + pby * ty
+        ra, rb = ops.sqrt(pax * pax + pay * pay), ops.sqrt(pbx * pbx + pby * pby)
+        hs = ops.fmax(ops.fabs(h), 1e-30 * L)
+        dA = ops.asinh(sb / hs) - ops.asinh(sa / hs)
+        phi = ops.total(h * (rb * sb - ra * sa) + h**3 * dA) / 6
+        gx = ops.total(h * h * nx * dA + h * tx * (rb - ra)) / 2
+        gy = ops.total(h * h * ny * dA + h * ty * (rb - ra)) / 2
+        sgn = ops.sign(ops.drop(om_))
+        fx, fy = sgn * gy / A, -sgn * gx / A
+        t = -sgn * (phi + ops.drop(cx) * gx + ops.drop(cy) * gy) / A
+        if scalar:
+            return fx[()], fy[()], t[()]
+        return tuple(ops.where(is_far, fa, ex) for fa, ex in zip(far, (fx, fy, t)))
+
+
+def _fan_gauss_rule(v: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Collapsed Gauss-Legendre rule on the fan of triangles (origin, v_i, v_i+1); weights sum to 1."""
+    x, wx = np.polynomial.legendre.leggauss(n)
+    xi, wxi = (x + 1) / 2, wx / 2
+    XI, ETA = np.meshgrid(xi, xi, indexing="ij")
+    W = np.outer(wxi, wxi) * (1 - XI)  # Duffy: (s, t) = (xi, (1 - xi) eta)
+    s, t = XI.ravel(), ((1 - XI) * ETA).ravel()
+    pts, wts = [], []
+    for a, b in zip(v, np.roll(v, -1, axis=0)):
+        pts.append(np.outer(s, a) + np.outer(t, b))
+        wts.append(W.ravel() * abs(a[0] * b[1] - a[1] * b[0]))
+    w = np.concatenate(wts)
+    return np.concatenate(pts), w / w.sum()
 
 
 @dataclass(frozen=True, eq=False)
@@ -191,10 +319,13 @@ class TorqueScaled(FrictionLaw):
 
 
 def friction_law(body: Body, torque_scale: float = 1.0) -> FrictionLaw:
-    """The friction law of ``body``: closed form for uniform/ring disks, else point support."""
+    """The friction law of ``body``: closed forms for uniform disks, annuli and polygons,
+    weighted support points otherwise (explicit points, or pressure tilted by an offset COM)."""
     sup: Support = body.support
-    if body.axisymmetric and isinstance(body.footprint, Disk):
+    if sup.kind in ("uniform", "ring") and isinstance(body.footprint, Disk):
         law: FrictionLaw = DiskFriction(body.footprint.radius, sup.inner_radius)
+    elif sup.kind == "uniform" and isinstance(body.footprint, Polygon):
+        law = PolygonFriction(np.asarray(body.footprint.vertices))
     else:
         law = PointSupportFriction(sup.points - body.com, sup.weights)
     return law if torque_scale == 1.0 else TorqueScaled(law, torque_scale)
@@ -227,34 +358,74 @@ def _outer_torque_series() -> np.ndarray:
 
 
 _Q_SERIES = _outer_torque_series()
+_Q_SERIES_LIST = _Q_SERIES.tolist()
 _K_SWITCH = 0.5  # k below: series for Q; above: closed form
 
 
-def _disk_force_torque(speed, spin, R):
-    """|f| and |t| for a uniform disk of radius R; arrays of |v| (m/s) and |omega| (rad/s).
+def _brackets(q, rf, rd):
+    """P(q), the inner torque bracket, E and (1-q)K from Carlson's R_F, R_D.
 
-    Uses Carlson's symmetric integrals, K = R_F(0, 1-q, 1), E = R_F - q R_D(0, 1-q, 1) / 3,
-    in which P(q) = [(1+q)E - (1-q)K] / q = 2 R_F - (1+q) R_D / 3 has no cancellation.
+    K = R_F(0, 1-q, 1) and E = R_F - q R_D(0, 1-q, 1) / 3, in which
+    P(q) = [(1+q)E - (1-q)K] / q = 2 R_F - (1+q) R_D / 3 has no cancellation. Floats or arrays.
     """
+    E = rf - q * rd / 3
+    one_minus_q_K = (1 - q) * rf
+    P = 2 * rf - (1 + q) * rd / 3
+    t_in = (4 - 2 * q) * E - one_minus_q_K
+    return P, t_in, E, one_minus_q_K
+
+
+def _q_closed(q, E, one_minus_q_K):
+    """Q(q) = [(4q-2)E + (2-5q+3q^2)K] / q^2 in closed form (cancels badly for small q)."""
+    return ((4 * q - 2) * E + (2 - 3 * q) * one_minus_q_K) / (q * q)
+
+
+_F = 4 / (3 * math.pi)
+_T = 4 / (9 * math.pi)
+
+
+def _disk_force_torque(speed, spin, R):
+    """|f| and |t| for a uniform disk of radius R; arrays of |v| (m/s) and |omega| (rad/s)."""
+    if np.ndim(speed) == 0 and np.ndim(spin) == 0:
+        return _disk_force_torque_scalar(float(speed), float(spin), R)
     u = R * spin
     big, small = np.maximum(speed, u), np.minimum(speed, u)
     with np.errstate(invalid="ignore", divide="ignore"):
         k = np.where(big > 0, small / big, 0.0)
         inside = speed < u  # instantaneous centre inside the disk
-        q = k * k
-        rf, rd = elliprf(0.0, 1 - q, 1.0), elliprd(0.0, 1 - q, 1.0)
-        E = rf - q * rd / 3
-        one_minus_q_K = np.where(q < 1, (1 - q) * rf, 0.0)
-        P = 2 * rf - (1 + q) * rd / 3
-        P = np.where(q < 1, P, 2.0)  # k = 1: P = 2 E(1) = 2
-        E = np.where(q < 1, E, 1.0)
-        Q_closed = ((4 * q - 2) * E + (2 - 3 * q) * one_minus_q_K) / (q * q)
+        q = np.minimum(k * k, 1 - 1e-300)
+        P, t_in, E, omqK = _brackets(q, elliprf(0.0, 1 - q, 1.0), elliprd(0.0, 1 - q, 1.0))
+        Q_closed = _q_closed(q, E, omqK)
+        rim = k >= 1  # k = 1: P = 2 E(1) = 2, Q = 2, inner bracket = 2
+        P, Q_closed, t_in = (np.where(rim, 2.0, x) for x in (P, Q_closed, t_in))
         Q = np.where(k < _K_SWITCH, _horner(_Q_SERIES, q), Q_closed)
-        t_in = 4 * R / (9 * np.pi) * ((4 - 2 * q) * E - one_minus_q_K)
-    f = 4 / (3 * np.pi) * np.where(inside, k * P, P)
-    t = np.where(inside, t_in, 4 * R / (9 * np.pi) * k * Q)
+    f = _F * np.where(inside, k * P, P)
+    t = R * _T * np.where(inside, t_in, k * Q)
     rest = big <= 0
     return np.where(rest, 0.0, f), np.where(rest, 0.0, t)
+
+
+def _disk_force_torque_scalar(speed: float, spin: float, R: float):
+    """The same for floats, without numpy's per-call overhead (the integrator's hot path)."""
+    u = R * spin
+    big, small = max(speed, u), min(speed, u)
+    if big <= 0:
+        return 0.0, 0.0
+    k = small / big
+    if k >= 1:
+        P = Q = t_in = 2.0
+    else:
+        q = k * k
+        P, t_in, E, omqK = _brackets(q, float(elliprf(0.0, 1 - q, 1.0)), float(elliprd(0.0, 1 - q, 1.0)))
+        if k < _K_SWITCH:
+            Q = 0.0
+            for c in _Q_SERIES_LIST:
+                Q = Q * q + c
+        else:
+            Q = _q_closed(q, E, omqK)
+    if speed < u:
+        return _F * k * P, R * _T * t_in
+    return _F * P, R * _T * k * Q
 
 
 def _horner(coeffs: np.ndarray, x):

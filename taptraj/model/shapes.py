@@ -196,6 +196,8 @@ class Support:
     points: np.ndarray
     weights: np.ndarray
     inner_radius: float = 0.0
+    #: m, the area each point stands for when the points are a quadrature (0: true contacts)
+    patch: float = 0.0
 
     @property
     def centre_of_pressure(self) -> np.ndarray:
@@ -204,12 +206,12 @@ class Support:
 
 def uniform_support(fp: Footprint, resolution: int = 16) -> Support:
     p, w = fp.quadrature() if isinstance(fp, Disk) else fp.quadrature(resolution)
-    return Support("uniform", p, w)
+    return Support("uniform", p, w, patch=_patch(fp.area, len(p)))
 
 
 def ring_support(fp: Disk, inner_radius: float) -> Support:
     p, w = _annulus_quadrature(inner_radius, fp.radius, 16, 96)
-    return Support("ring", p, w, inner_radius=inner_radius)
+    return Support("ring", p, w, inner_radius=inner_radius, patch=_patch(np.pi * (fp.radius**2 - inner_radius**2), len(p)))
 
 
 def point_support(points, weights=None) -> Support:
@@ -219,11 +221,12 @@ def point_support(points, weights=None) -> Support:
 
 
 def shift_pressure_to(support: Support, com: np.ndarray, where: str = "object.com") -> Support:
-    """Tilt the pressure linearly, p_i -> w_i (1 + b . (r_i - r_cp)), so its centre lies at ``com``.
+    """Tilt the pressure so that its centre lies below ``com`` (vertical moment balance).
 
-    This is the least-squares change of a distribution that restores vertical moment balance
-    when the centre of mass is offset (a rigid body's pressure is statically indeterminate;
-    the linear tilt is the usual choice). Fails if some pressure would become negative.
+    A rigid body's pressure is statically indeterminate; the usual choice (a rigid body on an
+    elastic foundation) is a linear tilt, p_i = w_i max(0, lam + b . (r_i - r_cp)), with the part
+    of the footprint that would pull on the table lifting off. ``lam`` and ``b`` solve the three
+    balance equations sum p_i = 1, sum p_i r_i = com (a convex problem, solved by Newton).
     """
     p, w = support.points, support.weights
     cp = w @ p
@@ -231,18 +234,30 @@ def shift_pressure_to(support: Support, com: np.ndarray, where: str = "object.co
     if np.hypot(*d) < 1e-12 * max(1e-3, np.max(np.abs(p))):
         return support
     q = p - cp
-    S = (w[:, None] * q).T @ q
-    if abs(np.linalg.det(S)) < 1e-30:
+    A = np.column_stack([np.ones(len(p)), q])  # rows (1, q_i)
+    target = np.array([1.0, d[0], d[1]])
+    if np.linalg.matrix_rank((w[:, None] * A).T @ A) < 3:
         raise ConfigError(f"{where}: support points are collinear; cannot carry an offset centre of mass")
-    b = np.linalg.solve(S, d)
-    w2 = w * (1 + q @ b)
-    if np.any(w2 < -1e-12):
+    # Newton on the gradient of the convex potential sum w (lam + b.q)_+^2 / 2 - z . target
+    z = np.linalg.solve((w[:, None] * A).T @ A, target)  # the linear tilt (no lift-off)
+    for _ in range(100):
+        s = A @ z
+        on = s > 0
+        grad = (w * np.maximum(s, 0)) @ A - target
+        if np.max(np.abs(grad)) < 1e-14:
+            break
+        H = (w[on, None] * A[on]).T @ A[on]
+        if np.linalg.matrix_rank(H) < 3:
+            break
+        step = np.linalg.solve(H, grad)
+        z = z - step
+    w2 = w * np.maximum(A @ z, 0.0)
+    if np.max(np.abs(w2 @ A - target)) > 1e-9 or w2.sum() <= 0:
         raise ConfigError(
-            f"{where}: centre of mass {list(np.round(com, 6))} is too far from the centre of "
-            "support for a linear pressure distribution (pressure would be negative)"
+            f"{where}: centre of mass {[round(float(c), 6) for c in com]} cannot be balanced by the "
+            "support (it must lie well inside the supported area)"
         )
-    w2 = np.clip(w2, 0.0, None)
-    return Support(support.kind + "+tilted", p, w2 / w2.sum(), support.inner_radius)
+    return Support(support.kind + "+tilted", p, w2 / w2.sum(), support.inner_radius, support.patch)
 
 
 # --------------------------------------------------------------------------- the body
@@ -293,6 +308,11 @@ def make_body(
 
 
 # --------------------------------------------------------------------------- quadrature rules
+def _patch(area: float, n: int) -> float:
+    """Half the mean spacing of n quadrature points over an area: the smoothing length."""
+    return 0.5 * float(np.sqrt(area / n))
+
+
 def _polygon_area(v: np.ndarray) -> float:
     w = np.roll(v, -1, axis=0)
     return float(np.sum(v[:, 0] * w[:, 1] - w[:, 0] * v[:, 1]) / 2)

@@ -1,0 +1,7 @@
+"""``python -m taptraj`` is the ``taptraj`` command."""
+
+import sys
+
+from taptraj.cli import main
+
+sys.exit(main())

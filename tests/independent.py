@@ -1,0 +1,54 @@
+"""An independent simulator for cross-checks: time-domain integration, its own quadrature.
+
+It shares no code with taptraj's model: support points come from tensor/polar Gauss grids built
+here, friction is summed directly in the world frame, time is the independent variable and the
+slide ends at an event where the kinetic energy falls below a small threshold.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+
+def disk_grid(radius, inner=0.0, nr=48, na=192):
+    x, w = np.polynomial.legendre.leggauss(nr)
+    r = inner + (radius - inner) * (x + 1) / 2
+    wr = w * r
+    a = 2 * np.pi * (np.arange(na) + 0.25) / na
+    R, A = np.meshgrid(r, a, indexing="ij")
+    W = np.repeat(wr[:, None], na, axis=1)
+    return np.column_stack([(R * np.cos(A)).ravel(), (R * np.sin(A)).ravel()]), (W / W.sum()).ravel()
+
+
+def rectangle_grid(length, width, n=64):
+    x, w = np.polynomial.legendre.leggauss(n)
+    X, Y = np.meshgrid(x * length / 2, x * width / 2, indexing="ij")
+    W = np.outer(w, w)
+    return np.column_stack([X.ravel(), Y.ravel()]), (W / W.sum()).ravel()
+
+
+def simulate(points, weights, mass, inertia, mu, v0, omega0, g=9.81, torque_scale=1.0, energy_stop=1e-14):
+    """Final (x, y, theta) of the support centre (== COM here) and the stop time."""
+
+    def rhs(t, s):
+        x, y, th, vx, vy, w = s
+        c, sn = np.cos(th), np.sin(th)
+        px = c * points[:, 0] - sn * points[:, 1]
+        py = sn * points[:, 0] + c * points[:, 1]
+        ux, uy = vx - w * py, vy + w * px
+        nrm = np.sqrt(ux * ux + uy * uy) + 1e-300
+        fx, fy = -np.sum(weights * ux / nrm), -np.sum(weights * uy / nrm)
+        tq = -np.sum(weights * (px * uy - py * ux) / nrm) * torque_scale
+        k = mu * g
+        return [vx, vy, w, k * fx, k * fy, k * mass * tq / inertia]
+
+    e0 = 0.5 * (mass * (v0[0] ** 2 + v0[1] ** 2) + inertia * omega0**2)
+
+    def stopped(t, s):
+        return 0.5 * (mass * (s[3] ** 2 + s[4] ** 2) + inertia * s[5] ** 2) - energy_stop * e0
+
+    stopped.terminal = True
+    sol = solve_ivp(rhs, (0, 100.0), [0, 0, 0, v0[0], v0[1], omega0], method="RK45", rtol=1e-10, atol=1e-13,
+                    events=stopped)
+    return sol.y[:3, -1], sol.t[-1]

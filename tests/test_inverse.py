@@ -1,0 +1,114 @@
+"""The inverse sliding problem: fast table, the paper's subdivision, nonaxisymmetric solvers."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+from taptraj.errors import InfeasibleError
+from taptraj.model.inverse_sliding import InverseSolver, SlideTable, inverse_subdivision
+from taptraj.model.sliding import slide
+
+from cases import disk, ring, square, translation_distance
+
+
+@pytest.fixture(scope="module")
+def solver():
+    return InverseSolver(disk())
+
+
+@settings(max_examples=30, deadline=None)
+@given(d=st.floats(0.001, 0.08), a=st.floats(-1.5, 1.5), direction=st.floats(-math.pi, math.pi))
+def test_table_inverse_round_trip(solver, d, a, direction):
+    """Inverse then forward through the table returns the request (to interpolation accuracy)."""
+    v, w = solver.table.inverse(d, a)
+    e = np.array([math.cos(direction), math.sin(direction)])
+    p, _ = solver.table.final(v * e, w)
+    assert p[:2] == pytest.approx(d * e, abs=1e-9 * max(d, 0.01))
+    assert p[2] == pytest.approx(a, abs=1e-9)
+
+
+@pytest.mark.parametrize("d,a", [(0.01, math.radians(3)), (0.05, 1.0), (0.002, 0.5), (0.08, 0.01)])
+def test_inverse_verified_by_integration(solver, d, a):
+    sol = solver.solve(d, a, direction=0.4)
+    assert np.hypot(*sol.residual[:2]) < 1e-7 * d
+    assert abs(sol.residual[2]) < 1e-7 * abs(a)
+
+
+def test_property_1_edges(solver):
+    v, w = solver.table.inverse(0.03, 0.0)
+    assert w == 0.0 and translation_distance(v, 0.3) == pytest.approx(0.03, rel=1e-12)
+    v, w = solver.table.inverse(0.0, -0.7)
+    assert v == pytest.approx(0.0, abs=1e-12) and w < 0
+    sub = inverse_subdivision(disk(), 0.03, 0.0)
+    assert sub.evaluations == 0 and translation_distance(sub.speed, 0.3) == pytest.approx(0.03)
+
+
+def test_subdivision_agrees_with_table_to_1e6(solver):
+    """The paper's method (using table forward slides, to keep the test fast) and the fast inverse agree."""
+    tab = solver.table
+
+    def forward(v, w):
+        p, _ = tab.final((v, 0.0), w)
+        return p[0], p[2]
+
+    for d, a in [(0.01, math.radians(3)), (0.04, 1.2), (0.005, 0.02)]:
+        r = inverse_subdivision(disk(), d, a, tol=1e-9, forward=forward)
+        v, w = tab.inverse(d, a)
+        assert r.speed == pytest.approx(v, rel=1e-6)
+        assert r.omega0 == pytest.approx(w, rel=1e-6)
+
+
+def test_subdivision_with_integration():
+    """The baseline as in the paper: every corner a full integration (coarse tolerance, fast)."""
+    s = ring()
+    r = inverse_subdivision(s, 0.02, 0.4, tol=3e-4)
+    p = slide(s, (r.speed, 0.0), r.omega0).final_pose
+    assert p[0] == pytest.approx(0.02, rel=2e-3) and p[2] == pytest.approx(0.4, rel=2e-3)
+    assert r.evaluations > 20
+
+
+def test_ring_and_torque_scale_tables():
+    from taptraj.config import slider_from_blocks
+
+    for s in (ring(), slider_from_blocks({"shape": "disk", "radius": 0.04, "mass": 0.1}, {"mu": 0.2, "torque_scale": 3.64})):
+        t = SlideTable(s)
+        assert max(t.accuracy.distance, t.accuracy.rotation, t.accuracy.time) < 1e-8
+        sol = InverseSolver(s).solve(0.02, 0.3)
+        assert np.max(np.abs(sol.residual)) < 1e-9
+
+
+def test_torque_scale_reduces_rotation():
+    from taptraj.config import slider_from_blocks
+
+    plain = slider_from_blocks({"shape": "disk", "radius": 0.05, "mass": 0.2}, {"mu": 0.3})
+    scaled = slider_from_blocks({"shape": "disk", "radius": 0.05, "mass": 0.2}, {"mu": 0.3, "torque_scale": 2.17})
+    a, b = slide(plain, (0.3, 0), 8.0), slide(scaled, (0.3, 0), 8.0)
+    assert b.displacement[2] < a.displacement[2]
+
+
+@pytest.fixture(scope="module")
+def square_solver():
+    return InverseSolver(square(resolution=6))
+
+
+def test_nonaxisymmetric_ignore_normal_and_full(square_solver):
+    d, a, direction = 0.02, 0.4, 0.3
+    ign = square_solver.solve(d, a, direction, pose0=(0, 0, 0.2), method="ignore-normal")
+    full = square_solver.solve(d, a, direction, pose0=(0, 0, 0.2), method="full")
+    e = np.array([math.cos(direction), math.sin(direction)])
+    # the paper's approach matches along-track distance and rotation, missing only sideways
+    assert (ign.verified_pose[:2] @ e) == pytest.approx(d, rel=1e-8)
+    assert ign.verified_pose[2] == pytest.approx(0.2 + a, abs=1e-9)
+    assert 1e-9 < abs(ign.lateral_error) < 0.01 * d
+    # the full root find removes the lateral miss as well
+    assert np.max(np.abs(full.residual)) < 1e-10
+    assert full.ignore_normal_lateral_error == pytest.approx(ign.lateral_error, rel=1e-6)
+
+
+def test_bad_requests(solver):
+    with pytest.raises(InfeasibleError):
+        solver.solve(-0.01, 0.1)
+    with pytest.raises(InfeasibleError):
+        InverseSolver(square(resolution=4)).solve(0.01, 0.1, method="table")
