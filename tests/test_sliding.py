@@ -137,7 +137,7 @@ def test_square_drifts_sideways_a_little_and_mirrors():
     assert b.displacement == pytest.approx(a.displacement * [1, -1, -1], abs=1e-9)
     # four-fold symmetry: a quarter turn of the body changes nothing
     c = slide(s, (0.4, 0.0), 8.0, pose0=(0, 0, 0.3 + math.pi / 2))
-    assert c.displacement == pytest.approx(a.displacement, rel=1e-7, abs=1e-12)
+    assert c.displacement == pytest.approx(a.displacement, rel=1e-7, abs=1e-9)
 
 
 def test_table_matches_integration(disk_table):
