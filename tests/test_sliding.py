@@ -212,3 +212,40 @@ def test_properties_3_and_4_level_curves(disk_table, d, a, t1, t2):
     (v_a, w_a, th_a), (v_b, w_b, th_b) = pts  # phi_a < phi_b: more spin per speed
     assert v_b < v_a and w_b > w_a  # strictly decreasing level curve (Property 3)
     assert th_b > th_a  # theta_f monotone along the x_f level curve (Property 4)
+
+
+def test_time_domain_rates_match_log_speed_formulation():
+    """planar_rates (time domain, for transcriptions) and the integrator's rates agree: d/du = d/dt * dt/du."""
+    from taptraj.model.sliding import _rate_in_u, axisymmetric_rates, planar_rates
+
+    s = square()
+    rng = np.random.default_rng(5)
+    for _ in range(5):
+        th, vx, vy, w = rng.normal(size=4) * [1, 0.3, 0.3, 8]
+        rho = s.rho
+        s0 = math.sqrt(vx * vx + vy * vy + (rho * w) ** 2)
+        y = np.array([0.0, 0.0, th, vx / s0, vy / s0, rho * w / s0, 0.0])
+        du = _rate_in_u(0.0, y, s, s0)
+        dt = np.array(planar_rates(s, [0.0, 0.0, th, vx, vy, w]))
+        dt_du = du[6]
+        assert du[:3] == pytest.approx(dt[:3] * dt_du, rel=1e-12)
+        # the direction's rate is the acceleration's part normal to the twist, over ds/du = -s
+        a = np.array([dt[3], dt[4], rho * dt[5]])
+        n = y[3:6]
+        assert du[3:6] == pytest.approx((a - (a @ n) * n) * dt_du / s0, rel=1e-10, abs=1e-14)
+    d = disk()
+    dv, dw = axisymmetric_rates(d, 0.4, 0.0)
+    assert dv == pytest.approx(-0.3 * G) and dw == 0.0
+
+
+@pytest.mark.parametrize("slider", [square(), square(com=(0.004, 0.002))], ids=["polygon", "tilted-points"])
+def test_planar_rates_in_casadi_match_numpy(slider):
+    """The same equations of motion evaluate on CasADi symbols (for the NLP) and on numbers."""
+    import casadi as ca
+
+    from taptraj.model.sliding import planar_rates
+
+    x = ca.SX.sym("x", 6)
+    f = ca.Function("f", [x], [ca.vertcat(*planar_rates(slider, [x[i] for i in range(6)]))])
+    state = np.array([0.01, -0.02, 0.7, 0.3, -0.1, 9.0])
+    assert np.array(f(state)).ravel() == pytest.approx(np.array(planar_rates(slider, state)), rel=1e-12, abs=1e-15)

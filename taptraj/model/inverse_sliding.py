@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import math
 from bisect import bisect_right
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
@@ -359,15 +359,13 @@ class InverseSolver:
     """Inverse sliding for one slider, caching its fast table (axisymmetric) or initial guess."""
 
     slider: Slider
-    table_tol: float = 1e-9
-    _cache: dict = field(default_factory=dict, repr=False)
 
     @cached_property
     def table(self) -> SlideTable:
         """The fast table: the slider's own law if axisymmetric, else an equivalent disk's."""
         s = self.slider
         if s.friction.axisymmetric and s.friction.homogeneous:
-            return SlideTable(s, self.table_tol)
+            return SlideTable(s)
         return SlideTable(s.with_law(equivalent_disk_law(s)), samples=0)
 
     def solve(self, distance: float, rotation: float, direction: float = 0.0, pose0=(0.0, 0.0, 0.0),

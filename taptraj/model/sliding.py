@@ -137,6 +137,24 @@ def slide(slider: Slider, v0, omega0: float, pose0=(0.0, 0.0, 0.0), rtol: float 
     return Slide(slider, pose0, twist0, final_pose, stop_time, sol.sol, s0)
 
 
+def planar_rates(slider: Slider, state):
+    """Time derivative of ``state = (x, y, theta, vx, vy, omega)`` (COM pose and world twist).
+
+    The paper's eq. (3)-(4) in the plane, for numpy arrays (rows broadcast) or CasADi
+    expressions (a transcription collocates this). Singular at rest, where the friction
+    direction is undefined; :func:`slide` integrates in log-speed time instead.
+    """
+    x, y, theta, vx, vy, omega = (state[i] for i in range(6))
+    ax, ay, alpha = slider.acceleration(theta, vx, vy, omega)
+    return vx, vy, omega, ax, ay, alpha
+
+
+def axisymmetric_rates(slider: Slider, v, omega):
+    """Eq. (3)-(4) for an axisymmetric slider moving along +x: ``(dv/dt, domega/dt)``."""
+    ax, _, alpha = slider.acceleration(0.0, v, 0.0, omega)
+    return ax, alpha
+
+
 def _rate_in_u(u, y, slider: Slider, s0):
     """d/du of (X, Y, theta, n_x, n_y, n_w, t), u = ln(s0/s); arrays (7, ...) broadcast."""
     theta, n = y[2], y[3:6] / np.sqrt(y[3] ** 2 + y[4] ** 2 + y[5] ** 2)
