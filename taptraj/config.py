@@ -8,15 +8,17 @@ with a one-line message naming the file and the key path, e.g.
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Annotated, Any, Literal, Union
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from taptraj.errors import ConfigError
 from taptraj.model import shapes
 from taptraj.model.slider import G_DEFAULT, Slider
+from taptraj.units import parse_angle
 
 Point2 = tuple[float, float]
 
@@ -236,3 +238,96 @@ def load_slider(path: str | Path) -> Slider:
     """The slider described by the ``object:`` and ``surface:`` blocks of a YAML file."""
     doc = read_yaml(path)
     return _slider(validate(_SliderFile, doc, str(path)), str(path))
+
+
+# --------------------------------------------------------------------------- the tapping device
+def _angle_field(v: Any) -> Any:
+    """Angles may be numbers (rad) or strings such as '10deg'."""
+    if isinstance(v, str):
+        try:
+            return parse_angle(v)
+        except ValueError as e:
+            raise ValueError(str(e)) from None
+    return v
+
+
+class SpeedRange(Block):
+    """The striker speeds the device can fire."""
+
+    min: float = Field(0.0, ge=0, description="m/s, slowest strike")
+    max: float = Field(float("inf"), gt=0, description="m/s, fastest strike (default: no limit)")
+
+    @model_validator(mode="after")
+    def _ordered(self):
+        if self.min >= self.max:
+            raise ValueError(f"min ({self.min}) must be below max ({self.max})")
+        return self
+
+
+class PoseResolution(Block):
+    """How finely the device can be placed (paper §3.4 rounds to 15 mm and 10 degrees)."""
+
+    position: float = Field(0.015, gt=0, description="m, grid of the device position")
+    heading: float = Field(math.radians(10.0), gt=0, le=math.pi,
+                           description="rad (or e.g. '10deg'), step of the device heading")
+
+    _heading = field_validator("heading", mode="before")(_angle_field)
+
+
+class StrikerSpec(Block):
+    """The ``striker:`` block: the free mass thrown at the object and the device that fires it."""
+
+    mass: float = Field(gt=0, description="kg; .inf (or 'inf') for a striker the impact does not slow")
+    mu: float = Field(ge=0, description="striker-object friction coefficient")
+    restitution: float = Field(ge=0, le=1, description="Poisson's coefficient of restitution")
+    shape: Literal["point", "flat"] = Field("point", description="round tip (point) or flat face")
+    face_width: float = Field(0.0, ge=0, description="m, width of a flat face (needed for shape flat)")
+    speed: SpeedRange = Field(default_factory=SpeedRange, description="m/s, speeds the device can fire")
+    standoff: float = Field(0.02, gt=0, description="m, travel from the device pose to the contact")
+    resolution: PoseResolution = Field(default_factory=PoseResolution, description="device pose resolution")
+
+    @model_validator(mode="after")
+    def _face(self):
+        if self.shape == "flat" and self.face_width <= 0:
+            raise ValueError("shape flat needs face_width > 0 (m)")
+        if self.shape == "point" and self.face_width > 0:
+            raise ValueError("face_width is for shape flat; a point striker has none")
+        return self
+
+
+class _TapFile(BaseModel):
+    model_config = ConfigDict(extra="allow", frozen=True)
+    object: ObjectSpec
+    surface: SurfaceSpec
+    striker: StrikerSpec
+
+
+def build_device(spec: StrikerSpec):
+    """The model :class:`~taptraj.model.device.TappingDevice` for a validated ``striker:`` block."""
+    from taptraj.model.device import TappingDevice
+    from taptraj.model.impact import Striker
+
+    striker = Striker(spec.mass, spec.mu, spec.restitution, spec.shape, spec.face_width)
+    return TappingDevice(striker, spec.speed.min, spec.speed.max, spec.standoff,
+                         spec.resolution.position, spec.resolution.heading)
+
+
+class _StrikerOnly(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+    striker: StrikerSpec
+
+
+def device_from_block(striker: dict, where: str = "<blocks>"):
+    """A :class:`~taptraj.model.device.TappingDevice` from a raw ``striker:`` mapping."""
+    return build_device(validate(_StrikerOnly, {"striker": striker}, where).striker)
+
+
+def load_tap_problem(path: str | Path):
+    """The slider and the tapping device of a YAML file with object:, surface: and striker: blocks.
+
+    Returns
+    -------
+    (Slider, TappingDevice)
+    """
+    doc = validate(_TapFile, read_yaml(path), str(path))
+    return _slider(doc, str(path)), build_device(doc.striker)

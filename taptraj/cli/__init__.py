@@ -12,7 +12,7 @@ import sys
 from taptraj.errors import TaptrajError
 
 #: modules that add subcommands; each has ``register(subparsers)``
-COMMAND_MODULES = ("taptraj.cli.slide",)
+COMMAND_MODULES = ("taptraj.cli.slide", "taptraj.cli.tap")
 
 
 class _Parser(argparse.ArgumentParser):

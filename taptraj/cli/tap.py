@@ -1,0 +1,213 @@
+"""``taptraj tap`` (a displacement -> one device command, re-simulated) and ``taptraj cone``
+(the reachable displacement cone of one tap, its backprojection at a goal, as text/JSON/PNG)."""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+import numpy as np
+
+from taptraj.cli.common import angle, emit_json, fmt_pose, new_file, refuse_overwrite
+from taptraj.config import load_tap_problem
+from taptraj.errors import TaptrajError
+from taptraj.model.shapes import Disk
+from taptraj.planners.cones import ReachableCone, reachable_cone, subgoal_region
+from taptraj.planners.single_tap import TapPlanner
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "tap",
+        help="plan one tap that moves an object by a wanted displacement",
+        description="Plan a single tap (paper §2): inverse sliding, then inverse impact, then the device "
+                    "command, re-simulated forward (impact, then slide) to report the pose it really reaches.",
+    )
+    p.add_argument("file", help="YAML file with object:, surface: and striker: blocks")
+    p.add_argument("--move", nargs=3, required=True, metavar=("DX", "DY", "DTHETA"),
+                   help="wanted displacement in the world: m, m, and an angle (rad, or e.g. 3deg; quote a "
+                        "negative angle with a unit with a leading space, ' -3deg')")
+    p.add_argument("--pose", nargs=3, default=("0", "0", "0"), metavar=("X", "Y", "THETA"),
+                   help="the object's pose before the tap (m, m, angle); default 0 0 0")
+    p.add_argument("--round", action="store_true",
+                   help="also round the command to the device's pose resolution (paper §3.4) and re-simulate it")
+    p.add_argument("--json", action="store_true", help="print the result as JSON")
+    p.set_defaults(run=run_tap)
+
+    q = sub.add_parser(
+        "cone",
+        help="the reachable displacement cone of one tap (and its backprojection at a goal)",
+        description="The range of slopes dtheta/dx that one tap can reach in (x, theta) configuration space "
+                    "(paper §3.1), its backprojection at a goal, and their intersection: the two-tap subgoals.",
+    )
+    q.add_argument("file", help="YAML file with object:, surface: and striker: blocks")
+    q.add_argument("--direction", type=angle, default=0.0, metavar="ANGLE",
+                   help="world direction of the x axis of the (x, theta) plane (rad or deg); default 0")
+    q.add_argument("--heading", type=angle, default=0.0, metavar="ANGLE",
+                   help="the object's heading at the start (matters for non-axisymmetric objects)")
+    q.add_argument("--goal", nargs=2, metavar=("X", "THETA"),
+                   help="goal in the plane: distance along the direction (m) and heading (rad or e.g. 10deg)")
+    q.add_argument("--png", type=new_file, metavar="PATH", help="draw the cones to this PNG file")
+    q.add_argument("--force", action="store_true", help="allow --png to replace an existing file")
+    q.add_argument("--json", action="store_true", help="print the result as JSON")
+    q.set_defaults(run=run_cone)
+
+
+def _triple(values, what: str) -> np.ndarray:
+    """Two lengths (m) and an angle (rad or with a unit) from the command line."""
+    try:
+        out = [float(values[0]), float(values[1]), angle(values[2])]
+    except (ValueError, argparse.ArgumentTypeError) as e:
+        raise TaptrajError(f"{what}: expected two numbers (m) and an angle, got {' '.join(values)} ({e})") from None
+    if not np.all(np.isfinite(out)):
+        raise TaptrajError(f"{what}: must be finite numbers")
+    return np.array(out)
+
+
+def run_tap(args: argparse.Namespace) -> int:
+    slider, device = load_tap_problem(args.file)
+    move = _triple(args.move, "--move")
+    pose0 = _triple(args.pose, "--pose")
+    plan = TapPlanner(slider, device).plan(move, pose0, round_to_resolution=args.round)
+    if args.json:
+        emit_json(plan.to_dict())
+        return 0
+    c = plan.command
+    o = plan.outcome
+    print(f"command      device at ({c.pose[0]:+.6f}, {c.pose[1]:+.6f}) m, heading {c.pose[2]:+.6f} rad "
+          f"({math.degrees(c.pose[2]):+.3f} deg), speed {c.speed:.6f} m/s")
+    print(f"contact      ({o.contact_point[0]:+.6f}, {o.contact_point[1]:+.6f}) m ({o.contact.kind}), "
+          f"incidence {math.degrees(plan.inverse_impact.incidence):+.3f} deg, impact {plan.mode}")
+    print(f"impulse      ({o.impulse[0]:+.6g}, {o.impulse[1]:+.6g}) N s")
+    v0, w0 = plan.inverse_slide.v0, plan.inverse_slide.omega0
+    print(f"twist        v0 = ({v0[0]:+.6f}, {v0[1]:+.6f}) m/s, omega0 = {w0:+.6f} rad/s")
+    print(f"goal         {fmt_pose(plan.goal_pose)}")
+    print(f"predicted    {fmt_pose(plan.predicted_pose)}")
+    print(f"verified     {fmt_pose(plan.verified_pose)}  (re-simulated, {o.slide.stop_time:.4f} s)")
+    e = plan.error
+    print(f"error        {np.hypot(e[0], e[1]):.2e} m, {abs(e[2]):.2e} rad")
+    if plan.rounded_command is not None:
+        r = plan.rounded_command
+        print(f"rounded      device at ({r.pose[0]:+.6f}, {r.pose[1]:+.6f}) m, heading "
+              f"{math.degrees(r.pose[2]):+.3f} deg (resolution {device.position_resolution:g} m, "
+              f"{math.degrees(device.heading_resolution):g} deg)")
+        if plan.rounded_outcome is None:
+            print(f"  misses     {plan.rounded_miss}")
+        else:
+            ro = plan.rounded_outcome
+            er = ro.final_pose - plan.goal_pose
+            print(f"  reaches    {fmt_pose(ro.final_pose)}  (impact {ro.mode})")
+            print(f"  error      {np.hypot(er[0], er[1]):.2e} m, {abs(er[2]):.2e} rad")
+    return 0
+
+
+def run_cone(args: argparse.Namespace) -> int:
+    slider, device = load_tap_problem(args.file)
+    refuse_overwrite(args.png, args.force)
+    goal = None
+    if args.goal is not None:
+        try:
+            goal = np.array([float(args.goal[0]), angle(args.goal[1])])
+        except (ValueError, argparse.ArgumentTypeError) as e:
+            raise TaptrajError(f"--goal: expected a distance (m) and an angle ({e})") from None
+        if not np.all(np.isfinite(goal)):
+            raise TaptrajError("--goal: must be finite numbers")
+    cone = reachable_cone(slider, device, args.direction, (0.0, 0.0, args.heading))
+    if not cone.wedges:
+        raise TaptrajError(f"no tap can push this object along {math.degrees(args.direction):.2f} deg "
+                           f"(the striker's friction cone points elsewhere at every contact)")
+    out = {"cone": cone.to_dict()}
+    fp = slider.body.footprint
+    if isinstance(fp, Disk) and slider.axisymmetric:
+        mu = device.striker.mu
+        out["disk_check"] = {
+            "R_ratio_limit": cone.ratio_limit * fp.radius,
+            "analytic_uniform_disk": 2 * mu / math.sqrt(1 + mu * mu),
+        }
+    regions: list[np.ndarray] = []
+    back = None
+    if goal is not None:
+        back = cone.backprojection(goal)
+        window = _window(cone, goal)
+        regions = subgoal_region(cone, back, window)
+        out["goal"] = {
+            "point": goal.tolist(),
+            "reachable_in_one_tap": cone.contains(goal),
+            "backprojection": back.to_dict(),
+            "window": list(window),
+            "subgoal_region": [p.tolist() for p in regions],
+        }
+    if args.png is not None:
+        draw_cones(args.png, cone, back, regions, str(args.file))
+        out["png"] = str(args.png)
+    if args.json:
+        emit_json(out)
+        return 0
+    print(f"direction    {math.degrees(cone.direction):+.3f} deg ({cone.method})")
+    for w in cone.wedges:
+        side = "+x" if w.sign > 0 else "-x"
+        print(f"taps to {side}  slopes dtheta/dx in [{w.slope_min:+.6g}, {w.slope_max:+.6g}] rad/m "
+              f"({math.degrees(w.slope_min) / 1000:+.4g} .. {math.degrees(w.slope_max) / 1000:+.4g} deg/mm); "
+              f"velocity ratios [{w.ratio_min:+.6g}, {w.ratio_max:+.6g}] rad/m")
+    print(f"half-width   {cone.half_width:.6g} rad/m")
+    if "disk_check" in out:
+        dc = out["disk_check"]
+        print(f"disk check   R omega0/|v0| <= {dc['R_ratio_limit']:.6f} (2 mu/sqrt(1+mu^2) = "
+              f"{dc['analytic_uniform_disk']:.6f} for a uniform disk)")
+    if goal is not None:
+        print(f"goal         x = {goal[0]:+.6f} m, theta = {goal[1]:+.6f} rad: "
+              f"{'reachable in one tap' if cone.contains(goal) else 'needs two taps'}")
+        print(f"subgoals     {len(regions)} region(s) within the window")
+    if args.png is not None:
+        print(f"figure       {args.png}")
+    return 0
+
+
+def _window(cone: ReachableCone, goal) -> tuple[float, float, float, float]:
+    """A drawing window around apex and goal with room for the cones."""
+    xs = [cone.apex[0], goal[0]]
+    span = max(abs(goal[0] - cone.apex[0]), 1e-3)
+    t_span = max(abs(goal[1] - cone.apex[1]), cone.half_width * span, 1e-3)
+    return (min(xs) - 0.5 * span, max(xs) + 0.5 * span,
+            min(cone.apex[1], goal[1]) - 0.6 * t_span, max(cone.apex[1], goal[1]) + 0.6 * t_span)
+
+
+def draw_cones(path, cone: ReachableCone, back: ReachableCone | None, regions, title: str) -> None:
+    """PNG of the cone at the start, its backprojection at the goal and the two-tap subgoals
+    (x in mm, theta in degrees, like the paper's Fig. 4)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Polygon as Patch
+
+    if back is not None:
+        window = _window(cone, back.apex)
+    else:
+        r = 0.02
+        window = (-r, r, cone.apex[1] - 1.2 * cone.half_width * r, cone.apex[1] + 1.2 * cone.half_width * r)
+    reach = 4 * (window[1] - window[0])
+    scale = np.array([1e3, 180 / math.pi])
+    fig, ax = plt.subplots(figsize=(6.4, 4.8), dpi=120)
+    for i, poly in enumerate(cone.polygons(reach)):
+        ax.add_patch(Patch(poly * scale, closed=True, alpha=0.3, color="tab:blue",
+                           label="reachable from start" if i == 0 else None))
+    ax.plot(*(cone.apex * scale), "o", color="tab:blue")
+    if back is not None:
+        for i, poly in enumerate(back.polygons(reach)):
+            ax.add_patch(Patch(poly * scale, closed=True, alpha=0.3, color="tab:orange",
+                               label="backprojection of goal" if i == 0 else None))
+        ax.plot(*(back.apex * scale), "*", color="tab:orange", markersize=12)
+        for i, poly in enumerate(regions):
+            ax.add_patch(Patch(poly * scale, closed=True, fill=False, hatch="//", edgecolor="tab:green",
+                               label="two-tap subgoals" if i == 0 else None))
+    ax.set_xlim(window[0] * scale[0], window[1] * scale[0])
+    ax.set_ylim(window[2] * scale[1], window[3] * scale[1])
+    ax.set_xlabel(f"x along {math.degrees(cone.direction):.1f} deg (mm)")
+    ax.set_ylabel("theta (deg)")
+    ax.set_title(f"reachable displacement cone: {title}", fontsize=9)
+    ax.legend(loc="best", fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)

@@ -1,0 +1,1 @@
+"""Planners: from a wanted displacement to device commands (single taps, reachable cones)."""

@@ -1,0 +1,218 @@
+"""Single-tap planning (paper §2): a wanted displacement -> one device command, re-simulated.
+
+The problem splits in two (§2): the inverse sliding problem gives the initial twist that
+slides the object by the displacement (:class:`~taptraj.model.inverse_sliding.InverseSolver`:
+the fast table for axisymmetric objects, a full root find otherwise), and the inverse impact
+gives the strike that starts it with that twist
+(:func:`~taptraj.model.device.command_for_twist`). Every command is then fired again through
+the forward model (contact, impact, slide; :func:`~taptraj.model.device.simulate_command`)
+and the pose it really reaches is reported next to the prediction.
+
+Frames: a move ``(dx, dy, dtheta)`` is a displacement of the footprint-centre pose in the
+world (m, m, rad) from the object's pose ``pose0``. Requests one tap cannot make (too much
+rotation per translation: outside the reachable cone of §3.1; a pure rotation; a speed the
+device cannot fire) raise :class:`~taptraj.errors.InfeasibleError` naming the nearest move
+that can be made.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from taptraj.errors import InfeasibleError
+from taptraj.model.device import (
+    Command, TapOutcome, TappingDevice, check_speed_range, command_for_twist, round_command, simulate_command,
+)
+from taptraj.model.impact import ImpactInfeasible, InverseImpact, nearest_twist, velocity_ratios
+from taptraj.model.inverse_sliding import InverseSlide, InverseSolver
+from taptraj.model.slider import Slider
+from taptraj.model.sliding import slide
+
+
+class OutsideConeError(InfeasibleError):
+    """The move needs more rotation per translation than one tap gives; ``nearest_move`` (3,)
+    is the reachable move with the same translation distance nearest to it (m, m, rad)."""
+
+    def __init__(self, message: str, nearest_move: np.ndarray | None):
+        super().__init__(message)
+        self.nearest_move = nearest_move
+
+
+@dataclass(frozen=True, eq=False)
+class TapPlan:
+    """One planned tap, checked by forward re-simulation.
+
+    ``move`` (3,) the wanted displacement and ``goal_pose`` (3,) = ``pose0 + move``;
+    ``inverse_slide`` the initial twist and its predicted rest pose; ``inverse_impact`` the strike
+    (contact, approach, speed, impulse) that gives that twist; ``command`` the device command;
+    ``outcome`` the command fired through the forward model. With rounding asked for,
+    ``rounded_command`` and ``rounded_outcome`` are the command rounded to the device's pose
+    resolution (§3.4) and its re-simulation (None if it misses the object; ``rounded_miss``
+    then says why). Poses are footprint-centre poses (m, m, rad), world frame.
+    """
+
+    move: np.ndarray
+    pose0: np.ndarray
+    goal_pose: np.ndarray
+    inverse_slide: InverseSlide
+    inverse_impact: InverseImpact
+    command: Command
+    outcome: TapOutcome
+    rounded_command: Command | None = None
+    rounded_outcome: TapOutcome | None = None
+    rounded_miss: str | None = None
+
+    @property
+    def predicted_pose(self) -> np.ndarray:
+        """Rest pose predicted for the planned twist (inverse sliding, checked by a slide)."""
+        return self.inverse_slide.verified_pose
+
+    @property
+    def verified_pose(self) -> np.ndarray:
+        """Rest pose of the command re-simulated: contact, impact, slide."""
+        return self.outcome.final_pose
+
+    @property
+    def error(self) -> np.ndarray:
+        """verified - goal pose (m, m, rad)."""
+        return self.verified_pose - self.goal_pose
+
+    @property
+    def mode(self) -> str:
+        return self.outcome.mode
+
+    def to_dict(self) -> dict:
+        """Plain numbers for JSON output."""
+        o = self.outcome
+        out = {
+            "command": self.command.to_dict(),
+            "predicted_pose": self.predicted_pose.tolist(),
+            "verified_pose": self.verified_pose.tolist(),
+            "mode": self.mode,
+            "pose0": self.pose0.tolist(),
+            "move": self.move.tolist(),
+            "goal_pose": self.goal_pose.tolist(),
+            "error": self.error.tolist(),
+            "twist": {"v0": self.inverse_slide.v0.tolist(), "omega0": self.inverse_slide.omega0},
+            "contact_point": o.contact_point.tolist(),
+            "contact_normal": o.contact.normal.tolist(),
+            "contact_kind": o.contact.kind,
+            "impulse": o.impulse.tolist(),
+            "incidence": self.inverse_impact.incidence,
+            "striker_velocity_after": o.impact.striker_velocity_after.tolist(),
+            "stop_time": o.slide.stop_time,
+        }
+        if self.rounded_command is not None:
+            r = {"command": self.rounded_command.to_dict()}
+            if self.rounded_outcome is not None:
+                r.update(verified_pose=self.rounded_outcome.final_pose.tolist(), mode=self.rounded_outcome.mode,
+                         error=(self.rounded_outcome.final_pose - self.goal_pose).tolist())
+            else:
+                r["miss"] = self.rounded_miss
+            out["rounded"] = r
+        return out
+
+
+class TapPlanner:
+    """Plans single taps for one slider and tapping device (caches the inverse-sliding solver).
+
+    Parameters
+    ----------
+    slider : Slider
+    device : TappingDevice
+    rtol : float
+        Tolerance of the forward slides used to check plans.
+    solver : InverseSolver, optional
+        An inverse-sliding solver for the same slider to share (its table is costly to build).
+
+    Examples
+    --------
+    >>> from taptraj.config import load_tap_problem
+    >>> planner = TapPlanner(*load_tap_problem("problems/disk_tap.yaml"))
+    >>> plan = planner.plan([0.01, 0.0, 0.02])
+    >>> bool(np.all(np.abs(plan.error) < 1e-6))
+    True
+    """
+
+    def __init__(self, slider: Slider, device: TappingDevice, rtol: float = 1e-10,
+                 solver: InverseSolver | None = None):
+        if solver is not None and solver.slider is not slider:
+            raise ValueError("the shared InverseSolver belongs to another slider")
+        self.slider = slider
+        self.device = device
+        self.rtol = rtol
+        self._solver = solver
+
+    @property
+    def solver(self) -> InverseSolver:
+        if self._solver is None:
+            self._solver = InverseSolver(self.slider)
+        return self._solver
+
+    def plan(self, move, pose0=(0.0, 0.0, 0.0), round_to_resolution: bool = False) -> TapPlan:
+        """The command that moves the object resting at ``pose0`` by ``move`` = (dx, dy, dtheta).
+
+        Raises
+        ------
+        OutsideConeError
+            If one tap cannot give that much rotation for that translation.
+        InfeasibleError
+            For a pure rotation, or a strike outside the device's speed range.
+        """
+        move = np.asarray(move, dtype=float)
+        pose0 = np.asarray(pose0, dtype=float)
+        if move.shape != (3,) or not np.all(np.isfinite(move)) or not np.all(np.isfinite(pose0)):
+            raise InfeasibleError("move and pose must be three finite numbers each")
+        distance = float(np.hypot(move[0], move[1]))
+        if distance == 0:
+            if move[2] == 0:
+                raise InfeasibleError("nothing to do: the move is zero")
+            raise InfeasibleError("one tap cannot rotate the object in place: every tap translates it "
+                                  "(a pure rotation lies outside every reachable cone)")
+        direction = math.atan2(move[1], move[0])
+        inv = self.solver.solve(distance, float(move[2]), direction, pose0, rtol=self.rtol)
+        try:
+            cmd, imp = command_for_twist(self.slider, self.device, inv.v0, inv.omega0, pose0, check_speed=False)
+        except ImpactInfeasible as e:
+            raise self._outside_cone(move, pose0, inv, e) from None
+        # displacement grows with the square of the striker speed at a fixed strike geometry
+        lo, hi = ((d / imp.speed) ** 2 * distance for d in (self.device.speed_min, self.device.speed_max))
+        check_speed_range(self.device, imp.speed, f" (this geometry moves the object between "
+                          f"{lo:.4g} m and {hi:.4g} m)")
+        outcome = simulate_command(self.slider, self.device, cmd, pose0, rtol=self.rtol)
+        rounded = rounded_out = miss = None
+        if round_to_resolution:
+            rounded = round_command(cmd, self.device)
+            try:
+                rounded_out = simulate_command(self.slider, self.device, rounded, pose0, rtol=self.rtol)
+            except InfeasibleError as e:
+                miss = str(e)
+        return TapPlan(move, pose0, pose0 + move, inv, imp, cmd, outcome, rounded, rounded_out, miss)
+
+    def _outside_cone(self, move, pose0, inv: InverseSlide, err: ImpactInfeasible) -> InfeasibleError:
+        """The error for a move one tap cannot make, with the nearest move of the same length."""
+        d = float(np.hypot(move[0], move[1]))
+        what = f"move ({move[0]:+.4g} m, {move[1]:+.4g} m, {move[2]:+.4g} rad)"
+        if err.nearest is None:
+            return OutsideConeError(f"{what}: no tap can move this object ({err})", None)
+        # the nearest twist a little inside the cone, so that the reported move (to 6 digits) is reachable
+        nv, nw = nearest_twist(self.slider.body, pose0, self.device.striker, inv.v0, inv.omega0, inset=1e-5)
+        disp = slide(self.slider, nv, nw, pose0, rtol=1e-8).displacement
+        near = disp * (d / float(np.hypot(disp[0], disp[1])))  # scaling law: rescale to the same length
+        speed = float(np.hypot(*inv.v0))
+        psi = math.atan2(inv.v0[1], inv.v0[0])
+        ratios = velocity_ratios(self.slider.body, pose0, self.device.striker, psi)
+        mu = self.device.striker.mu
+        if ratios.empty:
+            why = (f"no tap pushes the object along {math.degrees(psi):.2f} deg (the friction cone, "
+                   f"striker mu = {mu:g}, points elsewhere at every contact)")
+        else:
+            have = ", ".join(f"[{lo:+.4g}, {hi:+.4g}]" if hi > lo else f"{{{lo:+.4g}}}" for lo, hi in ratios.intervals)
+            why = (f"it needs {move[2] / d:+.4g} rad of rotation per metre, i.e. a velocity ratio "
+                   f"omega0/|v0| = {inv.omega0 / speed:+.4g} rad/m, but along {math.degrees(psi):.2f} deg one "
+                   f"tap gives only {have} rad/m (friction cone, striker mu = {mu:g})")
+        return OutsideConeError(f"{what} is outside the reachable cone: {why}; nearest reachable move of "
+                                f"the same length: ({near[0]:+.6f} m, {near[1]:+.6f} m, {near[2]:+.6f} rad)", near)
