@@ -1,4 +1,5 @@
-"""Typed YAML configuration: the ``object:`` and ``surface:`` blocks every taptraj file shares.
+"""Typed YAML configuration: the ``object:`` and ``surface:`` blocks every taptraj file shares,
+and the ``striker:`` block (the tapping device) of files that plan taps.
 
 All quantities are SI (m, kg, s, rad). Blocks map one-to-one onto the pydantic models below;
 unknown keys, missing keys and out-of-range values are :class:`~taptraj.errors.ConfigError`

@@ -346,3 +346,26 @@ def test_flat_face_on_a_vertex():
     assert sol.kind == "face"
     np.testing.assert_allclose(sol.contact.point, corner, atol=1e-12)
     np.testing.assert_allclose(sol.impact.object_velocity, 0.3 * e, atol=1e-10)
+
+
+@pytest.mark.parametrize("m,mu,e,k", [(math.inf, 0.3, 0.5, 6.0), (0.1, 0.5, 0.2, -9.0), (0.05, 1.0, 0.9, 20.0)])
+def test_inverse_impact_on_a_disk_in_closed_form(m, mu, e, k):
+    """Disk: the line of action is offset d = rho^2 k; inside the cone the contact ends stuck, so
+    p_n = (1 + e) u_n / K_nn and p_t = u_t / K_tt give the approach in closed form."""
+    R, M = 0.05, 0.2
+    body = _disk_body(R, M)
+    rho2 = R * R / 2
+    s = Striker(mass=m, mu=mu, restitution=e)
+    v = 0.4
+    sol = inverse_impact(body, (0, 0, 0), s, [v, 0.0], k * v)
+    d = rho2 * k
+    np.testing.assert_allclose(sol.contact.point, [-math.sqrt(R * R - d * d), -d], atol=1e-14)
+    delta = math.asin(d / R)  # impulse angle from the (radial) normal
+    assert math.tan(abs(delta)) < mu
+    a = 1 / M + (0 if math.isinf(m) else 1 / m)
+    P = M * v
+    pn, pt = P * math.cos(delta), P * math.sin(delta)  # (t = z x n: signs follow the normal's frame)
+    un, ut = pn * a / (1 + e), abs(pt) * (a + R * R / body.inertia)
+    assert sol.speed == pytest.approx(math.hypot(un, ut), rel=1e-10)
+    assert abs(sol.incidence) == pytest.approx(math.atan2(ut, un), rel=1e-9)
+    assert sol.mode is ImpactMode.SLIDING_THEN_STICKING

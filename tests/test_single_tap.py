@@ -239,3 +239,23 @@ def test_cli_tap_text_and_errors(capsys, tmp_path):
     assert "striker: missing" in capsys.readouterr().err
     assert main(["tap", DISK_TAP, "--move", "0.01", "0", "x"]) == 2
     assert "--move" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("shape,m,e", [("point", 0.1, 0.5), ("flat", math.inf, 0.2)])
+def test_pure_translation_tap_in_closed_form(disk_solvers, shape, m, e):
+    """No rotation: a head-on strike, v0 = sqrt(2 mu g d) and, by momentum and Poisson's law,
+    striker speed u = v0 (1/M + 1/m) M / (1 + e)."""
+    solver = disk_solvers[0]
+    M, mu, g = 0.2, 0.3, 9.81
+    device = TappingDevice(Striker(mass=m, mu=0.3, restitution=e, shape=shape,
+                                   face_width=0.02 if shape == "flat" else 0.0))
+    d, psi = 0.012, 2.5
+    plan = TapPlanner(solver.slider, device, solver=solver).plan([d * math.cos(psi), d * math.sin(psi), 0.0])
+    v0 = math.sqrt(2 * mu * g * d)
+    u = v0 * (1 / M + (0 if math.isinf(m) else 1 / m)) * M / (1 + e)
+    assert plan.command.speed == pytest.approx(u, rel=1e-8)
+    assert plan.command.pose[2] == pytest.approx(psi, abs=1e-9)
+    assert plan.mode == "sticking"
+    assert plan.outcome.contact.kind == ("face" if shape == "flat" else "edge")
+    np.testing.assert_allclose(plan.outcome.contact_point, -0.05 * np.array([math.cos(psi), math.sin(psi)]),
+                               atol=1e-9)
