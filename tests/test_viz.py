@@ -5,6 +5,8 @@ rerun-sdk), and reads its chunks with the SDK's ``rerun.chunk.RrdReader`` to cou
 entity path. No viewer is started.
 """
 
+import doctest
+import importlib
 import math
 import re
 import subprocess
@@ -59,9 +61,26 @@ def time_values(path: Path, entity: str) -> np.ndarray:
     return np.sort(ns) / 1e9
 
 
+def column(path: Path, entity: str, name: str) -> list:
+    """An entity's values of one component, temporal rows in time order."""
+    rows = []
+    for chunk in RrdReader(path).stream():
+        if chunk.entity_path.lstrip("/") == entity and not chunk.is_static:
+            batch = chunk.to_record_batch()
+            rows.extend(
+                zip(batch.column(schema.TIME).cast("int64").to_pylist(), batch.column(name).to_pylist())
+            )
+    return [value for _, value in sorted(rows, key=lambda r: r[0])]
+
+
 def verify(path: Path) -> None:
-    done = subprocess.run([sys.executable, "-m", "rerun_cli", "rrd", "verify", str(path)],
-                          capture_output=True, text=True, timeout=60)
+    done = subprocess.run(
+        [sys.executable, "-m", "rerun_cli", "rrd", "verify", str(path)],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        check=False,
+    )
     assert done.returncode == 0, done.stderr
     assert "verified without error" in done.stdout + done.stderr
 
@@ -108,10 +127,24 @@ def test_consecutive_taps_lie_end_to_end_and_geometry_is_logged_once(tmp_path, s
     second = slide(square, [0.0, 0.3], -3.0, first.final_pose)
     path = tmp_path / "taps.rrd"
     with Recording("taps", save=path, rate_hz=40) as rec:
-        a = rec.log_tap(0, [-0.03, -0.005, 0.0], [-0.03, -0.005], [0.08, 0.0], 0.6, slide=first,
-                        normal=[1.0, 0.0], mu_contact=0.3)
-        b = rec.log_tap(1, [first.final_pose[0], first.final_pose[1] - 0.03, np.pi / 2],
-                        [first.final_pose[0], first.final_pose[1] - 0.03], [0.0, 0.06], 0.4, slide=second)
+        a = rec.log_tap(
+            0,
+            [-0.03, -0.005, 0.0],
+            [-0.03, -0.005],
+            [0.08, 0.0],
+            0.6,
+            slide=first,
+            normal=[1.0, 0.0],
+            mu_contact=0.3,
+        )
+        b = rec.log_tap(
+            1,
+            [first.final_pose[0], first.final_pose[1] - 0.03, np.pi / 2],
+            [first.final_pose[0], first.final_pose[1] - 0.03],
+            [0.0, 0.06],
+            0.4,
+            slide=second,
+        )
         assert a is None and b is None
         assert rec.clock == pytest.approx(first.stop_time + second.stop_time)
     verify(path)
@@ -147,22 +180,32 @@ def test_cones_sets_goal_and_results(tmp_path, disk):
         rec.log_results({"speed": 0.3, "omega0": 2.0}, text="**done**")
     verify(path)
     rows = read(path)
-    for entity in (schema.cone("start"), schema.cone("goal-back"), schema.cspace_set("two-tap"), schema.GOAL,
-                   schema.CSPACE_GOAL, schema.result("speed"), schema.result("omega0"), schema.RESULTS_SUMMARY):
+    for entity in (
+        schema.cone("start"),
+        schema.cone("goal-back"),
+        schema.cspace_set("two-tap"),
+        schema.GOAL,
+        schema.CSPACE_GOAL,
+        schema.result("speed"),
+        schema.result("omega0"),
+        schema.RESULTS_SUMMARY,
+    ):
         assert rows[entity].temporal == 1, entity
     assert "LineStrips3D:strips" in rows[schema.cone("start")].components
     # the cone's ring: apex, the two ray ends at x = apex + extent, back to the apex
-    chunk = next(c for c in RrdReader(path).stream() if c.entity_path == "/" + schema.cone("goal-back"))
-    ring = np.array(chunk.to_record_batch().column("LineStrips3D:strips").to_pylist()[0][0])
-    assert ring[:, :2] == pytest.approx(np.array([[0.01, 0.17], [-0.02, 0.17 + 0.27], [-0.02, 0.17 - 0.27],
-                                                  [0.01, 0.17]]))
+    ring = np.array(column(path, schema.cone("goal-back"), "LineStrips3D:strips")[0][0])
+    assert ring[:, :2] == pytest.approx(
+        np.array([[0.01, 0.17], [-0.02, 0.17 + 0.27], [-0.02, 0.17 - 0.27], [0.01, 0.17]])
+    )
 
 
 def test_everything_logged_is_in_the_schema_and_the_schema_is_documented(tmp_path, square):
     path = tmp_path / "all.rrd"
     s = slide(square, [0.3, 0.1], 4.0)
     with Recording("all", save=path) as rec:
-        rec.log_tap(0, [-0.03, 0.0, 0.0], [-0.03, 0.0], [0.05, 0.01], 0.5, slide=s, normal=[1, 0], mu_contact=0.2)
+        rec.log_tap(
+            0, [-0.03, 0.0, 0.0], [-0.03, 0.0], [0.05, 0.01], 0.5, slide=s, normal=[1, 0], mu_contact=0.2
+        )
         rec.log_goal(s.final_pose)
         rec.log_cone("c0", [0.0, 0.0], [-5.0, 5.0], 0.05)
         rec.log_cspace_set("s0", [[0, 0], [1, 0], [0, 1]])
@@ -173,7 +216,7 @@ def test_everything_logged_is_in_the_schema_and_the_schema_is_documented(tmp_pat
     assert all(any(e.matches(p) for p in logged) for e in schema.ENTITIES), "every schema row is exercised"
     readme = (ROOT / "viz" / "README.md").read_text()
     section = readme.split("## Entity paths", 1)[1].split("\n## ", 1)[0]
-    table = set(re.findall(r"^\| `([^`]+)` \|", section, flags=re.M))
+    table = set(re.findall(r"^\| `([^`]+)` \|", section, flags=re.MULTILINE))
     assert table == {e.pattern for e in schema.ENTITIES}
     for root in (schema.PLAN, schema.DIAGNOSIS, schema.EXPERIMENT, "cspace/sets", "world/plan"):
         assert f"`{root}/" in readme
@@ -193,21 +236,25 @@ def test_several_recordings_at_once_and_bad_input(tmp_path, disk):
             a.log_cone("has space", [0, 0], [0, 1], 0.1)
         with pytest.raises(ValueError, match="tap index"):
             a.log_tap(-1, [0, 0, 0], [0, 0], [1, 0], 1.0)
-    assert read(tmp_path / "a.rrd")[schema.OBJECT].temporal * 2 == read(tmp_path / "b.rrd")[schema.OBJECT].temporal
+    assert (
+        read(tmp_path / "a.rrd")[schema.OBJECT].temporal * 2
+        == read(tmp_path / "b.rrd")[schema.OBJECT].temporal
+    )
 
 
 def test_a_failed_run_leaves_no_file(tmp_path):
     path = tmp_path / "failed.rrd"
-    with pytest.raises(RuntimeError):
-        with Recording("x", save=path):
-            raise RuntimeError("solver blew up")
+    with pytest.raises(RuntimeError), Recording("x", save=path):
+        raise RuntimeError("solver blew up")
     assert not path.exists()
 
 
 # --------------------------------------------------------------------------- the CLI
 def test_cli_slide_rrd(tmp_path, capsys):
     path = tmp_path / "out.rrd"
-    code = main(["slide", str(DISK), "--v0", "0.5", "0", "--omega0", "10", "--rate", "60", "--rrd", str(path)])
+    code = main(
+        ["slide", str(DISK), "--v0", "0.5", "0", "--omega0", "10", "--rate", "60", "--rrd", str(path)]
+    )
     out = capsys.readouterr().out
     assert code == 0 and f"rerun {path}" in out
     verify(path)
@@ -221,13 +268,31 @@ def test_cli_slide_rrd(tmp_path, capsys):
 
 def test_cli_inverse_rrd_logs_the_verified_slide_and_goal(tmp_path, capsys):
     path = tmp_path / "inv.rrd"
-    code = main(["inverse", str(DISK), "--distance", "0.02", "--rotation", "10deg", "--direction", "30deg",
-                 "--rrd", str(path), "--json"])
+    code = main(
+        [
+            "inverse",
+            str(DISK),
+            "--distance",
+            "0.02",
+            "--rotation",
+            "10deg",
+            "--direction",
+            "30deg",
+            "--rrd",
+            str(path),
+            "--json",
+        ]
+    )
     assert code == 0 and '"recording"' in capsys.readouterr().out
     verify(path)
     rows = read(path)
     assert rows[schema.OBJECT].temporal > 5 and rows[schema.GOAL].temporal == 1
     assert rows[schema.result("lateral_error")].temporal == 1
+    # the configuration plane measures x along --direction: the goal is (distance, rotation)
+    goal = column(path, schema.CSPACE_GOAL, "Points3D:positions")[0][0]
+    assert goal[:2] == pytest.approx([0.02, math.radians(10)], rel=1e-6)  # stored as float32
+    end = column(path, schema.CSPACE_OBJECT, "Transform3D:translation")[-1][0]
+    assert end[:2] == pytest.approx([0.02, math.radians(10)], rel=1e-6)
 
 
 def test_cli_rrd_refuses_to_overwrite(tmp_path, capsys):
@@ -239,7 +304,10 @@ def test_cli_rrd_refuses_to_overwrite(tmp_path, capsys):
     assert "refusing to overwrite" in err and err.count("\n") == 1 and path.read_bytes() == b"mine"
     assert main(argv + ["--force"]) == 0
     verify(path)
-    assert main(["slide", str(DISK), "--v0", "1", "0", "--omega0", "0", "--rrd", str(tmp_path / "no" / "x.rrd")]) == 2
+    assert (
+        main(["slide", str(DISK), "--v0", "1", "0", "--omega0", "0", "--rrd", str(tmp_path / "no" / "x.rrd")])
+        == 2
+    )
     assert "does not exist" in capsys.readouterr().err
 
 
@@ -257,6 +325,12 @@ def test_cli_spawn_without_a_display_warns_once_and_still_saves(tmp_path, capsys
     assert capsys.readouterr().err.count("warning") == 1
 
 
+@pytest.mark.parametrize("module", ["taptraj.viz.log", "taptraj.viz.recording"])
+def test_docstring_examples_run(module):
+    result = doctest.testmod(importlib.import_module(module))
+    assert result.attempted > 0 and result.failed == 0
+
+
 def test_physics_and_plain_commands_never_import_rerun():
     code = (
         "import sys, taptraj.model.sliding, taptraj.model.inverse_sliding, taptraj.config\n"
@@ -266,4 +340,4 @@ def test_physics_and_plain_commands_never_import_rerun():
     )
     subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, timeout=60)
     for source in (ROOT / "taptraj" / "model").glob("*.py"):
-        assert not re.search(r"^\s*(import|from)\s+rerun", source.read_text(), flags=re.M), source
+        assert not re.search(r"^\s*(import|from)\s+rerun", source.read_text(), flags=re.MULTILINE), source

@@ -61,13 +61,13 @@ def default_blueprint(
     if cspace is not None and not cspace.empty:
         k = np.array([1.0, cspace_scale])
         cspace = Extent(cspace.lo * k, cspace.hi * k)
-    world_view = rrb.Spatial3DView(
-        origin=schema.WORLD, name="world (table, from above)", **_top_down(world)
-    )
+    world_view = rrb.Spatial3DView(origin=schema.WORLD, name="world (table, from above)", **_top_down(world))
     # origin at the root so that the drawing scale logged on ``cspace`` applies
     cspace_view = rrb.Spatial3DView(
-        origin=schema.ROOT, contents=f"+ /{schema.CSPACE}/**",
-        name="configuration space (x right, theta up, drawn as rho*theta)", **_top_down(cspace, grid=False),
+        origin=schema.ROOT,
+        contents=f"+ /{schema.CSPACE}/**",
+        name="configuration space (x right, theta up, drawn as rho*theta)",
+        **_top_down(cspace, grid=False),
     )
     series = rrb.Vertical(
         rrb.TimeSeriesView(origin=schema.SERIES_V, name="speed |v| (m/s)"),
@@ -76,7 +76,9 @@ def default_blueprint(
         row_shares=[2, 2, 1],
     )
     return rrb.Blueprint(
-        rrb.Horizontal(rrb.Vertical(world_view, cspace_view, row_shares=[3, 2]), series, column_shares=[3, 2]),
+        rrb.Horizontal(
+            rrb.Vertical(world_view, cspace_view, row_shares=[3, 2]), series, column_shares=[3, 2]
+        ),
         rrb.TimePanel(timeline=schema.TIME),
         collapse_panels=False,
     )
@@ -90,9 +92,13 @@ def _top_down(extent: Extent | None, grid: bool = True) -> dict:
     span = max(float(np.max(extent.hi - extent.lo)), 1e-3) * MARGIN
     height = HEIGHT_PER_SPAN * span
     eye = rrb.EyeControls3D(
-        position=[centre[0], centre[1], height], look_target=[centre[0], centre[1], 0.0], eye_up=[0.0, 1.0, 0.0]
+        position=[centre[0], centre[1], height],
+        look_target=[centre[0], centre[1], 0.0],
+        eye_up=[0.0, 1.0, 0.0],
     )
-    line_grid = rrb.LineGrid3D(visible=True, spacing=_grid_spacing(span)) if grid else rrb.LineGrid3D(visible=False)
+    line_grid = (
+        rrb.LineGrid3D(visible=True, spacing=_grid_spacing(span)) if grid else rrb.LineGrid3D(visible=False)
+    )
     return {"eye_controls": eye, "line_grid": line_grid}
 
 

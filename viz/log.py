@@ -2,7 +2,9 @@
 
 Frames and units as in :mod:`taptraj.model.shapes`: world frame x, y on the table (m), angles
 rad CCW, poses are footprint-centre poses ``(x, y, theta)``. Configuration-space points are
-``(x, theta)`` (m, rad). Every spatial entity lies in the plane z = 0.
+``(x, theta)`` (m, rad), where x is the distance along a world line, the *cspace axis* (by
+default the world x axis; :meth:`Logger.set_cspace_axis` chooses another, e.g. the direction of
+a cone). Every spatial entity lies in the plane z = 0.
 
 Timing. A :class:`Logger` keeps a clock (s) and a current tap index. A slide logged without an
 explicit start begins at the clock, and the clock moves to its stop time, so consecutive taps
@@ -66,11 +68,13 @@ class Logger:
     >>> s = slider_from_blocks({"shape": "disk", "radius": 0.05, "mass": 0.2}, {"mu": 0.3})
     >>> log = Logger(rr.RecordingStream("taptraj"))
     >>> traj = log.log_slide(slide(s, [0.5, 0.0], 2.0), tap=0)
-    >>> round(log.clock, 3) == round(traj.t[-1], 3)
+    >>> log.clock == float(traj.t[-1])  # the next slide starts where this one stopped
     True
     """
 
-    def __init__(self, stream: rr.RecordingStream, rate_hz: float = DEFAULT_RATE_HZ, impulse_scale: float | None = None):
+    def __init__(
+        self, stream: rr.RecordingStream, rate_hz: float = DEFAULT_RATE_HZ, impulse_scale: float | None = None
+    ):
         if not rate_hz > 0:
             raise ValueError(f"rate_hz must be > 0 (got {rate_hz})")
         self.stream = stream
@@ -83,16 +87,22 @@ class Logger:
         self._body = None
         self._outline = None
         self.cspace_scale = 1.0  # m/rad: theta is drawn as cspace_scale * theta
+        self._axis_origin, self._axis_direction = np.zeros(2), np.array([1.0, 0.0])
         self._log_frames()
 
     # ------------------------------------------------------------------ static geometry
     def _log_frames(self) -> None:
         """Static, once per stream: the planes' axes (z up), the cspace marker, the series styles."""
         self.stream.log(schema.ROOT, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
-        self.stream.log(schema.CSPACE_OBJECT_MARKER, rr.Points3D([[0, 0, 0]], colors=OBJECT_COLOR, radii=_DOT),
-                        static=True)
+        self.stream.log(
+            schema.CSPACE_OBJECT_MARKER,
+            rr.Points3D([[0, 0, 0]], colors=OBJECT_COLOR, radii=_DOT),
+            static=True,
+        )
         self.stream.log(schema.SERIES_V, rr.SeriesLines(names="|v| (m/s)", colors=V_COLOR), static=True)
-        self.stream.log(schema.SERIES_OMEGA, rr.SeriesLines(names="omega (rad/s)", colors=OMEGA_COLOR), static=True)
+        self.stream.log(
+            schema.SERIES_OMEGA, rr.SeriesLines(names="omega (rad/s)", colors=OMEGA_COLOR), static=True
+        )
 
     def log_object(self, body) -> None:
         """Log the object's static geometry (outline with a heading tick, centre of mass) once.
@@ -115,13 +125,21 @@ class Logger:
         # configuration space is drawn with theta scaled by the gyration radius: both axes in m
         self.cspace_scale = body.gyration_radius
         self.stream.log(schema.CSPACE, rr.Transform3D(scale=[1.0, self.cspace_scale, 1.0]), static=True)
-        self.stream.log(schema.OBJECT_OUTLINE, rr.LineStrips3D([_z0(s) for s in strips], colors=OBJECT_COLOR,
-                                                                radii=_LINE), static=True)
-        self.stream.log(schema.OBJECT_COM, rr.Points3D([_z0(body.com)], colors=OBJECT_COLOR, radii=_DOT,
-                                                       labels=["COM"]), static=True)
+        self.stream.log(
+            schema.OBJECT_OUTLINE,
+            rr.LineStrips3D([_z0(s) for s in strips], colors=OBJECT_COLOR, radii=_LINE),
+            static=True,
+        )
+        self.stream.log(
+            schema.OBJECT_COM,
+            rr.Points3D([_z0(body.com)], colors=OBJECT_COLOR, radii=_DOT, labels=["COM"]),
+            static=True,
+        )
 
     # ------------------------------------------------------------------ slides
-    def log_slide(self, slide, tap: int | None = None, t_start: float | None = None, rate_hz: float | None = None):
+    def log_slide(
+        self, slide, tap: int | None = None, t_start: float | None = None, rate_hz: float | None = None
+    ):
         """Log a slide to rest: object pose and configuration over time, v(t), omega(t), paths.
 
         Parameters
@@ -145,32 +163,58 @@ class Logger:
         k = self._set_tap(tap)
         t0 = self.clock if t_start is None else float(t_start)
         n = len(traj.t)
-        index = [rr.TimeColumn(schema.TAP, sequence=np.full(n, k)), rr.TimeColumn(schema.TIME, duration=t0 + traj.t)]
+        index = [
+            rr.TimeColumn(schema.TAP, sequence=np.full(n, k)),
+            rr.TimeColumn(schema.TIME, duration=t0 + traj.t),
+        ]
         x, y, theta = traj.pose.T
+        cx = self._along(traj.pose[:, :2])
         zero = np.zeros(n)
         half = theta / 2
-        self.stream.send_columns(schema.OBJECT, indexes=index, columns=rr.Transform3D.columns(
-            translation=np.column_stack([x, y, zero]),
-            quaternion=np.column_stack([zero, zero, np.sin(half), np.cos(half)]),  # xyzw, about z
-        ))
-        self.stream.send_columns(schema.CSPACE_OBJECT, indexes=index,
-                                 columns=rr.Transform3D.columns(translation=np.column_stack([x, theta, zero])))
-        self.stream.send_columns(schema.SERIES_V, indexes=index, columns=rr.Scalars.columns(scalars=traj.speed))
-        self.stream.send_columns(schema.SERIES_OMEGA, indexes=index, columns=rr.Scalars.columns(scalars=traj.twist[:, 2]))
+        self.stream.send_columns(
+            schema.OBJECT,
+            indexes=index,
+            columns=rr.Transform3D.columns(
+                translation=np.column_stack([x, y, zero]),
+                quaternion=np.column_stack([zero, zero, np.sin(half), np.cos(half)]),  # xyzw, about z
+            ),
+        )
+        self.stream.send_columns(
+            schema.CSPACE_OBJECT,
+            indexes=index,
+            columns=rr.Transform3D.columns(translation=np.column_stack([cx, theta, zero])),
+        )
+        self.stream.send_columns(
+            schema.SERIES_V, indexes=index, columns=rr.Scalars.columns(scalars=traj.speed)
+        )
+        self.stream.send_columns(
+            schema.SERIES_OMEGA, indexes=index, columns=rr.Scalars.columns(scalars=traj.twist[:, 2])
+        )
 
         # the whole path when the slide starts, the resting outline when it stops
         self._at(k, t0)
-        self.stream.log(schema.tap_part(k, "path"), rr.LineStrips3D([np.column_stack([x, y, zero])],
-                                                                    colors=PATH_COLOR, radii=_THIN))
-        self.stream.log(schema.cspace_tap_path(k), rr.LineStrips3D([np.column_stack([x, theta, zero])],
-                                                                   colors=PATH_COLOR, radii=_THIN))
+        self.stream.log(
+            schema.tap_part(k, "path"),
+            rr.LineStrips3D([np.column_stack([x, y, zero])], colors=PATH_COLOR, radii=_THIN),
+        )
+        self.stream.log(
+            schema.cspace_tap_path(k),
+            rr.LineStrips3D([np.column_stack([cx, theta, zero])], colors=PATH_COLOR, radii=_THIN),
+        )
         self._at(k, t0 + slide.stop_time)
-        self.stream.log(schema.tap_part(k, "rest"), rr.LineStrips3D(
-            [_z0(s) for s in self._placed(slide.final_pose)], colors=REST_COLOR, radii=_THIN, labels=[f"rest {k}"]))
+        self.stream.log(
+            schema.tap_part(k, "rest"),
+            rr.LineStrips3D(
+                [_z0(s) for s in self._placed(slide.final_pose)],
+                colors=REST_COLOR,
+                radii=_THIN,
+                labels=[f"rest {k}"],
+            ),
+        )
 
         size = slide.slider.body.footprint.size
         self.world.include(traj.pose[:, :2], pad=size)
-        self.cspace.include(np.column_stack([x, theta]))
+        self.cspace.include(np.column_stack([cx, theta]))
         self.clock = t0 + slide.stop_time
         return traj
 
@@ -226,43 +270,82 @@ class Logger:
         centre = pose[:2] - heading * length / 2  # the device's front face sits at the striker tip
         self.stream.log(
             schema.tap_part(k, "device"),
-            rr.Boxes3D(centers=[_z0(centre)], half_sizes=[[length / 2, length / 8, length / 16]],
-                       rotation_axis_angles=[rr.RotationAxisAngle(axis=[0, 0, 1], radians=pose[2])],
-                       colors=DEVICE_COLOR, radii=_THIN, labels=[f"tap {k}: {speed:.3g} m/s"]),
+            rr.Boxes3D(
+                centers=[_z0(centre)],
+                half_sizes=[[length / 2, length / 8, length / 16]],
+                rotation_axis_angles=[rr.RotationAxisAngle(axis=[0, 0, 1], radians=pose[2])],
+                colors=DEVICE_COLOR,
+                radii=_THIN,
+                labels=[f"tap {k}: {speed:.3g} m/s"],
+            ),
             rr.AnyValues(striker_speed=float(speed), heading=float(pose[2])),
         )
-        self.stream.log(schema.tap_part(k, "contact"), rr.Points3D([_z0(contact)], colors=CONTACT_COLOR, radii=_DOT))
+        self.stream.log(
+            schema.tap_part(k, "contact"), rr.Points3D([_z0(contact)], colors=CONTACT_COLOR, radii=_DOT)
+        )
         magnitude = float(np.hypot(*p))
         if self.impulse_scale is None and magnitude > 0:
             self.impulse_scale = length / magnitude
         scale = self.impulse_scale or 0.0
         self.stream.log(
             schema.tap_part(k, "impulse"),
-            rr.Arrows3D(origins=[_z0(contact)], vectors=[_z0(p * scale)], colors=IMPULSE_COLOR, radii=_LINE,
-                        labels=[f"P = {magnitude:.3g} N s"]),
+            rr.Arrows3D(
+                origins=[_z0(contact)],
+                vectors=[_z0(p * scale)],
+                colors=IMPULSE_COLOR,
+                radii=_LINE,
+                labels=[f"P = {magnitude:.3g} N s"],
+            ),
             rr.AnyValues(impulse=p.tolist(), impulse_scale=scale),
         )
-        self.world.include(np.vstack([pose[:2], centre - heading * length / 2, contact, contact + p * scale]),
-                           pad=length / 4)
+        self.world.include(
+            np.vstack([pose[:2], centre - heading * length / 2, contact, contact + p * scale]), pad=length / 4
+        )
         if normal is not None:
             n = _vec(normal, 2, "normal")
             n = n / np.hypot(*n)
-            self.stream.log(schema.tap_part(k, "normal"),
-                            rr.Arrows3D(origins=[_z0(contact)], vectors=[_z0(0.6 * length * n)],
-                                        colors=NORMAL_COLOR, radii=_THIN))
+            self.stream.log(
+                schema.tap_part(k, "normal"),
+                rr.Arrows3D(
+                    origins=[_z0(contact)], vectors=[_z0(0.6 * length * n)], colors=NORMAL_COLOR, radii=_THIN
+                ),
+            )
             if mu_contact is not None:
                 half = np.arctan(mu_contact)
                 edges = [np.array([contact, contact + 0.6 * length * _rotate(n, s * half)]) for s in (-1, 1)]
-                self.stream.log(schema.tap_part(k, "friction_cone"),
-                                rr.LineStrips3D([_z0(e) for e in edges], colors=NORMAL_COLOR, radii=_THIN))
+                self.stream.log(
+                    schema.tap_part(k, "friction_cone"),
+                    rr.LineStrips3D([_z0(e) for e in edges], colors=NORMAL_COLOR, radii=_THIN),
+                )
         elif mu_contact is not None:
             raise ValueError("mu_contact needs the contact normal")
         if slide is not None:
             self.log_slide(slide, tap=k, t_start=t)
 
     # ------------------------------------------------------------------ configuration space
-    def log_cone(self, name: str, apex, slopes, extent: float, *, tap: int | None = None,
-                 t: float | None = None) -> None:
+    def set_cspace_axis(self, direction: float = 0.0, origin=(0.0, 0.0)) -> None:
+        """Choose the world line whose distance is the configuration plane's x.
+
+        Parameters
+        ----------
+        direction : float
+            World direction of the line, rad (0: the world x axis).
+        origin : array_like, shape (2,)
+            World point (m) where x = 0.
+
+        Set it before logging the slides and goals it should apply to (e.g. to the direction of
+        the cones of a ``cone`` command); cones and sets are given in (x, theta) already.
+        """
+        self._axis_origin = _vec(origin, 2, "origin")
+        self._axis_direction = np.array([np.cos(direction), np.sin(direction)])
+
+    def _along(self, points) -> np.ndarray:
+        """Configuration-plane x (m) of world points (..., 2): distance along the cspace axis."""
+        return (np.asarray(points, dtype=float).reshape(-1, 2) - self._axis_origin) @ self._axis_direction
+
+    def log_cone(
+        self, name: str, apex, slopes, extent: float, *, tap: int | None = None, t: float | None = None
+    ) -> None:
         """Log a reachable displacement cone in configuration space at ``cspace/cones/{name}``.
 
         Parameters
@@ -282,11 +365,21 @@ class Logger:
         if not np.isfinite(extent) or extent == 0:
             raise ValueError(f"extent must be a finite non-zero length (got {extent})")
         corners = [a, a + extent * np.array([1.0, lo]), a + extent * np.array([1.0, hi])]
-        self._polygon(schema.cone(name), corners, CONE_COLOR, name, tap, t,
-                      rr.AnyValues(apex=a.tolist(), slopes=[lo, hi], extent=float(extent)))
+        self._polygon(
+            schema.cone(name),
+            corners,
+            CONE_COLOR,
+            name,
+            tap,
+            t,
+            rr.AnyValues(apex=a.tolist(), slopes=[lo, hi], extent=float(extent)),
+        )
 
     def log_cspace_set(self, name: str, vertices, *, tap: int | None = None, t: float | None = None) -> None:
-        """Log a set of configurations as a closed polygon ``(k, 2)`` in (x, theta) at ``cspace/sets/{name}``."""
+        """Log a set of configurations, a closed polygon ``(k, 2)`` in (x, theta), at ``cspace/sets/{name}``.
+
+        Vertices are (m, rad); use it for intersections, subgoal regions, error ellipses.
+        """
         v = np.asarray(vertices, dtype=float)
         if v.ndim != 2 or v.shape[1] != 2 or len(v) < 3 or not np.all(np.isfinite(v)):
             raise ValueError("vertices: need at least 3 finite (x, theta) rows")
@@ -305,15 +398,27 @@ class Logger:
             raise ValueError("log the object (log_object or log_slide) before a goal")
         g = _vec(pose, 3, "pose")
         self._at(self._set_tap(tap), t)
-        self.stream.log(schema.GOAL, rr.LineStrips3D([_z0(s) for s in self._placed(g)], colors=GOAL_COLOR,
-                                                     radii=_LINE, labels=["goal"]))
-        self.stream.log(schema.CSPACE_GOAL, rr.Points3D([[g[0], g[2], 0.0]], colors=GOAL_COLOR, radii=_DOT,
-                                                        labels=["goal"]))
+        self.stream.log(
+            schema.GOAL,
+            rr.LineStrips3D(
+                [_z0(s) for s in self._placed(g)], colors=GOAL_COLOR, radii=_LINE, labels=["goal"]
+            ),
+        )
+        gx = float(self._along(g[:2])[0])
+        self.stream.log(
+            schema.CSPACE_GOAL, rr.Points3D([[gx, g[2], 0.0]], colors=GOAL_COLOR, radii=_DOT, labels=["goal"])
+        )
         self.world.include(g[:2], pad=self._body.footprint.size)
-        self.cspace.include([g[0], g[2]])
+        self.cspace.include([gx, g[2]])
 
-    def log_results(self, values: Mapping[str, float], text: str | None = None, *, tap: int | None = None,
-                    t: float | None = None) -> None:
+    def log_results(
+        self,
+        values: Mapping[str, float],
+        text: str | None = None,
+        *,
+        tap: int | None = None,
+        t: float | None = None,
+    ) -> None:
         """Log scalar results (``results/{name}``, SI units) and an optional markdown summary."""
         self._at(self._set_tap(tap), t)
         for key, value in values.items():

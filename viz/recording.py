@@ -10,10 +10,16 @@ finishes the file. Open a saved file with ``rerun PATH``.
 from __future__ import annotations
 
 import os
+import re
 import shutil
+import socket
+import subprocess
 import sys
+import tempfile
+import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import Self
 
 import rerun as rr
 
@@ -22,7 +28,8 @@ from taptraj.viz.log import DEFAULT_RATE_HZ, Logger
 
 APPLICATION_ID = "taptraj"
 VIEWER_PORT = 9876
-#: seconds to wait for a viewer to take the last data before giving up
+#: seconds to wait for a spawned viewer to listen, and for a viewer to take the last data
+SPAWN_TIMEOUT = 10.0
 FLUSH_TIMEOUT = 5.0
 
 
@@ -53,8 +60,8 @@ class Recording(Logger):
     rate_hz : float
         Sampling rate (Hz) of slides on the ``time`` timeline.
     on_warning : callable, optional
-        Called with a one-line message when the viewer cannot be used; default: print it to
-        stderr.
+        Called with a one-line message (why, and where the data went) when the viewer cannot be
+        used; default: print it to stderr.
 
     Examples
     --------
@@ -80,13 +87,15 @@ class Recording(Logger):
     ):
         self.name = name
         self.path = Path(save) if save is not None else None
-        self._warn = on_warning or (lambda message: print(f"taptraj: warning: {message}", file=sys.stderr))
+        self._warn = on_warning or (
+            lambda message: print(f"taptraj: warning: viewer: {message}", file=sys.stderr)
+        )
         self._closed = False
         stream = rr.RecordingStream(APPLICATION_ID)
         sinks = []
         if self.path is not None:
             sinks.append(rr.FileSink(str(self.path)))
-        self.viewer = spawn and self._spawn_viewer(stream)
+        self.viewer = spawn and self._spawn_viewer()
         if self.viewer:
             sinks.append(rr.GrpcSink(f"rerun+http://127.0.0.1:{VIEWER_PORT}/proxy"))
         if sinks:
@@ -96,16 +105,14 @@ class Recording(Logger):
         stream.send_recording_name(f"taptraj {name}")
         super().__init__(stream, rate_hz=rate_hz)
 
-    def _spawn_viewer(self, stream: rr.RecordingStream) -> bool:
-        reason = viewer_unavailable()
+    def _spawn_viewer(self) -> bool:
+        reason = viewer_unavailable() or _start_viewer(VIEWER_PORT)
         if reason is None:
-            try:
-                rr.spawn(port=VIEWER_PORT, connect=False, executable_path=_viewer_executable(), recording=stream)
-                return True
-            except Exception as e:  # the viewer's own failure modes are many; none should stop a run
-                reason = f"the viewer did not start ({type(e).__name__}: {e})"
-        saved = f"; the recording is saved to {self.path} (open it with `rerun {self.path}`)" if self.path else ""
-        self._warn(f"--spawn: {reason}; not opening the viewer{saved}")
+            return True
+        saved = (
+            f"; the recording is saved to {self.path} (open it with `rerun {self.path}`)" if self.path else ""
+        )
+        self._warn(f"{reason}; not opening the viewer{saved}")
         return False
 
     def close(self) -> None:
@@ -114,14 +121,15 @@ class Recording(Logger):
             return
         self._closed = True
         try:
-            self.stream.send_blueprint(default_blueprint(self.world, self.cspace, self.cspace_scale), make_active=True, make_default=True)
+            layout = default_blueprint(self.world, self.cspace, self.cspace_scale)
+            self.stream.send_blueprint(layout, make_active=True, make_default=True)
             self.stream.flush(timeout_sec=FLUSH_TIMEOUT if self.viewer else 1e38)
         except RuntimeError as e:
-            self._warn(f"--spawn: the viewer did not take the recording ({e})")
+            self._warn(f"the viewer did not take the recording ({e})")
         finally:
             self.stream.disconnect()
 
-    def __enter__(self) -> "Recording":
+    def __enter__(self) -> Self:
         return self
 
     def __exit__(self, exc_type, exc, tb) -> bool:
@@ -129,6 +137,54 @@ class Recording(Logger):
         if exc_type is not None and self.path is not None:
             self.path.unlink(missing_ok=True)  # a run that failed leaves no half recording behind
         return False
+
+
+def _start_viewer(port: int) -> str | None:
+    """Start a viewer listening on ``port`` (or find one there); None on success, else why not.
+
+    The viewer runs in its own session with its output kept away from ours, so a command's
+    stdout can be piped (``taptraj ... --spawn | jq``) without waiting for the viewer to close.
+    """
+    if _listening(port):
+        return None
+    # the viewer writes its log to an unlinked file of its own; we read it only if it fails
+    with tempfile.TemporaryFile() as log:
+        try:
+            proc = subprocess.Popen(
+                [_viewer_executable(), f"--port={port}"],
+                stdin=subprocess.DEVNULL,
+                stdout=log,
+                stderr=log,
+                start_new_session=True,
+                env={**os.environ, "RERUN_APP_ONLY": "true"},
+            )
+        except OSError as e:
+            return f"the viewer did not start ({e})"
+        deadline = time.monotonic() + SPAWN_TIMEOUT
+        while time.monotonic() < deadline:
+            if _listening(port):
+                return None
+            if proc.poll() is not None:
+                return f"the viewer exited with code {proc.returncode}: {_last_line(log)}"
+            time.sleep(0.05)
+    return f"the viewer did not listen on port {port} within {SPAWN_TIMEOUT:g} s"
+
+
+def _listening(port: int) -> bool:
+    try:
+        with socket.create_connection(("127.0.0.1", port), timeout=0.2):
+            return True
+    except OSError:
+        return False
+
+
+def _last_line(log) -> str:
+    """The last line the viewer wrote, without terminal colours."""
+    log.seek(0)
+    lines = [
+        re.sub(r"\x1b\[[0-9;]*m", "", ln).strip() for ln in log.read().decode(errors="replace").splitlines()
+    ]
+    return next((ln for ln in reversed(lines) if ln), "no output")
 
 
 def _viewer_executable() -> str | None:

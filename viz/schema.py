@@ -5,7 +5,8 @@ Frames and units. Two spatial roots, each a right-handed plane drawn top-down:
 * ``world/``: the table, metres, x and y on the table, z up; angles rad CCW. Poses are
   footprint-centre poses ``(x, y, theta)`` as in :mod:`taptraj.model.shapes`.
 * ``cspace/``: the configuration plane ``(x, theta)`` of the paper's §3.2 (first axis m, second
-  axis rad), drawn as the plane z = 0 with ``theta`` along the second axis. Data are logged in
+  axis rad), drawn as the plane z = 0 with ``theta`` along the second axis; x is the distance
+  along a world line (default the world x axis, see ``Logger.set_cspace_axis``). Data are logged in
   (x, theta); a static scale on ``cspace`` draws theta as ``rho * theta`` (rho the gyration
   radius) so that the view is not a sliver.
 
@@ -137,31 +138,81 @@ _T = "tap, time"
 #: every entity the loggers write (the table in viz/README.md)
 ENTITIES: tuple[Entity, ...] = (
     Entity(ROOT, "ViewCoordinates", "-", True, "right-handed, z up: both planes are seen from above"),
-    Entity(OBJECT, "Transform3D", _T, False, "object pose over time: footprint centre (x, y, 0), rotation theta about z"),
+    Entity(
+        OBJECT,
+        "Transform3D",
+        _T,
+        False,
+        "object pose over time: footprint centre (x, y, 0), rotation theta about z",
+    ),
     Entity(OBJECT_OUTLINE, "LineStrips3D", "-", True, "footprint outline and a heading tick, body frame, m"),
     Entity(OBJECT_COM, "Points3D", "-", True, "centre of mass, body frame, m"),
     Entity(GOAL, "LineStrips3D", _T, False, "goal pose: the outline placed at the goal"),
-    Entity("world/taps/{k}/device", "Boxes3D + AnyValues", _T, False,
-           "tapping device at tap k: its front face centred on (x, y), long axis along the heading; "
-           "hover: striker speed (m/s), heading (rad)"),
+    Entity(
+        "world/taps/{k}/device",
+        "Boxes3D + AnyValues",
+        _T,
+        False,
+        "tapping device at tap k: its front face centred on (x, y), long axis along the heading; "
+        "hover: striker speed (m/s), heading (rad)",
+    ),
     Entity("world/taps/{k}/contact", "Points3D", _T, False, "contact point of tap k, world frame, m"),
-    Entity("world/taps/{k}/impulse", "Arrows3D + AnyValues", _T, False,
-           "impulse on the object at the contact, drawn at a fixed scale (m per N s); hover: impulse (N s)"),
+    Entity(
+        "world/taps/{k}/impulse",
+        "Arrows3D + AnyValues",
+        _T,
+        False,
+        "impulse on the object at the contact, drawn at a fixed scale (m per N s); hover: impulse (N s)",
+    ),
     Entity("world/taps/{k}/normal", "Arrows3D", _T, False, "inward contact normal of tap k (when given)"),
-    Entity("world/taps/{k}/friction_cone", "LineStrips3D", _T, False, "edges of the contact friction cone (when given)"),
-    Entity("world/taps/{k}/path", "LineStrips3D", _T, False, "footprint-centre path of slide k (logged at its start)"),
-    Entity("world/taps/{k}/rest", "LineStrips3D", _T, False, "outline at the rest pose of slide k (logged at its stop)"),
-    Entity(CSPACE, "Transform3D", "-", True,
-           "drawing scale (1, rho, 1), logged with the object: theta is drawn as rho * theta (rho the "
-           "gyration radius, m) so both axes are lengths; the data below stay (x m, theta rad)"),
+    Entity(
+        "world/taps/{k}/friction_cone",
+        "LineStrips3D",
+        _T,
+        False,
+        "edges of the contact friction cone (when given)",
+    ),
+    Entity(
+        "world/taps/{k}/path",
+        "LineStrips3D",
+        _T,
+        False,
+        "footprint-centre path of slide k (logged at its start)",
+    ),
+    Entity(
+        "world/taps/{k}/rest",
+        "LineStrips3D",
+        _T,
+        False,
+        "outline at the rest pose of slide k (logged at its stop)",
+    ),
+    Entity(
+        CSPACE,
+        "Transform3D",
+        "-",
+        True,
+        "drawing scale (1, rho, 1), logged with the object: theta is drawn as rho * theta (rho the "
+        "gyration radius, m) so both axes are lengths; the data below stay (x m, theta rad)",
+    ),
     Entity(CSPACE_OBJECT, "Transform3D", _T, False, "object configuration (x, theta) over time"),
     Entity(CSPACE_OBJECT_MARKER, "Points3D", "-", True, "marker drawn at the object configuration"),
     Entity(CSPACE_GOAL, "Points3D", _T, False, "goal configuration (x, theta)"),
     Entity("cspace/taps/{k}/path", "LineStrips3D", _T, False, "(x, theta) path of slide k"),
-    Entity("cspace/cones/{name}", "LineStrips3D + AnyValues", _T, False,
-           "reachable displacement cone: apex, two rays of slope dtheta/dx (rad/m); hover: apex, slopes"),
+    Entity(
+        "cspace/cones/{name}",
+        "LineStrips3D + AnyValues",
+        _T,
+        False,
+        "reachable displacement cone: apex, two rays of slope dtheta/dx (rad/m); hover: apex, slopes",
+    ),
     Entity("cspace/sets/{name}", "LineStrips3D", _T, False, "a closed polygon of configurations (x, theta)"),
-    Entity(SERIES_V, "Scalars (+ static SeriesLines)", _T, False, "speed of the centre of mass, the norm of v(t), m/s"),
+    Entity(
+        SERIES_V,
+        "Scalars (+ static SeriesLines)",
+        _T,
+        False,
+        "speed of the centre of mass, the norm of v(t), m/s",
+    ),
     Entity(SERIES_OMEGA, "Scalars (+ static SeriesLines)", _T, False, "angular velocity omega(t), rad/s"),
     Entity(RESULTS_SUMMARY, "TextDocument", _T, False, "text summary of the run (markdown)"),
     Entity("results/{name}", "Scalars", _T, False, "one scalar result, SI units (named in the summary)"),

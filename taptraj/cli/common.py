@@ -68,9 +68,10 @@ def open_recording(args: argparse.Namespace, name: str, rate_hz: float | None = 
     from taptraj.viz.recording import Recording
 
     def warn(message: str) -> None:
-        print(f"taptraj {args.command}: warning: {message}", file=sys.stderr)
+        print(f"taptraj {args.command}: warning: --spawn: {message}", file=sys.stderr)
 
-    with Recording(name, save=path, spawn=args.spawn, rate_hz=rate_hz or DEFAULT_RATE_HZ, on_warning=warn) as rec:
+    rate_hz = rate_hz or DEFAULT_RATE_HZ
+    with Recording(name, save=path, spawn=args.spawn, rate_hz=rate_hz, on_warning=warn) as rec:
         yield rec
 
 

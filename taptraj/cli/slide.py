@@ -122,7 +122,9 @@ def run_inverse(args: argparse.Namespace) -> int:
         sol = solver.solve(args.distance, args.rotation, args.direction, pose0, method=args.method)
         lines = _inverse_lines(sol)
         if rec is not None:
-            # the forward slide that verified the answer, and the goal it was asked to reach
+            # the forward slide that verified the answer, and the goal it was asked to reach; the
+            # configuration plane measures x along the wanted direction, so the goal is (D, A)
+            rec.set_cspace_axis(args.direction)
             rec.log_slide(slide(slider, sol.v0, sol.omega0, pose0))
             rec.log_goal(sol.goal_pose, t=0.0)
             r = sol.residual
