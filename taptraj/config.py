@@ -282,18 +282,31 @@ class StrikerSpec(Block):
     mu: float = Field(ge=0, description="striker-object friction coefficient")
     restitution: float = Field(ge=0, le=1, description="Poisson's coefficient of restitution")
     shape: Literal["point", "flat"] = Field("point", description="round tip (point) or flat face")
-    face_width: float = Field(0.0, ge=0, description="m, width of a flat face (needed for shape flat)")
+    face_width: float = Field(0.0, ge=0, validate_default=True,
+                              description="m, width of a flat face (needed for shape flat)")
     speed: SpeedRange = Field(default_factory=SpeedRange, description="m/s, speeds the device can fire")
     standoff: float = Field(0.02, gt=0, description="m, travel from the device pose to the contact")
     resolution: PoseResolution = Field(default_factory=PoseResolution, description="device pose resolution")
 
-    @model_validator(mode="after")
-    def _face(self):
-        if self.shape == "flat" and self.face_width <= 0:
+    @field_validator("speed", mode="before")
+    @classmethod
+    def _speed_pair(cls, v: Any) -> Any:
+        """``speed: [min, max]`` is shorthand for ``speed: {min: .., max: ..}``."""
+        if isinstance(v, (list, tuple)):
+            if len(v) != 2:
+                raise ValueError("give [min, max] in m/s")
+            return {"min": v[0], "max": v[1]}
+        return v
+
+    @field_validator("face_width", mode="after")
+    @classmethod
+    def _face(cls, v: float, info) -> float:
+        shape = info.data.get("shape", "point")
+        if shape == "flat" and v <= 0:
             raise ValueError("shape flat needs face_width > 0 (m)")
-        if self.shape == "point" and self.face_width > 0:
+        if shape == "point" and v > 0:
             raise ValueError("face_width is for shape flat; a point striker has none")
-        return self
+        return v
 
 
 class _TapFile(BaseModel):

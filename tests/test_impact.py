@@ -111,7 +111,8 @@ def test_head_on_closed_form(M, rho, dist, a, b, speed, mu, e, m):
     pn = (1 + e) * (u @ n) / kn
     ut = u @ t
     pt = math.copysign(min(mu * pn, abs(ut) / kt), ut)
-    np.testing.assert_allclose(imp.impulse_contact, [pn, pt], rtol=1e-10, atol=1e-11 * pn)  # (mu below 1e-12 counts as 0)
+    # (a mu below 1e-12 counts as 0)
+    np.testing.assert_allclose(imp.impulse_contact, [pn, pt], rtol=1e-10, atol=1e-11 * pn)
     if mu > 1e-12 and abs(ut) > 1e-14 * speed:
         if mu * pn < abs(ut) / kt * (1 - 1e-9):
             assert imp.mode is ImpactMode.SLIDING
@@ -128,7 +129,8 @@ def test_head_on_straight():
     assert imp.object_omega == 0.0
     assert imp.mode is ImpactMode.STICKING
     # momentum is conserved between striker and object
-    np.testing.assert_allclose(0.1 * imp.striker_velocity_after + 0.2 * imp.object_velocity, [0.2, 0.0], rtol=1e-13)
+    momentum = 0.1 * imp.striker_velocity_after + 0.2 * imp.object_velocity
+    np.testing.assert_allclose(momentum, [0.2, 0.0], rtol=1e-13)
 
 
 # --------------------------------------------------------------------------- properties
@@ -243,7 +245,8 @@ def test_friction_cone_at_a_contact():
     assert hi - lo == pytest.approx(2 * math.atan(0.3))
     a, k = cone.sample(5)
     # contact at the left, an impulse tilted up (+y) spins the disk clockwise
-    assert k[-1] == pytest.approx(-2 * math.sin(math.atan(0.3)) / 0.05) and k[2] == pytest.approx(0, abs=1e-12)
+    assert k[-1] == pytest.approx(-2 * math.sin(math.atan(0.3)) / 0.05)
+    assert k[2] == pytest.approx(0, abs=1e-12)
     assert cone.contains(0.2) and not cone.contains(0.4)
 
 
@@ -276,7 +279,8 @@ def test_square_ratio_set_matches_brute_force(shape, width):
 @st.composite
 def twist_cases(draw):
     kind = draw(st.sampled_from(["disk", "square"]))
-    body = _disk_body(draw(st.floats(0.02, 0.1))) if kind == "disk" else _square_body(draw(st.floats(0.03, 0.1)))
+    size = draw(st.floats(0.02, 0.1))
+    body = _disk_body(size) if kind == "disk" else _square_body(size)
     shape = draw(st.sampled_from(["point", "flat"]))
     striker = Striker(mass=draw(striker_masses), mu=draw(st.floats(0.05, 1.2)),
                       restitution=draw(restitutions), shape=shape,
@@ -348,7 +352,8 @@ def test_flat_face_on_a_vertex():
     np.testing.assert_allclose(sol.impact.object_velocity, 0.3 * e, atol=1e-10)
 
 
-@pytest.mark.parametrize("m,mu,e,k", [(math.inf, 0.3, 0.5, 6.0), (0.1, 0.5, 0.2, -9.0), (0.05, 1.0, 0.9, 20.0)])
+@pytest.mark.parametrize("m,mu,e,k", [(math.inf, 0.3, 0.5, 6.0), (0.1, 0.5, 0.2, -9.0),
+                                     (0.05, 1.0, 0.9, 20.0)])
 def test_inverse_impact_on_a_disk_in_closed_form(m, mu, e, k):
     """Disk: the line of action is offset d = rho^2 k; inside the cone the contact ends stuck, so
     p_n = (1 + e) u_n / K_nn and p_t = u_t / K_tt give the approach in closed form."""

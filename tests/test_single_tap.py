@@ -116,7 +116,7 @@ def test_speed_range_is_enforced(disk_solvers):
     device = TappingDevice(Striker(mass=0.1, mu=0.3, restitution=0.5), speed_max=0.5)
     planner = TapPlanner(solver.slider, device, solver=solver)
     planner.plan([0.005, 0.0, 0.0])
-    with pytest.raises(InfeasibleError, match=r"above the device's maximum 0.5 m/s \(this geometry moves the object between"):
+    with pytest.raises(InfeasibleError, match=r"above the device's maximum 0.5 m/s \(this geometry moves"):
         planner.plan([0.2, 0.0, 0.0])
     slow = TapPlanner(solver.slider, TappingDevice(device.striker, speed_min=0.3), solver=solver)
     with pytest.raises(InfeasibleError, match="below the device's minimum"):
@@ -137,7 +137,8 @@ def test_mirrored_moves_give_mirrored_commands(disk_solvers):
 def test_rounding_to_the_device_resolution(disk_solvers):
     solver = disk_solvers[0]
     device = TappingDevice(Striker(mass=0.1, mu=0.3, restitution=0.5), standoff=0.03)
-    plan = TapPlanner(solver.slider, device, solver=solver).plan([0.01, 0.003, 0.04], round_to_resolution=True)
+    planner = TapPlanner(solver.slider, device, solver=solver)
+    plan = planner.plan([0.01, 0.003, 0.04], round_to_resolution=True)
     r = plan.rounded_command.pose
     assert r[0] / 0.015 == pytest.approx(round(r[0] / 0.015), abs=1e-9)
     assert r[2] / math.radians(10) == pytest.approx(round(r[2] / math.radians(10)), abs=1e-9)
@@ -183,11 +184,14 @@ def test_flat_face_contacts():
 
 # --------------------------------------------------------------------------- configuration
 def test_striker_block():
-    dev = device_from_block({"mass": "inf", "mu": 0.2, "restitution": 0.5, "shape": "flat", "face_width": 0.01,
+    dev = device_from_block({"mass": "inf", "mu": 0.2, "restitution": 0.5, "shape": "flat",
+                             "face_width": 0.01,
                              "resolution": {"heading": "5deg"}, "speed": {"max": 2}})
     assert math.isinf(dev.striker.mass) and dev.striker.flat
     assert dev.heading_resolution == pytest.approx(math.radians(5)) and dev.position_resolution == 0.015
     assert dev.speed_max == 2.0 and dev.speed_min == 0.0
+    pair = device_from_block({"mass": 0.1, "mu": 0.2, "restitution": 0.5, "speed": [0.1, 1.5]})
+    assert (pair.speed_min, pair.speed_max) == (0.1, 1.5) and pair.striker.shape == "point"
     bad = [
         ({"mass": 0.1, "mu": 0.2, "restitution": 0.5, "colour": 1}, "striker.colour: unknown key"),
         ({"mass": 0.1, "mu": 0.2}, "striker.restitution: missing"),
@@ -197,6 +201,7 @@ def test_striker_block():
         ({"mass": 0.1, "mu": 0.2, "restitution": 0.5, "speed": {"min": 2, "max": 1}}, "striker.speed"),
         ({"mass": 0.1, "mu": 0.2, "restitution": 0.5, "resolution": {"heading": "ten"}}, "not an angle"),
         ({"mass": -1, "mu": 0.2, "restitution": 0.5}, "striker.mass"),
+        ({"mass": 0.1, "mu": 0.2, "restitution": 0.5, "speed": [1]}, "striker.speed"),
     ]
     for block, msg in bad:
         with pytest.raises(ConfigError, match=msg):
@@ -211,7 +216,9 @@ def test_problem_files_load():
 
 def test_docstring_examples(monkeypatch):
     monkeypatch.chdir(ROOT)  # the examples name problems/*.yaml
-    for mod in (taptraj.model.impact, taptraj.model.device, taptraj.planners.single_tap, taptraj.planners.cones):
+    modules = (taptraj.model.impact, taptraj.model.device, taptraj.planners.single_tap,
+               taptraj.planners.cones)
+    for mod in modules:
         failures, _ = doctest.testmod(mod, optionflags=doctest.ELLIPSIS)
         assert failures == 0, mod.__name__
 

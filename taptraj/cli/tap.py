@@ -20,8 +20,9 @@ def register(sub) -> None:
     p = sub.add_parser(
         "tap",
         help="plan one tap that moves an object by a wanted displacement",
-        description="Plan a single tap (paper §2): inverse sliding, then inverse impact, then the device "
-                    "command, re-simulated forward (impact, then slide) to report the pose it really reaches.",
+        description="Plan a single tap (paper §2): inverse sliding, then inverse impact, then the "
+                    "device command, re-simulated forward (impact, then slide) to report the pose it "
+                    "really reaches.",
     )
     p.add_argument("file", help="YAML file with object:, surface: and striker: blocks")
     p.add_argument("--move", nargs=3, required=True, metavar=("DX", "DY", "DTHETA"),
@@ -30,15 +31,17 @@ def register(sub) -> None:
     p.add_argument("--pose", nargs=3, default=("0", "0", "0"), metavar=("X", "Y", "THETA"),
                    help="the object's pose before the tap (m, m, angle); default 0 0 0")
     p.add_argument("--round", action="store_true",
-                   help="also round the command to the device's pose resolution (paper §3.4) and re-simulate it")
+                   help="also round the command to the device's pose resolution (paper §3.4) "
+                        "and re-simulate it")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.set_defaults(run=run_tap)
 
     q = sub.add_parser(
         "cone",
         help="the reachable displacement cone of one tap (and its backprojection at a goal)",
-        description="The range of slopes dtheta/dx that one tap can reach in (x, theta) configuration space "
-                    "(paper §3.1), its backprojection at a goal, and their intersection: the two-tap subgoals.",
+        description="The range of slopes dtheta/dx that one tap can reach in (x, theta) configuration "
+                    "space (paper §3.1), its backprojection at a goal, and their intersection: the "
+                    "two-tap subgoals.",
     )
     q.add_argument("file", help="YAML file with object:, surface: and striker: blocks")
     q.add_argument("--direction", type=angle, default=0.0, metavar="ANGLE",
@@ -58,7 +61,8 @@ def _triple(values, what: str) -> np.ndarray:
     try:
         out = [float(values[0]), float(values[1]), angle(values[2])]
     except (ValueError, argparse.ArgumentTypeError) as e:
-        raise TaptrajError(f"{what}: expected two numbers (m) and an angle, got {' '.join(values)} ({e})") from None
+        got = " ".join(values)
+        raise TaptrajError(f"{what}: expected two numbers (m) and an angle, got {got} ({e})") from None
     if not np.all(np.isfinite(out)):
         raise TaptrajError(f"{what}: must be finite numbers")
     return np.array(out)

@@ -272,7 +272,8 @@ def planar_impact(mass: float, inertia: float, r, normal, velocity, striker: Str
 
     Examples
     --------
-    >>> imp = planar_impact(0.2, 2.5e-4, [-0.05, 0.0], [1.0, 0.0], [1.0, 0.0], Striker(mu=0.3, restitution=0.5))
+    >>> s = Striker(mu=0.3, restitution=0.5)
+    >>> imp = planar_impact(0.2, 2.5e-4, [-0.05, 0.0], [1.0, 0.0], [1.0, 0.0], s)
     >>> imp.impulse.round(6).tolist(), imp.mode.value  # head on: (1 + e) M u for an infinite mass
     ([0.3, 0.0], 'sticking')
     """
@@ -284,7 +285,8 @@ def planar_impact(mass: float, inertia: float, r, normal, velocity, striker: Str
     u = np.asarray(velocity, dtype=float)
     uc = B.T @ u
     if not uc[0] > 0:
-        raise InfeasibleError("the striker does not approach the contact (its velocity points out of the object)")
+        raise InfeasibleError("the striker does not approach the contact "
+                              "(its velocity points out of the object)")
     ci = routh_impulse(K, uc, striker.mu, striker.restitution)
     P = B @ ci.impulse
     after = u if math.isinf(striker.mass) else u - P / striker.mass
@@ -591,7 +593,8 @@ def inverse_impact(body: Body, pose, striker: Striker, v0, omega0: float) -> Inv
     angle = math.degrees(abs(_wrap(math.atan2(e[1], e[0]) - cone.normal_angle)))
     _infeasible(body, pose, striker, v0, omega0,
                 f"ratio {ratio:+.4g} rad/m needs an impulse {angle:.2f} deg from the contact normal, "
-                f"outside the friction cone ({math.degrees(striker.half_angle):.2f} deg, striker mu = {striker.mu:g})")
+                f"outside the friction cone ({math.degrees(striker.half_angle):.2f} deg, "
+                f"striker mu = {striker.mu:g})")
 
 
 def unit_impulse(K, incidence: float, striker: Striker) -> ContactImpulse:
@@ -625,7 +628,8 @@ def _solve_edge(body, pose, striker, hit, n, P, v0, omega0) -> InverseImpact:
             elif g0 * g1 < 0:
                 roots.append(brentq(miss, b0, b1, xtol=1e-15, rtol=4 * np.finfo(float).eps))
         if not roots:
-            raise SolveError(f"no approach angle gives an impulse {math.degrees(target):.4f} deg from the normal")
+            raise SolveError(f"no approach angle gives an impulse {math.degrees(target):.4f} deg "
+                             "from the normal")
     best = None
     for beta in roots:
         size = float(np.hypot(*unit_impulse(K, beta, striker).impulse))

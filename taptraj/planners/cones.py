@@ -71,7 +71,8 @@ class Wedge:
         """The wedge cut at ``|x| = reach`` (m): a triangle (3, 2) of (x, theta) corners."""
         x0, t0 = apex
         x1 = x0 + self.sign * reach
-        return np.array([[x0, t0], [x1, t0 + self.slope_min * (x1 - x0)], [x1, t0 + self.slope_max * (x1 - x0)]])
+        dx = x1 - x0
+        return np.array([[x0, t0], [x1, t0 + self.slope_min * dx], [x1, t0 + self.slope_max * dx]])
 
 
 @dataclass(frozen=True)

@@ -108,8 +108,9 @@ class TapPlan:
         if self.rounded_command is not None:
             r = {"command": self.rounded_command.to_dict()}
             if self.rounded_outcome is not None:
-                r.update(verified_pose=self.rounded_outcome.final_pose.tolist(), mode=self.rounded_outcome.mode,
-                         error=(self.rounded_outcome.final_pose - self.goal_pose).tolist())
+                ro = self.rounded_outcome
+                r.update(verified_pose=ro.final_pose.tolist(), mode=ro.mode,
+                         error=(ro.final_pose - self.goal_pose).tolist())
             else:
                 r["miss"] = self.rounded_miss
             out["rounded"] = r
@@ -175,7 +176,8 @@ class TapPlanner:
         direction = math.atan2(move[1], move[0])
         inv = self.solver.solve(distance, float(move[2]), direction, pose0, rtol=self.rtol)
         try:
-            cmd, imp = command_for_twist(self.slider, self.device, inv.v0, inv.omega0, pose0, check_speed=False)
+            cmd, imp = command_for_twist(self.slider, self.device, inv.v0, inv.omega0, pose0,
+                                         check_speed=False)
         except ImpactInfeasible as e:
             raise self._outside_cone(move, pose0, inv, e) from None
         # displacement grows with the square of the striker speed at a fixed strike geometry
@@ -210,9 +212,11 @@ class TapPlanner:
             why = (f"no tap pushes the object along {math.degrees(psi):.2f} deg (the friction cone, "
                    f"striker mu = {mu:g}, points elsewhere at every contact)")
         else:
-            have = ", ".join(f"[{lo:+.4g}, {hi:+.4g}]" if hi > lo else f"{{{lo:+.4g}}}" for lo, hi in ratios.intervals)
+            have = ", ".join(f"[{lo:+.4g}, {hi:+.4g}]" if hi > lo else f"{{{lo:+.4g}}}"
+                             for lo, hi in ratios.intervals)
             why = (f"it needs {move[2] / d:+.4g} rad of rotation per metre, i.e. a velocity ratio "
-                   f"omega0/|v0| = {inv.omega0 / speed:+.4g} rad/m, but along {math.degrees(psi):.2f} deg one "
-                   f"tap gives only {have} rad/m (friction cone, striker mu = {mu:g})")
+                   f"omega0/|v0| = {inv.omega0 / speed:+.4g} rad/m, but along {math.degrees(psi):.2f} deg "
+                   f"one tap gives only {have} rad/m (friction cone, striker mu = {mu:g})")
+        nearest = f"({near[0]:+.6f} m, {near[1]:+.6f} m, {near[2]:+.6f} rad)"
         return OutsideConeError(f"{what} is outside the reachable cone: {why}; nearest reachable move of "
-                                f"the same length: ({near[0]:+.6f} m, {near[1]:+.6f} m, {near[2]:+.6f} rad)", near)
+                                f"the same length: {nearest}", near)
