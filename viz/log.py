@@ -239,8 +239,9 @@ class Logger:
         tap : int
             Tap index k (``tap`` timeline); entities go under ``world/taps/{k}/``.
         device_pose : array_like, shape (3,)
-            Device pose at impact, world frame: striker tip ``(x, y)`` (m) and heading (rad),
-            the direction the striker moves.
+            Device pose, world frame: where the striker starts, its tip or face centre ``(x, y)``
+            (m), and its heading (rad), the direction it travels (as in
+            :mod:`taptraj.model.device`: a standoff behind the contact).
         contact_point : array_like, shape (2,)
             Contact point on the object's boundary, world frame, m.
         impulse : array_like, shape (2,)
@@ -267,7 +268,7 @@ class Logger:
         self._at(k, t)
 
         heading = np.array([np.cos(pose[2]), np.sin(pose[2])])
-        centre = pose[:2] - heading * length / 2  # the device's front face sits at the striker tip
+        centre = pose[:2] - heading * length / 2  # the device's front face at the striker's start
         self.stream.log(
             schema.tap_part(k, "device"),
             rr.Boxes3D(
