@@ -98,3 +98,12 @@ def test_console_script_runs():
     out = subprocess.run([sys.executable, "-m", "taptraj", "slide", DISK, "--v0", "0.2", "0", "--omega0", "0",
                           "--json"], capture_output=True, text=True, check=True)
     assert json.loads(out.stdout)["final_pose"][0] == pytest.approx(0.2**2 / (2 * 0.3 * 9.81), rel=1e-9)
+
+
+def test_negative_values_with_units_are_values_not_options(capsys):
+    code, out, _ = run(capsys, "slide", DISK, "--v0", "-0.3", "0", "--omega0", "-300deg/s", "--json")
+    assert code == 0
+    r = json.loads(out)
+    assert r["omega0"] == pytest.approx(-math.radians(300)) and r["final_pose"][2] < 0
+    code, out, _ = run(capsys, "inverse", DISK, "--distance", "0.01", "--rotation", "-2deg", "--json")
+    assert code == 0 and json.loads(out)["omega0"] < 0

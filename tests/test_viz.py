@@ -341,3 +341,31 @@ def test_physics_and_plain_commands_never_import_rerun():
     subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, timeout=60)
     for source in (ROOT / "taptraj" / "model").glob("*.py"):
         assert not re.search(r"^\s*(import|from)\s+rerun", source.read_text(), flags=re.MULTILINE), source
+
+
+TAP = ROOT / "problems" / "disk_tap.yaml"
+
+
+def test_cli_tap_rrd_holds_device_contact_impulse_and_slide(tmp_path, capsys):
+    path = tmp_path / "tap.rrd"
+    code = main(["tap", str(TAP), "--move", "0.01", "0.002", "3deg", "--round", "--rrd", str(path), "--json"])
+    assert code == 0 and '"recording"' in capsys.readouterr().out
+    verify(path)
+    rows = read(path)
+    for part in ("device", "contact", "impulse", "normal", "friction_cone", "path", "rest"):
+        assert rows[schema.tap_part(0, part)].temporal == 1, part
+    assert rows[schema.OBJECT].temporal > 5 and rows[schema.SERIES_V].temporal == rows[schema.OBJECT].temporal
+    assert rows[schema.OBJECT_OUTLINE].static == 1 and rows[schema.GOAL].temporal == 1
+    assert rows[schema.result("rounded_error_translation")].temporal == 1
+
+
+def test_cli_cone_rrd_holds_cones_and_subgoal_sets(tmp_path, capsys):
+    path = tmp_path / "cone.rrd"
+    code = main(["cone", str(TAP), "--goal", "0.01", "10deg", "--rrd", str(path)])
+    assert code == 0 and f"rerun {path}" in capsys.readouterr().out
+    verify(path)
+    rows = read(path)
+    for name in ("start_pos_x", "start_neg_x", "goal_pos_x", "goal_neg_x"):
+        assert rows[schema.cone(name)].temporal == 1, name
+    assert any(e.startswith("cspace/sets/subgoals_") for e in rows)
+    assert rows[schema.result("half_width")].temporal == 1

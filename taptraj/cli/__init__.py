@@ -7,6 +7,7 @@ User errors (bad files, bad arguments, unreachable goals, failed solves) print o
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 
 from taptraj.errors import TaptrajError
@@ -16,7 +17,14 @@ COMMAND_MODULES = ("taptraj.cli.slide", "taptraj.cli.tap")
 
 
 class _Parser(argparse.ArgumentParser):
-    """argparse with one-line errors (exit code 2)."""
+    """argparse with one-line errors (exit code 2), reading ``-3deg`` as a value, not an option."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        # argparse takes '-3' but not '-3deg' or '-1e-3rad' for a number; teach it units
+        self._negative_number_matcher = re.compile(
+            r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?(deg|rad|°|deg/s|rad/s|rpm)?$"
+        )
 
     def error(self, message: str):  # pragma: no cover - exercised through the CLI tests
         self.exit(2, f"{self.prog}: error: {message}\n")

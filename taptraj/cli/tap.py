@@ -8,7 +8,8 @@ import math
 
 import numpy as np
 
-from taptraj.cli.common import angle, emit_json, fmt_pose, new_file, refuse_overwrite
+from taptraj.cli.common import (add_recording_flags, angle, emit_json, fmt_pose, new_file, open_recording,
+                                recording_note, refuse_overwrite)
 from taptraj.config import load_tap_problem
 from taptraj.errors import TaptrajError
 from taptraj.model.shapes import Disk
@@ -26,14 +27,14 @@ def register(sub) -> None:
     )
     p.add_argument("file", help="YAML file with object:, surface: and striker: blocks")
     p.add_argument("--move", nargs=3, required=True, metavar=("DX", "DY", "DTHETA"),
-                   help="wanted displacement in the world: m, m, and an angle (rad, or e.g. 3deg; quote a "
-                        "negative angle with a unit with a leading space, ' -3deg')")
+                   help="wanted displacement in the world: m, m, and an angle (rad, or e.g. -3deg)")
     p.add_argument("--pose", nargs=3, default=("0", "0", "0"), metavar=("X", "Y", "THETA"),
                    help="the object's pose before the tap (m, m, angle); default 0 0 0")
     p.add_argument("--round", action="store_true",
                    help="also round the command to the device's pose resolution (paper §3.4) "
                         "and re-simulate it")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
+    add_recording_flags(p)
     p.set_defaults(run=run_tap)
 
     q = sub.add_parser(
@@ -53,6 +54,7 @@ def register(sub) -> None:
     q.add_argument("--png", type=new_file, metavar="PATH", help="draw the cones to this PNG file")
     q.add_argument("--force", action="store_true", help="allow --png to replace an existing file")
     q.add_argument("--json", action="store_true", help="print the result as JSON")
+    add_recording_flags(q, force=False)
     q.set_defaults(run=run_cone)
 
 
@@ -72,9 +74,15 @@ def run_tap(args: argparse.Namespace) -> int:
     slider, device = load_tap_problem(args.file)
     move = _triple(args.move, "--move")
     pose0 = _triple(args.pose, "--pose")
-    plan = TapPlanner(slider, device).plan(move, pose0, round_to_resolution=args.round)
+    with open_recording(args, "tap") as rec:
+        plan = TapPlanner(slider, device).plan(move, pose0, round_to_resolution=args.round)
+        if rec is not None:
+            _log_plan(rec, plan, slider, device)
     if args.json:
-        emit_json(plan.to_dict())
+        out = plan.to_dict()
+        if args.rrd is not None:
+            out["recording"] = str(args.rrd)
+        emit_json(out)
         return 0
     c = plan.command
     o = plan.outcome
@@ -102,7 +110,46 @@ def run_tap(args: argparse.Namespace) -> int:
             er = ro.final_pose - plan.goal_pose
             print(f"  reaches    {fmt_pose(ro.final_pose)}  (impact {ro.mode})")
             print(f"  error      {np.hypot(er[0], er[1]):.2e} m, {abs(er[2]):.2e} rad")
+    if recording_note(args):
+        print(recording_note(args))
     return 0
+
+
+def _log_plan(rec, plan, slider, device) -> None:
+    """The planned tap in Rerun: goal, device, contact, impulse, friction cone, and its slide."""
+    o, c = plan.outcome, plan.command
+    rec.log_object(slider.body)
+    rec.log_goal(plan.goal_pose, tap=0, t=0.0)
+    rec.log_tap(0, c.pose, o.contact_point, o.impulse, c.speed, slide=o.slide, normal=o.contact.normal,
+                mu_contact=device.striker.mu)
+    e = plan.error
+    values = {"speed": c.speed, "error_translation": float(np.hypot(e[0], e[1])), "error_rotation": float(abs(e[2]))}
+    text = (f"**tap** device ({c.pose[0]:+.4f}, {c.pose[1]:+.4f}) m, heading {math.degrees(c.pose[2]):+.2f} deg, "
+            f"speed {c.speed:.4f} m/s; impact {plan.mode}; verified error {values['error_translation']:.1e} m, "
+            f"{values['error_rotation']:.1e} rad")
+    if plan.rounded_outcome is not None:
+        er = plan.rounded_outcome.final_pose - plan.goal_pose
+        values |= {"rounded_error_translation": float(np.hypot(er[0], er[1])), "rounded_error_rotation": float(abs(er[2]))}
+        text += (f"; rounded to the device resolution: error {values['rounded_error_translation']:.1e} m, "
+                 f"{values['rounded_error_rotation']:.1e} rad")
+    rec.log_results(values, text)
+
+
+def _log_cones(rec, slider, cone: ReachableCone, back: ReachableCone | None, regions, goal) -> None:
+    """The cone at the start, the backprojection at the goal and the two-tap subgoals, in cspace."""
+    rec.log_object(slider.body)
+    rec.set_cspace_axis(cone.direction)
+    span = max(abs(goal[0] - cone.apex[0]) if goal is not None else 0.0, 0.02)
+    for name, c in (("start", cone), ("goal", back)):
+        for w in (c.wedges if c is not None else ()):
+            rec.log_cone(f"{name}_{'pos' if w.sign > 0 else 'neg'}_x", c.apex, (w.slope_min, w.slope_max),
+                         w.sign * 1.5 * span, tap=0, t=0.0)
+    for i, poly in enumerate(regions):
+        rec.log_cspace_set(f"subgoals_{i}", poly, tap=0, t=0.0)
+    values = {"half_width": cone.half_width, "ratio_limit": cone.ratio_limit}
+    rec.log_results(values, f"reachable cone along {math.degrees(cone.direction):.2f} deg: half-width "
+                            f"{cone.half_width:.6g} rad/m ({cone.method}); {len(regions)} subgoal region(s)",
+                    tap=0, t=0.0)
 
 
 def run_cone(args: argparse.Namespace) -> int:
@@ -144,6 +191,11 @@ def run_cone(args: argparse.Namespace) -> int:
     if args.png is not None:
         draw_cones(args.png, cone, back, regions, str(args.file))
         out["png"] = str(args.png)
+    with open_recording(args, "cone") as rec:
+        if rec is not None:
+            _log_cones(rec, slider, cone, back, regions, goal)
+    if args.rrd is not None:
+        out["recording"] = str(args.rrd)
     if args.json:
         emit_json(out)
         return 0
@@ -164,6 +216,8 @@ def run_cone(args: argparse.Namespace) -> int:
         print(f"subgoals     {len(regions)} region(s) within the window")
     if args.png is not None:
         print(f"figure       {args.png}")
+    if recording_note(args):
+        print(recording_note(args))
     return 0
 
 
