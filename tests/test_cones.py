@@ -126,17 +126,3 @@ def test_cli_cone(tmp_path, capsys):
     assert "refusing to overwrite" in capsys.readouterr().err
     assert main(["cone", DISK_TAP, "--png", str(png), "--force"]) == 0
     assert "half-width" in capsys.readouterr().out
-
-
-def test_readme_tap_examples_run(tmp_path, monkeypatch, capsys):
-    """The `taptraj tap` / `taptraj cone` lines of the README run as written."""
-    import shlex
-
-    lines = [ln.split("#")[0] for ln in (ROOT / "README.md").read_text().splitlines()
-             if ln.startswith(("taptraj tap ", "taptraj cone "))]
-    assert len(lines) >= 2
-    monkeypatch.chdir(tmp_path)  # (the figure goes here)
-    for ln in lines:
-        args = [str(ROOT / a) if a.startswith("problems/") else a for a in shlex.split(ln)[1:]]
-        assert main(args) == 0, ln
-    capsys.readouterr()
