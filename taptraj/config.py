@@ -13,6 +13,7 @@ import math
 from pathlib import Path
 from typing import Annotated, Any, Literal, Union
 
+import numpy as np
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
@@ -194,13 +195,12 @@ def build_body(obj: DiskObject | SquareObject | RectangleObject | PolygonObject,
         support = shapes.ring_support(fp, sup.inner_radius)
     else:
         support = _points_support(sup, fp, obj.com, pre)
-    if not fp.contains(shapes.np.asarray([obj.com]))[0]:
+    if not fp.contains(np.asarray([obj.com]))[0]:
         raise ConfigError(f"{pre}.com: centre of mass lies outside the footprint")
     return shapes.make_body(fp, obj.mass, support, obj.inertia, obj.com, obj.height)
 
 
 def _points_support(sup: PointsSupport, fp, com, pre: str) -> shapes.Support:
-    np = shapes.np
     pts = np.asarray(sup.points, dtype=float)
     inside = fp.contains(pts, tol=1e-9)
     if not np.all(inside):
@@ -217,7 +217,7 @@ def _points_support(sup: PointsSupport, fp, com, pre: str) -> shapes.Support:
     cp = support.centre_of_pressure
     if np.hypot(*(cp - np.asarray(com))) > 1e-6 * fp.size:
         raise ConfigError(
-            f"{pre}.support.weights: centre of pressure {list(np.round(cp, 6))} is not under the "
+            f"{pre}.support.weights: centre of pressure {[round(float(c), 6) for c in cp]} is not under the "
             f"centre of mass {list(com)}; a body at rest needs them to coincide"
         )
     return support

@@ -20,6 +20,7 @@ Every law evaluates on numpy arrays (any broadcastable shapes) and, through
 from __future__ import annotations
 
 import math
+from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from fractions import Fraction
 from math import comb
@@ -95,7 +96,7 @@ def _ops_for(x):
 
 
 # --------------------------------------------------------------------------- the laws
-class FrictionLaw:
+class FrictionLaw(ABC):
     """Base class: net friction wrench per unit mu*M*g for a body-frame twist at the COM.
 
     Subclasses set ``axisymmetric`` (the wrench does not depend on the body's heading and the
@@ -106,9 +107,9 @@ class FrictionLaw:
     axisymmetric: bool = False
     homogeneous: bool = True
 
+    @abstractmethod
     def wrench(self, vx, vy, omega):
         """Return ``(fx, fy, t)``: force / (mu M g) and torque / (mu M g) in m (body frame)."""
-        raise NotImplementedError  # pragma: no cover - abstract
 
     def symbolic(self, vx, vy, omega):
         """The same wrench on CasADi expressions (defaults to :meth:`wrench`)."""
@@ -127,16 +128,13 @@ class FrictionLaw:
 class PointSupportFriction(FrictionLaw):
     """Coulomb friction at weighted support points; ``points`` (N, 2) about the COM (m).
 
-    ``patch`` (m) is the size of the area each point stands for when the points are a
-    quadrature of a continuous pressure (0 for true point contacts such as legs). An element's
-    speed is then taken as sqrt(|v_i|^2 + (patch omega)^2): the mean over its patch is smooth
-    where the instantaneous centre of rotation crosses it, as the continuous integral is, so the
-    integrator is not slowed by kinks that only the discretisation put there.
+    Exact for true point contacts (legs, feet); for a continuous pressure it is a quadrature,
+    whose error comes mostly from the element nearest the instantaneous centre of rotation
+    (there the integrand has a kink), so it converges only like the point spacing squared.
     """
 
     points: np.ndarray
     weights: np.ndarray
-    patch: float = 0.0
     axisymmetric: bool = False
 
     def wrench(self, vx, vy, omega):
@@ -146,8 +144,7 @@ class PointSupportFriction(FrictionLaw):
         # element velocities v_i = v + omega z x r_i
         ux = vx - om * Y
         uy = vy + om * X
-        # smoothing over the element's patch, plus a floor that only matters at exact rest
-        norm = ops.sqrt(ux * ux + uy * uy + (self.patch * om) ** 2 + 1e-300)
+        norm = ops.sqrt(ux * ux + uy * uy + 1e-300)  # (the floor only matters at exact rest)
         ux, uy = ux / norm, uy / norm
         # eq. (1)-(2): f = -sum w u, t = -sum w (r x u)
         fx = -ops.wsum(W, ux)

@@ -196,8 +196,6 @@ class Support:
     points: np.ndarray
     weights: np.ndarray
     inner_radius: float = 0.0
-    #: m, the area each point stands for when the points are a quadrature (0: true contacts)
-    patch: float = 0.0
 
     @property
     def centre_of_pressure(self) -> np.ndarray:
@@ -206,12 +204,12 @@ class Support:
 
 def uniform_support(fp: Footprint, resolution: int = 16) -> Support:
     p, w = fp.quadrature() if isinstance(fp, Disk) else fp.quadrature(resolution)
-    return Support("uniform", p, w, patch=_patch(fp.area, len(p)))
+    return Support("uniform", p, w)
 
 
 def ring_support(fp: Disk, inner_radius: float) -> Support:
     p, w = _annulus_quadrature(inner_radius, fp.radius, 16, 96)
-    return Support("ring", p, w, inner_radius=inner_radius, patch=_patch(np.pi * (fp.radius**2 - inner_radius**2), len(p)))
+    return Support("ring", p, w, inner_radius=inner_radius)
 
 
 def point_support(points, weights=None) -> Support:
@@ -257,7 +255,7 @@ def shift_pressure_to(support: Support, com: np.ndarray, where: str = "object.co
             f"{where}: centre of mass {[round(float(c), 6) for c in com]} cannot be balanced by the "
             "support (it must lie well inside the supported area)"
         )
-    return Support(support.kind + "+tilted", p, w2 / w2.sum(), support.inner_radius, support.patch)
+    return Support(support.kind + "+tilted", p, w2 / w2.sum(), support.inner_radius)
 
 
 # --------------------------------------------------------------------------- the body
@@ -308,11 +306,6 @@ def make_body(
 
 
 # --------------------------------------------------------------------------- quadrature rules
-def _patch(area: float, n: int) -> float:
-    """Half the mean spacing of n quadrature points over an area: the smoothing length."""
-    return 0.5 * float(np.sqrt(area / n))
-
-
 def _polygon_area(v: np.ndarray) -> float:
     w = np.roll(v, -1, axis=0)
     return float(np.sum(v[:, 0] * w[:, 1] - w[:, 0] * v[:, 1]) / 2)
