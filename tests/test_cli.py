@@ -70,6 +70,7 @@ def test_inverse_square_reports_lateral_error(capsys):
         (["slide", DISK, "--v0", "1", "--omega0", "1"], "--v0"),
         (["slide", DISK, "--v0", "1", "0", "--omega0", "1", "--csv", "x.csv"], "--csv needs --rate"),
         (["inverse", SQUARE, "--distance", "0.01", "--rotation", "0.1", "--method", "table"], "axisymmetric"),
+        (["slide", DISK, "--v0", "1e200", "0", "--omega0", "1"], "not a finite, physical value"),
     ],
 )
 def test_user_errors_are_one_line_exit_2(capsys, argv, needle):

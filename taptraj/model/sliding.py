@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from taptraj.errors import SolveError
+from taptraj.errors import InfeasibleError, SolveError
 from taptraj.model.slider import Slider
 
 U_END = 20.0  # e^{-2U} ~ 4e-18 of the displacement is left to the frozen-direction tail
@@ -117,7 +117,10 @@ def slide(slider: Slider, v0, omega0: float, pose0=(0.0, 0.0, 0.0), rtol: float 
     pose0 = np.asarray(pose0, dtype=float)
     v0 = np.asarray(v0, dtype=float)
     rho = slider.rho
-    s0 = float(np.sqrt(v0 @ v0 + (rho * omega0) ** 2))
+    s0 = float(np.hypot(np.hypot(v0[0], v0[1]), rho * omega0))
+    if not (np.isfinite(s0) and s0 < 1e100 and np.all(np.isfinite(pose0))):
+        raise InfeasibleError(f"initial twist {v0.tolist()}, {omega0} or pose {pose0.tolist()} is not a finite, "
+                              "physical value")
     twist0 = np.array([v0[0], v0[1], omega0], dtype=float)
     if s0 == 0.0:
         return Slide(slider, pose0, twist0, pose0.copy(), 0.0)
