@@ -112,3 +112,18 @@ def test_bad_requests(solver):
         solver.solve(-0.01, 0.1)
     with pytest.raises(InfeasibleError):
         InverseSolver(square(resolution=4)).solve(0.01, 0.1, method="table")
+
+
+def test_property_1_closed_forms():
+    from taptraj.model.inverse_sliding import pure_rotation_spin, pure_translation_speed
+
+    from cases import disk_spin_angle
+
+    s = disk()
+    assert translation_distance(pure_translation_speed(s, 0.02), 0.3) == pytest.approx(0.02, rel=1e-12)
+    w = pure_rotation_spin(s, -0.4)
+    assert w < 0 and disk_spin_angle(w, 0.05, 0.3) == pytest.approx(0.4, rel=1e-12)
+    # and against the integrator, for a square whose spin torque has no simple closed form here
+    sq = square()
+    w = pure_rotation_spin(sq, 0.7)
+    assert slide(sq, (0.0, 0.0), w).displacement[2] == pytest.approx(0.7, rel=1e-9)

@@ -41,16 +41,17 @@ def spin_torque(slider: Slider) -> float:
     return float(-slider.friction.wrench(0.0, 0.0, 1.0)[2])
 
 
-def pure_translation_distance(slider: Slider, speed: float) -> float:
-    """Distance (m) of a slide started in pure translation: v0^2 / (2 mu g |f|)."""
-    f = np.hypot(*slider.friction.wrench(1.0, 0.0, 0.0)[:2])
-    return speed**2 / (2 * slider.mu * slider.g * f)
+def pure_translation_speed(slider: Slider, distance: float) -> float:
+    """Speed (m/s) whose pure translation slides ``distance`` (m): d = v0^2 / (2 mu g |f|)."""
+    f = math.hypot(*slider.friction.wrench(1.0, 0.0, 0.0)[:2])
+    return math.sqrt(2 * slider.mu * slider.g * f * distance)
 
 
-def pure_rotation_angle(slider: Slider, omega: float) -> float:
-    """Rotation (rad) of a slide started in pure rotation: I omega0^2 / (2 mu M g t_spin)."""
+def pure_rotation_spin(slider: Slider, angle: float) -> float:
+    """Spin (rad/s) whose pure rotation turns ``angle`` (rad): alpha = I omega0^2 / (2 mu M g t_spin)."""
     b = slider.body
-    return math.copysign(b.inertia * omega**2 / (2 * slider.mu * b.mass * slider.g * spin_torque(slider)), omega)
+    return math.copysign(math.sqrt(2 * slider.mu * b.mass * slider.g * spin_torque(slider) * abs(angle) / b.inertia),
+                         angle)
 
 
 # --------------------------------------------------------------------------- the fast table
@@ -283,19 +284,14 @@ def inverse_subdivision(
         raise ValueError("distance must be >= 0")
     a = abs(rotation)
     if distance == 0 or a == 0:  # Property 1: the uncoupled arcs have closed forms
-        f_trans = math.hypot(*slider.friction.wrench(1.0, 0.0, 0.0)[:2])
-        v = math.sqrt(distance * 2 * slider.mu * slider.g * f_trans) if distance else 0.0
-        w = math.sqrt(a * 2 * slider.mu * slider.body.mass * slider.g * spin_torque(slider) / slider.body.inertia)
-        return SubdivisionResult(v, math.copysign(w, rotation), 0, 0)
+        return SubdivisionResult(pure_translation_speed(slider, distance), pure_rotation_spin(slider, rotation), 0, 0)
     if forward is None:
 
         def forward(v, w):
             p = slide(slider, (v, 0.0), w, rtol=min(1e-10, tol * 1e-3)).final_pose
             return p[0], p[2]
 
-    f_trans = math.hypot(*slider.friction.wrench(1.0, 0.0, 0.0)[:2])
-    v_max = math.sqrt(2 * slider.mu * slider.g * f_trans * distance)
-    w_max = math.sqrt(2 * slider.mu * slider.body.mass * slider.g * spin_torque(slider) * a / slider.body.inertia)
+    v_max, w_max = pure_translation_speed(slider, distance), pure_rotation_spin(slider, a)
     cache: dict[tuple[int, int], tuple[float, float]] = {}
     unit = 2**max_levels
 
