@@ -10,12 +10,13 @@ from hypothesis import given, settings, strategies as st
 
 from taptraj.errors import InfeasibleError
 from taptraj.model import shapes
-from taptraj.model.contact import perp
+from taptraj.model.shapes import perp
 from taptraj.model.impact import (
     ImpactInfeasible, ImpactMode, Striker, contact_inverse_mass, disk_ratio_limit, friction_cone,
     impact_on_body, inverse_impact, planar_impact, routh_impulse, velocity_ratios,
 )
-from taptraj.model.contact import boundary_point_at, to_world
+from taptraj.model.contact import boundary_point_at
+from taptraj.model.shapes import to_world
 
 SETTINGS = settings(max_examples=60, deadline=None)
 

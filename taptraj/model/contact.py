@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from taptraj.model.shapes import Disk, Footprint, Polygon
+from taptraj.model.shapes import Disk, Footprint, Polygon, perp, rotation, to_body, to_world
 
 TOL = 1e-10  # relative to the footprint size: points closer than TOL * size are the same point
 
@@ -41,32 +41,6 @@ class BoundaryPoint:
     edge: int | None = None
     vertex: int | None = None
     normal_cone: tuple[np.ndarray, np.ndarray] | None = None
-
-
-def rotation(theta: float) -> np.ndarray:
-    """The 2x2 rotation matrix by ``theta`` (rad)."""
-    c, s = math.cos(theta), math.sin(theta)
-    return np.array([[c, -s], [s, c]])
-
-
-def perp(v: np.ndarray) -> np.ndarray:
-    """z x v: ``v`` turned a quarter turn counter-clockwise."""
-    return np.array([-v[1], v[0]])
-
-
-def cross(a, b) -> float:
-    """The z component of a x b for planar vectors."""
-    return float(a[0] * b[1] - a[1] * b[0])
-
-
-def to_body(pose, p: np.ndarray) -> np.ndarray:
-    """World point -> body-frame point about the footprint centre."""
-    return rotation(pose[2]).T @ (np.asarray(p, float) - np.asarray(pose[:2], float))
-
-
-def to_world(pose, q: np.ndarray) -> np.ndarray:
-    """Body-frame point about the footprint centre -> world point."""
-    return np.asarray(pose[:2], float) + rotation(pose[2]) @ np.asarray(q, float)
 
 
 def _edges(fp: Polygon):

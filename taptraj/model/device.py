@@ -27,7 +27,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from taptraj.errors import InfeasibleError, SolveError
-from taptraj.model.contact import NoContact, FaceContact, face_contact, perp, TOL
+from taptraj.model.contact import TOL, FaceContact, NoContact, face_contact
+from taptraj.model.shapes import perp
 from taptraj.model.impact import Impact, InverseImpact, Striker, impact_on_body, inverse_impact
 from taptraj.model.slider import Slider
 from taptraj.model.sliding import Slide, slide

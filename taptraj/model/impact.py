@@ -35,8 +35,8 @@ import numpy as np
 from scipy.optimize import brentq
 
 from taptraj.errors import InfeasibleError, SolveError
-from taptraj.model.contact import BoundaryPoint, cross, line_entry, perp, to_world
-from taptraj.model.shapes import Body, Disk
+from taptraj.model.contact import BoundaryPoint, line_entry
+from taptraj.model.shapes import Body, Disk, cross, perp, to_world
 
 #: angles (rad) closer than this to a friction-cone edge count as on it (inside the cone)
 ANGLE_TOL = 1e-10

@@ -16,12 +16,40 @@ Frames and units (used throughout taptraj):
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from functools import cached_property
 
 import numpy as np
 
 from taptraj.errors import ConfigError
+
+
+# --------------------------------------------------------------------------- planar frames
+def rotation(theta: float) -> np.ndarray:
+    """The 2x2 rotation matrix by ``theta`` (rad)."""
+    c, s = math.cos(theta), math.sin(theta)
+    return np.array([[c, -s], [s, c]])
+
+
+def perp(v: np.ndarray) -> np.ndarray:
+    """z x v: ``v`` turned a quarter turn counter-clockwise."""
+    return np.array([-v[1], v[0]])
+
+
+def cross(a, b) -> float:
+    """The z component of a x b for planar vectors."""
+    return float(a[0] * b[1] - a[1] * b[0])
+
+
+def to_body(pose, p: np.ndarray) -> np.ndarray:
+    """World point -> body-frame point about the footprint centre of a body at ``pose``."""
+    return rotation(pose[2]).T @ (np.asarray(p, float) - np.asarray(pose[:2], float))
+
+
+def to_world(pose, q: np.ndarray) -> np.ndarray:
+    """Body-frame point about the footprint centre of a body at ``pose`` -> world point."""
+    return np.asarray(pose[:2], float) + rotation(pose[2]) @ np.asarray(q, float)
 
 
 # --------------------------------------------------------------------------- footprints

@@ -26,6 +26,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from taptraj.errors import InfeasibleError, SolveError
+from taptraj.model.shapes import to_world
 from taptraj.model.slider import Slider
 
 U_END = 20.0  # e^{-2U} ~ 4e-18 of the displacement is left to the frozen-direction tail
@@ -124,7 +125,7 @@ def slide(slider: Slider, v0, omega0: float, pose0=(0.0, 0.0, 0.0), rtol: float 
     twist0 = np.array([v0[0], v0[1], omega0], dtype=float)
     if s0 == 0.0:
         return Slide(slider, pose0, twist0, pose0.copy(), 0.0)
-    com0 = pose0[:2] + _rot(pose0[2]) @ slider.body.com
+    com0 = to_world(pose0, slider.body.com)
     y0 = np.array([com0[0], com0[1], pose0[2], v0[0] / s0, v0[1] / s0, rho * omega0 / s0, 0.0])
     L = s0**2 / (slider.mu * slider.g)
     atol = rtol * np.array([L, L, L / rho, 1, 1, 1, s0 / (slider.mu * slider.g)])
@@ -193,11 +194,6 @@ def _invert_time(sl: Slide, times: np.ndarray) -> np.ndarray:
         dt_du = _rate_in_u(u, y, sl.slider, sl._s0)[6]
         u = np.clip(u - (y[6] - np.minimum(times, tg[-1])) / dt_du, 0.0, U_END)
     return u
-
-
-def _rot(theta: float) -> np.ndarray:
-    c, s = np.cos(theta), np.sin(theta)
-    return np.array([[c, -s], [s, c]])
 
 
 def _pose_from_com(slider: Slider, com: np.ndarray) -> np.ndarray:
