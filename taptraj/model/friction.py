@@ -22,6 +22,7 @@ from __future__ import annotations
 import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
+from functools import cache
 from fractions import Fraction
 from math import comb
 
@@ -33,7 +34,10 @@ from taptraj.model.shapes import Body, Disk, Polygon, Support
 
 # --------------------------------------------------------------------------- array backends
 class _NumpyOps:
+    numeric = True
     sqrt = staticmethod(np.sqrt)
+    cos = staticmethod(np.cos)
+    sin = staticmethod(np.sin)
     log = staticmethod(np.log)
     fabs = staticmethod(np.abs)
     sign = staticmethod(np.sign)
@@ -69,6 +73,8 @@ class _CasadiOps:
         import casadi as ca
 
         self.ca = ca
+        self.numeric = False
+        self.cos, self.sin = ca.cos, ca.sin
         self.sqrt, self.log, self.fabs, self.sign, self.fmax = ca.sqrt, ca.log, ca.fabs, ca.sign, ca.fmax
         self.where = ca.if_else
         self.asinh = ca.asinh
@@ -91,8 +97,16 @@ class _CasadiOps:
         return self.ca.dot(w, x)
 
 
-def _ops_for(x):
-    return _NumpyOps if isinstance(x, (int, float, np.ndarray, np.generic)) else _CasadiOps()
+def ops_for(*xs):
+    """The array backend for the arguments: numpy if all are numbers or arrays, else CasADi."""
+    if all(isinstance(x, (int, float, np.ndarray, np.generic)) for x in xs):
+        return _NumpyOps
+    return _casadi_ops()
+
+
+@cache
+def _casadi_ops() -> _CasadiOps:
+    return _CasadiOps()
 
 
 # --------------------------------------------------------------------------- the laws
@@ -138,7 +152,7 @@ class PointSupportFriction(FrictionLaw):
     axisymmetric: bool = False
 
     def wrench(self, vx, vy, omega):
-        ops = _ops_for(vx)
+        ops = ops_for(vx)
         X, Y, W = ops.const(self.points[:, 0]), ops.const(self.points[:, 1]), ops.const(self.weights)
         vx, vy, om = ops.lift(vx), ops.lift(vy), ops.lift(omega)
         # element velocities v_i = v + omega z x r_i
@@ -244,7 +258,7 @@ class PolygonFriction(FrictionLaw):
         object.__setattr__(self, "_geometry", dict(a=v, b=w, t=e / length[:, None], area=area, size=size, far=far))
 
     def wrench(self, vx, vy, omega):
-        ops = _ops_for(vx)
+        ops = ops_for(vx)
         g = self._geometry
         A, L = g["area"], g["size"]
         ax, ay, bx, by = (ops.const(q) for q in (g["a"][:, 0], g["a"][:, 1], g["b"][:, 0], g["b"][:, 1]))

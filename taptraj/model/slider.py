@@ -9,9 +9,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from functools import cached_property
 
-import numpy as np
 
-from taptraj.model.friction import FrictionLaw, friction_law
+from taptraj.model.friction import FrictionLaw, friction_law, ops_for
 from taptraj.model.shapes import Body
 
 G_DEFAULT = 9.81
@@ -63,29 +62,12 @@ class Slider:
 
         Works on numpy arrays (broadcast) and on CasADi expressions alike.
         """
-        c, s = _cos(theta), _sin(theta)
+        ops = ops_for(theta, vx, vy, omega)
+        c, s = ops.cos(theta), ops.sin(theta)
         # twist into the body frame, friction there, force back to the world frame
         bx, by = c * vx + s * vy, -s * vx + c * vy
-        fx, fy, t = self.friction.wrench(bx, by, omega) if _is_numeric(vx) else self.friction.symbolic(bx, by, omega)
+        law = self.friction.wrench if ops.numeric else self.friction.symbolic
+        fx, fy, t = law(bx, by, omega)
         k = self.mu * self.g
         return k * (c * fx - s * fy), k * (s * fx + c * fy), k * self.body.mass * t / self.body.inertia
 
-
-def _is_numeric(x) -> bool:
-    return isinstance(x, (int, float, np.ndarray, np.generic))
-
-
-def _cos(x):
-    if _is_numeric(x):
-        return np.cos(x)
-    import casadi as ca
-
-    return ca.cos(x)
-
-
-def _sin(x):
-    if _is_numeric(x):
-        return np.sin(x)
-    import casadi as ca
-
-    return ca.sin(x)
