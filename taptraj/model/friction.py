@@ -189,29 +189,28 @@ class DiskFriction(FrictionLaw):
     axisymmetric: bool = True
 
     def wrench(self, vx, vy, omega):
-        if np.ndim(vx) == 0 and np.ndim(vy) == 0 and np.ndim(omega) == 0:
-            return self._wrench_scalar(float(vx), float(vy), float(omega))
+        if np.ndim(vx) == 0 and np.ndim(vy) == 0 and np.ndim(omega) == 0:  # the integrator's hot path
+            vx, vy, omega = float(vx), float(vy), float(omega)
+            speed = math.hypot(vx, vy)
+            f, t = self._magnitudes(speed, abs(omega))
+            ex, ey = (vx / speed, vy / speed) if speed > 0 else (0.0, 0.0)
+            return -f * ex, -f * ey, -math.copysign(t, omega) if omega else 0.0
         vx, vy, omega = np.broadcast_arrays(*(np.asarray(q, dtype=float) for q in (vx, vy, omega)))
         speed = np.hypot(vx, vy)
-        R, r = self.radius, self.inner_radius
-        f, t = _disk_force_torque(speed, np.abs(omega), R)
-        if r > 0:
-            fi, ti = _disk_force_torque(speed, np.abs(omega), r)
-            f, t = (R**2 * f - r**2 * fi) / (R**2 - r**2), (R**2 * t - r**2 * ti) / (R**2 - r**2)
+        f, t = self._magnitudes(speed, np.abs(omega))
         with np.errstate(invalid="ignore", divide="ignore"):
             ex, ey = np.where(speed > 0, vx / speed, 0.0), np.where(speed > 0, vy / speed, 0.0)
         out = -f * ex, -f * ey, -np.sign(omega) * t
         return tuple(o[()] if o.ndim == 0 else o for o in out)
 
-    def _wrench_scalar(self, vx: float, vy: float, omega: float):
-        speed = math.hypot(vx, vy)
+    def _magnitudes(self, speed, spin):
+        """|f| and |t| for |v| and |omega| (floats or arrays): the disk, minus the hole by area."""
         R, r = self.radius, self.inner_radius
-        f, t = _disk_force_torque_scalar(speed, abs(omega), R)
+        f, t = _disk_force_torque(speed, spin, R)
         if r > 0:
-            fi, ti = _disk_force_torque_scalar(speed, abs(omega), r)
+            fi, ti = _disk_force_torque(speed, spin, r)
             f, t = (R**2 * f - r**2 * fi) / (R**2 - r**2), (R**2 * t - r**2 * ti) / (R**2 - r**2)
-        ex, ey = (vx / speed, vy / speed) if speed > 0 else (0.0, 0.0)
-        return -f * ex, -f * ey, -math.copysign(t, omega) if omega else 0.0
+        return f, t
 
     def symbolic(self, vx, vy, omega):
         from taptraj.model.shapes import _annulus_quadrature
