@@ -208,7 +208,17 @@ def _points_support(sup: PointsSupport, fp, com, pre: str) -> shapes.Support:
         raise ConfigError(f"{pre}.support.points[{i}]: point {sup.points[i]} lies outside the footprint")
     if sup.weights is None:
         base = shapes.point_support(pts)
-        return shapes.shift_pressure_to(base, com, where=f"{pre}.support.points")
+        support = shapes.shift_pressure_to(base, com, where=f"{pre}.support.points")
+    else:
+        support = _weighted_points(sup, pts, fp, com, pre)
+    arm = support.weights @ np.hypot(*(support.points - np.asarray(com)).T)
+    if arm <= 1e-9 * fp.size:
+        raise ConfigError(f"{pre}.support.points: all the load is on the centre of mass, so nothing would "
+                          "resist spinning; give points spread around it")
+    return support
+
+
+def _weighted_points(sup: PointsSupport, pts, fp, com, pre: str) -> shapes.Support:
     if len(sup.weights) != len(pts):
         raise ConfigError(f"{pre}.support.weights: {len(sup.weights)} weights for {len(pts)} points")
     if sum(sup.weights) <= 0:

@@ -40,6 +40,8 @@ def write(tmp_path, text, name="p.yaml"):
           "support": {"kind": "points", "points": [[0.01, 0], [0.3, 0]]}}, {"mu": 0.3},
          "object.support.points[1]: point"),
         ({"shape": "disk", "radius": "big", "mass": 0.2}, {"mu": 0.3}, "object.radius: Input should be a valid number"),
+        ({"shape": "disk", "radius": 0.05, "mass": 0.2, "support": {"kind": "points", "points": [[0, 0], [0, 0]]}},
+         {"mu": 0.3}, "object.support.points: all the load is on the centre of mass"),
     ],
 )
 def test_bad_blocks_name_the_key(obj, surface, expected):

@@ -249,3 +249,12 @@ def test_planar_rates_in_casadi_match_numpy(slider):
     f = ca.Function("f", [x], [ca.vertcat(*planar_rates(slider, [x[i] for i in range(6)]))])
     state = np.array([0.01, -0.02, 0.7, 0.3, -0.1, 9.0])
     assert np.array(f(state)).ravel() == pytest.approx(np.array(planar_rates(slider, state)), rel=1e-12, abs=1e-15)
+
+
+def test_a_law_that_never_stops_the_slide_is_an_error_not_nan():
+    from taptraj.errors import SolveError
+    from taptraj.model.friction import PointSupportFriction
+
+    point = disk().with_law(PointSupportFriction(np.zeros((1, 2)), np.ones(1)))  # one contact at the COM
+    with pytest.raises(SolveError, match="does not come to rest"):
+        slide(point, (0.0, 0.0), 5.0)

@@ -127,6 +127,10 @@ def slide(slider: Slider, v0, omega0: float, pose0=(0.0, 0.0, 0.0), rtol: float 
         return Slide(slider, pose0, twist0, pose0.copy(), 0.0)
     com0 = to_world(pose0, slider.body.com)
     y0 = np.array([com0[0], com0[1], pose0[2], v0[0] / s0, v0[1] / s0, rho * omega0 / s0, 0.0])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        dt_du = _rate_in_u(0.0, y0, slider, s0)[6]  # s / (-ds/dt): finite and positive if friction dissipates
+    if not 0 < dt_du < np.inf:
+        raise SolveError("the slide does not come to rest: the friction law dissipates no energy for this twist")
     L = s0**2 / (slider.mu * slider.g)
     atol = rtol * np.array([L, L, L / rho, 1, 1, 1, s0 / (slider.mu * slider.g)])
     sol = solve_ivp(
@@ -138,6 +142,8 @@ def slide(slider: Slider, v0, omega0: float, pose0=(0.0, 0.0, 0.0), rtol: float 
     yU = sol.y[:, -1]
     final_com, stop_time = _add_tail(slider, yU, s0 * np.exp(-U_END))
     final_pose = _pose_from_com(slider, final_com[None, :])[0]
+    if not (np.all(np.isfinite(final_pose)) and np.isfinite(stop_time)):
+        raise SolveError("the slide does not come to rest: the friction law dissipates no energy for this twist")
     return Slide(slider, pose0, twist0, final_pose, stop_time, sol.sol, s0)
 
 
