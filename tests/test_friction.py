@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 from scipy.integrate import quad
 
-from taptraj.model.friction import DiskFriction, PointSupportFriction, TorqueScaled
+from taptraj.model.friction import DiskFriction, PointSupportFriction, PolygonFriction, TorqueScaled
 from taptraj.model.shapes import rectangle
 
 from cases import disk, ring, square, square_spin_torque
@@ -76,9 +76,46 @@ def test_disk_limits():
 
 
 def test_square_pure_rotation_torque():
-    sq = square(side=0.06, resolution=24)
+    """The polygon closed form against the square's mean distance from its centre (exact)."""
+    sq = square(side=0.06)
+    assert isinstance(sq.friction, PolygonFriction)
     t = sq.friction.wrench(0.0, 0.0, 1.0)[2]
-    assert -t == pytest.approx(square_spin_torque(0.06), rel=2e-4)
+    assert -t == pytest.approx(square_spin_torque(0.06), rel=1e-13)
+
+
+def _triangle_gauss_grid(v, n):
+    """Independent quadrature: tensor Gauss-Legendre on the unit square collapsed onto the triangle,
+    p = a + xi (b - a) + xi eta (c - b), whose Jacobian is proportional to xi (Duffy)."""
+    x, w = np.polynomial.legendre.leggauss(n)
+    XI, ETA = np.meshgrid((x + 1) / 2, (x + 1) / 2, indexing="ij")
+    W = np.outer(w, w) * XI
+    a, b, c = (np.asarray(p, float) for p in v)
+    p = a + XI.ravel()[:, None] * (b - a) + (XI * ETA).ravel()[:, None] * (c - b)
+    return p, (W / W.sum()).ravel()
+
+
+@pytest.mark.parametrize("shape", ["rectangle", "triangle"])
+def test_polygon_closed_form_matches_independent_quadrature(shape):
+    """Where the rotation centre lies outside the polygon the integrand is smooth and a fine Gauss
+    grid is exact to rounding; inside, the grid's kink error (~1e-5) bounds the agreement."""
+    import independent as ind
+
+    if shape == "rectangle":
+        V = np.array([[-0.05, -0.015], [0.05, -0.015], [0.05, 0.015], [-0.05, 0.015]])
+        pts, wts = ind.rectangle_grid(0.1, 0.03, 300)
+    else:
+        V = np.array([[0.0, 0.0], [0.05, 0.0], [0.02, 0.04]])
+        V = V - V.mean(axis=0)  # a triangle's centroid is its vertex mean
+        pts, wts = _triangle_gauss_grid(V, 300)
+    law, grid = PolygonFriction(V), PointSupportFriction(pts, wts)
+    assert np.allclose(wts @ pts, 0.0, atol=1e-15)
+    rng = np.random.default_rng(11)
+    size = np.max(np.hypot(*V.T))
+    for _ in range(60):
+        tw = rng.normal(size=3) * [1, 1, 30]
+        centre = np.hypot(tw[0], tw[1]) / abs(tw[2])  # distance of the rotation centre from the COM
+        err = np.max(np.abs(np.array(law.wrench(*tw)) - np.array(grid.wrench(*tw))))
+        assert err < (1e-12 if centre > size else 1e-4), (tw, err)
 
 
 @pytest.mark.parametrize("slider", [disk(), ring(), square()], ids=["disk", "ring", "square"])
