@@ -122,9 +122,13 @@ def format_validation_error(err: ValidationError, where: str) -> str:
     """One line for the first error: ``where: key.path: message``."""
     e = err.errors()[0]
     loc: list[str] = []
+    tag_seen = False
     for part in e["loc"]:
-        if loc and isinstance(part, str) and part in _TAGS.get(str(loc[-1]), ()):  # union tag
+        # pydantic puts the union's tag after a discriminated key (object.disk.radius): drop it once
+        if not tag_seen and loc and isinstance(part, str) and part in _TAGS.get(str(loc[-1]), ()):
+            tag_seen = True
             continue
+        tag_seen = False
         loc.append(str(part) if not isinstance(part, int) else f"[{part}]")
     path = ".".join(loc).replace(".[", "[")
     kind, msg = e["type"], e["msg"]

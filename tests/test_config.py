@@ -42,6 +42,8 @@ def write(tmp_path, text, name="p.yaml"):
         ({"shape": "disk", "radius": "big", "mass": 0.2}, {"mu": 0.3}, "object.radius: Input should be a valid number"),
         ({"shape": "disk", "radius": 0.05, "mass": 0.2, "support": {"kind": "points", "points": [[0, 0], [0, 0]]}},
          {"mu": 0.3}, "object.support.points: all the load is on the centre of mass"),
+        ({"shape": "disk", "radius": 0.05, "mass": 0.2, "support": {"kind": "points", "points": [[0.01, 0]]}},
+         {"mu": 0.3}, "object.support.points: List should have at least 2 items"),
     ],
 )
 def test_bad_blocks_name_the_key(obj, surface, expected):
