@@ -301,6 +301,7 @@ class StrikerSpec(Block):
     speed: SpeedRange = Field(default_factory=SpeedRange, description="m/s, speeds the device can fire")
     standoff: float = Field(0.02, gt=0, description="m, travel from the device pose to the contact")
     resolution: PoseResolution = Field(default_factory=PoseResolution, description="device pose resolution")
+    round_to_resolution: bool = Field(False, description="planners round every command to the resolution (§3.4)")
 
     @field_validator("speed", mode="before")
     @classmethod
@@ -337,7 +338,7 @@ def build_device(spec: StrikerSpec):
 
     striker = Striker(spec.mass, spec.mu, spec.restitution, spec.shape, spec.face_width)
     return TappingDevice(striker, spec.speed.min, spec.speed.max, spec.standoff,
-                         spec.resolution.position, spec.resolution.heading)
+                         spec.resolution.position, spec.resolution.heading, spec.round_to_resolution)
 
 
 class _StrikerOnly(BaseModel):

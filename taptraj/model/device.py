@@ -50,6 +50,9 @@ class TappingDevice:
         Grid (m) to which the device position is rounded when rounding is asked for (§3.4).
     heading_resolution : float
         Step (rad) to which the device heading is rounded when rounding is asked for.
+    round_to_resolution : bool
+        Whether the device can only be placed on that grid (paper §3.4): planners then round
+        every command and plan on from the pose the rounded command really reaches.
     """
 
     striker: Striker = field(default_factory=Striker)
@@ -58,6 +61,7 @@ class TappingDevice:
     standoff: float = 0.02
     position_resolution: float = 0.015
     heading_resolution: float = math.radians(10.0)
+    round_to_resolution: bool = False
 
 
 @dataclass(frozen=True)
@@ -221,14 +225,16 @@ def place_device(slider: Slider, device: TappingDevice, sol: InverseImpact, pose
 
 
 def command_for_twist(slider: Slider, device: TappingDevice, v0, omega0: float, pose0=(0.0, 0.0, 0.0),
-                      check_speed: bool = True) -> tuple[Command, InverseImpact]:
+                      check_speed: bool = True, incidence_guess: float | None = None
+                      ) -> tuple[Command, InverseImpact]:
     """The command that starts the object at ``pose0`` with twist ``(v0, omega0)`` (inverse impact).
 
+    ``incidence_guess`` (rad) is passed to :func:`~taptraj.model.impact.inverse_impact`.
     Raises :class:`~taptraj.model.impact.ImpactInfeasible` if no tap gives the twist and
     :class:`~taptraj.errors.InfeasibleError` if it needs a speed outside the device's range.
     """
     pose0 = np.asarray(pose0, dtype=float)
-    sol = inverse_impact(slider.body, pose0, device.striker, v0, omega0)
+    sol = inverse_impact(slider.body, pose0, device.striker, v0, omega0, incidence_guess)
     if check_speed:
         check_speed_range(device, sol.speed)
     return place_device(slider, device, sol, pose0), sol

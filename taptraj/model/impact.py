@@ -535,7 +535,8 @@ class ImpactInfeasible(InfeasibleError):
         self.nearest = nearest
 
 
-def inverse_impact(body: Body, pose, striker: Striker, v0, omega0: float) -> InverseImpact:
+def inverse_impact(body: Body, pose, striker: Striker, v0, omega0: float,
+                   incidence_guess: float | None = None) -> InverseImpact:
     """Contact point, approach direction and speed that start the object with ``(v0, omega0)``.
 
     Parameters
@@ -547,6 +548,10 @@ def inverse_impact(body: Body, pose, striker: Striker, v0, omega0: float) -> Inv
         Wanted centre-of-mass velocity, world frame (m/s), not zero.
     omega0 : float
         Wanted angular velocity (rad/s).
+    incidence_guess : float, optional
+        An approach angle (rad from the normal) near the answer, e.g. from an earlier solve of a
+        nearby twist: the root is then bracketed around it instead of searched on a grid (the
+        grid remains the fallback).
 
     Returns
     -------
@@ -589,7 +594,7 @@ def inverse_impact(body: Body, pose, striker: Striker, v0, omega0: float) -> Inv
     for n in normals:  # at a vertex a point striker may use either edge's normal
         cone = friction_cone(body, pose, hit, striker.mu, n)
         if cone.contains(math.atan2(e[1], e[0])):
-            return _solve_edge(body, pose, striker, hit, n, P, v0, omega0)
+            return _solve_edge(body, pose, striker, hit, n, P, v0, omega0, incidence_guess)
     angle = math.degrees(abs(_wrap(math.atan2(e[1], e[0]) - cone.normal_angle)))
     _infeasible(body, pose, striker, v0, omega0,
                 f"ratio {ratio:+.4g} rad/m needs an impulse {angle:.2f} deg from the contact normal, "
@@ -602,7 +607,7 @@ def unit_impulse(K, incidence: float, striker: Striker) -> ContactImpulse:
     return routh_impulse(K, [math.cos(incidence), math.sin(incidence)], striker.mu, striker.restitution)
 
 
-def _solve_edge(body, pose, striker, hit, n, P, v0, omega0) -> InverseImpact:
+def _solve_edge(body, pose, striker, hit, n, P, v0, omega0, guess=None) -> InverseImpact:
     """Approach angle and speed at a contact with a fixed normal (root search in the angle)."""
     t = perp(n)
     B = np.column_stack([n, t])
@@ -619,9 +624,9 @@ def _solve_edge(body, pose, striker, hit, n, P, v0, omega0) -> InverseImpact:
             return math.atan2(q[1], q[0]) - target
 
         lim = math.pi / 2 * (1 - 1e-9)
-        grid = np.linspace(-lim, lim, 241)
+        roots = [] if guess is None else _root_near(miss, guess, lim)
+        grid = np.linspace(-lim, lim, 241) if not roots else []
         vals = [miss(b) for b in grid]
-        roots = []
         for b0, b1, g0, g1 in zip(grid[:-1], grid[1:], vals[:-1], vals[1:]):
             if g0 == 0:
                 roots.append(b0)
@@ -640,6 +645,18 @@ def _solve_edge(body, pose, striker, hit, n, P, v0, omega0) -> InverseImpact:
     h = math.cos(beta) * n + math.sin(beta) * t
     imp = planar_impact(body.mass, body.inertia, r, n, speed * h, striker)
     return InverseImpact(np.asarray(v0, float), float(omega0), P, hit, n, h, beta, speed, "edge", imp)
+
+
+def _root_near(miss, guess: float, lim: float) -> list[float]:
+    """A root of ``miss`` bracketed in a small, growing interval around ``guess`` ([] if none)."""
+    for width in (1e-4, 1e-3, 1e-2):
+        lo, hi = max(guess - width, -lim), min(guess + width, lim)
+        g_lo, g_hi = miss(lo), miss(hi)
+        if g_lo == 0:
+            return [lo]
+        if g_lo * g_hi < 0:
+            return [brentq(miss, lo, hi, xtol=1e-15, rtol=4 * np.finfo(float).eps)]
+    return []
 
 
 def _edge_of_sliding(K, striker: Striker, sign: float) -> float:

@@ -20,6 +20,7 @@ are ordinary, non-singular solutions (Property 1).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -65,13 +66,7 @@ class Slide:
 
     def sample(self, rate_hz: float | None = None, times=None) -> Trajectory:
         """Poses and twists at ``times`` (s) or every ``1 / rate_hz`` s up to and including rest."""
-        if times is None:
-            if not rate_hz or rate_hz <= 0:
-                raise ValueError("give rate_hz > 0 or times")
-            n = int(np.floor(self.stop_time * rate_hz + 1e-9)) + 1
-            times = np.concatenate([np.arange(n) / rate_hz, [self.stop_time]])
-            times = np.unique(times)
-        times = np.asarray(times, dtype=float)
+        times = sample_times(self.stop_time, rate_hz, times)
         if self._solution is None:
             pose = np.tile(self.final_pose, (len(times), 1))
             return Trajectory(times, pose, np.zeros((len(times), 3)))
@@ -115,14 +110,8 @@ def slide(slider: Slider, v0, omega0: float, pose0=(0.0, 0.0, 0.0), rtol: float 
     >>> round(r.final_pose[0], 6)  # v0^2 / (2 mu g)
     0.042474
     """
-    pose0 = np.asarray(pose0, dtype=float)
-    v0 = np.asarray(v0, dtype=float)
-    rho = slider.rho
-    s0 = float(np.hypot(np.hypot(v0[0], v0[1]), rho * omega0))
-    if not (np.isfinite(s0) and s0 < 1e100 and np.all(np.isfinite(pose0))):
-        raise InfeasibleError(f"initial twist {v0.tolist()}, {omega0} or pose {pose0.tolist()} is not a finite, "
-                              "physical value")
-    twist0 = np.array([v0[0], v0[1], omega0], dtype=float)
+    pose0, twist0, s0 = _initial_state(slider, v0, omega0, pose0)
+    v0, rho = twist0[:2], slider.rho
     if s0 == 0.0:
         return Slide(slider, pose0, twist0, pose0.copy(), 0.0)
     com0 = to_world(pose0, slider.body.com)
@@ -145,6 +134,27 @@ def slide(slider: Slider, v0, omega0: float, pose0=(0.0, 0.0, 0.0), rtol: float 
     if not (np.all(np.isfinite(final_pose)) and np.isfinite(stop_time)):
         raise SolveError("the slide does not come to rest: the friction law dissipates no energy for this twist")
     return Slide(slider, pose0, twist0, final_pose, stop_time, sol.sol, s0)
+
+
+def sample_times(stop_time: float, rate_hz: float | None = None, times=None) -> np.ndarray:
+    """``times`` (s) as an array, or every ``1 / rate_hz`` s from 0 up to and including ``stop_time``."""
+    if times is None:
+        if not rate_hz or rate_hz <= 0:
+            raise ValueError("give rate_hz > 0 or times")
+        n = int(np.floor(stop_time * rate_hz + 1e-9)) + 1
+        times = np.unique(np.concatenate([np.arange(n) / rate_hz, [stop_time]]))
+    return np.asarray(times, dtype=float)
+
+
+def _initial_state(slider: Slider, v0, omega0: float, pose0):
+    """Pose (3,), twist (3,) and speed norm s0 of a slide's start; InfeasibleError if not finite."""
+    pose0 = np.asarray(pose0, dtype=float)
+    v0 = np.asarray(v0, dtype=float)
+    s0 = float(np.hypot(np.hypot(v0[0], v0[1]), slider.rho * omega0))
+    if not (np.isfinite(s0) and s0 < 1e100 and np.all(np.isfinite(pose0))):
+        raise InfeasibleError(f"initial twist {v0.tolist()}, {omega0} or pose {pose0.tolist()} is not a finite, "
+                              "physical value")
+    return pose0, np.array([v0[0], v0[1], omega0], dtype=float), s0
 
 
 def planar_rates(slider: Slider, state):
@@ -209,3 +219,126 @@ def _pose_from_com(slider: Slider, com: np.ndarray) -> np.ndarray:
     x = com[:, 0] - (np.cos(th) * c[0] - np.sin(th) * c[1])
     y = com[:, 1] - (np.sin(th) * c[0] + np.cos(th) * c[1])
     return np.column_stack([x, y, th])
+
+
+# --------------------------------------------------------------------------- the time domain
+#: the time-domain slide hands over to the frozen-direction tail when the speed norm falls to
+#: this fraction of its initial value: the displacement left then is ~ (1e-7)^2 of the total and
+#: the time left ~ 1e-7 of the stop time, so the tail's frozen direction errs by far less than that
+STOP_FRACTION = 1e-7
+
+
+@dataclass(frozen=True, eq=False)
+class TimedSlide(Slide):
+    """A slide to rest integrated in time (:func:`slide_in_time`), sampled like any :class:`Slide`.
+
+    ``final_pose`` (3,) and ``stop_time`` (s); ``handover_time`` (s) is when the integration
+    ended (speed norm at ``STOP_FRACTION`` of s0) and the frozen-direction tail took over. Its
+    ``_solution`` is the scipy OdeSolution in t of the COM pose and world twist.
+    """
+
+    handover_time: float = 0.0
+    _handover: np.ndarray | None = None  # COM state (X, Y, theta, vx, vy, omega) at the handover
+    _deceleration: float = 0.0  # -ds/dt of the tail (m/s^2)
+
+    def sample(self, rate_hz: float | None = None, times=None) -> Trajectory:
+        """Poses and twists at ``times`` (s) or every ``1 / rate_hz`` s up to and including rest."""
+        times = sample_times(self.stop_time, rate_hz, times)
+        if self._solution is None:
+            return Trajectory(times, np.tile(self.final_pose, (len(times), 1)), np.zeros((len(times), 3)))
+        rho = self.slider.rho
+        state = np.empty((len(times), 6))
+        ode = times <= self.handover_time
+        state[ode] = self._solution(times[ode]).T
+        # the tail: direction frozen, speed norm falling linearly to zero at stop_time
+        h = self._handover
+        s_h = math.sqrt(h[3] ** 2 + h[4] ** 2 + (rho * h[5]) ** 2)
+        n = np.array([h[3], h[4], rho * h[5]]) / s_h
+        tau = np.clip(times[~ode] - self.handover_time, 0.0, self.stop_time - self.handover_time)
+        travel = s_h * tau - self._deceleration * tau**2 / 2
+        speed = s_h - self._deceleration * tau
+        state[~ode, 0] = h[0] + n[0] * travel
+        state[~ode, 1] = h[1] + n[1] * travel
+        state[~ode, 2] = h[2] + n[2] / rho * travel
+        state[~ode, 3] = n[0] * speed
+        state[~ode, 4] = n[1] * speed
+        state[~ode, 5] = n[2] / rho * speed
+        pose = _pose_from_com(self.slider, state[:, :3])
+        twist = state[:, 3:].copy()
+        at_rest = times >= self.stop_time
+        pose[at_rest] = self.final_pose
+        twist[at_rest] = 0.0
+        return Trajectory(times, pose, twist)
+
+
+def slide_in_time(slider: Slider, v0, omega0: float, pose0=(0.0, 0.0, 0.0), rtol: float = 1e-10,
+                  stop_fraction: float = STOP_FRACTION) -> TimedSlide:
+    """Slide to rest integrating the equations of motion in time: an independent check of :func:`slide`.
+
+    :func:`planar_rates` (eq. 3-4 in the plane) integrated in t by scipy's DOP853, ended by an
+    event when the speed norm s = sqrt(|v|^2 + (rho omega)^2) falls to ``stop_fraction`` of its
+    initial value s0, and closed by the same frozen-direction tail as :func:`slide` (the
+    displacement left at the handover is about ``stop_fraction^2`` of the total, so the tail's
+    approximation does not show). Used by the shooting verifier (:mod:`taptraj.verify`).
+
+    Parameters
+    ----------
+    slider : Slider
+    v0 : array_like, shape (2,)
+        Initial velocity of the centre of mass, world frame, m/s.
+    omega0 : float
+        Initial angular velocity, rad/s.
+    pose0 : array_like, shape (3,)
+        Initial footprint-centre pose (m, m, rad).
+    rtol : float
+        Relative tolerance of the integration.
+    stop_fraction : float
+        Speed fraction at which the tail takes over, in (0, 0.1].
+
+    Returns
+    -------
+    TimedSlide
+
+    Examples
+    --------
+    >>> from taptraj.config import slider_from_blocks
+    >>> s = slider_from_blocks({"shape": "disk", "radius": 0.05, "mass": 0.2}, {"mu": 0.3})
+    >>> r = slide_in_time(s, [0.5, 0.0], 0.0)
+    >>> round(float(r.final_pose[0]), 6), round(r.stop_time, 6)  # v0^2 / (2 mu g), v0 / (mu g)
+    (0.042474, 0.169895)
+    """
+    if not 0 < stop_fraction <= 0.1:
+        raise ValueError(f"stop_fraction must be in (0, 0.1] (got {stop_fraction})")
+    pose0, twist0, s0 = _initial_state(slider, v0, omega0, pose0)
+    v0, rho = twist0[:2], slider.rho
+    if s0 == 0.0:
+        return TimedSlide(slider, pose0, twist0, pose0.copy(), 0.0)
+    com0 = to_world(pose0, slider.body.com)
+    y0 = np.array([com0[0], com0[1], pose0[2], v0[0], v0[1], omega0])
+    k = slider.mu * slider.g
+
+    def rate(t, y):
+        return np.array(planar_rates(slider, y), dtype=float)
+
+    def slow(t, y):
+        return math.sqrt(y[3] ** 2 + y[4] ** 2 + (rho * y[5]) ** 2) - stop_fraction * s0
+
+    slow.terminal, slow.direction = True, -1
+    dissipation = -float(np.dot(rate(0.0, y0)[3:] * [1.0, 1.0, rho**2], y0[3:])) / s0  # -ds/dt at t = 0
+    if not dissipation > 0:
+        raise SolveError("the slide does not come to rest: the friction law dissipates no energy for this twist")
+    t_end = 100.0 * s0 / min(dissipation, k)  # far beyond the stop: the event ends the integration
+    L = s0**2 / k
+    atol = rtol * np.array([L, L, L / rho, s0, s0, s0 / rho])
+    sol = solve_ivp(rate, (0.0, t_end), y0, method="DOP853", rtol=rtol, atol=atol, dense_output=True,
+                    events=slow)
+    if sol.status != 1:
+        raise SolveError(f"time-domain slide did not slow down to rest: {sol.message}")
+    t_h, h = float(sol.t_events[0][0]), sol.y_events[0][0]
+    s_h = math.sqrt(h[3] ** 2 + h[4] ** 2 + (rho * h[5]) ** 2)
+    n = np.array([h[3], h[4], rho * h[5]]) / s_h
+    y_tail = np.array([h[0], h[1], h[2], n[0], n[1], n[2], t_h])
+    final_com, stop_time = _add_tail(slider, y_tail, s_h)
+    final_pose = _pose_from_com(slider, final_com[None, :])[0]
+    decel = s_h / (stop_time - t_h)
+    return TimedSlide(slider, pose0, twist0, final_pose, stop_time, sol.sol, s0, t_h, h, decel)
