@@ -118,14 +118,18 @@ class _SliderFile(BaseModel):
 _TAGS = {"object": {"disk", "square", "rectangle", "polygon"}, "support": {"uniform", "ring", "points"}}
 
 
-def format_validation_error(err: ValidationError, where: str) -> str:
-    """One line for the first error: ``where: key.path: message``."""
+def format_validation_error(err: ValidationError, where: str, tags: dict[str, set[str]] | None = None) -> str:
+    """One line for the first error: ``where: key.path: message``.
+
+    ``tags`` adds discriminated unions of other blocks: key -> the union's tag values.
+    """
     e = err.errors()[0]
     loc: list[str] = []
     tag_seen = False
+    known = _TAGS if tags is None else {**_TAGS, **tags}
     for part in e["loc"]:
         # pydantic puts the union's tag after a discriminated key (object.disk.radius): drop it once
-        if not tag_seen and loc and isinstance(part, str) and part in _TAGS.get(str(loc[-1]), ()):
+        if not tag_seen and loc and isinstance(part, str) and part in known.get(str(loc[-1]), ()):
             tag_seen = True
             continue
         tag_seen = False
@@ -169,12 +173,13 @@ def read_yaml(path: str | Path) -> dict:
     return doc
 
 
-def validate(model, data: Any, where: str):
-    """``model.model_validate(data)`` with errors turned into one-line ConfigErrors."""
+def validate(model, data: Any, where: str, tags: dict[str, set[str]] | None = None):
+    """``model.model_validate(data)`` with errors turned into one-line ConfigErrors (``tags``: see
+    :func:`format_validation_error`)."""
     try:
         return model.model_validate(data)
     except ValidationError as e:
-        raise ConfigError(format_validation_error(e, where)) from None
+        raise ConfigError(format_validation_error(e, where, tags)) from None
 
 
 def build_body(obj: DiskObject | SquareObject | RectangleObject | PolygonObject, where: str = "") -> shapes.Body:
@@ -256,7 +261,7 @@ def load_slider(path: str | Path) -> Slider:
 
 
 # --------------------------------------------------------------------------- the tapping device
-def _angle_field(v: Any) -> Any:
+def angle_field(v: Any) -> Any:
     """Angles may be numbers (rad) or strings such as '10deg'."""
     if isinstance(v, str):
         try:
@@ -286,7 +291,7 @@ class PoseResolution(Block):
     heading: float = Field(math.radians(10.0), gt=0, le=math.pi,
                            description="rad (or e.g. '10deg'), step of the device heading")
 
-    _heading = field_validator("heading", mode="before")(_angle_field)
+    _heading = field_validator("heading", mode="before")(angle_field)
 
 
 class StrikerSpec(Block):

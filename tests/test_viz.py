@@ -210,6 +210,10 @@ def test_everything_logged_is_in_the_schema_and_the_schema_is_documented(tmp_pat
         rec.log_cone("c0", [0.0, 0.0], [-5.0, 5.0], 0.05)
         rec.log_cspace_set("s0", [[0, 0], [1, 0], [0, 1]])
         rec.log_results({"stop_time": s.stop_time}, text="x")
+        rec.log_plan_path("exact", [[0, 0, 0], s.final_pose])
+        rec.log_plan_subgoals("exact", [s.final_pose])
+        rec.log_plan_cone("multitap", 1, [[0, 0], [-0.01, 0.02], [-0.01, -0.02]])
+        rec.log_plan_results("exact", {"taps": 1}, text="plan")
     logged = {p for p in read(path) if not p.startswith("__")}
     unknown = sorted(p for p in logged if schema.entity_for(p) is None)
     assert not unknown

@@ -35,6 +35,7 @@ IMPULSE_COLOR = (255, 80, 60)
 NORMAL_COLOR = (180, 180, 180)
 CONE_COLOR = (120, 200, 255)
 SET_COLOR = (200, 160, 255)
+PLAN_COLOR = (255, 120, 200)
 V_COLOR = (255, 160, 40)
 OMEGA_COLOR = (80, 200, 255)
 
@@ -391,6 +392,49 @@ class Logger:
         ring = np.vstack([*corners, corners[0]])
         self.stream.log(path, rr.LineStrips3D([_z0(ring)], colors=color, radii=_LINE, labels=[label]), *extra)
         self.cspace.include(ring)
+
+    # ------------------------------------------------------------------ plans
+    def log_plan_path(self, plan: str, poses, *, tap: int | None = None, t: float | None = None) -> None:
+        """Log a planned path: footprint-centre poses (k, 3) joined, on the table and in (x, theta).
+
+        Logged at ``world/plan/{plan}/path`` and ``cspace/plan/{plan}/path``; a later call replaces it.
+        """
+        p = np.asarray(poses, dtype=float).reshape(-1, 3)
+        if len(p) < 2 or not np.all(np.isfinite(p)):
+            raise ValueError("poses: need at least 2 finite (x, y, theta) rows")
+        self._at(self._set_tap(tap), t)
+        self.stream.log(schema.plan_path(plan), rr.LineStrips3D([_z0(p[:, :2])], colors=PLAN_COLOR, radii=_LINE,
+                                                                 labels=[f"{plan} plan"]))
+        cs = np.column_stack([self._along(p[:, :2]), p[:, 2]])
+        self.stream.log(schema.plan_cspace_path(plan), rr.LineStrips3D([_z0(cs)], colors=PLAN_COLOR, radii=_LINE))
+        self.world.include(p[:, :2], pad=self._display_length())
+        self.cspace.include(cs)
+
+    def log_plan_subgoals(self, plan: str, poses, *, tap: int | None = None, t: float | None = None) -> None:
+        """Log the poses (k, 3) a planner aimed taps 0..k-1 at, as points labelled by tap."""
+        p = np.asarray(poses, dtype=float).reshape(-1, 3)
+        if not len(p) or not np.all(np.isfinite(p)):
+            raise ValueError("poses: need finite (x, y, theta) rows")
+        self._at(self._set_tap(tap), t)
+        self.stream.log(schema.plan_subgoals(plan), rr.Points3D(_z0(p[:, :2]), colors=PLAN_COLOR, radii=_DOT,
+                                                                labels=[f"aim {k}" for k in range(len(p))]))
+        self.world.include(p[:, :2])
+
+    def log_plan_cone(self, plan: str, i: int, vertices, *, tap: int | None = None, t: float | None = None) -> None:
+        """Log cone ``i`` of a multi-tap chain: a closed polygon (k, 2) in (x, theta) (m, rad)."""
+        v = np.asarray(vertices, dtype=float)
+        if v.ndim != 2 or v.shape[1] != 2 or len(v) < 3 or not np.all(np.isfinite(v)):
+            raise ValueError("vertices: need at least 3 finite (x, theta) rows")
+        self._polygon(schema.plan_cone(plan, i), list(v), CONE_COLOR, f"cone {i}", tap, t)
+
+    def log_plan_results(self, plan: str, values: Mapping[str, float], text: str | None = None, *,
+                         tap: int | None = None, t: float | None = None) -> None:
+        """Log a plan's scalars (``plan/{plan}/{quantity}``) and its text (``plan/{plan}/summary``)."""
+        self._at(self._set_tap(tap), t)
+        for key, value in values.items():
+            self.stream.log(schema.plan_result(plan, key), rr.Scalars(float(value)))
+        if text is not None:
+            self.stream.log(schema.plan_summary(plan), rr.TextDocument(text, media_type=rr.MediaType.MARKDOWN))
 
     # ------------------------------------------------------------------ goals and results
     def log_goal(self, pose, *, tap: int | None = None, t: float | None = None) -> None:

@@ -98,6 +98,38 @@ def result(result_name: str) -> str:
     return f"results/{name(result_name)}"
 
 
+def plan_path(plan: str) -> str:
+    """``world/plan/{plan}/path``: the planned footprint-centre path (predicted rest poses joined)."""
+    return f"world/plan/{name(plan)}/path"
+
+
+def plan_subgoals(plan: str) -> str:
+    """``world/plan/{plan}/subgoals``: the poses the planner aimed its taps at."""
+    return f"world/plan/{name(plan)}/subgoals"
+
+
+def plan_cspace_path(plan: str) -> str:
+    """``cspace/plan/{plan}/path``: the planned path in (x, theta)."""
+    return f"cspace/plan/{name(plan)}/path"
+
+
+def plan_cone(plan: str, i: int) -> str:
+    """``cspace/plan/{plan}/cones/{i}``: cone i of a multi-tap chain (§3.2.3)."""
+    return f"cspace/plan/{name(plan)}/cones/{tap_index(i)}"
+
+
+def plan_summary(plan: str) -> str:
+    """``plan/{plan}/summary``: the plan as text."""
+    return f"plan/{name(plan)}/summary"
+
+
+def plan_result(plan: str, quantity: str) -> str:
+    """``plan/{plan}/{quantity}``: one scalar of the plan (taps, margin, ...)."""
+    if quantity == "summary":
+        raise ValueError("plan result name 'summary' is taken by the plan's text (plan/{plan}/summary)")
+    return f"plan/{name(plan)}/{name(quantity)}"
+
+
 def tap_index(k) -> int:
     try:
         if isinstance(k, bool):
@@ -214,6 +246,31 @@ ENTITIES: tuple[Entity, ...] = (
         "speed of the centre of mass, the norm of v(t), m/s",
     ),
     Entity(SERIES_OMEGA, "Scalars (+ static SeriesLines)", _T, False, "angular velocity omega(t), rad/s"),
+    Entity(
+        "world/plan/{plan}/path",
+        "LineStrips3D",
+        _T,
+        False,
+        "planned footprint-centre path: the start and the predicted rest poses joined, grown tap by tap",
+    ),
+    Entity(
+        "world/plan/{plan}/subgoals",
+        "Points3D",
+        _T,
+        False,
+        "the positions the planner aimed its taps at (subgoals, cone centres, the goal), labelled by tap",
+    ),
+    Entity("cspace/plan/{plan}/path", "LineStrips3D", _T, False, "the planned path in (x, theta)"),
+    Entity(
+        "cspace/plan/{plan}/cones/{i}",
+        "LineStrips3D",
+        _T,
+        False,
+        "cone i of a multi-tap chain (§3.2.3): the states whose tap to the centre of cone i - 1 lands "
+        "with its whole error ellipse inside it (cone 0 is the goal tolerance)",
+    ),
+    Entity(PLAN + "/{plan}/summary", "TextDocument", _T, False, "the plan as text (markdown)"),
+    Entity(PLAN + "/{plan}/{quantity}", "Scalars", _T, False, "one scalar of the plan (taps, margins, times)"),
     Entity(RESULTS_SUMMARY, "TextDocument", _T, False, "text summary of the run (markdown)"),
     Entity("results/{name}", "Scalars", _T, False, "one scalar result, SI units (named in the summary)"),
 )

@@ -42,6 +42,11 @@ def cross(a, b) -> float:
     return float(a[0] * b[1] - a[1] * b[0])
 
 
+def wrap_angle(a: float) -> float:
+    """The angle ``a`` (rad) wrapped to [-pi, pi)."""
+    return (a + math.pi) % (2 * math.pi) - math.pi
+
+
 def to_body(pose, p: np.ndarray) -> np.ndarray:
     """World point -> body-frame point about the footprint centre of a body at ``pose``."""
     return rotation(pose[2]).T @ (np.asarray(p, float) - np.asarray(pose[:2], float))

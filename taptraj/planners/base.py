@@ -1,0 +1,203 @@
+"""What every planner is: a :class:`Planner` turns a problem into a nominal :class:`~taptraj.plan.Plan`;
+a :class:`FeedbackPolicy` is a planner that answers "which tap now?" from any pose and plans by
+rolling itself out.
+
+The rollout (:meth:`FeedbackPolicy.plan`) starts at the problem's start, asks :meth:`step` for a
+tap, moves to the tap's predicted rest pose (the policy's nominal model,
+:mod:`taptraj.planners.tapmodel`), and repeats until the policy says the pose is within the
+tolerance or ``max_taps`` taps are used. The plan comes back :attr:`~taptraj.plan.PlanStatus.UNVERIFIED`
+(or infeasible, with the reason and the best pose found); :func:`taptraj.planners.solve.solve`
+then verifies it.
+
+Infeasibility. Before rolling out, an axisymmetric problem is checked against bounds that hold
+for any planner: one tap turns the object by at most (cone half-width) x (longest tap) and moves it
+at most the longest tap the device's top speed gives, and a goal outside the cone needs at least
+two taps. A policy that finds no tap raises :class:`~taptraj.errors.InfeasibleError`; the plan then
+carries the message and the best pose: the nearest to the goal among the poses reached and the
+poses one more tap can reach (:meth:`FeedbackPolicy.nearest_reachable`).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from abc import ABC, abstractmethod
+from typing import ClassVar
+
+import numpy as np
+
+from taptraj.errors import InfeasibleError
+from taptraj.plan import Plan, PlannedTap, PlanStatus
+from taptraj.planners.cspace import Plane
+from taptraj.planners.recorder import PlanRecorder
+from taptraj.planners.tapmodel import Prediction, TapModel
+from taptraj.problem import PlannerKind, Problem
+
+
+class Planner(ABC):
+    """A planner for one problem; ``logger`` (optional) receives what it computes as it goes.
+
+    Subclasses set ``kind`` and implement :meth:`plan`. ``problem.planner`` holds the options;
+    a problem whose planner block names another kind gets this kind's defaults.
+    """
+
+    kind: ClassVar[PlannerKind]
+
+    def __init__(self, problem: Problem, logger=None):
+        self.problem = problem.with_planner(self.kind)
+        self.options = self.problem.planner
+        self.record = PlanRecorder(logger, self.problem, self.kind.value)
+
+    @classmethod
+    def applies(cls, problem: Problem) -> str | None:
+        """None if this planner can plan ``problem``, else why not (one line)."""
+        return None
+
+    @abstractmethod
+    def plan(self) -> Plan:
+        """The nominal plan (unverified), or an infeasible / failed one with the reason."""
+
+    def _plan(self, status: PlanStatus, taps, t0: float, message: str = "", best=None,
+              expected=None, final=None) -> Plan:
+        p = self.problem
+        final = final if final is not None else (taps[-1].predicted_pose if taps else p.start)
+        plan = Plan(status, self.kind.value, p.start, p.goal, p.tolerance, tuple(taps), final,
+                    p.tolerance.error(final, p.goal), expected, time.perf_counter() - t0, 0.0, message,
+                    best_pose=best)
+        return plan
+
+
+class FeedbackPolicy(Planner):
+    """A feedback law: :meth:`step` gives the next tap from any pose (None within tolerance)."""
+
+    def __init__(self, problem: Problem, logger=None):
+        super().__init__(problem, logger)
+        rays = getattr(self.options, "rays", 41)
+        inset = getattr(self.options, "inset", 0.05)
+        self.model = TapModel.for_problem(self.problem, rays, inset)
+        self.rho = self.problem.slider.rho
+        self.size = self.problem.slider.body.footprint.size
+
+    @abstractmethod
+    def step(self, pose, index: int = 0) -> PlannedTap | None:
+        """The next tap from the object at ``pose`` (3,), or None if it is within the tolerance.
+
+        ``index`` numbers the tap in a rollout (and stamps what is logged).
+
+        Raises
+        ------
+        InfeasibleError
+            If the policy finds no tap that makes progress (the message says why).
+        """
+
+    def done(self, pose) -> bool:
+        return self.problem.tolerance.holds(pose, self.problem.goal)
+
+    def plane(self, pose) -> Plane:
+        """The configuration plane at ``pose``: its x axis towards the goal."""
+        return Plane.towards(pose, self.problem.goal, self.size)
+
+    # ------------------------------------------------------------------ rollout
+    def plan(self) -> Plan:
+        p = self.problem
+        t0 = time.perf_counter()
+        pose = p.start
+        taps: list[PlannedTap] = []
+        try:
+            self.check_bounds()
+            for k in range(p.max_taps):
+                tap = self.step(pose, k)
+                if tap is None:
+                    break
+                taps.append(tap)
+                self.record.tap(tap)
+                pose = tap.predicted_pose
+            if not self.done(pose):
+                e = p.tolerance.error(pose, p.goal)
+                raise InfeasibleError(f"{p.max_taps} tap(s) (max_taps) do not reach the tolerance: the "
+                                      f"{self.kind.value} plan ends {e.position * 1e3:.3g} mm and "
+                                      f"{math.degrees(e.heading):.3g} deg from the goal")
+        except InfeasibleError as err:
+            plan = self._plan(PlanStatus.INFEASIBLE, taps, t0, str(err), self.best_pose(taps), self._expected(taps))
+            self.record.summary(plan)
+            return plan
+        return self._plan(PlanStatus.UNVERIFIED, taps, t0, "", None, self._expected(taps))
+
+    @staticmethod
+    def _expected(taps) -> int:
+        return taps[0].expected_taps if taps and taps[0].expected_taps is not None else len(taps)
+
+    # ------------------------------------------------------------------ bounds and best poses
+    def check_bounds(self) -> None:
+        """InfeasibleError if no planner could reach the goal in ``max_taps`` taps (axisymmetric
+        objects: see the module docstring)."""
+        p = self.problem
+        if not self.model.axisymmetric:
+            return
+        plane = self.plane(p.start)
+        fan, cone = self.model.fan(p.start, plane.direction)
+        d, alpha = plane.point(p.goal)
+        longest, k = fan.longest, cone.half_width
+        # tolerance slack: the goal only has to be reached to within it
+        d_need = max(d - p.tolerance.position, 0.0)
+        a_need = max(abs(alpha) - p.tolerance.heading, 0.0)
+        need = max(math.ceil(d_need / longest - 1e-12) if longest > 0 else math.inf,
+                   math.ceil(a_need / (k * longest) - 1e-12) if k * longest > 0 else math.inf)
+        speed = p.device.speed_max
+        if need > p.max_taps:
+            raise InfeasibleError(
+                f"the goal is {d * 1e3:.4g} mm and {math.degrees(abs(alpha)):.4g} deg away, but one tap moves the "
+                f"object at most {longest * 1e3:.4g} mm (striker speed at most {speed:g} m/s) and turns it at most "
+                f"{math.degrees(k * longest):.4g} deg ({math.degrees(k) / 1e3:.4g} deg/mm): at least {need} taps, "
+                f"max_taps is {p.max_taps}")
+        if p.max_taps == 1 and not self.done(p.start) and not cone.contains([d, plane.heading + alpha]):
+            raise InfeasibleError(
+                f"one tap turns the object at most {math.degrees(k) / 1e3:.4g} deg per mm, and the goal needs "
+                f"{math.degrees(abs(alpha)) / max(d * 1e3, 1e-12):.4g} deg per mm ({math.degrees(abs(alpha)):.4g} deg "
+                f"in {d * 1e3:.4g} mm): outside the reachable cone, so at least two taps; max_taps is 1")
+
+    def best_pose(self, taps) -> np.ndarray:
+        """The pose nearest the goal (in (x, y, rho theta)) among the start, the taps' predicted
+        poses and what one more tap from the last of them can reach."""
+        p = self.problem
+        cands = [p.start] + [t.predicted_pose for t in taps]
+        try:
+            cands.append(self.nearest_reachable(cands[-1]))
+        except InfeasibleError:
+            pass
+        return min(cands, key=lambda q: self._distance(q, p.goal))
+
+    def _distance(self, a, b) -> float:
+        e = self.problem.tolerance.error(a, b)
+        return math.hypot(e.position, self.rho * e.heading)
+
+    def nearest_reachable(self, pose) -> np.ndarray:
+        """The predicted rest pose of the tap from ``pose`` that lands nearest the goal."""
+        plane = self.plane(pose)
+        fan, _ = self.model.fan(pose, plane.direction)
+        goal = plane.point(self.problem.goal)
+        dirs = fan.directions
+        w = np.array([1.0, self.rho**2])
+        lam = np.clip((dirs @ (w * goal)) / ((dirs**2) @ w), fan.length_min, fan.length_max)
+        miss = lam[:, None] * dirs - goal
+        i = int(np.argmin((miss**2) @ w))
+        return self.fire(pose, plane, lam[i] * dirs[i]).final_pose
+
+    # ------------------------------------------------------------------ making a tap
+    def fire(self, pose, plane: Plane, aim) -> Prediction:
+        """The command aiming at plane point ``aim`` (the current state is (0, 0)) and its
+        predicted outcome; rounded to the device's resolution when the problem asks (§3.4)."""
+        command, _ = self.model.command(plane.move(aim), pose)
+        if self.problem.device.round_to_resolution:
+            return self.model.rounded(command, pose, plane.pose(aim))
+        return self.model.predict(command, pose)
+
+    def make_tap(self, index: int, pose, plane: Plane, aim, expected: int, margin: float | None = None,
+                 **extras) -> PlannedTap:
+        """The :class:`PlannedTap` aiming at plane point ``aim``."""
+        pred = self.fire(pose, plane, aim)
+        if self.problem.device.round_to_resolution:
+            extras["rounded"] = True
+        return PlannedTap(index, np.asarray(pose, float).copy(), pred.command, pred.twist, pred.contact,
+                          pred.impulse, pred.final_pose, plane.pose(aim), margin, expected, pred.stop_time,
+                          extras=extras)

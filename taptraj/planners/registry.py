@@ -1,0 +1,31 @@
+"""The planner kinds ``planner.kind`` / ``--planner`` can name, and the classes that plan them.
+
+Each entry maps a :class:`~taptraj.problem.PlannerKind` to ``"module:Class"``, imported on first
+use (so ``taptraj --help`` stays quick); the class is a :class:`~taptraj.planners.base.Planner`
+(a :class:`~taptraj.planners.base.FeedbackPolicy` for the paper's policies). A new planner family
+adds its kind to ``PlannerKind``, its options to :data:`taptraj.problem.SPECS`, and one line here.
+"""
+
+from __future__ import annotations
+
+import importlib
+
+from taptraj.problem import PlannerKind, Problem, planner_kind
+
+PLANNERS: dict[PlannerKind, str] = {
+    PlannerKind.EXACT: "taptraj.planners.exact:ExactPolicy",
+    PlannerKind.CONSERVATIVE: "taptraj.planners.conservative:ConservativePolicy",
+    PlannerKind.MULTITAP: "taptraj.planners.multitap:MultitapPolicy",
+}
+
+
+def planner_class(kind: PlannerKind | str):
+    """The planner class of ``kind``."""
+    kind = planner_kind(kind)
+    module, name = PLANNERS[kind].split(":")
+    return getattr(importlib.import_module(module), name)
+
+
+def make_planner(problem: Problem, kind: PlannerKind | str | None = None, logger=None):
+    """A planner of ``kind`` (default: the problem's ``planner.kind``) for ``problem``."""
+    return planner_class(problem.kind if kind is None else kind)(problem, logger)

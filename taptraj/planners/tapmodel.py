@@ -1,0 +1,255 @@
+"""The planners' nominal model of one tap: the command that makes a move, and where a command
+leaves the object. Policies roll out in this model; the verifier (:mod:`taptraj.verify`) then
+re-simulates every command in the time domain.
+
+Forward (:meth:`TapModel.predict`): the landed device model, first contact and Routh impact
+(:func:`~taptraj.model.device.first_contact`, :func:`~taptraj.model.impact.impact_on_body`),
+then the slide to rest: the scaling-law table for axisymmetric sliders (exact to about 2e-10,
+microseconds), the log-speed slide (:func:`~taptraj.model.sliding.slide`) otherwise.
+
+Inverse (:meth:`TapModel.command`): the inverse sliding problem, by the table for axisymmetric
+sliders and by the paper's ignore-normal inverse for the others (§2.1.1: v0 along the move,
+match the along-track distance and the rotation, leave the small sideways drift to the next
+tap's re-oriented plane), then the inverse impact and the device's placement
+(:func:`~taptraj.model.device.command_for_twist`), with the speed range checked.
+
+Fans (:meth:`TapModel.fan`): the tap directions of a configuration plane
+(:class:`~taptraj.planners.cspace.Fan`). For an axisymmetric slider the cone is the same at every
+pose and in every direction, so one fan is built per problem: for each ray the table gives the
+twist of a 1 m tap and the inverse impact the striker speed ``q`` it needs, which fixes the ray's
+length bounds; the rays' approach angles then warm-start every later inverse impact (a bracket
+around the guess instead of a grid: 7 ms -> 0.1 ms). For other objects the cone is computed at
+the pose (forward slides, :func:`~taptraj.planners.cones.reachable_cone`) and each wedge's length
+bounds come from one strike at its middle ratio (its travel per speed^2 from the equivalent
+disk's table): an approximation, since the actual command's speed is checked again.
+
+Rounding (§3.4, :meth:`TapModel.rounded`): the command rounded to the device's grid, as the
+paper did; if that command misses the object or starts overlapping it, the grid neighbour whose
+predicted rest pose is nearest the intended one.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from taptraj.errors import InfeasibleError
+from taptraj.model.device import Command, command_for_twist, first_contact, round_command
+from taptraj.model.impact import InverseImpact, impact_on_body, inverse_impact
+from taptraj.model.sliding import slide
+from taptraj.planners.cones import ReachableCone, reachable_cone
+from taptraj.planners.cspace import Fan
+from taptraj.problem import Problem
+
+#: rtol of the planners' slides of non-axisymmetric objects (the verifier uses 1e-10)
+SLIDE_RTOL = 1e-9
+
+
+@dataclass(frozen=True, eq=False)
+class Prediction:
+    """What the nominal model says a command does to the object resting at ``pose0``.
+
+    ``contact`` (2,) and ``normal`` (2,) world frame; ``impulse`` (2,) N s; ``twist`` (3,) the
+    initial twist (m/s, m/s, rad/s, world); ``final_pose`` (3,); ``stop_time`` (s).
+    """
+
+    command: Command
+    pose0: np.ndarray
+    contact: np.ndarray
+    normal: np.ndarray
+    impulse: np.ndarray
+    twist: np.ndarray
+    final_pose: np.ndarray
+    stop_time: float
+
+
+class TapModel:
+    """One problem's tap model (see the module docstring).
+
+    Parameters
+    ----------
+    problem : Problem
+    rays : int
+        Rays per wedge of a fan.
+    inset : float
+        Fraction of each wedge's slope range kept clear at both edges.
+    """
+
+    def __init__(self, problem: Problem, rays: int = 41, inset: float = 0.05):
+        self.problem = problem
+        self.slider, self.device = problem.slider, problem.device
+        self.rays, self.inset = int(rays), float(inset)
+        law = self.slider.friction
+        self.axisymmetric = bool(law.axisymmetric and law.homogeneous)
+        self.size = self.slider.body.footprint.size
+        self._fan: Fan | None = None
+        self._cone: ReachableCone | None = None
+
+    @classmethod
+    def for_problem(cls, problem: Problem, rays: int = 41, inset: float = 0.05) -> "TapModel":
+        """The model shared by every planner of ``problem`` with these settings (built once)."""
+        key = ("tap-model", int(rays), float(inset))
+        if key not in problem.cache:
+            problem.cache[key] = cls(problem, rays, inset)
+        return problem.cache[key]
+
+    @property
+    def table(self):
+        """The slide table: the slider's own if axisymmetric, else its equivalent disk's."""
+        return self.problem.solver.table
+
+    # ------------------------------------------------------------------ fans and cones
+    def cone(self, pose, direction: float) -> ReachableCone:
+        """The landed reachable cone at ``pose`` along world ``direction`` (apex (0, heading))."""
+        pose = np.asarray(pose, float)
+        if self.axisymmetric:
+            if self._cone is None:
+                self._cone = reachable_cone(self.slider, self.device, 0.0, np.zeros(3), table=self.table)
+            c = self._cone
+            return ReachableCone(np.array([0.0, pose[2]]), float(direction), c.wedges, c.method)
+        return reachable_cone(self.slider, self.device, float(direction), pose)
+
+    def fan(self, pose, direction: float) -> tuple[Fan, ReachableCone]:
+        """The fan of taps at ``pose`` in the plane along world ``direction``, and its cone."""
+        cone = self.cone(pose, direction)
+        if self.axisymmetric:
+            if self._fan is None:
+                self._fan = self._axisymmetric_fan(cone)
+            return self._fan, cone
+        return self._fan_at(cone, np.asarray(pose, float), float(direction)), cone
+
+    def _slopes(self, w) -> np.ndarray:
+        pad = self.inset * (w.slope_max - w.slope_min) / 2
+        return np.linspace(w.slope_min + pad, w.slope_max - pad, self.rays)
+
+    def _axisymmetric_fan(self, cone: ReachableCone) -> Fan:
+        """Rays with exact length bounds: q from the inverse impact of each ray's 1 m tap."""
+        body, striker = self.slider.body, self.device.striker
+        cols = {k: [] for k in ("sign", "slope", "q", "ratio", "incidence")}
+        # the physics of a ray depends on its turn (rotation per length) only: solve each turn once
+        solved: dict[float, tuple[float, float, float]] = {}
+        for w in cone.wedges:
+            for s in self._slopes(w):
+                turn = float(w.sign * s)
+                key = round(turn, 12)
+                if key not in solved:
+                    v, om = self.table.inverse(1.0, turn)
+                    sol = inverse_impact(body, np.zeros(3), striker, [v, 0.0], om)
+                    solved[key] = (sol.speed, om / v, sol.incidence)  # speed of a 1 m tap = q
+                q, ratio, beta = solved[key]
+                for k, val in zip(cols, (w.sign, s, q, ratio, beta)):
+                    cols[k].append(val)
+        q = np.array(cols["q"])
+        return Fan(np.array(cols["sign"], float), np.array(cols["slope"]), (self.device.speed_min / q) ** 2,
+                   (self.device.speed_max / q) ** 2, np.array(cols["ratio"]), np.array(cols["incidence"]))
+
+    def _fan_at(self, cone: ReachableCone, pose: np.ndarray, direction: float) -> Fan:
+        """Rays at a pose of a non-axisymmetric object; per-wedge length bounds (see module)."""
+        sign, slope, lmin, lmax, ratio = [], [], [], [], []
+        for w in cone.wedges:
+            psi = direction if w.sign > 0 else direction + math.pi
+            e = np.array([math.cos(psi), math.sin(psi)])
+            mid = (w.ratio_min + w.ratio_max) / 2
+            final, _ = self.table.final(e, mid)
+            travel = math.hypot(final[0], final[1])  # per (m/s)^2 of |v0|
+            try:
+                speed = inverse_impact(self.slider.body, pose, self.device.striker, e, mid).speed
+            except InfeasibleError:
+                continue
+            q = speed / math.sqrt(travel)
+            slopes = self._slopes(w)
+            sign += [w.sign] * len(slopes)
+            slope += list(slopes)
+            lmin += [(self.device.speed_min / q) ** 2] * len(slopes)
+            lmax += [(self.device.speed_max / q) ** 2] * len(slopes)
+            ratio += list(np.linspace(w.ratio_min, w.ratio_max, len(slopes)))
+        n = len(sign)
+        return Fan(np.array(sign, float), np.array(slope), np.array(lmin), np.array(lmax), np.array(ratio),
+                   np.full(n, np.nan))
+
+    # ------------------------------------------------------------------ inverse and forward
+    def command(self, move, pose) -> tuple[Command, InverseImpact]:
+        """The command that moves the object resting at ``pose`` by ``move`` = (dx, dy, dtheta).
+
+        Raises
+        ------
+        InfeasibleError
+            If no tap gives the move (outside the friction cone, a pure rotation) or it needs a
+            striker speed outside the device's range.
+        """
+        move = np.asarray(move, float)
+        pose = np.asarray(pose, float)
+        distance = float(math.hypot(move[0], move[1]))
+        if distance <= 1e-12 * self.size:
+            raise InfeasibleError("one tap cannot rotate the object in place (a pure rotation lies outside "
+                                  "every reachable cone)")
+        direction = math.atan2(move[1], move[0])
+        if self.axisymmetric:
+            v, om = self.table.inverse(distance, float(move[2]))
+            v0 = v * np.array([math.cos(direction), math.sin(direction)])
+            fan, _ = self.fan(pose, direction)
+            order = np.argsort(fan.ratio)
+            guess = float(np.interp(om / v, fan.ratio[order], fan.incidence[order])) if v > 0 else None
+            return command_for_twist(self.slider, self.device, v0, om, pose, incidence_guess=guess)
+        inv = self.problem.solver.solve(distance, float(move[2]), direction, pose, method="ignore-normal",
+                                        rtol=SLIDE_RTOL * 10)
+        return command_for_twist(self.slider, self.device, inv.v0, inv.omega0, pose)
+
+    def predict(self, command: Command, pose) -> Prediction:
+        """Fire ``command`` at the object resting at ``pose`` in the nominal model.
+
+        Raises
+        ------
+        InfeasibleError
+            If the striker misses the object or starts overlapping it.
+        """
+        pose = np.asarray(pose, float)
+        if not command.speed > 0:
+            raise InfeasibleError(f"striker speed must be > 0 (got {command.speed})")
+        contact = first_contact(self.slider, self.device, command, pose)
+        imp = impact_on_body(self.slider.body, pose, contact.point, contact.normal, command.velocity,
+                             self.device.striker)
+        v0, om = imp.object_velocity, imp.object_omega
+        if self.axisymmetric:
+            final, stop = self.table.final(v0, om, pose)
+        else:
+            s = slide(self.slider, v0, om, pose, rtol=SLIDE_RTOL)
+            final, stop = s.final_pose, s.stop_time
+        return Prediction(command, pose, contact.point, contact.normal, imp.impulse,
+                          np.array([v0[0], v0[1], om]), final, float(stop))
+
+    def rounded(self, command: Command, pose, target) -> Prediction:
+        """The command rounded to the device's pose resolution (§3.4) and what it does.
+
+        The nearest grid pose, as the paper rounded; if that one misses or starts overlapping
+        the object, the grid neighbour whose rest pose lands nearest ``target`` (a pose) in
+        (x, y, rho theta).
+        """
+        first = round_command(command, self.device)
+        try:
+            return self.predict(first, pose)
+        except InfeasibleError as e:
+            reason = str(e)
+        dx, dh = self.device.position_resolution, self.device.heading_resolution
+        x, y, h = (float(q) for q in command.pose)
+        best, best_d = None, math.inf
+        rho = self.slider.rho
+        for fx, fy, fh in itertools.product((math.floor, math.ceil), repeat=3):
+            hh = fh(h / dh) * dh
+            cand = Command(np.array([fx(x / dx) * dx, fy(y / dx) * dx, math.atan2(math.sin(hh), math.cos(hh))]),
+                           command.speed)
+            try:
+                p = self.predict(cand, pose)
+            except InfeasibleError:
+                continue
+            err = p.final_pose - np.asarray(target, float)
+            d = math.hypot(err[0], err[1], rho * err[2])
+            if d < best_d:
+                best, best_d = p, d
+        if best is None:
+            raise InfeasibleError(f"the command rounded to the device's resolution misses the object ({reason}), "
+                                  "and so do its grid neighbours")
+        return best

@@ -1,0 +1,313 @@
+"""Planning problems: a tap file (``object:``, ``surface:``, ``striker:``) plus where to go and how well.
+
+The blocks (SI units; angles as numbers in rad or strings such as ``10deg``)::
+
+    start: [0.0, 0.0, 0deg]        # footprint-centre pose x (m), y (m), theta; default [0, 0, 0]
+    goal: [0.010, 0.0, 10deg]      # required
+    tolerance: {position: 0.001, heading: 1deg}   # required: done when |dp| <= position, |dtheta| <= heading
+    max_taps: 8                    # default 8
+    error_model:                   # one tap's execution error, 1-sigma (the paper's error ellipse, §3.2.2)
+      translation: 0.07            # relative error of the slide distance (default 0.07)
+      rotation: 0.20               # relative error of the rotation (default 0.20)
+      lateral: 0.0                 # sideways error per unit distance (default 0)
+      confidence: 2.0              # margins are drawn at this many sigma (default 2)
+    planner: {kind: exact}         # exact | conservative | multitap; options per kind (default exact)
+
+The defaults of ``error_model`` are the paper's single-tap accuracy (§2.3: translations within
+5-10 %, rotations within 10-25 %). The top level is strict: an unknown key (a typo) is an error,
+as are missing keys and bad values, each one line naming the file and the key path
+(``paper.yaml: tolerance.heading: missing``). ``striker.round_to_resolution: true`` makes every
+planner round its commands to ``striker.resolution`` (§3.4).
+
+:func:`load_problem` returns a :class:`Problem`: the model objects (:class:`~taptraj.model.slider.Slider`,
+:class:`~taptraj.model.device.TappingDevice`), poses as arrays, a :class:`Tolerance`, an
+:class:`ErrorModel` and the planner's options (one pydantic model per :class:`PlannerKind`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from enum import Enum
+from pathlib import Path
+from typing import Annotated, Any, Literal, Union
+
+import numpy as np
+from pydantic import ConfigDict, Field, field_validator
+
+from taptraj.config import (Block, ObjectSpec, StrikerSpec, SurfaceSpec, angle_field, build_body, build_device,
+                            read_yaml, validate)
+from taptraj.errors import ConfigError
+from taptraj.model.device import TappingDevice
+from taptraj.model.inverse_sliding import InverseSolver
+from taptraj.model.shapes import wrap_angle
+from taptraj.model.slider import Slider
+
+
+class PlannerKind(str, Enum):
+    """The planner families (``planner.kind``)."""
+
+    EXACT = "exact"  # §3.2.1: one tap if the goal is in the cone, else the first tap of a two-tap plan
+    CONSERVATIVE = "conservative"  # §3.2.2: the first tap's error ellipse inside the feasible subgoals
+    MULTITAP = "multitap"  # §3.2.3: a chain of cones built backwards from the goal
+
+
+class SubgoalChoice(str, Enum):
+    """Which feasible subgoal of a two-tap plan is "closest" (§3.2.1)."""
+
+    CURRENT = "current"  # nearest the current configuration (the smallest first tap)
+    GOAL = "goal"  # nearest the goal (the smallest second tap)
+
+
+# --------------------------------------------------------------------------- blocks
+def _pose(v: Any) -> Any:
+    """``[x, y, theta]``: metres and an angle (rad, or a string such as '10deg')."""
+    if not isinstance(v, (list, tuple)) or len(v) != 3:
+        raise ValueError(f"expected [x, y, theta] (m, m, angle), got {v!r}")
+    x, y, theta = v[0], v[1], angle_field(v[2])
+    if not all(isinstance(q, (int, float)) and not isinstance(q, bool) for q in (x, y, theta)):
+        raise ValueError(f"expected [x, y, theta]: numbers in m, m and an angle (rad or e.g. 10deg), got {v!r}")
+    if not all(math.isfinite(q) for q in (x, y, theta)):
+        raise ValueError(f"must be finite numbers (got {v!r})")
+    return (float(x), float(y), float(theta))
+
+
+Pose = tuple[float, float, float]
+
+
+class ToleranceSpec(Block):
+    """``tolerance:``: the goal is reached when both errors are within these."""
+
+    position: float = Field(gt=0, description="m, distance between the footprint centres")
+    heading: float = Field(gt=0, le=math.pi, description="rad (or e.g. '1deg'), heading error")
+
+    _heading = field_validator("heading", mode="before")(angle_field)
+
+
+class ErrorModelSpec(Block):
+    """``error_model:``: one tap's execution error, 1-sigma, relative to the tap's size."""
+
+    translation: float = Field(0.07, ge=0, le=1, description="relative error of the slide distance")
+    rotation: float = Field(0.20, ge=0, le=1, description="relative error of the rotation")
+    lateral: float = Field(0.0, ge=0, le=1, description="sideways error per unit distance")
+    confidence: float = Field(2.0, gt=0, le=10, description="margins are drawn at this many sigma")
+
+
+class _TwoTapOptions(Block):
+    closest_to: SubgoalChoice = Field(SubgoalChoice.CURRENT,
+                                      description="which feasible subgoal is 'closest': current | goal")
+    inset: float = Field(0.05, gt=0, lt=0.5,
+                         description="fraction of a cone's slope range kept clear at its edges, and of a "
+                                     "feasible interval kept clear at its near end")
+    rays: int = Field(41, ge=5, le=401, description="tap directions sampled per cone wedge")
+
+
+class ExactSpec(_TwoTapOptions):
+    """``planner: {kind: exact}`` (§3.2.1)."""
+
+    kind: Literal["exact"] = "exact"
+
+
+class ConservativeSpec(_TwoTapOptions):
+    """``planner: {kind: conservative}`` (§3.2.2)."""
+
+    kind: Literal["conservative"] = "conservative"
+
+
+class MultitapSpec(Block):
+    """``planner: {kind: multitap}`` (§3.2.3)."""
+
+    kind: Literal["multitap"] = "multitap"
+    cones: int | None = Field(None, ge=1, le=60, description="cones in the chain (default max_taps - 1)")
+    inset: float = Field(0.05, gt=0, lt=0.5, description="as for exact")
+    rays: int = Field(41, ge=5, le=401, description="tap directions sampled per cone wedge")
+
+
+PlannerSpec = Annotated[Union[ExactSpec, ConservativeSpec, MultitapSpec], Field(discriminator="kind")]
+
+#: the planner kinds' option models; a new kind adds its own here and to PlannerSpec
+SPECS: dict[PlannerKind, type[Block]] = {
+    PlannerKind.EXACT: ExactSpec,
+    PlannerKind.CONSERVATIVE: ConservativeSpec,
+    PlannerKind.MULTITAP: MultitapSpec,
+}
+_UNION_TAGS = {"planner": {k.value for k in SPECS}}
+
+
+class _ProblemFile(Block):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+    object: ObjectSpec
+    surface: SurfaceSpec
+    striker: StrikerSpec
+    start: Pose = (0.0, 0.0, 0.0)
+    goal: Pose
+    tolerance: ToleranceSpec
+    max_taps: int = Field(8, ge=1, le=100)
+    error_model: ErrorModelSpec = Field(default_factory=ErrorModelSpec)
+    planner: PlannerSpec = Field(default_factory=ExactSpec)
+
+    _poses = field_validator("start", "goal", mode="before")(_pose)
+
+    @field_validator("planner", mode="before")
+    @classmethod
+    def _planner_shorthand(cls, v: Any) -> Any:
+        """``planner: exact`` is shorthand for ``planner: {kind: exact}``."""
+        return {"kind": v} if isinstance(v, str) else v
+
+
+# --------------------------------------------------------------------------- the model side
+@dataclass(frozen=True)
+class GoalError:
+    """How far a pose is from the goal: ``position`` (m) and ``heading`` (rad, wrapped, >= 0)."""
+
+    position: float
+    heading: float
+
+    def to_dict(self) -> dict:
+        return {"position": self.position, "heading": self.heading}
+
+
+@dataclass(frozen=True)
+class Tolerance:
+    """The goal is reached when the footprint centres are within ``position`` (m) and the
+    headings within ``heading`` (rad)."""
+
+    position: float
+    heading: float
+
+    def error(self, pose, goal) -> GoalError:
+        """The errors of ``pose`` against ``goal`` (both (3,) footprint-centre poses)."""
+        p, g = np.asarray(pose, float), np.asarray(goal, float)
+        return GoalError(float(math.hypot(p[0] - g[0], p[1] - g[1])), abs(wrap_angle(float(g[2] - p[2]))))
+
+    def holds(self, pose, goal) -> bool:
+        e = self.error(pose, goal)
+        return e.position <= self.position and e.heading <= self.heading
+
+    def to_dict(self) -> dict:
+        return {"position": self.position, "heading": self.heading}
+
+
+@dataclass(frozen=True)
+class ErrorModel:
+    """One tap's execution error, 1-sigma: relative errors of its distance (``translation``) and
+    rotation (``rotation``), sideways error per unit distance (``lateral``); margins are drawn at
+    ``confidence`` sigma.
+
+    In a configuration plane (x along the tap, theta) a tap of displacement ``(dx, dtheta)``
+    lands within the **error ellipse** centred on its nominal rest point with semi-axes
+    ``confidence * translation * |dx|`` along x and ``confidence * rotation * |dtheta|`` along
+    theta (the paper's degenerate error line is ``translation = 0``). The sideways error,
+    ``confidence * lateral * |dx|``, leaves the plane.
+    """
+
+    translation: float = 0.07
+    rotation: float = 0.20
+    lateral: float = 0.0
+    confidence: float = 2.0
+
+    @property
+    def coefficients(self) -> np.ndarray:
+        """``(confidence * translation, confidence * rotation)``: semi-axes per unit |dx| and |dtheta|."""
+        return self.confidence * np.array([self.translation, self.rotation])
+
+    def semi_axes(self, dx: float, dtheta: float) -> np.ndarray:
+        """Semi-axes (m, rad) of the error ellipse of a tap of displacement ``(dx, dtheta)``."""
+        return self.coefficients * np.abs([dx, dtheta])
+
+    @property
+    def zero(self) -> bool:
+        return self.translation == 0 and self.rotation == 0 and self.lateral == 0
+
+    def to_dict(self) -> dict:
+        return {"translation": self.translation, "rotation": self.rotation, "lateral": self.lateral,
+                "confidence": self.confidence}
+
+
+@dataclass(frozen=True, eq=False)
+class Problem:
+    """A planning problem: move ``slider`` from ``start`` to ``goal`` (footprint-centre poses (3,),
+    m, m, rad) within ``tolerance`` in at most ``max_taps`` taps of ``device``.
+
+    ``error_model`` is what conservative planners guard against; ``planner`` the chosen planner's
+    options (``planner.kind`` a :class:`PlannerKind` value); ``source`` the file it came from.
+    ``solver`` is the slider's inverse-sliding solver, shared by every planner of the problem (its
+    table is built on first use); ``cache`` holds models planners build once per problem.
+    """
+
+    slider: Slider
+    device: TappingDevice
+    start: np.ndarray
+    goal: np.ndarray
+    tolerance: Tolerance
+    error_model: ErrorModel = field(default_factory=ErrorModel)
+    max_taps: int = 8
+    planner: Block = field(default_factory=ExactSpec)
+    source: str = "<problem>"
+    solver: InverseSolver | None = None
+    cache: dict = field(default_factory=dict, repr=False)
+
+    def __post_init__(self):
+        object.__setattr__(self, "start", np.asarray(self.start, dtype=float).copy())
+        object.__setattr__(self, "goal", np.asarray(self.goal, dtype=float).copy())
+        if self.start.shape != (3,) or self.goal.shape != (3,):
+            raise ValueError("start and goal are poses (x, y, theta)")
+        if self.solver is None:
+            object.__setattr__(self, "solver", InverseSolver(self.slider))
+        elif self.solver.slider is not self.slider:
+            raise ValueError("the InverseSolver belongs to another slider")
+
+    @property
+    def kind(self) -> PlannerKind:
+        return PlannerKind(self.planner.kind)
+
+    def with_planner(self, kind: PlannerKind | str) -> "Problem":
+        """The same problem with another planner kind: its options from the file if the file
+        names that kind, else its defaults. Shares the solver and cache."""
+        kind = planner_kind(kind)
+        if kind is self.kind:
+            return self
+        return replace(self, planner=SPECS[kind]())
+
+
+def planner_kind(kind: PlannerKind | str) -> PlannerKind:
+    """``kind`` as a :class:`PlannerKind`; ConfigError naming the known kinds otherwise."""
+    try:
+        return PlannerKind(kind)
+    except ValueError:
+        known = ", ".join(k.value for k in PlannerKind)
+        raise ConfigError(f"planner kind {kind!r}: unknown (expected one of {known})") from None
+
+
+def problem_from_dict(doc: dict, where: str = "<problem>") -> Problem:
+    """A :class:`Problem` from a parsed YAML mapping; ConfigError naming ``where`` and the key path."""
+    if not isinstance(doc, dict):
+        raise ConfigError(f"{where}: expected a mapping with object:, surface:, striker:, goal: and tolerance:")
+    spec = validate(_ProblemFile, doc, where, _UNION_TAGS)
+    body = build_body(spec.object, where)
+    s = spec.surface
+    slider = Slider(body, s.mu, s.torque_scale, s.g)
+    e = spec.error_model
+    return Problem(
+        slider=slider,
+        device=build_device(spec.striker),
+        start=np.array(spec.start),
+        goal=np.array(spec.goal),
+        tolerance=Tolerance(spec.tolerance.position, spec.tolerance.heading),
+        error_model=ErrorModel(e.translation, e.rotation, e.lateral, e.confidence),
+        max_taps=spec.max_taps,
+        planner=spec.planner,
+        source=where,
+    )
+
+
+def load_problem(path: str | Path) -> Problem:
+    """The planning problem of a YAML file (see the module docstring for its blocks).
+
+    Examples
+    --------
+    >>> p = load_problem("problems/paper_positioning.yaml")
+    >>> p.kind.value, p.goal.round(4).tolist()
+    ('exact', [0.01, 0.0, 0.1745])
+    """
+    return problem_from_dict(read_yaml(path), str(path))
