@@ -121,9 +121,11 @@ _TAGS = {"object": {"disk", "square", "rectangle", "polygon"}, "support": {"unif
 def format_validation_error(err: ValidationError, where: str, tags: dict[str, set[str]] | None = None) -> str:
     """One line for the first error: ``where: key.path: message``.
 
-    ``tags`` adds discriminated unions of other blocks: key -> the union's tag values.
+    ``tags`` adds discriminated unions of other blocks: key -> the union's tag values. An unknown
+    key is reported before anything else (a typo also leaves the key it meant missing).
     """
-    e = err.errors()[0]
+    errors = err.errors()
+    e = next((x for x in errors if x["type"] == "extra_forbidden"), errors[0])
     loc: list[str] = []
     tag_seen = False
     known = _TAGS if tags is None else {**_TAGS, **tags}

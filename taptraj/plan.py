@@ -106,6 +106,7 @@ class PlannedTap:
             "predicted_pose": _pose_list(self.predicted_pose),
             "verified_pose": _pose_list(self.verified_pose),
             "mismatch": _pose_list(self.mismatch),
+            "stop_time": float(self.stop_time),
         }
         if self.target is not None:
             out["target"] = _pose_list(self.target)

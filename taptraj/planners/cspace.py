@@ -410,6 +410,7 @@ def nearest(origin, dirs, lo, hi, rho: float, reference=None, inset: float = 0.0
     else:
         uu = (dirs * dirs) @ w  # |u|^2 in the metric, (n,)
         lam = np.clip(((dirs * (ref - origin)) @ w / uu)[:, None], a, b)
+    lam = np.where(ok, lam, 0.0)
     off = lam[..., None] * dirs[:, None, :] + (origin - ref)
     dist = np.where(ok, np.sqrt((off**2) @ w), np.inf)
     i, j = np.unravel_index(int(np.argmin(dist)), dist.shape)
