@@ -5,10 +5,10 @@
 # How the striker was chosen. The paper's task is "about three times as much rotation as can be
 # achieved in a single 10 mm tap". With the paper's measured torque scale 2.17 (§2.3: the real
 # disks met more frictional torque than the uniform-pressure model predicts) and a smooth steel
-# striker of friction 0.155 on the disk, one 10 mm tap turns the disk at most 3.33 degrees
-# (check: `taptraj cone problems/paper_positioning.yaml` prints the cone's half-width,
-# 5.818 rad/m, i.e. 0.333 deg per mm). The shipped disk_tap.yaml (striker mu 0.3, torque scale
-# 1) gives 8.4 degrees per 10 mm instead, so its task takes one tap less.
+# striker of friction 0.155 on the disk (solved for: a third of 10 degrees per 10 mm), one 10 mm
+# tap turns the disk at most 3.34 degrees (check: `taptraj cone problems/paper_positioning.yaml`
+# prints the cone's half-width, 5.822 rad/m = 0.3336 deg per mm). The shipped disk_tap.yaml
+# (striker mu 0.3, torque scale 1) gives 8.4 degrees per 10 mm instead.
 object:
   shape: disk
   radius: 0.05      # m

@@ -386,3 +386,19 @@ def test_docstring_examples_run(module, monkeypatch):
     monkeypatch.chdir(ROOT)
     result = doctest.testmod(importlib.import_module(module))
     assert result.attempted > 0 and result.failed == 0
+
+
+def test_a_pure_rotation_is_an_away_and_back_pair(problems):
+    """A goal straight above the start in the plane lies outside every cone (see cspace.py)."""
+    paper = problems("paper_positioning.yaml")
+    doc = yaml.safe_load((PROBLEMS / "paper_positioning.yaml").read_text())
+    p = problem_from_dict(doc | {"goal": [0.0, 0.0, "-20deg"]})
+    p.cache.update(paper.cache)  # the same disk and striker: share the tap fan
+    plan = solve(p, "exact")
+    assert plan.verified and len(plan.taps) == 2
+    away = plan.taps[0].predicted_pose
+    assert np.hypot(*away[:2]) > 1e-3  # the first tap leaves the goal position ...
+    assert np.hypot(*plan.final_pose[:2]) < p.tolerance.position  # ... and the second comes back
+    there = problem_from_dict(doc | {"goal": [0.0003, 0.0, "0.5deg"]})
+    there.cache.update(paper.cache)
+    assert solve(there).taps == () and solve(there).verified  # already within the tolerance

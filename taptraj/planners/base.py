@@ -6,8 +6,8 @@ The rollout (:meth:`FeedbackPolicy.plan`) starts at the problem's start, asks :m
 tap, moves to the tap's predicted rest pose (the policy's nominal model,
 :mod:`taptraj.planners.tapmodel`), and repeats until the policy says the pose is within the
 tolerance or ``max_taps`` taps are used. The plan comes back :attr:`~taptraj.plan.PlanStatus.UNVERIFIED`
-(or infeasible, with the reason and the best pose found); :func:`taptraj.planners.solve.solve`
-then verifies it.
+(or infeasible, with the reason and the best pose found, or ``solve_failed`` if a numerical
+solve inside a step did not converge); :func:`taptraj.planners.solve.solve` then verifies it.
 
 Infeasibility. Before rolling out, an axisymmetric problem is checked against bounds that hold
 for any planner: one tap turns the object by at most (cone half-width) x (longest tap) and moves it
@@ -26,7 +26,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from taptraj.errors import InfeasibleError
+from taptraj.errors import InfeasibleError, SolveError, TaptrajError
 from taptraj.plan import Plan, PlannedTap, PlanStatus
 from taptraj.planners.cspace import Plane
 from taptraj.planners.recorder import PlanRecorder
@@ -121,6 +121,11 @@ class FeedbackPolicy(Planner):
             plan = self._plan(PlanStatus.INFEASIBLE, taps, t0, str(err), self.best_pose(taps), self._expected(taps))
             self.record.summary(plan)
             return plan
+        except SolveError as err:  # a numerical solve inside a step (an inverse) did not converge
+            plan = self._plan(PlanStatus.SOLVE_FAILED, taps, t0, f"tap {len(taps)}: {err}", None,
+                              self._expected(taps))
+            self.record.summary(plan)
+            return plan
         return self._plan(PlanStatus.UNVERIFIED, taps, t0, "", None, self._expected(taps))
 
     @staticmethod
@@ -163,7 +168,7 @@ class FeedbackPolicy(Planner):
         cands = [p.start] + [t.predicted_pose for t in taps]
         try:
             cands.append(self.nearest_reachable(cands[-1]))
-        except InfeasibleError:
+        except TaptrajError:  # no tap from there either: the poses reached are all there is
             pass
         return min(cands, key=lambda q: self._distance(q, p.goal))
 

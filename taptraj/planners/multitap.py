@@ -86,8 +86,9 @@ class MultitapPolicy(FeedbackPolicy):
         chain = self.regions[1:]  # cones 1..n, then their mirror images beyond the goal
         self.targets = Region.of([(r.A[0], r.b[0]) for r in chain] + [(r.mirrored().A[0], r.mirrored().b[0])
                                                                       for r in chain])
-        self.record.chain(self.plane(self.problem.start), [c + self.plane(self.problem.start).point(
-            self.problem.goal) for c in self.cones])
+        start = self.plane(self.problem.start)  # the chain drawn in the start's plane, about the goal
+        goal = start.point(self.problem.goal)
+        self.record.chain(start, [goal + c for c in self.cones])
 
     # ------------------------------------------------------------------ the chain
     def _chain(self):
