@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from hypothesis import given, settings, strategies as st
 
 from taptraj.cli import main
 from taptraj.plan import PlanStatus
@@ -402,3 +403,34 @@ def test_a_pure_rotation_is_an_away_and_back_pair(problems):
     there = problem_from_dict(doc | {"goal": [0.0003, 0.0, "0.5deg"]})
     there.cache.update(paper.cache)
     assert solve(there).taps == () and solve(there).verified  # already within the tolerance
+
+
+@settings(max_examples=40, deadline=None)
+@given(d=st.floats(0.0005, 0.05), alpha=st.floats(-1.2, 1.2), psi=st.floats(-math.pi, math.pi),
+       kind=st.sampled_from(["exact", "conservative"]))
+def test_property_every_first_tap_is_one_the_cones_allow(paper_problem, d, alpha, psi, kind):
+    """Any goal: the first tap goes to the goal if the cone holds it, else to a point in both
+    the start's cone and the goal's backprojection (landed cones, §3.1), and lands there."""
+    from dataclasses import replace
+
+    p = replace(paper_problem, goal=np.array([d * math.cos(psi), d * math.sin(psi), alpha])).with_planner(kind)
+    pol = policy(p)
+    tap = pol.step(p.start)
+    if tap is None:
+        assert p.tolerance.holds(p.start, p.goal)
+        return
+    plane = pol.plane(p.start)
+    cone = pol.model.cone(p.start, plane.direction)
+    goal = plane.point(p.goal) + [0, plane.heading]
+    aim = plane.point(tap.target) + [0, plane.heading]
+    assert cone.contains(aim)
+    if tap.expected_taps == 2:
+        assert cone.backprojection(goal).contains(aim)
+    else:
+        assert aim == pytest.approx(goal, abs=1e-12)
+    assert tap.predicted_pose == pytest.approx(tap.target, abs=1e-9)
+
+
+@pytest.fixture(scope="module")
+def paper_problem():
+    return load_problem(PROBLEMS / "paper_positioning.yaml")
