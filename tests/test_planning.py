@@ -434,3 +434,20 @@ def test_property_every_first_tap_is_one_the_cones_allow(paper_problem, d, alpha
 @pytest.fixture(scope="module")
 def paper_problem():
     return load_problem(PROBLEMS / "paper_positioning.yaml")
+
+
+def test_the_warm_started_inverse_impact_is_the_grid_search(paper_problem):
+    """The fan's stored approach angles only bracket the root: the strike is the same."""
+    from taptraj.model.impact import inverse_impact
+
+    p = paper_problem
+    fan, _ = policy(p).model.fan(p.start, 0.0)
+    rng = np.random.default_rng(5)
+    for ratio in rng.uniform(fan.ratio.min(), fan.ratio.max(), 6):
+        v0 = 0.3 * np.array([math.cos(1.0), math.sin(1.0)])
+        order = np.argsort(fan.ratio)
+        guess = float(np.interp(ratio, fan.ratio[order], fan.incidence[order]))
+        a = inverse_impact(p.slider.body, p.start, p.device.striker, v0, 0.3 * ratio)
+        b = inverse_impact(p.slider.body, p.start, p.device.striker, v0, 0.3 * ratio, incidence_guess=guess)
+        assert b.incidence == pytest.approx(a.incidence, abs=1e-12) and b.speed == pytest.approx(a.speed, rel=1e-12)
+        assert b.impulse == pytest.approx(a.impulse, rel=1e-12, abs=1e-15)

@@ -28,7 +28,7 @@ semi-axes ``(e_x |dx|, e_t |dtheta|)`` about its nominal rest point
 ``a.centre + h_a(D) <= b`` with the support ``h_a(D) = sqrt((a_x e_x dx)^2 + (a_t e_t dtheta)^2)``.
 Along a ray ``D = lam u`` the nominal point and the ellipse both scale with ``lam``, so every
 half-plane bounds ``lam`` linearly: casting a ray through a region is closed form (:func:`cast`),
-which makes choosing a subgoal a pass over a few hundred rays.
+which makes choosing a subgoal one vectorised pass over the fan's rays.
 
 Metric. Distances in the plane are measured in ``(x, rho theta)``, rho the gyration radius, so
 that both components are lengths (m).

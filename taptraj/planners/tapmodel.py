@@ -18,7 +18,7 @@ Fans (:meth:`TapModel.fan`): the tap directions of a configuration plane
 pose and in every direction, so one fan is built per problem: for each ray the table gives the
 twist of a 1 m tap and the inverse impact the striker speed ``q`` it needs, which fixes the ray's
 length bounds; the rays' approach angles then warm-start every later inverse impact (a bracket
-around the guess instead of a grid: 7 ms -> 0.1 ms). For other objects the cone is computed at
+around the guess instead of a grid: 8 ms -> 0.8 ms). For other objects the cone is computed at
 the pose (forward slides, :func:`~taptraj.planners.cones.reachable_cone`) and each wedge's length
 bounds come from one strike at its middle ratio (its travel per speed^2 from the equivalent
 disk's table): an approximation, since the actual command's speed is checked again.
