@@ -170,6 +170,13 @@ class TapModel:
         return Fan(np.array(sign, float), np.array(slope), np.array(lmin), np.array(lmax), np.array(ratio),
                    np.full(n, np.nan))
 
+    @property
+    def _guesses(self) -> tuple[np.ndarray, np.ndarray]:
+        """The axisymmetric fan's strikes as a table: velocity ratio (rad/m, increasing) -> approach angle."""
+        fan, _ = self.fan(np.zeros(3), 0.0)
+        ratios, first = np.unique(fan.ratio, return_index=True)
+        return ratios, fan.incidence[first]
+
     # ------------------------------------------------------------------ inverse and forward
     def command(self, move, pose) -> tuple[Command, InverseImpact]:
         """The command that moves the object resting at ``pose`` by ``move`` = (dx, dy, dtheta).
@@ -190,9 +197,8 @@ class TapModel:
         if self.axisymmetric:
             v, om = self.table.inverse(distance, float(move[2]))
             v0 = v * np.array([math.cos(direction), math.sin(direction)])
-            fan, _ = self.fan(pose, direction)
-            order = np.argsort(fan.ratio)
-            guess = float(np.interp(om / v, fan.ratio[order], fan.incidence[order])) if v > 0 else None
+            ratios, incidences = self._guesses
+            guess = float(np.interp(om / v, ratios, incidences)) if v > 0 else None
             return command_for_twist(self.slider, self.device, v0, om, pose, incidence_guess=guess)
         inv = self.problem.solver.solve(distance, float(move[2]), direction, pose, method="ignore-normal",
                                         rtol=SLIDE_RTOL * 10)
