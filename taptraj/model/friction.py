@@ -120,10 +120,17 @@ class FrictionLaw(ABC):
 
     axisymmetric: bool = False
     homogeneous: bool = True
+    #: the wrench depends on the body's world heading too (a surface property fixed in the world,
+    #: e.g. anisotropic friction): :class:`~taptraj.model.slider.Slider` then calls :meth:`wrench_at`
+    heading_dependent: bool = False
 
     @abstractmethod
     def wrench(self, vx, vy, omega):
         """Return ``(fx, fy, t)``: force / (mu M g) and torque / (mu M g) in m (body frame)."""
+
+    def wrench_at(self, theta, vx, vy, omega):
+        """The wrench of a body at world heading ``theta`` (rad); heading-free laws ignore it."""
+        return self.wrench(vx, vy, omega)
 
     def symbolic(self, vx, vy, omega):
         """The same wrench on CasADi expressions (defaults to :meth:`wrench`)."""

@@ -66,8 +66,11 @@ class Slider:
         c, s = ops.cos(theta), ops.sin(theta)
         # twist into the body frame, friction there, force back to the world frame
         bx, by = c * vx + s * vy, -s * vx + c * vy
-        law = self.friction.wrench if ops.numeric else self.friction.symbolic
-        fx, fy, t = law(bx, by, omega)
+        if self.friction.heading_dependent:
+            fx, fy, t = self.friction.wrench_at(theta, bx, by, omega)
+        else:
+            law = self.friction.wrench if ops.numeric else self.friction.symbolic
+            fx, fy, t = law(bx, by, omega)
         k = self.mu * self.g
         return k * (c * fx - s * fy), k * (s * fx + c * fy), k * self.body.mass * t / self.body.inertia
 

@@ -209,3 +209,94 @@ def _pose_from_com(slider: Slider, com: np.ndarray) -> np.ndarray:
     x = com[:, 0] - (np.cos(th) * c[0] - np.sin(th) * c[1])
     y = com[:, 1] - (np.sin(th) * c[0] + np.cos(th) * c[1])
     return np.column_stack([x, y, th])
+
+
+@dataclass(frozen=True)
+class SlideBatch:
+    """Many slides of one slider integrated together.
+
+    ``final_pose`` (m, 3) footprint-centre rest poses; ``stop_time`` (m,) s; ``poses`` a list of
+    (k_i, 3) footprint-centre poses at the requested ``times`` (empty if none were asked for).
+    """
+
+    final_pose: np.ndarray
+    stop_time: np.ndarray
+    poses: list
+
+
+def slide_batch(slider: Slider, twist0, pose0, times=None, rtol: float = 1e-7, u_end: float = 14.0) -> SlideBatch:
+    """Slide ``m`` initial conditions at once: one vectorised integration in u = ln(s0/s).
+
+    Each column has its own speed norm s0, so laws that are not homogeneous (speed-dependent
+    friction) are integrated with the true speed, as in :func:`slide`. Intended for fitting:
+    the default tolerance is loose (final poses to about ``rtol`` relative) and the frozen-
+    direction tail closes each slide from ``u_end`` (displacement left there ~ e^{-2 u_end}).
+
+    Parameters
+    ----------
+    slider : Slider
+    twist0 : array_like, shape (m, 3)
+        World-frame COM velocity (m/s) and angular velocity (rad/s) of each slide; none may be 0.
+    pose0 : array_like, shape (m, 3)
+        Initial footprint-centre poses (m, m, rad).
+    times : sequence of m arrays, optional
+        Times (s from each slide's start) at which to report poses; past the stop, the rest pose.
+    """
+    tw = np.atleast_2d(np.asarray(twist0, dtype=float))
+    p0 = np.atleast_2d(np.asarray(pose0, dtype=float))
+    m = len(tw)
+    rho = slider.rho
+    s0 = np.sqrt(tw[:, 0] ** 2 + tw[:, 1] ** 2 + (rho * tw[:, 2]) ** 2)
+    if not (np.all(np.isfinite(s0)) and np.all(s0 > 0) and np.all(s0 < 1e100)):
+        raise InfeasibleError("slide_batch: every initial twist must be finite and non-zero")
+    c, s = np.cos(p0[:, 2]), np.sin(p0[:, 2])
+    com = slider.body.com
+    y0 = np.array([p0[:, 0] + c * com[0] - s * com[1], p0[:, 1] + s * com[0] + c * com[1], p0[:, 2],
+                   tw[:, 0] / s0, tw[:, 1] / s0, rho * tw[:, 2] / s0, np.zeros(m)])
+
+    def rate(u, y):
+        return _rate_in_u(u, y.reshape(7, m), slider, s0).ravel()
+
+    with np.errstate(divide="ignore", invalid="ignore"):
+        dt_du = rate(0.0, y0.ravel()).reshape(7, m)[6]
+    if not np.all((dt_du > 0) & np.isfinite(dt_du)):
+        raise SolveError("the slide does not come to rest: the friction law dissipates no energy for this twist")
+    L = s0**2 / (slider.mu * slider.g)
+    atol = rtol * np.concatenate([L, L, L / rho, np.ones(m), np.ones(m), np.ones(m), s0 / (slider.mu * slider.g)])
+    sol = solve_ivp(rate, (0.0, u_end), y0.ravel(), method="DOP853", rtol=rtol, atol=atol,
+                    dense_output=times is not None)
+    if not sol.success:
+        raise SolveError(f"slide integration failed: {sol.message}")
+    yU = sol.y[:, -1].reshape(7, m)
+    finals, stops = [], []
+    for j in range(m):
+        com_f, t_stop = _add_tail(slider, yU[:, j], s0[j] * np.exp(-u_end))
+        finals.append(com_f)
+        stops.append(t_stop)
+    final = _pose_from_com(slider, np.array(finals))
+    stop = np.array(stops)
+    if not (np.all(np.isfinite(final)) and np.all(np.isfinite(stop))):
+        raise SolveError("the slide does not come to rest: the friction law dissipates no energy for this twist")
+    poses = []
+    if times is not None:
+        # u at every requested time of every column at once: interpolate t(u), then Newton steps
+        grid = np.linspace(0.0, u_end, 1201)
+        tg = sol.sol(grid).reshape(7, m, -1)[6]
+        ts = [np.asarray(t, dtype=float) for t in times]
+        col = np.concatenate([np.full(len(t), j) for j, t in enumerate(ts)]).astype(int)
+        tc = np.concatenate([np.minimum(t, tg[j, -1]) for j, t in enumerate(ts)])
+        u = np.concatenate([np.interp(tc[col == j], tg[j], grid) for j in range(m)])
+        idx = np.arange(len(u))
+        for _ in range(2):
+            yy = sol.sol(u).reshape(7, m, -1)[:, col, idx]
+            r = _rate_in_u(u, yy, slider, s0[col])
+            u = np.clip(u - (yy[6] - tc) / r[6], 0.0, u_end)
+        yy = sol.sol(u).reshape(7, m, -1)[:, col, idx]
+        pose = _pose_from_com(slider, yy[:3].T)
+        start = 0
+        for j, t in enumerate(ts):
+            pj = pose[start:start + len(t)]
+            pj[t >= stop[j]] = final[j]
+            poses.append(pj)
+            start += len(t)
+    return SlideBatch(final, stop, poses)
