@@ -427,6 +427,46 @@ class Logger:
         if text is not None:
             self.stream.log(schema.RESULTS_SUMMARY, rr.TextDocument(text, media_type=rr.MediaType.MARKDOWN))
 
+    # ------------------------------------------------------------------ diagnosis
+    def log_diagnosis_trial(self, run: str, k: int, trial: str, paths: Mapping[str, np.ndarray],
+                            profiles: Mapping[str, tuple], residuals: Mapping[str, float]) -> None:
+        """Log one diagnosed trial on ``tap`` = ``k``.
+
+        Parameters
+        ----------
+        run, trial : str
+            Path segments naming the diagnosis and the trial.
+        paths : mapping
+            ``measured`` / ``nominal`` / ``fitted`` -> (n, 2) world footprint-centre paths (m).
+        profiles : mapping
+            quantity (e.g. ``measured_speed``) -> ``(t, values)``: times (s from the trial's
+            start, put on the ``time`` timeline) and values (m/s or rad/s).
+        residuals : mapping
+            quantity -> one number for this trial (relative, see viz/README.md).
+        """
+        colors = {"measured": (240, 240, 240), "nominal": (80, 170, 255), "fitted": (255, 90, 70)}
+        self._at(self._set_tap(k), 0.0)
+        for which, p in paths.items():
+            xy = np.asarray(p, dtype=float).reshape(-1, 2)
+            self.stream.log(schema.diagnosis_path(run, trial, which),
+                            rr.LineStrips3D([_z0(xy)], colors=colors[which], radii=_THIN, labels=[f"{trial} {which}"]))
+            self.world.include(xy, pad=self._display_length() / 2)
+        for key, value in residuals.items():
+            self.stream.log(schema.diagnosis_residual(run, key), rr.Scalars(float(value)))
+        for key, (t, values) in profiles.items():
+            path = schema.diagnosis_profile(run, trial, key)
+            t = np.asarray(t, dtype=float)
+            self.stream.send_columns(path, indexes=[rr.TimeColumn(schema.TIME, duration=t),
+                                                    rr.TimeColumn(schema.TAP, sequence=np.full(len(t), k))],
+                                     columns=rr.Scalars.columns(scalars=np.asarray(values, dtype=float)))
+
+    def log_diagnosis_summary(self, run: str, estimates: Mapping[str, float], text: str) -> None:
+        """Log the fitted parameters (``diagnosis/{run}/estimates/{parameter}``) and the report text."""
+        self._at(self._set_tap(0), 0.0)
+        for key, value in estimates.items():
+            self.stream.log(schema.diagnosis_estimate(run, key), rr.Scalars(float(value)))
+        self.stream.log(schema.diagnosis_report(run), rr.TextDocument(text, media_type=rr.MediaType.MARKDOWN))
+
     # ------------------------------------------------------------------ helpers
     def _set_tap(self, tap) -> int:
         if tap is not None:

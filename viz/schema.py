@@ -216,7 +216,52 @@ ENTITIES: tuple[Entity, ...] = (
     Entity(SERIES_OMEGA, "Scalars (+ static SeriesLines)", _T, False, "angular velocity omega(t), rad/s"),
     Entity(RESULTS_SUMMARY, "TextDocument", _T, False, "text summary of the run (markdown)"),
     Entity("results/{name}", "Scalars", _T, False, "one scalar result, SI units (named in the summary)"),
+    Entity("world/diagnosis/{run}/trials/{trial}/measured", "LineStrips3D", _T, False,
+           "measured footprint-centre path of a diagnosed trial (tap = trial index)"),
+    Entity("world/diagnosis/{run}/trials/{trial}/nominal", "LineStrips3D", _T, False,
+           "path the nominal model predicts from the measured initial twist"),
+    Entity("world/diagnosis/{run}/trials/{trial}/fitted", "LineStrips3D", _T, False,
+           "path the model with the diagnosed effect predicts"),
+    Entity("diagnosis/{run}/profiles/{trial}/{quantity}", "Scalars", _T, False,
+           "velocity profile on the time timeline: measured_speed, nominal_speed, fitted_speed (m/s), "
+           "measured_omega, nominal_omega, fitted_omega (rad/s)"),
+    Entity("diagnosis/{run}/residuals/{quantity}", "Scalars", _T, False,
+           "per trial (tap = trial index): rest-pose residual over displacement size, nominal_ and fitted_ "
+           "translation, lateral, rotation"),
+    Entity("diagnosis/{run}/estimates/{parameter}", "Scalars", _T, False,
+           "fitted parameter of the diagnosed effect (SI units), and its standard error ({parameter}_sigma)"),
+    Entity("diagnosis/{run}/report", "TextDocument", _T, False, "the diagnosis in sentences (markdown)"),
 )
+
+
+#: the parts of one diagnosed trial's paths under world/diagnosis/{run}/trials/{trial}/
+DIAGNOSIS_PATHS = ("measured", "nominal", "fitted")
+
+
+def diagnosis_path(run: str, trial: str, which: str) -> str:
+    """``world/diagnosis/{run}/trials/{trial}/{which}``: a measured or predicted path."""
+    if which not in DIAGNOSIS_PATHS:
+        raise ValueError(f"diagnosis path {which!r}: one of {', '.join(DIAGNOSIS_PATHS)}")
+    return f"world/diagnosis/{name(run)}/trials/{name(trial)}/{which}"
+
+
+def diagnosis_profile(run: str, trial: str, quantity: str) -> str:
+    """``diagnosis/{run}/profiles/{trial}/{quantity}``: a measured or predicted velocity profile."""
+    return f"diagnosis/{name(run)}/profiles/{name(trial)}/{name(quantity)}"
+
+
+def diagnosis_residual(run: str, quantity: str) -> str:
+    """``diagnosis/{run}/residuals/{quantity}``: one residual per trial (on ``tap`` = the trial index)."""
+    return f"diagnosis/{name(run)}/residuals/{name(quantity)}"
+
+
+def diagnosis_estimate(run: str, parameter: str) -> str:
+    """``diagnosis/{run}/estimates/{parameter}``: a fitted effect parameter."""
+    return f"diagnosis/{name(run)}/estimates/{name(parameter)}"
+
+
+def diagnosis_report(run: str) -> str:
+    return f"diagnosis/{name(run)}/report"
 
 
 def entity_for(path: str) -> Entity | None:

@@ -13,7 +13,7 @@ import sys
 from taptraj.errors import TaptrajError
 
 #: modules that add subcommands; each has ``register(subparsers)``
-COMMAND_MODULES = ("taptraj.cli.slide", "taptraj.cli.tap")
+COMMAND_MODULES = ("taptraj.cli.slide", "taptraj.cli.tap", "taptraj.cli.diagnose")
 
 
 class _Parser(argparse.ArgumentParser):

@@ -224,7 +224,8 @@ class SlideBatch:
     poses: list
 
 
-def slide_batch(slider: Slider, twist0, pose0, times=None, rtol: float = 1e-7, u_end: float = 14.0) -> SlideBatch:
+def slide_batch(slider: Slider, twist0, pose0, times=None, rtol: float = 1e-7, u_end: float = 14.0,
+                method: str = "DOP853") -> SlideBatch:
     """Slide ``m`` initial conditions at once: one vectorised integration in u = ln(s0/s).
 
     Each column has its own speed norm s0, so laws that are not homogeneous (speed-dependent
@@ -241,6 +242,8 @@ def slide_batch(slider: Slider, twist0, pose0, times=None, rtol: float = 1e-7, u
         Initial footprint-centre poses (m, m, rad).
     times : sequence of m arrays, optional
         Times (s from each slide's start) at which to report poses; past the stop, the rest pose.
+    method : str
+        scipy's integrator (``RK45`` is cheaper than ``DOP853`` at loose tolerances).
     """
     tw = np.atleast_2d(np.asarray(twist0, dtype=float))
     p0 = np.atleast_2d(np.asarray(pose0, dtype=float))
@@ -263,7 +266,7 @@ def slide_batch(slider: Slider, twist0, pose0, times=None, rtol: float = 1e-7, u
         raise SolveError("the slide does not come to rest: the friction law dissipates no energy for this twist")
     L = s0**2 / (slider.mu * slider.g)
     atol = rtol * np.concatenate([L, L, L / rho, np.ones(m), np.ones(m), np.ones(m), s0 / (slider.mu * slider.g)])
-    sol = solve_ivp(rate, (0.0, u_end), y0.ravel(), method="DOP853", rtol=rtol, atol=atol,
+    sol = solve_ivp(rate, (0.0, u_end), y0.ravel(), method=method, rtol=rtol, atol=atol,
                     dense_output=times is not None)
     if not sol.success:
         raise SolveError(f"slide integration failed: {sol.message}")
