@@ -92,15 +92,15 @@ def run_diagnose(args: argparse.Namespace) -> int:
         if not args.report.parent.is_dir():
             raise TaptrajError(f"--report {args.report}: directory {args.report.parent} does not exist")
     exp = load_experiment(args.folder, skip_bad=args.skip_bad)
-    for tid, why in exp.skipped:
-        print(f"taptraj diagnose: warning: skipping trial {tid}: {why}", file=sys.stderr)
-    settings = DiagnoseSettings(folds=args.folds, seed=args.seed, workers=args.workers)
+    settings = DiagnoseSettings(folds=args.folds, seed=args.seed, workers=args.workers, skip_bad=args.skip_bad)
     with open_recording(args, "diagnose") as rec:
         bar = _Progress("diagnose")
         try:
             d = diagnose(exp, settings, progress=bar)
         finally:
             bar.close()
+        for tid, why in d.skipped:
+            print(f"taptraj diagnose: warning: skipping trial {tid}: {why}", file=sys.stderr)
         if rec is not None:
             from taptraj.diagnosis.record import log_diagnosis
 

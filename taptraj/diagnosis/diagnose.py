@@ -42,7 +42,7 @@ from enum import Enum
 import numpy as np
 from scipy.optimize import least_squares
 
-from taptraj.diagnosis.experiment import Experiment
+from taptraj.diagnosis.experiment import MIN_TRIALS, Experiment
 from taptraj.diagnosis.measure import Measurement, measure
 from taptraj.diagnosis.residuals import (
     TrialData,
@@ -54,7 +54,7 @@ from taptraj.diagnosis.residuals import (
     sliding_residuals,
     start_twists,
 )
-from taptraj.errors import SolveError, TaptrajError
+from taptraj.errors import ConfigError, SolveError, TaptrajError
 from taptraj.model.effects import CATALOGUE, Effect, Model, Stage
 from taptraj.model.sliding import slide_batch
 
@@ -94,7 +94,9 @@ class DiagnoseSettings:
     ``folds`` cross-validation folds; ``seed`` assigns trials to folds; ``workers`` processes;
     ``mu_scatter`` the expected relative trial-to-trial scatter of mu (part of the noise
     model); ``chi2_threshold`` reduced chi-square above which a stage has a gap; ``min_shrink``
-    held-out shrink an effect must reach to be named; ``screen`` effects cross-validated.
+    held-out shrink an effect must reach to be named; ``screen`` effects cross-validated;
+    ``skip_bad`` skips trials whose poses cannot be measured (e.g. still moving at the end),
+    listing them in ``Diagnosis.skipped``, instead of stopping.
     """
 
     folds: int = 5
@@ -104,6 +106,7 @@ class DiagnoseSettings:
     chi2_threshold: float = 2.0
     min_shrink: float = 0.5
     screen: int = 3
+    skip_bad: bool = False
 
 
 @dataclass
@@ -368,8 +371,16 @@ def diagnose(exp: Experiment, settings: DiagnoseSettings = DiagnoseSettings(), p
     sl = nominal.slider
     say = progress or (lambda *a: None)
     measurements: list[Measurement] = []
+    skipped = list(exp.skipped)
     for tr in exp.trials:
-        measurements.append(measure(tr, sl.rho, sl.body.com))
+        try:
+            measurements.append(measure(tr, sl.rho, sl.body.com))
+        except ConfigError as e:
+            if not settings.skip_bad:
+                raise
+            skipped.append((tr.id, str(e)))
+    if len(measurements) < MIN_TRIALS:
+        raise ConfigError(f"{exp.path}: {len(measurements)} measurable trial(s), need at least {MIN_TRIALS}")
     data = prepare(measurements, nominal, settings.mu_scatter)
     n = len(data)
     say(0, 1, "measured")
@@ -396,7 +407,7 @@ def diagnose(exp: Experiment, settings: DiagnoseSettings = DiagnoseSettings(), p
     per_trial = {"nominal_e2e": e2e0, "profiles": prof}
     if stage is StageName.NONE:
         gap = Gap(before, before, 0.0, ch_before, ch_before, paper_before, paper_before)
-        return Diagnosis(exp.name, n, exp.skipped, location, NONE, [], gap, settings,
+        return Diagnosis(exp.name, n, skipped, location, NONE, [], gap, settings,
                          time.perf_counter() - t_start, measurements, data, nominal, nominal, per_trial)
     # ---------------------------------------------------------------- which: screen on all trials
     stages = set()
@@ -465,7 +476,7 @@ def diagnose(exp: Experiment, settings: DiagnoseSettings = DiagnoseSettings(), p
     location.chi2["excess_shrink"] = chi_shrink
     chosen_model = CATALOGUE[chosen.effect].apply(nominal, list(chosen.params.values()))
     per_trial.update(chosen_e2e=e2e_after, chi2_nominal=chi2_nom_trials, train_chi2_nominal=chi2_nom)
-    return Diagnosis(exp.name, n, exp.skipped, location, effect_name, ranking, gap, settings,
+    return Diagnosis(exp.name, n, skipped, location, effect_name, ranking, gap, settings,
                      time.perf_counter() - t_start, measurements, data, nominal, chosen_model, per_trial)
 
 

@@ -7,7 +7,9 @@ mass, as everywhere in taptraj):
   samples in the slide, ``var(d2 q) = 6 sigma^2`` for white noise (the motion's own second
   difference, ``a dt^2``, is far smaller at the rates used), as a robust (median-based) scale.
 * **Rest.** The rest pose is the median of the samples after the object stopped: those within
-  ``4 sigma`` of the last sample in the speed-norm metric, counted back from the end.
+  ``4 sigma`` of the last sample in the speed-norm metric, counted back from the end. The stop
+  time is where the speed norm of the last 40% of the visible motion, extrapolated linearly
+  (the deceleration is nearly constant), reaches zero.
 * **Initial twist.** The deceleration is nearly constant early in a slide, so the poses of the
   first ``WINDOW`` of it (at least ``MIN_WINDOW`` samples) are fitted by a polynomial in
   ``tau = t - start``: for a tapped trial ``q - q_rest = v tau + a tau^2 / 2 + j tau^3 / 6``
@@ -128,6 +130,14 @@ def measure(trial: Trial, rho: float, com=(0.0, 0.0), floor=(2e-6, 2e-6, 2e-5)) 
     twist0 = np.array([v[0] - v[2] * rc[1], v[1] + v[2] * rc[0], v[2]])
     twist_cov = np.diag(sigma**2 * var)
     pt, ps, po = velocity_profiles(t[: i_stop + 1], p[: i_stop + 1])
+    # the last few samples of motion hide under the noise: extrapolate the (nearly linear) speed
+    # norm of the last 40% of the visible motion to zero
+    late = pt > start + 0.6 * (stop - start)
+    if np.sum(late) >= 3:
+        sn = np.hypot(ps[late], rho * po[late])
+        slope, icpt = np.polyfit(pt[late], sn, 1)
+        if slope < 0:
+            stop = float(min(max(stop, -icpt / slope), t[-1]))
     return Measurement(trial, start, pose0, pose0_cov, twist0, twist_cov, final, final_sigma, stop, sigma,
                        pt, ps, po)
 
