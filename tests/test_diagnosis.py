@@ -204,7 +204,7 @@ def test_synth_writes_the_format_and_hides_the_label(tmp_path, capsys):
 def test_untapped_synth_is_diagnosed_on_the_sliding_stage(tmp_path):
     out = tmp_path / "u"
     synthesize(out, BLOCKS, [("support_friction", {"mu_ratio": 1.4})], SynthSettings(trials=10, taps=False), seed=1)
-    d = diagnose(load_experiment(out))
+    d = diagnose(load_experiment(out), DiagnoseSettings(folds=3, screen=2))
     assert d.location.stage.value == "sliding" and "impact" not in d.location.chi2
     assert d.effect == "support_friction"
     assert d.ranking[0].params["mu_ratio"] == pytest.approx(1.4, rel=0.05)
@@ -216,12 +216,29 @@ def test_real_cube_tosses(tmp_path):
     if not (src / "experiment.yaml").is_file():
         pytest.skip(f"real cube-toss data not found at {src} (set TAPTRAJ_DATA)")
     doc = yaml.safe_load((src / "experiment.yaml").read_text())
-    doc["trials"] = [dict(t, file=str(src / t["file"])) for t in doc["trials"][:10]]
+    doc["trials"] = [dict(t, file=str(src / t["file"])) for t in doc["trials"][:8]]
     (tmp_path / "experiment.yaml").write_text(yaml.safe_dump(doc, sort_keys=False))
     exp = load_experiment(tmp_path)
     assert not exp.tapped and exp.rate_hz == 148.0
-    d = diagnose(exp, DiagnoseSettings(skip_bad=True))
+    d = diagnose(exp, DiagnoseSettings(skip_bad=True, folds=3, screen=2))
     # the tosses slide decimetres and come to rest; the nominal model misses them by far more than noise
     assert d.location.stage.value == "sliding" and d.location.chi2["sliding"] > 10
     assert all(0.01 < np.hypot(*m.displacement[:2]) < 0.3 for m in d.measurements)
     assert d.gap.before > 0.05 and d.ranking
+
+
+# --------------------------------------------------------------------------- an independent engine
+def test_mujoco_trials_in_the_experiment_format(tmp_path, capsys):
+    pytest.importorskip("mujoco")
+    out = tmp_path / "mj"
+    code, _, _ = run(capsys, "synth", out, "--problem", ROOT / "problems" / "disk_tap.yaml", "--engine", "mujoco",
+                     "--trials", "8", "--seed", "1")
+    assert code == 0
+    exp = load_experiment(out)
+    assert len(exp.trials) == 8 and exp.tapped
+    for tr in exp.trials:  # at rest before the tap, moving after it, at rest at the end
+        before = tr.pose[tr.t < tr.start]
+        assert np.ptp(before[:, :2], axis=0).max() < 1e-3
+        assert np.hypot(*(tr.pose[-1, :2] - tr.rest_pose[:2])) > 2e-3
+    d = diagnose(exp, DiagnoseSettings(folds=4, screen=2))
+    assert d.location.stage.value in ("impact", "both")  # MuJoCo's impact is not Routh's

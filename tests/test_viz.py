@@ -210,6 +210,9 @@ def test_everything_logged_is_in_the_schema_and_the_schema_is_documented(tmp_pat
         rec.log_cone("c0", [0.0, 0.0], [-5.0, 5.0], 0.05)
         rec.log_cspace_set("s0", [[0, 0], [1, 0], [0, 1]])
         rec.log_results({"stop_time": s.stop_time}, text="x")
+        rec.log_diagnosis_trial("run", 0, "t0", {w: [[0, 0], [0.01, 0.0]] for w in schema.DIAGNOSIS_PATHS},
+                                {"measured_speed": ([0.0, 0.01], [0.3, 0.2])}, {"nominal_rotation": 0.1})
+        rec.log_diagnosis_summary("run", {"scale": 2.0}, "text")
     logged = {p for p in read(path) if not p.startswith("__")}
     unknown = sorted(p for p in logged if schema.entity_for(p) is None)
     assert not unknown
