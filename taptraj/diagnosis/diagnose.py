@@ -5,7 +5,9 @@ Steps (notation and residuals in :mod:`taptraj.diagnosis.residuals`):
 
 1. **Measure** every trial from its poses (:mod:`taptraj.diagnosis.measure`).
 2. **Where.** The nominal model's whitened residuals give a reduced chi-square per stage
-   (``chi2 / dof``, about 1 when the model is right up to measurement noise and mu scatter).
+   (``chi2 / dof``, about 1 when the model is right up to measurement noise and mu scatter;
+   the worst ``TRIM`` = 10% of the trials are left out so that a few badly measured trials do
+   not make a gap on their own).
    A stage has a gap when it exceeds ``chi2_threshold``: ``impact``, ``sliding``, ``both`` or
    ``none``. The channel is the largest of the stage's RMS residuals along the path
    (``translation``), across it (``lateral``) and in rotation (``rotation``, times rho); ``when``
@@ -18,7 +20,10 @@ Steps (notation and residuals in :mod:`taptraj.diagnosis.residuals`):
    same penalty per parameter) is named if it closes at least ``min_shrink`` of the held-out
    gap (the documented scalar below) or of the held-out chi-square's excess over its degrees of
    freedom (the part not explained by noise; this catches effects whose gap is near the
-   noise floor), else the outcome is ``unexplained``; no gap is ``none``.
+   noise floor), else the outcome is ``unexplained``; no gap is ``none``. An ``unexplained``
+   outcome also cross-validates two effects together (the best of each stage when both stages
+   have a gap, else the best two) and reports them as ``combination``: more than one thing can
+   be wrong, but the outcome stays a single-effect verdict.
 4. **How far.** The documented scalar ``gap``: the RMS over trials of the end-to-end rest-pose
    error (predicted from the tap when there is one, else from the measured twist) in the path
    frame, each divided by that trial's displacement size ``sqrt(d^2 + (rho theta)^2)``. Before:
@@ -55,7 +60,7 @@ from taptraj.diagnosis.residuals import (
     start_twists,
 )
 from taptraj.errors import ConfigError, SolveError, TaptrajError
-from taptraj.model.effects import CATALOGUE, Effect, Model, Stage
+from taptraj.model.effects import CATALOGUE, Effect, Model, Stage, apply_all
 from taptraj.model.sliding import slide_batch
 
 #: trials whose measured rotation is below this (rad) are left out of the rotation error in %
@@ -183,6 +188,7 @@ class Diagnosis:
     nominal: Model | None = field(default=None, repr=False)
     chosen_model: Model | None = field(default=None, repr=False)
     per_trial: dict = field(default_factory=dict, repr=False)
+    combination: dict | None = None
 
     def to_dict(self) -> dict:
         return {
@@ -193,6 +199,7 @@ class Diagnosis:
             "effect": self.effect,
             "ranking": [c.to_dict() for c in self.ranking],
             "gap": self.gap.to_dict(),
+            "combination": self.combination,
             "settings": dict(self.settings.__dict__),
             "seconds": self.seconds,
         }
@@ -241,12 +248,48 @@ def _dof(data: list[TrialData], stages: set[Stage]) -> int:
     return max(n, 1)
 
 
+#: fraction of the trials with the largest chi-square left out of a stage's gap statistic
+TRIM = 0.1
+
+
+def robust_chi2(model: Model, data: list[TrialData], stage: Stage) -> float:
+    """A stage's reduced chi-square over the trials, without the worst ``TRIM`` of them (a few
+    badly measured trials, e.g. very short slides, must not make a gap on their own)."""
+    use = [d for d in data if d.tapped] if stage is Stage.IMPACT else data
+    chi = per_trial_chi2(model, use, {stage})
+    dof = np.array([_dof([d], {stage}) for d in use], dtype=float)
+    keep = np.argsort(chi / dof)[: max(1, len(use) - int(TRIM * len(use)))]
+    return float(np.sum(chi[keep]) / np.sum(dof[keep]))
+
+
 # --------------------------------------------------------------------------- fitting one effect
-def fit_effect(name: str, nominal: Model, data: list[TrialData], stages: set[Stage], x0=None):
-    """Fit effect ``name`` to ``data``: (values (k,), standard errors (k,), chi2)."""
-    e = CATALOGUE[name]
-    lo, hi = e.bounds(nominal)
-    nom = e.nominal(nominal)
+def _names(name) -> tuple[str, ...]:
+    return (name,) if isinstance(name, str) else tuple(name)
+
+
+def _bounds(names, nominal: Model):
+    es = [CATALOGUE[n] for n in names]
+    lo = np.concatenate([e.bounds(nominal)[0] for e in es])
+    hi = np.concatenate([e.bounds(nominal)[1] for e in es])
+    nom = np.concatenate([e.nominal(nominal) for e in es])
+    return lo, hi, nom
+
+
+def apply_effects(nominal: Model, name, x) -> Model:
+    """``nominal`` with effect ``name`` (a name, or a tuple of names for a combination) at ``x``
+    (the parameters in catalogue order, concatenated)."""
+    out, i = [], 0
+    for n in _names(name):
+        k = len(CATALOGUE[n].parameters(nominal))
+        out.append((n, list(x[i:i + k])))
+        i += k
+    return apply_all(nominal, out)
+
+
+def fit_effect(name, nominal: Model, data: list[TrialData], stages: set[Stage], x0=None):
+    """Fit effect ``name`` (or a tuple of names) to ``data``: (values (k,), standard errors (k,), chi2)."""
+    names = _names(name)
+    lo, hi, nom = _bounds(names, nominal)
     span = hi - lo
     if x0 is None:
         x0 = np.clip(nom, lo + 0.02 * span, hi - 0.02 * span)
@@ -254,14 +297,14 @@ def fit_effect(name: str, nominal: Model, data: list[TrialData], stages: set[Sta
 
     def fun(z):
         try:
-            return whitened(e.apply(nominal, lo + (hi - lo) * z), data, stages)
+            return whitened(apply_effects(nominal, names, lo + (hi - lo) * z), data, stages)
         except (TaptrajError, ValueError):
             return np.full(n_res, 1e3)
 
     z0 = (np.asarray(x0, float) - lo) / span
     n_res = len(whitened(nominal, data, stages))
     sol = least_squares(fun, z0, bounds=(0.0, 1.0), x_scale=scale / span, diff_step=1e-3, xtol=1e-4, ftol=1e-6,
-                        max_nfev=60)
+                        max_nfev=60 * len(names))
     x = lo + span * sol.x
     chi2 = float(np.sum(sol.fun**2))
     J = sol.jac * (1.0 / span)
@@ -274,7 +317,7 @@ def fit_effect(name: str, nominal: Model, data: list[TrialData], stages: set[Sta
 
 
 def _task(args):
-    """Worker: ('fit', name, train idx, test idx, x0) -> values, held-out chi2 per trial, e2e errors."""
+    """Worker: ('screen' | 'cv', name(s), train idx, test idx, x0) -> fit, or held-out chi2 and errors."""
     kind, name, train, test, x0 = args
     nominal, data, stages = _STATE["nominal"], _STATE["data"], _STATE["stages"]
     if kind == "screen":
@@ -282,7 +325,7 @@ def _task(args):
         return x, sd, chi2
     tr, te = [data[j] for j in train], [data[j] for j in test]
     x, _, _ = fit_effect(name, nominal, tr, stages, x0=x0)
-    model = CATALOGUE[name].apply(nominal, x)
+    model = apply_effects(nominal, name, x)
     return x, per_trial_chi2(model, te, stages), end_to_end(model, te)
 
 
@@ -388,8 +431,8 @@ def diagnose(exp: Experiment, settings: DiagnoseSettings = DiagnoseSettings(), p
     # ---------------------------------------------------------------- where
     chi2 = {}
     if tapped:
-        chi2["impact"] = float(np.sum(per_trial_chi2(nominal, data, {Stage.IMPACT})) / _dof(data, {Stage.IMPACT}))
-    chi2["sliding"] = float(np.sum(per_trial_chi2(nominal, data, {Stage.SLIDING})) / _dof(data, {Stage.SLIDING}))
+        chi2["impact"] = robust_chi2(nominal, data, Stage.IMPACT)
+    chi2["sliding"] = robust_chi2(nominal, data, Stage.SLIDING)
     gap_imp = chi2.get("impact", 0.0) > settings.chi2_threshold
     gap_sl = chi2["sliding"] > settings.chi2_threshold
     stage = {(True, True): StageName.BOTH, (True, False): StageName.IMPACT, (False, True): StageName.SLIDING,
@@ -476,8 +519,36 @@ def diagnose(exp: Experiment, settings: DiagnoseSettings = DiagnoseSettings(), p
     location.chi2["excess_shrink"] = chi_shrink
     chosen_model = CATALOGUE[chosen.effect].apply(nominal, list(chosen.params.values()))
     per_trial.update(chosen_e2e=e2e_after, chi2_nominal=chi2_nom_trials, train_chi2_nominal=chi2_nom)
+    combination = None
+    if effect_name == UNEXPLAINED and len(cands) >= 2:
+        # no single effect: do two together (one per stage when both have a gap) close it?
+        if gap_imp and gap_sl:
+            imp = [c for c in cands if c.stage == Stage.IMPACT.value]
+            sld = [c for c in cands if c.stage == Stage.SLIDING.value]
+            pair = [imp[0], sld[0]] if imp and sld else cands[:2]
+        else:
+            pair = cands[:2]
+        pnames = tuple(c.effect for c in pair)
+        x0 = np.concatenate([list(c.params.values()) for c in pair])
+        res = _run([("cv", pnames, [j for j in range(n) if j not in f], f, x0) for f in folds], settings.workers,
+                   state)
+        chi = np.zeros(n)
+        e2e = np.zeros((n, 3))
+        for f, (x, c2, err) in zip(folds, res):
+            chi[f] = c2
+            e2e[f] = err
+        g2, ch2, pp2 = gap_measures(e2e, data, nominal)
+        x_all, sd_all, _ = fit_effect(pnames, nominal, data, stages, x0=x0)
+        pn = [p.name if len(pnames) == 1 else f"{c.effect}.{p.name}" for c in pair
+              for p in CATALOGUE[c.effect].parameters(nominal)]
+        combination = {"effects": list(pnames), "params": dict(zip(pn, map(float, x_all))),
+                       "sigma": dict(zip(pn, map(float, sd_all))), "heldout_gap": g2, "heldout_channels": ch2,
+                       "heldout_paper": pp2, "heldout_chi2": float(np.sum(chi)),
+                       "shrink": 1 - g2 / before if before > 0 else 0.0,
+                       "excess_shrink": 1 - max(float(np.sum(chi)) - _dof(data, stages), 0.0) / excess0}
     return Diagnosis(exp.name, n, skipped, location, effect_name, ranking, gap, settings,
-                     time.perf_counter() - t_start, measurements, data, nominal, chosen_model, per_trial)
+                     time.perf_counter() - t_start, measurements, data, nominal, chosen_model, per_trial,
+                     combination)
 
 
 def _channels(nominal: Model, data: list[TrialData], stage: StageName, e2e: np.ndarray) -> dict:

@@ -141,17 +141,29 @@ def synthesize_mujoco(folder: Path, blocks: dict, settings: SynthSettings, seed:
         raise ConfigError("--engine mujoco needs the mujoco extra: pip install -e '.[mujoco]'") from None
     if not settings.taps:
         raise ConfigError("--engine mujoco simulates taps (drop --no-tap)")
+    from taptraj.config import device_from_block, slider_from_blocks
+    from taptraj.model.impact import planar_impact
+
     rng = np.random.default_rng(seed)
     folder.mkdir(parents=True, exist_ok=True)
     mu0 = float(blocks["surface"]["mu"])
+    nominal = slider_from_blocks(blocks["object"], blocks["surface"])
+    striker = device_from_block(blocks["striker"]).striker
+    b = nominal.body
     trials = []
     for k in range(settings.trials):
         tid = f"trial_{k:03d}"
         mu = mu0 * math.exp(settings.mu_scatter * rng.standard_normal())
         rest = (rng.uniform(-0.05, 0.05), rng.uniform(-0.05, 0.05), rng.uniform(-math.pi, math.pi))
-        t, pose, tap = simulate_tap(blocks, mu, rng.uniform(0, 2 * math.pi),
-                                    rng.uniform(-settings.max_incidence, settings.max_incidence),
-                                    rng.uniform(0.25, 0.6), rest, settings.rate_hz, settings.before, settings.tail)
+        angle = rng.uniform(0, 2 * math.pi)
+        beta = rng.uniform(-settings.max_incidence, settings.max_incidence)
+        # the striker speed that gives the aimed initial speed under the nominal (taptraj) impact
+        n = -np.array([math.cos(angle), math.sin(angle)])
+        h = np.array([[math.cos(beta), -math.sin(beta)], [math.sin(beta), math.cos(beta)]]) @ n
+        unit = planar_impact(b.mass, b.inertia, -b.footprint.size * n, n, h, striker)
+        speed = rng.uniform(*settings.speed) / float(np.hypot(*unit.object_velocity))
+        t, pose, tap = simulate_tap(blocks, mu, angle, beta, speed, rest, settings.rate_hz, settings.before,
+                                    settings.tail)
         pose = pose + rng.standard_normal(pose.shape) * [settings.noise_position, settings.noise_position,
                                                           settings.noise_theta]
         _write_csv(folder / f"{tid}.csv", t, pose)

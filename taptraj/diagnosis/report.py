@@ -33,6 +33,11 @@ def summary_lines(d: Diagnosis) -> list[str]:
     if d.effect == UNEXPLAINED:
         out.append(f"Which: unexplained. The best candidate, {best.effect} ({pars}), closes only "
                    f"{100 * g.shrink:.0f}% of the held-out gap (needs {100 * d.settings.min_shrink:.0f}%).")
+        c = d.combination
+        if c is not None:
+            cp = ", ".join(f"{k} = {v:.4g}" for k, v in c["params"].items())
+            out.append(f"Two effects together, {' + '.join(c['effects'])} ({cp}), close {100 * c['shrink']:.0f}% "
+                       f"of the held-out gap ({100 * c['excess_shrink']:.0f}% of its chi-square excess).")
     else:
         out.append(f"Which: {d.effect} ({pars}).")
     pb, pa = g.paper_before, g.paper_after
