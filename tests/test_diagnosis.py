@@ -240,5 +240,10 @@ def test_mujoco_trials_in_the_experiment_format(tmp_path, capsys):
         before = tr.pose[tr.t < tr.start]
         assert np.ptp(before[:, :2], axis=0).max() < 1e-3
         assert np.hypot(*(tr.pose[-1, :2] - tr.rest_pose[:2])) > 2e-3
-    d = diagnose(exp, DiagnoseSettings(folds=4, screen=2))
-    assert d.location.stage.value in ("impact", "both")  # MuJoCo's impact is not Routh's
+    from taptraj.diagnosis.diagnose import robust_chi2
+    from taptraj.diagnosis.residuals import prepare
+    from taptraj.model.effects import Stage
+
+    sl = exp.model.slider
+    data = prepare([measure(tr, sl.rho) for tr in exp.trials], exp.model)
+    assert robust_chi2(exp.model, data, Stage.IMPACT) > 2  # MuJoCo's soft impact is not Routh's
