@@ -26,7 +26,8 @@ def summary_lines(d: Diagnosis) -> list[str]:
         out.append(f"No gap beyond measurement noise and trial-to-trial scatter (reduced chi-square {chi}; "
                    f"threshold {d.settings.chi2_threshold:g}). End-to-end rest-pose error {100 * g.before:.1f}%.")
         return out
-    out.append(f"Where: the {loc.stage.value} stage (reduced chi-square {chi}), mostly in {loc.channel.value}"
+    where = "both the impact and the sliding stage" if loc.stage.value == "both" else f"the {loc.stage.value} stage"
+    out.append(f"Where: {where} (reduced chi-square {chi}), mostly in {loc.channel.value}"
                + (f", {loc.when.value} in the slide" if loc.when.value != "none" else "") + ".")
     best = d.ranking[0]
     pars = ", ".join(f"{k} = {v:.4g} ± {best.sigma.get(k, math.nan):.2g}" for k, v in best.params.items())
