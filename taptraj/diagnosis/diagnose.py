@@ -108,7 +108,7 @@ class DiagnoseSettings:
     seed: int = 0
     workers: int = 1
     mu_scatter: float = 0.03
-    chi2_threshold: float = 2.0
+    chi2_threshold: float = 1.5
     min_shrink: float = 0.5
     screen: int = 3
     skip_bad: bool = False
