@@ -59,9 +59,9 @@ def main() -> None:
                 print(f"  {case:22s} seed {seed}: {rows[-1]['found']:22s} stage {rows[-1]['stage']:8s} "
                       f"shrink {rows[-1]['shrink']:+.2f}  {rows[-1]['seconds']:.1f} s", file=sys.stderr, flush=True)
         base = _baseline(exp)
-    _table(rows, base)
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=1))
+    _table(rows, base)
 
 
 def _row(case, seed, d, seconds):
@@ -117,8 +117,9 @@ def _table(rows, base):
     print(f"right stage (all cases): {pct(tot['stage']):.0f}% (target >= 95%)")
     print(f"none on clean data: {pct(tot['none']):.0f}% (target >= 95%)")
     ins = tot["shrink_in"]
-    print(f"held-out shrink, catalogue cases: median {np.median(ins):.2f}, min {np.min(ins):.2f}, "
-          f">= 0.7 in {pct([s >= 0.7 for s in ins]):.0f}% (target >= 70%)")
+    if ins:
+        print(f"held-out shrink, catalogue cases: median {np.median(ins):.2f}, min {np.min(ins):.2f}, "
+              f">= 0.7 in {pct([s >= 0.7 for s in ins]):.0f}% (target >= 70%)")
     print(f"outside the catalogue: unexplained, none or shrink < 0.5 in {pct(tot['outside']):.0f}%")
     print(f"baseline: one 30-trial batch slide (RK45, rtol 1e-5) {1e3 * base:.1f} ms")
 
