@@ -153,3 +153,11 @@ def test_com_offset_balances_the_pressure():
 def test_element_directions_are_unit_or_zero():
     ux, uy = element_directions(np.array([[0.0, 0.0], [0.01, 0.0]]), 0.0, 0.0, 2.0)
     assert ux.tolist() == [0.0, 0.0] and uy.tolist() == [0.0, 1.0]
+
+
+def test_docstring_examples_run():
+    import doctest
+
+    import taptraj.model.effects as mod
+
+    assert doctest.testmod(mod).failed == 0

@@ -182,6 +182,19 @@ class Effect:
         return vals
 
     def apply(self, model: Model, values) -> Model:
+        """The model with this effect at ``values`` (parameter order, or a mapping by name).
+
+        Examples
+        --------
+        >>> from taptraj.config import slider_from_blocks
+        >>> from taptraj.model.sliding import slide
+        >>> m = Model(slider_from_blocks({"shape": "disk", "radius": 0.05, "mass": 0.2}, {"mu": 0.3}))
+        >>> fast = CATALOGUE["velocity_friction"].apply(m, {"beta": 1.0})
+        >>> fast.effect_names, fast.scaling_law
+        (['velocity_friction'], False)
+        >>> round(float(slide(fast.slider, [0.5, 0.0], 0.0).final_pose[0]), 6)  # (v0 - ln(1 + v0)) / (mu g)
+        0.032122
+        """
         if self.needs_striker and model.striker is None:
             raise ValueError(f"{self.name}: the model has no striker")
         vals = self.values(model, values)
