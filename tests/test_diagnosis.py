@@ -76,6 +76,8 @@ def test_load_a_good_experiment(small):
     (lambda f: _edit_csv(f, "trial_002.csv", lambda ls: ls[:16]),
      "sample(s) after the impact"),
     (lambda f: (f / "trial_002.csv").unlink(), "trials[2].file: trial_002.csv: no such file"),
+    (lambda f: _edit_csv(f, "trial_002.csv", lambda ls: ls[:1] + [f"{0.002 * i:.3f},0,0,0" for i in range(60)]),
+     "trial_002.csv: the object does not slide"),
     (lambda f: _edit_yaml(f, lambda d: d["trials"][2]["tap"].update(
         striker_velocity=[-v for v in d["trials"][2]["tap"]["striker_velocity"]])),
      "trials[2].tap.striker_velocity: the striker is not approaching"),

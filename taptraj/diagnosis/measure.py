@@ -95,7 +95,9 @@ def measure(trial: Trial, rho: float, com=(0.0, 0.0), floor=(2e-6, 2e-6, 2e-5)) 
     d = np.hypot(np.hypot(p[:, 0] - last[0], p[:, 1] - last[1]), rho * (p[:, 2] - last[2]))
     tol = 4 * np.hypot(np.hypot(sigma[0], sigma[1]), rho * sigma[2])
     moving = np.nonzero(d > tol)[0]
-    i_stop = int(moving[-1]) + 1 if len(moving) else 1
+    if len(moving) < 3:
+        raise ConfigError(f"{trial.file}: the object does not slide (its poses stay within noise of the rest pose)")
+    i_stop = int(moving[-1]) + 1
     if i_stop >= len(t):
         raise ConfigError(f"{trial.file}: the object is still moving at the last sample (t = {t[-1]:g} s): "
                           "record until after rest")
