@@ -139,6 +139,7 @@ def test_shipped_examples_are_diagnosed_right(name, capsys):
     r = json.loads(out)
     assert set(r["location"]) >= {"stage", "channel"} and set(r["gap"]) >= {"before", "after", "shrink"}
     assert r["effect"] == _truth(folder)
+    assert r["verdict"] == ("none" if r["effect"] == "none" else "named")
     if r["effect"] == "none":
         assert r["location"] == {**r["location"], "stage": "none", "channel": "none"} and r["ranking"] == []
         return

@@ -59,7 +59,7 @@ from taptraj.diagnosis.residuals import (
     sliding_residuals,
     start_twists,
 )
-from taptraj.errors import ConfigError, SolveError, TaptrajError
+from taptraj.errors import ConfigError, TaptrajError
 from taptraj.model.effects import CATALOGUE, Effect, Model, Stage, apply_all
 from taptraj.model.sliding import slide_batch
 
@@ -90,6 +90,14 @@ class When(str, Enum):
 
 NONE = "none"
 UNEXPLAINED = "unexplained"
+
+
+class Verdict(str, Enum):
+    """The status of a diagnosis: an effect named, no gap, or a gap no catalogue effect removes."""
+
+    NAMED = "named"
+    NONE = "none"
+    UNEXPLAINED = "unexplained"
 
 
 @dataclass(frozen=True)
@@ -190,9 +198,16 @@ class Diagnosis:
     per_trial: dict = field(default_factory=dict, repr=False)
     combination: dict | None = None
 
+    @property
+    def verdict(self) -> Verdict:
+        if self.effect == NONE:
+            return Verdict.NONE
+        return Verdict.UNEXPLAINED if self.effect == UNEXPLAINED else Verdict.NAMED
+
     def to_dict(self) -> dict:
         return {
             "experiment": self.experiment,
+            "verdict": self.verdict.value,
             "trials": self.trials,
             "skipped": [{"id": i, "reason": r} for i, r in self.skipped],
             "location": self.location.to_dict(),
@@ -569,4 +584,4 @@ def _channels(nominal: Model, data: list[TrialData], stage: StageName, e2e: np.n
 
 
 __all__ = ["diagnose", "DiagnoseSettings", "Diagnosis", "Candidate", "Gap", "Location", "StageName", "Channel",
-           "When", "NONE", "UNEXPLAINED", "SolveError"]
+           "When", "Verdict", "NONE", "UNEXPLAINED"]
