@@ -30,7 +30,7 @@ sys.path.insert(0, str(ROOT))
 from taptraj.diagnosis.diagnose import NONE, UNEXPLAINED, DiagnoseSettings, diagnose  # noqa: E402
 from taptraj.diagnosis.experiment import load_experiment  # noqa: E402
 from taptraj.diagnosis.synth import SynthSettings, synthesize  # noqa: E402
-from taptraj.model.effects import CATALOGUE, OUTSIDE, Stage  # noqa: E402
+from taptraj.model.effects import CATALOGUE, OUTSIDE  # noqa: E402
 from taptraj.model.sliding import slide_batch  # noqa: E402
 
 

@@ -1,7 +1,6 @@
 """Sim-to-real diagnosis: the experiment format, twist estimation, the diagnosis, its commands."""
 
 import json
-import math
 import os
 import shutil
 from pathlib import Path

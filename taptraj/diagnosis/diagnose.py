@@ -475,8 +475,6 @@ def diagnose(exp: Experiment, settings: DiagnoseSettings = DiagnoseSettings(), p
         stages.add(Stage.SLIDING)
     names = [k for k, e in CATALOGUE.items()
              if _stages(e) & stages and (not e.needs_striker or nominal.striker is not None)]
-    use_stages = {k: (_stages(CATALOGUE[k]) & stages) | (stages if CATALOGUE[k].stage is Stage.BODY else set())
-                  for k in names}
     state = (nominal, data, stages)
     total = len(names) + settings.screen * settings.folds
     done = [0]

@@ -97,7 +97,6 @@ def prepare(measurements: list[Measurement], nominal: Model, mu_scatter: float =
         measured = np.vstack([tr.pose[pick], me.final_pose])
         base.append((me, times, measured))
     # the nuisance directions by finite differences of the nominal slides (one batch)
-    n = len(base)
     tw0 = np.array([me.twist0 for me, _, _ in base])
     s0 = np.hypot(np.hypot(tw0[:, 0], tw0[:, 1]), rho * tw0[:, 2])
     steps = np.column_stack([1e-3 * s0, 1e-3 * s0, 1e-3 * s0 / rho])
