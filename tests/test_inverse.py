@@ -127,3 +127,29 @@ def test_property_1_closed_forms():
     sq = square()
     w = pure_rotation_spin(sq, 0.7)
     assert slide(sq, (0.0, 0.0), w).displacement[2] == pytest.approx(0.7, rel=1e-9)
+
+
+@pytest.mark.parametrize("k", [1.0, 2.0, 3.0])
+def test_direction_flow_near_translation_is_one_minus_half_the_torque_scale(k):
+    """Near pure translation a uniform disk's spin decays like omega'/omega = -(k/2) mu g / v
+    (torque (omega/v) M <y^2> = (omega/v) M R^2/4, I = M R^2/2) while v' / v = -mu g / v, so
+    phi = rho omega / v obeys d ln(phi)/du = 1 - k/2: translation attracts for k > 2."""
+    from taptraj.config import slider_from_blocks
+    from taptraj.model.inverse_sliding import _direction_rates
+
+    s = slider_from_blocks({"shape": "disk", "radius": 0.05, "mass": 0.2}, {"mu": 0.3, "torque_scale": k})
+    phi = 1e-4
+    assert _direction_rates(s, phi)[0] / phi == pytest.approx(1 - k / 2, abs=1e-6)
+
+
+def test_table_at_the_degenerate_torque_scale_two():
+    """At torque scale 2 pure translation is a degenerate attractor (g ~ phi^3): the table's ODE in
+    phi is stiff there (an explicit method did not finish); it must still build and be exact."""
+    from taptraj.config import slider_from_blocks
+
+    s = slider_from_blocks({"shape": "disk", "radius": 0.05, "mass": 0.2}, {"mu": 0.3, "torque_scale": 2.0})
+    t = SlideTable(s)
+    assert max(t.accuracy.distance, t.accuracy.rotation, t.accuracy.time) < 1e-8
+    sol = InverseSolver(s).solve(0.01, 0.05)
+    p = slide(s, sol.v0, sol.omega0).final_pose
+    assert p[0] == pytest.approx(0.01, rel=1e-8) and p[2] == pytest.approx(0.05, rel=1e-8)

@@ -201,6 +201,10 @@ def _direction_table(slider: Slider, rtol: float, nodes: int):
     return phi[keep], vals[0][keep], vals[1][keep], vals[2][keep]
 
 
+#: attractors whose linear rate |d g / d phi| is below this are integrated with an implicit method
+STIFF_ATTRACTOR_RATE = 0.1
+
+
 def _table_piece(slider: Slider, attractor: float, stop: float, rtol: float, nodes: int, step: float):
     """Integrate dX/dphi = (2X - h)/g from the attracting direction out to ``stop``."""
     def at_rest(p):  # the slide ends in direction p: remaining travel is the frozen-direction stop
@@ -224,7 +228,11 @@ def _table_piece(slider: Slider, attractor: float, stop: float, rtol: float, nod
         return [(2 * y[0] - hx) / g, (2 * y[1] - hth) / g, (y[2] - ht) / g]
 
     p_end = stop - sgn * step
-    sol = solve_ivp(rate, (p_start, p_end), y_start, method="DOP853", rtol=rtol,
+    # Near a degenerate attractor (its linear rate dg -> 0, e.g. a uniform disk at torque scale 2,
+    # where pure translation turns from repelling to attracting) g ~ (phi - phi_a)^3 and the ODE in
+    # phi is too stiff for an explicit method (DOP853 does not finish): use an implicit one there.
+    method = "Radau" if abs(dg) < STIFF_ATTRACTOR_RATE else "DOP853"
+    sol = solve_ivp(rate, (p_start, p_end), y_start, method=method, rtol=rtol,
                     atol=rtol * np.abs(y_a).max(), dense_output=True)
     if not sol.success:
         raise SolveError(f"table integration failed: {sol.message}")
