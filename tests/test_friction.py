@@ -192,10 +192,10 @@ def test_casadi_function_matches_numpy_and_finite_differences():
             for e in np.eye(3)
         ])
         assert np.allclose(J, fd, atol=1e-5)
-    # the disk's symbolic form is a polar quadrature of the closed form
+    # the disk's symbolic form is the same closed form (AGM elliptic integrals; tests/test_shared_physics.py)
     dfun = DiskFriction(0.05).casadi_function()
     tw = np.array([0.3, 0.1, 4.0])
-    assert np.allclose(np.array(dfun(tw)).ravel(), DiskFriction(0.05).wrench(*tw), atol=1e-4)
+    assert np.allclose(np.array(dfun(tw)).ravel(), DiskFriction(0.05).wrench(*tw), rtol=1e-14, atol=1e-15)
 
 
 def test_offset_com_moves_centre_of_pressure_under_it():

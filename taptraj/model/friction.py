@@ -42,6 +42,8 @@ class _NumpyOps:
     fabs = staticmethod(np.abs)
     sign = staticmethod(np.sign)
     fmax = staticmethod(np.maximum)
+    fmin = staticmethod(np.minimum)
+    exp = staticmethod(np.exp)
     where = staticmethod(np.where)
     asinh = staticmethod(np.arcsinh)
 
@@ -67,6 +69,11 @@ class _NumpyOps:
         """sum_i w_i x_i over the last axis."""
         return x @ w
 
+    @staticmethod
+    def stack(items):
+        """Components -> one array (stacked along a new first axis)."""
+        return np.array(items)
+
 
 class _CasadiOps:
     def __init__(self):
@@ -76,6 +83,7 @@ class _CasadiOps:
         self.numeric = False
         self.cos, self.sin = ca.cos, ca.sin
         self.sqrt, self.log, self.fabs, self.sign, self.fmax = ca.sqrt, ca.log, ca.fabs, ca.sign, ca.fmax
+        self.fmin, self.exp = ca.fmin, ca.exp
         self.where = ca.if_else
         self.asinh = ca.asinh
 
@@ -95,6 +103,9 @@ class _CasadiOps:
 
     def wsum(self, w, x):
         return self.ca.dot(w, x)
+
+    def stack(self, items):
+        return self.ca.vertcat(*items)
 
 
 def ops_for(*xs):
@@ -181,7 +192,13 @@ class DiskFriction(FrictionLaw):
                          |t| = 4 R/(9 pi k^3) [(4k^2-2) E + (2-5k^2+3k^4) K]
 
     The force is antiparallel to v and the torque opposes omega. An annulus ``inner_radius``
-    is the disk minus the hole, weighted by area. ``symbolic`` uses a polar quadrature.
+    is the disk minus the hole, weighted by area.
+
+    ``symbolic`` evaluates the same closed form on CasADi expressions (a few hundred nodes): K
+    and E by :data:`AGM_STEPS` arithmetic-geometric-mean steps instead of Carlson's integrals
+    (:func:`elliptic_ke_agm`; it agrees with them to about 1e-14), the same exact series for the
+    outer torque bracket below k = 1/2, and both branches of every switch kept finite so that
+    CasADi's ``if_else`` (which evaluates both) and its derivatives stay NaN-free.
     """
 
     radius: float
@@ -213,10 +230,16 @@ class DiskFriction(FrictionLaw):
         return f, t
 
     def symbolic(self, vx, vy, omega):
-        from taptraj.model.shapes import _annulus_quadrature
-
-        p, w = _annulus_quadrature(self.inner_radius, self.radius, 32, 128)
-        return PointSupportFriction(p, w).wrench(vx, vy, omega)
+        ops = ops_for(vx, vy, omega)
+        # (the floor, 1e-100 m/s, only keeps the direction finite at exact rest)
+        speed = ops.sqrt(vx * vx + vy * vy + 1e-200)
+        spin = ops.fabs(omega)
+        R, r = self.radius, self.inner_radius
+        f, t = _disk_force_torque_agm(speed, spin, R, ops)
+        if r > 0:
+            fi, ti = _disk_force_torque_agm(speed, spin, r, ops)
+            f, t = (R**2 * f - r**2 * fi) / (R**2 - r**2), (R**2 * t - r**2 * ti) / (R**2 - r**2)
+        return -f * vx / speed, -f * vy / speed, -ops.sign(omega) * t
 
 
 @dataclass(frozen=True, eq=False)
@@ -338,7 +361,10 @@ def friction_law(body: Body, torque_scale: float = 1.0) -> FrictionLaw:
         law = PolygonFriction(np.asarray(body.footprint.vertices))
     else:
         law = PointSupportFriction(sup.points - body.com, sup.weights)
-    return law if torque_scale == 1.0 else TorqueScaled(law, torque_scale)
+    # (a CasADi symbol, e.g. an Opti parameter, is always wrapped: it has no truth value)
+    if isinstance(torque_scale, (int, float, np.generic)) and torque_scale == 1.0:
+        return law
+    return TorqueScaled(law, torque_scale)
 
 
 # --------------------------------------------------------------------------- disk closed form
@@ -443,3 +469,60 @@ def _horner(coeffs: np.ndarray, x):
     for c in coeffs[1:]:
         acc = acc * x + c
     return acc
+
+
+# --------------------------------------------------------------------------- the same, generic (CasADi)
+#: AGM steps of :func:`elliptic_ke_agm`: 8 reach double precision down to 1 - k^2 = 1e-16
+AGM_STEPS = 8
+_KP2_FLOOR = 1e-16  # 1 - k^2 is floored here: K stays finite and its derivative bounded at the rim
+
+
+def elliptic_ke_agm(q, ops=None, steps: int = AGM_STEPS):
+    """Complete elliptic integrals ``K(q)``, ``E(q)`` (parameter q = k^2 in [0, 1]) and
+    ``D(q) = (K - E) / q``, by the arithmetic-geometric mean; numpy or CasADi.
+
+    With ``a_0 = 1``, ``b_0 = k' = sqrt(1 - q)``, ``c_0 = k``: ``a_{n+1} = (a_n + b_n) / 2``,
+    ``b_{n+1} = sqrt(a_n b_n)``, ``c_{n+1} = c_n^2 / (4 a_{n+1})`` (no cancellation), and
+    ``K = pi / (2 a_N)``, ``K - E = K sum_n 2^(n-1) c_n^2``. ``D`` is summed as
+    ``K (1/2 + sum_{n>=1} 2^(n-1) c_n^2 / q)``, finite at q = 0. Quadratic convergence: 8 steps
+    give about 1e-14 relative over the whole range (1 - q is floored at 1e-16).
+    """
+    ops = ops or ops_for(q)
+    a, b = 1.0, ops.sqrt(ops.fmax(1 - q, _KP2_FLOOR))
+    c = d = None
+    total = 0.5
+    for n in range(steps):
+        a1 = (a + b) / 2
+        if n == 0:
+            c, d = q / (4 * a1), q / (16 * a1 * a1)  # c_1 and c_1^2 / q
+        else:
+            d = d * c * c / (16 * a1 * a1)  # c_{n+1}^2 / q
+            c = c * c / (4 * a1)
+        total = total + 2.0**n * d
+        b = ops.sqrt(a * b)
+        a = a1
+    K = math.pi / (2 * a)
+    D = K * total
+    return K, K - q * D, D
+
+
+def _disk_force_torque_agm(speed, spin, R, ops):
+    """|f| and |t| of the uniform disk as :func:`_disk_force_torque`, every branch finite."""
+    u = R * spin
+    big, small = ops.fmax(speed, u), ops.fmin(speed, u)
+    k = small / ops.fmax(big, 1e-300)
+    q = k * k
+    K, E, D = elliptic_ke_agm(q, ops)
+    # Carlson's R_F = K and R_D = 3 D, so these are _brackets() term by term
+    P = 2 * K - (1 + q) * D
+    omqK = (1 - q) * K
+    t_in = (4 - 2 * q) * E - omqK
+    Q_closed = ((4 * q - 2) * E + (2 - 3 * q) * omqK) / ops.fmax(q * q, _K_SWITCH**4 / 4)
+    Q_series = 0.0
+    for coeff in _Q_SERIES_LIST:
+        Q_series = Q_series * q + coeff
+    Q = ops.where(k < _K_SWITCH, Q_series, Q_closed)
+    inside = speed < u
+    f = _F * ops.where(inside, k * P, P)
+    t = R * _T * ops.where(inside, t_in, k * Q)
+    return f, t

@@ -250,6 +250,60 @@ def contact_inverse_mass(mass: float, inertia: float, r, striker_mass: float = m
     return a * np.eye(2) + np.outer(rp, rp) / inertia
 
 
+# --------------------------------------------------------------------------- impulse space (numpy or CasADi)
+# The relations an optimiser needs when the impulse itself is the unknown: written once, on plain
+# numbers or CasADi expressions (no branches), and checked against Routh's method in the tests.
+def impulse_twist(mass, inertia, r, impulse):
+    """The twist ``(vx, vy, omega)`` an impulse gives a resting object: ``v0 = P / M``,
+    ``omega0 = (r x P) / I``; ``r`` (2,) the contact offset from the centre of mass and ``impulse``
+    (2,) N s, world frame. numpy or CasADi."""
+    return impulse[0] / mass, impulse[1] / mass, (r[0] * impulse[1] - r[1] * impulse[0]) / inertia
+
+
+def impulse_contact_components(impulse, normal):
+    """``(P_n, P_t)``: the impulse on the inward normal ``n`` and on ``t = z x n``. numpy or CasADi."""
+    pn = impulse[0] * normal[0] + impulse[1] * normal[1]
+    pt = -impulse[0] * normal[1] + impulse[1] * normal[0]
+    return pn, pt
+
+
+def friction_cone_slacks(impulse, normal, mu):
+    """``(mu P_n - P_t, mu P_n + P_t)``: both >= 0 exactly when the impulse lies in the friction
+    cone at a contact with inward normal ``normal`` (linear in the impulse). numpy or CasADi."""
+    pn, pt = impulse_contact_components(impulse, normal)
+    return mu * pn - pt, mu * pn + pt
+
+
+def contact_inverse_mass_nt(mass, inertia, r, normal, striker_mass: float = math.inf):
+    """``(K_nn, K_nt, K_tt)``: :func:`contact_inverse_mass` in contact coordinates ``(n, t)`` for
+    the contact offset ``r`` and inward unit normal ``normal`` (world frame). numpy or CasADi."""
+    a = 1.0 / mass + (0.0 if math.isinf(striker_mass) else 1.0 / striker_mass)
+    rpx, rpy = -r[1], r[0]  # r_perp = z x r
+    rn = rpx * normal[0] + rpy * normal[1]
+    rt = -rpx * normal[1] + rpy * normal[0]
+    return a + rn * rn / inertia, rn * rt / inertia, a + rt * rt / inertia
+
+
+def striker_velocity_for_impulse(K_nt, impulse_nt, restitution):
+    """The striker velocity ``(u_n, u_t)`` (contact coordinates, m/s) whose impact gives the
+    impulse ``(P_n, P_t)``, when the contact sticks from the end of compression on.
+
+    Sticking keeps ``c_t = 0`` along the sticking line ``d_s = (1, -K_nt / K_tt)``, so at the end
+    ``u_t = (K P)_t``; Poisson's hypothesis puts the end of compression ``e / (1 + e) P_n`` back
+    along ``d_s``, ``P_c = P - e P_n / (1 + e) d_s``, where ``c_n = 0``: ``u_n = (K P_c)_n``.
+    Linear in ``P``. Exact for every impulse strictly inside the friction cone when ``K_nt = 0``
+    (a disk, whose contact normals pass through the centre, or a polygon struck at the foot of
+    the perpendicular from the centre of mass) and whenever the contact stops slipping before
+    compression ends; otherwise an approximation (the inverse impact finds the true speed).
+    ``K_nt`` is ``(K_nn, K_nt, K_tt)`` from :func:`contact_inverse_mass_nt`. numpy or CasADi.
+    """
+    knn, knt, ktt = K_nt
+    pn, pt = impulse_nt
+    back = restitution / (1 + restitution) * pn
+    pcn, pct = pn - back, pt + back * knt / ktt
+    return knn * pcn + knt * pct, knt * pn + ktt * pt
+
+
 def planar_impact(mass: float, inertia: float, r, normal, velocity, striker: Striker) -> Impact:
     """Strike a resting object at offset ``r`` from its centre of mass.
 

@@ -32,7 +32,7 @@ from scipy.optimize import brentq, root
 from taptraj.errors import InfeasibleError, SolveError
 from taptraj.model.friction import DiskFriction, TorqueScaled
 from taptraj.model.slider import Slider
-from taptraj.model.sliding import U_END, _add_tail, _rate_in_u, slide
+from taptraj.model.sliding import U_END, add_tail, rate_in_u, slide
 
 
 # --------------------------------------------------------------------------- closed forms
@@ -94,7 +94,7 @@ class SlideTable:
 
     How it is built. Along a slide the direction obeys ``dphi/du = g(phi)`` (u = ln(s0/s)), and
     the remaining travel per s^2 obeys ``dX/du = 2 X - h_x(phi)`` (likewise Theta; ``dT/du =
-    T - h_t``), h being the rates of :func:`~taptraj.model.sliding._rate_in_u` at s = 1. So
+    T - h_t``), h being the rates of :func:`~taptraj.model.sliding.rate_in_u` at s = 1. So
     ``dX/dphi = (2 X - h_x) / g``: one ODE in phi from each attracting direction (where the
     slide ends, X = h_x / 2) out to the neighbouring repelling ones (pure translation, pure
     rotation). Two short integrations give the whole table, sampled into cubic splines; the
@@ -174,7 +174,7 @@ class SlideTable:
 def _direction_rates(slider: Slider, phi: float):
     """(g, h_x, h_theta, h_t) at twist direction phi with s = 1: the slide ODE's own rates."""
     y = np.array([0.0, 0.0, 0.0, math.cos(phi), 0.0, math.sin(phi), 0.0])
-    r = _rate_in_u(0.0, y, slider, 1.0)
+    r = rate_in_u(0.0, y, slider, 1.0)
     g = math.cos(phi) * r[5] - math.sin(phi) * r[3]  # dphi/du from dn/du
     return g, r[0], r[2], r[6]
 
@@ -243,7 +243,7 @@ def _slide_directions(slider: Slider, phi: np.ndarray, rtol: float = 1e-12):
     y0[3], y0[5] = np.cos(phi), np.sin(phi)
 
     def rate(u, y):
-        return _rate_in_u(u, y.reshape(7, m), slider, 1.0).ravel()
+        return rate_in_u(u, y.reshape(7, m), slider, 1.0).ravel()
 
     L = 1 / (slider.mu * slider.g)
     atol = np.repeat(rtol * np.array([L, L, L / slider.rho, 1, 1, 1, L]), m)
@@ -251,7 +251,7 @@ def _slide_directions(slider: Slider, phi: np.ndarray, rtol: float = 1e-12):
     if not sol.success:
         raise SolveError(f"table integration failed: {sol.message}")
     yU = sol.y[:, -1].reshape(7, m)
-    out = np.array([_add_tail(slider, yU[:, j], math.exp(-U_END)) for j in range(m)], dtype=object)
+    out = np.array([add_tail(slider, yU[:, j], math.exp(-U_END)) for j in range(m)], dtype=object)
     com = np.stack(out[:, 0])
     return com[:, 0], com[:, 2], out[:, 1].astype(float)
 

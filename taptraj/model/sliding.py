@@ -26,6 +26,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from taptraj.errors import InfeasibleError, SolveError
+from taptraj.model.friction import ops_for
 from taptraj.model.shapes import to_world
 from taptraj.model.slider import Slider
 
@@ -128,19 +129,19 @@ def slide(slider: Slider, v0, omega0: float, pose0=(0.0, 0.0, 0.0), rtol: float 
     com0 = to_world(pose0, slider.body.com)
     y0 = np.array([com0[0], com0[1], pose0[2], v0[0] / s0, v0[1] / s0, rho * omega0 / s0, 0.0])
     with np.errstate(divide="ignore", invalid="ignore"):
-        dt_du = _rate_in_u(0.0, y0, slider, s0)[6]  # s / (-ds/dt): finite and positive if friction dissipates
+        dt_du = rate_in_u(0.0, y0, slider, s0)[6]  # s / (-ds/dt): finite and positive if friction dissipates
     if not 0 < dt_du < np.inf:
         raise SolveError("the slide does not come to rest: the friction law dissipates no energy for this twist")
     L = s0**2 / (slider.mu * slider.g)
     atol = rtol * np.array([L, L, L / rho, 1, 1, 1, s0 / (slider.mu * slider.g)])
     sol = solve_ivp(
-        _rate_in_u, (0.0, U_END), y0, method="DOP853", rtol=rtol, atol=atol,
+        rate_in_u, (0.0, U_END), y0, method="DOP853", rtol=rtol, atol=atol,
         dense_output=True, args=(slider, s0),
     )
     if not sol.success:
         raise SolveError(f"slide integration failed: {sol.message}")
     yU = sol.y[:, -1]
-    final_com, stop_time = _add_tail(slider, yU, s0 * np.exp(-U_END))
+    final_com, stop_time = add_tail(slider, yU, s0 * np.exp(-U_END))
     final_pose = _pose_from_com(slider, final_com[None, :])[0]
     if not (np.all(np.isfinite(final_pose)) and np.isfinite(stop_time)):
         raise SolveError("the slide does not come to rest: the friction law dissipates no energy for this twist")
@@ -165,29 +166,59 @@ def axisymmetric_rates(slider: Slider, v, omega):
     return ax, alpha
 
 
-def _rate_in_u(u, y, slider: Slider, s0):
-    """d/du of (X, Y, theta, n_x, n_y, n_w, t), u = ln(s0/s); arrays (7, ...) broadcast."""
-    theta, n = y[2], y[3:6] / np.sqrt(y[3] ** 2 + y[4] ** 2 + y[5] ** 2)
-    s = s0 * np.exp(-u)
+def rate_in_u(u, y, slider: Slider, s0):
+    """d/du of ``y = (X, Y, theta, n_x, n_y, n_w, t)`` with u = ln(s0/s); numpy or CasADi.
+
+    ``(X, Y)`` is the centre of mass (m), ``theta`` the heading (rad), ``n`` the unit twist
+    direction ``(v_x, v_y, rho omega) / s`` (world frame; normalised here, so any positive
+    multiple will do) and ``t`` the time (s). Only ``y[2:6]`` are read, so a 6-component state
+    (no time) works too. numpy arrays (7, ...) broadcast; CasADi expressions give a (7, 1)
+    expression: the NLP collocates this same function (:mod:`taptraj.nlp`).
+    """
+    ops = ops_for(y, u, s0)
+    theta = y[2]
+    norm = ops.sqrt(y[3] * y[3] + y[4] * y[4] + y[5] * y[5])
+    n = (y[3] / norm, y[4] / norm, y[5] / norm)
+    s = s0 * ops.exp(-u)
     rho = slider.rho
     ax, ay, alpha = slider.acceleration(theta, s * n[0], s * n[1], s * n[2] / rho)
-    a = np.array([ax, ay, rho * alpha])
+    a = (ax, ay, rho * alpha)
     na = n[0] * a[0] + n[1] * a[1] + n[2] * a[2]  # ds/dt = n.a < 0 (dissipation)
-    dn = -(a - na * n) / na
+    dn = [-(a[i] - na * n[i]) / na for i in range(3)]
     dt = -s / na
-    return np.array([s * n[0] * dt, s * n[1] * dt, s * n[2] / rho * dt, dn[0], dn[1], dn[2], dt])
+    return ops.stack([s * n[0] * dt, s * n[1] * dt, s * n[2] / rho * dt, dn[0], dn[1], dn[2], dt])
 
 
-def _add_tail(slider: Slider, y, s):
-    """Close the slide from speed norm ``s`` with the direction frozen: speed falls linearly."""
-    n = y[3:6] / np.linalg.norm(y[3:6])
+_rate_in_u = rate_in_u  # the name other modules used before it was public
+
+
+def frozen_tail(slider: Slider, y, s):
+    """The rest of a slide from speed norm ``s`` with its direction frozen; numpy or CasADi.
+
+    With the direction ``n = y[3:6] / |y[3:6]|`` held fixed the (homogeneous) friction is
+    constant, so the speed falls linearly to 0 after ``dt = s / -(n . a)`` while the centre of
+    mass travels ``s dt / 2`` along ``n``. Returns ``((dX, dY, dtheta), dt)``: m, m, rad and s.
+    """
+    ops = ops_for(y, s)
+    norm = ops.sqrt(y[3] * y[3] + y[4] * y[4] + y[5] * y[5])
+    n = (y[3] / norm, y[4] / norm, y[5] / norm)
     rho = slider.rho
     ax, ay, alpha = slider.acceleration(y[2], s * n[0], s * n[1], s * n[2] / rho)
     na = n[0] * ax + n[1] * ay + n[2] * rho * alpha
     dt = s / -na
     travel = s * dt / 2
-    com = np.array([y[0] + n[0] * travel, y[1] + n[1] * travel, y[2] + n[2] / rho * travel])
+    return (n[0] * travel, n[1] * travel, n[2] / rho * travel), dt
+
+
+def add_tail(slider: Slider, y, s):
+    """The rest pose of the COM and the stop time from state ``y`` (7,) at speed norm ``s`` (numpy),
+    closed by :func:`frozen_tail`."""
+    (dx, dy, dth), dt = frozen_tail(slider, y, s)
+    com = np.array([y[0] + dx, y[1] + dy, y[2] + dth])
     return com, float(y[6] + dt)
+
+
+_add_tail = add_tail  # the name other modules used before it was public
 
 
 def _invert_time(sl: Slide, times: np.ndarray) -> np.ndarray:
@@ -197,7 +228,7 @@ def _invert_time(sl: Slide, times: np.ndarray) -> np.ndarray:
     u = np.interp(np.minimum(times, tg[-1]), tg, grid)
     for _ in range(4):
         y = sl._solution(u)
-        dt_du = _rate_in_u(u, y, sl.slider, sl._s0)[6]
+        dt_du = rate_in_u(u, y, sl.slider, sl._s0)[6]
         u = np.clip(u - (y[6] - np.minimum(times, tg[-1])) / dt_du, 0.0, U_END)
     return u
 
