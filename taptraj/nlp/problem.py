@@ -1,0 +1,182 @@
+"""What a multi-tap problem asks, apart from how it is transcribed (rockit's ocp vs its methods).
+
+A :class:`TapSequenceProblem` is the object and table (a :class:`~taptraj.model.slider.Slider`),
+the tapping device, a start and a goal pose (footprint-centre poses, m, m, rad, world frame), a
+goal tolerance, one tap's execution error model and an objective. The tolerance and the error
+model are taken as any objects with the attributes of ``taptraj.problem``'s ``Tolerance``
+(``position`` m, ``heading`` rad) and ``ErrorModel`` (``translation``, ``rotation``, ``lateral``:
+1-sigma relative errors of a tap's slide distance, its rotation, and its sideways error per unit
+distance; ``confidence``: margins are drawn at this many sigma), or as plain tuples in that order.
+
+:class:`ParameterValues` are the numbers that enter the NLP as Opti parameters (start, goal,
+tolerance, mu, torque scale, striker friction, speed range, error model): changing any of them
+re-solves the built NLP without rebuilding it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from enum import Enum
+
+import numpy as np
+
+from taptraj.model.device import TappingDevice
+from taptraj.model.slider import Slider
+
+
+class Objective(str, Enum):
+    """What the NLP minimises (the goal tolerance is always a constraint).
+
+    ``fewest-taps``: solve N = 1, 2, ... and stop at the first feasible N; within one N, the
+    ``final-error`` objective plus a small impulse regulariser (1e-3 of the squared impulses in
+    units of a one-object-size tap: it keeps the problem well posed without an error model; the
+    bare squared miss leaves a flat valley of equally good plans and IPOPT crawls along it).
+    ``total-impulse``: the sum of the impulses' magnitudes. ``excursion``: the sum over taps of
+    the squared step ``|dx|^2 + |dy|^2 + (rho dtheta)^2`` (how far the object wanders; smooth).
+    ``final-error``: the predicted mean squared final error under the error model: the squared
+    nominal miss plus the last tap's error variance (earlier errors are corrected by feedback).
+    """
+
+    FEWEST_TAPS = "fewest-taps"
+    TOTAL_IMPULSE = "total-impulse"
+    EXCURSION = "excursion"
+    FINAL_ERROR = "final-error"
+
+
+@dataclass(frozen=True)
+class ErrorValues:
+    """One tap's execution error, 1-sigma (see the module docstring)."""
+
+    translation: float = 0.07
+    rotation: float = 0.20
+    lateral: float = 0.0
+    confidence: float = 2.0
+
+
+def _pair(tolerance) -> tuple[float, float]:
+    if hasattr(tolerance, "position"):
+        return float(tolerance.position), float(tolerance.heading)
+    p, h = tolerance
+    return float(p), float(h)
+
+
+def _errors(error_model) -> ErrorValues:
+    if error_model is None:
+        return ErrorValues()
+    if hasattr(error_model, "translation"):
+        return ErrorValues(float(error_model.translation), float(error_model.rotation),
+                           float(error_model.lateral), float(error_model.confidence))
+    return ErrorValues(*(float(q) for q in error_model))
+
+
+@dataclass(frozen=True, eq=False)
+class TapSequenceProblem:
+    """A multi-tap positioning problem.
+
+    Parameters
+    ----------
+    slider : Slider
+        The object on its surface (mu and torque scale are taken from it).
+    device : TappingDevice
+        Striker (friction, restitution, mass), speed range.
+    start, goal : array_like, shape (3,)
+        Footprint-centre poses (m, m, rad), world frame.
+    tolerance : Tolerance-like or (position m, heading rad)
+    error_model : ErrorModel-like or (translation, rotation, lateral, confidence), optional
+    max_taps : int
+        The fewest-taps search stops here.
+    objective : Objective
+    """
+
+    slider: Slider
+    device: TappingDevice
+    start: np.ndarray
+    goal: np.ndarray
+    tolerance: tuple[float, float]
+    error_model: ErrorValues
+    max_taps: int = 8
+    objective: Objective = Objective.FEWEST_TAPS
+
+    @classmethod
+    def of(cls, slider: Slider, device: TappingDevice, start, goal, tolerance, error_model=None,
+           max_taps: int = 8, objective: Objective | str = Objective.FEWEST_TAPS) -> "TapSequenceProblem":
+        """Build from any Tolerance-like / ErrorModel-like objects or tuples."""
+        start, goal = np.asarray(start, float), np.asarray(goal, float)
+        if start.shape != (3,) or goal.shape != (3,) or not (np.all(np.isfinite(start)) and np.all(np.isfinite(goal))):
+            raise ValueError("start and goal must be three finite numbers each (x m, y m, theta rad)")
+        tol = _pair(tolerance)
+        if not (tol[0] > 0 and tol[1] > 0):
+            raise ValueError(f"tolerance must be positive (got position {tol[0]}, heading {tol[1]})")
+        return cls(slider, device, start, goal, tol, _errors(error_model), int(max_taps), Objective(objective))
+
+    def values(self, **changes) -> "ParameterValues":
+        """The Opti parameter values of this problem (``changes`` override fields)."""
+        s, d = self.slider, self.device
+        v = ParameterValues(
+            start=self.start, goal=self.goal, tolerance=self.tolerance, mu=s.mu, torque_scale=s.torque_scale,
+            striker_mu=d.striker.mu, speed_range=(d.speed_min, d.speed_max), errors=self.error_model,
+        )
+        return v.replace(**changes) if changes else v
+
+
+@dataclass(frozen=True)
+class ParameterValues:
+    """Values of the NLP's parameters; every field can change between solves of a built NLP.
+
+    ``start``, ``goal`` (3,) poses; ``tolerance`` (position m, heading rad); ``mu`` table
+    friction; ``torque_scale`` the §2.3 factor; ``striker_mu`` striker friction; ``speed_range``
+    (min, max) m/s; ``errors`` the :class:`ErrorValues`.
+    """
+
+    start: np.ndarray
+    goal: np.ndarray
+    tolerance: tuple[float, float]
+    mu: float
+    torque_scale: float
+    striker_mu: float
+    speed_range: tuple[float, float]
+    errors: ErrorValues
+
+    def replace(self, **changes) -> "ParameterValues":
+        fields = dict(self.__dict__)
+        for k, v in changes.items():
+            if k not in fields:
+                raise TypeError(f"unknown parameter {k!r}")
+            fields[k] = v
+        if "errors" in changes and not isinstance(fields["errors"], ErrorValues):
+            fields["errors"] = _errors(fields["errors"])
+        if "tolerance" in changes:
+            fields["tolerance"] = _pair(fields["tolerance"])
+        fields["start"], fields["goal"] = np.asarray(fields["start"], float), np.asarray(fields["goal"], float)
+        return ParameterValues(**fields)
+
+    def vector(self) -> dict:
+        """Name -> numbers, as the transcription's parameters take them (inf speed capped)."""
+        lo, hi = self.speed_range
+        e = self.errors
+        return {
+            "start": self.start, "goal": self.goal, "tolerance": np.array(self.tolerance, float),
+            "mu": self.mu, "torque_scale": self.torque_scale, "striker_mu": self.striker_mu,
+            "speed": np.array([lo, min(hi, 1e3)], float),
+            "errors": np.array([e.translation, e.rotation, e.lateral, e.confidence], float),
+        }
+
+
+def numeric_models(slider: Slider, device: TappingDevice, values: ParameterValues) -> tuple[Slider, TappingDevice]:
+    """The slider and device with the parameter values' mu, torque scale, striker friction and
+    speed range: the models the solution's commands are recovered and shot with."""
+    if slider.law is None:
+        sl = Slider(slider.body, float(values.mu), float(values.torque_scale), slider.g)
+    else:
+        sl = Slider(slider.body, float(values.mu), slider.torque_scale, slider.g, slider.law)
+    lo, hi = values.speed_range
+    dev = replace(device, striker=replace(device.striker, mu=float(values.striker_mu)),
+                  speed_min=float(lo), speed_max=float(hi))
+    return sl, dev
+
+
+def move_of(start, goal) -> tuple[float, float, float]:
+    """Distance (m), world direction (rad) and rotation (rad) from ``start`` to ``goal``."""
+    d = np.asarray(goal, float) - np.asarray(start, float)
+    return float(math.hypot(d[0], d[1])), float(math.atan2(d[1], d[0])), float(d[2])

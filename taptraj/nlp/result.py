@@ -1,0 +1,179 @@
+"""Typed results of the tap-sequence NLP: a status that says honestly what IPOPT did, and per tap
+everything a plan needs (device command, twist, contact, impulse, collocated rest pose, margin).
+
+Frames and units as everywhere in taptraj: world frame, SI (m, kg, s, rad, N s); poses are
+footprint-centre poses ``(x, y, theta)``; a twist is ``(vx, vy, omega)`` of the centre of mass
+just after the impact.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import Enum
+
+import numpy as np
+
+from taptraj.errors import InfeasibleError, SolveError
+from taptraj.model.device import Command
+
+
+class NlpStatus(str, Enum):
+    """What the solve came to."""
+
+    SOLVED = "solved"  # IPOPT converged (to its tolerance or its acceptable level)
+    INFEASIBLE = "infeasible"  # IPOPT found the constraints locally infeasible
+    ITERATION_LIMIT = "iteration-limit"  # stopped at the iteration or time cap
+    FAILED = "failed"  # any other IPOPT failure, or the solution could not be commanded
+
+
+#: IPOPT's return statuses and what they mean here
+IPOPT_STATUS = {
+    "Solve_Succeeded": NlpStatus.SOLVED,
+    "Solved_To_Acceptable_Level": NlpStatus.SOLVED,
+    "Infeasible_Problem_Detected": NlpStatus.INFEASIBLE,
+    "Maximum_Iterations_Exceeded": NlpStatus.ITERATION_LIMIT,
+    "Maximum_CpuTime_Exceeded": NlpStatus.ITERATION_LIMIT,
+    "Maximum_WallTime_Exceeded": NlpStatus.ITERATION_LIMIT,
+}
+
+
+class NlpInfeasible(InfeasibleError):
+    """The NLP found no feasible tap sequence; ``solution`` is the failed :class:`NlpSolution`."""
+
+    def __init__(self, message: str, solution: "NlpSolution"):
+        super().__init__(message)
+        self.solution = solution
+
+
+class NlpFailed(SolveError):
+    """IPOPT failed or stopped at its cap; ``solution`` is the failed :class:`NlpSolution`."""
+
+    def __init__(self, message: str, solution: "NlpSolution"):
+        super().__init__(message)
+        self.solution = solution
+
+
+@dataclass(frozen=True)
+class TapMargin:
+    """Robustness margin of one tap (smooth worst cases over its error ellipse at ``confidence``).
+
+    ``cone`` (rad): for a tap followed by another, the smaller worst-case slack of the next tap's
+    reachable-cone constraint ``|dtheta| <= slope d`` over the ellipse (the paper's conservative
+    plan, linearised); ``speed`` (dimensionless): the worst-case slack of the next tap's speed
+    range, as a fraction of the range's ends; for the last tap, ``position`` (m) and ``heading``
+    (rad): the tolerance left once the whole ellipse is placed about the final pose. Absent
+    entries are None. ``value`` is the smallest entry, each in units of its own scale (cone:
+    the next tap's slope times its length; position and heading: the tolerance); >= 0 means the
+    ellipse fits.
+    """
+
+    value: float
+    cone: float | None = None
+    speed: float | None = None
+    position: float | None = None
+    heading: float | None = None
+
+    def to_dict(self) -> dict:
+        return {k: v for k, v in self.__dict__.items() if v is not None}
+
+
+@dataclass(frozen=True, eq=False)
+class NlpTap:
+    """One tap of a solved NLP.
+
+    ``pose0`` (3,) the collocated pose before the tap; ``command`` the device command (pose,
+    speed) recovered by the inverse impact; ``twist`` (3,) the object's twist just after the
+    impact; ``contact`` (2,) and ``normal`` (2,) the contact point and inward normal; ``impulse``
+    (2,) on the object; ``edge`` the struck polygon edge (None for a disk); ``speed`` (m/s) the
+    striker speed the NLP's impulse relation asked for (``command.speed`` is the inverse impact's,
+    the one fired); ``rest_pose`` (3,) the collocated rest pose; ``margin`` its
+    :class:`TapMargin`. World frame, SI.
+    """
+
+    pose0: np.ndarray
+    command: Command
+    twist: np.ndarray
+    contact: np.ndarray
+    normal: np.ndarray
+    impulse: np.ndarray
+    edge: int | None
+    speed: float
+    rest_pose: np.ndarray
+    margin: TapMargin
+
+    def to_dict(self) -> dict:
+        return {
+            "command": self.command.to_dict(),
+            "twist": {"v0": self.twist[:2].tolist(), "omega0": float(self.twist[2])},
+            "contact": self.contact.tolist(),
+            "normal": self.normal.tolist(),
+            "impulse": self.impulse.tolist(),
+            "edge": self.edge,
+            "nlp_speed": self.speed,
+            "pose0": self.pose0.tolist(),
+            "predicted_pose": self.rest_pose.tolist(),
+            "margin": self.margin.to_dict(),
+        }
+
+
+@dataclass(frozen=True, eq=False)
+class NlpSolution:
+    """The outcome of one NLP solve.
+
+    ``status`` (:class:`NlpStatus`) and ``ipopt_status`` (IPOPT's own return status, verbatim);
+    ``message`` one line for a user; ``taps`` (empty unless solved); ``final_pose`` (3,) the
+    collocated final pose (solved) and ``goal_error`` its miss (position m, heading rad);
+    ``objective`` the objective's value; ``iterations``; ``solve_time`` (s, the whole call:
+    parameters, IPOPT, the commands' inverse impacts); ``ipopt_time`` (s, IPOPT alone);
+    ``build_time`` (s, building the transcription, 0 when reused); ``n_taps``; ``robust``
+    whether margins were constraints; ``values`` the
+    :class:`~taptraj.nlp.problem.ParameterValues` solved for; ``progress`` IPOPT's record per
+    iteration, ``(objective, inf_pr, inf_du)``. ``warm`` holds the primal and dual values for warm starts
+    (:func:`taptraj.nlp.warmstart.shifted`).
+    """
+
+    status: NlpStatus
+    ipopt_status: str
+    message: str
+    n_taps: int
+    taps: tuple[NlpTap, ...]
+    final_pose: np.ndarray | None
+    goal_error: dict | None
+    objective: float
+    iterations: int
+    solve_time: float
+    ipopt_time: float
+    build_time: float
+    robust: bool
+    values: object = field(default=None, repr=False)
+    progress: tuple = field(default=(), repr=False)
+    warm: object = field(default=None, repr=False)
+
+    @property
+    def solved(self) -> bool:
+        return self.status is NlpStatus.SOLVED
+
+    def raise_for_status(self) -> "NlpSolution":
+        """Return self if solved, else raise :class:`NlpInfeasible` or :class:`NlpFailed` (one line)."""
+        if self.status is NlpStatus.SOLVED:
+            return self
+        if self.status is NlpStatus.INFEASIBLE:
+            raise NlpInfeasible(self.message, self)
+        raise NlpFailed(self.message, self)
+
+    def to_dict(self) -> dict:
+        return {
+            "status": self.status.value,
+            "ipopt_status": self.ipopt_status,
+            "message": self.message,
+            "n_taps": self.n_taps,
+            "robust": self.robust,
+            "taps": [t.to_dict() for t in self.taps],
+            "final_pose": None if self.final_pose is None else self.final_pose.tolist(),
+            "goal_error": self.goal_error,
+            "objective": self.objective,
+            "iterations": self.iterations,
+            "solve_time_s": self.solve_time,
+            "ipopt_time_s": self.ipopt_time,
+            "build_time_s": self.build_time,
+        }

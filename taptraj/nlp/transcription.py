@@ -1,0 +1,629 @@
+"""Direct collocation of N taps and their slides as one CasADi Opti problem, solved by IPOPT.
+
+Notation (k = 0 .. N-1 the tap index; world frame, SI; rho the gyration radius, M the mass, I the
+inertia about the centre of mass):
+
+* ``q_k`` (3,) the footprint-centre pose before tap k; ``q_0`` is the *start* parameter and
+  ``q_1 .. q_N`` are variables (lifted: each slide starts where the previous one rests, by an
+  equality). Lifting the poses and every slide's states keeps the Jacobian and Hessian sparse:
+  without it the heading chain couples every tap with every later one.
+* **Contact.** A disk is struck at world angle ``c_k`` of its rim (contact ``centre + R (cos c,
+  sin c)``, inward normal ``-(cos c, sin c)``); a polygon on edge ``j_k`` at fraction ``c_k`` in
+  [0.02, 0.98] from its first vertex (normal the edge's inward normal, rotated with ``q_k``).
+  The struck edge is a discrete choice and is **taken from the warm start** (a transcription is
+  built per edge sequence; :class:`~taptraj.nlp.planner.NlpPlanner` caches them); vertices and a
+  flat face on a vertex are not modelled.
+* **Impact.** The impulse ``P_k`` (2,) is a variable in the striker's friction cone,
+  ``mu_s P_n -+ P_t >= 0`` (linear, :func:`~taptraj.model.impact.friction_cone_slacks`, with
+  ``mu_s`` shrunk by 1e-5 so that the inverse impact's strict test accepts it). The twist just
+  after the impact is ``v0 = P / M``, ``omega0 = (r x P) / I``
+  (:func:`~taptraj.model.impact.impulse_twist`; the object is at rest before every tap). The
+  striker velocity that produces ``P`` is :func:`~taptraj.model.impact.striker_velocity_for_impulse`
+  (Poisson restitution, contact stuck from the end of compression: exact for disks), and its
+  squared speed lies in the device's range. The command itself (device pose and speed) is
+  recovered after the solve by the landed inverse impact
+  (:func:`~taptraj.model.device.command_for_twist`).
+* **Slides.** Each slide is collocated in u = ln(s0/s) (:mod:`taptraj.nlp.mesh`) with the landed
+  rates :func:`~taptraj.model.sliding.rate_in_u` and closed by the landed
+  :func:`~taptraj.model.sliding.frozen_tail` — the same functions the simulator integrates, on
+  CasADi symbols. Since every landed law is homogeneous, the state is collocated *per unit
+  s0^2*: ``z = (xi, eta, Theta, n)`` with the centre-of-mass displacement ``s0^2 (xi, eta)``, the
+  heading ``theta_k + s0^2 Theta`` and ``n`` the unit twist direction; ``s0`` (speed norm
+  ``sqrt(|v0|^2 + (rho omega0)^2)``) is a variable with ``s0^2`` equal to the twist's, and
+  ``n(0) = (v0, rho omega0) / s0``. Displacements are then O(1 / (mu g)) whatever the tap's size,
+  and the full planar motion (x, y, theta) is collocated, so a square's sideways drift is in
+  the model.
+* **Goal.** ``|q_N,xy - goal_xy|^2 <= tol_p^2`` and ``|theta_N - theta_goal| <= tol_h`` (no
+  angle wrapping: headings are continuous). The objective is one of
+  :class:`~taptraj.nlp.problem.Objective`, in units of the tolerance.
+* **Margins** (axisymmetric objects). Tap k's error ellipse at its rest pose has semi-axes
+  ``c sigma_t d_k`` along its motion, ``c sigma_l d_k`` across it and ``c sigma_r |alpha_k|`` in
+  heading (``d_k``, ``alpha_k`` its distance and rotation, ``c`` the confidence). For a tap followed by
+  another, the next tap's reachable-cone constraint ``|alpha'| <= S d'`` (S the cone's half-width,
+  rad/m, from one extra collocated slide at the friction cone's edge: the same constraint as the
+  next impulse in its friction cone, for an axisymmetric object) and its speed range
+  (``V^2`` scaling like the distance) are linearised in the pose error, and their worst case
+  over the ellipse is ``slack - c |L^T grad|``; for the last tap the whole ellipse must fit in the
+  tolerance. ``robust=True`` makes these constraints; either way each tap's margin is reported.
+* **Parameters** (Opti parameters: a re-solve with new values reuses the built NLP): start,
+  goal, tolerance, mu, torque scale, striker friction, speed range and the error model.
+
+IPOPT: exact Hessian by default (``hessian="limited-memory"`` is the quasi-Newton option), the
+MX graph expanded to SX (``expand``), optional ``jit`` compilation (needs a C compiler).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from taptraj.errors import InfeasibleError, TaptrajError
+from taptraj.model.device import TappingDevice, command_for_twist
+from taptraj.model.impact import (
+    contact_inverse_mass_nt, friction_cone_slacks, impulse_contact_components, impulse_twist,
+    striker_velocity_for_impulse,
+)
+from taptraj.model.shapes import Disk
+from taptraj.model.slider import Slider
+from taptraj.model.sliding import frozen_tail, rate_in_u
+from taptraj.nlp.mesh import LogSpeedMesh
+from taptraj.nlp.problem import Objective, ParameterValues, numeric_models
+from taptraj.nlp.result import IPOPT_STATUS, NlpSolution, NlpStatus, NlpTap, TapMargin
+
+#: fraction of a polygon edge kept clear of its vertices
+EDGE_INSET = 0.02
+#: the friction cone and speed range are shrunk by this fraction (commands stay strictly inside)
+INSET = 1e-5
+_EPS = 1e-12  # smoothing of |.| in norms (in the quantity's own units squared)
+
+
+@dataclass
+class _TapVars:
+    c: ca.MX
+    P: ca.MX
+    s0: ca.MX
+    Z: ca.MX
+    q_next: ca.MX
+
+
+@dataclass(eq=False)
+class WarmStart:
+    """Primal (and optionally dual) values to start IPOPT from.
+
+    ``taps`` one dict per tap with ``c`` (contact parameter), ``P`` (2,), ``s0``, ``Z`` (6, nodes - 1)
+    and ``q_next`` (3,); ``edges`` the struck polygon edges (None for a disk); ``edge_Z`` the
+    cone-edge slide of a robust NLP (or None). A solution's own warm start also carries the full
+    primal vector ``x`` and the multipliers ``lam_g``, ``lam_x`` of the NLP ``owner`` that made it
+    (used only by that NLP).
+    """
+
+    taps: list[dict]
+    edges: tuple[int, ...] | None = None
+    edge_Z: np.ndarray | None = None
+    x: np.ndarray | None = None
+    lam_g: np.ndarray | None = None
+    lam_x: np.ndarray | None = None
+    owner: object = None
+
+
+class TapSequenceNLP:
+    """The collocated N-tap problem for one slider and device, built once, solved many times.
+
+    Parameters
+    ----------
+    slider : Slider
+        Its body and friction law (mu and torque scale are parameters, set per solve).
+    device : TappingDevice
+        Its striker's mass and restitution are fixed here; friction and speed range are parameters.
+    n_taps : int
+    mesh : LogSpeedMesh
+    edges : tuple of int, optional
+        Polygons: the struck edge of each tap (from the warm start).
+    objective : Objective
+    robust : bool
+        Margins as constraints (axisymmetric objects only).
+    hessian : str
+        ``exact`` or ``limited-memory``.
+    jit : bool
+        Compile the NLP's functions (one-time cost of seconds; needs gcc).
+    max_iter : int
+        IPOPT's iteration cap.
+
+    Examples
+    --------
+    >>> from taptraj.config import load_tap_problem
+    >>> from taptraj.nlp import TapSequenceProblem, TapSequenceNLP, split_guess
+    >>> slider, device = load_tap_problem("problems/disk_tap.yaml")
+    >>> problem = TapSequenceProblem.of(slider, device, [0, 0, 0], [0.01, 0.0, 0.04], (1e-3, 0.01))
+    >>> nlp = TapSequenceNLP(slider, device, 1)
+    >>> sol = nlp.solve(problem.values(), split_guess(problem, 1, nlp.mesh))
+    >>> sol.status.value, len(sol.taps)
+    ('solved', 1)
+    """
+
+    def __init__(self, slider: Slider, device: TappingDevice, n_taps: int, mesh: LogSpeedMesh | None = None,
+                 edges: tuple[int, ...] | None = None, objective: Objective | str = Objective.FEWEST_TAPS,
+                 robust: bool = False, hessian: str = "exact", jit: bool = False, max_iter: int = 200):
+        t0 = time.perf_counter()
+        if n_taps < 1:
+            raise ValueError("n_taps must be >= 1")
+        if not slider.friction.homogeneous:
+            raise ValueError("the NLP collocates slides per unit s0^2: it needs a homogeneous friction law")
+        self.slider, self.device, self.n_taps = slider, device, int(n_taps)
+        self.mesh = mesh or LogSpeedMesh()
+        self.objective = Objective(objective)
+        self.robust = bool(robust)
+        fp = slider.body.footprint
+        self.disk = isinstance(fp, Disk)
+        if not self.disk:
+            if edges is None or len(edges) != n_taps:
+                raise ValueError("a polygon needs the struck edge of every tap (edges, from the warm start)")
+            self.edges = tuple(int(e) for e in edges)
+        else:
+            self.edges = None
+        self.axisymmetric = slider.friction.axisymmetric and not np.any(slider.body.com)
+        if self.robust and not self.axisymmetric:
+            raise ValueError("robust margins use the reachable cone of an axisymmetric object (this one is not)")
+        self._functions()
+        self._build(hessian, jit, max_iter)
+        self.build_time = time.perf_counter() - t0
+        self._fresh = True
+
+    # ----------------------------------------------------------------- the physics, as Functions
+    def _functions(self):
+        """The landed rates and tail on SX symbols, wrapped once as CasADi Functions."""
+        body = self.slider.body
+        mu, ts = ca.SX.sym("mu"), ca.SX.sym("torque_scale")
+        if self.slider.law is None:
+            sym = Slider(body, mu, ts, self.slider.g)
+        else:
+            sym = Slider(body, mu, self.slider.torque_scale, self.slider.g, self.slider.law)
+        z, u, th0, s2 = ca.SX.sym("z", 6), ca.SX.sym("u"), ca.SX.sym("theta0"), ca.SX.sym("s0sq")
+        y = ca.vertcat(0, 0, th0 + s2 * z[2], z[3], z[4], z[5])  # (rate_in_u reads y[2:6] only)
+        rate = rate_in_u(u, y, sym, 1.0)[:6]  # per unit s0^2: the law is homogeneous
+        self.rate = ca.Function("rate_in_u", [u, z, th0, s2, mu, ts], [rate])
+        (dx, dy, dth), _ = frozen_tail(sym, y, math.exp(-self.mesh.horizon))
+        self.tail = ca.Function("frozen_tail", [z, th0, s2, mu, ts], [ca.vertcat(dx, dy, dth)])
+
+    def _slide(self, opti, z0, Z, theta0, s2):
+        """Collocation equations of one slide; returns the per-s0^2 displacement at rest."""
+        m = self.mesh
+        C = m.derivative_matrix
+        nodes = [z0] + [Z[:, i] for i in range(Z.shape[1])]
+        mu, ts = self.p["mu"], self.p["torque_scale"]
+        if self.axisymmetric:  # the law does not see the heading: keep it out of the graph (a sparser Hessian)
+            theta0, s2 = 0.0, 0.0
+        for i, h in enumerate(m.widths):
+            idx = list(m.interval_nodes(i))
+            pts = [nodes[j] for j in idx]
+            for j in range(1, m.degree + 1):
+                slope = sum(C[r, j] * pts[r] for r in range(m.degree + 1))
+                opti.subject_to(h * self.rate(m.nodes[idx[j]], pts[j], theta0, s2, mu, ts) == slope)
+        end = nodes[-1]
+        return end[:3] + self.tail(end, theta0, s2, mu, ts)
+
+    # ----------------------------------------------------------------- the problem
+    def _var(self, *shape):
+        v = self.opti.variable(*shape)
+        self._xvars.append(v)
+        return v
+
+    def _build(self, hessian: str, jit: bool, max_iter: int):
+        sl, dev = self.slider, self.device
+        body = sl.body
+        M, I, rho = body.mass, body.inertia, sl.rho
+        com_b = np.asarray(body.com, float)
+        opti = ca.Opti()
+        self.opti = opti
+        self._xvars: list[ca.MX] = []
+        p = self.p = {
+            "start": opti.parameter(3), "goal": opti.parameter(3), "tolerance": opti.parameter(2),
+            "mu": opti.parameter(), "torque_scale": opti.parameter(), "striker_mu": opti.parameter(),
+            "speed": opti.parameter(2), "errors": opti.parameter(4),
+        }
+        size = body.footprint.size
+        self._len = size  # length scale of the scaled pose equalities (set before _impulse_scale)
+        pscale = self._impulse_scale()
+        n_nodes = self.mesh.n_nodes
+        self.vars: list[_TapVars] = []
+        self.expr: list[dict] = []
+        q = p["start"]
+        mus = p["striker_mu"] * (1 - INSET)
+        for k in range(self.n_taps):
+            v = _TapVars(self._var(), self._var(2), self._var(), self._var(6, n_nodes - 1), self._var(3))
+            self.vars.append(v)
+            R = _rot(q[2])
+            if self.disk:
+                a = ca.vertcat(ca.cos(v.c), ca.sin(v.c))
+                point = q[:2] + body.footprint.radius * a
+                normal = -a
+            else:
+                verts = np.asarray(body.footprint.vertices, float)
+                j = self.edges[k]
+                va, vb = verts[j], verts[(j + 1) % len(verts)]
+                e = vb - va
+                n_in = np.array([-e[1], e[0]]) / np.hypot(*e)
+                point = q[:2] + R @ ca.DM(va) + (R @ ca.DM(e)) * v.c
+                normal = R @ ca.DM(n_in)
+                opti.subject_to(opti.bounded(EDGE_INSET, v.c, 1 - EDGE_INSET))
+            com = q[:2] + R @ ca.DM(com_b)
+            r = point - com
+            # impact: impulse in the friction cone, twist from the impulse
+            for slack in friction_cone_slacks(v.P, normal, mus):
+                opti.subject_to(slack / pscale >= 0)
+            pn, pt = impulse_contact_components(v.P, normal)
+            vx, vy, w = impulse_twist(M, I, r, v.P)
+            opti.subject_to(v.s0 >= 1e-4)
+            opti.subject_to(v.s0**2 == vx**2 + vy**2 + (rho * w) ** 2)
+            z0 = ca.vertcat(0, 0, 0, vx / v.s0, vy / v.s0, rho * w / v.s0)
+            # the device's speed range
+            K = contact_inverse_mass_nt(M, I, r, normal, dev.striker.mass)
+            un, ut = striker_velocity_for_impulse(K, (pn, pt), dev.striker.restitution)
+            V2 = un**2 + ut**2
+            lo, hi = p["speed"][0], p["speed"][1]
+            opti.subject_to(V2 / hi**2 <= (1 - INSET) ** 2)  # (scaled by the top speed, never 0)
+            opti.subject_to(V2 / hi**2 >= (lo / hi * (1 + INSET)) ** 2)
+            # the slide, chained
+            s2 = v.s0**2
+            disp = s2 * self._slide(opti, z0, v.Z, q[2], s2)
+            theta_end = q[2] + disp[2]
+            com_end = com + disp[:2]
+            pose_end = ca.vertcat(com_end - _rot(theta_end) @ ca.DM(com_b), theta_end)
+            opti.subject_to((v.q_next - pose_end) / size == 0)
+            self.expr.append(dict(pose0=q, point=point, normal=normal, twist=ca.vertcat(vx, vy, w), V2=V2,
+                                  P=v.P, rest=v.q_next))
+            q = v.q_next
+        self.final = q
+        self._goal_and_margins()
+        opti.minimize(self._objective())
+        # solved through nlpsol on our own stacking of the variables and parameters (every one of
+        # them, used or not: opti.x and opti.p hold only those the problem mentions)
+        self._x = ca.vertcat(*[ca.vec(v) for v in self._xvars])
+        self._p = ca.vertcat(*[ca.vec(v) for v in self.p.values()])
+        self._bounds = ca.Function("bounds", [self._p], [opti.lbg, opti.ubg])
+        self._nlp = {"x": self._x, "p": self._p, "f": opti.f, "g": opti.g}
+        opts = {"expand": True, "print_time": False, "error_on_fail": False,
+                "ipopt": {"print_level": 0, "sb": "yes", "max_iter": int(max_iter), "tol": 1e-10,
+                          "acceptable_tol": 1e-8, "hessian_approximation": hessian}}
+        if jit:
+            opts.update(jit=True, jit_options={"flags": ["-O1"], "verbose": False}, compiler="shell")
+        self._opts = opts
+        self._solvers: dict[tuple, ca.Function] = {}
+        outs = {"final": self.final}
+        for k, ex in enumerate(self.expr):
+            outs.update({f"{name}{k}": val for name, val in ex.items()})
+        for k, mk in enumerate(self.margin_expr):
+            outs.update({f"margin_{name}{k}": val for name, val in mk.items()})
+        self._names = list(outs)
+        self._extract = ca.Function("extract", [self._x, self._p], list(outs.values()))
+
+    def _steps(self):
+        """Per tap: distance d_k (smooth), rotation alpha_k, unit direction e_k (expressions)."""
+        out = []
+        for ex, v in zip(self.expr, self.vars):
+            D = v.q_next - ex["pose0"]
+            d = ca.sqrt(D[0] ** 2 + D[1] ** 2 + (1e-4 * self._len) ** 2)
+            out.append((d, D[2], D[:2] / d))
+        return out
+
+    def _goal_and_margins(self):
+        opti, p = self.opti, self.p
+        tol_p, tol_h = p["tolerance"][0], p["tolerance"][1]
+        sig_t, sig_r, sig_l, conf = (p["errors"][i] for i in range(4))
+        miss = self.final - p["goal"]
+        self.miss = miss
+        miss_p = ca.sqrt(miss[0] ** 2 + miss[1] ** 2 + (_EPS * self._len) ** 2)
+        steps = self._steps()
+        self.steps = steps
+        dN, aN, _ = steps[-1]
+        abs_aN = ca.sqrt(aN**2 + (1e-3 * tol_h) ** 2)
+        # the last tap: its ellipse inside the tolerance (margins) or the nominal pose inside it
+        wp = conf * ca.sqrt(sig_t**2 + sig_l**2 + _EPS) * dN
+        wh = conf * sig_r * abs_aN
+        self.margin_expr: list[dict] = []
+        if not self.axisymmetric:
+            cone_slope = None
+        elif self.robust:
+            cone_slope = self._cone_slope()
+        else:  # (reported only: the landed reachable cone's half-width, set per solve)
+            cone_slope = self.p["cone_slope"] = opti.parameter()
+        self.cone_slope = cone_slope
+        lo, hi = p["speed"][0], p["speed"][1]
+        for k in range(self.n_taps - 1):
+            d, a, e = steps[k]
+            d1, a1, e1 = steps[k + 1]
+            ep = ca.vertcat(-e[1], e[0])
+            along, across = ca.dot(e1, e), ca.dot(e1, ep)
+            sd = ca.sqrt((sig_t * d * along) ** 2 + (sig_l * d * across) ** 2 + (_EPS * self._len) ** 2)
+            mk: dict = {}
+            if cone_slope is not None:
+                W = conf * ca.sqrt((cone_slope * sd) ** 2 + (sig_r * a) ** 2 + _EPS**2)
+                h_plus, h_minus = cone_slope * d1 - a1 - W, cone_slope * d1 + a1 - W
+                mk.update(cone=ca.fmin(h_plus, h_minus), cone_ref=cone_slope * d1)
+                if self.robust:  # (in units of the tolerance's heading)
+                    opti.subject_to(h_plus / tol_h >= 0)
+                    opti.subject_to(h_minus / tol_h >= 0)
+            V2 = self.expr[k + 1]["V2"]
+            wsp = conf * sd / d1
+            mk.update(speed_up=1 - V2 * (1 + wsp) / hi**2, speed_down=V2 * (1 - wsp) - lo**2)
+            if self.robust:
+                opti.subject_to(V2 * (1 + wsp) / hi**2 <= (1 - INSET) ** 2)
+                opti.subject_to(V2 * (1 - wsp) / hi**2 >= (lo / hi * (1 + INSET)) ** 2)
+            self.margin_expr.append(mk)
+        self.margin_expr.append({"position": tol_p - miss_p - wp, "heading": tol_h - ca.fabs(miss[2]) - wh})
+        if self.robust:  # |miss| + w <= tol, written smoothly: |miss|^2 <= (tol - w)^2 and w <= tol
+            opti.subject_to((miss[0] ** 2 + miss[1] ** 2) / tol_p**2 <= ((tol_p - wp) / tol_p) ** 2)
+            opti.subject_to(wp / tol_p <= 1)
+            opti.subject_to((miss[2] + wh) / tol_h <= 1)
+            opti.subject_to((-miss[2] + wh) / tol_h <= 1)
+        else:
+            opti.subject_to((miss[0] ** 2 + miss[1] ** 2) / tol_p**2 <= 1)
+            opti.subject_to(opti.bounded(-1, miss[2] / tol_h, 1))
+
+    def _cone_slope(self):
+        """Half-width (rad/m) of an axisymmetric object's reachable cone: one collocated slide
+        from the friction cone's edge, ``R omega0 / |v0| = R^2 sin(atan mu_s) / rho^2``."""
+        fp = self.slider.body.footprint
+        rho = self.slider.rho
+        mus = self.p["striker_mu"]
+        ratio = fp.radius * mus / ca.sqrt(1 + mus**2) / rho**2  # taptraj.model.impact.disk_ratio_limit
+        n0 = ca.vertcat(1, 0, rho * ratio) / ca.sqrt(1 + (rho * ratio) ** 2)
+        Z = self.edge_Z = self._var(6, self.mesh.n_nodes - 1)
+        end = self._slide(self.opti, ca.vertcat(0, 0, 0, n0), Z, 0.0, 1.0)
+        return end[2] / end[0]
+
+    def _objective(self):
+        p = self.p
+        tol_p, tol_h = p["tolerance"][0], p["tolerance"][1]
+        sig_t, sig_r, sig_l = p["errors"][0], p["errors"][1], p["errors"][2]
+        miss = self.miss
+        nominal = (miss[0] ** 2 + miss[1] ** 2) / tol_p**2 + miss[2] ** 2 / tol_h**2
+        scale = self._impulse_scale()
+        reg = 1e-3 * sum(ca.sumsqr(v.P) / scale**2 for v in self.vars)
+        if self.objective is Objective.TOTAL_IMPULSE:
+            return sum(ca.sqrt(ca.sumsqr(v.P) + (1e-9 * scale) ** 2) / scale for v in self.vars)
+        if self.objective is Objective.EXCURSION:
+            rho = self.slider.rho
+            return sum((v.q_next[0] - ex["pose0"][0]) ** 2 + (v.q_next[1] - ex["pose0"][1]) ** 2
+                       + (rho * (v.q_next[2] - ex["pose0"][2])) ** 2 for v, ex in zip(self.vars, self.expr)) / self._len**2
+        dN, aN, _ = self.steps[-1]
+        var = (sig_t**2 + sig_l**2) * dN**2 / tol_p**2 + (sig_r * aN) ** 2 / tol_h**2
+        if self.objective is Objective.FINAL_ERROR:
+            return nominal + var
+        return nominal + var + reg  # fewest taps: within one N, the final error (regularised)
+
+    def _impulse_scale(self) -> float:
+        """An impulse (N s) of the size of a tap that slides the object one footprint size."""
+        sl = self.slider
+        return sl.body.mass * math.sqrt(2 * sl.mu * sl.g * self._len)
+
+    # ----------------------------------------------------------------- solving
+    @property
+    def size(self) -> tuple[int, int]:
+        """(variables, constraints) of the NLP."""
+        return self._x.numel(), self.opti.ng
+
+    def _solver(self, warm: bool) -> ca.Function:
+        """IPOPT on the declared problem; a warm start keeps the barrier small and the iterate put."""
+        if warm not in self._solvers:
+            opts = {**self._opts, "ipopt": dict(self._opts["ipopt"])}
+            if warm:
+                opts["ipopt"].update(warm_start_init_point="yes", mu_init=1e-6, warm_start_bound_push=1e-9,
+                                     warm_start_mult_bound_push=1e-9, warm_start_slack_bound_push=1e-9)
+            self._solvers[warm] = ca.nlpsol("taps", "ipopt", self._nlp, opts)
+        return self._solvers[warm]
+
+    def parameter_vector(self, values: ParameterValues) -> np.ndarray:
+        vec = values.vector()
+        if "cone_slope" in self.p:
+            vec["cone_slope"] = cone_half_width(*numeric_models(self.slider, self.device, values))
+        return np.concatenate([np.ravel(np.asarray(vec[name], float)) for name in self.p])
+
+    def initial_vector(self, warm: WarmStart) -> np.ndarray:
+        """The primal start ``x0`` for opti.x from a warm start's per-tap values."""
+        if warm.x is not None and warm.owner is self:
+            return warm.x
+        if len(warm.taps) < self.n_taps:
+            raise ValueError(f"warm start has {len(warm.taps)} taps, the NLP {self.n_taps}")
+        if self.edges is not None and warm.edges is not None and tuple(warm.edges[: self.n_taps]) != self.edges:
+            raise ValueError(f"warm start strikes edges {warm.edges}, this NLP {self.edges}")
+        parts = []
+        for t in warm.taps[: self.n_taps]:
+            parts += [[t["c"]], np.ravel(t["P"]), [t["s0"]], np.asarray(t["Z"], float).ravel(order="F"),
+                      np.ravel(t["q_next"])]
+        if self.robust:
+            ez = warm.edge_Z if warm.edge_Z is not None else _edge_guess(self.mesh)
+            parts.append(np.asarray(ez, float).ravel(order="F"))
+        return np.concatenate([np.asarray(q, float) for q in parts])
+
+    def solve(self, values: ParameterValues, warm: WarmStart, callback=None) -> NlpSolution:
+        """Solve for ``values`` from ``warm``; never raises for a failed solve (see the status).
+
+        A warm start produced by this same NLP (``solution.warm``) also restores the multipliers
+        and starts IPOPT with a small barrier. ``callback(iteration, objective, inf_pr)`` is called
+        at every IPOPT iteration (for live progress); IPOPT's own per-iteration record
+        (objective, primal and dual infeasibility) is in ``solution.progress``.
+        """
+        t0 = time.perf_counter()
+        pvec = self.parameter_vector(values)
+        lbg, ubg = (np.array(b).ravel() for b in self._bounds(pvec))
+        x0 = self.initial_vector(warm)
+        same = warm.owner is self and warm.lam_g is not None
+        args = dict(x0=x0, p=pvec, lbg=lbg, ubg=ubg)
+        if same:
+            args.update(lam_g0=warm.lam_g, lam_x0=warm.lam_x)
+        solver = self._solver(same) if callback is None else self._live_solver(callback, lbg, ubg)
+        t1 = time.perf_counter()
+        res = solver(**args)
+        ipopt_time = time.perf_counter() - t1
+        stats = solver.stats()
+        ipopt_status = str(stats.get("return_status", "unknown"))
+        status = IPOPT_STATUS.get(ipopt_status, NlpStatus.FAILED)
+        iters = int(stats.get("iter_count", -1))
+        build = self.build_time if self._fresh else 0.0
+        self._fresh = False
+        hist = stats.get("iterations", {})
+        progress = tuple(zip(*(hist.get(k, []) for k in ("obj", "inf_pr", "inf_du")))) if hist else ()
+        base = dict(n_taps=self.n_taps, iterations=iters, ipopt_time=ipopt_time, build_time=build,
+                    robust=self.robust, values=values, progress=progress)
+        if status is not NlpStatus.SOLVED:
+            return NlpSolution(status, ipopt_status, self._failure(status, ipopt_status, iters), taps=(),
+                               final_pose=None, goal_error=None, objective=math.nan,
+                               solve_time=time.perf_counter() - t0, **base)
+        x = np.array(res["x"]).ravel()
+        val = dict(zip(self._names, (np.array(o).ravel() for o in self._extract(x, pvec))))
+        try:
+            taps = self._taps(val, values)
+        except TaptrajError as e:
+            return NlpSolution(NlpStatus.FAILED, ipopt_status, f"the NLP's {self.n_taps}-tap solution cannot be "
+                               f"commanded: {e}", taps=(), final_pose=None, goal_error=None, objective=math.nan,
+                               solve_time=time.perf_counter() - t0, **base)
+        warm_out = WarmStart([self._raw(x, k) for k in range(self.n_taps)], self.edges,
+                             edge_Z=self._edge_values(x), x=x, lam_g=np.array(res["lam_g"]).ravel(),
+                             lam_x=np.array(res["lam_x"]).ravel(), owner=self)
+        final = val["final"]
+        miss = final - values.goal
+        return NlpSolution(NlpStatus.SOLVED, ipopt_status, f"solved with {self.n_taps} tap(s) in {iters} IPOPT "
+                           "iterations", taps=taps, final_pose=final,
+                           goal_error={"position": float(np.hypot(*miss[:2])), "heading": float(abs(miss[2]))},
+                           objective=float(res["f"]), warm=warm_out, solve_time=time.perf_counter() - t0, **base)
+
+    def _live_solver(self, callback, lbg, ubg):
+        """A solver whose IPOPT iterations call ``callback(iteration, objective, inf_pr)``."""
+        cb = _Progress(self._x.numel(), self.opti.ng, callback, lbg, ubg)
+        opts = {**self._opts, "iteration_callback": cb}
+        solver = ca.nlpsol("taps_live", "ipopt", self._nlp, opts)
+        solver._keep = cb  # (the callback must outlive the call)
+        return solver
+
+    def _failure(self, status: NlpStatus, ipopt_status: str, iters: int) -> str:
+        what = {NlpStatus.INFEASIBLE: "no feasible", NlpStatus.ITERATION_LIMIT: "stopped before finding a",
+                NlpStatus.FAILED: "failed to find a"}[status]
+        return f"NLP {what} {self.n_taps}-tap plan (IPOPT: {ipopt_status} after {iters} iterations)"
+
+    def _slices(self):
+        """(start, stop) of each tap's variables in opti.x, and of the edge slide's."""
+        n_z = 6 * (self.mesh.n_nodes - 1)
+        per = 1 + 2 + 1 + n_z + 3
+        return per, n_z
+
+    def _raw(self, x: np.ndarray, k: int) -> dict:
+        per, n_z = self._slices()
+        t = x[k * per:(k + 1) * per]
+        return {"c": float(t[0]), "P": t[1:3].copy(), "s0": float(t[3]),
+                "Z": t[4:4 + n_z].reshape((6, -1), order="F"), "q_next": t[4 + n_z:].copy()}
+
+    def _edge_values(self, x: np.ndarray):
+        if not self.robust:
+            return None
+        per, n_z = self._slices()
+        return x[self.n_taps * per:self.n_taps * per + n_z].reshape((6, -1), order="F")
+
+    def _taps(self, val: dict, values: ParameterValues) -> tuple[NlpTap, ...]:
+        slider, device = numeric_models(self.slider, self.device, values)
+        out = []
+        for k in range(self.n_taps):
+            pose0, twist = val[f"pose0{k}"], val[f"twist{k}"]
+            cmd, _ = command_for_twist(slider, device, twist[:2], float(twist[2]), pose0)
+            out.append(NlpTap(pose0, cmd, twist, val[f"point{k}"], val[f"normal{k}"], val[f"P{k}"],
+                              None if self.edges is None else self.edges[k], float(np.sqrt(val[f"V2{k}"][0])),
+                              val[f"rest{k}"], self._margin(val, k, values)))
+        return tuple(out)
+
+    def _margin(self, val: dict, k: int, values: ParameterValues) -> TapMargin:
+        tol_p, tol_h = values.tolerance
+        lo = values.speed_range[0]
+        entries, scaled = {}, []
+        if f"margin_cone{k}" in val:
+            entries["cone"] = float(val[f"margin_cone{k}"][0])
+            scaled.append(entries["cone"] / max(float(val[f"margin_cone_ref{k}"][0]), 1e-300))
+        if f"margin_speed_up{k}" in val:
+            frac = float(val[f"margin_speed_up{k}"][0])
+            if lo > 0:
+                frac = min(frac, float(val[f"margin_speed_down{k}"][0]) / lo**2)
+            entries["speed"] = frac
+            scaled.append(frac)
+        if f"margin_position{k}" in val:
+            entries["position"] = float(val[f"margin_position{k}"][0])
+            entries["heading"] = float(val[f"margin_heading{k}"][0])
+            scaled += [entries["position"] / tol_p, entries["heading"] / tol_h]
+        return TapMargin(float(min(scaled)), **entries)
+
+
+class _Progress(ca.Callback):
+    """IPOPT's iteration callback: objective and the largest bound violation of g at each iterate."""
+
+    def __init__(self, nx: int, ng: int, fn, lbg, ubg):
+        ca.Callback.__init__(self)
+        self.nx, self.ng, self.fn, self.lbg, self.ubg = nx, ng, fn, lbg, ubg
+        self.k = 0
+        self.construct("taptraj_progress", {})
+
+    def get_n_in(self):
+        return ca.nlpsol_n_out()
+
+    def get_n_out(self):
+        return 1
+
+    def get_name_in(self, i):
+        return ca.nlpsol_out(i)
+
+    def get_name_out(self, i):
+        return "ret"
+
+    def get_sparsity_in(self, i):
+        n = ca.nlpsol_out(i)
+        if n in ("f",):
+            return ca.Sparsity.scalar()
+        if n in ("x", "lam_x"):
+            return ca.Sparsity.dense(self.nx)
+        if n in ("g", "lam_g"):
+            return ca.Sparsity.dense(self.ng)
+        return ca.Sparsity(0, 0)
+
+    def eval(self, arg):
+        g = np.array(arg[3]).ravel()
+        viol = float(max(np.max(self.lbg - g, initial=0.0), np.max(g - self.ubg, initial=0.0)))
+        self.fn(self.k, float(arg[2]), viol)
+        self.k += 1
+        return [0]
+
+
+def cone_half_width(slider: Slider, device: TappingDevice) -> float:
+    """The reachable cone's half-width (rad/m) of an axisymmetric slider (cached per model values)."""
+    key = (id(slider.body), float(slider.mu), float(slider.torque_scale), float(device.striker.mu))
+    if key not in _CONES:
+        from taptraj.model.inverse_sliding import SlideTable
+        from taptraj.planners.cones import reachable_cone
+
+        tkey = key[:3]
+        if tkey not in _TABLES:
+            _TABLES[tkey] = SlideTable(slider, samples=0)
+        _CONES[key] = reachable_cone(slider, device, table=_TABLES[tkey]).half_width
+    return _CONES[key]
+
+
+_CONES: dict[tuple, float] = {}
+_TABLES: dict[tuple, object] = {}
+
+
+def _rot(theta):
+    c, s = ca.cos(theta), ca.sin(theta)
+    return ca.vertcat(ca.horzcat(c, -s), ca.horzcat(s, c))
+
+
+def _edge_guess(mesh: LogSpeedMesh) -> np.ndarray:
+    """A rough start for the cone-edge slide: straight travel, direction unchanged."""
+    Z = np.zeros((6, mesh.n_nodes - 1))
+    Z[3] = 1.0
+    Z[0] = 0.1 * (1 - np.exp(-2 * mesh.nodes[1:]))
+    return Z
+
+
+
+
+
