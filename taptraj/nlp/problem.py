@@ -29,9 +29,12 @@ class Objective(str, Enum):
     """What the NLP minimises (the goal tolerance is always a constraint).
 
     ``fewest-taps``: solve N = 1, 2, ... and stop at the first feasible N; within one N, the
-    ``final-error`` objective plus a small impulse regulariser (1e-3 of the squared impulses in
-    units of a one-object-size tap: it keeps the problem well posed without an error model; the
-    bare squared miss leaves a flat valley of equally good plans and IPOPT crawls along it).
+    ``excursion`` objective plus the squared miss in units of the tolerance (aim at the
+    goal's centre) and 1e-3 of the squared impulses in units of a one-object-size tap (keeps it
+    well posed). Chosen by measurement: the bare squared miss leaves a flat valley of equally
+    good plans along which IPOPT crawls (tens to hundreds of iterations), and ``final-error``,
+    which shrinks the last tap, fights the robust margins (no convergence in 300 iterations);
+    the excursion converges in a handful of warm iterations, robust or not.
     ``total-impulse``: the sum of the impulses' magnitudes. ``excursion``: the sum over taps of
     the squared step ``|dx|^2 + |dy|^2 + (rho dtheta)^2`` (how far the object wanders; smooth).
     ``final-error``: the predicted mean squared final error under the error model: the squared

@@ -78,7 +78,8 @@ from taptraj.nlp.result import IPOPT_STATUS, NlpSolution, NlpStatus, NlpTap, Tap
 EDGE_INSET = 0.02
 #: the friction cone and speed range are shrunk by this fraction (commands stay strictly inside)
 INSET = 1e-5
-_EPS = 1e-12  # smoothing of |.| in norms (in the quantity's own units squared)
+# |x| is smoothed as sqrt(x^2 + e^2) with e = 1e-4 of the object's size for lengths and 1e-3 of
+# the heading tolerance for angles: finite curvature (IPOPT diverges on e -> 0), negligible bias
 
 
 @dataclass
@@ -228,6 +229,8 @@ class TapSequenceNLP:
         size = body.footprint.size
         self._len = size  # length scale of the scaled pose equalities (set before _impulse_scale)
         pscale = self._impulse_scale()
+        vscale = dev.speed_min if dev.speed_min > 0 else min(dev.speed_max, 1.0)  # (of the speed constraints)
+        self._vscale = vscale
         n_nodes = self.mesh.n_nodes
         self.vars: list[_TapVars] = []
         self.expr: list[dict] = []
@@ -253,20 +256,22 @@ class TapSequenceNLP:
             com = q[:2] + R @ ca.DM(com_b)
             r = point - com
             # impact: impulse in the friction cone, twist from the impulse
-            for slack in friction_cone_slacks(v.P, normal, mus):
-                opti.subject_to(slack / pscale >= 0)
+            if k == 0 or not self.robust:  # (a robust NLP's margin of tap k-1 holds tap k in its cone)
+                for slack in friction_cone_slacks(v.P, normal, mus):
+                    opti.subject_to(slack / pscale >= 0)
             pn, pt = impulse_contact_components(v.P, normal)
             vx, vy, w = impulse_twist(M, I, r, v.P)
             opti.subject_to(v.s0 >= 1e-4)
-            opti.subject_to(v.s0**2 == vx**2 + vy**2 + (rho * w) ** 2)
+            opti.subject_to((vx**2 + vy**2 + (rho * w) ** 2) / v.s0**2 == 1)  # (relative: taps of any size)
             z0 = ca.vertcat(0, 0, 0, vx / v.s0, vy / v.s0, rho * w / v.s0)
             # the device's speed range
             K = contact_inverse_mass_nt(M, I, r, normal, dev.striker.mass)
             un, ut = striker_velocity_for_impulse(K, (pn, pt), dev.striker.restitution)
             V2 = un**2 + ut**2
             lo, hi = p["speed"][0], p["speed"][1]
-            opti.subject_to(V2 / hi**2 <= (1 - INSET) ** 2)  # (scaled by the top speed, never 0)
-            opti.subject_to(V2 / hi**2 >= (lo / hi * (1 + INSET)) ** 2)
+            V = ca.sqrt(V2)
+            opti.subject_to(V / hi <= 1 - INSET)
+            opti.subject_to((V - lo * (1 + INSET)) / vscale >= 0)
             # the slide, chained
             s2 = v.s0**2
             disp = s2 * self._slide(opti, z0, v.Z, q[2], s2)
@@ -288,7 +293,9 @@ class TapSequenceNLP:
         self._nlp = {"x": self._x, "p": self._p, "f": opti.f, "g": opti.g}
         opts = {"expand": True, "print_time": False, "error_on_fail": False,
                 "ipopt": {"print_level": 0, "sb": "yes", "max_iter": int(max_iter), "tol": 1e-10,
-                          "acceptable_tol": 1e-8, "hessian_approximation": hessian}}
+                          "bound_relax_factor": 1e-10,
+                          "acceptable_tol": 1e-8, "acceptable_constr_viol_tol": 1e-9,
+                          "hessian_approximation": hessian}}
         if jit:
             opts.update(jit=True, jit_options={"flags": ["-O1"], "verbose": False}, compiler="shell")
         self._opts = opts
@@ -316,13 +323,13 @@ class TapSequenceNLP:
         sig_t, sig_r, sig_l, conf = (p["errors"][i] for i in range(4))
         miss = self.final - p["goal"]
         self.miss = miss
-        miss_p = ca.sqrt(miss[0] ** 2 + miss[1] ** 2 + (_EPS * self._len) ** 2)
+        miss_p = ca.sqrt(miss[0] ** 2 + miss[1] ** 2 + (1e-3 * tol_p) ** 2)
         steps = self._steps()
         self.steps = steps
         dN, aN, _ = steps[-1]
         abs_aN = ca.sqrt(aN**2 + (1e-3 * tol_h) ** 2)
         # the last tap: its ellipse inside the tolerance (margins) or the nominal pose inside it
-        wp = conf * ca.sqrt(sig_t**2 + sig_l**2 + _EPS) * dN
+        wp = conf * ca.sqrt(sig_t**2 + sig_l**2 + 1e-12) * dN
         wh = conf * sig_r * abs_aN
         self.margin_expr: list[dict] = []
         if not self.axisymmetric:
@@ -338,10 +345,10 @@ class TapSequenceNLP:
             d1, a1, e1 = steps[k + 1]
             ep = ca.vertcat(-e[1], e[0])
             along, across = ca.dot(e1, e), ca.dot(e1, ep)
-            sd = ca.sqrt((sig_t * d * along) ** 2 + (sig_l * d * across) ** 2 + (_EPS * self._len) ** 2)
+            sd = ca.sqrt((sig_t * d * along) ** 2 + (sig_l * d * across) ** 2 + (1e-4 * self._len) ** 2)
             mk: dict = {}
             if cone_slope is not None:
-                W = conf * ca.sqrt((cone_slope * sd) ** 2 + (sig_r * a) ** 2 + _EPS**2)
+                W = conf * ca.sqrt((cone_slope * sd) ** 2 + (sig_r * a) ** 2 + (1e-3 * tol_h) ** 2)
                 h_plus, h_minus = cone_slope * d1 - a1 - W, cone_slope * d1 + a1 - W
                 mk.update(cone=ca.fmin(h_plus, h_minus), cone_ref=cone_slope * d1)
                 if self.robust:  # (in units of the tolerance's heading)
@@ -352,12 +359,11 @@ class TapSequenceNLP:
             mk.update(speed_up=1 - V2 * (1 + wsp) / hi**2, speed_down=V2 * (1 - wsp) - lo**2)
             if self.robust:
                 opti.subject_to(V2 * (1 + wsp) / hi**2 <= (1 - INSET) ** 2)
-                opti.subject_to(V2 * (1 - wsp) / hi**2 >= (lo / hi * (1 + INSET)) ** 2)
+                opti.subject_to((V2 * (1 - wsp) - (lo * (1 + INSET)) ** 2) / self._vscale**2 >= 0)
             self.margin_expr.append(mk)
         self.margin_expr.append({"position": tol_p - miss_p - wp, "heading": tol_h - ca.fabs(miss[2]) - wh})
-        if self.robust:  # |miss| + w <= tol, written smoothly: |miss|^2 <= (tol - w)^2 and w <= tol
-            opti.subject_to((miss[0] ** 2 + miss[1] ** 2) / tol_p**2 <= ((tol_p - wp) / tol_p) ** 2)
-            opti.subject_to(wp / tol_p <= 1)
+        if self.robust:  # |miss| + w <= tol, |miss| smoothed (over-estimated) by 1e-3 tol
+            opti.subject_to((miss_p + wp) / tol_p <= 1)
             opti.subject_to((miss[2] + wh) / tol_h <= 1)
             opti.subject_to((-miss[2] + wh) / tol_h <= 1)
         else:
@@ -386,15 +392,16 @@ class TapSequenceNLP:
         reg = 1e-3 * sum(ca.sumsqr(v.P) / scale**2 for v in self.vars)
         if self.objective is Objective.TOTAL_IMPULSE:
             return sum(ca.sqrt(ca.sumsqr(v.P) + (1e-9 * scale) ** 2) / scale for v in self.vars)
+        rho = self.slider.rho
+        excursion = sum((v.q_next[0] - ex["pose0"][0]) ** 2 + (v.q_next[1] - ex["pose0"][1]) ** 2
+                        + (rho * (v.q_next[2] - ex["pose0"][2])) ** 2 for v, ex in zip(self.vars, self.expr))
         if self.objective is Objective.EXCURSION:
-            rho = self.slider.rho
-            return sum((v.q_next[0] - ex["pose0"][0]) ** 2 + (v.q_next[1] - ex["pose0"][1]) ** 2
-                       + (rho * (v.q_next[2] - ex["pose0"][2])) ** 2 for v, ex in zip(self.vars, self.expr)) / self._len**2
-        dN, aN, _ = self.steps[-1]
-        var = (sig_t**2 + sig_l**2) * dN**2 / tol_p**2 + (sig_r * aN) ** 2 / tol_h**2
+            return excursion / self._len**2
         if self.objective is Objective.FINAL_ERROR:
-            return nominal + var
-        return nominal + var + reg  # fewest taps: within one N, the final error (regularised)
+            dN, aN, _ = self.steps[-1]
+            return nominal + (sig_t**2 + sig_l**2) * dN**2 / tol_p**2 + (sig_r * aN) ** 2 / tol_h**2
+        # fewest taps: within one N, the shortest excursion (regularised) that aims at the goal
+        return excursion / self._len**2 + nominal + reg
 
     def _impulse_scale(self) -> float:
         """An impulse (N s) of the size of a tap that slides the object one footprint size."""

@@ -1,0 +1,215 @@
+"""The tap-sequence NLP against physics: analytic answers, the paper's reachable cones, shooting
+through the forward model, finite differences, parameters, warm starts and margins."""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import replace
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from cases import G
+from taptraj.config import load_tap_problem
+from taptraj.model.device import simulate_command
+from taptraj.nlp import (
+    ErrorValues, LogSpeedMesh, NlpInfeasible, NlpPlanner, NlpStatus, Objective, TapSequenceNLP,
+    TapSequenceProblem, from_guesses, shifted, shoot, split_guess,
+)
+from taptraj.nlp.examples import PAPER_STRIKER_MU, paper_models, paper_task
+from taptraj.nlp.transcription import cone_half_width
+from taptraj.planners.single_tap import TapPlanner
+
+POS, HEAD = 1e-6, 1e-5  # shooting agreement asked of the collocation (m, rad)
+
+
+@pytest.fixture(scope="module")
+def paper():
+    return paper_task()
+
+
+@pytest.fixture(scope="module")
+def planner(paper):
+    return NlpPlanner(paper)
+
+
+def _agrees(sol, slider, device):
+    shot = shoot(sol, slider, device)
+    assert shot.position < POS and shot.heading < HEAD, (shot.position, shot.heading)
+    return shot
+
+
+def test_paper_task_striker_gives_a_third_of_the_rotation(paper):
+    """The lowered striker friction: one 10 mm tap turns the disk at most about 10/3 degrees."""
+    per_10mm = math.degrees(cone_half_width(paper.slider, paper.device) * 0.010)
+    assert per_10mm == pytest.approx(10 / 3, abs=0.05)
+    assert paper.device.striker.mu == PAPER_STRIKER_MU
+
+
+def test_pure_translation_with_least_impulse_stops_at_the_tolerance():
+    """Analytic: the least impulse that gets within tol of a goal straight ahead is the pure
+    translation of d - tol, v0 = sqrt(2 mu g (d - tol)), no spin (spin only costs travel)."""
+    slider, device = paper_models()
+    d, tol = 0.020, 0.001
+    problem = TapSequenceProblem.of(slider, device, [0, 0, 0], [d, 0, 0], (tol, 0.01),
+                                    objective=Objective.TOTAL_IMPULSE)
+    sol = NlpPlanner(problem).plan(n_taps=1).raise_for_status()
+    tap = sol.taps[0]
+    assert sol.final_pose[0] == pytest.approx(d - tol, abs=1e-7)
+    assert tap.twist[0] == pytest.approx(math.sqrt(2 * 0.3 * G * (d - tol)), rel=1e-5)
+    assert abs(tap.twist[1]) < 1e-6 and abs(tap.twist[2]) < 1e-4
+    assert np.allclose(tap.contact, [-0.05, 0.0], atol=1e-6)  # struck head on, from behind
+    _agrees(sol, slider, device)
+
+
+def test_one_tap_inside_the_cone_two_outside(planner, paper):
+    """The NLP and the geometric cone agree on what one tap can do (paper §3.1)."""
+    S = cone_half_width(paper.slider, paper.device)
+    d = 0.010
+    inside = paper.values(goal=np.array([d, 0.0, 0.8 * S * d]))
+    sol = planner.plan(inside)
+    assert sol.solved and sol.n_taps == 1
+    _agrees(sol, paper.slider, paper.device)
+    outside = paper.values(goal=np.array([d, 0.0, 1.8 * S * d]))  # (beyond the cone by more than tol)
+    one = planner.solve(1, outside)
+    assert one.status is NlpStatus.INFEASIBLE and "Infeasible_Problem_Detected" in one.message
+    with pytest.raises(NlpInfeasible, match="IPOPT"):
+        one.raise_for_status()
+    two = planner.plan(outside)
+    assert two.solved and two.n_taps == 2
+    _agrees(two, paper.slider, paper.device)
+
+
+def test_the_paper_task_needs_two_taps_and_shoots_true(planner, paper):
+    sol = planner.plan()
+    assert sol.solved and sol.n_taps == 2
+    shot = _agrees(sol, paper.slider, paper.device)
+    assert shot.within_tolerance
+    # every tap is commandable: speeds in range; the NLP's impulse relation is the inverse impact's
+    for tap in sol.taps:
+        assert paper.device.speed_min <= tap.command.speed <= paper.device.speed_max
+        assert tap.speed == pytest.approx(tap.command.speed, rel=1e-6)
+        out = simulate_command(paper.slider, paper.device, tap.command, tap.pose0)
+        assert np.allclose(out.impulse, tap.impulse, rtol=1e-5, atol=1e-9)
+        assert np.allclose(out.contact_point, tap.contact, atol=1e-8)
+    json.dumps(sol.to_dict())
+
+
+def test_random_goals_agree_with_shooting(planner, paper):
+    rng = np.random.default_rng(11)
+    for _ in range(3):
+        goal = np.array([rng.uniform(-0.02, 0.02), rng.uniform(-0.02, 0.02), rng.uniform(-0.3, 0.3)])
+        sol = planner.plan(paper.values(goal=goal))
+        assert sol.solved, sol.message
+        _agrees(sol, paper.slider, paper.device)
+
+
+def test_square_drifts_sideways_and_the_nlp_models_it():
+    """A square struck off-axis: the NLP reproduces a shot slide's full (x, y, theta), drift included."""
+    slider, device = load_tap_problem("problems/square_tap.yaml")
+    plan = TapPlanner(slider, device).plan([0.012, 0.0, 0.05])
+    target = plan.verified_pose  # includes the square's sideways drift
+    problem = TapSequenceProblem.of(slider, device, [0, 0, 0], target, (1e-4, 1e-3))
+    warm = from_guesses(slider, LogSpeedMesh(), [0, 0, 0], [plan.outcome.twist])
+    nlp = TapSequenceNLP(slider, device, 1, edges=warm.edges)
+    sol = nlp.solve(problem.values(), warm).raise_for_status()
+    assert sol.taps[0].edge == warm.edges[0]
+    assert sol.goal_error["position"] < 2e-5  # aims at the goal's centre (in units of the tolerance)
+    _agrees(sol, slider, device)
+
+
+def test_parameters_change_without_rebuilding(planner, paper):
+    """mu, torque scale and striker friction are Opti parameters: a re-solve uses the new physics."""
+    nlp = planner.nlp(2)
+    base = planner.plan()
+    values = paper.values(mu=0.25, torque_scale=1.6, striker_mu=0.13)
+    sol = nlp.solve(values, base.warm)
+    assert sol.solved and sol.build_time == 0.0
+    _agrees(sol, paper.slider, paper.device)  # shot with mu 0.25, torque scale 1.6, striker mu 0.13
+    # the same commands in the old physics miss: the parameters really entered
+    old = shoot(replace(sol, values=paper.values()), paper.slider, paper.device)
+    assert old.position > 1e-4
+
+
+def test_speed_range_makes_far_goals_infeasible(planner, paper):
+    slow = paper.values(speed_range=(0.01, 0.2))  # a 10 mm slide needs about 0.5 m/s
+    sol = planner.solve(2, slow)
+    assert sol.status in (NlpStatus.INFEASIBLE, NlpStatus.ITERATION_LIMIT) and not sol.taps
+    assert "IPOPT" in sol.message
+
+
+def test_constraint_jacobian_matches_finite_differences(planner, paper):
+    nlp = planner.nlp(2)
+    x0 = nlp.initial_vector(split_guess(paper, 2, nlp.mesh))
+    p = nlp.parameter_vector(paper.values())
+    g = ca.Function("g", [nlp._x, nlp._p], [nlp.opti.g])
+    J = ca.Function("J", [nlp._x, nlp._p], [ca.jacobian(nlp.opti.g, nlp._x)])(x0, p).full()
+    rng = np.random.default_rng(3)
+    for i in rng.choice(len(x0), 12, replace=False):
+        h = 1e-6 * max(1.0, abs(x0[i]))
+        e = np.zeros_like(x0)
+        e[i] = h
+        fd = (g(x0 + e, p).full() - g(x0 - e, p).full()).ravel() / (2 * h)
+        assert np.allclose(J[:, i], fd, rtol=1e-5, atol=1e-6 * max(1.0, np.max(np.abs(fd))))
+
+
+def test_warm_starts_from_a_geometric_plan_and_shifted(planner, paper):
+    """A per-tap guess from the geometric planners (the basic two-tap plan of §3.1 through a
+    subgoal on both cones' edges, each tap by the single-tap planner), and the closed-loop shift."""
+    S = 0.9 * cone_half_width(paper.slider, paper.device)
+    D, alpha = paper.goal[0], paper.goal[2]
+    sub = np.array([(alpha + S * D) / (2 * S), 0.0, (alpha + S * D) / 2])
+    taps = TapPlanner(paper.slider, paper.device)
+    first = taps.plan(sub - paper.start, paper.start)
+    second = taps.plan(paper.goal - first.verified_pose, first.verified_pose)
+    twists = [first.outcome.twist, second.outcome.twist]
+    nlp = planner.nlp(2)
+    guess = from_guesses(paper.slider, nlp.mesh, paper.start, twists, poses=[paper.start, first.verified_pose])
+    sol = nlp.solve(paper.values(), guess)
+    assert sol.solved, sol.message
+    _agrees(sol, paper.slider, paper.device)
+    cold = planner.plan()
+    # closed loop: the first tap lands off by a little; re-plan the rest from the shifted solution
+    landed = cold.taps[0].rest_pose + np.array([2e-4, -1e-4, 0.004])
+    again = planner.replan(landed, cold)
+    assert again.solved and again.n_taps == 1
+    assert np.allclose(again.values.start, landed)
+    warm = shifted(cold)
+    assert len(warm.taps) == 1 and warm.owner is None
+    _agrees(again, paper.slider, paper.device)
+
+
+def test_a_warm_re_solve_takes_few_iterations(planner, paper):
+    base = planner.plan()
+    goal = paper.goal + np.array([3e-4, -2e-4, 0.003])
+    sol = planner.nlp(2).solve(paper.values(goal=goal), base.warm)
+    assert sol.solved and sol.iterations <= 12
+
+
+def test_robust_margins_hold_and_the_last_ellipse_fits(paper):
+    errors = ErrorValues(0.07, 0.2, 0.0, 2.0)
+    problem = replace(paper, error_model=errors, objective=Objective.EXCURSION)
+    robust = NlpPlanner(problem, robust=True).solve(3)
+    assert robust.solved, robust.message
+    assert all(t.margin.value >= -2e-3 for t in robust.taps)
+    _agrees(robust, paper.slider, paper.device)
+    plain = NlpPlanner(problem).solve(3)
+    assert plain.solved and min(t.margin.value for t in plain.taps) < -0.05  # the nominal plan has none
+    # the last tap's 2-sigma ellipse (corners and axes) stays inside the tolerance
+    last = robust.taps[-1]
+    d = float(np.hypot(*(last.rest_pose - last.pose0)[:2]))
+    a = float(last.rest_pose[2] - last.pose0[2])
+    e = (last.rest_pose - last.pose0)[:2] / d
+    for s_t in (-1, 0, 1):
+        for s_r in (-1, 0, 1):
+            p = last.rest_pose + np.array([*(2 * 0.07 * d * s_t * e), 2 * 0.2 * abs(a) * s_r])
+            assert np.hypot(*(p - paper.goal)[:2]) <= 1e-3 * (1 + 1e-6)
+            assert abs(p[2] - paper.goal[2]) <= math.radians(1) * (1 + 1e-6)
+
+
+def test_iteration_cap_is_a_status_not_a_plan(paper):
+    sol = NlpPlanner(paper, max_iter=2).solve(2)
+    assert sol.status is NlpStatus.ITERATION_LIMIT and not sol.taps
+    assert "Maximum_Iterations_Exceeded" in sol.message and "\n" not in sol.message
