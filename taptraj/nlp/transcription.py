@@ -49,7 +49,10 @@ inertia about the centre of mass):
   goal, tolerance, mu, torque scale, striker friction, speed range and the error model.
 
 IPOPT: exact Hessian by default (``hessian="limited-memory"`` is the quasi-Newton option), the
-MX graph expanded to SX (``expand``), optional ``jit`` compilation (needs a C compiler).
+MX graph expanded to SX (``expand``). ``jit=True`` instead compiles the collocated rates (one
+C function and its derivatives, a few seconds once; needs gcc) and keeps the rest as MX: compiling
+the whole expanded NLP took minutes, for no gain. Each slide is one mapped call of the rates and
+one matrix equality ``rates diag(h) = [z0, Z] D`` (a small graph either way).
 """
 
 from __future__ import annotations
@@ -169,6 +172,7 @@ class TapSequenceNLP:
         self.axisymmetric = slider.friction.axisymmetric and not np.any(slider.body.com)
         if self.robust and not self.axisymmetric:
             raise ValueError("robust margins use the reachable cone of an axisymmetric object (this one is not)")
+        self._jit = bool(jit)
         self._functions()
         self._build(hessian, jit, max_iter)
         self.build_time = time.perf_counter() - t0
@@ -189,23 +193,44 @@ class TapSequenceNLP:
         self.rate = ca.Function("rate_in_u", [u, z, th0, s2, mu, ts], [rate])
         (dx, dy, dth), _ = frozen_tail(sym, y, math.exp(-self.mesh.horizon))
         self.tail = ca.Function("frozen_tail", [z, th0, s2, mu, ts], [ca.vertcat(dx, dy, dth)])
+        if self._jit:  # compile the rates (and, on demand, their derivatives): seconds, once
+            self.rate = ca.Function("rate_in_u_jit", self.rate.sx_in(), [self.rate(*self.rate.sx_in())],
+                                    {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O2"], "verbose": False}})
+        self._rate_map = self.rate.map(self.mesh.n_nodes - 1)
+        D, h = self._collocation_operator()
+        self._D, self._H = ca.sparsify(ca.DM(D)), ca.diag(ca.DM(h))  # (structurally sparse: a sparse KKT)
 
     def _slide(self, opti, z0, Z, theta0, s2):
-        """Collocation equations of one slide; returns the per-s0^2 displacement at rest."""
+        """Collocation equations of one slide; returns the per-s0^2 displacement at rest.
+
+        In matrix form: with ``Zall = [z0, Z]`` (6, nodes), the polynomial slopes at every Radau
+        point are ``Zall @ D`` and the rates ``F(u_j, z_j) h_j``, evaluated by one mapped call.
+        """
         m = self.mesh
-        C = m.derivative_matrix
-        nodes = [z0] + [Z[:, i] for i in range(Z.shape[1])]
         mu, ts = self.p["mu"], self.p["torque_scale"]
         if self.axisymmetric:  # the law does not see the heading: keep it out of the graph (a sparser Hessian)
             theta0, s2 = 0.0, 0.0
-        for i, h in enumerate(m.widths):
-            idx = list(m.interval_nodes(i))
-            pts = [nodes[j] for j in idx]
-            for j in range(1, m.degree + 1):
-                slope = sum(C[r, j] * pts[r] for r in range(m.degree + 1))
-                opti.subject_to(h * self.rate(m.nodes[idx[j]], pts[j], theta0, s2, mu, ts) == slope)
-        end = nodes[-1]
+        Zall = ca.horzcat(z0, Z)
+        rates = self._rate_map(ca.DM(m.nodes[1:]).T, Z, theta0, s2, mu, ts)
+        opti.subject_to(rates @ self._H == Zall @ self._D)
+        end = Zall[:, -1]
         return end[:3] + self.tail(end, theta0, s2, mu, ts)
+
+    def _collocation_operator(self):
+        """``D`` (nodes, nodes - 1) with ``Zall @ D`` the slopes at the Radau points, and the width
+        ``h`` (nodes - 1,) of each point's interval."""
+        m = self.mesh
+        C = m.derivative_matrix
+        D = np.zeros((m.n_nodes, m.n_nodes - 1))
+        h = np.zeros(m.n_nodes - 1)
+        for i, width in enumerate(m.widths):
+            idx = list(m.interval_nodes(i))
+            for j in range(1, m.degree + 1):
+                col = idx[j] - 1
+                h[col] = width
+                for r in range(m.degree + 1):
+                    D[idx[r], col] = C[r, j]
+        return D, h
 
     # ----------------------------------------------------------------- the problem
     def _var(self, *shape):
@@ -291,13 +316,11 @@ class TapSequenceNLP:
         self._p = ca.vertcat(*[ca.vec(v) for v in self.p.values()])
         self._bounds = ca.Function("bounds", [self._p], [opti.lbg, opti.ubg])
         self._nlp = {"x": self._x, "p": self._p, "f": opti.f, "g": opti.g}
-        opts = {"expand": True, "print_time": False, "error_on_fail": False,
+        opts = {"expand": not jit, "print_time": False, "error_on_fail": False,
                 "ipopt": {"print_level": 0, "sb": "yes", "max_iter": int(max_iter), "tol": 1e-10,
                           "bound_relax_factor": 1e-10,
                           "acceptable_tol": 1e-8, "acceptable_constr_viol_tol": 1e-9,
                           "hessian_approximation": hessian}}
-        if jit:
-            opts.update(jit=True, jit_options={"flags": ["-O1"], "verbose": False}, compiler="shell")
         self._opts = opts
         self._solvers: dict[tuple, ca.Function] = {}
         outs = {"final": self.final}
