@@ -213,3 +213,36 @@ def test_iteration_cap_is_a_status_not_a_plan(paper):
     sol = NlpPlanner(paper, max_iter=2).solve(2)
     assert sol.status is NlpStatus.ITERATION_LIMIT and not sol.taps
     assert "Maximum_Iterations_Exceeded" in sol.message and "\n" not in sol.message
+
+
+def test_a_solution_is_logged_collocated_next_to_shot(tmp_path, planner, paper):
+    """IPOPT's progress per iteration, the collocated taps and the shot ones, in one recording."""
+    from rerun.chunk import RrdReader
+
+    from taptraj.nlp import log_solution
+    from taptraj.viz import Recording, schema
+
+    sol = planner.plan()
+    shot = shoot(sol, paper.slider, paper.device)
+    path = tmp_path / "nlp.rrd"
+    with Recording("nlp", save=path) as rec:
+        log_solution(rec, sol, shot, device=paper.device)
+    rows: dict[str, int] = {}
+    for chunk in RrdReader(path).stream():
+        entity = chunk.entity_path.lstrip("/") or "/"
+        rows[entity] = rows.get(entity, 0) + chunk.num_rows
+    assert rows[schema.plan_ipopt("nlp", "objective")] == len(sol.progress) == sol.iterations + 1
+    for k in range(sol.n_taps):
+        assert rows[schema.plan_tap_part("nlp", k, "path")] == 1
+        assert rows[schema.plan_ellipse("nlp", k)] == 1
+        assert rows[schema.tap_part(k, "device")] == 1  # the shot tap
+    assert all(schema.entity_for(p) is not None for p in rows if not p.startswith("__"))
+
+
+def test_the_nlp_never_imports_rerun():
+    import subprocess
+    import sys
+
+    code = ("import sys, taptraj.nlp, taptraj.nlp.record; from taptraj.nlp.examples import paper_task; "
+            "assert 'rerun' not in sys.modules, 'rerun imported'")
+    assert subprocess.run([sys.executable, "-c", code], capture_output=True).returncode == 0

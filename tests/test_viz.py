@@ -210,6 +210,9 @@ def test_everything_logged_is_in_the_schema_and_the_schema_is_documented(tmp_pat
         rec.log_cone("c0", [0.0, 0.0], [-5.0, 5.0], 0.05)
         rec.log_cspace_set("s0", [[0, 0], [1, 0], [0, 1]])
         rec.log_results({"stop_time": s.stop_time}, text="x")
+        poses = np.vstack([np.zeros(3), s.final_pose])
+        rec.log_plan("nlp", [poses], margins=[0.1], ellipses=[[[0, 0], [0.01, 0], [0, 0.1]]])
+        rec.log_ipopt("nlp", [(1.0, 0.1, 0.2), (0.5, 0.01, 0.02)])
     logged = {p for p in read(path) if not p.startswith("__")}
     unknown = sorted(p for p in logged if schema.entity_for(p) is None)
     assert not unknown
@@ -218,6 +221,7 @@ def test_everything_logged_is_in_the_schema_and_the_schema_is_documented(tmp_pat
     section = readme.split("## Entity paths", 1)[1].split("\n## ", 1)[0]
     table = set(re.findall(r"^\| `([^`]+)` \|", section, flags=re.MULTILINE))
     assert table == {e.pattern for e in schema.ENTITIES}
+    assert schema.ITERATION in read(path)[schema.plan_ipopt("nlp", "inf_du")].timelines
     for root in (schema.PLAN, schema.DIAGNOSIS, schema.EXPERIMENT, "cspace/sets", "world/plan"):
         assert f"`{root}/" in readme
 

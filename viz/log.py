@@ -37,6 +37,7 @@ CONE_COLOR = (120, 200, 255)
 SET_COLOR = (200, 160, 255)
 V_COLOR = (255, 160, 40)
 OMEGA_COLOR = (80, 200, 255)
+PLAN_COLOR = (120, 255, 200)
 
 #: rate (Hz) at which slides are sampled unless told
 DEFAULT_RATE_HZ = 100.0
@@ -426,6 +427,64 @@ class Logger:
             self.stream.log(schema.result(key), rr.Scalars(float(value)))
         if text is not None:
             self.stream.log(schema.RESULTS_SUMMARY, rr.TextDocument(text, media_type=rr.MediaType.MARKDOWN))
+
+    # ------------------------------------------------------------------ plans
+    def log_ipopt(self, plan: str, progress) -> None:
+        """Log an optimiser's progress: ``progress`` rows ``(objective, inf_pr, inf_du)``, one per
+        IPOPT iteration, at ``plan/{plan}/ipopt/...`` on the ``iteration`` timeline."""
+        rows = np.asarray(list(progress), dtype=float).reshape(-1, 3)
+        if not len(rows):
+            return
+        index = [rr.TimeColumn(schema.ITERATION, sequence=np.arange(len(rows)))]
+        for j, quantity in enumerate(("objective", "inf_pr", "inf_du")):
+            self.stream.send_columns(schema.plan_ipopt(plan, quantity), indexes=index,
+                                     columns=rr.Scalars.columns(scalars=rows[:, j]))
+
+    def log_plan(self, plan: str, paths, *, margins=None, ellipses=None) -> None:
+        """Log a plan's predicted taps next to the executed (or shot) ones.
+
+        Parameters
+        ----------
+        plan : str
+            Path segment naming the plan (``nlp``, ``exact``, ...).
+        paths : sequence of array_like, shape (m_k, 3)
+            Per tap, its predicted footprint poses ``(x, y, theta)`` from the pose before the tap
+            to the rest pose (an NLP's collocation nodes), world frame, m and rad.
+        margins : sequence of float, optional
+            Per tap, its robustness margin (``plan/{plan}/margin`` on the ``tap`` timeline).
+        ellipses : sequence of array_like, shape (r, 2), optional
+            Per tap, its error ellipse as a ring of (x, theta) configurations.
+
+        Each tap is stamped with its index and the clock; log the shot taps (``log_tap`` with
+        their slides) after it, so that both lie on the same ``tap`` stamps.
+        """
+        all_cspace = []
+        for k, poses in enumerate(paths):
+            poses = np.asarray(poses, dtype=float).reshape(-1, 3)
+            self._at(self._set_tap(k), None)
+            self.stream.log(schema.plan_tap_part(plan, k, "path"),
+                            rr.LineStrips3D([_z0(poses[:, :2])], colors=PLAN_COLOR, radii=_THIN,
+                                            labels=[f"{plan} {k}"]))
+            if self._outline is not None:
+                self.stream.log(schema.plan_tap_part(plan, k, "rest"),
+                                rr.LineStrips3D([_z0(q) for q in self._placed(poses[-1])], colors=PLAN_COLOR,
+                                                radii=_THIN))
+            self.world.include(poses[:, :2], pad=self._display_length())
+            all_cspace.append(np.column_stack([self._along(poses[:, :2]), poses[:, 2]]))
+            if margins is not None:
+                self.stream.log(schema.plan_margin(plan), rr.Scalars(float(margins[k])))
+            if ellipses is not None:
+                ring = np.asarray(ellipses[k], dtype=float)
+                ring = np.vstack([ring, ring[:1]])
+                self.stream.log(schema.plan_ellipse(plan, k),
+                                rr.LineStrips3D([_z0(ring)], colors=SET_COLOR, radii=_THIN))
+                self.cspace.include(ring)
+        if all_cspace:
+            c = np.vstack(all_cspace)
+            self._at(self._set_tap(0), None)
+            self.stream.log(schema.plan_cspace_path(plan),
+                            rr.LineStrips3D([_z0(c)], colors=PLAN_COLOR, radii=_THIN, labels=[plan]))
+            self.cspace.include(c)
 
     # ------------------------------------------------------------------ helpers
     def _set_tap(self, tap) -> int:

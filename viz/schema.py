@@ -34,6 +34,8 @@ from dataclasses import dataclass
 TAP = "tap"
 #: duration timeline: seconds since the start of the run
 TIME = "time"
+#: sequence timeline: IPOPT's iteration index (an optimisation planner's progress)
+ITERATION = "iteration"
 
 ROOT = "/"
 WORLD = "world"
@@ -96,6 +98,35 @@ def result(result_name: str) -> str:
     if result_name == "summary":
         raise ValueError("result name 'summary' is taken by the text summary (results/summary)")
     return f"results/{name(result_name)}"
+
+
+def plan_tap_part(plan: str, k: int, part: str) -> str:
+    """``world/plan/{plan}/taps/{k}/{part}``: what plan ``plan`` predicts for tap ``k`` (path, rest)."""
+    if part not in ("path", "rest"):
+        raise ValueError(f"plan tap part {part!r}: one of path, rest")
+    return f"world/plan/{name(plan)}/taps/{tap_index(k)}/{part}"
+
+
+def plan_cspace_path(plan: str) -> str:
+    """``cspace/plan/{plan}/path``: the plan's predicted (x, theta) path."""
+    return f"cspace/plan/{name(plan)}/path"
+
+
+def plan_ellipse(plan: str, k: int) -> str:
+    """``cspace/plan/{plan}/ellipses/{k}``: tap k's error ellipse about its predicted rest pose."""
+    return f"cspace/plan/{name(plan)}/ellipses/{tap_index(k)}"
+
+
+def plan_ipopt(plan: str, quantity: str) -> str:
+    """``plan/{plan}/ipopt/{quantity}``: IPOPT's progress (objective, inf_pr, inf_du) per iteration."""
+    if quantity not in ("objective", "inf_pr", "inf_du"):
+        raise ValueError(f"IPOPT quantity {quantity!r}: one of objective, inf_pr, inf_du")
+    return f"plan/{name(plan)}/ipopt/{quantity}"
+
+
+def plan_margin(plan: str) -> str:
+    """``plan/{plan}/margin``: each planned tap's robustness margin, on the ``tap`` timeline."""
+    return f"plan/{name(plan)}/margin"
 
 
 def tap_index(k) -> int:
@@ -216,6 +247,36 @@ ENTITIES: tuple[Entity, ...] = (
     Entity(SERIES_OMEGA, "Scalars (+ static SeriesLines)", _T, False, "angular velocity omega(t), rad/s"),
     Entity(RESULTS_SUMMARY, "TextDocument", _T, False, "text summary of the run (markdown)"),
     Entity("results/{name}", "Scalars", _T, False, "one scalar result, SI units (named in the summary)"),
+    Entity(
+        "world/plan/{name}/taps/{k}/path",
+        "LineStrips3D",
+        _T,
+        False,
+        "the plan's predicted footprint-centre path of tap k (an NLP: its collocation nodes), logged at the tap",
+    ),
+    Entity(
+        "world/plan/{name}/taps/{k}/rest",
+        "LineStrips3D",
+        _T,
+        False,
+        "outline at the plan's predicted rest pose of tap k (shot taps are the ordinary world/taps/{k})",
+    ),
+    Entity("cspace/plan/{name}/path", "LineStrips3D", _T, False, "the plan's predicted (x, theta) path, all taps"),
+    Entity(
+        "cspace/plan/{name}/ellipses/{k}",
+        "LineStrips3D",
+        _T,
+        False,
+        "tap k's error ellipse (error model at its confidence) about its predicted rest pose, (x, theta)",
+    ),
+    Entity(
+        "plan/{name}/ipopt/{quantity}",
+        "Scalars",
+        "iteration",
+        False,
+        "IPOPT's progress per iteration: objective, inf_pr (primal), inf_du (dual infeasibility)",
+    ),
+    Entity("plan/{name}/margin", "Scalars", "tap, time", False, "robustness margin of each planned tap (>= 0: fits)"),
 )
 
 

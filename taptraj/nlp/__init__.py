@@ -5,19 +5,20 @@ Modules: :mod:`~taptraj.nlp.problem` (what is asked), :mod:`~taptraj.nlp.mesh` (
 mesh in log-speed time), :mod:`~taptraj.nlp.transcription` (the Opti problem),
 :mod:`~taptraj.nlp.warmstart` (initial guesses), :mod:`~taptraj.nlp.shooting` (the commands fired
 through the forward model), :mod:`~taptraj.nlp.planner` (fewest taps, closed loop),
-:mod:`~taptraj.nlp.result` (typed results).
+:mod:`~taptraj.nlp.result` (typed results), :mod:`~taptraj.nlp.record` (into an optional logger).
 """
 
 from taptraj.nlp.mesh import LogSpeedMesh
 from taptraj.nlp.planner import NlpPlanner
 from taptraj.nlp.problem import ErrorValues, Objective, ParameterValues, TapSequenceProblem
 from taptraj.nlp.result import NlpFailed, NlpInfeasible, NlpSolution, NlpStatus, NlpTap, TapMargin
+from taptraj.nlp.record import log_solution
 from taptraj.nlp.shooting import ShotPlan, ShotTap, shoot
 from taptraj.nlp.transcription import TapSequenceNLP, WarmStart
 from taptraj.nlp.warmstart import from_guesses, shifted, split_guess
 
 __all__ = [
-    "ErrorValues", "LogSpeedMesh", "NlpFailed", "NlpPlanner", "ShotPlan", "ShotTap", "shoot", "NlpInfeasible", "NlpSolution", "NlpStatus", "NlpTap", "Objective",
+    "ErrorValues", "LogSpeedMesh", "NlpFailed", "NlpPlanner", "ShotPlan", "ShotTap", "log_solution", "shoot", "NlpInfeasible", "NlpSolution", "NlpStatus", "NlpTap", "Objective",
     "ParameterValues", "TapMargin", "TapSequenceNLP", "TapSequenceProblem", "WarmStart", "from_guesses", "shifted",
     "split_guess",
 ]

@@ -87,7 +87,8 @@ class NlpTap:
     (2,) on the object; ``edge`` the struck polygon edge (None for a disk); ``speed`` (m/s) the
     striker speed the NLP's impulse relation asked for (``command.speed`` is the inverse impact's,
     the one fired); ``rest_pose`` (3,) the collocated rest pose; ``margin`` its
-    :class:`TapMargin`. World frame, SI.
+    :class:`TapMargin`; ``path`` (m, 3) the collocated footprint poses: ``pose0``, every
+    collocation node, the rest pose. World frame, SI.
     """
 
     pose0: np.ndarray
@@ -100,6 +101,7 @@ class NlpTap:
     speed: float
     rest_pose: np.ndarray
     margin: TapMargin
+    path: np.ndarray = field(default=None, repr=False)
 
     def to_dict(self) -> dict:
         return {

@@ -175,6 +175,7 @@ class TapSequenceNLP:
         self._jit = bool(jit)
         self._functions()
         self._build(hessian, jit, max_iter)
+        self._solver(False)  # (creating IPOPT's solver is most of the build: count it here)
         self.build_time = time.perf_counter() - t0
         self._fresh = True
 
@@ -507,7 +508,7 @@ class TapSequenceNLP:
         x = np.array(res["x"]).ravel()
         val = dict(zip(self._names, (np.array(o).ravel() for o in self._extract(x, pvec))))
         try:
-            taps = self._taps(val, values)
+            taps = self._taps(val, values, x)
         except TaptrajError as e:
             return NlpSolution(NlpStatus.FAILED, ipopt_status, f"the NLP's {self.n_taps}-tap solution cannot be "
                                f"commanded: {e}", taps=(), final_pose=None, goal_error=None, objective=math.nan,
@@ -553,7 +554,19 @@ class TapSequenceNLP:
         per, n_z = self._slices()
         return x[self.n_taps * per:self.n_taps * per + n_z].reshape((6, -1), order="F")
 
-    def _taps(self, val: dict, values: ParameterValues) -> tuple[NlpTap, ...]:
+    def _path(self, pose0: np.ndarray, raw: dict, rest: np.ndarray) -> np.ndarray:
+        """Collocated footprint poses of one slide: the start, every node, the rest pose."""
+        c = np.asarray(self.slider.body.com, float)
+        s2 = raw["s0"] ** 2
+        th = pose0[2] + s2 * raw["Z"][2]
+        R0 = np.array([[math.cos(pose0[2]), -math.sin(pose0[2])], [math.sin(pose0[2]), math.cos(pose0[2])]])
+        com = pose0[:2] + R0 @ c
+        cx, cy = com[0] + s2 * raw["Z"][0], com[1] + s2 * raw["Z"][1]
+        x = cx - (np.cos(th) * c[0] - np.sin(th) * c[1])
+        y = cy - (np.sin(th) * c[0] + np.cos(th) * c[1])
+        return np.vstack([pose0, np.column_stack([x, y, th]), rest])
+
+    def _taps(self, val: dict, values: ParameterValues, x: np.ndarray) -> tuple[NlpTap, ...]:
         slider, device = numeric_models(self.slider, self.device, values)
         out = []
         for k in range(self.n_taps):
@@ -561,7 +574,8 @@ class TapSequenceNLP:
             cmd, _ = command_for_twist(slider, device, twist[:2], float(twist[2]), pose0)
             out.append(NlpTap(pose0, cmd, twist, val[f"point{k}"], val[f"normal{k}"], val[f"P{k}"],
                               None if self.edges is None else self.edges[k], float(np.sqrt(val[f"V2{k}"][0])),
-                              val[f"rest{k}"], self._margin(val, k, values)))
+                              val[f"rest{k}"], self._margin(val, k, values),
+                              self._path(pose0, self._raw(x, k), val[f"rest{k}"])))
         return tuple(out)
 
     def _margin(self, val: dict, k: int, values: ParameterValues) -> TapMargin:
