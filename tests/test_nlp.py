@@ -246,3 +246,16 @@ def test_the_nlp_never_imports_rerun():
     code = ("import sys, taptraj.nlp, taptraj.nlp.record; from taptraj.nlp.examples import paper_task; "
             "assert 'rerun' not in sys.modules, 'rerun imported'")
     assert subprocess.run([sys.executable, "-c", code], capture_output=True).returncode == 0
+
+
+def test_docstring_examples(monkeypatch):
+    import doctest
+    from pathlib import Path
+
+    import taptraj.nlp.planner
+    import taptraj.nlp.transcription
+
+    monkeypatch.chdir(Path(__file__).resolve().parents[1])  # the examples name problems/*.yaml
+    for mod in (taptraj.nlp.transcription, taptraj.nlp.planner):
+        failures, tried = doctest.testmod(mod, optionflags=doctest.ELLIPSIS)
+        assert failures == 0 and tried > 0, mod.__name__

@@ -443,7 +443,8 @@ class TapSequenceNLP:
         if warm not in self._solvers:
             opts = {**self._opts, "ipopt": dict(self._opts["ipopt"])}
             if warm:
-                opts["ipopt"].update(warm_start_init_point="yes", mu_init=1e-6, warm_start_bound_push=1e-9,
+                opts["ipopt"].update(warm_start_init_point="yes", mu_init=1e-6, mu_strategy="adaptive",
+                                     warm_start_bound_push=1e-9,
                                      warm_start_mult_bound_push=1e-9, warm_start_slack_bound_push=1e-9)
             self._solvers[warm] = ca.nlpsol("taps", "ipopt", self._nlp, opts)
         return self._solvers[warm]
