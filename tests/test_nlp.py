@@ -259,3 +259,18 @@ def test_docstring_examples(monkeypatch):
     for mod in (taptraj.nlp.transcription, taptraj.nlp.planner):
         failures, tried = doctest.testmod(mod, optionflags=doctest.ELLIPSIS)
         assert failures == 0 and tried > 0, mod.__name__
+
+
+def test_one_tap_is_the_single_tap_planners_inverse(paper):
+    """Inside the cone, one tap hitting the goal exactly is unique: the NLP finds the twist of the
+    landed inverse sliding + inverse impact (table, Newton, root search) to collocation accuracy."""
+    move = np.array([0.008, -0.003, 0.03])
+    problem = TapSequenceProblem.of(paper.slider, paper.device, [0, 0, 0.2], np.array([0, 0, 0.2]) + move,
+                                    (1e-3, 0.01), ErrorValues(0, 0, 0, 0), objective=Objective.FINAL_ERROR)
+    sol = NlpPlanner(problem).plan(n_taps=1).raise_for_status()
+    ref = TapPlanner(paper.slider, paper.device).plan(move, [0, 0, 0.2])
+    tap = sol.taps[0]
+    assert np.allclose(tap.twist[:2], ref.inverse_slide.v0, rtol=1e-5)
+    assert tap.twist[2] == pytest.approx(ref.inverse_slide.omega0, rel=5e-5)  # (heading: ~1e-6 rad of 0.03)
+    assert tap.command.speed == pytest.approx(ref.command.speed, rel=5e-5)
+    assert np.allclose(tap.contact, ref.outcome.contact_point, atol=1e-7)
