@@ -24,7 +24,7 @@ import time
 
 import numpy as np
 
-from taptraj.nlp import LogSpeedMesh, NlpPlanner, Objective, shoot, split_guess
+from taptraj.nlp import LogSpeedMesh, NlpPlanner, shoot, split_guess
 from taptraj.nlp.examples import long_task, paper_task
 from taptraj.planners.single_tap import TapPlanner
 

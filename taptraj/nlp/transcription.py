@@ -64,7 +64,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from taptraj.errors import InfeasibleError, TaptrajError
+from taptraj.errors import TaptrajError
 from taptraj.model.device import TappingDevice, command_for_twist
 from taptraj.model.impact import (
     contact_inverse_mass_nt, friction_cone_slacks, impulse_contact_components, impulse_twist,
@@ -533,12 +533,12 @@ class TapSequenceNLP:
         return solver
 
     def _failure(self, status: NlpStatus, ipopt_status: str, iters: int) -> str:
-        what = {NlpStatus.INFEASIBLE: "no feasible", NlpStatus.ITERATION_LIMIT: "stopped before finding a",
+        what = {NlpStatus.INFEASIBLE: "found no feasible", NlpStatus.ITERATION_LIMIT: "stopped before finding a",
                 NlpStatus.FAILED: "failed to find a"}[status]
         return f"NLP {what} {self.n_taps}-tap plan (IPOPT: {ipopt_status} after {iters} iterations)"
 
     def _slices(self):
-        """(start, stop) of each tap's variables in opti.x, and of the edge slide's."""
+        """(variables per tap, variables of one slide's states) in our stacking of the variables."""
         n_z = 6 * (self.mesh.n_nodes - 1)
         per = 1 + 2 + 1 + n_z + 3
         return per, n_z
