@@ -1,7 +1,7 @@
 """Robustness benchmark of the NLP planner (issue 9): execution errors drawn from the error model,
 the rest of the plan re-planned after every draw.
 
-Run:  python bench/bench_robustness.py [--draws 200] [--task paper|long|both] [--quick]
+Run:  python bench/bench_robustness.py [--draws 200] [--task paper|long|both] [--variant robust|nominal|both] [--quick]
 
 For each task (taptraj.nlp.examples: the paper's, and the long one) and for the robust and the
 non-robust NLP (fewest taps; margins as constraints or not), the nominal plan is made once from
@@ -98,8 +98,10 @@ def run(task, robust: bool, draws: int, seed: int) -> dict:
             reached += 1
             counts.append(n_taps)
         if (i + 1) % 20 == 0:
-            print(f"  ... {task.__name__} {'robust' if robust else 'nominal'}: {i + 1}/{draws} draws", file=sys.stderr,
-                  flush=True)
+            mean = statistics.mean(counts) if counts else float("nan")
+            print(f"  ... {task.__name__} {'robust' if robust else 'nominal'}: {i + 1}/{draws} draws, rest feasible "
+                  f"{feasible / (i + 1) * 100:.1f} %, reached {reached / (i + 1) * 100:.1f} %, taps {mean:.2f}",
+                  file=sys.stderr, flush=True)
     return dict(n=nominal.n_taps, feasible=feasible / draws, reached=reached / draws,
                 mean=statistics.mean(counts) if counts else float("nan"),
                 std=statistics.pstdev(counts) if counts else float("nan"),
@@ -111,6 +113,7 @@ def main() -> None:
     ap.add_argument("--draws", type=int, default=200)
     ap.add_argument("--quick", action="store_true", help="20 draws, paper task only")
     ap.add_argument("--task", choices=("paper", "long", "both"), default="both")
+    ap.add_argument("--variant", choices=("robust", "nominal", "both"), default="both")
     args = ap.parse_args()
     draws = 20 if args.quick else args.draws
     tasks = [(t, n) for t, n in ((paper_task, "paper"), (long_task, "long")) if args.task in (n, "both")]
@@ -119,8 +122,11 @@ def main() -> None:
     rows = []
     for task, name in tasks:
         for robust in (True, False):
+            if args.variant not in ("both", "robust" if robust else "nominal"):
+                continue
             r = run(task, robust, draws, seed=1)
             rows.append((name, "robust" if robust else "nominal", r))
+            print(f"row: {name} {'robust' if robust else 'nominal'} {r}", file=sys.stderr, flush=True)
     print(f"\nRobustness ({draws} draws per row; errors 1-sigma 7 % distance, 20 % rotation)\n")
     print("| task | NLP | planned taps | smallest margin | rest feasible | reached goal | taps to goal (mean +- sd) |"
           " time per solve |")
