@@ -15,8 +15,10 @@ in heading. We report
   warm-started from the nominal plan shifted by one tap — the same test for both rows (for a
   one-tap plan: the executed tap landed within tolerance);
 * **taps to goal**: the closed loop continued (execute the next tap with a fresh error, re-plan
-  the rest, falling back to a fresh fewest-taps plan of up to 3 taps) until the pose is within
-  tolerance, at most 8 taps: mean, standard deviation and the share of draws that got there.
+  the rest with the same NLP, robust or not, warm-started from the last plan shifted by one tap;
+  when that fails, a fresh *nominal* fewest-taps plan of up to 3 taps, for both rows: re-planning
+  robustly from scratch costs seconds per step) until the pose is within tolerance, at most 8
+  taps: mean, standard deviation, the share of draws that got there, and the fallbacks per draw.
 
 The errors are those the margins are planned for (the planner's own error model), so this tests
 the margins' construction, not the model's fidelity to a real table.
@@ -62,12 +64,14 @@ def run(task, robust: bool, draws: int, seed: int) -> dict:
     nominal = planner.plan()
     if not nominal.solved:
         return dict(n=0, message=nominal.message)
-    loop = NlpPlanner(replace(problem, max_taps=3), robust=robust, max_iter=150)
+    loop = NlpPlanner(problem, robust=robust, max_iter=100)
     loop._nlps = planner._nlps  # share the built transcriptions
     check = NlpPlanner(problem, max_iter=300)  # is the rest still feasible? (the same test for both)
+    fallback = NlpPlanner(replace(problem, max_taps=3), max_iter=300)  # a fresh nominal plan (both rows)
+    fallback._nlps = check._nlps
     errors = problem.error_model
     rng = np.random.default_rng(seed)
-    feasible, counts, reached, solves = 0, [], 0, 0
+    feasible, counts, reached, solves, fallbacks = 0, [], 0, 0, 0
     for i in range(draws):
         tap = nominal.taps[0]
         pose = execute(tap.pose0, tap.rest_pose, errors, rng)
@@ -85,8 +89,9 @@ def run(task, robust: bool, draws: int, seed: int) -> dict:
         n_taps = 1
         while not within(pose, nominal.values) and n_taps < MAX_LOOP:
             if sol is None or not sol.solved:
-                sol = loop.plan(nominal.values.replace(start=pose))
+                sol = fallback.plan(nominal.values.replace(start=pose))
                 solves += 1
+                fallbacks += 1
                 if not sol.solved:
                     break
             t = sol.taps[0]
@@ -105,7 +110,8 @@ def run(task, robust: bool, draws: int, seed: int) -> dict:
     return dict(n=nominal.n_taps, feasible=feasible / draws, reached=reached / draws,
                 mean=statistics.mean(counts) if counts else float("nan"),
                 std=statistics.pstdev(counts) if counts else float("nan"),
-                time=(time.perf_counter() - t0) / max(solves, 1), margin=min(t.margin.value for t in nominal.taps))
+                time=(time.perf_counter() - t0) / max(solves, 1), margin=min(t.margin.value for t in nominal.taps),
+                fallbacks=fallbacks / draws)
 
 
 def main() -> None:
@@ -129,14 +135,15 @@ def main() -> None:
             print(f"row: {name} {'robust' if robust else 'nominal'} {r}", file=sys.stderr, flush=True)
     print(f"\nRobustness ({draws} draws per row; errors 1-sigma 7 % distance, 20 % rotation)\n")
     print("| task | NLP | planned taps | smallest margin | rest feasible | reached goal | taps to goal (mean +- sd) |"
-          " time per solve |")
-    print("| --- | --- | --- | --- | --- | --- | --- | --- |")
+          " fallbacks per draw | time per solve |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for name, kind, r in rows:
         if not r["n"]:
-            print(f"| {name} | {kind} | - | - | - | - | {r['message']} | - |")
+            print(f"| {name} | {kind} | - | - | - | - | {r['message']} | - | - |")
             continue
         print(f"| {name} | {kind} | {r['n']} | {r['margin']:+.3f} | {r['feasible'] * 100:.1f} % | "
-              f"{r['reached'] * 100:.1f} % | {r['mean']:.2f} +- {r['std']:.2f} | {r['time'] * 1e3:.0f} ms |")
+              f"{r['reached'] * 100:.1f} % | {r['mean']:.2f} +- {r['std']:.2f} | {r['fallbacks']:.2f} | "
+              f"{r['time'] * 1e3:.0f} ms |")
 
 
 if __name__ == "__main__":

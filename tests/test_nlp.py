@@ -274,3 +274,12 @@ def test_one_tap_is_the_single_tap_planners_inverse(paper):
     assert tap.twist[2] == pytest.approx(ref.inverse_slide.omega0, rel=5e-5)  # (heading: ~1e-6 rad of 0.03)
     assert tap.command.speed == pytest.approx(ref.command.speed, rel=5e-5)
     assert np.allclose(tap.contact, ref.outcome.contact_point, atol=1e-7)
+
+
+def test_a_live_callback_sees_every_iteration(planner, paper):
+    seen = []
+    nlp = planner.nlp(2)
+    sol = nlp.solve(paper.values(), split_guess(paper, 2, nlp.mesh), callback=lambda *row: seen.append(row))
+    assert sol.solved and len(seen) == sol.iterations + 1 == len(sol.progress)
+    assert [i for i, _, _ in seen] == list(range(len(seen)))
+    assert seen[-1][1] == pytest.approx(sol.objective, rel=1e-9) and seen[-1][2] < 1e-8

@@ -631,9 +631,10 @@ class _Progress(ca.Callback):
         return ca.Sparsity(0, 0)
 
     def eval(self, arg):
-        g = np.array(arg[3]).ravel()
+        names = ca.nlpsol_out()
+        g = np.array(arg[names.index("g")]).ravel()
         viol = float(max(np.max(self.lbg - g, initial=0.0), np.max(g - self.ubg, initial=0.0)))
-        self.fn(self.k, float(arg[2]), viol)
+        self.fn(self.k, float(arg[names.index("f")]), viol)
         self.k += 1
         return [0]
 
