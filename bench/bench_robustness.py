@@ -1,7 +1,8 @@
 """Robustness benchmark of the NLP planner (issue 9): execution errors drawn from the error model,
 the rest of the plan re-planned after every draw.
 
-Run:  python bench/bench_robustness.py [--draws 200] [--task paper|long|both] [--variant robust|nominal|both] [--quick]
+Run:  python bench/bench_robustness.py [--draws 200] [--task paper|long|both] [--variant robust|nominal|both]
+      [--loop-draws N] [--quick]
 
 For each task (taptraj.nlp.examples: the paper's, and the long one) and for the robust and the
 non-robust NLP (fewest taps; margins as constraints or not), the nominal plan is made once from
@@ -57,7 +58,7 @@ def within(pose, values) -> bool:
     return bool(np.hypot(m[0], m[1]) <= values.tolerance[0] and abs(m[2]) <= values.tolerance[1])
 
 
-def run(task, robust: bool, draws: int, seed: int) -> dict:
+def run(task, robust: bool, draws: int, seed: int, loop_draws: int | None = None) -> dict:
     problem = task()
     planner = NlpPlanner(problem, robust=robust, max_iter=300)
     t0 = time.perf_counter()
@@ -83,9 +84,12 @@ def run(task, robust: bool, draws: int, seed: int) -> dict:
         else:
             rest = check.nlp(nominal.n_taps - 1).solve(nominal.values.replace(start=pose), shifted(nominal))
             rest_ok = rest.solved
-            sol = loop.replan(pose, nominal)
-            solves += 1
+            if loop_draws is None or i < loop_draws:
+                sol = loop.replan(pose, nominal)
+                solves += 1
         feasible += rest_ok
+        if loop_draws is not None and i >= loop_draws:
+            continue
         n_taps = 1
         while not within(pose, nominal.values) and n_taps < MAX_LOOP:
             if sol is None or not sol.solved:
@@ -104,14 +108,16 @@ def run(task, robust: bool, draws: int, seed: int) -> dict:
             counts.append(n_taps)
         if (i + 1) % 20 == 0:
             mean = statistics.mean(counts) if counts else float("nan")
+            looped = i + 1 if loop_draws is None else min(i + 1, loop_draws)
             print(f"  ... {task.__name__} {'robust' if robust else 'nominal'}: {i + 1}/{draws} draws, rest feasible "
-                  f"{feasible / (i + 1) * 100:.1f} %, reached {reached / (i + 1) * 100:.1f} %, taps {mean:.2f}",
+                  f"{feasible / (i + 1) * 100:.1f} %, reached {reached / looped * 100:.1f} % of {looped}, taps {mean:.2f}",
                   file=sys.stderr, flush=True)
-    return dict(n=nominal.n_taps, feasible=feasible / draws, reached=reached / draws,
+    looped = draws if loop_draws is None else min(draws, loop_draws)
+    return dict(n=nominal.n_taps, feasible=feasible / draws, reached=reached / looped, looped=looped,
                 mean=statistics.mean(counts) if counts else float("nan"),
                 std=statistics.pstdev(counts) if counts else float("nan"),
                 time=(time.perf_counter() - t0) / max(solves, 1), margin=min(t.margin.value for t in nominal.taps),
-                fallbacks=fallbacks / draws)
+                fallbacks=fallbacks / looped)
 
 
 def main() -> None:
@@ -120,6 +126,8 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="20 draws, paper task only")
     ap.add_argument("--task", choices=("paper", "long", "both"), default="both")
     ap.add_argument("--variant", choices=("robust", "nominal", "both"), default="both")
+    ap.add_argument("--loop-draws", type=int, default=None,
+                    help="run the closed loop (taps to goal) on the first N draws only (it costs seconds per draw)")
     args = ap.parse_args()
     draws = 20 if args.quick else args.draws
     tasks = [(t, n) for t, n in ((paper_task, "paper"), (long_task, "long")) if args.task in (n, "both")]
@@ -130,7 +138,7 @@ def main() -> None:
         for robust in (True, False):
             if args.variant not in ("both", "robust" if robust else "nominal"):
                 continue
-            r = run(task, robust, draws, seed=1)
+            r = run(task, robust, draws, seed=1, loop_draws=args.loop_draws)
             rows.append((name, "robust" if robust else "nominal", r))
             print(f"row: {name} {'robust' if robust else 'nominal'} {r}", file=sys.stderr, flush=True)
     print(f"\nRobustness ({draws} draws per row; errors 1-sigma 7 % distance, 20 % rotation)\n")
@@ -142,7 +150,7 @@ def main() -> None:
             print(f"| {name} | {kind} | - | - | - | - | {r['message']} | - | - |")
             continue
         print(f"| {name} | {kind} | {r['n']} | {r['margin']:+.3f} | {r['feasible'] * 100:.1f} % | "
-              f"{r['reached'] * 100:.1f} % | {r['mean']:.2f} +- {r['std']:.2f} | {r['fallbacks']:.2f} | "
+              f"{r['reached'] * 100:.1f} % of {r['looped']} | {r['mean']:.2f} +- {r['std']:.2f} | {r['fallbacks']:.2f} | "
               f"{r['time'] * 1e3:.0f} ms |")
 
 
