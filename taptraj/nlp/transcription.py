@@ -44,7 +44,16 @@ inertia about the centre of mass):
   next impulse in its friction cone, for an axisymmetric object) and its speed range
   (``V^2`` scaling like the distance) are linearised in the pose error, and their worst case
   over the ellipse is ``slack - c |L^T grad|``; for the last tap the whole ellipse must fit in the
-  tolerance. ``robust=True`` makes these constraints; either way each tap's margin is reported.
+  tolerance (``|miss| + c sqrt(sigma_t^2 + sigma_l^2) d_N <= tol_p`` and likewise in heading).
+  ``robust=True`` makes these constraints (then the friction cones of taps 1 .. N-1 are left out:
+  the previous tap's margin holds each inside its cone with room to spare, and the duplicate
+  active constraints stalled IPOPT); either way each tap's margin is reported, for a plain NLP
+  with S from the landed reachable cone (:func:`cone_half_width`) as a parameter. The margin's
+  smooth ``|.|`` is ``sqrt(x^2 + e^2)`` with e 1e-4 of the object's size (lengths) or 1e-3 of
+  the heading tolerance (angles): IPOPT diverged with e near 0.
+* **Scaling.** Every constraint is written in units where IPOPT's absolute tolerances are
+  relative ones: impulses over a one-object-size tap's impulse, the twist's norm over ``s0^2``,
+  speeds over the device's, the goal over the tolerance, poses over the object's size.
 * **Parameters** (Opti parameters: a re-solve with new values reuses the built NLP): start,
   goal, tolerance, mu, torque scale, striker friction, speed range and the error model.
 
