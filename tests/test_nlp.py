@@ -283,3 +283,19 @@ def test_a_live_callback_sees_every_iteration(planner, paper):
     assert sol.solved and len(seen) == sol.iterations + 1 == len(sol.progress)
     assert [i for i, _, _ in seen] == list(range(len(seen)))
     assert seen[-1][1] == pytest.approx(sol.objective, rel=1e-9) and seen[-1][2] < 1e-8
+
+
+def test_bad_requests_are_one_line_errors(paper):
+    slider, device = load_tap_problem("problems/square_tap.yaml")
+    with pytest.raises(ValueError, match="struck edge"):
+        TapSequenceNLP(slider, device, 1)
+    with pytest.raises(ValueError, match="axisymmetric"):
+        TapSequenceNLP(slider, device, 1, edges=(0,), robust=True)
+    with pytest.raises(ValueError, match="n_taps"):
+        TapSequenceNLP(paper.slider, paper.device, 0)
+    with pytest.raises(ValueError, match="three finite numbers"):
+        TapSequenceProblem.of(paper.slider, paper.device, [0, 0], [0.01, 0, 0], (1e-3, 0.01))
+    with pytest.raises(ValueError, match="tolerance must be positive"):
+        TapSequenceProblem.of(paper.slider, paper.device, [0, 0, 0], [0.01, 0, 0], (0.0, 0.01))
+    with pytest.raises(TypeError, match="unknown parameter"):
+        paper.values(friction=0.3)
