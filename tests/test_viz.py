@@ -217,6 +217,9 @@ def test_everything_logged_is_in_the_schema_and_the_schema_is_documented(tmp_pat
         rec.log_diagnosis_trial("run", 0, "t0", {w: [[0, 0], [0.01, 0.0]] for w in schema.DIAGNOSIS_PATHS},
                                 {"measured_speed": ([0.0, 0.01], [0.3, 0.2])}, {"nominal_rotation": 0.1})
         rec.log_diagnosis_summary("run", {"scale": 2.0}, "text")
+        poses = np.vstack([np.zeros(3), s.final_pose])
+        rec.log_plan("nlp", [poses], margins=[0.1], ellipses=[[[0, 0], [0.01, 0], [0, 0.1]]])
+        rec.log_ipopt("nlp", [(1.0, 0.1, 0.2), (0.5, 0.01, 0.02)])
     logged = {p for p in read(path) if not p.startswith("__")}
     unknown = sorted(p for p in logged if schema.entity_for(p) is None)
     assert not unknown
@@ -225,6 +228,7 @@ def test_everything_logged_is_in_the_schema_and_the_schema_is_documented(tmp_pat
     section = readme.split("## Entity paths", 1)[1].split("\n## ", 1)[0]
     table = set(re.findall(r"^\| `([^`]+)` \|", section, flags=re.MULTILINE))
     assert table == {e.pattern for e in schema.ENTITIES}
+    assert schema.ITERATION in read(path)[schema.plan_ipopt("nlp", "inf_du")].timelines
     for root in (schema.PLAN, schema.DIAGNOSIS, schema.EXPERIMENT, "cspace/sets", "world/plan"):
         assert f"`{root}/" in readme
 
