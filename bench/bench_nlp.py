@@ -21,11 +21,25 @@ import argparse
 import statistics
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
 from taptraj.nlp import LogSpeedMesh, NlpPlanner, shoot, split_guess
-from taptraj.nlp.examples import long_task, paper_task
+from taptraj.nlp import TapSequenceProblem
+from taptraj.problem import load_problem
+
+PROBLEMS = Path(__file__).resolve().parents[1] / "problems"
+
+
+def paper_task() -> TapSequenceProblem:
+    """The shipped paper task (problems/paper_positioning.yaml)."""
+    return TapSequenceProblem.from_problem(load_problem(PROBLEMS / "paper_positioning.yaml"))
+
+
+def long_task() -> TapSequenceProblem:
+    """The shipped long task (problems/long_positioning.yaml)."""
+    return TapSequenceProblem.from_problem(load_problem(PROBLEMS / "long_positioning.yaml"))
 from taptraj.planners.single_tap import TapPlanner
 
 

@@ -11,7 +11,7 @@ The blocks (SI units; angles as numbers in rad or strings such as ``10deg``)::
       rotation: 0.20               # relative error of the rotation (default 0.20)
       lateral: 0.0                 # sideways error per unit distance (default 0)
       confidence: 2.0              # margins are drawn at this many sigma (default 2)
-    planner: {kind: exact}         # exact | conservative | multitap; options per kind (default exact)
+    planner: {kind: exact}         # exact | conservative | multitap | nlp | robust_nlp; options per kind (default exact)
 
 The defaults of ``error_model`` are the paper's single-tap accuracy (§2.3: translations within
 5-10 %, rotations within 10-25 %). The top level is strict: an unknown key (a typo) is an error,
@@ -50,6 +50,46 @@ class PlannerKind(str, Enum):
     EXACT = "exact"  # §3.2.1: one tap if the goal is in the cone, else the first tap of a two-tap plan
     CONSERVATIVE = "conservative"  # §3.2.2: the first tap's error ellipse inside the feasible subgoals
     MULTITAP = "multitap"  # §3.2.3: a chain of cones built backwards from the goal
+    NLP = "nlp"  # the CasADi/IPOPT NLP over N taps (taptraj.nlp), re-solved after every tap
+    ROBUST_NLP = "robust_nlp"  # the same NLP with its error-ellipse margins as constraints
+
+
+class NlpObjective(str, Enum):
+    """What the NLP minimises among the plans with the fewest feasible taps (the goal tolerance is
+    always a constraint; N = 1, 2, ... up to ``max_taps`` is searched, each warm-started).
+
+    ``fewest-taps`` (the default): within the fewest N, the ``excursion`` objective plus the
+    squared miss in units of the tolerance (aim at the goal's centre) and 1e-3 of the squared
+    impulses in units of a one-object-size tap (keeps it well posed). Chosen by measurement: the
+    bare squared miss leaves a flat valley of equally good plans along which IPOPT crawls (tens to
+    hundreds of iterations), and ``final-error``, which shrinks the last tap, fights the robust
+    margins (no convergence in 300 iterations); the excursion converges in a handful of warm
+    iterations, robust or not. ``total-impulse``: the sum of the impulses' magnitudes.
+    ``excursion``: the sum over taps of the squared step ``|dx|^2 + |dy|^2 + (rho dtheta)^2`` (how
+    far the object wanders; smooth). ``final-error``: the predicted mean squared final error under
+    the error model: the squared nominal miss plus the last tap's error variance (earlier errors
+    are corrected by feedback).
+    """
+
+    FEWEST_TAPS = "fewest-taps"
+    TOTAL_IMPULSE = "total-impulse"
+    EXCURSION = "excursion"
+    FINAL_ERROR = "final-error"
+
+
+class HessianKind(str, Enum):
+    """IPOPT's Hessian of the Lagrangian (``planner.hessian`` of the NLP kinds)."""
+
+    EXACT = "exact"  # CasADi's exact second derivatives (the default: 4-16 warm iterations)
+    LIMITED_MEMORY = "limited-memory"  # IPOPT's quasi-Newton approximation (35-200 warm iterations)
+
+
+class WarmStartSource(str, Enum):
+    """Where a fresh NLP solve starts (``planner.warm_start`` of the NLP kinds)."""
+
+    EXACT = "exact"  # the exact two-tap policy's plan (§3.2.1) from the same pose, for N = its taps
+    MULTITAP = "multitap"  # the multitap chain's plan (§3.2.3; axisymmetric objects; else exact)
+    SPLIT = "split"  # the NLP's own split of the move (taptraj.nlp.warmstart.split_guess)
 
 
 class SubgoalChoice(str, Enum):
@@ -123,13 +163,49 @@ class MultitapSpec(Block):
     rays: int = Field(41, ge=5, le=401, description="tap directions sampled per cone wedge")
 
 
-PlannerSpec = Annotated[Union[ExactSpec, ConservativeSpec, MultitapSpec], Field(discriminator="kind")]
+class MeshSpec(Block):
+    """``planner.mesh`` of the NLP kinds: the Radau collocation mesh of every slide, in u = ln(s0/s)
+    (:class:`taptraj.nlp.mesh.LogSpeedMesh`; the defaults collocate to 3e-8 m and 7e-7 rad)."""
+
+    intervals: int = Field(4, ge=1, le=40, description="collocation intervals per slide")
+    degree: int = Field(4, ge=1, le=9, description="Radau points per interval")
+    horizon: float = Field(5.0, gt=0, le=30, description="U: the collocated part ends at speed s0 e^-U")
+    grading: float = Field(1.35, gt=0, le=10, description="ratio of consecutive interval widths")
+
+
+class _NlpOptions(Block):
+    objective: NlpObjective = Field(NlpObjective.FEWEST_TAPS, description="fewest-taps | total-impulse | "
+                                    "excursion | final-error (among the plans with the fewest feasible taps)")
+    mesh: MeshSpec = Field(default_factory=MeshSpec)
+    max_iter: int = Field(200, ge=1, le=10000, description="IPOPT's iteration cap per solve")
+    hessian: HessianKind = Field(HessianKind.EXACT, description="exact | limited-memory")
+    warm_start: WarmStartSource = Field(WarmStartSource.EXACT, description="exact | multitap | split: where "
+                                        "a fresh solve starts")
+
+
+class NlpSpec(_NlpOptions):
+    """``planner: {kind: nlp}``: the NLP, margins reported but not constrained."""
+
+    kind: Literal["nlp"] = "nlp"
+
+
+class RobustNlpSpec(_NlpOptions):
+    """``planner: {kind: robust_nlp}``: the NLP with its error-ellipse margins as constraints
+    (axisymmetric objects)."""
+
+    kind: Literal["robust_nlp"] = "robust_nlp"
+
+
+PlannerSpec = Annotated[Union[ExactSpec, ConservativeSpec, MultitapSpec, NlpSpec, RobustNlpSpec],
+                        Field(discriminator="kind")]
 
 #: the planner kinds' option models; a new kind adds its own here and to PlannerSpec
 SPECS: dict[PlannerKind, type[Block]] = {
     PlannerKind.EXACT: ExactSpec,
     PlannerKind.CONSERVATIVE: ConservativeSpec,
     PlannerKind.MULTITAP: MultitapSpec,
+    PlannerKind.NLP: NlpSpec,
+    PlannerKind.ROBUST_NLP: RobustNlpSpec,
 }
 _UNION_TAGS = {"planner": {k.value for k in SPECS}}
 

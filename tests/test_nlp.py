@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import math
 from dataclasses import replace
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
@@ -18,11 +19,18 @@ from taptraj.nlp import (
     ErrorValues, LogSpeedMesh, NlpInfeasible, NlpPlanner, NlpStatus, Objective, TapSequenceNLP,
     TapSequenceProblem, from_guesses, shifted, shoot, split_guess,
 )
-from taptraj.nlp.examples import PAPER_STRIKER_MU, paper_models, paper_task
 from taptraj.nlp.transcription import cone_half_width
 from taptraj.planners.single_tap import TapPlanner
+from taptraj.problem import load_problem
 
+ROOT = Path(__file__).resolve().parents[1]
 POS, HEAD = 1e-6, 1e-5  # shooting agreement asked of the collocation (m, rad)
+
+
+def paper_task(**changes) -> TapSequenceProblem:
+    """The shipped paper task (problems/paper_positioning.yaml) as the NLP sees it."""
+    task = TapSequenceProblem.from_problem(load_problem(ROOT / "problems" / "paper_positioning.yaml"))
+    return replace(task, **changes) if changes else task
 
 
 @pytest.fixture(scope="module")
@@ -42,16 +50,16 @@ def _agrees(sol, slider, device):
 
 
 def test_paper_task_striker_gives_a_third_of_the_rotation(paper):
-    """The lowered striker friction: one 10 mm tap turns the disk at most about 10/3 degrees."""
+    """The shipped striker: one 10 mm tap turns the disk at most about 10/3 degrees (§3.3)."""
     per_10mm = math.degrees(cone_half_width(paper.slider, paper.device) * 0.010)
     assert per_10mm == pytest.approx(10 / 3, abs=0.05)
-    assert paper.device.striker.mu == PAPER_STRIKER_MU
 
 
 def test_pure_translation_with_least_impulse_stops_at_the_tolerance():
     """Analytic: the least impulse that gets within tol of a goal straight ahead is the pure
     translation of d - tol, v0 = sqrt(2 mu g (d - tol)), no spin (spin only costs travel)."""
-    slider, device = paper_models()
+    p = paper_task()
+    slider, device = p.slider, p.device
     d, tol = 0.020, 0.001
     problem = TapSequenceProblem.of(slider, device, [0, 0, 0], [d, 0, 0], (tol, 0.01),
                                     objective=Objective.TOTAL_IMPULSE)
@@ -190,7 +198,7 @@ def test_a_warm_re_solve_takes_few_iterations(planner, paper):
 
 def test_robust_margins_hold_and_the_last_ellipse_fits(paper):
     errors = ErrorValues(0.07, 0.2, 0.0, 2.0)
-    problem = replace(paper, error_model=errors, objective=Objective.EXCURSION)
+    problem = replace(paper, error_model=errors)
     robust = NlpPlanner(problem, robust=True).solve(3)
     assert robust.solved, robust.message
     assert all(t.margin.value >= -2e-3 for t in robust.taps)
@@ -243,7 +251,7 @@ def test_the_nlp_never_imports_rerun():
     import subprocess
     import sys
 
-    code = ("import sys, taptraj.nlp, taptraj.nlp.record; from taptraj.nlp.examples import paper_task; "
+    code = ("import sys, taptraj.nlp, taptraj.nlp.record, taptraj.planners.nlp; "
             "assert 'rerun' not in sys.modules, 'rerun imported'")
     assert subprocess.run([sys.executable, "-c", code], capture_output=True).returncode == 0
 

@@ -140,8 +140,12 @@ def test_multitap_ellipses_nest(problems):
 
 
 # --------------------------------------------------------------------------- shipped problems
+#: the paper's planners (the NLP kinds have their own tests, tests/test_nlp_planner.py)
+PAPER_KINDS = [PlannerKind.EXACT, PlannerKind.CONSERVATIVE, PlannerKind.MULTITAP]
+
+
 def _applicable(problem):
-    return [k for k in PLANNERS if planner_class(k).applies(problem) is None]
+    return [k for k in PAPER_KINDS if k in PLANNERS and planner_class(k).applies(problem) is None]
 
 
 @pytest.mark.parametrize("name", FEASIBLE)

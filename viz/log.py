@@ -513,13 +513,14 @@ class Logger:
         self.stream.log(schema.diagnosis_report(run), rr.TextDocument(text, media_type=rr.MediaType.MARKDOWN))
 
     # ------------------------------------------------------------------ plans
-    def log_ipopt(self, plan: str, progress) -> None:
+    def log_ipopt(self, plan: str, progress, *, start: int = 0) -> None:
         """Log an optimiser's progress: ``progress`` rows ``(objective, inf_pr, inf_du)``, one per
-        IPOPT iteration, at ``plan/{plan}/ipopt/...`` on the ``iteration`` timeline."""
+        IPOPT iteration, at ``plan/{plan}/ipopt/...`` on the ``iteration`` timeline from ``start``
+        (successive solves of one plan continue the count)."""
         rows = np.asarray(list(progress), dtype=float).reshape(-1, 3)
         if not len(rows):
             return
-        index = [rr.TimeColumn(schema.ITERATION, sequence=np.arange(len(rows)))]
+        index = [rr.TimeColumn(schema.ITERATION, sequence=int(start) + np.arange(len(rows)))]
         for j, quantity in enumerate(("objective", "inf_pr", "inf_du")):
             self.stream.send_columns(schema.plan_ipopt(plan, quantity), indexes=index,
                                      columns=rr.Scalars.columns(scalars=rows[:, j]))
@@ -545,30 +546,39 @@ class Logger:
         all_cspace = []
         for k, poses in enumerate(paths):
             poses = np.asarray(poses, dtype=float).reshape(-1, 3)
-            self._at(self._set_tap(k), None)
-            self.stream.log(schema.plan_tap_part(plan, k, "path"),
-                            rr.LineStrips3D([_z0(poses[:, :2])], colors=PLAN_COLOR, radii=_THIN,
-                                            labels=[f"{plan} {k}"]))
-            if self._outline is not None:
-                self.stream.log(schema.plan_tap_part(plan, k, "rest"),
-                                rr.LineStrips3D([_z0(q) for q in self._placed(poses[-1])], colors=PLAN_COLOR,
-                                                radii=_THIN))
-            self.world.include(poses[:, :2], pad=self._display_length())
+            self.log_plan_tap(plan, k, poses, margin=None if margins is None else margins[k],
+                              ellipse=None if ellipses is None else ellipses[k])
             all_cspace.append(np.column_stack([self._along(poses[:, :2]), poses[:, 2]]))
-            if margins is not None:
-                self.stream.log(schema.plan_margin(plan), rr.Scalars(float(margins[k])))
-            if ellipses is not None:
-                ring = np.asarray(ellipses[k], dtype=float)
-                ring = np.vstack([ring, ring[:1]])
-                self.stream.log(schema.plan_ellipse(plan, k),
-                                rr.LineStrips3D([_z0(ring)], colors=SET_COLOR, radii=_THIN))
-                self.cspace.include(ring)
         if all_cspace:
             c = np.vstack(all_cspace)
             self._at(self._set_tap(0), None)
             self.stream.log(schema.plan_cspace_path(plan),
                             rr.LineStrips3D([_z0(c)], colors=PLAN_COLOR, radii=_THIN, labels=[plan]))
             self.cspace.include(c)
+
+    def log_plan_tap(self, plan: str, k: int, poses, *, margin: float | None = None, ellipse=None,
+                     t: float | None = None) -> None:
+        """Log tap ``k`` of a plan: its predicted footprint poses (m, 3) from the pose before it to
+        its rest pose (``world/plan/{plan}/taps/{k}/path`` and ``.../rest``), its margin
+        (``plan/{plan}/margin``) and its error ellipse, a ring (r, 2) of (x, theta) configurations
+        (``cspace/plan/{plan}/ellipses/{k}``), at tap k and time ``t`` (default: the clock)."""
+        poses = np.asarray(poses, dtype=float).reshape(-1, 3)
+        if len(poses) < 2 or not np.all(np.isfinite(poses)):
+            raise ValueError("poses: need at least 2 finite (x, y, theta) rows")
+        self._at(self._set_tap(k), t)
+        self.stream.log(schema.plan_tap_part(plan, k, "path"),
+                        rr.LineStrips3D([_z0(poses[:, :2])], colors=PLAN_COLOR, radii=_THIN, labels=[f"{plan} {k}"]))
+        if self._outline is not None:
+            self.stream.log(schema.plan_tap_part(plan, k, "rest"),
+                            rr.LineStrips3D([_z0(q) for q in self._placed(poses[-1])], colors=PLAN_COLOR, radii=_THIN))
+        self.world.include(poses[:, :2], pad=self._display_length())
+        if margin is not None:
+            self.stream.log(schema.plan_margin(plan), rr.Scalars(float(margin)))
+        if ellipse is not None:
+            ring = np.asarray(ellipse, dtype=float)
+            ring = np.vstack([ring, ring[:1]])
+            self.stream.log(schema.plan_ellipse(plan, k), rr.LineStrips3D([_z0(ring)], colors=SET_COLOR, radii=_THIN))
+            self.cspace.include(ring)
 
     # ------------------------------------------------------------------ helpers
     def _set_tap(self, tap) -> int:

@@ -2,13 +2,15 @@
 
 :class:`NlpPlanner` keeps one :class:`~taptraj.nlp.transcription.TapSequenceNLP` per tap count
 (and, for polygons, per sequence of struck edges), built on first use and re-solved with new
-parameter values afterwards. ``plan()`` with the fewest-taps objective tries N = 1, 2, ... up to
-the problem's ``max_taps``, each warm-started from :func:`~taptraj.nlp.warmstart.split_guess`
-(or the caller's guess), and returns the first solved N; the others return the N asked for.
-``replan(pose, previous)`` is the closed-loop step: after the first tap of ``previous`` was
-executed and the object was measured at ``pose``, the remaining taps are re-solved from
-``pose``, warm-started from ``previous`` shifted by one tap; if that fails, a fresh fewest-taps
-plan is made from ``pose``.
+parameter values afterwards. ``plan()`` tries N = 1, 2, ... up to the problem's ``max_taps``
+(from ``first`` on), each warm-started from the caller's guess for that N or
+:func:`~taptraj.nlp.warmstart.split_guess`, and returns the first solved N (every objective is
+minimised among the plans with the fewest feasible taps); ``n_taps`` fixes N instead.
+``resume(values, previous, k)`` is the closed-loop step: after the first ``k`` taps of
+``previous`` were executed and the object was measured (``values.start``), the remaining taps
+are re-solved warm-started from ``previous`` shifted by k taps, multipliers included
+(:meth:`~taptraj.nlp.transcription.TapSequenceNLP.shifted`); ``replan(pose, previous)`` does
+that for k = 1 and makes a fresh fewest-taps plan when it fails.
 """
 
 from __future__ import annotations
@@ -18,10 +20,10 @@ from dataclasses import replace
 import numpy as np
 
 from taptraj.nlp.mesh import LogSpeedMesh
-from taptraj.nlp.problem import Objective, ParameterValues, TapSequenceProblem
+from taptraj.nlp.problem import ParameterValues, TapSequenceProblem
 from taptraj.nlp.result import NlpSolution
 from taptraj.nlp.transcription import TapSequenceNLP, WarmStart
-from taptraj.nlp.warmstart import shifted, split_guess
+from taptraj.nlp.warmstart import split_guess
 
 
 class NlpPlanner:
@@ -35,6 +37,8 @@ class NlpPlanner:
         Margins as constraints.
     hessian : str
         ``exact`` or ``limited-memory``.
+    max_iter : int
+        IPOPT's iteration cap per solve.
 
     Examples
     --------
@@ -51,7 +55,7 @@ class NlpPlanner:
         self.problem = problem
         self.mesh = mesh or LogSpeedMesh()
         self.robust = robust
-        self.hessian = hessian
+        self.hessian = getattr(hessian, "value", hessian)
         self.max_iter = max_iter
         self._nlps: dict[tuple, TapSequenceNLP] = {}
 
@@ -70,30 +74,43 @@ class NlpPlanner:
             warm = split_guess(replace(self.problem, start=values.start, goal=values.goal), n_taps, self.mesh)
         return self.nlp(n_taps, warm.edges[:n_taps] if warm.edges else None).solve(values, warm)
 
-    def plan(self, values: ParameterValues | None = None, n_taps: int | None = None) -> NlpSolution:
-        """Fewest taps (N = 1 .. max_taps) unless ``n_taps`` or another objective fixes N.
+    def plan(self, values: ParameterValues | None = None, n_taps: int | None = None,
+             guesses: dict[int, WarmStart] | None = None, first: int = 1, last: int | None = None) -> NlpSolution:
+        """The fewest feasible taps, N = ``first`` .. ``last`` (default ``max_taps``), unless
+        ``n_taps`` fixes N; ``guesses`` maps N to a warm start (else :func:`split_guess`).
 
-        Returns the solution; a failure (status not solved) says, in ``message``, for which N.
+        Returns the solution; a failure (status not solved) says, in ``message``, up to which N
+        it tried and what IPOPT returned for the last.
         """
         values = values or self.problem.values()
-        if n_taps is not None or self.problem.objective is not Objective.FEWEST_TAPS:
-            return self.solve(n_taps or self.problem.max_taps, values)
-        last = None
-        for n in range(1, self.problem.max_taps + 1):
-            sol = self.solve(n, values)
+        guesses = guesses or {}
+        if n_taps is not None:
+            return self.solve(n_taps, values, guesses.get(n_taps))
+        last_n = self.problem.max_taps if last is None else min(last, self.problem.max_taps)
+        sol = None
+        for n in range(max(first, 1), last_n + 1):
+            sol = self.solve(n, values, guesses.get(n))
             if sol.solved:
                 return sol
-            last = sol
-        msg = (f"no plan of up to {self.problem.max_taps} taps reaches the goal (last try, "
-               f"{last.message})")
-        return replace(last, message=msg)
+        if sol is None:
+            raise ValueError(f"no tap count to try: {first} to {last_n}")
+        span = f"{first} to {last_n}" if first < last_n else f"{last_n}"
+        return replace(sol, message=f"no plan of {span} taps reaches the goal (last try, {sol.message})")
+
+    def resume(self, values: ParameterValues, previous: NlpSolution, k: int = 1) -> NlpSolution:
+        """The taps of ``previous`` after its first ``k``, re-solved for ``values`` (the measured
+        start), warm from ``previous`` shifted by k taps with its multipliers."""
+        if not previous.solved or previous.n_taps <= k:
+            raise ValueError(f"cannot resume a {previous.n_taps}-tap {previous.status.value} solution after {k} tap(s)")
+        edges = None if previous.warm.edges is None else tuple(previous.warm.edges[k:])
+        nlp = self.nlp(previous.n_taps - k, edges)
+        return nlp.solve(values, nlp.shifted(previous.warm, k))
 
     def replan(self, pose, previous: NlpSolution, values: ParameterValues | None = None) -> NlpSolution:
         """Closed loop: the taps after ``previous``'s first, re-solved from the measured ``pose``."""
         values = (values or previous.values).replace(start=np.asarray(pose, float))
         if previous.solved and previous.n_taps > 1:
-            warm = shifted(previous, 1)
-            sol = self.nlp(previous.n_taps - 1, warm.edges).solve(values, warm)
+            sol = self.resume(values, previous, 1)
             if sol.solved:
                 return sol
         return self.plan(values)

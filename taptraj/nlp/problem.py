@@ -17,34 +17,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
-from enum import Enum
 
 import numpy as np
 
 from taptraj.model.device import TappingDevice
 from taptraj.model.slider import Slider
+from taptraj.problem import NlpObjective
 
 
-class Objective(str, Enum):
-    """What the NLP minimises (the goal tolerance is always a constraint).
-
-    ``fewest-taps``: solve N = 1, 2, ... and stop at the first feasible N; within one N, the
-    ``excursion`` objective plus the squared miss in units of the tolerance (aim at the
-    goal's centre) and 1e-3 of the squared impulses in units of a one-object-size tap (keeps it
-    well posed). Chosen by measurement: the bare squared miss leaves a flat valley of equally
-    good plans along which IPOPT crawls (tens to hundreds of iterations), and ``final-error``,
-    which shrinks the last tap, fights the robust margins (no convergence in 300 iterations);
-    the excursion converges in a handful of warm iterations, robust or not.
-    ``total-impulse``: the sum of the impulses' magnitudes. ``excursion``: the sum over taps of
-    the squared step ``|dx|^2 + |dy|^2 + (rho dtheta)^2`` (how far the object wanders; smooth).
-    ``final-error``: the predicted mean squared final error under the error model: the squared
-    nominal miss plus the last tap's error variance (earlier errors are corrected by feedback).
-    """
-
-    FEWEST_TAPS = "fewest-taps"
-    TOTAL_IMPULSE = "total-impulse"
-    EXCURSION = "excursion"
-    FINAL_ERROR = "final-error"
+#: what the NLP minimises (defined with the planner options, :class:`taptraj.problem.NlpObjective`)
+Objective = NlpObjective
 
 
 @dataclass(frozen=True)
@@ -112,6 +94,24 @@ class TapSequenceProblem:
         if not (tol[0] > 0 and tol[1] > 0):
             raise ValueError(f"tolerance must be positive (got position {tol[0]}, heading {tol[1]})")
         return cls(slider, device, start, goal, tol, _errors(error_model), int(max_taps), Objective(objective))
+
+    @classmethod
+    def from_problem(cls, problem, objective: Objective | str | None = None) -> "TapSequenceProblem":
+        """The NLP's view of a planning problem (:class:`taptraj.problem.Problem`): its slider,
+        device, poses, tolerance, error model and ``max_taps``; ``objective`` (default: the
+        problem's ``planner.objective`` if it is an NLP kind, else fewest taps).
+
+        Examples
+        --------
+        >>> from taptraj.problem import load_problem
+        >>> tp = TapSequenceProblem.from_problem(load_problem("problems/paper_positioning.yaml"))
+        >>> tp.tolerance, tp.objective.value
+        ((0.001, 0.017453292519943295), 'fewest-taps')
+        """
+        if objective is None:
+            objective = getattr(problem.planner, "objective", Objective.FEWEST_TAPS)
+        return cls.of(problem.slider, problem.device, problem.start, problem.goal, problem.tolerance,
+                      problem.error_model, problem.max_taps, objective)
 
     def values(self, **changes) -> "ParameterValues":
         """The Opti parameter values of this problem (``changes`` override fields)."""

@@ -64,10 +64,15 @@ class TapMargin:
     (rad): the tolerance left once the whole ellipse is placed about the final pose. Absent
     entries are None. ``value`` is the smallest entry, each in units of its own scale (cone:
     the next tap's slope times its length; position and heading: the tolerance); >= 0 means the
-    ellipse fits.
+    ellipse fits. ``clearance`` (m) is the smallest entry as a length in the configuration
+    plane's metric (x, rho theta), as the paper's planners report theirs: the cone slack's distance
+    to the cone's edge ``rho cone / sqrt(1 + (rho S)^2)``, the speed slack times the next tap's
+    length (a tap's length goes with its speed squared), the position entry, and rho times the
+    heading entry.
     """
 
     value: float
+    clearance: float = 0.0
     cone: float | None = None
     speed: float | None = None
     position: float | None = None

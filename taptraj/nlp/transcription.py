@@ -34,28 +34,46 @@ inertia about the centre of mass):
   and the full planar motion (x, y, theta) is collocated, so a square's sideways drift is in
   the model.
 * **Goal.** ``|q_N,xy - goal_xy|^2 <= tol_p^2`` and ``|theta_N - theta_goal| <= tol_h`` (no
-  angle wrapping: headings are continuous). The objective is one of
+  angle wrapping: headings are continuous; both shrunk by 1e-5 so that a final pose on the
+  boundary passes :meth:`taptraj.problem.Tolerance.holds`). The objective is one of
   :class:`~taptraj.nlp.problem.Objective`, in units of the tolerance.
 * **Margins** (axisymmetric objects). Tap k's error ellipse at its rest pose has semi-axes
   ``c sigma_t d_k`` along its motion, ``c sigma_l d_k`` across it and ``c sigma_r |alpha_k|`` in
   heading (``d_k``, ``alpha_k`` its distance and rotation, ``c`` the confidence). For a tap followed by
   another, the next tap's reachable-cone constraint ``|alpha'| <= S d'`` (S the cone's half-width,
-  rad/m, from one extra collocated slide at the friction cone's edge: the same constraint as the
-  next impulse in its friction cone, for an axisymmetric object) and its speed range
-  (``V^2`` scaling like the distance) are linearised in the pose error, and their worst case
-  over the ellipse is ``slack - c |L^T grad|``; for the last tap the whole ellipse must fit in the
-  tolerance (``|miss| + c sqrt(sigma_t^2 + sigma_l^2) d_N <= tol_p`` and likewise in heading).
-  ``robust=True`` makes these constraints (then the friction cones of taps 1 .. N-1 are left out:
-  the previous tap's margin holds each inside its cone with room to spare, and the duplicate
-  active constraints stalled IPOPT); either way each tap's margin is reported, for a plain NLP
-  with S from the landed reachable cone (:func:`cone_half_width`) as a parameter. The margin's
-  smooth ``|.|`` is ``sqrt(x^2 + e^2)`` with e 1e-4 of the object's size (lengths) or 1e-3 of
-  the heading tolerance (angles): IPOPT diverged with e near 0.
+  rad/m: the same constraint as the next impulse in its friction cone, for an axisymmetric
+  object) and its speed range (``V^2`` scaling like the distance) are linearised in the pose
+  error ``delta`` (the next tap re-aimed from where the object really is: ``d' = d - e'.delta``,
+  ``alpha' = alpha - delta_theta``), and their worst case over the ellipse is ``slack - W`` with
+  ``W = c sqrt((S sd_k)^2 + (sigma_r alpha_k)^2)``. The distance error ``sd_k`` is taken in its
+  worst direction, ``sqrt(sigma_t^2 + sigma_l^2) d_k``, not projected on the next tap's direction:
+  the projection rewards taps at right angles to the previous one (its distance error then only
+  turns the next tap, which an axisymmetric object does not mind), which made the robust NLP
+  nonconvex around the start-goal line where every warm start lies: on the shipped paper task
+  the five-tap cold solve hit 300 iterations instead of 29, and warm re-solves took a median of
+  235 iterations instead of 7 (``bench/bench_nlp.py``'s setup). For the last tap the whole
+  ellipse must fit in the tolerance (``|miss| + c sqrt(sigma_t^2 + sigma_l^2) d_N <= tol_p`` and
+  likewise in heading). ``robust=True`` makes these constraints (then the friction cones of
+  taps 1 .. N-1 are left out: the previous tap's margin holds each inside its cone with room to
+  spare, and the duplicate active constraints slowed IPOPT); either way each tap's margin is
+  reported. S is a parameter set per solve from the landed reachable cone
+  (:func:`cone_half_width`; a collocated slide at the friction cone's edge, tried first, coupled
+  every margin to 96 more variables and doubled the cold iterations). The margins' smooth
+  ``|.|`` is ``sqrt(x^2 + e^2)`` with e 1e-4 of the object's size (lengths) or 1e-3 of the
+  heading tolerance (angles): IPOPT diverged with e near 0, and the exact alternatives
+  (``|miss| <= tol - w`` squared, four linear heading constraints, ``h^2 >= W^2``) took 2.5 times
+  the cold iterations.
 * **Scaling.** Every constraint is written in units where IPOPT's absolute tolerances are
   relative ones: impulses over a one-object-size tap's impulse, the twist's norm over ``s0^2``,
   speeds over the device's, the goal over the tolerance, poses over the object's size.
 * **Parameters** (Opti parameters: a re-solve with new values reuses the built NLP): start,
-  goal, tolerance, mu, torque scale, striker friction, speed range and the error model.
+  goal, tolerance, mu, torque scale, striker friction, speed range and the error model (and,
+  for axisymmetric objects, the cone's half-width S computed from them).
+* **Warm starts.** A solution's own warm start restores its primal and dual values
+  (:meth:`TapSequenceNLP.solve`); :meth:`TapSequenceNLP.shifted` moves a solution's values, the
+  multipliers included, to the NLP with k fewer taps (closed loop after k taps were executed):
+  every constraint is recorded in a named group per tap, and group (tap j, name) of the shorter
+  NLP takes the multipliers of (tap j + k, name) of the longer one (zero where it has none).
 
 IPOPT: exact Hessian by default (``hessian="limited-memory"`` is the quasi-Newton option), the
 MX graph expanded to SX (``expand``). ``jit=True`` instead compiles the collocated rates (one
@@ -90,6 +108,11 @@ from taptraj.nlp.result import IPOPT_STATUS, NlpSolution, NlpStatus, NlpTap, Tap
 EDGE_INSET = 0.02
 #: the friction cone and speed range are shrunk by this fraction (commands stay strictly inside)
 INSET = 1e-5
+#: IPOPT's options for a start from a solution's primal and dual values: keep the barrier small
+#: and the iterate where it is
+WARM_IPOPT = {"warm_start_init_point": "yes", "mu_init": 1e-6, "mu_strategy": "adaptive", "mu_oracle": "probing",
+              "warm_start_bound_push": 1e-9, "warm_start_mult_bound_push": 1e-9,
+              "warm_start_slack_bound_push": 1e-9}
 # |x| is smoothed as sqrt(x^2 + e^2) with e = 1e-4 of the object's size for lengths and 1e-3 of
 # the heading tolerance for angles: finite curvature (IPOPT diverges on e -> 0), negligible bias
 
@@ -108,15 +131,14 @@ class WarmStart:
     """Primal (and optionally dual) values to start IPOPT from.
 
     ``taps`` one dict per tap with ``c`` (contact parameter), ``P`` (2,), ``s0``, ``Z`` (6, nodes - 1)
-    and ``q_next`` (3,); ``edges`` the struck polygon edges (None for a disk); ``edge_Z`` the
-    cone-edge slide of a robust NLP (or None). A solution's own warm start also carries the full
-    primal vector ``x`` and the multipliers ``lam_g``, ``lam_x`` of the NLP ``owner`` that made it
-    (used only by that NLP).
+    and ``q_next`` (3,); ``edges`` the struck polygon edges (None for a disk). A solution's own
+    warm start (and one made by :meth:`TapSequenceNLP.shifted`) also carries the full primal
+    vector ``x`` and the multipliers ``lam_g``, ``lam_x`` of the NLP ``owner`` it is for (used
+    only by that NLP).
     """
 
     taps: list[dict]
     edges: tuple[int, ...] | None = None
-    edge_Z: np.ndarray | None = None
     x: np.ndarray | None = None
     lam_g: np.ndarray | None = None
     lam_x: np.ndarray | None = None
@@ -210,7 +232,7 @@ class TapSequenceNLP:
         D, h = self._collocation_operator()
         self._D, self._H = ca.sparsify(ca.DM(D)), ca.diag(ca.DM(h))  # (structurally sparse: a sparse KKT)
 
-    def _slide(self, opti, z0, Z, theta0, s2):
+    def _slide(self, k, z0, Z, theta0, s2):
         """Collocation equations of one slide; returns the per-s0^2 displacement at rest.
 
         In matrix form: with ``Zall = [z0, Z]`` (6, nodes), the polynomial slopes at every Radau
@@ -222,7 +244,7 @@ class TapSequenceNLP:
             theta0, s2 = 0.0, 0.0
         Zall = ca.horzcat(z0, Z)
         rates = self._rate_map(ca.DM(m.nodes[1:]).T, Z, theta0, s2, mu, ts)
-        opti.subject_to(rates @ self._H == Zall @ self._D)
+        self._constrain((k, "collocation"), rates @ self._H == Zall @ self._D)
         end = Zall[:, -1]
         return end[:3] + self.tail(end, theta0, s2, mu, ts)
 
@@ -248,6 +270,12 @@ class TapSequenceNLP:
         self._xvars.append(v)
         return v
 
+    def _constrain(self, key: tuple, expr) -> None:
+        """``opti.subject_to(expr)``, its rows recorded under ``key`` = (tap index or None, name)."""
+        n0 = self.opti.ng
+        self.opti.subject_to(expr)
+        self._groups.setdefault(key, []).extend(range(n0, self.opti.ng))
+
     def _build(self, hessian: str, jit: bool, max_iter: int):
         sl, dev = self.slider, self.device
         body = sl.body
@@ -256,6 +284,7 @@ class TapSequenceNLP:
         opti = ca.Opti()
         self.opti = opti
         self._xvars: list[ca.MX] = []
+        self._groups: dict[tuple, list[int]] = {}
         p = self.p = {
             "start": opti.parameter(3), "goal": opti.parameter(3), "tolerance": opti.parameter(2),
             "mu": opti.parameter(), "torque_scale": opti.parameter(), "striker_mu": opti.parameter(),
@@ -287,17 +316,17 @@ class TapSequenceNLP:
                 n_in = np.array([-e[1], e[0]]) / np.hypot(*e)
                 point = q[:2] + R @ ca.DM(va) + (R @ ca.DM(e)) * v.c
                 normal = R @ ca.DM(n_in)
-                opti.subject_to(opti.bounded(EDGE_INSET, v.c, 1 - EDGE_INSET))
+                self._constrain((k, "edge"), opti.bounded(EDGE_INSET, v.c, 1 - EDGE_INSET))
             com = q[:2] + R @ ca.DM(com_b)
             r = point - com
             # impact: impulse in the friction cone, twist from the impulse
             if k == 0 or not self.robust:  # (a robust NLP's margin of tap k-1 holds tap k in its cone)
-                for slack in friction_cone_slacks(v.P, normal, mus):
-                    opti.subject_to(slack / pscale >= 0)
+                for j, slack in enumerate(friction_cone_slacks(v.P, normal, mus)):
+                    self._constrain((k, f"cone{j}"), slack / pscale >= 0)
             pn, pt = impulse_contact_components(v.P, normal)
             vx, vy, w = impulse_twist(M, I, r, v.P)
-            opti.subject_to(v.s0 >= 1e-4)
-            opti.subject_to((vx**2 + vy**2 + (rho * w) ** 2) / v.s0**2 == 1)  # (relative: taps of any size)
+            self._constrain((k, "s0"), v.s0 >= 1e-4)
+            self._constrain((k, "s0sq"), (vx**2 + vy**2 + (rho * w) ** 2) / v.s0**2 == 1)  # (relative: any size)
             z0 = ca.vertcat(0, 0, 0, vx / v.s0, vy / v.s0, rho * w / v.s0)
             # the device's speed range
             K = contact_inverse_mass_nt(M, I, r, normal, dev.striker.mass)
@@ -305,15 +334,15 @@ class TapSequenceNLP:
             V2 = un**2 + ut**2
             lo, hi = p["speed"][0], p["speed"][1]
             V = ca.sqrt(V2)
-            opti.subject_to(V / hi <= 1 - INSET)
-            opti.subject_to((V - lo * (1 + INSET)) / vscale >= 0)
+            self._constrain((k, "speed_max"), V / hi <= 1 - INSET)
+            self._constrain((k, "speed_min"), (V - lo * (1 + INSET)) / vscale >= 0)
             # the slide, chained
             s2 = v.s0**2
-            disp = s2 * self._slide(opti, z0, v.Z, q[2], s2)
+            disp = s2 * self._slide(k, z0, v.Z, q[2], s2)
             theta_end = q[2] + disp[2]
             com_end = com + disp[:2]
             pose_end = ca.vertcat(com_end - _rot(theta_end) @ ca.DM(com_b), theta_end)
-            opti.subject_to((v.q_next - pose_end) / size == 0)
+            self._constrain((k, "chain"), (v.q_next - pose_end) / size == 0)
             self.expr.append(dict(pose0=q, point=point, normal=normal, twist=ca.vertcat(vx, vy, w), V2=V2,
                                   P=v.P, rest=v.q_next))
             q = v.q_next
@@ -334,6 +363,8 @@ class TapSequenceNLP:
         self._opts = opts
         self._solvers: dict[tuple, ca.Function] = {}
         outs = {"final": self.final}
+        if self.cone_slope is not None:
+            outs["cone_slope"] = self.cone_slope
         for k, ex in enumerate(self.expr):
             outs.update({f"{name}{k}": val for name, val in ex.items()})
         for k, mk in enumerate(self.margin_expr):
@@ -342,16 +373,15 @@ class TapSequenceNLP:
         self._extract = ca.Function("extract", [self._x, self._p], list(outs.values()))
 
     def _steps(self):
-        """Per tap: distance d_k (smooth), rotation alpha_k, unit direction e_k (expressions)."""
+        """Per tap: distance d_k (smooth) and rotation alpha_k (expressions)."""
         out = []
         for ex, v in zip(self.expr, self.vars):
             D = v.q_next - ex["pose0"]
-            d = ca.sqrt(D[0] ** 2 + D[1] ** 2 + (1e-4 * self._len) ** 2)
-            out.append((d, D[2], D[:2] / d))
+            out.append((ca.sqrt(D[0] ** 2 + D[1] ** 2 + (1e-4 * self._len) ** 2), D[2]))
         return out
 
     def _goal_and_margins(self):
-        opti, p = self.opti, self.p
+        p = self.p
         tol_p, tol_h = p["tolerance"][0], p["tolerance"][1]
         sig_t, sig_r, sig_l, conf = (p["errors"][i] for i in range(4))
         miss = self.final - p["goal"]
@@ -359,61 +389,46 @@ class TapSequenceNLP:
         miss_p = ca.sqrt(miss[0] ** 2 + miss[1] ** 2 + (1e-3 * tol_p) ** 2)
         steps = self._steps()
         self.steps = steps
-        dN, aN, _ = steps[-1]
+        dN, aN = steps[-1]
         abs_aN = ca.sqrt(aN**2 + (1e-3 * tol_h) ** 2)
+        sig_d = ca.sqrt(sig_t**2 + sig_l**2 + 1e-12)  # a tap's distance error per unit length, worst direction
         # the last tap: its ellipse inside the tolerance (margins) or the nominal pose inside it
-        wp = conf * ca.sqrt(sig_t**2 + sig_l**2 + 1e-12) * dN
+        wp = conf * sig_d * dN
         wh = conf * sig_r * abs_aN
         self.margin_expr: list[dict] = []
-        if not self.axisymmetric:
-            cone_slope = None
-        elif self.robust:
-            cone_slope = self._cone_slope()
-        else:  # (reported only: the landed reachable cone's half-width, set per solve)
-            cone_slope = self.p["cone_slope"] = opti.parameter()
+        # the reachable cone's half-width (rad/m), set per solve from the landed cone
+        cone_slope = None
+        if self.axisymmetric:
+            cone_slope = self.p["cone_slope"] = self.opti.parameter()
         self.cone_slope = cone_slope
         lo, hi = p["speed"][0], p["speed"][1]
         for k in range(self.n_taps - 1):
-            d, a, e = steps[k]
-            d1, a1, e1 = steps[k + 1]
-            ep = ca.vertcat(-e[1], e[0])
-            along, across = ca.dot(e1, e), ca.dot(e1, ep)
-            sd = ca.sqrt((sig_t * d * along) ** 2 + (sig_l * d * across) ** 2 + (1e-4 * self._len) ** 2)
-            mk: dict = {}
+            d, a = steps[k]
+            d1, a1 = steps[k + 1]
+            sd = ca.sqrt((sig_d * d) ** 2 + (1e-4 * self._len) ** 2)  # the next tap's distance error
+            mk: dict = {"d_next": d1}
             if cone_slope is not None:
                 W = conf * ca.sqrt((cone_slope * sd) ** 2 + (sig_r * a) ** 2 + (1e-3 * tol_h) ** 2)
                 h_plus, h_minus = cone_slope * d1 - a1 - W, cone_slope * d1 + a1 - W
                 mk.update(cone=ca.fmin(h_plus, h_minus), cone_ref=cone_slope * d1)
                 if self.robust:  # (in units of the tolerance's heading)
-                    opti.subject_to(h_plus / tol_h >= 0)
-                    opti.subject_to(h_minus / tol_h >= 0)
+                    self._constrain((k, "margin_cone+"), h_plus / tol_h >= 0)
+                    self._constrain((k, "margin_cone-"), h_minus / tol_h >= 0)
             V2 = self.expr[k + 1]["V2"]
             wsp = conf * sd / d1
             mk.update(speed_up=1 - V2 * (1 + wsp) / hi**2, speed_down=V2 * (1 - wsp) - lo**2)
             if self.robust:
-                opti.subject_to(V2 * (1 + wsp) / hi**2 <= (1 - INSET) ** 2)
-                opti.subject_to((V2 * (1 - wsp) - (lo * (1 + INSET)) ** 2) / self._vscale**2 >= 0)
+                self._constrain((k, "margin_speed_max"), V2 * (1 + wsp) / hi**2 <= (1 - INSET) ** 2)
+                self._constrain((k, "margin_speed_min"), (V2 * (1 - wsp) - (lo * (1 + INSET)) ** 2) / self._vscale**2 >= 0)
             self.margin_expr.append(mk)
-        self.margin_expr.append({"position": tol_p - miss_p - wp, "heading": tol_h - ca.fabs(miss[2]) - wh})
+        self.margin_expr.append({"position": tol_p - ca.norm_2(miss[:2]) - wp, "heading": tol_h - ca.fabs(miss[2]) - wh})
         if self.robust:  # |miss| + w <= tol, |miss| smoothed (over-estimated) by 1e-3 tol
-            opti.subject_to((miss_p + wp) / tol_p <= 1)
-            opti.subject_to((miss[2] + wh) / tol_h <= 1)
-            opti.subject_to((-miss[2] + wh) / tol_h <= 1)
-        else:
-            opti.subject_to((miss[0] ** 2 + miss[1] ** 2) / tol_p**2 <= 1)
-            opti.subject_to(opti.bounded(-1, miss[2] / tol_h, 1))
-
-    def _cone_slope(self):
-        """Half-width (rad/m) of an axisymmetric object's reachable cone: one collocated slide
-        from the friction cone's edge, ``R omega0 / |v0| = R^2 sin(atan mu_s) / rho^2``."""
-        fp = self.slider.body.footprint
-        rho = self.slider.rho
-        mus = self.p["striker_mu"]
-        ratio = fp.radius * mus / ca.sqrt(1 + mus**2) / rho**2  # taptraj.model.impact.disk_ratio_limit
-        n0 = ca.vertcat(1, 0, rho * ratio) / ca.sqrt(1 + (rho * ratio) ** 2)
-        Z = self.edge_Z = self._var(6, self.mesh.n_nodes - 1)
-        end = self._slide(self.opti, ca.vertcat(0, 0, 0, n0), Z, 0.0, 1.0)
-        return end[2] / end[0]
+            self._constrain((None, "goal_position"), (miss_p + wp) / tol_p <= 1 - INSET)
+            self._constrain((None, "goal_heading+"), (miss[2] + wh) / tol_h <= 1 - INSET)
+            self._constrain((None, "goal_heading-"), (-miss[2] + wh) / tol_h <= 1 - INSET)
+        else:  # (shrunk by INSET: a final pose on the boundary must still pass Tolerance.holds)
+            self._constrain((None, "goal_position"), (miss[0] ** 2 + miss[1] ** 2) / tol_p**2 <= (1 - INSET) ** 2)
+            self._constrain((None, "goal_heading"), self.opti.bounded(-(1 - INSET), miss[2] / tol_h, 1 - INSET))
 
     def _objective(self):
         p = self.p
@@ -431,7 +446,7 @@ class TapSequenceNLP:
         if self.objective is Objective.EXCURSION:
             return excursion / self._len**2
         if self.objective is Objective.FINAL_ERROR:
-            dN, aN, _ = self.steps[-1]
+            dN, aN = self.steps[-1]
             return nominal + (sig_t**2 + sig_l**2) * dN**2 / tol_p**2 + (sig_r * aN) ** 2 / tol_h**2
         # fewest taps: within one N, the shortest excursion (regularised) that aims at the goal
         return excursion / self._len**2 + nominal + reg
@@ -452,9 +467,7 @@ class TapSequenceNLP:
         if warm not in self._solvers:
             opts = {**self._opts, "ipopt": dict(self._opts["ipopt"])}
             if warm:
-                opts["ipopt"].update(warm_start_init_point="yes", mu_init=1e-6, mu_strategy="adaptive",
-                                     warm_start_bound_push=1e-9,
-                                     warm_start_mult_bound_push=1e-9, warm_start_slack_bound_push=1e-9)
+                opts["ipopt"].update(WARM_IPOPT)
             self._solvers[warm] = ca.nlpsol("taps", "ipopt", self._nlp, opts)
         return self._solvers[warm]
 
@@ -463,6 +476,29 @@ class TapSequenceNLP:
         if "cone_slope" in self.p:
             vec["cone_slope"] = cone_half_width(*numeric_models(self.slider, self.device, values))
         return np.concatenate([np.ravel(np.asarray(vec[name], float)) for name in self.p])
+
+    def shifted(self, warm: WarmStart, k: int = 1) -> WarmStart:
+        """A solution's warm start (``warm``, of this transcription with ``k`` more taps) with its
+        first ``k`` taps dropped, for this NLP: the primal values of the taps that remain and the
+        multipliers of every constraint group they share (zero for the rest). For closed loop:
+        after k taps were executed, the rest re-solved from where the object really is.
+        """
+        old = warm.owner
+        if (not isinstance(old, TapSequenceNLP) or warm.x is None or warm.lam_g is None
+                or old.n_taps != self.n_taps + k or old.mesh != self.mesh or old.disk != self.disk):
+            raise ValueError(f"cannot shift this warm start by {k} tap(s) onto a {self.n_taps}-tap NLP (it needs a "
+                             f"solution of the same kind of NLP with {self.n_taps + k} taps)")
+        if self.edges is not None and tuple(warm.edges[k:]) != self.edges:
+            raise ValueError(f"warm start strikes edges {warm.edges[k:]}, this NLP {self.edges}")
+        per, _ = self._slices()
+        x = np.asarray(warm.x, float)[k * per:].copy()
+        lam_g = np.zeros(self.opti.ng)
+        for (j, name), rows in self._groups.items():
+            src = old._groups.get((None if j is None else j + k, name))
+            if src is not None and len(src) == len(rows):
+                lam_g[rows] = warm.lam_g[src]
+        return WarmStart([dict(t) for t in warm.taps[k:]], None if warm.edges is None else tuple(warm.edges[k:]),
+                         x=x, lam_g=lam_g, lam_x=np.zeros(len(x)), owner=self)
 
     def initial_vector(self, warm: WarmStart) -> np.ndarray:
         """The primal start ``x0`` for opti.x from a warm start's per-tap values."""
@@ -476,9 +512,6 @@ class TapSequenceNLP:
         for t in warm.taps[: self.n_taps]:
             parts += [[t["c"]], np.ravel(t["P"]), [t["s0"]], np.asarray(t["Z"], float).ravel(order="F"),
                       np.ravel(t["q_next"])]
-        if self.robust:
-            ez = warm.edge_Z if warm.edge_Z is not None else _edge_guess(self.mesh)
-            parts.append(np.asarray(ez, float).ravel(order="F"))
         return np.concatenate([np.asarray(q, float) for q in parts])
 
     def solve(self, values: ParameterValues, warm: WarmStart, callback=None) -> NlpSolution:
@@ -524,7 +557,7 @@ class TapSequenceNLP:
                                f"commanded: {e}", taps=(), final_pose=None, goal_error=None, objective=math.nan,
                                solve_time=time.perf_counter() - t0, **base)
         warm_out = WarmStart([self._raw(x, k) for k in range(self.n_taps)], self.edges,
-                             edge_Z=self._edge_values(x), x=x, lam_g=np.array(res["lam_g"]).ravel(),
+                             x=x, lam_g=np.array(res["lam_g"]).ravel(),
                              lam_x=np.array(res["lam_x"]).ravel(), owner=self)
         final = val["final"]
         miss = final - values.goal
@@ -558,12 +591,6 @@ class TapSequenceNLP:
         return {"c": float(t[0]), "P": t[1:3].copy(), "s0": float(t[3]),
                 "Z": t[4:4 + n_z].reshape((6, -1), order="F"), "q_next": t[4 + n_z:].copy()}
 
-    def _edge_values(self, x: np.ndarray):
-        if not self.robust:
-            return None
-        per, n_z = self._slices()
-        return x[self.n_taps * per:self.n_taps * per + n_z].reshape((6, -1), order="F")
-
     def _path(self, pose0: np.ndarray, raw: dict, rest: np.ndarray) -> np.ndarray:
         """Collocated footprint poses of one slide: the start, every node, the rest pose."""
         c = np.asarray(self.slider.body.com, float)
@@ -589,23 +616,29 @@ class TapSequenceNLP:
         return tuple(out)
 
     def _margin(self, val: dict, k: int, values: ParameterValues) -> TapMargin:
+        """Tap k's margin: each entry in its own units, scaled (``value``) and as a length (``clearance``)."""
         tol_p, tol_h = values.tolerance
         lo = values.speed_range[0]
-        entries, scaled = {}, []
+        rho = self.slider.rho
+        entries, scaled, lengths = {}, [], []
         if f"margin_cone{k}" in val:
-            entries["cone"] = float(val[f"margin_cone{k}"][0])
-            scaled.append(entries["cone"] / max(float(val[f"margin_cone_ref{k}"][0]), 1e-300))
+            cone = entries["cone"] = float(val[f"margin_cone{k}"][0])
+            scaled.append(cone / max(float(val[f"margin_cone_ref{k}"][0]), 1e-300))
+            S = float(val["cone_slope"][0])
+            lengths.append(rho * cone / math.sqrt(1 + (rho * S) ** 2))  # to the cone's edge in (x, rho theta)
         if f"margin_speed_up{k}" in val:
             frac = float(val[f"margin_speed_up{k}"][0])
             if lo > 0:
                 frac = min(frac, float(val[f"margin_speed_down{k}"][0]) / lo**2)
             entries["speed"] = frac
             scaled.append(frac)
+            lengths.append(frac * float(val[f"margin_d_next{k}"][0]))  # (a tap's length goes with its speed squared)
         if f"margin_position{k}" in val:
             entries["position"] = float(val[f"margin_position{k}"][0])
             entries["heading"] = float(val[f"margin_heading{k}"][0])
             scaled += [entries["position"] / tol_p, entries["heading"] / tol_h]
-        return TapMargin(float(min(scaled)), **entries)
+            lengths += [entries["position"], rho * entries["heading"]]
+        return TapMargin(float(min(scaled)), clearance=float(min(lengths)), **entries)
 
 
 class _Progress(ca.Callback):
@@ -669,16 +702,3 @@ _TABLES: dict[tuple, object] = {}
 def _rot(theta):
     c, s = ca.cos(theta), ca.sin(theta)
     return ca.vertcat(ca.horzcat(c, -s), ca.horzcat(s, c))
-
-
-def _edge_guess(mesh: LogSpeedMesh) -> np.ndarray:
-    """A rough start for the cone-edge slide: straight travel, direction unchanged."""
-    Z = np.zeros((6, mesh.n_nodes - 1))
-    Z[3] = 1.0
-    Z[0] = 0.1 * (1 - np.exp(-2 * mesh.nodes[1:]))
-    return Z
-
-
-
-
-

@@ -14,7 +14,9 @@ Three sources, each a :class:`~taptraj.nlp.transcription.WarmStart`:
   forward and back along the line, each at 0.8 S, whose lengths add up to the move (the basic
   two-tap plan of §3.1 for N = 2). Each sub-move's twist comes from the inverse sliding table.
 * :func:`shifted` — closed loop: a previous solution with its first ``k`` taps dropped (after
-  they were executed), primal values only (the duals belong to another transcription).
+  they were executed), primal values only, for any transcription;
+  :meth:`~taptraj.nlp.transcription.TapSequenceNLP.shifted` also moves the multipliers onto the
+  shorter transcription (what :meth:`~taptraj.nlp.planner.NlpPlanner.replan` uses).
 """
 
 from __future__ import annotations
@@ -141,7 +143,7 @@ def shifted(solution: NlpSolution, k: int = 1) -> WarmStart:
     w = solution.warm
     if w is None or k >= len(w.taps):
         raise ValueError(f"cannot shift a {len(solution.taps)}-tap solution by {k}")
-    return WarmStart([dict(t) for t in w.taps[k:]], None if w.edges is None else tuple(w.edges[k:]), w.edge_Z)
+    return WarmStart([dict(t) for t in w.taps[k:]], None if w.edges is None else tuple(w.edges[k:]))
 
 
 _TABLES: dict[int, object] = {}

@@ -26,7 +26,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from taptraj.errors import InfeasibleError, SolveError, TaptrajError
+from taptraj.errors import ConfigError, InfeasibleError, SolveError, TaptrajError
 from taptraj.plan import Plan, PlannedTap, PlanStatus
 from taptraj.planners.cspace import Plane
 from taptraj.planners.recorder import PlanRecorder
@@ -42,8 +42,13 @@ class Planner(ABC):
     """
 
     kind: ClassVar[PlannerKind]
+    #: (why, what else to use) if this planner plans axisymmetric objects only, else None
+    axisymmetric_only: ClassVar[tuple[str, str] | None] = None
 
     def __init__(self, problem: Problem, logger=None):
+        why = self.applies(problem)
+        if why is not None:
+            raise ConfigError(f"{problem.source}: planner.kind: {why}")
         self.problem = problem.with_planner(self.kind)
         self.options = self.problem.planner
         self.record = PlanRecorder(logger, self.problem, self.kind.value)
@@ -51,7 +56,13 @@ class Planner(ABC):
     @classmethod
     def applies(cls, problem: Problem) -> str | None:
         """None if this planner can plan ``problem``, else why not (one line)."""
-        return None
+        if cls.axisymmetric_only is None:
+            return None
+        law = problem.slider.friction
+        if law.axisymmetric and law.homogeneous:
+            return None
+        why, instead = cls.axisymmetric_only
+        return f"the {cls.kind.value} planner needs an axisymmetric object ({why}); use {instead}"
 
     @abstractmethod
     def plan(self) -> Plan:
@@ -139,15 +150,8 @@ class FeedbackPolicy(Planner):
         p = self.problem
         if not self.model.axisymmetric:
             return
-        plane = self.plane(p.start)
-        fan, cone = self.model.fan(p.start, plane.direction)
-        d, alpha = plane.point(p.goal)
-        longest, k = fan.longest, cone.half_width
-        # tolerance slack: the goal only has to be reached to within it
-        d_need = max(d - p.tolerance.position, 0.0)
-        a_need = max(abs(alpha) - p.tolerance.heading, 0.0)
-        need = max(math.ceil(d_need / longest - 1e-12) if longest > 0 else math.inf,
-                   math.ceil(a_need / (k * longest) - 1e-12) if k * longest > 0 else math.inf)
+        b = self._bounds(p.start)
+        d, alpha, longest, k, need = b["d"], b["alpha"], b["longest"], b["k"], b["need"]
         speed = p.device.speed_max
         if need > p.max_taps:
             raise InfeasibleError(
@@ -155,11 +159,41 @@ class FeedbackPolicy(Planner):
                 f"object at most {longest * 1e3:.4g} mm (striker speed at most {speed:g} m/s) and turns it at most "
                 f"{math.degrees(k * longest):.4g} deg ({math.degrees(k) / 1e3:.4g} deg/mm): at least {need} taps, "
                 f"max_taps is {p.max_taps}")
-        if p.max_taps == 1 and not self.done(p.start) and not cone.contains([d, plane.heading + alpha]):
+        if p.max_taps == 1 and not self.done(p.start) and not b["in_cone"]:
             raise InfeasibleError(
                 f"one tap turns the object at most {math.degrees(k) / 1e3:.4g} deg per mm, and the goal needs "
                 f"{math.degrees(abs(alpha)) / max(d * 1e3, 1e-12):.4g} deg per mm ({math.degrees(abs(alpha)):.4g} deg "
                 f"in {d * 1e3:.4g} mm): outside the reachable cone, so at least two taps; max_taps is 1")
+
+    def minimum_taps(self, pose) -> int:
+        """A lower bound on the taps any planner needs from ``pose`` to the goal: 0 within the
+        tolerance; for axisymmetric objects the bounds of the module docstring, with the
+        tolerance's slack also on the cone test; for others 2 if the goal lies outside the
+        (approximate, forward-slide) cone at the pose by more than a quarter of its width, else 1."""
+        if self.done(pose):
+            return 0
+        b = self._bounds(pose)
+        tol = self.problem.tolerance
+        slack = 1.0 if self.model.axisymmetric else 1.25
+        one = abs(b["alpha"]) - tol.heading <= slack * b["k"] * (b["d"] + tol.position)  # the cone, with slack
+        return max(b["need"] if self.model.axisymmetric else 1, 1 if one else 2)
+
+    def _bounds(self, pose) -> dict:
+        """The goal seen from ``pose``: distance d (m) and rotation alpha (rad) in its plane, the
+        longest tap (m), the cone's half-width k (rad/m), the taps the distance and the rotation
+        need at least, and whether the cone holds the goal."""
+        p = self.problem
+        plane = self.plane(pose)
+        fan, cone = self.model.fan(pose, plane.direction)
+        d, alpha = plane.point(p.goal)
+        longest, k = fan.longest, cone.half_width
+        # tolerance slack: the goal only has to be reached to within it
+        d_need = max(d - p.tolerance.position, 0.0)
+        a_need = max(abs(alpha) - p.tolerance.heading, 0.0)
+        need = max(math.ceil(d_need / longest - 1e-12) if longest > 0 else math.inf,
+                   math.ceil(a_need / (k * longest) - 1e-12) if k * longest > 0 else math.inf)
+        return {"d": d, "alpha": alpha, "longest": longest, "k": k, "need": need,
+                "in_cone": cone.contains([d, plane.heading + alpha])}
 
     def best_pose(self, taps) -> np.ndarray:
         """The pose nearest the goal (in (x, y, rho theta)) among the start, the taps' predicted

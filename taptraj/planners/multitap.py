@@ -40,7 +40,7 @@ import math
 
 import numpy as np
 
-from taptraj.errors import ConfigError, InfeasibleError
+from taptraj.errors import InfeasibleError
 from taptraj.plan import PlannedTap
 from taptraj.planners.base import FeedbackPolicy
 from taptraj.planners.cspace import Region, cast, ellipse_margin, fit_lengths, nearest, polygon_centroid
@@ -68,18 +68,10 @@ class MultitapPolicy(FeedbackPolicy):
 
     kind = PlannerKind.MULTITAP
 
-    @classmethod
-    def applies(cls, problem: Problem) -> str | None:
-        law = problem.slider.friction
-        if not (law.axisymmetric and law.homogeneous):
-            return ("the multitap planner needs an axisymmetric object (its one chain of cones assumes the same "
-                    "reachable cone at every state); use exact or conservative")
-        return None
+    axisymmetric_only = ("its one chain of cones assumes the same reachable cone at every state",
+                         "exact or conservative")
 
     def __init__(self, problem: Problem, logger=None):
-        why = self.applies(problem)
-        if why is not None:
-            raise ConfigError(f"{problem.source}: planner.kind: {why}")
         super().__init__(problem, logger)
         self._exact = None
         self.cones, self.centres, self.regions = self._chain()

@@ -45,6 +45,7 @@ class PlanRecorder:
         self.clock = 0.0
         self._aims: list[np.ndarray] = []
         self._path: list[np.ndarray] = [problem.start]
+        self._iterations = 0
         if logger is not None and begin:
             logger.log_object(problem.slider.body)
             logger.set_cspace_axis(self.plane.direction, self.plane.origin)
@@ -99,6 +100,25 @@ class PlanRecorder:
             return
         for i, poly in enumerate(polygons):
             self.logger.log_plan_cone(self.name, i, self.to_recording(plane, poly), tap=0, t=0.0)
+
+    def ipopt(self, progress) -> None:
+        """One NLP solve's IPOPT progress rows (objective, inf_pr, inf_du), continuing the
+        ``iteration`` count of the plan's earlier solves."""
+        if self.logger is None or not len(progress):
+            return
+        self.logger.log_ipopt(self.name, progress, start=self._iterations)
+        self._iterations += len(progress)
+
+    def nlp_tap(self, k: int, tap, errors, t: float) -> None:
+        """An NLP tap (:class:`~taptraj.nlp.result.NlpTap`) taken as tap k: its collocated path,
+        its margin (clearance, m) and its error ellipse (``errors`` an ErrorModel) about the
+        collocated rest pose, in the recording's plane."""
+        if self.logger is None:
+            return
+        from taptraj.nlp.record import ellipse_ring
+
+        ring = ellipse_ring(tap, errors, self.plane.origin, self.plane.direction)
+        self.logger.log_plan_tap(self.name, k, tap.path, margin=tap.margin.clearance, ellipse=ring, t=t)
 
     def tap(self, tap) -> None:
         """Tap ``tap`` (a PlannedTap) is planned: grow the planned path, mark its aim, move the clock."""

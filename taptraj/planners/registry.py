@@ -16,6 +16,8 @@ PLANNERS: dict[PlannerKind, str] = {
     PlannerKind.EXACT: "taptraj.planners.exact:ExactPolicy",
     PlannerKind.CONSERVATIVE: "taptraj.planners.conservative:ConservativePolicy",
     PlannerKind.MULTITAP: "taptraj.planners.multitap:MultitapPolicy",
+    PlannerKind.NLP: "taptraj.planners.nlp:NlpPolicy",
+    PlannerKind.ROBUST_NLP: "taptraj.planners.nlp:RobustNlpPolicy",
 }
 
 

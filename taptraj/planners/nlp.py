@@ -1,0 +1,261 @@
+"""The NLP (:mod:`taptraj.nlp`) as a planner of ``taptraj solve`` and as a feedback policy.
+
+Two kinds, so that tables and experiments can name both: ``nlp`` (:class:`NlpPolicy`: the
+margins of every tap are computed and reported, not constrained) and ``robust_nlp``
+(:class:`RobustNlpPolicy`: the margins are constraints, so every tap's error ellipse leaves the
+next tap commandable and the last one's fits the tolerance; axisymmetric objects). Both take the
+options of :class:`taptraj.problem.NlpSpec` (objective, mesh, IPOPT's iteration cap and Hessian,
+the warm start), and the problem's ``tolerance``, ``error_model`` and ``max_taps``.
+
+Receding horizon. :meth:`NlpPolicy.step` answers "which tap now?" from any pose:
+
+1. within the tolerance, None;
+2. if the pose is where the solution in effect predicted its next tap to start (to 1e-9 m and
+   rad), that tap: the rest of a plan is a plan from there, nothing is re-solved;
+3. otherwise, if the solution in effect has taps left, they are re-solved from the pose,
+   warm-started from it shifted by the taps taken, multipliers included
+   (:meth:`~taptraj.nlp.planner.NlpPlanner.resume`);
+4. otherwise, or if that fails, a fresh solve: N from a lower bound (the taps the distance and
+   the rotation need, :meth:`~taptraj.planners.base.FeedbackPolicy.minimum_taps`, and no fewer
+   than the failed re-solve had) up to ``max_taps`` (after a failed re-solve, at most two more
+   than it had), each N warm-started from the geometric planner's plan from the same pose when
+   that plan has N taps (``warm_start: exact`` or ``multitap``), else from the NLP's own split of
+   the move;
+5. a robust policy with no robust plan takes the plain NLP's tap (``extras: fallback: nlp``; its
+   negative margin says the ellipse does not fit), as the paper's conservative planners fall back
+   to the exact tap.
+
+A plan (:meth:`NlpPolicy.plan`) is this policy rolled out in its nominal model, so it is one
+solve of the fewest taps followed by the on-plan steps of 2: each tap's ``predicted_pose`` is the
+NLP's collocated rest pose. With ``striker.round_to_resolution`` (§3.4) each command is rounded to
+the device's grid and the next tap is planned from where the rounded command really leaves the
+object (the planners' nominal model, :meth:`~taptraj.planners.tapmodel.TapModel.rounded`): the
+plan is then a sequence of re-solves (step 3), as the paper's exact planner was run.
+
+Each tap's ``margin`` is the NLP's clearance (m, in the configuration plane's metric (x, rho
+theta); :class:`~taptraj.nlp.result.TapMargin`), its ``extras`` hold the margin's entries
+(``nlp_margin``), the collocated rest pose, IPOPT's status and iterations of the solve it came
+from, and ``fallback`` / ``rounded`` where they apply. The plan's ``solver_info`` lists every
+solve (tap count, IPOPT's return status, iterations, time, how it was started).
+
+A solve that fails is never a tap: when no N works the policy raises
+:class:`~taptraj.errors.InfeasibleError` (IPOPT found the last N infeasible) or
+:class:`~taptraj.errors.SolveError` (it stopped at its cap or failed), with IPOPT's status in the
+message, and the plan is ``infeasible`` or ``solve_failed``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from typing import ClassVar
+
+import numpy as np
+
+from taptraj.errors import InfeasibleError, SolveError, TaptrajError
+from taptraj.plan import Plan, PlannedTap
+from taptraj.planners.base import FeedbackPolicy
+from taptraj.problem import PlannerKind, Problem, WarmStartSource
+
+#: a pose within this of where the solution in effect predicted (m and rad) is on the plan
+ON_PLAN = 1e-9
+#: after a failed re-solve, a fresh search tries at most this many taps more than it had
+MORE_TAPS = 2
+
+
+class NlpPolicy(FeedbackPolicy):
+    """The NLP, re-solved after every observation (see the module docstring).
+
+    Examples
+    --------
+    >>> from taptraj.problem import load_problem
+    >>> policy = NlpPolicy(load_problem("problems/paper_positioning.yaml"))
+    >>> tap = policy.step(policy.problem.start)
+    >>> tap.expected_taps, policy.solves[-1]["ipopt_status"]
+    (2, 'Solve_Succeeded')
+    """
+
+    kind = PlannerKind.NLP
+    robust: ClassVar[bool] = False
+
+    def __init__(self, problem: Problem, logger=None):
+        super().__init__(problem, logger)
+        from taptraj.nlp import LogSpeedMesh, NlpPlanner, TapSequenceProblem
+
+        o = self.options
+        p = self.problem
+        self.task = TapSequenceProblem.from_problem(p, o.objective)
+        m = o.mesh
+        self.mesh = LogSpeedMesh(m.intervals, m.degree, m.horizon, m.grading)
+
+        def planner(robust: bool):
+            key = ("nlp-planner", robust, self.mesh, o.hessian, o.max_iter, o.objective, id(p.slider), id(p.device))
+            if key not in p.cache:
+                p.cache[key] = NlpPlanner(self.task, self.mesh, robust, o.hessian.value, o.max_iter)
+            return p.cache[key]
+
+        self.nlp = planner(self.robust)
+        self.plain = planner(False) if self.robust else self.nlp
+        #: every solve this policy made: n_taps, ipopt_status, iterations, time_s, start, robust
+        self.solves: list[dict] = []
+        self._sol = None  # the solution in effect
+        self._next = 0  # its next tap
+        self._fallback = False  # the solution in effect is the plain NLP's (robust policy)
+
+    # ------------------------------------------------------------------ the policy
+    def step(self, pose, index: int = 0) -> PlannedTap | None:
+        pose = np.asarray(pose, float)
+        if self.done(pose):
+            self._sol = None
+            return None
+        sol = self._sol
+        if not (sol is not None and self._next < sol.n_taps
+                and _close(pose, sol.taps[self._next].pose0)):
+            self._sol, self._fallback = self._solve_from(pose, index)
+            self._next = 0
+        k = self._next
+        self._next += 1
+        return self._planned(index, pose, self._sol, k)
+
+    def plan(self) -> Plan:
+        """The policy rolled out (see the module docstring), with every solve in ``solver_info``."""
+        self._sol, self._next, self.solves = None, 0, []
+        plan = super().plan()
+        return replace(plan, solver_info=self.solver_info())
+
+    def solver_info(self) -> dict:
+        """The solves so far: IPOPT's status of the last, the total iterations, and each solve."""
+        last = self.solves[-1] if self.solves else {}
+        return {"ipopt_status": last.get("ipopt_status"), "iterations": sum(s["iterations"] for s in self.solves),
+                "robust": self.robust, "solves": [dict(s) for s in self.solves]}
+
+    # ------------------------------------------------------------------ solving
+    def values(self, pose):
+        """The NLP's parameter values from ``pose``; the goal's heading unwrapped to the nearest
+        turn (the NLP does not wrap headings)."""
+        goal = self.problem.goal.copy()
+        goal[2] = pose[2] + math.remainder(goal[2] - pose[2], 2 * math.pi)
+        return self.task.values(start=pose, goal=goal)
+
+    def _solve_from(self, pose, index: int):
+        """The solution to act on from ``pose`` (steps 3-5 of the module docstring), and whether it
+        is a fallback."""
+        values = self.values(pose)
+        prev, done = self._sol, self._next
+        first = max(self.minimum_taps(pose), 1)
+        last = self.problem.max_taps
+        if first > last:
+            raise InfeasibleError(f"from here the goal needs at least {first} taps (distance and rotation per "
+                                  f"tap), max_taps is {last}")
+        if prev is not None and 0 < done < prev.n_taps:
+            nlp = self.plain if self._fallback else self.nlp
+            sol = self._record(index, nlp.resume(values, prev, done), "shifted")
+            if sol.solved:
+                return sol, self._fallback
+            first, last = max(first, prev.n_taps - done), min(last, prev.n_taps - done + MORE_TAPS)
+        guesses = self._guesses(pose, first, last)
+        sol = self._search(index, self.nlp, values, guesses, first, last)
+        if sol.solved:
+            return sol, False
+        if self.robust:  # no robust plan: the plain NLP's, flagged
+            plain = self._search(index, self.plain, values, guesses, max(self.minimum_taps(pose), 1),
+                                 self.problem.max_taps)
+            if plain.solved:
+                return plain, True
+        self._raise(sol)
+
+    def _search(self, index: int, planner, values, guesses, first: int, last: int):
+        """Fewest taps from ``first`` to ``last`` (each solve recorded)."""
+        sol = None
+        for n in range(first, last + 1):
+            sol = self._record(index, planner.plan(values, n_taps=n, guesses=guesses),
+                               "geometric" if n in guesses else "split")
+            if sol.solved:
+                return sol
+        span = f"{first} to {last}" if first < last else f"{last}"
+        return replace(sol, message=f"no plan of {span} taps reaches the goal (last try: {sol.message})")
+
+    def _record(self, index: int, sol, start: str):
+        """Keep a solve's summary and log its IPOPT progress."""
+        self.solves.append({"tap": index, "n_taps": sol.n_taps, "robust": sol.robust, "start": start,
+                            "ipopt_status": sol.ipopt_status, "status": sol.status.value,
+                            "iterations": sol.iterations, "time_s": sol.solve_time})
+        self.record.ipopt(sol.progress)
+        return sol
+
+    def _raise(self, sol):
+        from taptraj.nlp import NlpStatus
+
+        kind = "robust NLP" if self.robust else "NLP"
+        if sol.status is NlpStatus.INFEASIBLE:
+            raise InfeasibleError(f"{kind}: {sol.message}")
+        raise SolveError(f"{kind}: {sol.message}")
+
+    def _guesses(self, pose, first: int, last: int) -> dict:
+        """N -> warm start from the geometric planner's plan from ``pose`` (if it has N taps)."""
+        source = self.options.warm_start
+        if source is WarmStartSource.SPLIT:
+            return {}
+        from taptraj.nlp import from_guesses
+        from taptraj.planners.registry import planner_class
+
+        kind = PlannerKind(source.value)
+        if planner_class(kind).applies(self.problem) is not None:
+            kind = PlannerKind.EXACT
+        try:
+            plan = planner_class(kind)(replace(self.problem, start=np.asarray(pose, float).copy())).plan()
+        except TaptrajError:
+            return {}
+        taps = plan.taps
+        if not taps or not first <= len(taps) <= last:
+            return {}
+        try:
+            warm = from_guesses(self.task.slider, self.mesh, pose, [t.twist for t in taps],
+                                [t.pose_before for t in taps])
+        except (TaptrajError, ValueError):
+            return {}
+        return {len(taps): warm}
+
+    # ------------------------------------------------------------------ taps
+    def _planned(self, index: int, pose, sol, k: int) -> PlannedTap:
+        """Tap k of ``sol`` as the plan's tap ``index`` from ``pose`` (rounded when asked)."""
+        t = sol.taps[k]
+        extras = {"collocated_pose": [float(q) for q in t.rest_pose], "nlp_margin": t.margin.to_dict(),
+                  "ipopt_status": sol.ipopt_status, "iterations": sol.iterations if k == 0 else 0}
+        if self._fallback:
+            extras["fallback"] = "nlp"
+        if self.problem.device.round_to_resolution:
+            pred = self.model.rounded(t.command, pose, t.rest_pose)
+            extras["rounded"] = True
+            out = PlannedTap(index, pose.copy(), pred.command, pred.twist, pred.contact, pred.impulse,
+                             pred.final_pose, t.rest_pose.copy(), t.margin.clearance, sol.n_taps - k,
+                             pred.stop_time, extras=extras)
+        else:
+            stop = self.model.predict(t.command, pose).stop_time  # (the collocation has no clock)
+            out = PlannedTap(index, pose.copy(), t.command, t.twist.copy(), t.contact.copy(), t.impulse.copy(),
+                             t.rest_pose.copy(), t.rest_pose.copy(), t.margin.clearance, sol.n_taps - k, stop,
+                             extras=extras)
+        self.record.nlp_tap(index, t, self.problem.error_model, self.record.clock)
+        return out
+
+
+class RobustNlpPolicy(NlpPolicy):
+    """The NLP with its margins as constraints (see the module docstring).
+
+    Examples
+    --------
+    >>> from taptraj.problem import load_problem
+    >>> policy = RobustNlpPolicy(load_problem("problems/paper_positioning.yaml"))
+    >>> tap = policy.step(policy.problem.start)
+    >>> tap.expected_taps, tap.margin >= -1e-9
+    (3, True)
+    """
+
+    kind = PlannerKind.ROBUST_NLP
+    robust = True
+
+    axisymmetric_only = ("its margins use the reachable cone, the same at every state", "nlp")
+
+
+def _close(a, b) -> bool:
+    return bool(np.all(np.abs(np.asarray(a, float) - np.asarray(b, float)) <= ON_PLAN))
