@@ -15,8 +15,9 @@ def register(sub) -> None:
         "solve",
         help="plan a sequence of taps that brings an object to a goal pose, and verify it",
         description="Solve a planning problem (start:, goal:, tolerance:, max_taps:, error_model:, planner: "
-                    "next to the object:, surface: and striker: blocks) with the paper's planners (§3.2), then "
-                    "re-simulate every tap in the time domain from where the previous one really ended.",
+                    "next to the object:, surface: and striker: blocks) with the paper's planners (§3.2) or the "
+                    "CasADi/IPOPT NLP (nlp, robust_nlp), then re-simulate every tap in the time domain from where "
+                    "the previous one really ended.",
     )
     p.add_argument("file", help="YAML planning problem (see problems/paper_positioning.yaml)")
     p.add_argument("--planner", choices=[k.value for k in PLANNERS], metavar="KIND",
@@ -87,6 +88,11 @@ def _print(plan, problem, args) -> None:
     if plan.goal_error is not None and plan.status is not PlanStatus.INFEASIBLE:
         e = plan.goal_error
         print(f"goal error   {e.position * 1e3:.4f} mm, {math.degrees(e.heading):.4f} deg (verified final pose)")
+    info = plan.solver_info
+    if info.get("solves"):
+        n = len(info["solves"])
+        print(f"solver       IPOPT: {info['ipopt_status']} (last of {n} solve{'s' * (n > 1)}), "
+              f"{info['iterations']} iterations in all")
     print(f"time         plan {plan.solve_time_s:.3f} s, verify {plan.verify_time_s:.3f} s")
     if recording_note(args):
         print(recording_note(args))
