@@ -1,171 +1,179 @@
-"""Robustness benchmark of the NLP planner (issue 9): execution errors drawn from the error model,
-the rest of the plan re-planned after every draw.
+"""Robustness of every planner (issue 9): one tap's execution error drawn from the error model, the
+rest of the plan re-planned after every draw, for the paper's three planners and the two NLPs.
 
-Run:  python bench/bench_robustness.py [--draws 200] [--task paper|long|both] [--variant robust|nominal|both]
-      [--loop-draws N] [--quick]
+Run:  python bench/bench_robustness.py [--draws 200] [--task paper|long|both]
+      [--planners exact,conservative,multitap,nlp,robust_nlp] [--seed 1] [--json rows.json]
+      python bench/bench_robustness.py --merge rows_a.json rows_b.json     (print one table)
 
-For each task (taptraj.nlp.examples: the paper's, and the long one) and for the robust and the
-non-robust NLP (fewest taps; margins as constraints or not), the nominal plan is made once from
-the start. Each draw then executes its first tap with an error sampled from the task's error model
-(1-sigma: 7 % of the slide distance along it, 20 % of its rotation, no sideways error): the
-executed displacement is ``d (1 + 0.07 xi_1)`` along the tap's direction and ``alpha (1 + 0.2 xi_3)``
-in heading. We report
+Tasks: the shipped problems/paper_positioning.yaml (10 mm and 10 deg to 1 mm and 1 deg) and
+problems/long_positioning.yaml (40 mm, 10 mm sideways and 60 deg), each with its own error model
+(1-sigma 7 % of a tap's distance along it, 20 % of its rotation; the long task also 2 % of the
+distance sideways). Every planner runs as the feedback policy ``taptraj.policy(problem, kind)``:
 
-* **rest feasible**: the fraction of draws after which the remaining N - 1 taps can still reach
-  the goal tolerance: the (non-robust) NLP with N - 1 taps re-solved from the executed pose,
-  warm-started from the nominal plan shifted by one tap — the same test for both rows (for a
-  one-tap plan: the executed tap landed within tolerance);
-* **taps to goal**: the closed loop continued (execute the next tap with a fresh error, re-plan
-  the rest with the same NLP, robust or not, warm-started from the last plan shifted by one tap;
-  when that fails, a fresh *nominal* fewest-taps plan of up to 3 taps, for both rows: re-planning
-  robustly from scratch costs seconds per step) until the pose is within tolerance, at most 8
-  taps: mean, standard deviation, the share of draws that got there, and the fallbacks per draw.
+* **nominal plan**: the policy rolled out from the start (``policy.plan()``): N taps.
+* **draws**: each draw executes the plan's first tap with an error: the executed displacement is
+  ``d (1 + sigma_t xi_1)`` along the planned one, ``d sigma_l xi_2`` across it and
+  ``alpha (1 + sigma_r xi_3)`` in heading (``xi`` standard normal); draw i uses the same random
+  numbers for every planner (seeded by (seed, i)).
+* **rest feasible**: after the first tap's draw, can the planned N - 1 remaining taps still reach
+  the goal? One test for every planner: the plain NLP with N - 1 taps solved from the executed
+  pose (warm from the plan's remaining twists); for a one-tap plan, the executed tap landed within
+  the tolerance. The robust planners promise this for errors inside their ellipses (2 sigma).
+* **taps to goal**: the closed loop goes on, each later tap executed with fresh errors from the
+  same draw's stream, the policy asked for the next tap from where the object really is, until
+  the pose is within tolerance (or 16 taps, or the policy finds no tap): the share of draws that
+  reach the goal and the taps they take (mean, sd). The NLP policies re-solve warm from their
+  previous solution shifted by one tap (``taptraj.planners.nlp``).
 
-The errors are those the margins are planned for (the planner's own error model), so this tests
-the margins' construction, not the model's fidelity to a real table.
+The errors are those the margins are planned for (the planners' own error model), so this checks
+the margins' construction, not the model's fidelity to a real table. Times are per policy step
+(median), on a shared machine: compare within a run.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import math
 import statistics
 import sys
 import time
 from pathlib import Path
-from dataclasses import replace
 
 import numpy as np
 
-from taptraj.nlp import NlpPlanner, shifted
-from taptraj.nlp import TapSequenceProblem
+from taptraj.errors import TaptrajError
+from taptraj.nlp import NlpPlanner, TapSequenceProblem, from_guesses
+from taptraj.planners.solve import policy
 from taptraj.problem import load_problem
 
 PROBLEMS = Path(__file__).resolve().parents[1] / "problems"
+TASKS = {"paper": "paper_positioning.yaml", "long": "long_positioning.yaml"}
+KINDS = ("exact", "conservative", "multitap", "nlp", "robust_nlp")
+MAX_LOOP = 16
 
 
-def paper_task() -> TapSequenceProblem:
-    """The shipped paper task (problems/paper_positioning.yaml)."""
-    return TapSequenceProblem.from_problem(load_problem(PROBLEMS / "paper_positioning.yaml"))
-
-
-def long_task() -> TapSequenceProblem:
-    """The shipped long task (problems/long_positioning.yaml)."""
-    return TapSequenceProblem.from_problem(load_problem(PROBLEMS / "long_positioning.yaml"))
-
-MAX_LOOP = 8
-
-
-def execute(pose0, rest, errors, rng) -> np.ndarray:
-    """The pose a tap planned from ``pose0`` to ``rest`` really reaches under the error model."""
-    D = rest - pose0
+def execute(pose0, predicted, errors, xi) -> np.ndarray:
+    """The pose a tap planned from ``pose0`` to ``predicted`` really reaches with errors ``xi`` (3,)."""
+    D = np.asarray(predicted, float) - pose0
     d = float(np.hypot(D[0], D[1]))
     e = D[:2] / d if d > 0 else np.array([1.0, 0.0])
-    xi = rng.normal(size=3)
     along = d * (1 + errors.translation * xi[0])
     side = d * errors.lateral * xi[1]
-    turn = D[2] * (1 + errors.rotation * xi[2])
-    return pose0 + np.array([*(along * e + side * np.array([-e[1], e[0]])), turn])
+    return pose0 + np.array([*(along * e + side * np.array([-e[1], e[0]])), D[2] * (1 + errors.rotation * xi[2])])
 
 
-def within(pose, values) -> bool:
-    m = pose - values.goal
-    return bool(np.hypot(m[0], m[1]) <= values.tolerance[0] and abs(m[2]) <= values.tolerance[1])
+def rest_feasible(oracle: NlpPlanner, problem, plan, pose) -> bool:
+    """Can the plan's remaining taps (their number) reach the goal from ``pose``?"""
+    n = len(plan.taps) - 1
+    if problem.tolerance.holds(pose, problem.goal):
+        return True
+    if n == 0:
+        return False
+    goal = problem.goal.copy()
+    goal[2] = pose[2] + math.remainder(goal[2] - pose[2], 2 * math.pi)
+    values = oracle.problem.values(start=pose, goal=goal)
+    try:
+        warm = from_guesses(problem.slider, oracle.mesh, pose, [t.twist for t in plan.taps[1:]])
+    except (TaptrajError, ValueError):
+        warm = None
+    return oracle.solve(n, values, warm).solved
 
 
-def run(task, robust: bool, draws: int, seed: int, loop_draws: int | None = None) -> dict:
-    problem = task()
-    planner = NlpPlanner(problem, robust=robust, max_iter=300)
+def run(task: str, kind: str, draws: int, seed: int) -> dict:
+    problem = load_problem(PROBLEMS / TASKS[task])
+    pol = policy(problem, kind)
     t0 = time.perf_counter()
-    nominal = planner.plan()
-    if not nominal.solved:
-        return dict(n=0, message=nominal.message)
-    loop = NlpPlanner(problem, robust=robust, max_iter=100)
-    loop._nlps = planner._nlps  # share the built transcriptions
-    check = NlpPlanner(problem, max_iter=300)  # is the rest still feasible? (the same test for both)
-    fallback = NlpPlanner(replace(problem, max_taps=3), max_iter=300)  # a fresh nominal plan (both rows)
-    fallback._nlps = check._nlps
+    nominal = pol.plan()
+    plan_time = time.perf_counter() - t0
+    row = dict(task=task, planner=kind, draws=draws, planned=len(nominal.taps), status=nominal.status.value,
+               plan_time=plan_time)
+    if nominal.status.value not in ("unverified", "solved") or not nominal.taps:
+        return row | {"message": nominal.message}
+    margins = [t.margin for t in nominal.taps if t.margin is not None]
+    row["margin"] = min(margins) if margins else None
+    oracle = NlpPlanner(TapSequenceProblem.from_problem(problem))
     errors = problem.error_model
-    rng = np.random.default_rng(seed)
-    feasible, counts, reached, solves, fallbacks = 0, [], 0, 0, 0
+    feasible, reached, counts, step_times, failures, fallbacks = 0, 0, [], [], 0, 0
     for i in range(draws):
-        tap = nominal.taps[0]
-        pose = execute(tap.pose0, tap.rest_pose, errors, rng)
-        sol = None
-        if within(pose, nominal.values):
-            rest_ok = True
-        elif nominal.n_taps == 1:
-            rest_ok = False
-        else:
-            rest = check.nlp(nominal.n_taps - 1).solve(nominal.values.replace(start=pose), shifted(nominal))
-            rest_ok = rest.solved
-            if loop_draws is None or i < loop_draws:
-                sol = loop.replan(pose, nominal)
-                solves += 1
-        feasible += rest_ok
-        if loop_draws is not None and i >= loop_draws:
-            continue
-        n_taps = 1
-        while not within(pose, nominal.values) and n_taps < MAX_LOOP:
-            if sol is None or not sol.solved:
-                sol = fallback.plan(nominal.values.replace(start=pose))
-                solves += 1
-                fallbacks += 1
-                if not sol.solved:
-                    break
-            t = sol.taps[0]
-            pose = execute(pose, pose + (t.rest_pose - t.pose0), errors, rng)
-            n_taps += 1
-            sol = loop.replan(pose, sol) if sol.n_taps > 1 and not within(pose, nominal.values) else None
-            solves += sol is not None
-        if within(pose, nominal.values):
+        rng = np.random.default_rng([seed, i])
+        if hasattr(pol, "restart"):
+            pol.restart()
+        first = nominal.taps[0]
+        pose = execute(problem.start, first.predicted_pose, errors, rng.normal(size=3))
+        feasible += rest_feasible(oracle, problem, nominal, pose)
+        # the closed loop: the policy's next tap from where the object really is
+        pol.step(problem.start, 0)  # (the plan's first tap, executed above: the policy now acts on its plan)
+        n = 1
+        while not problem.tolerance.holds(pose, problem.goal) and n < MAX_LOOP:
+            t1 = time.perf_counter()
+            try:
+                tap = pol.step(pose, n)
+            except TaptrajError:
+                failures += 1
+                break
+            step_times.append(time.perf_counter() - t1)
+            if tap is None:
+                break
+            fallbacks += tap.extras.get("fallback") is not None
+            pose = execute(pose, tap.predicted_pose, errors, rng.normal(size=3))
+            n += 1
+        if problem.tolerance.holds(pose, problem.goal):
             reached += 1
-            counts.append(n_taps)
-        if (i + 1) % 20 == 0:
-            mean = statistics.mean(counts) if counts else float("nan")
-            looped = i + 1 if loop_draws is None else min(i + 1, loop_draws)
-            print(f"  ... {task.__name__} {'robust' if robust else 'nominal'}: {i + 1}/{draws} draws, rest feasible "
-                  f"{feasible / (i + 1) * 100:.1f} %, reached {reached / looped * 100:.1f} % of {looped}, taps {mean:.2f}",
-                  file=sys.stderr, flush=True)
-    looped = draws if loop_draws is None else min(draws, loop_draws)
-    return dict(n=nominal.n_taps, feasible=feasible / draws, reached=reached / looped, looped=looped,
-                mean=statistics.mean(counts) if counts else float("nan"),
-                std=statistics.pstdev(counts) if counts else float("nan"),
-                time=(time.perf_counter() - t0) / max(solves, 1), margin=min(t.margin.value for t in nominal.taps),
-                fallbacks=fallbacks / looped)
+            counts.append(n)
+        if (i + 1) % 20 == 0 or i + 1 == draws:
+            print(f"  ... {task} {kind}: {i + 1}/{draws} draws, rest feasible {feasible / (i + 1) * 100:.1f} %, reached "
+                  f"{reached / (i + 1) * 100:.1f} %, taps {statistics.mean(counts) if counts else math.nan:.2f}, "
+                  f"{time.perf_counter() - t0:.0f} s", file=sys.stderr, flush=True)
+    return row | dict(feasible=feasible / draws, reached=reached / draws,
+                      mean=statistics.mean(counts) if counts else math.nan,
+                      sd=statistics.pstdev(counts) if counts else math.nan,
+                      step=statistics.median(step_times) if step_times else math.nan,
+                      failures=failures, fallbacks=fallbacks / draws, wall=time.perf_counter() - t0)
+
+
+def table(rows: list[dict]) -> str:
+    lines = ["| task | planner | planned taps | smallest margin (mm) | rest feasible | reached goal | "
+             "taps to goal (mean +- sd) | one policy step (median) | plan |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for r in rows:
+        if "feasible" not in r:
+            lines.append(f"| {r['task']} | {r['planner']} | - | - | - | - | {r.get('message', r['status'])} | - | - |")
+            continue
+        margin = "-" if r.get("margin") is None else f"{r['margin'] * 1e3:+.3f}"
+        lines.append(f"| {r['task']} | {r['planner']} | {r['planned']} | {margin} | {r['feasible'] * 100:.1f} % | "
+                     f"{r['reached'] * 100:.1f} % | {r['mean']:.2f} +- {r['sd']:.2f} | {r['step'] * 1e3:.1f} ms | "
+                     f"{r['plan_time']:.2f} s |")
+    return "\n".join(lines)
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--draws", type=int, default=200)
-    ap.add_argument("--quick", action="store_true", help="20 draws, paper task only")
     ap.add_argument("--task", choices=("paper", "long", "both"), default="both")
-    ap.add_argument("--variant", choices=("robust", "nominal", "both"), default="both")
-    ap.add_argument("--loop-draws", type=int, default=None,
-                    help="run the closed loop (taps to goal) on the first N draws only (it costs seconds per draw)")
+    ap.add_argument("--planners", default=",".join(KINDS), help="comma-separated planner kinds")
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--json", type=Path, help="write the rows here (JSON) as well")
+    ap.add_argument("--merge", type=Path, nargs="+", help="print one table from rows written by --json")
     args = ap.parse_args()
-    draws = 20 if args.quick else args.draws
-    tasks = [(t, n) for t, n in ((paper_task, "paper"), (long_task, "long")) if args.task in (n, "both")]
-    if args.quick:
-        tasks = tasks[:1]
+    if args.merge:
+        rows = [r for path in args.merge for r in json.loads(path.read_text())]
+        print(table(rows))
+        return
+    kinds = [k.strip() for k in args.planners.split(",") if k.strip()]
+    unknown = sorted(set(kinds) - set(KINDS))
+    if unknown:
+        ap.error(f"--planners: unknown kind(s) {', '.join(unknown)} (expected {', '.join(KINDS)})")
+    tasks = [t for t in TASKS if args.task in (t, "both")]
     rows = []
-    for task, name in tasks:
-        for robust in (True, False):
-            if args.variant not in ("both", "robust" if robust else "nominal"):
-                continue
-            r = run(task, robust, draws, seed=1, loop_draws=args.loop_draws)
-            rows.append((name, "robust" if robust else "nominal", r))
-            print(f"row: {name} {'robust' if robust else 'nominal'} {r}", file=sys.stderr, flush=True)
-    print(f"\nRobustness ({draws} draws per row; errors 1-sigma 7 % distance, 20 % rotation)\n")
-    print("| task | NLP | planned taps | smallest margin | rest feasible | reached goal | taps to goal (mean +- sd) |"
-          " fallbacks per draw | time per solve |")
-    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
-    for name, kind, r in rows:
-        if not r["n"]:
-            print(f"| {name} | {kind} | - | - | - | - | {r['message']} | - | - |")
-            continue
-        print(f"| {name} | {kind} | {r['n']} | {r['margin']:+.3f} | {r['feasible'] * 100:.1f} % | "
-              f"{r['reached'] * 100:.1f} % of {r['looped']} | {r['mean']:.2f} +- {r['std']:.2f} | {r['fallbacks']:.2f} | "
-              f"{r['time'] * 1e3:.0f} ms |")
+    for task in tasks:
+        for kind in kinds:
+            rows.append(run(task, kind, args.draws, args.seed))
+            print(f"row: {json.dumps(rows[-1])}", file=sys.stderr, flush=True)
+            if args.json:
+                args.json.write_text(json.dumps(rows, indent=1))
+    print(f"\nRobustness ({args.draws} draws per row, seed {args.seed}; errors from each task's error model)\n")
+    print(table(rows))
 
 
 if __name__ == "__main__":

@@ -99,6 +99,7 @@ class NlpPolicy(FeedbackPolicy):
         #: every solve this policy made: n_taps, ipopt_status, iterations, time_s, start, robust
         self.solves: list[dict] = []
         self._sol = None  # the solution in effect
+        self._nominal = None  # (the first solution of the last plan(), whether it is a fallback)
         self._next = 0  # its next tap
         self._fallback = False  # the solution in effect is the plain NLP's (robust policy)
 
@@ -113,15 +114,30 @@ class NlpPolicy(FeedbackPolicy):
                 and _close(pose, sol.taps[self._next].pose0)):
             self._sol, self._fallback = self._solve_from(pose, index)
             self._next = 0
+            if self._nominal is None:
+                self._nominal = (self._sol, self._fallback)
         k = self._next
         self._next += 1
         return self._planned(index, pose, self._sol, k)
 
     def plan(self) -> Plan:
-        """The policy rolled out (see the module docstring), with every solve in ``solver_info``."""
+        """The policy rolled out (see the module docstring), with every solve in ``solver_info``.
+        Afterwards :meth:`restart` acts on this plan again."""
         self._sol, self._next, self.solves = None, 0, []
+        self._nominal = None
         plan = super().plan()
         return replace(plan, solver_info=self.solver_info())
+
+    @property
+    def solution(self):
+        """The :class:`~taptraj.nlp.result.NlpSolution` in effect (None before the first step)."""
+        return self._sol
+
+    def restart(self) -> None:
+        """A new trial from the start: act on the first solution of the last :meth:`plan` again
+        (its first tap next, nothing re-solved), or, without one, forget the solution in effect."""
+        self._sol, self._fallback = self._nominal if self._nominal is not None else (None, False)
+        self._next = 0
 
     def solver_info(self) -> dict:
         """The solves so far: IPOPT's status of the last, the total iterations, and each solve."""
