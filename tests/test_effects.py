@@ -25,7 +25,14 @@ def _toward_upper(e, m, frac=0.3):
     return nom + frac * (hi - nom)
 
 
-@pytest.mark.parametrize("make", [disk, square])
+def _torque_scaled_disk():
+    """The paper's disk with its §2.3 torque scale: effects must keep the factor."""
+    from taptraj.config import slider_from_blocks
+
+    return slider_from_blocks({"shape": "disk", "radius": 0.05, "mass": 0.2}, {"mu": 0.3, "torque_scale": 2.17})
+
+
+@pytest.mark.parametrize("make", [disk, square, _torque_scaled_disk])
 def test_every_effect_at_nominal_is_the_nominal_model(make):
     s = make()
     m = _model(s)

@@ -249,15 +249,19 @@ def _torque_scale(model: Model, v: dict) -> Model:
 
 def _pressure_distribution(model: Model, v: dict) -> Model:
     s = model.slider
-    law = s.friction
+    law, scale = s.friction, 1.0
+    if isinstance(law, TorqueScaled):  # the §2.3 factor stays on top of the reweighted pressure
+        law, scale = law.inner, law.scale
     if isinstance(law, (DiskFriction, PolygonFriction)) and getattr(law, "inner_radius", 0.0) == 0.0:
-        return _with_law(model, rim_weighted_law(law, _half_size_law(s), v["rim"]))
-    # any other support: reweight its points (1 + rim/3 outside the half-size footprint, 1 - rim inside)
-    p, w = s.body.support.points, s.body.support.weights
-    inside = s.body.footprint.contains(2 * p)
-    a = v["rim"]
-    w2 = w * np.where(inside, 1 - a, 1 + a / 3)
-    return _with_law(model, PointSupportFriction(p - s.body.com, w2 / w2.sum()))
+        new: FrictionLaw = rim_weighted_law(law, _half_size_law(s), v["rim"])
+    else:
+        # any other support: reweight its points (1 + rim/3 outside the half-size footprint, 1 - rim inside)
+        p, w = s.body.support.points, s.body.support.weights
+        inside = s.body.footprint.contains(2 * p)
+        a = v["rim"]
+        w2 = w * np.where(inside, 1 - a, 1 + a / 3)
+        new = PointSupportFriction(p - s.body.com, w2 / w2.sum())
+    return _with_law(model, new if scale == 1.0 else TorqueScaled(new, scale))
 
 
 def _load_transfer(model: Model, v: dict) -> Model:
