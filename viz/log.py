@@ -511,6 +511,76 @@ class Logger:
             self.stream.log(schema.diagnosis_estimate(run, key), rr.Scalars(float(value)))
         self.stream.log(schema.diagnosis_report(run), rr.TextDocument(text, media_type=rr.MediaType.MARKDOWN))
 
+    # ------------------------------------------------------------------ experiments
+    def log_experiment_goal(self, experiment: str, goal, position: float, heading: float) -> None:
+        """Log a closed-loop experiment's goal region once (static): the circle of radius
+        ``position`` (m) about the goal ``(x, y, theta)`` with the outline at the goal, and the box
+        ``|x| <= position``, ``|theta| <= heading`` (rad) about it in (x, theta)."""
+        if self._body is None:
+            raise ValueError("log the object (log_object) before a goal region")
+        g = _vec(goal, 3, "goal")
+        a = np.linspace(0.0, 2 * np.pi, 65)
+        circle = g[:2] + position * np.column_stack([np.cos(a), np.sin(a)])
+        self.stream.log(schema.experiment_goal_region(experiment),
+                        rr.LineStrips3D([_z0(circle)] + [_z0(q) for q in self._placed(g)], colors=GOAL_COLOR,
+                                        radii=_THIN, labels=["goal region"] * 3), static=True)
+        gx = float(self._along(g[:2])[0])
+        box = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1], [-1, -1]]) * [position, heading] + [gx, g[2]]
+        self.stream.log(schema.experiment_goal_region(experiment, schema.CSPACE),
+                        rr.LineStrips3D([_z0(box)], colors=GOAL_COLOR, radii=_THIN, labels=["tolerance"]), static=True)
+        self.world.include(circle, pad=self._body.footprint.size)
+        self.cspace.include(box[:, :2])
+
+    def log_experiment_trial(self, experiment: str, plan: str, trial: str, executed, observed, planned,
+                             errors: Mapping[str, np.ndarray] | None = None) -> None:
+        """Log one closed-loop trial tap by tap (``tap`` = tap index k, 0 the start).
+
+        Parameters
+        ----------
+        experiment, plan, trial : str
+            Path segments: the experiment, the planner variant, the trial (e.g. ``t007``).
+        executed : array_like, shape (n + 1, 3)
+            True poses: the start, then the rest pose after each of the n taps (m, m, rad).
+        observed : array_like, shape (n + 1, 3)
+            The camera's observation of each of them.
+        planned : array_like, shape (n, 2, 3)
+            Each tap as planned: the observed pose it was planned from and the predicted rest pose.
+        errors : mapping, optional
+            metric -> (n + 1,) values after each tap (e.g. ``position_error`` m, ``heading_error`` rad).
+        """
+        ex = np.asarray(executed, dtype=float).reshape(-1, 3)
+        ob = np.asarray(observed, dtype=float).reshape(-1, 3)
+        pl = np.asarray(planned, dtype=float).reshape(-1, 2, 3)
+        if len(ob) != len(ex) or len(pl) != len(ex) - 1:
+            raise ValueError("executed and observed need n + 1 poses, planned n (from, to) pairs")
+
+        def cs(p):
+            return np.column_stack([self._along(p[:, :2]), p[:, 2]])
+
+        for k in range(len(ex)):
+            self._at(k, 0.0)
+            for space, f in ((schema.WORLD, lambda p: p[:, :2]), (schema.CSPACE, cs)):
+                self.stream.log(schema.experiment_trial(experiment, plan, trial, "executed", space),
+                                rr.LineStrips3D([_z0(f(ex[:k + 1]))], colors=PATH_COLOR, radii=_THIN))
+                self.stream.log(schema.experiment_trial(experiment, plan, trial, "observed", space),
+                                rr.Points3D(_z0(f(ob[:k + 1])), colors=OBJECT_COLOR, radii=_THIN))
+                if k:
+                    self.stream.log(schema.experiment_trial(experiment, plan, trial, "planned", space),
+                                    rr.LineStrips3D([_z0(f(q)) for q in pl[:k]], colors=PLAN_COLOR, radii=_THIN))
+            for metric, values in (errors or {}).items():
+                self.stream.log(schema.experiment_metric(experiment, plan, trial, metric),
+                                rr.Scalars(float(np.asarray(values, dtype=float)[k])))
+        self.world.include(ex[:, :2], pad=self._display_length() / 2)
+        self.cspace.include(cs(ex))
+
+    def log_experiment_results(self, experiment: str, values: Mapping[str, Mapping[str, float]], text: str) -> None:
+        """Log each planner variant's summary numbers (``values[plan][quantity]``) and the report text."""
+        self._at(0, 0.0)
+        for plan, numbers in values.items():
+            for key, value in numbers.items():
+                self.stream.log(schema.experiment_result(experiment, plan, key), rr.Scalars(float(value)))
+        self.stream.log(schema.experiment_summary(experiment), rr.TextDocument(text, media_type=rr.MediaType.MARKDOWN))
+
     # ------------------------------------------------------------------ helpers
     def _set_tap(self, tap) -> int:
         if tap is not None:

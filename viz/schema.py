@@ -288,7 +288,65 @@ ENTITIES: tuple[Entity, ...] = (
     Entity("diagnosis/{run}/estimates/{parameter}", "Scalars", _T, False,
            "fitted parameter of the diagnosed effect (SI units), and its standard error ({parameter}_sigma)"),
     Entity("diagnosis/{run}/report", "TextDocument", _T, False, "the diagnosis in sentences (markdown)"),
+    Entity("world/experiment/{name}/goal_region", "LineStrips3D", "-", True,
+           "the goal's tolerance: a circle of the position tolerance about the goal, and the outline at the goal"),
+    Entity("cspace/experiment/{name}/goal_region", "LineStrips3D", "-", True,
+           "the tolerance box about the goal in (x, theta), x along the start-goal line"),
+    Entity("world/experiment/{name}/{plan}/trials/{trial}/executed", "LineStrips3D", _T, False,
+           "true rest poses of a closed-loop trial joined, grown tap by tap (tap = tap index)"),
+    Entity("world/experiment/{name}/{plan}/trials/{trial}/planned", "LineStrips3D", _T, False,
+           "each tap as planned: from the observed pose to the planner's predicted rest pose"),
+    Entity("world/experiment/{name}/{plan}/trials/{trial}/observed", "Points3D", _T, False,
+           "the camera's observations so far (what the planner was given)"),
+    Entity("cspace/experiment/{name}/{plan}/trials/{trial}/executed", "LineStrips3D", _T, False,
+           "the executed trial in (x, theta)"),
+    Entity("cspace/experiment/{name}/{plan}/trials/{trial}/planned", "LineStrips3D", _T, False,
+           "the planned taps in (x, theta)"),
+    Entity("cspace/experiment/{name}/{plan}/trials/{trial}/observed", "Points3D", _T, False,
+           "the observations in (x, theta)"),
+    Entity("experiment/{name}/{plan}/trials/{trial}/{metric}", "Scalars", _T, False,
+           "after each tap (tap = tap index): the true position_error (m) and heading_error (rad) to the goal"),
+    Entity("experiment/{name}/{plan}/{quantity}", "Scalars", _T, False,
+           "one number of a planner variant's summary (success_rate, taps_mean, taps_std, taps_max, "
+           "plan_time_s_per_tap, ...), at tap 0"),
+    Entity("experiment/{name}/summary", "TextDocument", _T, False, "the experiment's report (markdown)"),
 )
+
+#: the parts of one closed-loop trial under {world,cspace}/experiment/{name}/{plan}/trials/{trial}/
+EXPERIMENT_PARTS = ("executed", "planned", "observed")
+_SPACES = (WORLD, CSPACE)
+
+
+def experiment_goal_region(experiment: str, space: str = WORLD) -> str:
+    """``{world,cspace}/experiment/{name}/goal_region``: the goal's tolerance."""
+    if space not in _SPACES:
+        raise ValueError(f"space {space!r}: one of {', '.join(_SPACES)}")
+    return f"{space}/{EXPERIMENT}/{name(experiment)}/goal_region"
+
+
+def experiment_trial(experiment: str, plan: str, trial: str, part: str, space: str = WORLD) -> str:
+    """``{world,cspace}/experiment/{name}/{plan}/trials/{trial}/{part}``: one closed-loop trial."""
+    if part not in EXPERIMENT_PARTS:
+        raise ValueError(f"experiment part {part!r}: one of {', '.join(EXPERIMENT_PARTS)}")
+    if space not in _SPACES:
+        raise ValueError(f"space {space!r}: one of {', '.join(_SPACES)}")
+    return f"{space}/{EXPERIMENT}/{name(experiment)}/{name(plan)}/trials/{name(trial)}/{part}"
+
+
+def experiment_metric(experiment: str, plan: str, trial: str, metric: str) -> str:
+    """``experiment/{name}/{plan}/trials/{trial}/{metric}``: a per-tap number of one trial."""
+    return f"{EXPERIMENT}/{name(experiment)}/{name(plan)}/trials/{name(trial)}/{name(metric)}"
+
+
+def experiment_result(experiment: str, plan: str, quantity: str) -> str:
+    """``experiment/{name}/{plan}/{quantity}``: one number of a planner variant's summary."""
+    if plan == "summary" or quantity == "trials":
+        raise ValueError("'summary' (as a plan) and 'trials' (as a quantity) are taken")
+    return f"{EXPERIMENT}/{name(experiment)}/{name(plan)}/{name(quantity)}"
+
+
+def experiment_summary(experiment: str) -> str:
+    return f"{EXPERIMENT}/{name(experiment)}/summary"
 
 
 #: the parts of one diagnosed trial's paths under world/diagnosis/{run}/trials/{trial}/

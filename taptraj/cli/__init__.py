@@ -13,7 +13,8 @@ import sys
 from taptraj.errors import TaptrajError
 
 #: modules that add subcommands; each has ``register(subparsers)``
-COMMAND_MODULES = ("taptraj.cli.slide", "taptraj.cli.tap", "taptraj.cli.solve", "taptraj.cli.diagnose")
+COMMAND_MODULES = ("taptraj.cli.slide", "taptraj.cli.tap", "taptraj.cli.solve", "taptraj.cli.diagnose",
+                   "taptraj.cli.experiment")
 
 
 class _Parser(argparse.ArgumentParser):

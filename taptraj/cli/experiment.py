@@ -1,0 +1,187 @@
+"""``taptraj experiment positioning|precision|tradeoff|sensitivity FILE``: the paper's experiments
+in closed-loop simulation, written as a report folder (report.md, PNG figures, results.json)."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import shlex
+import sys
+from pathlib import Path
+
+from taptraj.cli.common import add_recording_flags, emit_json, open_recording, recording_note, refuse_overwrite
+from taptraj.errors import TaptrajError
+
+CLOSED_LOOP = {
+    "positioning": "closed-loop positioning with every planner (§3.3), and the world's single-tap calibration (§2.3)",
+    "precision": "high-precision positioning with a device rounded to a grid (§3.4), and the paper's conjecture",
+    "tradeoff": "mean against spread of the taps over the planners and a sweep of their robustness settings",
+}
+
+
+def register(sub) -> None:
+    p = sub.add_parser("experiment", help="run the paper's experiments in closed-loop simulation",
+                       description="The paper's experiments (§2.3, §3.3-3.4) in closed-loop simulation: plan a tap, "
+                                   "execute it in a simulated world with scatter, observe it with a simulated camera, "
+                                   "re-plan. Each writes a report folder (--out).")
+    kinds = p.add_subparsers(dest="experiment", required=True, metavar="KIND", parser_class=type(p))
+    for kind, text in CLOSED_LOOP.items():
+        q = kinds.add_parser(kind, help=text, description=text[0].upper() + text[1:] + ".")
+        _common(q, kind)
+        q.add_argument("--trials", type=int, default=100, metavar="N", help="trials per planner (default 100)")
+        q.add_argument("--seed", type=int, default=0, metavar="S", help="random seed of the run (default 0)")
+        q.add_argument("--workers", type=int, default=1, metavar="N", help="processes on this machine (default 1)")
+        q.add_argument("--dask", metavar="ADDRESS",
+                       help="run the trials on an existing Dask cluster (scheduler address; needs taptraj[dask])")
+        q.add_argument("--budget", type=int, default=None, metavar="N",
+                       help="at most N taps per trial (default 20)")
+        if kind == "positioning":
+            q.add_argument("--calibration-taps", type=int, default=400, metavar="N",
+                           help="single taps of the world's calibration (default 400; 0: none)")
+        q.set_defaults(run=run_closed_loop)
+    q = kinds.add_parser("sensitivity", help="the Jacobian of the final pose with respect to the device pose (§3.4.1)",
+                         description="The Jacobian of the object's final pose with respect to the device pose "
+                                     "(analytic impact, numerical slide, checked by finite differences), the paper's "
+                                     "10 mm, 3 degree example, and its norm over the space of taps (Fig. 11).")
+    _common(q, "sensitivity")
+    q.set_defaults(run=run_sensitivity)
+
+
+def _common(q, kind: str) -> None:
+    q.add_argument("file", help="YAML problem (optionally with plant: and camera: blocks)")
+    q.add_argument("--out", type=Path, metavar="DIR",
+                   help=f"report folder, new or empty unless --force (default ./{kind}_<file name>)")
+    q.add_argument("--json", action="store_true", help="print results.json to stdout")
+    add_recording_flags(q, force=False)
+    q.add_argument("--force", action="store_true", help="write into a non-empty --out and replace --rrd")
+
+
+def _out_dir(args) -> Path:
+    out = args.out if args.out is not None else Path(f"{args.experiment}_{Path(args.file).stem}")
+    if out.exists() and not out.is_dir():
+        raise TaptrajError(f"--out {out}: exists and is not a folder")
+    if out.exists() and any(out.iterdir()) and not args.force:
+        raise TaptrajError(f"--out {out}: exists and is not empty; refusing to overwrite (pass --force or choose "
+                           "another folder)")
+    if not out.parent.exists():
+        raise TaptrajError(f"--out {out}: directory {out.parent} does not exist")
+    return out
+
+
+def _command(args) -> str:
+    return "taptraj " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:2] == ["experiment"] else ""
+
+
+class _Bar:
+    """A tqdm progress bar on stderr (hidden when stderr is not a terminal)."""
+
+    def __init__(self, desc: str):
+        from tqdm import tqdm
+
+        self.bar = tqdm(total=1, desc=desc, file=sys.stderr, disable=None, leave=False, unit="trial")
+
+    def __call__(self, done: int, total: int) -> None:
+        if self.bar.total != total:
+            self.bar.total = total
+        self.bar.n = done
+        self.bar.refresh()
+
+    def close(self) -> None:
+        self.bar.close()
+
+
+def run_closed_loop(args: argparse.Namespace) -> int:
+    from taptraj.experiments.positioning import run_positioning
+    from taptraj.experiments.precision import run_precision
+    from taptraj.experiments.record import log_experiment
+    from taptraj.experiments.report import experiment_text, write_report
+    from taptraj.experiments.runner import BUDGET
+    from taptraj.experiments.setup import load_setup
+    from taptraj.experiments.tradeoff import run_tradeoff
+
+    for flag, v in (("--trials", args.trials), ("--workers", args.workers)):
+        if v < 1:
+            raise TaptrajError(f"{flag}: must be >= 1 (got {v})")
+    budget = BUDGET if args.budget is None else args.budget
+    if budget < 1:
+        raise TaptrajError(f"--budget: must be >= 1 (got {budget})")
+    cal = getattr(args, "calibration_taps", 0)
+    if cal < 0:
+        raise TaptrajError(f"--calibration-taps: must be >= 0 (got {cal})")
+    out = _out_dir(args)
+    refuse_overwrite(args.rrd, args.force)
+    setup = load_setup(args.file)
+    kw = dict(workers=args.workers, dask=args.dask, budget=budget)
+    with open_recording(args, f"experiment {args.experiment}") as rec:
+        bar = _Bar(args.experiment)
+        try:
+            if args.experiment == "positioning":
+                result = run_positioning(setup, args.trials, args.seed, progress=bar, calibration_taps=cal, **kw)
+            elif args.experiment == "precision":
+                result = run_precision(setup, args.trials, args.seed, progress=bar, **kw)
+            else:
+                result = run_tradeoff(setup, args.trials, args.seed, progress=bar, **kw)
+        finally:
+            bar.close()
+        written = write_report(result, out, _command(args))
+        if rec is not None:
+            log_experiment(rec, result, experiment_text(result))
+    if args.json:
+        emit_json(result.to_dict())
+        return 0
+    print(f"{'planner':24s} {'trials':>6s} {'success':>8s} {'taps mean ± std':>16s} {'max':>4s} {'planned':>8s} "
+          f"{'per tap':>9s}")
+    for s in result.summaries:
+        print(f"{s.label:24s} {s.trials:6d} {100 * s.success_rate:7.0f}% {s.taps_mean:8.2f} ± {s.taps_std:5.2f} "
+              f"{s.taps_max:4d} {str(s.planned_taps or '-'):>8s} {s.plan_time_s_per_tap * 1e3:7.2f} ms")
+    for kind, why in result.skipped.items():
+        print(f"not run      {kind}: {why}")
+    if result.calibration is not None:
+        c = result.calibration
+        print(f"calibration  {c.taps} single taps: translation {100 * c.stats['translation']['mean']:.1f}%, rotation "
+              f"{100 * c.stats['rotation']['mean']:.1f}% (means); in the paper's bands: {'yes' if c.matches else 'no'}")
+    print(f"wrote        {', '.join(str(p) for p in written)}")
+    if recording_note(args):
+        print(recording_note(args))
+    return 0
+
+
+def run_sensitivity(args: argparse.Namespace) -> int:
+    from taptraj.experiments.report import sensitivity_text, write_report
+    from taptraj.experiments.sensitivity import PAPER_UNITS, run_sensitivity as sensitivity
+    from taptraj.model.device import simulate_command
+    from taptraj.problem import load_problem
+
+    out = _out_dir(args)
+    refuse_overwrite(args.rrd, args.force)
+    problem = load_problem(args.file)
+    with open_recording(args, "experiment sensitivity") as rec:
+        bar = _Bar("sensitivity")
+        try:
+            result = sensitivity(problem, str(args.file), progress=bar)
+        finally:
+            bar.close()
+        written = write_report(result, out, _command(args))
+        if rec is not None:
+            main = result.example.cases[0]
+            tap = simulate_command(problem.slider, problem.device, main.command)
+            rec.log_tap(0, main.command.pose, tap.contact_point, tap.impulse, main.command.speed, slide=tap.slide,
+                        normal=tap.contact.normal, mu_contact=problem.device.striker.mu)
+            rec.log_results({"norm_mm_deg": main.norm}, text=sensitivity_text(result))
+    if args.json:
+        emit_json(result.to_dict())
+        return 0
+    main = result.example.cases[0]
+    e = main.linear * PAPER_UNITS
+    d = result.example.device_error * PAPER_UNITS
+    print(f"tap          {main.move[0] * 1e3:g} mm, {math.degrees(main.move[1]):.3g} deg: Jacobian norm {main.norm:.3f} "
+          f"(mm, deg); finite-difference check {main.check:.1e}")
+    print(f"example      device error [{d[0]:.2f} mm, {d[1]:.2f} mm, {d[2]:.2f} deg] -> object error "
+          f"[{e[0]:+.2f} mm, {e[1]:+.2f} mm, {e[2]:+.2f} deg] (J e; the paper: [1.1 mm, 0.9 mm, 0.2 deg])")
+    hm = result.heat_map
+    print(f"heat map     norm below one for {100 * hm.below_one:.0f}% of the taps, every tap up to "
+          f"{hm.longest_below_one * 1e3:.3g} mm")
+    print(f"wrote        {', '.join(str(p) for p in written)}")
+    if recording_note(args):
+        print(recording_note(args))
+    return 0

@@ -1,0 +1,68 @@
+"""The overhead camera of the paper's setup (§3.3): how the closed loop sees the object.
+
+An observation of the true footprint-centre pose ``(x, y, theta)`` (m, m, rad, world frame) is
+the pose plus independent Gaussian noise (``position_noise`` per axis, ``heading_noise``), then
+rounded to the camera's resolution (``position_resolution`` a grid of world positions, e.g. one
+pixel; ``heading_resolution`` a step of headings; 0 turns rounding off). The paper's 1 mm and
+1 degree accuracy was "limited in part by ... the resolution of the overhead camera"; the
+defaults (0.1 mm and 0.1 degree noise, a 0.25 mm pixel and 0.25 degree steps) keep the camera's
+error a few times smaller than that tolerance.
+
+:meth:`Camera.observe` draws exactly three standard normals per observation (see
+:mod:`taptraj.experiments.plant` on common random numbers).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from pydantic import Field, field_validator
+
+from taptraj.config import Block, angle_field
+
+#: standard normals one observation draws
+DRAWS_PER_OBSERVATION = 3
+
+
+class CameraSpec(Block):
+    """The ``camera:`` block of an experiment file (every key optional)."""
+
+    position_noise: float = Field(1e-4, ge=0, le=0.01, description="m, 1-sigma noise per world axis")
+    heading_noise: float = Field(math.radians(0.1), ge=0, le=math.radians(10),
+                                 description="rad (or e.g. '0.1deg'), 1-sigma heading noise")
+    position_resolution: float = Field(2.5e-4, ge=0, le=0.01, description="m, position grid (a pixel); 0: none")
+    heading_resolution: float = Field(math.radians(0.25), ge=0, le=math.radians(10),
+                                      description="rad, heading step; 0: none")
+
+    _angles = field_validator("heading_noise", "heading_resolution", mode="before")(angle_field)
+
+    @classmethod
+    def perfect(cls) -> "CameraSpec":
+        """A camera that sees the true pose."""
+        return cls(position_noise=0, heading_noise=0, position_resolution=0, heading_resolution=0)
+
+
+class Camera:
+    """Observes poses (see the module docstring).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> Camera(CameraSpec.perfect()).observe([0.01, 0.0, 0.2], np.random.default_rng(0)).tolist()
+    [0.01, 0.0, 0.2]
+    """
+
+    def __init__(self, spec: CameraSpec | None = None):
+        self.spec = spec or CameraSpec()
+
+    def observe(self, pose, rng: np.random.Generator) -> np.ndarray:
+        """The observed pose (3,) of the true ``pose`` (3,)."""
+        s = self.spec
+        z = rng.standard_normal(DRAWS_PER_OBSERVATION)
+        p = np.asarray(pose, float) + z * [s.position_noise, s.position_noise, s.heading_noise]
+        if s.position_resolution > 0:
+            p[:2] = np.round(p[:2] / s.position_resolution) * s.position_resolution
+        if s.heading_resolution > 0:
+            p[2] = round(p[2] / s.heading_resolution) * s.heading_resolution
+        return p

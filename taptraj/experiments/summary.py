@@ -1,0 +1,93 @@
+"""What a table row says about a set of trials: success, taps, planning time.
+
+:func:`summarize` turns the trials of one planner variant into a :class:`Summary`. Taps are
+counted over **all** trials (a trial that ran out of budget counts the taps it used);
+``taps_std`` is the sample standard deviation (ddof 1); ``plan_time_s_per_tap`` is the median
+wall time of one policy step (s; the median leaves out the one-time set-up a policy does at its
+first step in a process, such as building its tap fan; noisy on a shared machine). ``success_rate``
+is the truth (the true final pose within the tolerance), ``observed_success_rate`` the camera's
+verdict, the paper's measure.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from taptraj.experiments.closed_loop import StopReason, Trial
+
+
+@dataclass(frozen=True)
+class Summary:
+    """One planner variant's trials in numbers (units: taps, s, m, rad).
+
+    ``planned_taps`` is the number of taps of the variant's nominal plan (the policy rolled out
+    in its own model, verified), ``as_planned_rate`` the fraction of trials that succeeded in
+    exactly the taps their first step expected; ``stops`` counts the trials per
+    :class:`~taptraj.experiments.closed_loop.StopReason`; ``histogram`` the trials per number of
+    taps; ``final_position_error`` / ``final_heading_error`` the mean true final errors.
+    """
+
+    label: str
+    kind: str
+    trials: int
+    success_rate: float
+    observed_success_rate: float
+    taps_mean: float
+    taps_std: float
+    taps_max: int
+    taps_min: int
+    plan_time_s_per_tap: float
+    as_planned_rate: float
+    planned_taps: int | None
+    final_position_error: float
+    final_heading_error: float
+    worst_position_error: float
+    stops: dict = field(default_factory=dict)
+    histogram: dict = field(default_factory=dict)
+
+    def to_dict(self) -> dict:
+        return {"label": self.label, "kind": self.kind, "trials": self.trials, "success_rate": self.success_rate,
+                "observed_success_rate": self.observed_success_rate, "taps_mean": self.taps_mean,
+                "taps_std": self.taps_std, "taps_max": self.taps_max, "taps_min": self.taps_min,
+                "plan_time_s_per_tap": self.plan_time_s_per_tap, "as_planned_rate": self.as_planned_rate,
+                "planned_taps": self.planned_taps, "final_position_error": self.final_position_error,
+                "final_heading_error": self.final_heading_error, "worst_position_error": self.worst_position_error,
+                "stops": dict(self.stops), "histogram": {str(k): v for k, v in sorted(self.histogram.items())}}
+
+
+def summarize(label: str, kind: str, trials: list[Trial], planned_taps: int | None = None) -> Summary:
+    """The :class:`Summary` of ``trials`` (all of one variant)."""
+    if not trials:
+        raise ValueError(f"{label}: no trials to summarize")
+    n = np.array([t.n_taps for t in trials], float)
+    steps = [tap.plan_time_s for t in trials for tap in t.taps]
+    stops = Counter(t.stop.value for t in trials)
+    return Summary(
+        label=label, kind=kind, trials=len(trials),
+        success_rate=float(np.mean([t.success for t in trials])),
+        observed_success_rate=float(np.mean([t.observed_success for t in trials])),
+        taps_mean=float(n.mean()),
+        taps_std=float(n.std(ddof=1)) if len(n) > 1 else 0.0,
+        taps_max=int(n.max()), taps_min=int(n.min()),
+        plan_time_s_per_tap=float(np.median(steps)) if steps else 0.0,
+        as_planned_rate=float(np.mean([t.as_planned for t in trials])),
+        planned_taps=planned_taps,
+        final_position_error=float(np.mean([t.error.position for t in trials])),
+        final_heading_error=float(np.mean([t.error.heading for t in trials])),
+        worst_position_error=float(max(t.error.position for t in trials)),
+        stops={s.value: stops.get(s.value, 0) for s in StopReason},
+        histogram=dict(Counter(int(k) for k in n)),
+    )
+
+
+def fmt_taps(s: Summary) -> str:
+    """``mean ± std (max)`` for tables."""
+    return f"{s.taps_mean:.2f} ± {s.taps_std:.2f} (max {s.taps_max})"
+
+
+def pct(x: float) -> str:
+    return "-" if x is None or not math.isfinite(x) else f"{100 * x:.0f}%"
