@@ -217,6 +217,11 @@ def test_everything_logged_is_in_the_schema_and_the_schema_is_documented(tmp_pat
         rec.log_diagnosis_trial("run", 0, "t0", {w: [[0, 0], [0.01, 0.0]] for w in schema.DIAGNOSIS_PATHS},
                                 {"measured_speed": ([0.0, 0.01], [0.3, 0.2])}, {"nominal_rotation": 0.1})
         rec.log_diagnosis_summary("run", {"scale": 2.0}, "text")
+        rec.log_experiment_goal("positioning", [0.01, 0.0, 0.17], 0.001, 0.017)
+        rec.log_experiment_trial("positioning", "exact", "t000", [[0, 0, 0], [0.01, 0, 0.17]],
+                                 [[0, 0, 0], [0.0101, 0, 0.17]], [[[0, 0, 0], [0.01, 0, 0.18]]],
+                                 {"position_error": [0.01, 0.0]})
+        rec.log_experiment_results("positioning", {"exact": {"taps_mean": 1.0}}, "report")
     logged = {p for p in read(path) if not p.startswith("__")}
     unknown = sorted(p for p in logged if schema.entity_for(p) is None)
     assert not unknown

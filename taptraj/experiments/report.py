@@ -345,7 +345,7 @@ def heat_map_figure(result: SensitivityResult, path: Path) -> None:
     m = ax.pcolormesh(X, Y, np.ma.masked_invalid(hm.norm), shading="nearest", cmap="viridis")
     fig.colorbar(m, ax=ax, label="norm of the Jacobian (mm, deg)")
     if np.nanmin(hm.norm) < 1 < np.nanmax(hm.norm):
-        cs = ax.contour(X, Y, np.nan_to_num(hm.norm, nan=np.nanmax(hm.norm)), levels=[1.0], colors="white")
+        cs = ax.contour(X, Y, np.ma.masked_invalid(hm.norm), levels=[1.0], colors="white")
         ax.clabel(cs, fmt="%g", fontsize=8)
     main = result.example.cases[0]
     ax.plot(main.move[0] * 1e3, math.degrees(main.move[1]), "r+", ms=10, label="the paper's example")

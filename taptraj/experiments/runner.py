@@ -10,8 +10,11 @@ trial (:mod:`taptraj.experiments.closed_loop`).
 Reproducibility. Trial i of a run with seed S draws from ``numpy.random.default_rng(s_i)`` with
 ``s_i = SeedSequence(S).spawn(n)[i]`` (built directly as ``SeedSequence(S, spawn_key=(i,))``,
 which is the same), and nothing else in a trial is random, so every number of a run except the
-measured wall times is the same for the same seed whatever ``workers`` is, or whether it runs on
-Dask. Trial i of every planner variant uses the same stream: the planners meet the same worlds.
+measured wall times is the same, bit for bit, for the same seed whatever ``workers`` is. On a Dask
+cluster the outcomes are the same too, but the poses may differ in their last digits (about
+1e-13 relative): Dask starts its workers with ``OPENBLAS_NUM_THREADS=1``, under which OpenBLAS
+rounds the slide table's spline solve differently (so might a worker on another CPU). Trial i of
+every planner variant uses the same stream: the planners meet the same worlds.
 
 :func:`run_jobs` returns the trials in the order of the jobs. ``workers=1`` runs in this
 process; ``workers > 1`` in a :class:`~concurrent.futures.ProcessPoolExecutor`; ``dask`` (an
@@ -36,6 +39,8 @@ from taptraj.experiments.setup import Setup, setup_from_dict
 
 #: default tap budget of a trial (the paper's trials took up to about 6 taps)
 BUDGET = 20
+#: seconds to wait for a Dask scheduler to answer
+DASK_TIMEOUT = 5
 
 
 @dataclass(frozen=True)
@@ -157,7 +162,7 @@ def _run_dask(jobs, dask, tick) -> None:
         raise TaptrajError("--dask needs dask.distributed: pip install 'taptraj[dask]'") from None
     own = not isinstance(dask, Client)
     try:
-        client = Client(dask, timeout=10) if own else dask
+        client = Client(dask, timeout=DASK_TIMEOUT) if own else dask
     except (OSError, TimeoutError, ValueError) as e:
         raise TaptrajError(f"--dask {dask}: cannot reach the scheduler ({e.__class__.__name__}: {e})") from None
     try:

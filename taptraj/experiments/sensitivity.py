@@ -169,12 +169,12 @@ class HeatMap:
                 "norm_max": float(np.nanmax(self.norm)) if ok.any() else None}
 
 
-def heat_map(problem: Problem, distances=None, rotations: int = 31, progress=None) -> HeatMap:
+def heat_map(problem: Problem, distances=None, rotations: int = 41, progress=None) -> HeatMap:
     """The norm over ``distances`` (m; default 1 to 60 mm) and ``rotations`` rotations per
     distance across the cone (slopes kept 2% inside its edges). Slides by the scaling-law table."""
     model = TapModel.for_problem(problem)
     k = model.cone(np.zeros(3), 0.0).half_width
-    distances = np.linspace(0.001, 0.060, 40) if distances is None else np.asarray(distances, float)
+    distances = np.linspace(0.001, 0.060, 60) if distances is None else np.asarray(distances, float)
     top = float(distances.max()) * k
     rot = np.linspace(-top, top, rotations)
     norm = np.full((len(rot), len(distances)), np.nan)

@@ -1,0 +1,336 @@
+"""The paper's experiments in closed loop: plant, camera, loop, runner, calibration, Jacobian, CLI."""
+
+import json
+import math
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import taptraj
+from taptraj.cli import main
+from taptraj.errors import InfeasibleError
+from taptraj.experiments.calibration import PAPER, calibrate
+from taptraj.experiments.camera import Camera, CameraSpec
+from taptraj.experiments.closed_loop import StopReason, run_trial
+from taptraj.experiments.plant import DRAWS_PER_TAP, Plant, PlantSpec, ScatterSpec
+from taptraj.experiments.positioning import planner_variants
+from taptraj.experiments.runner import Variant, jobs_for, run_jobs, trial_rng
+from taptraj.experiments.setup import load_setup, setup_from_dict
+from taptraj.model.device import Command, simulate_command
+from taptraj.model.impact import impact_on_body
+from taptraj.model.device import first_contact
+from taptraj.model.tap_sensitivity import disk_point_twist_jacobian, forward_jacobian, tap_jacobian
+from taptraj.planners.tapmodel import TapModel
+
+ROOT = Path(__file__).resolve().parents[1]
+PAPER_TASK = ROOT / "problems" / "paper_positioning.yaml"
+PRECISION = ROOT / "problems" / "precision_positioning.yaml"
+G = 9.81
+
+
+@pytest.fixture(scope="module")
+def paper():
+    return taptraj.load_problem(PAPER_TASK)
+
+
+def _ideal(problem):
+    return Plant(problem.slider, problem.device, PlantSpec.ideal()), Camera(CameraSpec.perfect())
+
+
+# --------------------------------------------------------------------------- the closed loop
+@pytest.mark.parametrize("path, kind", [(PAPER_TASK, "exact"), (PAPER_TASK, "conservative"), (PAPER_TASK, "multitap"),
+                                        (PRECISION, "exact")])
+def test_zero_noise_reaches_the_goal_in_exactly_the_planned_taps(path, kind):
+    problem = taptraj.load_problem(path)
+    plan = taptraj.solve(problem, kind)
+    assert plan.verified
+    plant, camera = _ideal(problem)
+    t = run_trial(problem, taptraj.policy(problem, kind), plant, camera, np.random.default_rng(1), budget=20)
+    assert t.stop is StopReason.REACHED and t.success and t.observed_success
+    assert t.n_taps == len(plan.taps)
+    assert t.final_pose == pytest.approx(plan.final_pose, abs=1e-7)
+
+
+def test_the_ideal_plant_is_the_forward_model_and_scatter_of_mu_is_the_analytic_stop(paper):
+    cmd = Command(np.array([-0.07, 0.0, 0.0]), 0.5)  # head on: pure translation
+    ideal = Plant(paper.slider, paper.device, PlantSpec.ideal())
+    ex = ideal.execute(cmd, np.zeros(3), np.random.default_rng(0))
+    ref = simulate_command(paper.slider, paper.device, cmd)
+    assert ex.final_pose == pytest.approx(ref.final_pose, abs=1e-8)
+    v0 = 1.5 * 0.5 * 0.1 / 0.3  # (1 + e) u m / (M + m)
+    assert ex.final_pose[0] == pytest.approx(v0**2 / (2 * 0.3 * G), rel=1e-6)
+    only_mu = PlantSpec(effects=[], scatter=ScatterSpec(mu=0.2, torque_scale=0, striker_mu=0, restitution=0,
+                                                        device_position=0, device_heading=0))
+    rng = np.random.default_rng(5)
+    ex = Plant(paper.slider, paper.device, only_mu).execute(cmd, np.zeros(3), rng)
+    mu = 0.3 * ex.perturbation.mu_ratio
+    assert ex.perturbation.mu_ratio != 1.0
+    assert ex.final_pose[0] == pytest.approx(v0**2 / (2 * mu * G), rel=1e-6)
+
+
+def test_every_tap_draws_the_same_numbers_even_when_the_striker_misses(paper):
+    plant = Plant(paper.slider, paper.device)
+    a, b = np.random.default_rng(3), np.random.default_rng(3)
+    miss = plant.execute(Command(np.array([-0.07, 0.2, 0.0]), 0.5), np.zeros(3), a)
+    assert miss.missed and np.array_equal(miss.final_pose, np.zeros(3))
+    b.standard_normal(DRAWS_PER_TAP)
+    assert a.standard_normal() == b.standard_normal()
+
+
+def test_the_camera_rounds_to_its_grid_and_has_its_noise():
+    cam = Camera(CameraSpec(position_noise=2e-4, heading_noise=0.002, position_resolution=0, heading_resolution=0))
+    rng = np.random.default_rng(0)
+    obs = np.array([cam.observe([0.01, 0.0, 0.1], rng) for _ in range(4000)])
+    assert obs.std(axis=0) == pytest.approx([2e-4, 2e-4, 0.002], rel=0.05)
+    grid = Camera(CameraSpec(position_resolution=2.5e-4, heading_resolution=math.radians(0.25)))
+    o = grid.observe([0.0101, 0.00004, 0.1], rng)
+    assert np.allclose(o[:2] / 2.5e-4, np.round(o[:2] / 2.5e-4)) and np.isclose(o[2] / math.radians(0.25),
+                                                                                  round(o[2] / math.radians(0.25)))
+
+
+class _Counting:
+    """A stateful policy around a real one: counts resets and raises after ``fail_at`` steps."""
+
+    def __init__(self, inner, fail_at=None):
+        self.inner, self.fail_at, self.resets, self.steps = inner, fail_at, 0, 0
+
+    def reset(self):
+        self.resets += 1
+        self.steps = 0
+
+    def step(self, pose, index=0):
+        self.steps += 1
+        if self.fail_at is not None and self.steps > self.fail_at:
+            raise InfeasibleError("no tap from here")
+        return self.inner.step(pose, index)
+
+
+def test_stop_reasons_and_reset(paper):
+    plant, camera = _ideal(paper)
+    pol = _Counting(taptraj.policy(paper, "multitap"), fail_at=1)
+    t = run_trial(paper, pol, plant, camera, np.random.default_rng(0), budget=10)
+    assert t.stop is StopReason.INFEASIBLE and t.n_taps == 1 and "no tap from here" in t.message and not t.success
+    t = run_trial(paper, _Counting(taptraj.policy(paper, "multitap")), plant, camera, np.random.default_rng(0), budget=2)
+    assert t.stop is StopReason.BUDGET and t.n_taps == 2 and "budget of 2 taps" in t.message
+    assert pol.resets == 1
+    run_trial(paper, pol, plant, camera, np.random.default_rng(0), budget=10)
+    assert pol.resets == 2
+
+
+# --------------------------------------------------------------------------- the runner
+def test_trial_streams_are_the_spawned_seed_sequences():
+    kids = np.random.SeedSequence(7).spawn(5)
+    for i, k in enumerate(kids):
+        assert trial_rng(7, i).standard_normal() == np.random.default_rng(k).standard_normal()
+
+
+def _strip_times(trials):
+    out = []
+    for t in trials:
+        d = t.to_dict()
+        d.pop("plan_time_s")
+        for r in d["tap_records"]:
+            r.pop("plan_time_s")
+        out.append(d)
+    return out
+
+
+@pytest.fixture(scope="module")
+def jobs():
+    setup = load_setup(PAPER_TASK)
+    variants = [Variant("exact", "exact"), Variant("multitap", "multitap")]
+    return jobs_for(setup, variants, 4, seed=11, budget=12)
+
+
+@pytest.fixture(scope="module")
+def serial(jobs):
+    return run_jobs(jobs, workers=1)
+
+
+def test_parallel_and_serial_runs_agree(jobs, serial):
+    parallel = run_jobs(jobs, workers=2)
+    assert _strip_times(parallel) == _strip_times(serial)
+    assert [t.label for t in serial] == ["exact"] * 4 + ["multitap"] * 4
+    # the same trial index meets the same first world for every planner (common random numbers)
+    assert serial[0].taps[0].execution.perturbation.to_dict() == serial[4].taps[0].execution.perturbation.to_dict()
+
+
+def _same(a, b, rel=1e-9):
+    """Equal, floats to ``rel`` (a Dask worker's BLAS rounds the slide table's spline differently)."""
+    if isinstance(a, dict):
+        return a.keys() == b.keys() and all(_same(a[k], b[k], rel) for k in a)
+    if isinstance(a, list):
+        return len(a) == len(b) and all(_same(x, y, rel) for x, y in zip(a, b))
+    if isinstance(a, float) and isinstance(b, float):
+        return math.isclose(a, b, rel_tol=rel, abs_tol=1e-15)
+    return a == b
+
+
+def test_a_local_dask_cluster_gives_the_same_numbers(jobs, serial):
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cl, \
+            distributed.Client(cl) as client:
+        on_dask = run_jobs(jobs, dask=client)
+        by_address = run_jobs(jobs[:2], dask=cl.scheduler_address)
+    assert _same(_strip_times(on_dask), _strip_times(serial))
+    assert _same(_strip_times(by_address), _strip_times(serial[:2]))
+    assert not _same(_strip_times(on_dask), _strip_times(serial[::-1]))  # the comparison can fail
+
+
+def test_variants_come_from_the_registry():
+    rows, skipped = planner_variants(load_setup(PAPER_TASK))
+    from taptraj.planners.registry import PLANNERS
+
+    assert {r.kind for r in rows} | set(skipped) == {k.value for k in PLANNERS}
+    rows, skipped = planner_variants(load_setup(ROOT / "problems" / "square_positioning.yaml"))
+    assert "multitap" in skipped and "axisymmetric" in skipped["multitap"]
+
+
+# --------------------------------------------------------------------------- calibration
+def _readme_calibration() -> dict:
+    text = (ROOT / "README.md").read_text()
+    section = text.split("## The paper's experiments", 1)[1].split("\n## ", 1)[0]
+    rows = re.findall(r"^\| (translation|rotation|velocity|spin) \| (mean|median|p90) \| ([\d.]+)% \|", section,
+                      flags=re.MULTILINE)
+    return {(q, s): float(v) / 100 for q, s, v in rows}
+
+
+def test_the_calibration_matches_the_paper_and_the_documented_table(paper):
+    cal = calibrate(paper, Plant(paper.slider, paper.device), taps=400, seed=0)
+    assert cal.matches, cal.to_dict()["bands"]
+    documented = _readme_calibration()
+    assert len(documented) == len(PAPER)
+    for b in PAPER:
+        assert cal.value(b) == pytest.approx(documented[(b.quantity, b.statistic)], abs=0.0006), b
+    ideal = calibrate(paper, Plant(paper.slider, paper.device, PlantSpec.ideal()), taps=20, seed=0)
+    assert max(s["max"] for s in ideal.stats.values()) < 1e-6 and not ideal.matches
+
+
+# --------------------------------------------------------------------------- the Jacobian
+@pytest.fixture(scope="module")
+def commands(paper):
+    model = TapModel.for_problem(paper)
+    rng = np.random.default_rng(4)
+    out = []
+    k = model.cone(np.zeros(3), 0.0).half_width
+    for _ in range(5):
+        d = rng.uniform(0.004, 0.03)
+        psi, heading = rng.uniform(-math.pi, math.pi, 2)
+        pose = np.array([rng.uniform(-0.02, 0.02), rng.uniform(-0.02, 0.02), heading])
+        move = np.array([d * math.cos(psi), d * math.sin(psi), rng.uniform(-0.9, 0.9) * k * d])
+        out.append((model.command(move, pose)[0], pose))
+    return out
+
+
+def test_the_closed_form_twist_is_rouths_and_its_jacobian_its_derivative(paper, commands):
+    s, dev = paper.slider, paper.device
+    for cmd, pose in commands:
+        tj = disk_point_twist_jacobian(s, dev, cmd, pose)
+        c = first_contact(s, dev, cmd, pose)
+        imp = impact_on_body(s.body, pose, c.point, c.normal, cmd.velocity, dev.striker)
+        assert tj.twist == pytest.approx([*imp.object_velocity, imp.object_omega], rel=1e-9, abs=1e-12)
+        fd = np.zeros((3, 3))
+        for j in range(3):
+            d = np.zeros(3)
+            d[j] = 1e-7
+            hi = disk_point_twist_jacobian(s, dev, Command(cmd.pose + d, cmd.speed), pose).twist
+            lo = disk_point_twist_jacobian(s, dev, Command(cmd.pose - d, cmd.speed), pose).twist
+            fd[:, j] = (hi - lo) / 2e-7
+        assert np.abs(tj.jacobian - fd).max() <= 1e-6 * np.abs(fd).max()
+
+
+def test_the_jacobian_against_finite_differences_of_the_full_forward_model(paper, commands):
+    for cmd, pose in commands[:3]:
+        J = tap_jacobian(paper.slider, paper.device, cmd, pose)
+        fd = forward_jacobian(paper.slider, paper.device, cmd, pose)
+        assert np.abs(J.jacobian - fd).max() <= 1e-6 * np.abs(fd).max()
+        # the device moved along its own heading changes nothing
+        h = np.array([math.cos(cmd.pose[2]), math.sin(cmd.pose[2])])
+        assert np.abs(J.jacobian[:, :2] @ h).max() <= 1e-9 * np.abs(J.jacobian).max()
+        # the scaling law: twice the speed, four times the displacement and its derivatives
+        J2 = tap_jacobian(paper.slider, paper.device, Command(cmd.pose, 2 * cmd.speed), pose)
+        assert J2.jacobian == pytest.approx(4 * J.jacobian, rel=1e-6, abs=1e-9 * np.abs(J.jacobian).max())
+
+
+# --------------------------------------------------------------------------- configuration and the CLI
+def test_world_blocks_are_typed_with_key_paths(tmp_path):
+    from taptraj.config import read_yaml
+    from taptraj.errors import ConfigError
+
+    doc = read_yaml(PAPER_TASK)
+    with pytest.raises(ConfigError, match=r"^x.yaml: plant.scatter.mux: unknown key$"):
+        setup_from_dict({**doc, "plant": {"scatter": {"mux": 0.1}}}, "x.yaml")
+    with pytest.raises(ConfigError, match=r"x.yaml: camera.heading_noise: "):
+        setup_from_dict({**doc, "camera": {"heading_noise": "a lot"}}, "x.yaml")
+    s = setup_from_dict({**doc, "plant": {"effects": [{"name": "no_such"}]}}, "x.yaml")
+    with pytest.raises(ConfigError, match=r"plant.effects\[0\].name: unknown effect 'no_such'"):
+        Plant(s.problem.slider, s.problem.device, s.plant, "x.yaml: plant")
+    s = setup_from_dict({**doc, "camera": {"heading_noise": "1deg"}}, "x.yaml", {"error_model": {"confidence": 3}})
+    assert s.camera.heading_noise == pytest.approx(math.radians(1)) and s.problem.error_model.confidence == 3
+
+
+def _run(args, capsys):
+    code = main(args)
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def test_cli_positioning_writes_the_report_and_results_keys(tmp_path, capsys):
+    out = tmp_path / "pos"
+    rrd = tmp_path / "pos.rrd"
+    code, stdout, err = _run(["experiment", "positioning", str(PAPER_TASK), "--trials", "3", "--seed", "2", "--out",
+                              str(out), "--calibration-taps", "20", "--rrd", str(rrd)], capsys)
+    assert code == 0, err
+    assert {p.name for p in out.iterdir()} == {"report.md", "results.json", "taps.png", "trials.png"}
+    res = json.loads((out / "results.json").read_text())
+    assert set(res["planners"]) == {"exact", "conservative", "multitap"}
+    for row in res["planners"].values():
+        assert {"trials", "success_rate", "taps_mean", "taps_std", "taps_max", "plan_time_s_per_tap"} <= set(row)
+        assert row["trials"] == 3
+    assert res["calibration"]["taps"] == 20 and res["seed"] == 2
+    assert "| exact | 3 |" in (out / "report.md").read_text() and "exact" in stdout
+    from test_viz import read
+    from taptraj.viz import schema
+
+    logged = {p for p in read(rrd) if not p.startswith("__")}
+    assert not [p for p in logged if schema.entity_for(p) is None]
+    assert any(p.startswith("world/experiment/positioning/multitap/trials/t002") for p in logged)
+    # nothing is overwritten: the folder is not empty now
+    code, _, err = _run(["experiment", "positioning", str(PAPER_TASK), "--trials", "1", "--out", str(out)], capsys)
+    assert code == 2 and err.count("\n") == 1 and "not empty" in err
+
+
+def test_cli_sensitivity_results_hold_the_jacobian_and_the_example(tmp_path, capsys):
+    out = tmp_path / "sens"
+    code, stdout, err = _run(["experiment", "sensitivity", str(PRECISION), "--out", str(out)], capsys)
+    assert code == 0, err
+    res = json.loads((out / "results.json").read_text())
+    J = np.array(res["jacobian"])
+    assert J.shape == (3, 3) and np.all(np.isfinite(J))
+    assert set(res["example"]) >= {"device_error", "object_error"}
+    assert res["example"]["device_error"] == pytest.approx([0.0075, 0.0075, math.radians(5)])
+    assert np.array(res["example"]["object_error"]) == pytest.approx(J @ np.array(res["example"]["device_error"]))
+    assert res["finite_difference_check"] < 1e-6 and (out / "heat_map.png").stat().st_size > 1000
+
+
+@pytest.mark.parametrize("args, message", [
+    (["positioning", "missing.yaml"], "missing.yaml: no such file"),
+    (["positioning", str(PAPER_TASK), "--trials", "0"], "--trials: must be >= 1"),
+    (["positioning", str(PAPER_TASK), "--workers", "0"], "--workers: must be >= 1"),
+    (["precision", str(PAPER_TASK), "--trials", "1"], "round_to_resolution"),
+    (["tradeoff", str(PAPER_TASK), "--trials", "1", "--dask", "tcp://127.0.0.1:9"], "--dask tcp://127.0.0.1:9"),
+])
+def test_cli_errors_are_one_line_with_exit_code_2(args, message, tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    code, _, err = _run(["experiment", *args], capsys)
+    assert code == 2 and err.count("\n") == 1 and message in err, err
+    assert not any(tmp_path.iterdir())  # nothing written
+
+
+def test_cli_bad_world_block_names_the_key(tmp_path, capsys):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(PAPER_TASK.read_text() + "plant:\n  scatter: {mu: -1}\n")
+    code, _, err = _run(["experiment", "positioning", str(bad), "--out", str(tmp_path / "o")], capsys)
+    assert code == 2 and "bad.yaml: plant.scatter.mu:" in err and err.count("\n") == 1
