@@ -34,6 +34,8 @@ from dataclasses import dataclass
 TAP = "tap"
 #: duration timeline: seconds since the start of the run
 TIME = "time"
+#: sequence timeline: IPOPT's iteration index (an optimisation planner's progress)
+ITERATION = "iteration"
 
 ROOT = "/"
 WORLD = "world"
@@ -128,6 +130,30 @@ def plan_result(plan: str, quantity: str) -> str:
     if quantity == "summary":
         raise ValueError("plan result name 'summary' is taken by the plan's text (plan/{plan}/summary)")
     return f"plan/{name(plan)}/{name(quantity)}"
+
+
+def plan_tap_part(plan: str, k: int, part: str) -> str:
+    """``world/plan/{plan}/taps/{k}/{part}``: what plan ``plan`` predicts for tap ``k`` (path, rest)."""
+    if part not in ("path", "rest"):
+        raise ValueError(f"plan tap part {part!r}: one of path, rest")
+    return f"world/plan/{name(plan)}/taps/{tap_index(k)}/{part}"
+
+
+def plan_ellipse(plan: str, k: int) -> str:
+    """``cspace/plan/{plan}/ellipses/{k}``: tap k's error ellipse about its predicted rest pose."""
+    return f"cspace/plan/{name(plan)}/ellipses/{tap_index(k)}"
+
+
+def plan_ipopt(plan: str, quantity: str) -> str:
+    """``plan/{plan}/ipopt/{quantity}``: IPOPT's progress (objective, inf_pr, inf_du) per iteration."""
+    if quantity not in ("objective", "inf_pr", "inf_du"):
+        raise ValueError(f"IPOPT quantity {quantity!r}: one of objective, inf_pr, inf_du")
+    return f"plan/{name(plan)}/ipopt/{quantity}"
+
+
+def plan_margin(plan: str) -> str:
+    """``plan/{plan}/margin``: each planned tap's robustness margin, on the ``tap`` timeline."""
+    return plan_result(plan, "margin")
 
 
 def tap_index(k) -> int:
@@ -310,6 +336,34 @@ ENTITIES: tuple[Entity, ...] = (
            "one number of a planner variant's summary (success_rate, taps_mean, taps_std, taps_max, "
            "plan_time_s_per_tap, ...), at tap 0"),
     Entity("experiment/{name}/summary", "TextDocument", _T, False, "the experiment's report (markdown)"),
+    Entity(
+        "world/plan/{plan}/taps/{k}/path",
+        "LineStrips3D",
+        _T,
+        False,
+        "the plan's predicted footprint-centre path of tap k (an NLP: its collocation nodes), logged at the tap",
+    ),
+    Entity(
+        "world/plan/{plan}/taps/{k}/rest",
+        "LineStrips3D",
+        _T,
+        False,
+        "outline at the plan's predicted rest pose of tap k (shot taps are the ordinary world/taps/{k})",
+    ),
+    Entity(
+        "cspace/plan/{plan}/ellipses/{k}",
+        "LineStrips3D",
+        _T,
+        False,
+        "tap k's error ellipse (error model at its confidence) about its predicted rest pose, (x, theta)",
+    ),
+    Entity(
+        "plan/{plan}/ipopt/{quantity}",
+        "Scalars",
+        ITERATION,
+        False,
+        "IPOPT's progress per iteration: objective, inf_pr (primal), inf_du (dual infeasibility)",
+    ),
 )
 
 #: the parts of one closed-loop trial under {world,cspace}/experiment/{name}/{plan}/trials/{trial}/
