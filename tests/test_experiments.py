@@ -197,6 +197,17 @@ def _readme_calibration() -> dict:
     return {(q, s): float(v) / 100 for q, s, v in rows}
 
 
+def test_the_readme_documents_the_plant_and_camera_defaults():
+    import yaml
+
+    from taptraj.config import read_yaml
+
+    text = (ROOT / "README.md").read_text().split("## The paper's experiments", 1)[1].split("\n## ", 1)[0]
+    block = yaml.safe_load(re.findall(r"```yaml\n(.*?)```", text, flags=re.S)[0])
+    s = setup_from_dict({**read_yaml(PAPER_TASK), **block}, "README.md")
+    assert s.plant == PlantSpec() and s.camera == CameraSpec()
+
+
 def test_the_calibration_matches_the_paper_and_the_documented_table(paper):
     cal = calibrate(paper, Plant(paper.slider, paper.device), taps=400, seed=0)
     assert cal.matches, cal.to_dict()["bands"]

@@ -13,6 +13,10 @@ device placement) and fired in the plant; each tap's relative errors are
 * initial velocity: ``|v0_world - v0_planned| / |v0_planned|`` (vectors);
 * initial spin: ``|omega0_world - omega0_planned| / |omega0_planned|``.
 
+The signed errors' means (``bias``: ``|dp_world| / |dp_planned| - 1`` and
+``dtheta_world / dtheta_planned - 1``) say whether the world moves or turns the object more or
+less than planned on average.
+
 The taps: distance uniform in ``distance`` (m), rotation a uniform fraction (``turn``) of the
 most the reachable cone allows at that distance, either sign, in a random world direction from
 a random heading (taps without rotation are left out: their relative rotation error is
@@ -75,6 +79,7 @@ class Calibration:
 
     errors: dict
     seed: int
+    bias: dict
     distance: tuple[float, float]
     turn: tuple[float, float]
     skipped: int = 0
@@ -102,7 +107,8 @@ class Calibration:
         return all(b.holds(self.value(b)) for b in self.bands)
 
     def to_dict(self) -> dict:
-        return {"taps": self.taps, "seed": self.seed, "distance": list(self.distance), "turn": list(self.turn),
+        return {"taps": self.taps, "seed": self.seed, "bias": dict(self.bias), "distance": list(self.distance),
+                "turn": list(self.turn),
                 "skipped": self.skipped, "stats": self.stats, "matches": self.matches,
                 "bands": [{**b.to_dict(), "measured": self.value(b), "holds": b.holds(self.value(b))}
                           for b in self.bands]}
@@ -140,6 +146,7 @@ def calibrate(problem: Problem, plant: Plant, taps: int = 400, seed: int = 0,
     rng = np.random.default_rng(np.random.SeedSequence(seed))
     k = model.cone(np.zeros(3), 0.0).half_width
     errors = {q: [] for q in QUANTITIES}
+    signed = {"translation": [], "rotation": []}
     skipped = 0
     while len(errors["translation"]) < taps:
         d = rng.uniform(*distance)
@@ -162,4 +169,7 @@ def calibrate(problem: Problem, plant: Plant, taps: int = 400, seed: int = 0,
         errors["rotation"].append(float(abs(dp_w[2] - dp_p[2]) / abs(dp_p[2])))
         errors["velocity"].append(float(np.hypot(*(ex.twist[:2] - planned.twist[:2])) / np.hypot(*planned.twist[:2])))
         errors["spin"].append(float(abs(ex.twist[2] - planned.twist[2]) / abs(planned.twist[2])))
-    return Calibration({q: np.array(v) for q, v in errors.items()}, seed, tuple(distance), tuple(turn), skipped)
+        signed["translation"].append(float(np.hypot(*dp_w[:2]) / np.hypot(*dp_p[:2]) - 1))
+        signed["rotation"].append(float(dp_w[2] / dp_p[2] - 1))
+    bias = {q: float(np.mean(v)) for q, v in signed.items()}
+    return Calibration({q: np.array(v) for q, v in errors.items()}, seed, bias, tuple(distance), tuple(turn), skipped)

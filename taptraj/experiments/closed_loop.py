@@ -110,11 +110,6 @@ class Trial:
         """Total wall time of the policy's steps (s)."""
         return float(sum(t.plan_time_s for t in self.taps))
 
-    @property
-    def as_planned(self) -> bool:
-        """True if it took exactly the taps its first step expected."""
-        return self.expected_taps is not None and self.n_taps == self.expected_taps and self.success
-
     def to_dict(self) -> dict:
         return {"label": self.label, "index": self.index, "stop": self.stop.value, "success": self.success,
                 "observed_success": self.observed_success, "taps": len(self.taps),

@@ -82,11 +82,12 @@ def _deg(x: float) -> str:
 def planner_table(result: ExperimentResult) -> list[str]:
     """The Markdown table of the planner variants."""
     rows = ["| planner | trials | success | camera says reached | taps mean ± std | max | planned | as planned | "
-            "planning per tap | the paper |", "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+            "setbacks | planning per tap | the paper |",
+            "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for s in result.summaries:
         rows.append(f"| {s.label} | {s.trials} | {pct(s.success_rate)} | {pct(s.observed_success_rate)} | "
                     f"{s.taps_mean:.2f} ± {s.taps_std:.2f} | {s.taps_max} | {s.planned_taps or '-'} | "
-                    f"{pct(s.as_planned_rate)} | {s.plan_time_s_per_tap * 1e3:.2g} ms | "
+                    f"{pct(s.as_planned_rate)} | {s.setbacks:.2f} | {s.plan_time_s_per_tap * 1e3:.2g} ms | "
                     f"{result.paper.get(s.label, '')} |")
     return rows
 
@@ -176,7 +177,9 @@ def experiment_text(result: ExperimentResult, command: str = "") -> str:
                   f"{cal.taps} random single taps ({_mm(cal.distance[0])} to {_mm(cal.distance[1])}, rotation "
                   f"{cal.turn[0]:g}-{cal.turn[1]:g} of the cone's limit), planned in the planner's model and fired in "
                   f"the world; relative errors. All in the paper's bands: {'yes' if cal.matches else 'no'}.", "",
-                  *calibration_table(cal), ""]
+                  *calibration_table(cal), "",
+                  f"Bias (mean signed error): the world moves the object {100 * cal.bias['translation']:+.1f}% and "
+                  f"turns it {100 * cal.bias['rotation']:+.1f}% against the plan.", ""]
     if result.name != "tradeoff":
         lines += ["![taps per trial](taps.png)", "", "![a typical trial of each planner](trials.png)", ""]
     if command:
@@ -290,13 +293,13 @@ def tradeoff_figure(result: ExperimentResult, path: Path) -> None:
         ax.scatter([p.taps_mean for p in mine], [p.taps_std for p in mine], label=kind, s=18)
     front = sorted((p for p in pts if p.frontier), key=lambda p: p.taps_mean)
     ax.plot([p.taps_mean for p in front], [p.taps_std for p in front], "-", color="black", lw=0.8, label="frontier")
-    for p in pts:
-        ax.annotate(p.label.split("-", 1)[-1] if "-" in p.label else p.label, (p.taps_mean, p.taps_std), fontsize=6,
-                    xytext=(2, 2), textcoords="offset points")
+    for p in front:  # label the frontier only (the rest are in the report's table)
+        ax.annotate(p.label, (p.taps_mean, p.taps_std), fontsize=7, xytext=(3, 3), textcoords="offset points")
     ax.set_xlabel("mean taps")
     ax.set_ylabel("standard deviation of taps")
     ax.legend(fontsize=8, frameon=False)
-    ax.set_title(f"{result.trials} trials per point: {result.setup.source}", fontsize=9)
+    ax.set_title(f"{result.trials} trials per point: {result.setup.source} (c: confidence, s: error-model scale)",
+                 fontsize=8)
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)

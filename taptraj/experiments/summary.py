@@ -6,7 +6,9 @@ counted over **all** trials (a trial that ran out of budget counts the taps it u
 wall time of one policy step (s; the median leaves out the one-time set-up a policy does at its
 first step in a process, such as building its tap fan; noisy on a shared machine). ``success_rate``
 is the truth (the true final pose within the tolerance), ``observed_success_rate`` the camera's
-verdict, the paper's measure.
+verdict, the paper's measure. ``setbacks`` counts, per trial, the taps after which the planner
+expected at least as many taps as before that tap (its own tally did not go down by one: the
+tap landed where the plan needed re-planning, e.g. outside the goal's backprojection).
 """
 
 from __future__ import annotations
@@ -26,7 +28,7 @@ class Summary:
 
     ``planned_taps`` is the number of taps of the variant's nominal plan (the policy rolled out
     in its own model, verified), ``as_planned_rate`` the fraction of trials that succeeded in
-    exactly the taps their first step expected; ``stops`` counts the trials per
+    exactly that many taps (the paper's "executed exactly as planned"; NaN without a plan); ``stops`` counts the trials per
     :class:`~taptraj.experiments.closed_loop.StopReason`; ``histogram`` the trials per number of
     taps; ``final_position_error`` / ``final_heading_error`` the mean true final errors.
     """
@@ -46,6 +48,7 @@ class Summary:
     final_position_error: float
     final_heading_error: float
     worst_position_error: float
+    setbacks: float = 0.0
     stops: dict = field(default_factory=dict)
     histogram: dict = field(default_factory=dict)
 
@@ -53,10 +56,11 @@ class Summary:
         return {"label": self.label, "kind": self.kind, "trials": self.trials, "success_rate": self.success_rate,
                 "observed_success_rate": self.observed_success_rate, "taps_mean": self.taps_mean,
                 "taps_std": self.taps_std, "taps_max": self.taps_max, "taps_min": self.taps_min,
-                "plan_time_s_per_tap": self.plan_time_s_per_tap, "as_planned_rate": self.as_planned_rate,
+                "plan_time_s_per_tap": self.plan_time_s_per_tap,
+                "as_planned_rate": None if math.isnan(self.as_planned_rate) else self.as_planned_rate,
                 "planned_taps": self.planned_taps, "final_position_error": self.final_position_error,
                 "final_heading_error": self.final_heading_error, "worst_position_error": self.worst_position_error,
-                "stops": dict(self.stops), "histogram": {str(k): v for k, v in sorted(self.histogram.items())}}
+                "setbacks": self.setbacks, "stops": dict(self.stops), "histogram": {str(k): v for k, v in sorted(self.histogram.items())}}
 
 
 def summarize(label: str, kind: str, trials: list[Trial], planned_taps: int | None = None) -> Summary:
@@ -74,19 +78,22 @@ def summarize(label: str, kind: str, trials: list[Trial], planned_taps: int | No
         taps_std=float(n.std(ddof=1)) if len(n) > 1 else 0.0,
         taps_max=int(n.max()), taps_min=int(n.min()),
         plan_time_s_per_tap=float(np.median(steps)) if steps else 0.0,
-        as_planned_rate=float(np.mean([t.as_planned for t in trials])),
+        as_planned_rate=(float(np.mean([t.success and t.n_taps == planned_taps for t in trials]))
+                         if planned_taps else math.nan),
         planned_taps=planned_taps,
         final_position_error=float(np.mean([t.error.position for t in trials])),
         final_heading_error=float(np.mean([t.error.heading for t in trials])),
         worst_position_error=float(max(t.error.position for t in trials)),
+        setbacks=float(np.mean([_setbacks(t) for t in trials])),
         stops={s.value: stops.get(s.value, 0) for s in StopReason},
         histogram=dict(Counter(int(k) for k in n)),
     )
 
 
-def fmt_taps(s: Summary) -> str:
-    """``mean ± std (max)`` for tables."""
-    return f"{s.taps_mean:.2f} ± {s.taps_std:.2f} (max {s.taps_max})"
+def _setbacks(t: Trial) -> int:
+    """Taps after which the planner expected at least as many taps as before them."""
+    e = [tap.planned.expected_taps for tap in t.taps]
+    return sum(1 for a, b in zip(e, e[1:]) if a is not None and b is not None and b >= a)
 
 
 def pct(x: float) -> str:
