@@ -7,10 +7,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 
 import taptraj
 from taptraj.cli import main
-from taptraj.errors import InfeasibleError
+from taptraj.config import read_yaml
+from taptraj.errors import ConfigError, InfeasibleError
 from taptraj.experiments.calibration import PAPER, calibrate
 from taptraj.experiments.camera import Camera, CameraSpec
 from taptraj.experiments.closed_loop import StopReason, run_trial
@@ -18,10 +20,10 @@ from taptraj.experiments.plant import DRAWS_PER_TAP, Plant, PlantSpec, ScatterSp
 from taptraj.experiments.positioning import planner_variants
 from taptraj.experiments.runner import Variant, jobs_for, run_jobs, trial_rng
 from taptraj.experiments.setup import load_setup, setup_from_dict
-from taptraj.model.device import Command, simulate_command
+from taptraj.model.device import Command, first_contact, simulate_command
 from taptraj.model.impact import impact_on_body
-from taptraj.model.device import first_contact
 from taptraj.model.tap_sensitivity import disk_point_twist_jacobian, forward_jacobian, tap_jacobian
+from taptraj.planners.registry import PLANNERS
 from taptraj.planners.tapmodel import TapModel
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -181,8 +183,6 @@ def test_a_local_dask_cluster_gives_the_same_numbers(jobs, serial):
 
 def test_variants_come_from_the_registry():
     rows, skipped = planner_variants(load_setup(PAPER_TASK))
-    from taptraj.planners.registry import PLANNERS
-
     assert {r.kind for r in rows} | set(skipped) == {k.value for k in PLANNERS}
     rows, skipped = planner_variants(load_setup(ROOT / "problems" / "square_positioning.yaml"))
     assert "multitap" in skipped and "axisymmetric" in skipped["multitap"]
@@ -198,10 +198,6 @@ def _readme_calibration() -> dict:
 
 
 def test_the_readme_documents_the_plant_and_camera_defaults():
-    import yaml
-
-    from taptraj.config import read_yaml
-
     text = (ROOT / "README.md").read_text().split("## The paper's experiments", 1)[1].split("\n## ", 1)[0]
     block = yaml.safe_load(re.findall(r"```yaml\n(.*?)```", text, flags=re.S)[0])
     s = setup_from_dict({**read_yaml(PAPER_TASK), **block}, "README.md")
@@ -267,9 +263,6 @@ def test_the_jacobian_against_finite_differences_of_the_full_forward_model(paper
 
 # --------------------------------------------------------------------------- configuration and the CLI
 def test_world_blocks_are_typed_with_key_paths(tmp_path):
-    from taptraj.config import read_yaml
-    from taptraj.errors import ConfigError
-
     doc = read_yaml(PAPER_TASK)
     with pytest.raises(ConfigError, match=r"^x.yaml: plant.scatter.mux: unknown key$"):
         setup_from_dict({**doc, "plant": {"scatter": {"mux": 0.1}}}, "x.yaml")
@@ -345,3 +338,15 @@ def test_cli_bad_world_block_names_the_key(tmp_path, capsys):
     bad.write_text(PAPER_TASK.read_text() + "plant:\n  scatter: {mu: -1}\n")
     code, _, err = _run(["experiment", "positioning", str(bad), "--out", str(tmp_path / "o")], capsys)
     assert code == 2 and "bad.yaml: plant.scatter.mu:" in err and err.count("\n") == 1
+
+
+@pytest.mark.parametrize("module", ["taptraj.experiments.plant", "taptraj.experiments.camera",
+                                    "taptraj.experiments.closed_loop", "taptraj.experiments.calibration",
+                                    "taptraj.model.tap_sensitivity"])
+def test_docstring_examples_run(module, monkeypatch):
+    import doctest
+    import importlib
+
+    monkeypatch.chdir(ROOT)
+    result = doctest.testmod(importlib.import_module(module))
+    assert result.attempted > 0 and result.failed == 0

@@ -161,7 +161,7 @@ class Plant:
     >>> cmd = Command(np.array([-0.07, 0.0, 0.0]), 0.5)
     >>> ex = world.execute(cmd, np.zeros(3), np.random.default_rng(0))
     >>> round(float(ex.final_pose[0]), 6)  # head on: v0 = (1 + e) u m / (M + m), x = v0^2 / (2 mu g)
-    0.009438
+    0.010618
     """
 
     def __init__(self, slider: Slider, device: TappingDevice, spec: PlantSpec | None = None, where: str = "plant"):

@@ -17,7 +17,7 @@ the goal (m) and heading error (rad). :class:`Conjecture` compares the two distr
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -107,6 +107,5 @@ def run_precision(setup: Setup, trials: int = 100, seed: int = 0, *, workers: in
                           progress=progress, skipped=skipped, paper=PAPER)
     conj = {v.label: conjecture(setup, v.label, result.runs[v.label]) for v in variants}
     d = setup.problem.device
-    result.extra["conjecture"] = conj
-    result.extra["device_resolution"] = {"position": d.position_resolution, "heading": d.heading_resolution}
-    return result
+    return replace(result, extra={"conjecture": conj, "device_resolution": {"position": d.position_resolution,
+                                                                            "heading": d.heading_resolution}})

@@ -22,7 +22,7 @@ import numpy as np
 
 from taptraj.experiments.positioning import ExperimentResult
 from taptraj.experiments.sensitivity import PAPER_UNITS, SensitivityResult
-from taptraj.experiments.summary import Summary, pct
+from taptraj.experiments.summary import pct
 
 FIGURES = {"positioning": ("taps.png", "trials.png"), "precision": ("taps.png", "trials.png", "conjecture.png"),
            "tradeoff": ("tradeoff.png",), "sensitivity": ("heat_map.png",)}

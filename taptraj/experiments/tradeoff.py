@@ -13,7 +13,7 @@ problem file says). Each point is (mean, standard deviation) of the taps over th
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from taptraj.experiments.positioning import ExperimentResult, planner_variants, run_variants
 from taptraj.experiments.runner import BUDGET, Variant
@@ -80,6 +80,5 @@ def run_tradeoff(setup: Setup, trials: int = 100, seed: int = 0, *, workers: int
     variants, skipped = sweep(setup)
     result = run_variants("tradeoff", setup, variants, trials, seed, workers=workers, dask=dask, budget=budget,
                           progress=progress, skipped=skipped)
-    result.extra["frontier"] = frontier(result.summaries)
-    result.extra["sweep"] = {"confidences": list(CONFIDENCES), "scales": list(SCALES)}
-    return result
+    return replace(result, extra={"frontier": frontier(result.summaries),
+                                  "sweep": {"confidences": list(CONFIDENCES), "scales": list(SCALES)}})
