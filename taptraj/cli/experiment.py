@@ -34,7 +34,7 @@ def register(sub) -> None:
         q.add_argument("--dask", metavar="ADDRESS",
                        help="run the trials on an existing Dask cluster (scheduler address; needs taptraj[dask])")
         q.add_argument("--budget", type=int, default=None, metavar="N",
-                       help="at most N taps per trial (default 20)")
+                       help="at most N taps per trial (default: the file's max_taps)")
         if kind == "positioning":
             q.add_argument("--calibration-taps", type=int, default=400, metavar="N",
                            help="single taps of the world's calibration (default 400; 0: none)")
@@ -95,15 +95,14 @@ def run_closed_loop(args: argparse.Namespace) -> int:
     from taptraj.experiments.precision import run_precision
     from taptraj.experiments.record import log_experiment
     from taptraj.experiments.report import experiment_text, write_report
-    from taptraj.experiments.runner import BUDGET
     from taptraj.experiments.setup import load_setup
     from taptraj.experiments.tradeoff import run_tradeoff
 
     for flag, v in (("--trials", args.trials), ("--workers", args.workers)):
         if v < 1:
             raise TaptrajError(f"{flag}: must be >= 1 (got {v})")
-    budget = BUDGET if args.budget is None else args.budget
-    if budget < 1:
+    budget = args.budget
+    if budget is not None and budget < 1:
         raise TaptrajError(f"--budget: must be >= 1 (got {budget})")
     cal = getattr(args, "calibration_taps", 0)
     if cal < 0:

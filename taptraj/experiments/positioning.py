@@ -22,7 +22,7 @@ from taptraj.errors import TaptrajError
 from taptraj.experiments.calibration import Calibration, calibrate
 from taptraj.experiments.closed_loop import Trial
 from taptraj.experiments.plant import Plant
-from taptraj.experiments.runner import BUDGET, Variant, jobs_for, run_jobs
+from taptraj.experiments.runner import Variant, jobs_for, run_jobs
 from taptraj.experiments.setup import Setup, setup_from_dict
 from taptraj.experiments.summary import Summary, summarize
 
@@ -73,7 +73,8 @@ class ExperimentResult:
     """A closed-loop experiment over planner variants.
 
     ``name`` the experiment (``positioning``, ``precision``, ``tradeoff``); ``setup`` the file's;
-    ``seed``, ``trials`` (per variant) and ``budget`` as run; ``variants`` the rows;
+    ``seed``, ``trials`` (per variant) and ``budget`` (taps per trial; default the problem's
+    ``max_taps``) as run; ``variants`` the rows;
     ``summaries`` one per row; ``runs`` the trials per row label; ``skipped`` kinds left out and
     why; ``calibration`` the world's single-tap errors (optional); ``paper`` the paper's result
     per row label where it has one; ``extra`` an experiment's own analyses (objects with
@@ -128,11 +129,15 @@ def _compact(t: Trial) -> dict:
 
 
 def run_variants(name: str, setup: Setup, variants: list[Variant], trials: int, seed: int, *, workers: int = 1,
-                 dask=None, budget: int = BUDGET, progress: Callable[[int, int], None] | None = None,
+                 dask=None, budget: int | None = None, progress: Callable[[int, int], None] | None = None,
                  calibration_taps: int = 0, skipped: dict | None = None, paper: dict | None = None) -> ExperimentResult:
     """Run ``trials`` trials of every variant and summarise them (see the module docstring)."""
     if trials < 1:
         raise TaptrajError(f"--trials: must be >= 1 (got {trials})")
+    if not variants:
+        why = "; ".join(f"{k}: {w}" for k, w in (skipped or {}).items())
+        raise TaptrajError(f"{setup.source}: no planner applies to this problem ({why})")
+    budget = setup.problem.max_taps if budget is None else budget
     results = run_jobs(jobs_for(setup, variants, trials, seed, budget), workers, dask, progress)
     runs = {v.label: results[i * trials:(i + 1) * trials] for i, v in enumerate(variants)}
     summaries = [summarize(v.label, v.kind, runs[v.label], nominal_taps(setup, v)) for v in variants]
@@ -146,7 +151,7 @@ def run_variants(name: str, setup: Setup, variants: list[Variant], trials: int, 
 
 
 def run_positioning(setup: Setup, trials: int = 100, seed: int = 0, *, workers: int = 1, dask=None,
-                    budget: int = BUDGET, progress=None, calibration_taps: int = 400) -> ExperimentResult:
+                    budget: int | None = None, progress=None, calibration_taps: int = 400) -> ExperimentResult:
     """The positioning experiment on ``setup`` with every applicable planner of the registry."""
     variants, skipped = planner_variants(setup)
     return run_variants("positioning", setup, variants, trials, seed, workers=workers, dask=dask, budget=budget,

@@ -23,7 +23,6 @@ import numpy as np
 
 from taptraj.errors import TaptrajError
 from taptraj.experiments.positioning import ExperimentResult, planner_variants, run_variants
-from taptraj.experiments.runner import BUDGET
 from taptraj.experiments.setup import Setup
 from taptraj.model.shapes import wrap_angle
 from taptraj.planners.tapmodel import TapModel
@@ -97,7 +96,7 @@ def conjecture(setup: Setup, label: str, trials) -> Conjecture:
 
 
 def run_precision(setup: Setup, trials: int = 100, seed: int = 0, *, workers: int = 1, dask=None,
-                  budget: int = BUDGET, progress=None) -> ExperimentResult:
+                  budget: int | None = None, progress=None) -> ExperimentResult:
     """The high-precision experiment on ``setup`` (whose device rounds its poses)."""
     if not setup.problem.device.round_to_resolution:
         raise TaptrajError(f"{setup.source}: striker.round_to_resolution: the high-precision experiment needs a "

@@ -37,8 +37,6 @@ from taptraj.experiments.closed_loop import Trial, run_trial, unplanned_trial
 from taptraj.experiments.plant import Plant
 from taptraj.experiments.setup import Setup, setup_from_dict
 
-#: default tap budget of a trial (the paper's trials took up to about 6 taps)
-BUDGET = 20
 #: seconds to wait for a Dask scheduler to answer
 DASK_TIMEOUT = 5
 
@@ -68,11 +66,14 @@ class TrialJob:
     camera: dict
     seed: int
     index: int
-    budget: int = BUDGET
+    budget: int
 
 
-def jobs_for(setup: Setup, variants: Sequence[Variant], trials: int, seed: int, budget: int = BUDGET) -> list[TrialJob]:
-    """``trials`` jobs per variant, variant by variant."""
+def jobs_for(setup: Setup, variants: Sequence[Variant], trials: int, seed: int,
+             budget: int | None = None) -> list[TrialJob]:
+    """``trials`` jobs per variant, variant by variant; ``budget`` taps per trial (default the
+    problem's ``max_taps``)."""
+    budget = setup.problem.max_taps if budget is None else budget
     plant = setup.plant.model_dump(mode="json")
     camera = setup.camera.model_dump(mode="json")
     return [TrialJob(setup.document, setup.source, v, plant, camera, int(seed), i, int(budget))

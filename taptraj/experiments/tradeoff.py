@@ -16,7 +16,7 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 from taptraj.experiments.positioning import ExperimentResult, planner_variants, run_variants
-from taptraj.experiments.runner import BUDGET, Variant
+from taptraj.experiments.runner import Variant
 from taptraj.experiments.setup import Setup
 from taptraj.experiments.summary import Summary
 
@@ -75,7 +75,7 @@ def frontier(summaries: list[Summary]) -> list[Point]:
 
 
 def run_tradeoff(setup: Setup, trials: int = 100, seed: int = 0, *, workers: int = 1, dask=None,
-                 budget: int = BUDGET, progress=None) -> ExperimentResult:
+                 budget: int | None = None, progress=None) -> ExperimentResult:
     """The sweep's trials, summaries and frontier (``extra["frontier"]``)."""
     variants, skipped = sweep(setup)
     result = run_variants("tradeoff", setup, variants, trials, seed, workers=workers, dask=dask, budget=budget,
