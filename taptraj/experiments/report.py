@@ -293,8 +293,14 @@ def tradeoff_figure(result: ExperimentResult, path: Path) -> None:
         ax.scatter([p.taps_mean for p in mine], [p.taps_std for p in mine], label=kind, s=18)
     front = sorted((p for p in pts if p.frontier), key=lambda p: p.taps_mean)
     ax.plot([p.taps_mean for p in front], [p.taps_std for p in front], "-", color="black", lw=0.8, label="frontier")
-    for p in front:  # label the frontier only (the rest are in the report's table)
-        ax.annotate(p.label, (p.taps_mean, p.taps_std), fontsize=7, xytext=(3, 3), textcoords="offset points")
+    at: dict = {}  # label the frontier only (the rest are in the report's table), one label per point
+    for p in front:
+        at.setdefault((p.taps_mean, p.taps_std), []).append(p.label)
+    right = max(p.taps_mean for p in pts)
+    for (x, y), labels in at.items():
+        edge = x > right - 0.1 * (right - min(p.taps_mean for p in pts) + 1e-9)
+        ax.annotate(", ".join(labels), (x, y), fontsize=7, xytext=(-3 if edge else 3, 4), textcoords="offset points",
+                    ha="right" if edge else "left")
     ax.set_xlabel("mean taps")
     ax.set_ylabel("standard deviation of taps")
     ax.legend(fontsize=8, frameon=False)
