@@ -17,7 +17,7 @@ def write(tmp_path, text, name="p.yaml"):
     "obj,surface,expected",
     [
         ({"shape": "hexagon", "radius": 1, "mass": 1}, {"mu": 0.3}, "object.shape: unknown shape 'hexagon'"),
-        ({"shape": "disk", "radius": 0.05, "mass": -1}, {"mu": 0.3}, "object.mass: Input should be greater than 0"),
+        ({"shape": "disk", "radius": 0.05, "mass": -1}, {"mu": 0.3}, "object.mass: must be at least 1e-06 (got -1)"),
         ({"shape": "disk", "mass": 0.2}, {"mu": 0.3}, "object.radius: missing"),
         ({"shape": "disk", "radius": 0.05, "mass": 0.2, "colour": "red"}, {"mu": 0.3}, "object.colour: unknown key"),
         ({"shape": "disk", "radius": 0.05, "mass": 0.2}, {"mu": 0.3, "muu": 1}, "surface.muu: unknown key"),
@@ -30,7 +30,7 @@ def write(tmp_path, text, name="p.yaml"):
         ({"shape": "disk", "radius": 0.05, "mass": 0.2, "support": "fluffy"}, {"mu": 0.3},
          "object.support.kind: unknown kind 'fluffy'"),
         ({"shape": "disk", "radius": 0.05, "mass": 0.2, "com": [0.2, 0]}, {"mu": 0.3},
-         "object.com: centre of mass lies outside the footprint"),
+         "object.com: centre of mass [0.2, 0.0] lies outside the footprint"),
         ({"shape": "polygon", "vertices": [[0, 0], [1, 0], [0.2, 0.2], [0, 1]], "mass": 1}, {"mu": 0.3},
          "object.vertices: polygon is not convex"),
         ({"shape": "disk", "radius": 0.05, "mass": 0.2,
@@ -69,7 +69,7 @@ def test_shapes_and_defaults(tmp_path):
     p = write(tmp_path, """
 object: {shape: rectangle, length: 0.08, width: 0.04, mass: 0.3, height: 0.02}
 surface: {mu: 0.25, torque_scale: 2.17}
-extra_block_for_other_commands: {anything: 1}
+planner: {anything: 1}   # a registered block another command reads
 """)
     s = load_slider(p)
     assert s.body.inertia == pytest.approx(0.3 * (0.08**2 + 0.04**2) / 12)

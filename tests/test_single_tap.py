@@ -196,7 +196,7 @@ def test_striker_block():
         ({"mass": 0.1, "mu": 0.2, "restitution": 0.5, "colour": 1}, "striker.colour: unknown key"),
         ({"mass": 0.1, "mu": 0.2}, "striker.restitution: missing"),
         ({"mass": 0.1, "mu": 0.2, "restitution": 1.5}, "striker.restitution"),
-        ({"mass": 0.1, "mu": 0.2, "restitution": 0.5, "shape": "flat"}, "face_width > 0"),
+        ({"mass": 0.1, "mu": 0.2, "restitution": 0.5, "shape": "flat"}, "face_width of at least"),
         ({"mass": 0.1, "mu": 0.2, "restitution": 0.5, "shape": "round"}, "striker.shape"),
         ({"mass": 0.1, "mu": 0.2, "restitution": 0.5, "speed": {"min": 2, "max": 1}}, "striker.speed"),
         ({"mass": 0.1, "mu": 0.2, "restitution": 0.5, "resolution": {"heading": "ten"}}, "not an angle"),

@@ -183,19 +183,27 @@ def polygon(vertices, kind: str = "polygon", where: str = "vertices") -> Polygon
         raise ConfigError(f"{where}: need at least 3 [x, y] vertices")
     if not np.all(np.isfinite(v)):
         raise ConfigError(f"{where}: vertices must be finite numbers")
+    v = v - v.mean(axis=0)  # work about the vertex mean: far from the origin the sums below would cancel
+    size = float(np.max(np.hypot(v[:, 0], v[:, 1])))
     area = _polygon_area(v)
-    if abs(area) < 1e-14:
-        raise ConfigError(f"{where}: polygon has zero area")
+    if abs(area) <= 1e-4 * size**2:
+        raise ConfigError(f"{where}: polygon has (nearly) zero area ({abs(area):.3g} m^2 for a size of "
+                          f"{size:.3g} m): a sliver is not a slider footprint")
     if area < 0:
         v = v[::-1]
         area = -area
     e = np.roll(v, -1, axis=0) - v
-    turn = e[:, 0] * np.roll(e, -1, axis=0)[:, 1] - e[:, 1] * np.roll(e, -1, axis=0)[:, 0]
-    scale = np.max(np.hypot(e[:, 0], e[:, 1])) ** 2
-    if np.any(turn < -1e-12 * scale):
-        raise ConfigError(f"{where}: polygon is not convex")
-    if np.any(np.hypot(e[:, 0], e[:, 1]) < 1e-12 * np.sqrt(scale)):
+    length = np.hypot(e[:, 0], e[:, 1])
+    if np.any(length < 1e-9 * size):
         raise ConfigError(f"{where}: polygon has repeated vertices")
+    e_next = np.roll(e, -1, axis=0)
+    turn = e[:, 0] * e_next[:, 1] - e[:, 1] * e_next[:, 0]
+    if np.any(turn < -1e-12 * np.max(length) ** 2):
+        raise ConfigError(f"{where}: polygon is not convex")
+    # a convex polygon turns once around: a star (pentagram) turns every corner left but winds twice
+    winding = np.sum(np.arctan2(turn, np.sum(e * e_next, axis=1))) / (2 * np.pi)
+    if abs(winding - 1) > 1e-6:
+        raise ConfigError(f"{where}: polygon is self-intersecting (its outline winds {winding:.0f} times)")
     # area centroid
     w = np.roll(v, -1, axis=0)
     cross = v[:, 0] * w[:, 1] - w[:, 0] * v[:, 1]
@@ -317,6 +325,21 @@ class Body:
         )
 
 
+def default_inertia(footprint: Footprint, mass: float, com=(0.0, 0.0)) -> float:
+    """The uniform lamina's moment of inertia moved to the centre of mass (kg m^2).
+
+    The lamina's second moment about the footprint centre is ``M * polar_moment``; about a
+    centre of mass offset by ``com`` it is smaller by ``M |com|^2`` (parallel axes). ConfigError
+    if the offset is so large that nothing is left.
+    """
+    c = np.asarray(com, dtype=float)
+    inertia = mass * (footprint.polar_moment - float(c @ c))
+    if not inertia > 0:
+        raise ConfigError(f"object.com: the centre of mass {c.tolist()} is too far off centre for the default "
+                          "inertia (the uniform lamina's, moved to it); give object.inertia")
+    return inertia
+
+
 def make_body(
     footprint: Footprint,
     mass: float,
@@ -325,10 +348,11 @@ def make_body(
     com=(0.0, 0.0),
     height: float = 0.0,
 ) -> Body:
-    """A :class:`Body` with inertia defaulted to the uniform lamina's and pressure balanced."""
+    """A :class:`Body` with inertia defaulted to the uniform lamina's about the centre of mass
+    (:func:`default_inertia`) and pressure balanced."""
     com = np.asarray(com, dtype=float)
     if inertia is None:
-        inertia = mass * footprint.polar_moment
+        inertia = default_inertia(footprint, mass, com)
     support = shift_pressure_to(support, com) if support.kind != "points" else support
     return Body(footprint, float(mass), float(inertia), support, com, float(height))
 

@@ -1,0 +1,229 @@
+"""Validation at the boundary: the document's keys, numbers and their ranges, and input files.
+
+Every refusal is one ConfigError line naming the file and the key path (or the file alone).
+"""
+
+import math
+import re
+import os
+import sys
+
+import numpy as np
+import pytest
+
+from taptraj.config import (DOCUMENT_KEYS, MAX_DEPTH, MAX_FILE_BYTES, RANGE_INERTIA_RATIO, check_keys,
+                            load_slider, load_tap_problem, read_yaml, slider_from_blocks)
+from taptraj.errors import ConfigError
+
+DISK = "object: {shape: disk, radius: 0.05, mass: 0.2}\n"
+SURFACE = "surface: {mu: 0.3}\n"
+STRIKER = "striker: {mass: 0.1, mu: 0.3, restitution: 0.5}\n"
+
+
+def write(tmp_path, text, name="p.yaml"):
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+def refused(tmp_path, text, loader=load_slider) -> str:
+    with pytest.raises(ConfigError) as e:
+        loader(write(tmp_path, text))
+    msg = str(e.value)
+    assert "\n" not in msg and msg.startswith(str(tmp_path / "p.yaml") + ":"), msg
+    return msg.split("p.yaml: ", 1)[1]
+
+
+# --------------------------------------------------------------------------- the document
+def test_unknown_top_level_key_suggests_the_nearest(tmp_path):
+    assert refused(tmp_path, DISK + "surfce: {mu: 0.3}\n") == "surfce: unknown top-level key (did you mean 'surface'?)"
+    assert refused(tmp_path, DISK + SURFACE + "colour: red\n") == "colour: unknown top-level key"
+    assert refused(tmp_path, DISK + SURFACE + "1: x\n") == "1: unknown top-level key"
+
+
+def test_registered_blocks_of_other_commands_are_ignored(tmp_path):
+    """A planning problem file (issue 8's keys) still slides, taps and cones."""
+    extra = "".join(f"{k}: {{anything: 1}}\n" for k in DOCUMENT_KEYS if k not in ("object", "surface", "striker"))
+    p = write(tmp_path, DISK + SURFACE + STRIKER + extra)
+    assert load_slider(p).mu == 0.3
+    slider, device = load_tap_problem(p)
+    assert device.striker.mu == 0.3
+
+
+def test_check_keys_takes_another_schema(tmp_path):
+    check_keys({"name": 1, "trials": 2}, "experiment.yaml", known=("name", "trials"))
+    with pytest.raises(ConfigError, match=r"^experiment.yaml: trails: unknown top-level key \(did you mean 'trials'\?\)$"):
+        check_keys({"trails": 2}, "experiment.yaml", known=("name", "trials"))
+
+
+@pytest.mark.parametrize("text,expected", [
+    ("object: {shape: disk, radus: 0.05, mass: 0.2}\n" + SURFACE, "object.radus: unknown key (did you mean 'radius'?)"),
+    (DISK + "surface: {mu: 0.3, torque_scal: 2}\n", "surface.torque_scal: unknown key (did you mean 'torque_scale'?)"),
+    ("object: {shape: disk, radius: 0.05, mass: 0.2, support: {kind: ring, inner_radiu: 0.01}}\n" + SURFACE,
+     "object.support.inner_radiu: unknown key (did you mean 'inner_radius'?)"),
+    (DISK + SURFACE + "striker: {mass: 0.1, mu: 0.3, restitution: 0.5, speed: {mn: 0}}\n",
+     "striker.speed.mn: unknown key (did you mean 'min'?)"),
+])
+def test_unknown_nested_keys_suggest_the_nearest(tmp_path, text, expected):
+    assert refused(tmp_path, text, load_tap_problem if "striker" in text else load_slider) == expected
+
+
+# --------------------------------------------------------------------------- numbers
+@pytest.mark.parametrize("block,key", [
+    ({"shape": "disk", "radius": True, "mass": 0.2}, "object.radius"),
+    ({"shape": "disk", "radius": 0.05, "mass": False}, "object.mass"),
+    ({"shape": "disk", "radius": 0.05, "mass": 0.2, "com": [True, 0]}, "object.com[0]"),
+    ({"shape": "square", "side": 0.05, "mass": 0.2, "support": {"kind": "uniform", "resolution": True}},
+     "object.support.resolution"),
+])
+def test_booleans_are_not_numbers(block, key):
+    with pytest.raises(ConfigError, match=rf"f.yaml: {re.escape(key)}: expected a number, not a boolean"):
+        slider_from_blocks(block, {"mu": 0.3}, where="f.yaml")
+
+
+
+
+@pytest.mark.parametrize("key,value,expected", [
+    ("radius", 1e-7, "object.radius: must be at least 1e-06"),
+    ("radius", 11.0, "object.radius: must be at most 10"),
+    ("radius", math.inf, "object.radius: must be a finite number"),
+    ("radius", math.nan, "object.radius: must be a finite number"),
+    ("mass", 5e-324, "object.mass: must be at least 1e-06"),
+    ("mass", 1e5, "object.mass: must be at most 10000"),
+    ("height", -0.01, "object.height: must be at least 0"),
+    ("inertia", 1e-12, "object.inertia: 1e-12 kg m^2 is 4e-09 times the uniform lamina's"),
+    ("inertia", 1000.0, "object.inertia: 1000 kg m^2 is 4e+06 times the uniform lamina's"),
+])
+def test_object_numbers_in_range(key, value, expected):
+    block = {"shape": "disk", "radius": 0.05, "mass": 0.2, key: value}
+    with pytest.raises(ConfigError) as e:
+        slider_from_blocks(block, {"mu": 0.3}, where="f.yaml")
+    assert str(e.value).startswith(f"f.yaml: {expected}"), str(e.value)
+
+
+@pytest.mark.parametrize("key,value,expected", [
+    ("mu", math.inf, "surface.mu: must be a finite number"),
+    ("mu", 0.0, "surface.mu: must be at least 0.001"),
+    ("torque_scale", 1e12, "surface.torque_scale: must be at most 10"),
+    ("g", 0.0, "surface.g: must be at least 0.1"),
+])
+def test_surface_numbers_in_range(key, value, expected):
+    with pytest.raises(ConfigError) as e:
+        slider_from_blocks({"shape": "disk", "radius": 0.05, "mass": 0.2}, {"mu": 0.3, key: value}, where="f.yaml")
+    assert str(e.value).startswith(f"f.yaml: {expected}"), str(e.value)
+
+
+@pytest.mark.parametrize("striker,expected", [
+    ("{mass: .inf, mu: .inf, restitution: 0.5}", "striker.mu: must be a finite number"),
+    ("{mass: 1e-9, mu: 0.3, restitution: 0.5}", "striker.mass: expected 1e-06 to 10000 kg, or .inf"),
+    ("{mass: .nan, mu: 0.3, restitution: 0.5}", "striker.mass: must be a finite number"),
+    ("{mass: 0.1, mu: 0.3, restitution: 1.5}", "striker.restitution: must be at most 1"),
+    ("{mass: 0.1, mu: 0.3, restitution: 0.5, standoff: .inf}", "striker.standoff: must be a finite number"),
+    ("{mass: 0.1, mu: 0.3, restitution: 0.5, resolution: {position: 5.0e-324}}",
+     "striker.resolution.position: must be at least 1e-06"),
+    ("{mass: 0.1, mu: 0.3, restitution: 0.5, speed: [0, 1.0e9]}", "striker.speed: max (1e+09 m/s) must be at most 100"),
+    ("{mass: 0.1, mu: 0.3, restitution: yes}", "striker.restitution: expected a number, not a boolean"),
+])
+def test_striker_numbers_in_range(tmp_path, striker, expected):
+    assert refused(tmp_path, DISK + SURFACE + f"striker: {striker}\n", load_tap_problem).startswith(expected)
+
+
+def test_documented_infinities_are_accepted(tmp_path):
+    _, device = load_tap_problem(write(tmp_path, DISK + SURFACE +
+                                       "striker: {mass: .inf, mu: 0.3, restitution: 0.5, speed: {max: .inf}}\n"))
+    assert math.isinf(device.striker.mass) and math.isinf(device.speed_max)
+
+
+def test_yaml_1_1_exponents_without_a_dot_are_numbers(tmp_path):
+    assert load_slider(write(tmp_path, "object: {shape: disk, radius: 5e-2, mass: 0.2}\n" + SURFACE)).body.footprint.radius == 0.05
+
+
+# --------------------------------------------------------------------------- geometry
+def test_thin_ring_is_refused_with_the_alternative():
+    with pytest.raises(ConfigError, match=r"support.inner_radius: a rim thinner than 1% .* kind: points"):
+        slider_from_blocks({"shape": "disk", "radius": 0.05, "mass": 0.2,
+                            "support": {"kind": "ring", "inner_radius": 0.05 * (1 - 1e-12)}}, {"mu": 0.3})
+
+
+def test_pentagram_is_not_convex():
+    star = [[math.cos(a), math.sin(a)] for a in np.arange(5) * 4 * math.pi / 5]
+    with pytest.raises(ConfigError, match="self-intersecting"):
+        slider_from_blocks({"shape": "polygon", "vertices": (0.05 * np.array(star)).tolist(), "mass": 0.2}, {"mu": 0.3})
+
+
+def test_sliver_is_refused():
+    with pytest.raises(ConfigError, match="nearly\\) zero area"):
+        slider_from_blocks({"shape": "polygon", "vertices": [[0, 0], [0.05, 0], [0.025, 1e-7]], "mass": 0.2},
+                           {"mu": 0.3})
+
+
+def test_polygon_far_from_the_origin_is_the_same_polygon():
+    """Vertices written 9.9 m from the origin: the same slide to 1e-12 (it was 2e-8 rad off)."""
+    from taptraj.model.sliding import slide
+
+    tri = np.array([[0, 0], [0.05, 0], [0.01, 0.04]])
+    poses = [slide(slider_from_blocks({"shape": "polygon", "vertices": (tri + off).tolist(), "mass": 0.2}, {"mu": 0.3}),
+                   [0.5, 0.1], 10).final_pose for off in (0.0, 9.9, -9.9)]
+    assert np.abs(poses[1] - poses[0]).max() < 1e-12 and np.abs(poses[2] - poses[0]).max() < 1e-12
+
+
+def test_default_inertia_is_about_the_offset_com():
+    """Parallel axes: the lamina's moment about the footprint centre minus M |com|^2."""
+    s = slider_from_blocks({"shape": "disk", "radius": 0.05, "mass": 0.2, "com": [0.01, 0.005]}, {"mu": 0.3})
+    assert s.body.inertia == pytest.approx(0.2 * (0.05**2 / 2 - 0.01**2 - 0.005**2), rel=1e-15)
+    sq = slider_from_blocks({"shape": "square", "side": 0.06, "mass": 0.2, "com": [0.0, 0.01]}, {"mu": 0.3})
+    assert sq.body.inertia == pytest.approx(0.2 * (0.06**2 / 6 - 0.01**2), rel=1e-15)
+    with pytest.raises(ConfigError, match="object.com: .*give object.inertia"):
+        slider_from_blocks({"shape": "disk", "radius": 0.05, "mass": 0.2, "com": [0.0352, 0.0]}, {"mu": 0.3})
+    lo, hi = RANGE_INERTIA_RATIO
+    assert lo < 1 < hi
+
+
+# --------------------------------------------------------------------------- files
+def test_special_files_are_refused(tmp_path):
+    fifo = tmp_path / "fifo.yaml"
+    os.mkfifo(fifo)
+    (tmp_path / "loop1").symlink_to(tmp_path / "loop2")
+    (tmp_path / "loop2").symlink_to(tmp_path / "loop1")
+    (tmp_path / "afile").write_text("x")
+    cases = {
+        fifo: "not a regular file",
+        tmp_path / "loop1": "cannot read (Too many levels of symbolic links)",
+        tmp_path / "afile" / "p.yaml": "cannot read (Not a directory)",
+        tmp_path / ("a" * 300 + ".yaml"): "cannot read (File name too long)",
+        tmp_path: "is a directory",
+        tmp_path / "missing.yaml": "no such file",
+        "bad\0name.yaml": "cannot read",
+    }
+    if sys.platform.startswith("linux"):
+        cases["/dev/zero"] = "not a regular file"
+    for path, needle in cases.items():
+        with pytest.raises(ConfigError) as e:
+            read_yaml(path)
+        assert needle in str(e.value) and "\n" not in str(e.value), (path, str(e.value))
+
+
+@pytest.mark.parametrize("content,needle", [
+    (b"object: {shape: disk,\0 radius: 1}\n", "line 1: contains a NUL byte"),
+    (b"object: \xff\xfe\n", "not UTF-8 text"),
+    (b"a: " + b"[" * 10000 + b"]" * 10000 + b"\n", "nested too deeply"),
+    (b"a: " + b"[" * (MAX_DEPTH + 1) + b"]" * (MAX_DEPTH + 1) + b"\n", "nested too deeply"),
+    (b"a: &a [*a]\n", "refers to itself"),
+    (b"a: &a [1, 2, 3, 4, 5, 6, 7, 8, 9]\n" + b"".join(
+        f"{chr(98 + i)}: &{chr(98 + i)} [{', '.join(['*' + chr(97 + i)] * 9)}]\n".encode() for i in range(7)),
+     "too large once its aliases are expanded"),
+    (b"surface: {mu: 0.3, mu: 0.4}\n", "line 1: invalid YAML (duplicate key 'mu')"),
+    (b"object:\n  shape: [disk\n", "invalid YAML"),
+    (b"x" * (MAX_FILE_BYTES + 1), "too large for a problem file"),
+])
+def test_malformed_content_is_one_line(tmp_path, content, needle):
+    p = tmp_path / "p.yaml"
+    p.write_bytes(content)
+    with pytest.raises(ConfigError) as e:
+        read_yaml(p)
+    assert needle in str(e.value) and "\n" not in str(e.value), str(e.value)
+
+
+def test_merge_keys_still_work(tmp_path):
+    doc = read_yaml(write(tmp_path, "base: &b {mu: 0.3}\nsurface: {<<: *b, torque_scale: 2}\n"))
+    assert doc["surface"] == {"mu": 0.3, "torque_scale": 2}
