@@ -70,7 +70,7 @@ def test_inverse_square_reports_lateral_error(capsys):
         (["slide", DISK, "--v0", "1", "--omega0", "1"], "--v0"),
         (["slide", DISK, "--v0", "1", "0", "--omega0", "1", "--csv", "x.csv"], "--csv needs --rate"),
         (["inverse", SQUARE, "--distance", "0.01", "--rotation", "0.1", "--method", "table"], "axisymmetric"),
-        (["slide", DISK, "--v0", "1e200", "0", "--omega0", "1"], "not a finite, physical value"),
+        (["slide", DISK, "--v0", "1e200", "0", "--omega0", "1"], "argument --v0: must be in [-100, 100] m/s"),
     ],
 )
 def test_user_errors_are_one_line_exit_2(capsys, argv, needle):
@@ -108,3 +108,133 @@ def test_negative_values_with_units_are_values_not_options(capsys):
     assert r["omega0"] == pytest.approx(-math.radians(300)) and r["final_pose"][2] < 0
     code, out, _ = run(capsys, "inverse", DISK, "--distance", "0.01", "--rotation", "-2deg", "--json")
     assert code == 0 and json.loads(out)["omega0"] < 0
+
+
+# --------------------------------------------------------------------------- shared options and outputs
+def test_version(capsys):
+    with pytest.raises(SystemExit) as e:
+        main(["--version"])
+    assert e.value.code == 0 and capsys.readouterr().out.startswith("taptraj ")
+
+
+def test_shared_options_are_the_same_everywhere():
+    """One parent parser: every command that takes a shared option spells and documents it alike."""
+    from taptraj.cli import build_parser
+
+    sub = next(a for a in build_parser()._actions if a.dest == "command")
+    seen: dict[str, tuple] = {}
+    for name, p in sub.choices.items():
+        for a in p._actions:
+            if a.option_strings and a.dest in ("json", "rrd", "spawn", "force", "pose"):
+                key = (tuple(a.option_strings), a.help, a.nargs, str(a.metavar))
+                assert seen.setdefault(a.dest, key) == key, (name, a.dest)
+    assert set(seen) == {"json", "rrd", "spawn", "force", "pose"}
+
+
+def test_pose_is_taken_by_slide_with_units(capsys):
+    code, out, _ = run(capsys, "slide", DISK, "--v0", "0.3", "0", "--omega0", "0", "--pose", "0.1", "0", "10deg",
+                       "--json")
+    assert code == 0
+    r = json.loads(out)
+    assert r["initial_pose"] == pytest.approx([0.1, 0, math.radians(10)])
+    assert r["final_pose"][0] == pytest.approx(0.1 + 0.3**2 / (2 * 0.3 * 9.81), rel=1e-9)
+
+
+def test_inverse_from_a_pose(capsys):
+    code, out, _ = run(capsys, "inverse", SQUARE, "--distance", "0.01", "--rotation", "0.05", "--pose", "1", "2",
+                       "0.3", "--json")
+    assert code == 0
+    r = json.loads(out)
+    assert r["verified_final_pose"] == pytest.approx([1.01, 2, 0.35], abs=1e-9)
+    code = _exit_code(["inverse", SQUARE, "--distance", "0.01", "--rotation", "0.05", "--pose", "1", "2", "0",
+                       "--heading", "0.3"])
+    assert code == 2 and "give one of them" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("extra,needle", [
+    (["--rtol", "nan"], "argument --rtol: must be a finite number"),
+    (["--rtol", "0.5"], "argument --rtol: must be in [1e-13, 0.001]"),
+    (["--rate", "inf"], "argument --rate: must be a finite number"),
+    (["--rate", "1e9"], "argument --rate: must be in (0, 100000] Hz"),
+    (["--rate", "0"], "argument --rate: must be in (0, 100000] Hz"),
+    (["--pose", "0", "0", "1e999"], "--pose: expected two lengths (m) and an angle: must be a finite number"),
+    (["--csv", "out"], "argument --csv: out: expected a file name ending in .csv"),
+])
+def test_bad_numbers_and_names_are_refused_by_the_parser(capsys, extra, needle):
+    code = _exit_code(["slide", DISK, "--v0", "0.3", "0", "--omega0", "1"] + extra)
+    err = capsys.readouterr().err
+    assert code == 2 and needle in err and err.count("\n") == 1, err
+
+
+def test_outputs_are_checked_before_any_work(tmp_path, capsys):
+    base = ["slide", DISK, "--v0", "0.3", "0", "--omega0", "1", "--rate", "100"]
+    (tmp_path / "d.csv").mkdir()
+    mine = tmp_path / "mine.csv"
+    mine.write_text("mine")
+    cases = [
+        (["--csv", str(tmp_path / "d.csv")], "is a directory"),
+        (["--csv", str(tmp_path / "no" / "t.csv")], "does not exist"),
+        (["--csv", str(tmp_path / "f.csv" / "t.csv")], "does not exist"),
+        (["--csv", str(mine)], "refusing to overwrite"),
+        (["--csv", str(tmp_path / "a.csv"), "--rrd", str(tmp_path / "a.csv")], "expected a file name ending in .rrd"),
+        (["--csv", "/proc/x.csv"], "cannot create files in /proc"),
+    ]
+    for extra, needle in cases:
+        code = _exit_code(base + extra)
+        err = capsys.readouterr().err
+        assert code == 2 and needle in err and err.count("\n") == 1, (extra, err)
+    assert mine.read_text() == "mine" and sorted(p.name for p in tmp_path.iterdir()) == ["d.csv", "mine.csv"]
+
+
+def test_an_output_may_not_be_an_input(tmp_path, capsys):
+    src = tmp_path / "p.csv"  # a problem file that happens to end in .csv
+    src.write_text(open(DISK).read())
+    code = _exit_code(["slide", str(src), "--v0", "0.3", "0", "--omega0", "1", "--rate", "100", "--csv", str(src),
+                       "--force"])
+    assert code == 2 and "the same file as the input" in capsys.readouterr().err
+    assert src.read_text() == open(DISK).read()
+
+
+def test_force_replaces_and_a_failed_run_leaves_nothing(tmp_path, capsys, monkeypatch):
+    out = tmp_path / "t.csv"
+    out.write_text("old")
+    base = ["slide", DISK, "--v0", "0.3", "0", "--omega0", "1", "--rate", "100", "--csv", str(out)]
+    assert main(base + ["--force"]) == 0 and out.read_text().startswith("t,x,y")
+    capsys.readouterr()
+    # a run that fails after writing: the old file stays, no temporary file is left behind
+    out.write_text("old")
+    import taptraj.cli.slide as cli_slide
+
+    def boom(*a, **k):
+        raise cli_slide.TaptrajError("solver blew up")
+
+    monkeypatch.setattr(cli_slide, "fmt_pose", boom)
+    assert main(base + ["--force", "--rrd", str(tmp_path / "r.rrd")]) == 2
+    assert out.read_text() == "old" and sorted(p.name for p in tmp_path.iterdir()) == ["t.csv"]
+
+
+def test_too_many_samples_is_refused_before_writing(tmp_path, capsys):
+    out = tmp_path / "t.csv"
+    code = _exit_code(["slide", DISK, "--v0", "50", "0", "--omega0", "0", "--rate", "1e5", "--csv", str(out)])
+    assert code == 2 and "samples" in capsys.readouterr().err and not out.exists()
+
+
+def test_json_never_prints_infinities(capsys):
+    from taptraj.cli.common import emit_json
+    from taptraj.errors import TaptrajError
+
+    with pytest.raises(TaptrajError, match=r"non-finite number, not printed: a\[1\] = inf"):
+        emit_json({"a": [1.0, math.inf]})
+    assert capsys.readouterr().out == ""
+
+
+def test_results_render_themselves():
+    from taptraj.config import load_slider
+    from taptraj.model.inverse_sliding import InverseSolver
+    from taptraj.model.sliding import slide
+
+    s = load_slider(DISK)
+    r = slide(s, [0.5, 0.0], 10.0)
+    assert json.loads(json.dumps(r.to_dict()))["stop_time"] == pytest.approx(r.stop_time)
+    inv = InverseSolver(s).solve(0.01, 0.05)
+    assert json.loads(json.dumps(inv.to_dict()))["method"] == "table"

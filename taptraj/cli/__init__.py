@@ -1,15 +1,23 @@
 """The ``taptraj`` command: one entry point, a subcommand per job.
 
 User errors (bad files, bad arguments, unreachable goals, failed solves) print one line,
-``taptraj <command>: error: ...``, to stderr and exit with code 2; never a traceback.
+``taptraj <command>: error: ...``, to stderr and exit with code 2; never a traceback. Output
+files are checked before a command starts and written atomically, so a failed run leaves none
+(:mod:`taptraj.cli.common`). Python and numpy warnings are errors inside a command: a
+numerical failure says so on one line (exit code 2) instead of printing warnings. A bug in
+taptraj itself is one line too, ``internal error`` with exit code 1 (set ``TAPTRAJ_DEBUG=1``
+for the traceback).
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import re
 import sys
+import warnings
 
+from taptraj import __version__
 from taptraj.errors import TaptrajError
 
 #: modules that add subcommands; each has ``register(subparsers)``
@@ -27,13 +35,19 @@ class _Parser(argparse.ArgumentParser):
         )
 
     def error(self, message: str):  # pragma: no cover - exercised through the CLI tests
-        self.exit(2, f"{self.prog}: error: {message}\n")
+        self.exit(2, f"{self.prog}: error: {one_line(message)}\n")
+
+
+def one_line(text: str) -> str:
+    """``text`` with its line breaks turned into spaces."""
+    return " ".join(str(text).splitlines()).strip()
 
 
 def build_parser() -> argparse.ArgumentParser:
     import importlib
 
     parser = _Parser(prog="taptraj", description=__doc__.splitlines()[0])
+    parser.add_argument("--version", action="version", version=f"taptraj {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     for name in COMMAND_MODULES:
         importlib.import_module(name).register(sub)
@@ -41,21 +55,42 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    from taptraj.cli.common import check_outputs, output_transaction
+
     parser = build_parser()
     args = parser.parse_args(argv)
+    name = f"taptraj {args.command}"
     try:
-        return int(args.run(args) or 0)
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")  # a warning inside a command is a numerical failure, not noise
+            outputs = check_outputs(args)
+            try:
+                with output_transaction():
+                    return int(args.run(args) or 0)
+            except BaseException:
+                outputs.discard_fresh()
+                raise
     except TaptrajError as e:
-        print(f"taptraj {args.command}: error: {e}", file=sys.stderr)
+        print(f"{name}: error: {one_line(e)}", file=sys.stderr)
+        return 2
+    except (Warning, FloatingPointError) as w:
+        print(f"{name}: error: numerical failure ({type(w).__name__}: {one_line(w)})", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print(f"taptraj {args.command}: interrupted", file=sys.stderr)
+        print(f"{name}: interrupted", file=sys.stderr)
         return 130
     except BrokenPipeError:  # e.g. `taptraj ... --json | head`: the reader left, nothing to report
-        import os
-
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
+    except (MemoryError, RecursionError) as e:
+        print(f"{name}: error: out of resources ({type(e).__name__})", file=sys.stderr)
+        return 2
+    except Exception as e:  # a bug in taptraj: still one line, but not exit code 2
+        if os.environ.get("TAPTRAJ_DEBUG"):
+            raise
+        print(f"{name}: internal error: {type(e).__name__}: {one_line(e)} (please report it; "
+              "TAPTRAJ_DEBUG=1 shows the traceback)", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -8,18 +8,17 @@ import math
 
 import numpy as np
 
-from taptraj.cli.common import (add_recording_flags, angle, emit_json, fmt_pose, new_file, open_recording,
-                                recording_note, refuse_overwrite)
+from taptraj.cli.common import (MAX_LENGTH, add_command, angle, atomic_output, emit_json, fmt_pose, open_recording,
+                                output_file, real, recording_note, triple)
 from taptraj.config import load_tap_problem
 from taptraj.errors import TaptrajError
-from taptraj.model.shapes import Disk
-from taptraj.planners.cones import ReachableCone, reachable_cone, subgoal_region
+from taptraj.planners.cones import ConeStudy, study_cone
 from taptraj.planners.single_tap import TapPlanner
 
 
 def register(sub) -> None:
-    p = sub.add_parser(
-        "tap",
+    p = add_command(
+        sub, "tap", shared=("json", "rrd", "spawn", "force", "pose"),
         help="plan one tap that moves an object by a wanted displacement",
         description="Plan a single tap (paper §2): inverse sliding, then inverse impact, then the "
                     "device command, re-simulated forward (impact, then slide) to report the pose it "
@@ -28,17 +27,13 @@ def register(sub) -> None:
     p.add_argument("file", help="YAML file with object:, surface: and striker: blocks")
     p.add_argument("--move", nargs=3, required=True, metavar=("DX", "DY", "DTHETA"),
                    help="wanted displacement in the world: m, m, and an angle (rad, or e.g. -3deg)")
-    p.add_argument("--pose", nargs=3, default=("0", "0", "0"), metavar=("X", "Y", "THETA"),
-                   help="the object's pose before the tap (m, m, angle); default 0 0 0")
     p.add_argument("--round", action="store_true",
                    help="also round the command to the device's pose resolution (paper §3.4) "
                         "and re-simulate it")
-    p.add_argument("--json", action="store_true", help="print the result as JSON")
-    add_recording_flags(p)
     p.set_defaults(run=run_tap)
 
-    q = sub.add_parser(
-        "cone",
+    q = add_command(
+        sub, "cone",
         help="the reachable displacement cone of one tap (and its backprojection at a goal)",
         description="The range of slopes dtheta/dx that one tap can reach in (x, theta) configuration "
                     "space (paper §3.1), its backprojection at a goal, and their intersection: the "
@@ -51,29 +46,17 @@ def register(sub) -> None:
                    help="the object's heading at the start (matters for non-axisymmetric objects)")
     q.add_argument("--goal", nargs=2, metavar=("X", "THETA"),
                    help="goal in the plane: distance along the direction (m) and heading (rad or e.g. 10deg)")
-    q.add_argument("--png", type=new_file, metavar="PATH", help="draw the cones to this PNG file")
-    q.add_argument("--force", action="store_true", help="allow --png to replace an existing file")
-    q.add_argument("--json", action="store_true", help="print the result as JSON")
-    add_recording_flags(q, force=False)
+    q.add_argument("--png", type=output_file(".png"), metavar="PATH", help="draw the cones to this PNG file")
     q.set_defaults(run=run_cone)
 
 
-def _triple(values, what: str) -> np.ndarray:
-    """Two lengths (m) and an angle (rad or with a unit) from the command line."""
-    try:
-        out = [float(values[0]), float(values[1]), angle(values[2])]
-    except (ValueError, argparse.ArgumentTypeError) as e:
-        got = " ".join(values)
-        raise TaptrajError(f"{what}: expected two numbers (m) and an angle, got {got} ({e})") from None
-    if not np.all(np.isfinite(out)):
-        raise TaptrajError(f"{what}: must be finite numbers")
-    return np.array(out)
+_goal_x = real(-MAX_LENGTH, MAX_LENGTH, "m")
 
 
 def run_tap(args: argparse.Namespace) -> int:
     slider, device = load_tap_problem(args.file)
-    move = _triple(args.move, "--move")
-    pose0 = _triple(args.pose, "--pose")
+    move = triple(args.move, "--move")
+    pose0 = np.asarray(args.pose, dtype=float)
     with open_recording(args, "tap") as rec:
         plan = TapPlanner(slider, device).plan(move, pose0, round_to_resolution=args.round)
         if rec is not None:
@@ -135,8 +118,9 @@ def _log_plan(rec, plan, slider, device) -> None:
     rec.log_results(values, text)
 
 
-def _log_cones(rec, slider, cone: ReachableCone, back: ReachableCone | None, regions, goal) -> None:
+def _log_cones(rec, slider, study: ConeStudy) -> None:
     """The cone at the start, the backprojection at the goal and the two-tap subgoals, in cspace."""
+    cone, back, regions, goal = study.cone, study.backprojection, study.subgoals, study.goal
     rec.log_object(slider.body)
     rec.set_cspace_axis(cone.direction)
     span = max(abs(goal[0] - cone.apex[0]) if goal is not None else 0.0, 0.02)
@@ -154,46 +138,22 @@ def _log_cones(rec, slider, cone: ReachableCone, back: ReachableCone | None, reg
 
 def run_cone(args: argparse.Namespace) -> int:
     slider, device = load_tap_problem(args.file)
-    refuse_overwrite(args.png, args.force)
     goal = None
     if args.goal is not None:
         try:
-            goal = np.array([float(args.goal[0]), angle(args.goal[1])])
-        except (ValueError, argparse.ArgumentTypeError) as e:
-            raise TaptrajError(f"--goal: expected a distance (m) and an angle ({e})") from None
-        if not np.all(np.isfinite(goal)):
-            raise TaptrajError("--goal: must be finite numbers")
-    cone = reachable_cone(slider, device, args.direction, (0.0, 0.0, args.heading))
-    if not cone.wedges:
-        raise TaptrajError(f"no tap can push this object along {math.degrees(args.direction):.2f} deg "
-                           f"(the striker's friction cone points elsewhere at every contact)")
-    out = {"cone": cone.to_dict()}
-    fp = slider.body.footprint
-    if isinstance(fp, Disk) and slider.axisymmetric:
-        mu = device.striker.mu
-        out["disk_check"] = {
-            "R_ratio_limit": cone.ratio_limit * fp.radius,
-            "analytic_uniform_disk": 2 * mu / math.sqrt(1 + mu * mu),
-        }
-    regions: list[np.ndarray] = []
-    back = None
-    if goal is not None:
-        back = cone.backprojection(goal)
-        window = _window(cone, goal)
-        regions = subgoal_region(cone, back, window)
-        out["goal"] = {
-            "point": goal.tolist(),
-            "reachable_in_one_tap": cone.contains(goal),
-            "backprojection": back.to_dict(),
-            "window": list(window),
-            "subgoal_region": [p.tolist() for p in regions],
-        }
+            goal = np.array([_goal_x(args.goal[0]), angle(args.goal[1])])
+        except argparse.ArgumentTypeError as e:
+            raise TaptrajError(f"--goal: expected a distance (m) and an angle: {e}") from None
+    study = study_cone(slider, device, args.direction, args.heading, goal)
+    cone = study.cone
+    out = study.to_dict()
     if args.png is not None:
-        draw_cones(args.png, cone, back, regions, str(args.file))
+        with atomic_output(args.png) as tmp:
+            draw_cones(tmp, study, str(args.file))
         out["png"] = str(args.png)
     with open_recording(args, "cone") as rec:
         if rec is not None:
-            _log_cones(rec, slider, cone, back, regions, goal)
+            _log_cones(rec, slider, study)
     if args.rrd is not None:
         out["recording"] = str(args.rrd)
     if args.json:
@@ -206,14 +166,13 @@ def run_cone(args: argparse.Namespace) -> int:
               f"({math.degrees(w.slope_min) / 1000:+.4g} .. {math.degrees(w.slope_max) / 1000:+.4g} deg/mm); "
               f"velocity ratios [{w.ratio_min:+.6g}, {w.ratio_max:+.6g}] rad/m")
     print(f"half-width   {cone.half_width:.6g} rad/m")
-    if "disk_check" in out:
-        dc = out["disk_check"]
-        print(f"disk check   R omega0/|v0| <= {dc['R_ratio_limit']:.6f} (2 mu/sqrt(1+mu^2) = "
-              f"{dc['analytic_uniform_disk']:.6f} for a uniform disk)")
+    if study.uniform_disk_limit is not None:
+        got, closed = study.uniform_disk_limit
+        print(f"disk check   R omega0/|v0| <= {got:.6f} (2 mu/sqrt(1+mu^2) = {closed:.6f} for a uniform disk)")
     if goal is not None:
         print(f"goal         x = {goal[0]:+.6f} m, theta = {goal[1]:+.6f} rad: "
-              f"{'reachable in one tap' if cone.contains(goal) else 'needs two taps'}")
-        print(f"subgoals     {len(regions)} region(s) within the window")
+              f"{'reachable in one tap' if study.reachable_in_one_tap else 'needs two taps'}")
+        print(f"subgoals     {len(study.subgoals)} region(s) within the window")
     if args.png is not None:
         print(f"figure       {args.png}")
     if recording_note(args):
@@ -221,18 +180,10 @@ def run_cone(args: argparse.Namespace) -> int:
     return 0
 
 
-def _window(cone: ReachableCone, goal) -> tuple[float, float, float, float]:
-    """A drawing window around apex and goal with room for the cones."""
-    xs = [cone.apex[0], goal[0]]
-    span = max(abs(goal[0] - cone.apex[0]), 1e-3)
-    t_span = max(abs(goal[1] - cone.apex[1]), cone.half_width * span, 1e-3)
-    return (min(xs) - 0.5 * span, max(xs) + 0.5 * span,
-            min(cone.apex[1], goal[1]) - 0.6 * t_span, max(cone.apex[1], goal[1]) + 0.6 * t_span)
-
-
-def draw_cones(path, cone: ReachableCone, back: ReachableCone | None, regions, title: str) -> None:
+def draw_cones(path, study: ConeStudy, title: str) -> None:
     """PNG of the cone at the start, its backprojection at the goal and the two-tap subgoals
     (x in mm, theta in degrees, like the paper's Fig. 4)."""
+    cone, back, regions = study.cone, study.backprojection, study.subgoals
     import matplotlib
 
     matplotlib.use("Agg")
@@ -240,7 +191,7 @@ def draw_cones(path, cone: ReachableCone, back: ReachableCone | None, regions, t
     from matplotlib.patches import Polygon as Patch
 
     if back is not None:
-        window = _window(cone, back.apex)
+        window = study.window
     else:
         r = 0.02
         window = (-r, r, cone.apex[1] - 1.2 * cone.half_width * r, cone.apex[1] + 1.2 * cone.half_width * r)

@@ -22,6 +22,7 @@ from __future__ import annotations
 import math
 from bisect import bisect_right
 from dataclasses import dataclass
+from enum import Enum
 from functools import cached_property
 
 import numpy as np
@@ -325,6 +326,20 @@ def inverse_subdivision(
 
 
 # --------------------------------------------------------------------------- the general solver
+class Method(str, Enum):
+    """How :meth:`InverseSolver.solve` finds the twist."""
+
+    AUTO = "auto"  # table for axisymmetric sliders, else full
+    TABLE = "table"  # the scaling-law table and a Newton polish (axisymmetric)
+    SUBDIVISION = "subdivision"  # the paper's method (axisymmetric)
+    IGNORE_NORMAL = "ignore-normal"  # §2.1.1: match along-track distance and rotation (any object)
+    FULL = "full"  # root find on all three displacement components (any object)
+
+
+#: a verified slide may miss the goal by this much, relative to the move (else SolveError)
+RESIDUAL_TOL = 1e-6
+
+
 @dataclass(frozen=True)
 class InverseSlide:
     """An initial twist for a wanted displacement, checked by a forward slide.
@@ -336,7 +351,7 @@ class InverseSlide:
 
     v0: np.ndarray
     omega0: float
-    method: str
+    method: Method
     goal_pose: np.ndarray
     verified_pose: np.ndarray
     stop_time: float
@@ -348,6 +363,22 @@ class InverseSlide:
     def residual(self) -> np.ndarray:
         """verified - goal pose (m, m, rad)."""
         return self.verified_pose - self.goal_pose
+
+    def to_dict(self) -> dict:
+        """Plain numbers for JSON (SI units; poses are footprint-centre poses, world frame)."""
+        out = {
+            "v0": self.v0.tolist(),
+            "omega0": float(self.omega0),
+            "method": Method(self.method).value,
+            "goal_pose": self.goal_pose.tolist(),
+            "verified_final_pose": self.verified_pose.tolist(),
+            "verified_stop_time": float(self.stop_time),
+            "residual": self.residual.tolist(),
+            "lateral_error": float(self.lateral_error),
+        }
+        if self.ignore_normal_lateral_error is not None:
+            out["ignore_normal_lateral_error"] = float(self.ignore_normal_lateral_error)
+        return out
 
 
 @dataclass(eq=False)
@@ -365,46 +396,74 @@ class InverseSolver:
         return SlideTable(s.with_law(equivalent_disk_law(s)), samples=0)
 
     def solve(self, distance: float, rotation: float, direction: float = 0.0, pose0=(0.0, 0.0, 0.0),
-              method: str = "auto", rtol: float = 1e-10) -> InverseSlide:
+              method: Method | str = Method.AUTO, rtol: float = 1e-10) -> InverseSlide:
         """Twist sliding from ``pose0`` by ``distance`` (m) along world angle ``direction`` (rad)
         while turning ``rotation`` (rad).
 
         ``method``: ``table`` or ``subdivision`` (axisymmetric), ``ignore-normal`` or ``full``
         (any object); ``auto`` picks ``table`` for axisymmetric sliders, else ``full``.
+
+        Raises
+        ------
+        InfeasibleError
+            For a negative distance or a method the object does not allow.
+        SolveError
+            If a root find fails, or the verifying slide misses the goal by more than
+            :data:`RESIDUAL_TOL` of the move (along-track and rotation only for ignore-normal,
+            whose sideways drift is reported, not corrected).
         """
+        try:
+            method = Method(method)
+        except ValueError:
+            raise ValueError(f"unknown method {method!r}") from None
+        if not (math.isfinite(distance) and math.isfinite(rotation) and math.isfinite(direction)):
+            raise InfeasibleError("distance, rotation and direction must be finite numbers")
         if distance < 0:
             raise InfeasibleError(f"distance must be >= 0 (got {distance}); reverse the direction instead")
         pose0 = np.asarray(pose0, dtype=float)
         e = np.array([math.cos(direction), math.sin(direction)])
         goal = pose0 + np.array([distance * e[0], distance * e[1], rotation])
         axi = self.slider.friction.axisymmetric and self.slider.friction.homogeneous
-        if method == "auto":
-            method = "table" if axi else "full"
-        if method in ("table", "subdivision") and not axi:
-            raise InfeasibleError(f"method {method!r} needs an axisymmetric object; use 'ignore-normal' or 'full'")
+        if method is Method.AUTO:
+            method = Method.TABLE if axi else Method.FULL
+        if method in (Method.TABLE, Method.SUBDIVISION) and not axi:
+            raise InfeasibleError(f"method {method.value!r} needs an axisymmetric object; use 'ignore-normal' "
+                                  "or 'full'")
         evals = 0
         ign_err = None
-        if method == "table":
+        if method is Method.TABLE:
             v, w = self.table.inverse(distance, rotation)
             v0 = v * e
-        elif method == "subdivision":
+        elif method is Method.SUBDIVISION:
             r = inverse_subdivision(self.slider, distance, rotation)
             v0, w, evals = r.speed * e, r.omega0, r.evaluations
-        elif method in ("ignore-normal", "full"):
+        else:
             v0, w, evals = self._ignore_normal(distance, rotation, e, pose0, rtol)
-            if method == "full":
+            if method is Method.FULL:
                 ign = slide(self.slider, v0, w, pose0, rtol).final_pose
                 ign_err = _lateral(ign - goal, e)
                 v0, w, n = self._full(goal, v0, w, pose0, rtol)
                 evals += n + 1
-        else:
-            raise ValueError(f"unknown method {method!r}")
         check = slide(self.slider, v0, w, pose0, rtol)
         lat = _lateral(check.final_pose - goal, e)
-        if method == "ignore-normal":
+        if method is Method.IGNORE_NORMAL:
             ign_err = lat
-        return InverseSlide(np.asarray(v0, float), float(w), method, goal, check.final_pose,
-                            check.stop_time, lat, ign_err, evals)
+        out = InverseSlide(np.asarray(v0, float), float(w), method, goal, check.final_pose,
+                           check.stop_time, lat, ign_err, evals)
+        self._check_residual(out, distance, rotation, e)
+        return out
+
+    def _check_residual(self, sol: InverseSlide, distance: float, rotation: float, e: np.ndarray) -> None:
+        """SolveError if the verifying slide missed the goal by more than RESIDUAL_TOL of the move."""
+        rho = self.slider.rho
+        r = sol.residual
+        miss = float(r[:2] @ e) if sol.method is Method.IGNORE_NORMAL else float(np.hypot(r[0], r[1]))
+        tol_x = RESIDUAL_TOL * max(distance, rho * abs(rotation)) + 1e-12
+        tol_th = RESIDUAL_TOL * max(abs(rotation), distance / rho) + 1e-12
+        if not (abs(miss) <= tol_x and abs(r[2]) <= tol_th):
+            raise SolveError(f"the {sol.method.value} inverse did not verify: its twist slides to within "
+                             f"{abs(miss):.3g} m and {abs(r[2]):.3g} rad of the goal (tolerance {tol_x:.2g} m, "
+                             f"{tol_th:.2g} rad)")
 
     def _ignore_normal(self, distance, rotation, e, pose0, rtol):
         """Paper §2.1.1: v0 along the goal direction; match along-track distance and rotation."""

@@ -63,6 +63,17 @@ class Slide:
         """Final minus initial pose (m, m, rad), world frame."""
         return self.final_pose - self.pose0
 
+    def to_dict(self) -> dict:
+        """Plain numbers for JSON: poses (m, m, rad), stop time (s), the initial twist (m/s, rad/s)."""
+        return {
+            "final_pose": self.final_pose.tolist(),
+            "stop_time": float(self.stop_time),
+            "displacement": self.displacement.tolist(),
+            "initial_pose": self.pose0.tolist(),
+            "v0": self.twist0[:2].tolist(),
+            "omega0": float(self.twist0[2]),
+        }
+
     def sample(self, rate_hz: float | None = None, times=None) -> Trajectory:
         """Poses and twists at ``times`` (s) or every ``1 / rate_hz`` s up to and including rest."""
         if times is None:

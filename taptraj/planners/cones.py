@@ -37,9 +37,11 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from taptraj.errors import InfeasibleError
 from taptraj.model.device import TappingDevice
 from taptraj.model.impact import velocity_ratios
 from taptraj.model.inverse_sliding import SlideTable
+from taptraj.model.shapes import Disk
 from taptraj.model.slider import Slider
 from taptraj.model.sliding import slide
 
@@ -183,6 +185,81 @@ def reachable_cone(slider: Slider, device: TappingDevice, direction: float = 0.0
         wedges.append(Wedge(sign, min(slopes), max(slopes), lo, hi, rs.intervals))
     return ReachableCone(np.array([0.0, pose0[2]]), float(direction), tuple(wedges),
                          "table" if axi else "forward-slides")
+
+
+@dataclass(frozen=True, eq=False)
+class ConeStudy:
+    """The reachable cone at the start and, with a goal, what §3.1 says about reaching it.
+
+    ``cone`` the cone at the start; ``goal`` (2,) = (x m, theta rad) in its plane or None;
+    ``backprojection`` the cone reflected through the goal; ``window`` (x_min, x_max,
+    theta_min, theta_max) around apex and goal; ``subgoals`` the two-tap subgoal regions in the
+    window (convex polygons (k, 2), largest first); ``uniform_disk_limit`` for an axisymmetric
+    disk, the largest ``R omega0 / |v0|`` of the cone next to the uniform disk's closed form
+    ``2 mu / sqrt(1 + mu^2)`` (striker mu), as a check.
+    """
+
+    cone: ReachableCone
+    goal: np.ndarray | None = None
+    backprojection: ReachableCone | None = None
+    window: tuple[float, float, float, float] | None = None
+    subgoals: tuple[np.ndarray, ...] = ()
+    uniform_disk_limit: tuple[float, float] | None = None
+
+    @property
+    def reachable_in_one_tap(self) -> bool | None:
+        return None if self.goal is None else self.cone.contains(self.goal)
+
+    def to_dict(self) -> dict:
+        out: dict = {"cone": self.cone.to_dict()}
+        if self.uniform_disk_limit is not None:
+            out["disk_check"] = {"R_ratio_limit": self.uniform_disk_limit[0],
+                                 "analytic_uniform_disk": self.uniform_disk_limit[1]}
+        if self.goal is not None:
+            out["goal"] = {
+                "point": self.goal.tolist(),
+                "reachable_in_one_tap": self.reachable_in_one_tap,
+                "backprojection": self.backprojection.to_dict(),
+                "window": list(self.window),
+                "subgoal_region": [p.tolist() for p in self.subgoals],
+            }
+        return out
+
+
+def study_cone(slider: Slider, device: TappingDevice, direction: float = 0.0, heading: float = 0.0,
+               goal=None) -> ConeStudy:
+    """The :class:`ConeStudy` along world ``direction`` (rad) for an object at heading ``heading``
+    (rad), with an optional ``goal`` (x m, theta rad) in the cone's plane.
+
+    Raises
+    ------
+    InfeasibleError
+        If no tap can push the object along the direction either way.
+    """
+    cone = reachable_cone(slider, device, direction, (0.0, 0.0, heading))
+    if not cone.wedges:
+        raise InfeasibleError(f"no tap can push this object along {math.degrees(direction):.2f} deg "
+                              "(the striker's friction cone points elsewhere at every contact)")
+    check = None
+    fp = slider.body.footprint
+    if isinstance(fp, Disk) and slider.axisymmetric:
+        mu = device.striker.mu
+        check = (cone.ratio_limit * fp.radius, 2 * mu / math.sqrt(1 + mu * mu))
+    if goal is None:
+        return ConeStudy(cone, uniform_disk_limit=check)
+    goal = np.asarray(goal, dtype=float)
+    back = cone.backprojection(goal)
+    window = subgoal_window(cone, goal)
+    return ConeStudy(cone, goal, back, window, tuple(subgoal_region(cone, back, window)), check)
+
+
+def subgoal_window(cone: ReachableCone, goal) -> tuple[float, float, float, float]:
+    """A window (x_min, x_max, theta_min, theta_max) around apex and goal with room for the cones."""
+    xs = [cone.apex[0], goal[0]]
+    span = max(abs(goal[0] - cone.apex[0]), 1e-3)
+    t_span = max(abs(goal[1] - cone.apex[1]), cone.half_width * span, 1e-3)
+    return (min(xs) - 0.5 * span, max(xs) + 0.5 * span,
+            min(cone.apex[1], goal[1]) - 0.6 * t_span, max(cone.apex[1], goal[1]) + 0.6 * t_span)
 
 
 def clip_convex(subject: np.ndarray, clip: np.ndarray) -> np.ndarray:
