@@ -404,6 +404,9 @@ def build_body(obj: DiskObject | SquareObject | RectangleObject | PolygonObject,
     elif isinstance(obj, SquareObject):
         fp = shapes.rectangle(obj.side, obj.side, kind="square")
     elif isinstance(obj, RectangleObject):
+        if min(obj.length, obj.width) < 2 * shapes.MIN_FILL * max(obj.length, obj.width):
+            raise ConfigError(f"{pre}.width: a {obj.length:g} x {obj.width:g} m rectangle is a sliver (sides "
+                              f"more than {1 / (2 * shapes.MIN_FILL):.0f}:1)")
         fp = shapes.rectangle(obj.length, obj.width)
     else:
         fp = shapes.polygon(obj.vertices, where=f"{pre}.vertices")

@@ -33,7 +33,7 @@ from scipy.optimize import brentq, root
 from taptraj.errors import InfeasibleError, SolveError
 from taptraj.model.friction import DiskFriction, TorqueScaled
 from taptraj.model.slider import Slider
-from taptraj.model.sliding import U_END, _add_tail, _rate_in_u, slide
+from taptraj.model.sliding import MAX_EVALUATIONS, U_END, Slide, _add_tail, _rate_in_u, slide
 
 
 # --------------------------------------------------------------------------- closed forms
@@ -338,6 +338,10 @@ class Method(str, Enum):
 
 #: a verified slide may miss the goal by this much, relative to the move (else SolveError)
 RESIDUAL_TOL = 1e-6
+#: the nonaxisymmetric root finds try at most this many slides each, and all the slides of one
+#: solve evaluate their rates at most MAX_INVERSE_EVALUATIONS times: the bound on an inverse's time
+MAX_ROOT_SLIDES = 100
+MAX_INVERSE_EVALUATIONS = 300_000
 
 
 @dataclass(frozen=True)
@@ -472,19 +476,35 @@ class InverseSolver:
             return v_guess * e, w_guess, 0
         scale = np.array([max(v_guess, 1e-3), max(abs(w_guess), 1e-3 / self.slider.rho)])
         count = [0]
+        run = self._budgeted_slide(pose0, rtol, "ignore-normal")
 
         def resid(z):
             count[0] += 1
             v, w = z * scale
-            p = slide(self.slider, v * e, w, pose0, rtol).final_pose - pose0
+            p = run(v * e, w).final_pose - pose0
             return [(p[:2] @ e - distance) / max(distance, self.slider.body.footprint.size),
                     (p[2] - rotation) / max(abs(rotation), 1e-2)]
 
-        sol = root(resid, [v_guess / scale[0], w_guess / scale[1]], method="hybr", options={"xtol": 1e-12})
+        sol = root(resid, [v_guess / scale[0], w_guess / scale[1]], method="hybr",
+                   options={"xtol": 1e-12, "maxfev": MAX_ROOT_SLIDES})
         if not sol.success and np.max(np.abs(sol.fun)) > 1e-8:
-            raise SolveError(f"ignore-normal inverse did not converge: {sol.message}")
+            raise SolveError(f"ignore-normal inverse did not converge: {' '.join(sol.message.split())}")
         v, w = sol.x * scale
         return v * e, float(w), count[0]
+
+    def _budgeted_slide(self, pose0, rtol, what: str):
+        """``slide`` from ``pose0`` drawing on one budget of :data:`MAX_INVERSE_EVALUATIONS` per solve."""
+        left = [MAX_INVERSE_EVALUATIONS]
+
+        def run(v0, omega0) -> Slide:
+            if left[0] <= 0:
+                raise SolveError(f"the {what} inverse did not converge within {MAX_INVERSE_EVALUATIONS} "
+                                 "evaluations of its trial slides")
+            sl = slide(self.slider, v0, omega0, pose0, rtol, max_evaluations=min(MAX_EVALUATIONS, left[0]))
+            left[0] -= max(sl.evaluations, 1)
+            return sl
+
+        return run
 
     def _full(self, goal, v0, w0, pose0, rtol):
         """Full root find on (dx, dy, dtheta) from the ignore-normal solution."""
@@ -493,15 +513,18 @@ class InverseSolver:
         sw = max(abs(w0), 1e-3 / self.slider.rho)
         count = [0]
         d_scale = max(float(np.hypot(*(goal[:2] - pose0[:2]))), size)
+        run = self._budgeted_slide(pose0, rtol, "full")
 
         def resid(z):
             count[0] += 1
-            p = slide(self.slider, z[:2] * sv, z[2] * sw, pose0, rtol).final_pose - goal
+            p = run(z[:2] * sv, z[2] * sw).final_pose - goal
             return [p[0] / d_scale, p[1] / d_scale, p[2] / max(abs(goal[2] - pose0[2]), 1e-2)]
 
-        sol = root(resid, [v0[0] / sv, v0[1] / sv, w0 / sw], method="hybr", options={"xtol": 1e-12})
+        sol = root(resid, [v0[0] / sv, v0[1] / sv, w0 / sw], method="hybr",
+                   options={"xtol": 1e-12, "maxfev": MAX_ROOT_SLIDES})
         if not sol.success and np.max(np.abs(sol.fun)) > 1e-8:
-            raise SolveError(f"full inverse did not converge: {sol.message} (residual {np.max(np.abs(sol.fun)):.2e})")
+            raise SolveError(f"full inverse did not converge: {' '.join(sol.message.split())} "
+                             f"(residual {np.max(np.abs(sol.fun)):.2e})")
         return sol.x[:2] * sv, float(sol.x[2] * sw), count[0]
 
 

@@ -176,6 +176,11 @@ class Polygon:
 Footprint = Disk | Polygon
 
 
+#: a polygonal footprint's area is at least this fraction of its circumradius squared (a 1:1000 strip
+#: has 4e-3): thinner slivers are not slider footprints and make the friction law stiff
+MIN_FILL = 1e-3
+
+
 def polygon(vertices, kind: str = "polygon", where: str = "vertices") -> Polygon:
     """Validate a convex polygon, order it counter-clockwise and centre it on its centroid."""
     v = np.asarray(vertices, dtype=float)
@@ -186,7 +191,7 @@ def polygon(vertices, kind: str = "polygon", where: str = "vertices") -> Polygon
     v = v - v.mean(axis=0)  # work about the vertex mean: far from the origin the sums below would cancel
     size = float(np.max(np.hypot(v[:, 0], v[:, 1])))
     area = _polygon_area(v)
-    if abs(area) <= 1e-4 * size**2:
+    if abs(area) < MIN_FILL * size**2:
         raise ConfigError(f"{where}: polygon has (nearly) zero area ({abs(area):.3g} m^2 for a size of "
                           f"{size:.3g} m): a sliver is not a slider footprint")
     if area < 0:

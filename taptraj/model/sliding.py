@@ -20,16 +20,28 @@ are ordinary, non-singular solutions (Property 1).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 from scipy.integrate import solve_ivp
 
 from taptraj.errors import InfeasibleError, SolveError
+from taptraj.model.pivot import PivotSegment, pivot_event, start_pivot
 from taptraj.model.shapes import to_world
 from taptraj.model.slider import Slider
 
 U_END = 20.0  # e^{-2U} ~ 4e-18 of the displacement is left to the frozen-direction tail
+#: a slide evaluates its rates at most this often (DOP853: 12 per step) before it gives up with a
+#: SolveError: the bound on its running time. An evaluation costs 10-100 us (closed-form laws to
+#: a tilted 2304-point support), so a slide takes at most about 10 s; a typical one needs 300 to
+#: 3000 evaluations, about 100 to 200 per radian turned for a nonaxisymmetric object
+MAX_EVALUATIONS = 100_000
+#: below this speed norm (m/s) the slide is the frozen-direction stop: it moves less than 1e-200 m
+S_TINY = 1e-100
+#: a slide pivots on a support point this many times at most (each pivot that breaks away starts
+#: a new slide from the breakaway state)
+MAX_PIVOTS = 20
 
 
 @dataclass(frozen=True)
@@ -57,6 +69,10 @@ class Slide:
     stop_time: float
     _solution: object = None  # scipy OdeSolution in u, or None for a slide from rest
     _s0: float = 0.0
+    _u_end: float = U_END  # where the solution in u ends (earlier if a pivot took over)
+    _pivot: PivotSegment | None = None  # a support point that stuck (taptraj.model.pivot)
+    _then: "Slide | None" = None  # the slide after the pivot broke away
+    evaluations: int = 0  # evaluations of the rates this slide took (pivot continuations included)
 
     @property
     def displacement(self) -> np.ndarray:
@@ -83,22 +99,34 @@ class Slide:
             times = np.concatenate([np.arange(n) / rate_hz, [self.stop_time]])
             times = np.unique(times)
         times = np.asarray(times, dtype=float)
+        pose = np.tile(self.final_pose, (len(times), 1))
+        twist = np.zeros((len(times), 3))
         if self._solution is None:
-            pose = np.tile(self.final_pose, (len(times), 1))
-            return Trajectory(times, pose, np.zeros((len(times), 3)))
-        u = _invert_time(self, times)
-        y = self._solution(u)
-        moving = times < self.stop_time
-        pose = _pose_from_com(self.slider, y[:3].T)
-        pose[~moving] = self.final_pose
-        s = self._s0 * np.exp(-u)
-        n = y[3:6] / np.linalg.norm(y[3:6], axis=0)
-        twist = np.column_stack([s * n[0], s * n[1], s * n[2] / self.slider.rho])
-        twist[~moving] = 0.0
+            return Trajectory(times, pose, twist)
+        t_ode = self._pivot.t0 if self._pivot is not None else self.stop_time
+        ode = times < t_ode
+        if np.any(ode):
+            u = _invert_time(self, times[ode])
+            y = self._solution(u)
+            pose[ode] = _pose_from_com(self.slider, y[:3].T)
+            s = self._s0 * np.exp(-u)
+            n = y[3:6] / np.linalg.norm(y[3:6], axis=0)
+            twist[ode] = np.column_stack([s * n[0], s * n[1], s * n[2] / self.slider.rho])
+        if self._pivot is not None:
+            seg = self._pivot
+            on = (times >= t_ode) & (times < min(seg.t_end, self.stop_time))
+            if np.any(on):
+                com, tw = seg.at(times[on])
+                pose[on], twist[on] = _pose_from_com(self.slider, com), tw
+            later = (times >= seg.t_end) & (times < self.stop_time)
+            if self._then is not None and np.any(later):
+                rest = self._then.sample(times=times[later] - seg.t_end)
+                pose[later], twist[later] = rest.pose, rest.twist
         return Trajectory(times, pose, twist)
 
 
-def slide(slider: Slider, v0, omega0: float, pose0=(0.0, 0.0, 0.0), rtol: float = 1e-10) -> Slide:
+def slide(slider: Slider, v0, omega0: float, pose0=(0.0, 0.0, 0.0), rtol: float = 1e-10,
+          max_evaluations: int = MAX_EVALUATIONS) -> Slide:
     """Slide ``slider`` from ``pose0`` with COM velocity ``v0`` (m/s, world) and spin ``omega0``.
 
     Parameters
@@ -112,11 +140,26 @@ def slide(slider: Slider, v0, omega0: float, pose0=(0.0, 0.0, 0.0), rtol: float 
         Initial footprint-centre pose (m, m, rad).
     rtol : float
         Relative tolerance of the integration (final pose error is about this size).
+    max_evaluations : int
+        Budget of evaluations of the rates; the slide raises SolveError rather than exceed it.
 
     Returns
     -------
     Slide
         With ``final_pose``, ``stop_time`` and :meth:`Slide.sample`.
+
+    Raises
+    ------
+    InfeasibleError
+        For a twist or pose that is not finite (or a speed norm above 1e100 m/s).
+    SolveError
+        If the law dissipates nothing, or the slide needs more than ``max_evaluations``
+        evaluations (bounded time: a few seconds at the default; see :data:`MAX_EVALUATIONS`).
+
+    Notes
+    -----
+    With point supports a support point may stick and the object pivot about it; the pivot
+    is solved in closed form (:mod:`taptraj.model.pivot`), and the slide goes on if it breaks away.
 
     Examples
     --------
@@ -126,6 +169,11 @@ def slide(slider: Slider, v0, omega0: float, pose0=(0.0, 0.0, 0.0), rtol: float 
     >>> round(r.final_pose[0], 6)  # v0^2 / (2 mu g)
     0.042474
     """
+    return _slide(slider, v0, omega0, pose0, rtol, 0, max_evaluations)
+
+
+def _slide(slider: Slider, v0, omega0: float, pose0, rtol: float, pivots: int, budget: int) -> Slide:
+    """:func:`slide`; ``pivots`` counts the pivots that broke away before this slide."""
     pose0 = np.asarray(pose0, dtype=float)
     v0 = np.asarray(v0, dtype=float)
     rho = slider.rho
@@ -138,24 +186,67 @@ def slide(slider: Slider, v0, omega0: float, pose0=(0.0, 0.0, 0.0), rtol: float 
         return Slide(slider, pose0, twist0, pose0.copy(), 0.0)
     com0 = to_world(pose0, slider.body.com)
     y0 = np.array([com0[0], com0[1], pose0[2], v0[0] / s0, v0[1] / s0, rho * omega0 / s0, 0.0])
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         dt_du = _rate_in_u(0.0, y0, slider, s0)[6]  # s / (-ds/dt): finite and positive if friction dissipates
     if not 0 < dt_du < np.inf:
         raise SolveError("the slide does not come to rest: the friction law dissipates no energy for this twist")
+    if s0 < S_TINY:  # it moves less than 1e-200 m: the frozen-direction stop is exact to that
+        final_com, stop_time = _add_tail(slider, y0, s0)
+        return Slide(slider, pose0, twist0, _pose_from_com(slider, final_com[None, :])[0], stop_time)
     L = s0**2 / (slider.mu * slider.g)
     atol = rtol * np.array([L, L, L / rho, 1, 1, 1, s0 / (slider.mu * slider.g)])
-    sol = solve_ivp(
-        _rate_in_u, (0.0, U_END), y0, method="DOP853", rtol=rtol, atol=atol,
-        dense_output=True, args=(slider, s0),
-    )
+    calls = [0]
+
+    def rate(u, y):
+        calls[0] += 1
+        if calls[0] > budget:
+            raise _OutOfBudget(u, y)
+        return _rate_in_u(u, y, slider, s0)
+
+    event = pivot_event(slider, s0, eps=max(100 * rtol, 1e-12))  # None: no support point can stick
+    if event is not None:
+        event.direction = -1.0  # entering a pivot that holds, not leaving one
+    try:
+        sol = solve_ivp(rate, (0.0, U_END), y0, method="DOP853", rtol=rtol, atol=atol, dense_output=True,
+                        events=event)
+    except _OutOfBudget as e:
+        raise SolveError(f"the slide did not come to rest within {budget} evaluations: it had slowed to "
+                         f"{math.exp(-e.u):.3g} of its initial speed norm and turned {abs(e.y[2] - pose0[2]):.3g} rad "
+                         "(every turn of a nonaxisymmetric object costs integration steps: ask for fewer turns)"
+                         ) from None
     if not sol.success:
-        raise SolveError(f"slide integration failed: {sol.message}")
+        raise SolveError(f"slide integration failed: {' '.join(str(sol.message).split())}")
     yU = sol.y[:, -1]
+    if sol.status == 1:  # a support point stuck: pivot about it (closed form), maybe break away later
+        return _pivot_on(slider, pose0, twist0, sol, event, s0, rtol, pivots, budget - calls[0], calls[0])
     final_com, stop_time = _add_tail(slider, yU, s0 * np.exp(-U_END))
     final_pose = _pose_from_com(slider, final_com[None, :])[0]
     if not (np.all(np.isfinite(final_pose)) and np.isfinite(stop_time)):
         raise SolveError("the slide does not come to rest: the friction law dissipates no energy for this twist")
-    return Slide(slider, pose0, twist0, final_pose, stop_time, sol.sol, s0)
+    return Slide(slider, pose0, twist0, final_pose, stop_time, sol.sol, s0, evaluations=calls[0])
+
+
+class _OutOfBudget(Exception):
+    def __init__(self, u: float, y: np.ndarray):
+        self.u, self.y = u, y
+
+
+def _pivot_on(slider, pose0, twist0, sol, event, s0, rtol, pivots, budget, used) -> Slide:
+    """The slide from the state where a pivot took over: the pivot, then (if it breaks away) the rest."""
+    u_a, y_a = float(sol.t[-1]), sol.y[:, -1]
+    pivot = event.pivot(y_a, u_a)
+    if pivot is None or pivots >= MAX_PIVOTS:
+        raise SolveError(f"the slide pivots on its support points more than {MAX_PIVOTS} times; not followed")
+    n = y_a[3:6] / np.linalg.norm(y_a[3:6])
+    omega_a = s0 * math.exp(-u_a) * n[2] / slider.rho
+    seg = start_pivot(slider, pivot, y_a[:3], omega_a, float(y_a[6]))
+    com_end, twist_end = seg.at([seg.t_end])
+    pose_end = _pose_from_com(slider, com_end)[0]
+    if seg.omega_end == 0.0:
+        return Slide(slider, pose0, twist0, pose_end, seg.t_end, sol.sol, s0, u_a, seg, evaluations=used)
+    then = _slide(slider, twist_end[0, :2], twist_end[0, 2], pose_end, rtol, pivots + 1, budget)
+    return Slide(slider, pose0, twist0, then.final_pose, seg.t_end + then.stop_time, sol.sol, s0, u_a, seg, then,
+                 used + then.evaluations)
 
 
 def planar_rates(slider: Slider, state):
@@ -202,14 +293,14 @@ def _add_tail(slider: Slider, y, s):
 
 
 def _invert_time(sl: Slide, times: np.ndarray) -> np.ndarray:
-    """u at which the slide reaches each time (Newton on the dense solution, clamped to U_END)."""
-    grid = np.linspace(0.0, U_END, 801)
+    """u at which the slide reaches each time (Newton on the dense solution, clamped to its end)."""
+    grid = np.linspace(0.0, sl._u_end, 801)
     tg = sl._solution(grid)[6]
     u = np.interp(np.minimum(times, tg[-1]), tg, grid)
     for _ in range(4):
         y = sl._solution(u)
         dt_du = _rate_in_u(u, y, sl.slider, sl._s0)[6]
-        u = np.clip(u - (y[6] - np.minimum(times, tg[-1])) / dt_du, 0.0, U_END)
+        u = np.clip(u - (y[6] - np.minimum(times, tg[-1])) / dt_du, 0.0, sl._u_end)
     return u
 
 

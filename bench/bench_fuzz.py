@@ -1,0 +1,99 @@
+"""The long fuzz profile: many generated inputs per command, counted by outcome.
+
+Run:  python bench/bench_fuzz.py [--examples N] [--seed S] [--commands slide inverse tap cone] [--limit SECONDS]
+
+Every example is a generated problem file and argument list (tests/fuzz.py: the registry of
+commands and their strategies) run through ``taptraj.cli.main`` in-process. Prints, per command,
+how many were answered (ok), refused in one line (refused) and how many failed in any other
+way (internal, escaped, lines, hang, nonfinite, touched, leftover, exit), the slowest example,
+and every failure with its command line; then the most common refusals. Exit code 1 if any
+example failed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+
+from hypothesis import HealthCheck, given, seed, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+from fuzz import COMMANDS, Outcome, cases, cleanup, run_case, scratch_dir  # noqa: E402
+
+
+def explore(name: str, examples: int, seed_value: int, limit: float, root: Path, progress) -> list:
+    cmd = COMMANDS[name]
+    results = []
+
+    @seed(seed_value)
+    @settings(max_examples=examples, deadline=None, database=None, derandomize=False,
+              suppress_health_check=list(HealthCheck), phases=["generate"])
+    @given(case=cases(cmd))
+    def one(case):
+        fault, doc, args = case
+        d = scratch_dir(root, len(results))
+        r = run_case(name, doc, args, d, limit)
+        r.fault = fault
+        results.append(r)
+        cleanup(d)
+        progress(name, len(results), examples, r)
+
+    one()
+    return results
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--examples", type=int, default=300, help="examples per command (default 300)")
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--commands", nargs="+", default=list(COMMANDS), choices=list(COMMANDS))
+    ap.add_argument("--limit", type=float, default=60.0, help="seconds before an example counts as a hang")
+    a = ap.parse_args()
+
+    def progress(name, i, n, r):
+        bar = "#" * int(30 * i / n)
+        sys.stderr.write(f"\r{name:8s} [{bar:30s}] {i}/{n} {r.outcome.value:9s} {r.seconds:6.2f} s")
+        sys.stderr.flush()
+
+    everything = {}
+    t0 = time.perf_counter()
+    with tempfile.TemporaryDirectory() as tmp:
+        for k, name in enumerate(a.commands):
+            everything[name] = explore(name, a.examples, a.seed + k, a.limit, Path(tmp) / name, progress)
+            sys.stderr.write("\n")
+    total = time.perf_counter() - t0
+    kinds = [o.value for o in Outcome]
+    print(f"fuzz long profile: seed {a.seed}, {a.examples} examples per command, {total:.0f} s\n")
+    print("| command | tried | " + " | ".join(kinds) + " | slowest (s) |")
+    print("| --- | --- | " + " | ".join("---" for _ in kinds) + " | --- |")
+    failures = []
+    refusals = collections.Counter()
+    sums = collections.Counter()
+    for name, rs in everything.items():
+        c = collections.Counter(r.outcome.value for r in rs)
+        sums.update(c)
+        print(f"| {name} | {len(rs)} | " + " | ".join(str(c.get(k, 0)) for k in kinds)
+              + f" | {max(r.seconds for r in rs):.2f} |")
+        failures += [r for r in rs if not r.outcome.good]
+        refusals.update(r.message for r in rs if r.outcome is Outcome.REFUSED)
+    n = sum(len(rs) for rs in everything.values())
+    print(f"| all | {n} | " + " | ".join(str(sums.get(k, 0)) for k in kinds) + " | |")
+    print(f"\n{len(failures)} failures")
+    for r in failures:
+        doc = " ".join(r.document.split())[:600]
+        print(f"- {r.outcome.value} ({r.fault.value}): taptraj {' '.join(r.argv)}\n    {r.detail.strip()[:300]}\n"
+              f"    problem.yaml: {doc}")
+    print("\nmost common refusals:")
+    for msg, k in refusals.most_common(25):
+        print(f"  {k:5d}  {msg}")
+    return 1 if failures else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
