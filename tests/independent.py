@@ -52,3 +52,41 @@ def simulate(points, weights, mass, inertia, mu, v0, omega0, g=9.81, torque_scal
     sol = solve_ivp(rhs, (0, 100.0), [0, 0, 0, v0[0], v0[1], omega0], method="RK45", rtol=1e-10, atol=1e-13,
                     events=stopped)
     return sol.y[:3, -1], sol.t[-1]
+
+
+def tilted(points, weights, com):
+    """Weights of a uniform pressure tilted linearly so that its centre lies at ``com`` (no lift-off):
+    p(r) = 1 + b . r with b from the second moments (needs the tilt to stay positive)."""
+    m = (weights[:, None] * points).T @ points  # second moments of the untilted pressure
+    b = np.linalg.solve(m, np.asarray(com, float))
+    p = weights * (1 + points @ b)
+    assert np.all(p > 0), "the centre of mass is too far out for a tilt without lift-off"
+    return p / p.sum()
+
+
+def simulate_regularised(points, weights, mass, inertia, mu, v0, omega0, delta=1e-6, g=9.81):
+    """Friction smoothed as u_i = v_i / sqrt(|v_i|^2 + delta^2) (delta in m/s) and integrated by an
+    implicit method in time (Radau): converges to the set-valued (sticking) Coulomb solution as
+    delta -> 0, with no event handling. ``points`` about the COM; returns the final COM pose, stop time."""
+
+    def rhs(t, s):
+        x, y, th, vx, vy, w = s
+        c, sn = np.cos(th), np.sin(th)
+        px = c * points[:, 0] - sn * points[:, 1]
+        py = sn * points[:, 0] + c * points[:, 1]
+        ux, uy = vx - w * py, vy + w * px
+        nrm = np.sqrt(ux * ux + uy * uy + delta * delta)
+        fx, fy = -np.sum(weights * ux / nrm), -np.sum(weights * uy / nrm)
+        tq = -np.sum(weights * (px * uy - py * ux) / nrm)
+        k = mu * g
+        return [vx, vy, w, k * fx, k * fy, k * mass * tq / inertia]
+
+    e0 = 0.5 * (mass * (v0[0] ** 2 + v0[1] ** 2) + inertia * omega0**2)
+
+    def stopped(t, s):
+        return 0.5 * (mass * (s[3] ** 2 + s[4] ** 2) + inertia * s[5] ** 2) - 1e-16 * e0
+
+    stopped.terminal = True
+    sol = solve_ivp(rhs, (0, 100.0), [0, 0, 0, v0[0], v0[1], omega0], method="Radau", rtol=1e-10, atol=1e-14,
+                    events=stopped)
+    return sol.y[:3, -1], sol.t[-1]

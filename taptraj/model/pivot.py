@@ -83,6 +83,10 @@ class Pivot:
         """Whether the pivot's friction can hold it still at spin ``omega``."""
         return self.force(omega) <= self.weight * (1 + slack)
 
+    def holds_on(self, omega: float) -> bool:
+        """Whether the pivot holds at spin ``omega`` and a little slower (not at its breakaway)."""
+        return self.holds(omega) and self.holds(omega * (1 - 1e-6))
+
     def breakaway(self, omega: float) -> float:
         """The |spin| (rad/s) below ``|omega|`` at which the pivot stops holding (0 if it holds to rest)."""
         if self.holds(0.0):
@@ -120,8 +124,8 @@ def pivot_event(slider: Slider, s0: float, eps: float):
     :mod:`taptraj.model.sliding` that reaches zero when the twist comes within ``eps`` (relative
     to the speed norm) of a pivot that holds; None if the slider has no support points.
 
-    The returned callable has ``.terminal = True`` and ``.pivot(y, u)``, which names the pivot
-    (:class:`Pivot`) the state ``y`` at ``u`` is on, or None.
+    The returned callable has ``.terminal = True`` and ``.pivot(y, u, tol)``, which names the
+    pivot (:class:`Pivot`) that holds within ``tol`` of the state ``y`` at ``u``, or None.
     """
     support = point_support_of(slider)
     if support is None:
@@ -153,12 +157,12 @@ def pivot_event(slider: Slider, s0: float, eps: float):
             cache[key] = pivot_about(slider, support, j, sign)
         return cache[key]
 
-    def pivot(y, u) -> Pivot | None:
+    def pivot(y, u, tol: float = 1e3 * eps) -> Pivot | None:
         j, miss, om = nearest(y, u)
-        if miss > 1e3 * eps or om == 0:
+        if miss > tol or om == 0:
             return None
         p = _pivot(j, math.copysign(1.0, om))
-        return p if p.holds(s0 * math.exp(-u) * om) else None
+        return p if p.holds_on(s0 * math.exp(-u) * om) else None
 
     event.terminal = True
     event.pivot = pivot

@@ -101,7 +101,7 @@ class Slide:
         times = np.asarray(times, dtype=float)
         pose = np.tile(self.final_pose, (len(times), 1))
         twist = np.zeros((len(times), 3))
-        if self._solution is None:
+        if self._solution is None and self._pivot is None:
             return Trajectory(times, pose, twist)
         t_ode = self._pivot.t0 if self._pivot is not None else self.stop_time
         ode = times < t_ode
@@ -206,6 +206,8 @@ def _slide(slider: Slider, v0, omega0: float, pose0, rtol: float, pivots: int, b
     event = pivot_event(slider, s0, eps=max(100 * rtol, 1e-12))  # None: no support point can stick
     if event is not None:
         event.direction = -1.0  # entering a pivot that holds, not leaving one
+        if event.pivot(y0, 0.0, tol=max(100 * rtol, 1e-12)) is not None:  # it starts on one
+            return _pivot_on(slider, pose0, twist0, 0.0, y0, None, event, s0, rtol, pivots, budget, 0)
     try:
         sol = solve_ivp(rate, (0.0, U_END), y0, method="DOP853", rtol=rtol, atol=atol, dense_output=True,
                         events=event)
@@ -218,7 +220,8 @@ def _slide(slider: Slider, v0, omega0: float, pose0, rtol: float, pivots: int, b
         raise SolveError(f"slide integration failed: {' '.join(str(sol.message).split())}")
     yU = sol.y[:, -1]
     if sol.status == 1:  # a support point stuck: pivot about it (closed form), maybe break away later
-        return _pivot_on(slider, pose0, twist0, sol, event, s0, rtol, pivots, budget - calls[0], calls[0])
+        return _pivot_on(slider, pose0, twist0, float(sol.t[-1]), yU, sol.sol, event, s0, rtol, pivots,
+                         budget - calls[0], calls[0])
     final_com, stop_time = _add_tail(slider, yU, s0 * np.exp(-U_END))
     final_pose = _pose_from_com(slider, final_com[None, :])[0]
     if not (np.all(np.isfinite(final_pose)) and np.isfinite(stop_time)):
@@ -231,9 +234,9 @@ class _OutOfBudget(Exception):
         self.u, self.y = u, y
 
 
-def _pivot_on(slider, pose0, twist0, sol, event, s0, rtol, pivots, budget, used) -> Slide:
-    """The slide from the state where a pivot took over: the pivot, then (if it breaks away) the rest."""
-    u_a, y_a = float(sol.t[-1]), sol.y[:, -1]
+def _pivot_on(slider, pose0, twist0, u_a, y_a, dense, event, s0, rtol, pivots, budget, used) -> Slide:
+    """The slide from the state ``y_a`` at ``u_a`` where a pivot took over (``dense`` the solution up
+    to there, None if it started on the pivot): the pivot, then (if it breaks away) the rest."""
     pivot = event.pivot(y_a, u_a)
     if pivot is None or pivots >= MAX_PIVOTS:
         raise SolveError(f"the slide pivots on its support points more than {MAX_PIVOTS} times; not followed")
@@ -243,9 +246,9 @@ def _pivot_on(slider, pose0, twist0, sol, event, s0, rtol, pivots, budget, used)
     com_end, twist_end = seg.at([seg.t_end])
     pose_end = _pose_from_com(slider, com_end)[0]
     if seg.omega_end == 0.0:
-        return Slide(slider, pose0, twist0, pose_end, seg.t_end, sol.sol, s0, u_a, seg, evaluations=used)
+        return Slide(slider, pose0, twist0, pose_end, seg.t_end, dense, s0, u_a, seg, evaluations=used)
     then = _slide(slider, twist_end[0, :2], twist_end[0, 2], pose_end, rtol, pivots + 1, budget)
-    return Slide(slider, pose0, twist0, then.final_pose, seg.t_end + then.stop_time, sol.sol, s0, u_a, seg, then,
+    return Slide(slider, pose0, twist0, then.final_pose, seg.t_end + then.stop_time, dense, s0, u_a, seg, then,
                  used + then.evaluations)
 
 

@@ -1,0 +1,95 @@
+"""Point supports whose points stick: the pivot mode against closed forms and an independent
+regularised implicit integration (it once hung: the explicit integrator chattered on the kink)."""
+
+import math
+import time
+
+import numpy as np
+import pytest
+
+from taptraj.config import slider_from_blocks
+from taptraj.model.pivot import pivot_about, point_support_of
+from taptraj.model.sliding import slide
+
+import independent as ind
+
+README_LEGS = {"shape": "disk", "radius": 0.05, "mass": 0.2, "com": [0.005, 0],
+               "support": {"kind": "points", "points": [[0.02, 0], [-0.02, 0], [0, 0.02], [0, -0.02]]}}
+TWO_LEGS = {"shape": "disk", "radius": 0.05, "mass": 0.2, "support": {"kind": "points", "points": [[0.02, 0], [-0.02, 0]]}}
+
+
+@pytest.mark.parametrize("obj", [README_LEGS, TWO_LEGS], ids=["four-legs-offset-com", "two-legs"])
+def test_pivoting_slide_matches_a_regularised_implicit_integration(obj):
+    s = slider_from_blocks(obj, {"mu": 0.3})
+    t0 = time.perf_counter()
+    ours = slide(s, [0.5, 0.0], 10.0)
+    assert time.perf_counter() - t0 < 30  # it used to run for ever; the real bound is MAX_EVALUATIONS
+    assert ours._pivot is not None  # this case does pivot on a leg
+    law = s.friction
+    com, t = ind.simulate_regularised(law.points, law.weights, s.body.mass, s.body.inertia, 0.3, [0.5, 0.0], 10.0)
+    c = s.body.com
+    theta = com[2]
+    centre = com[:2] - np.array([math.cos(theta) * c[0] - math.sin(theta) * c[1],
+                                 math.sin(theta) * c[0] + math.cos(theta) * c[1]])
+    centre += c  # the independent run starts with the COM at the origin, taptraj with the footprint centre
+    assert np.hypot(*(ours.final_pose[:2] - centre)) < 1e-6
+    assert ours.final_pose[2] == pytest.approx(theta, abs=3e-6)  # the smoothing's error, delta = 1e-6 m/s
+    assert ours.stop_time == pytest.approx(t, abs=2e-5)
+
+
+def test_pivot_about_a_heavy_leg_in_closed_form():
+    """Two legs, 90 % of the load on the first: spinning about it, the body turns by
+    omega^2 I_j / (2 mu M g w_2 d), I_j = I + M |r_j|^2 (moments about the pivot)."""
+    d, M, mu, g = 0.04, 0.2, 0.3, 9.81
+    w1 = 0.9
+    # COM at the centre of pressure: x = (1 - w1) d from leg 1
+    xc = (1 - w1) * d
+    s = slider_from_blocks({"shape": "disk", "radius": 0.05, "mass": M, "inertia": 2e-4, "com": [xc, 0.0],
+                            "support": {"kind": "points", "points": [[0.0, 0.0], [d, 0.0]], "weights": [w1, 1 - w1]}},
+                           {"mu": mu})
+    omega = 12.0
+    rj = np.array([-xc, 0.0])  # leg 1 about the COM
+    v = -omega * np.array([-rj[1], rj[0]])  # the pivot twist: leg 1 at rest
+    r = slide(s, v, omega)
+    Ij = 2e-4 + M * xc**2
+    turn = omega**2 * Ij / (2 * mu * M * g * (1 - w1) * d)
+    assert r.displacement[2] == pytest.approx(turn, rel=1e-9)
+    assert np.hypot(*(r.final_pose[:2] - [0.0, 0.0])) < 1e-12  # leg 1 (the footprint centre) never moved
+    assert r.stop_time == pytest.approx(omega * Ij / (mu * M * g * (1 - w1) * d), rel=1e-9)
+    p = pivot_about(s, point_support_of(s), 0, 1.0)
+    assert p.holds(omega) and p.holds(0.0)
+
+
+def test_pivot_segment_is_continuous_and_dissipative():
+    s = slider_from_blocks(README_LEGS, {"mu": 0.3})
+    r = slide(s, [0.5, 0.0], 10.0)
+    seg = r._pivot
+    tr = r.sample(times=np.linspace(0, r.stop_time, 4001))
+    jumps = np.abs(np.diff(tr.pose, axis=0)).max(axis=0)
+    assert jumps[2] < 2e-3 and np.hypot(jumps[0], jumps[1]) < 1e-4  # no jump where the pivot takes over
+    # kinetic energy never rises (the set-valued friction dissipates in both modes)
+    b = s.body
+    e = 0.5 * (b.mass * (tr.twist[:, 0] ** 2 + tr.twist[:, 1] ** 2) + b.inertia * tr.twist[:, 2] ** 2)
+    assert np.all(np.diff(e) <= 1e-12 * e[0])
+    # during the pivot, the leg's world position is still and the COM velocity is omega z x (com - leg)
+    on = (tr.t > seg.t0) & (tr.t < seg.t_end)
+    assert on.sum() > 100
+    th = tr.pose[on, 2]
+    com = tr.pose[on, :2] + np.column_stack([np.cos(th) * b.com[0] - np.sin(th) * b.com[1],
+                                             np.sin(th) * b.com[0] + np.cos(th) * b.com[1]])
+    leg = com + np.column_stack([np.cos(th) * seg.pivot.point[0] - np.sin(th) * seg.pivot.point[1],
+                                 np.sin(th) * seg.pivot.point[0] + np.cos(th) * seg.pivot.point[1]])
+    assert np.abs(leg - seg.centre).max() < 1e-12
+    w = tr.twist[on, 2]
+    np.testing.assert_allclose(tr.twist[on, :2], np.column_stack([-w * (com[:, 1] - seg.centre[1]),
+                                                                  w * (com[:, 0] - seg.centre[0])]), atol=1e-12)
+
+
+def test_breakaway_spin_solves_the_friction_limit():
+    """|A + omega^2 B| = w at the breakaway spin: here |0.5 - 0.1 q| <= 0.3 for q = omega^2 in [2, 8]."""
+    from taptraj.model.pivot import Pivot
+
+    p = Pivot(0, np.zeros(2), 1.0, -1.0, np.array([0.5, 0.0]), np.array([-0.1, 0.0]), 0.3)
+    assert p.holds(2.0) and not p.holds(0.0) and not p.holds(3.0)
+    assert p.breakaway(2.0) == pytest.approx(math.sqrt(2.0), rel=1e-12)
+    assert p.holds_on(2.0) and not p.holds_on(math.sqrt(2.0))
