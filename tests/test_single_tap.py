@@ -103,12 +103,37 @@ def test_outside_the_cone_names_the_nearest_reachable_move(disk_solvers):
     with pytest.raises(OutsideConeError, match="outside the reachable cone") as info:
         planner.plan([0.0, d, 1.05 * half * d])
     near = info.value.nearest_move
-    assert np.hypot(near[0], near[1]) == pytest.approx(d, rel=1e-9)
-    assert near[2] == pytest.approx(half * d, rel=1e-4)
+    # the projection onto the cone's edge in the norm |dp|^2 + rho^2 dtheta^2, along the same direction
+    rho2 = solver.slider.rho ** 2
+    t = (d + rho2 * 1.05 * half * d * half) / (1 + rho2 * half * half)
+    np.testing.assert_allclose(near, [0.0, t, t * half], rtol=2e-4, atol=2e-6)
     plan = planner.plan(near)  # and it is reachable
     assert np.max(np.abs(plan.error)) < 1e-6
     with pytest.raises(InfeasibleError, match="rotate the object in place"):
         planner.plan([0.0, 0.0, 0.1])
+
+
+def test_nearest_reachable_move_is_nearer_than_a_known_reachable_one():
+    """The review's case: a flat face on the square cannot give -0.1 rad along 26.6 deg; the old
+    answer turned +0.304 rad, while (0.010402, 0.004098, -0.1), 0.99 mm away in the norm, plans."""
+    from taptraj.config import load_tap_problem
+
+    planner = TapPlanner(*load_tap_problem(str(ROOT / "problems" / "square_tap.yaml")))
+    move = np.array([0.01, 0.005, -0.1])
+    with pytest.raises(OutsideConeError) as info:
+        planner.plan(move)
+    near = info.value.nearest_move
+    rho2 = planner.slider.rho ** 2
+
+    def dist(m):
+        dv = np.asarray(m) - move
+        return math.sqrt(dv[0] ** 2 + dv[1] ** 2 + rho2 * dv[2] ** 2)
+
+    known = [0.010402, 0.004098, -0.1]
+    planner.plan(known, nearest=False)  # reachable
+    assert dist(near) <= dist(known)
+    assert near[2] == pytest.approx(-0.1, abs=1e-6)  # the wanted rotation is kept here
+    assert np.max(np.abs(planner.plan(near, nearest=False).error)) < 1e-6
 
 
 def test_speed_range_is_enforced(disk_solvers):

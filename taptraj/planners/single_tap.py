@@ -21,20 +21,21 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.optimize import minimize_scalar
 
 from taptraj.errors import InfeasibleError
 from taptraj.model.device import (
     Command, TapOutcome, TappingDevice, check_speed_range, command_for_twist, round_command, simulate_command,
 )
-from taptraj.model.impact import ImpactInfeasible, InverseImpact, nearest_twist, velocity_ratios
+from taptraj.model.impact import ImpactInfeasible, InverseImpact, velocity_ratios
 from taptraj.model.inverse_sliding import InverseSlide, InverseSolver
 from taptraj.model.slider import Slider
-from taptraj.model.sliding import slide
+from taptraj.planners.cones import reachable_cone
 
 
 class OutsideConeError(InfeasibleError):
     """The move needs more rotation per translation than one tap gives; ``nearest_move`` (3,)
-    is the reachable move with the same translation distance nearest to it (m, m, rad)."""
+    is the reachable move nearest to it (m, m, rad; see :meth:`TapPlanner.nearest_move`)."""
 
     def __init__(self, message: str, nearest_move: np.ndarray | None):
         super().__init__(message)
@@ -153,8 +154,11 @@ class TapPlanner:
             self._solver = InverseSolver(self.slider)
         return self._solver
 
-    def plan(self, move, pose0=(0.0, 0.0, 0.0), round_to_resolution: bool = False) -> TapPlan:
+    def plan(self, move, pose0=(0.0, 0.0, 0.0), round_to_resolution: bool = False, nearest: bool = True) -> TapPlan:
         """The command that moves the object resting at ``pose0`` by ``move`` = (dx, dy, dtheta).
+
+        ``nearest``: on a move outside the reachable cone, find the nearest reachable move for
+        the error (:meth:`nearest_move`; a few seconds for a nonaxisymmetric object).
 
         Raises
         ------
@@ -179,7 +183,7 @@ class TapPlanner:
             cmd, imp = command_for_twist(self.slider, self.device, inv.v0, inv.omega0, pose0,
                                          check_speed=False)
         except ImpactInfeasible as e:
-            raise self._outside_cone(move, pose0, inv, e) from None
+            raise self._outside_cone(move, pose0, inv, e, nearest) from None
         # displacement grows with the square of the striker speed at a fixed strike geometry
         lo, hi = ((d / imp.speed) ** 2 * distance for d in (self.device.speed_min, self.device.speed_max))
         check_speed_range(self.device, imp.speed, f" (this geometry moves the object between "
@@ -194,16 +198,12 @@ class TapPlanner:
                 miss = str(e)
         return TapPlan(move, pose0, pose0 + move, inv, imp, cmd, outcome, rounded, rounded_out, miss)
 
-    def _outside_cone(self, move, pose0, inv: InverseSlide, err: ImpactInfeasible) -> InfeasibleError:
-        """The error for a move one tap cannot make, with the nearest move of the same length."""
+    def _outside_cone(self, move, pose0, inv: InverseSlide, err: ImpactInfeasible, nearest: bool) -> InfeasibleError:
+        """The error for a move one tap cannot make, naming the nearest reachable move."""
         d = float(np.hypot(move[0], move[1]))
         what = f"move ({move[0]:+.4g} m, {move[1]:+.4g} m, {move[2]:+.4g} rad)"
         if err.nearest is None:
             return OutsideConeError(f"{what}: no tap can move this object ({err})", None)
-        # the nearest twist a little inside the cone, so that the reported move (to 6 digits) is reachable
-        nv, nw = nearest_twist(self.slider.body, pose0, self.device.striker, inv.v0, inv.omega0, inset=1e-5)
-        disp = slide(self.slider, nv, nw, pose0, rtol=1e-8).displacement
-        near = disp * (d / float(np.hypot(disp[0], disp[1])))  # scaling law: rescale to the same length
         speed = float(np.hypot(*inv.v0))
         psi = math.atan2(inv.v0[1], inv.v0[0])
         ratios = velocity_ratios(self.slider.body, pose0, self.device.striker, psi)
@@ -217,6 +217,95 @@ class TapPlanner:
             why = (f"it needs {move[2] / d:+.4g} rad of rotation per metre, i.e. a velocity ratio "
                    f"omega0/|v0| = {inv.omega0 / speed:+.4g} rad/m, but along {math.degrees(psi):.2f} deg "
                    f"one tap gives only {have} rad/m (friction cone, striker mu = {mu:g})")
+        if not nearest:
+            return OutsideConeError(f"{what} is outside the reachable cone: {why}", None)
+        near = self.nearest_move(move, pose0)
+        if near is None:
+            return OutsideConeError(f"{what} is outside the reachable cone: {why}; no nearby move could be "
+                                    "planned either", None)
         nearest = f"({near[0]:+.6f} m, {near[1]:+.6f} m, {near[2]:+.6f} rad)"
-        return OutsideConeError(f"{what} is outside the reachable cone: {why}; nearest reachable move of "
-                                f"the same length: {nearest}", near)
+        return OutsideConeError(f"{what} is outside the reachable cone: {why}; nearest reachable move: {nearest}", near)
+
+    def nearest_move(self, move, pose0=(0.0, 0.0, 0.0), directions: int = 49) -> np.ndarray | None:
+        """The reachable move nearest to ``move`` = (dx, dy, dtheta) (m, m, rad), in the norm
+        ``|dp|^2 + rho^2 dtheta^2`` (rho the gyration radius, as for twists), checked by planning it.
+
+        Every reachable move is ``t (e, s)`` with ``e`` a push direction, ``t >= 0`` and ``s`` a
+        slope of the reachable cone along ``e`` (§3.1): for a direction and a slope the best
+        ``t`` is a projection, the best slope is an end of the cone or the move's own slope, and
+        the best direction is searched over the half circle facing the move (``directions``
+        points, with the cones of nonaxisymmetric objects mapped through the equivalent disk's
+        table), then refined with exact cones (:func:`~taptraj.planners.cones.reachable_cone`)
+        around the best. The answer is moved a little inside the cone (cones of
+        nonaxisymmetric objects are measured along the push, so their edges are approximate)
+        until it plans; None if nothing does.
+        """
+        move = np.asarray(move, dtype=float)
+        pose0 = np.asarray(pose0, dtype=float)
+        rho2 = self.slider.rho ** 2
+        axi = self.slider.friction.axisymmetric and self.slider.friction.homogeneous
+        table = self.solver.table  # the slider's own (axisymmetric) or an equivalent disk's
+        cache: dict[tuple[float, bool], tuple | None] = {}
+
+        def slopes(psi: float, exact: bool):
+            """The cone's slopes along ``psi``: exact (forward slides), or through the table."""
+            key = (psi, exact or axi)
+            if key not in cache:
+                if exact or axi:
+                    w = reachable_cone(self.slider, self.device, psi, pose0, table=table if axi else None).wedge(+1)
+                    cache[key] = None if w is None else (w.slope_min, w.slope_max)
+                else:
+                    rs = velocity_ratios(self.slider.body, pose0, self.device.striker, psi)
+                    e = np.array([math.cos(psi), math.sin(psi)])
+                    ends = [table.final(e, k, (0.0, 0.0, 0.0))[0] for k in rs.bounds] if not rs.empty else []
+                    sl = [f[2] / math.hypot(f[0], f[1]) for f in ends]
+                    cache[key] = (min(sl), max(sl)) if sl else None
+            return cache[key]
+
+        def along(psi: float, inset: float = 0.0, exact: bool = True):
+            """(cost, move) of the best move pushing along ``psi``, slopes ``inset`` inside the cone."""
+            sl = slopes(psi, exact)
+            if sl is None:
+                return math.inf, None
+            lo, hi = sl
+            pad = inset * (hi - lo)
+            lo, hi = lo + pad, hi - pad
+            e = np.array([math.cos(psi), math.sin(psi)])
+            a, th = float(move[:2] @ e), float(move[2])
+
+            def gain(s):  # the squared distance saved by the best t >= 0 on the ray (e, s)
+                return max(a + rho2 * th * s, 0.0) ** 2 / (1 + rho2 * s * s)
+
+            # the gain is unimodal in s on the ray's side: ends, the free optimum s = th / a, clipped
+            cands = [lo, hi] + ([min(max(th / a, lo), hi)] if a > 0 else [])
+            s = max(cands, key=gain)
+            t = max(a + rho2 * th * s, 0.0) / (1 + rho2 * s * s)
+            cand = np.array([t * e[0], t * e[1], t * s])
+            dv = cand - move
+            return float(dv[:2] @ dv[:2] + rho2 * dv[2] ** 2), cand
+
+        # only pushes with a component along the move can beat standing still: a half circle,
+        # searched through the table first, then with exact cones around the best direction
+        psi0 = math.atan2(move[1], move[0])
+        grid = psi0 + math.pi * (np.arange(directions) / (directions - 1) - 0.5)
+        costs = [along(float(p), exact=False)[0] for p in grid]
+        i = int(np.argmin(costs))
+        if not math.isfinite(costs[i]):
+            return None
+        step = math.pi / (directions - 1)
+        best = minimize_scalar(lambda p: along(p)[0], bounds=(grid[i] - step, grid[i] + step), method="bounded",
+                               options={"xatol": 1e-6})
+        psi = float(best.x)
+        if not math.isfinite(best.fun):
+            psi = float(grid[i])
+        for inset in (1e-4, 1e-3, 1e-2, 0.05):
+            _, cand = along(psi, inset)
+            if cand is None or not np.any(cand[:2]):
+                return None
+            cand = np.round(cand, 6)  # the move as it is printed must itself be reachable
+            try:
+                self.plan(cand, pose0, nearest=False)
+                return cand
+            except InfeasibleError:
+                continue
+        return None
