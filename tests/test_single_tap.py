@@ -291,3 +291,21 @@ def test_pure_translation_tap_in_closed_form(disk_solvers, shape, m, e):
     assert plan.outcome.contact.kind == ("face" if shape == "flat" else "edge")
     np.testing.assert_allclose(plan.outcome.contact_point, -0.05 * np.array([math.cos(psi), math.sin(psi)]),
                                atol=1e-9)
+
+
+def test_flush_flat_face_lies_between_its_limits():
+    """The flush rule (impulse at the middle of the overlap) and its effect, as documented in
+    taptraj.model.contact: 0 rad flush, -/+0.206 rad at headings 1e-9 rad either side."""
+    from taptraj.config import load_tap_problem
+    from taptraj.model.device import Command, simulate_command
+
+    slider, device = load_tap_problem(str(ROOT / "problems" / "square_tap.yaml"))
+    turn = {}
+    for dh in (-1e-9, 0.0, 1e-9):
+        out = simulate_command(slider, device, Command(np.array([-0.06, 0.0, dh]), 0.3))
+        turn[dh] = (out.contact.kind, round(float(out.final_pose[2]), 3))
+    assert turn == {-1e-9: ("edge", -0.206), 0.0: ("line", 0.0), 1e-9: ("edge", 0.206)}
+    for lateral in (0.004, 0.013):  # off centre: the flush result still lies between the two ends'
+        t = [float(simulate_command(slider, device, Command(np.array([-0.06, lateral, dh]), 0.3)).final_pose[2])
+             for dh in (-1e-9, 0.0, 1e-9)]
+        assert min(t[0], t[2]) < t[1] < max(t[0], t[2])

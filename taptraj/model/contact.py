@@ -10,6 +10,19 @@ Frames and conventions (shared with :mod:`taptraj.model.impact` and :mod:`taptra
 * At a polygon vertex the normal is not unique: the inward normals of the two edges that meet
   there bound its **normal cone**; :class:`BoundaryPoint` carries both.
 * Ties are decided with a tolerance of ``TOL * size`` (size = the footprint's circumradius).
+
+The flush rule (a modelling choice). When a flat striker face lies flush with a polygon edge
+the two touch along a segment, and rigid-body theory does not say where on it the impulse
+acts: any point of the overlap (any distribution along it) is consistent. taptraj takes the
+middle of the overlap (:class:`FaceContact` kind ``line``). Outcomes are discontinuous there: a
+heading a hair either side of flush makes one end of the overlap touch first. For the square of
+``problems/square_tap.yaml`` struck with its 20 mm face centred on an edge at 0.3 m/s, flush
+gives a rotation of 0 while headings 1e-9 rad either side give -0.206 and +0.206 rad; the
+flush result lies between the two (``tests/test_single_tap.py::test_flush_flat_face_lies_between_its_limits``
+measures this). Rounding the device heading to its resolution (paper §3.4,
+:func:`taptraj.model.device.round_command`) lands exactly flush whenever the object's edge is
+at a multiple of the heading step (a square at heading 0 with 10 degree steps), so a rounded
+command's predicted rotation there is the middle of a spread that real striking would sample.
 """
 
 from __future__ import annotations

@@ -83,7 +83,12 @@ class Command:
 
 def round_command(command: Command, device: TappingDevice) -> Command:
     """The command with its position rounded to ``position_resolution`` and its heading to
-    multiples of ``heading_resolution`` (world frame; heading kept in (-pi, pi])."""
+    multiples of ``heading_resolution`` (world frame; heading kept in (-pi, pi]).
+
+    A rounded heading can put a flat face exactly flush with a polygon edge, where the contact
+    is the middle of the overlap by convention (see the flush rule in
+    :mod:`taptraj.model.contact`): the re-simulated outcome there is one point of a spread.
+    """
     dx, dh = device.position_resolution, device.heading_resolution
     x, y, h = (float(q) for q in command.pose)
     h = round(h / dh) * dh
