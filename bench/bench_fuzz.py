@@ -1,6 +1,7 @@
 """The long fuzz profile: many generated inputs per command, counted by outcome.
 
 Run:  python bench/bench_fuzz.py [--examples N] [--seed S] [--commands slide inverse tap cone] [--limit SECONDS]
+      python bench/bench_fuzz.py --short     (exactly the examples CI runs in tests/test_fuzz.py)
 
 Every example is a generated problem file and argument list (tests/fuzz.py: the registry of
 commands and their strategies) run through ``taptraj.cli.main`` in-process. Prints, per command,
@@ -21,40 +22,20 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
-from hypothesis import HealthCheck, given, seed, settings  # noqa: E402
-from hypothesis import strategies as st  # noqa: E402
-
-from fuzz import COMMANDS, Outcome, cases, cleanup, run_case, scratch_dir  # noqa: E402
-
-
-def explore(name: str, examples: int, seed_value: int, limit: float, root: Path, progress) -> list:
-    cmd = COMMANDS[name]
-    results = []
-
-    @seed(seed_value)
-    @settings(max_examples=examples, deadline=None, database=None, derandomize=False,
-              suppress_health_check=list(HealthCheck), phases=["generate"])
-    @given(case=cases(cmd))
-    def one(case):
-        fault, doc, args = case
-        d = scratch_dir(root, len(results))
-        r = run_case(name, doc, args, d, limit)
-        r.fault = fault
-        results.append(r)
-        cleanup(d)
-        progress(name, len(results), examples, r)
-
-    one()
-    return results
+from fuzz import COMMANDS, LONG, SHORT, Outcome, fuzz  # noqa: E402
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--examples", type=int, default=300, help="examples per command (default 300)")
-    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--examples", type=int, default=LONG["examples"],
+                    help=f"examples per command (default {LONG['examples']})")
+    ap.add_argument("--seed", type=int, default=LONG["seed"])
+    ap.add_argument("--short", action="store_true", help="the CI profile of tests/test_fuzz.py (its examples and seed)")
     ap.add_argument("--commands", nargs="+", default=list(COMMANDS), choices=list(COMMANDS))
     ap.add_argument("--limit", type=float, default=60.0, help="seconds before an example counts as a hang")
     a = ap.parse_args()
+    if a.short:
+        a.examples, a.seed = SHORT["examples"], SHORT["seed"]
 
     def progress(name, i, n, r):
         bar = "#" * int(30 * i / n)
@@ -64,12 +45,14 @@ def main() -> int:
     everything = {}
     t0 = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:
-        for k, name in enumerate(a.commands):
-            everything[name] = explore(name, a.examples, a.seed + k, a.limit, Path(tmp) / name, progress)
+        for name in a.commands:
+            everything[name] = fuzz(name, a.examples, a.seed + sorted(COMMANDS).index(name), Path(tmp) / name,
+                                    a.limit, progress)
             sys.stderr.write("\n")
     total = time.perf_counter() - t0
     kinds = [o.value for o in Outcome]
-    print(f"fuzz long profile: seed {a.seed}, {a.examples} examples per command, {total:.0f} s\n")
+    print(f"fuzz {'short' if a.short else 'long'} profile: seed {a.seed}, {a.examples} examples per command, "
+          f"{total:.0f} s\n")
     print("| command | tried | " + " | ".join(kinds) + " | slowest (s) |")
     print("| --- | --- | " + " | ".join("---" for _ in kinds) + " | --- |")
     failures = []

@@ -49,6 +49,7 @@ from enum import Enum
 from pathlib import Path
 
 import yaml
+from hypothesis import HealthCheck, Phase, given, seed, settings
 from hypothesis import strategies as st
 
 from taptraj.cli import main
@@ -104,6 +105,7 @@ class Result:
     detail: str = ""
     argv: list[str] = field(default_factory=list)
     document: str = ""
+    fault: "Fault | None" = None
 
     @property
     def message(self) -> str:
@@ -498,6 +500,36 @@ def run_case(command: str, document, arguments: list, scratch: Path, time_limit:
     r.outcome = Outcome.INTERNAL if code == 1 else Outcome.EXIT
     r.detail = stderr[:300]
     return r
+
+
+def fuzz(name: str, examples: int, seed_value: int, root: Path, time_limit: float = 30.0, progress=None) -> list[Result]:
+    """Run ``examples`` generated cases of command ``name`` (same seed, same cases) under ``root``;
+    every case gets a fresh scratch directory. ``progress(name, i, examples, result)`` is called
+    after each. Returns the :class:`Result` of each case, with its ``fault`` (:class:`Fault`)."""
+    cmd = COMMANDS[name]
+    results: list[Result] = []
+
+    @seed(seed_value)
+    @settings(max_examples=examples, deadline=None, database=None, derandomize=False,
+              suppress_health_check=list(HealthCheck), phases=[Phase.generate])
+    @given(case=cases(cmd))
+    def one(case):
+        fault, doc, args = case
+        d = scratch_dir(root, len(results))
+        r = run_case(name, doc, args, d, time_limit)
+        r.fault = fault
+        results.append(r)
+        cleanup(d)
+        if progress is not None:
+            progress(name, len(results), examples, r)
+
+    one()
+    return results
+
+
+#: the short profile (CI, tests/test_fuzz.py) and the long one (bench/bench_fuzz.py): examples per command, seed
+SHORT = {"examples": 8, "seed": 7}
+LONG = {"examples": 300, "seed": 1}
 
 
 def scratch_dir(root: Path, i: int) -> Path:
