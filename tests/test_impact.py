@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import example, given, settings, strategies as st
 
 from taptraj.errors import InfeasibleError
 from taptraj.model import shapes
@@ -61,7 +61,11 @@ def _independent_impulse(K, u, mu, e, steps=4000):
     def run(pn_stop, stop_at_compression):
         p = np.zeros(2)
         c = np.asarray(u, float).copy()
-        dpn = pn_stop / steps if not stop_at_compression else u[0] / K[0, 0] / steps
+        # compression can last longer than u_n / K_nn when friction's coupling K_nt slows it:
+        # step for the slowest normal deceleration, sliding on either cone edge or sticking
+        slopes = [-mu, 0.0, mu] + ([-K[1, 0] / K[1, 1]] if abs(K[1, 0] / K[1, 1]) <= mu else [])
+        slowest = min(v for v in (K[0, 0] + K[0, 1] * s for s in slopes) if v > 0)
+        dpn = pn_stop / steps if not stop_at_compression else u[0] / slowest / steps
         k = 0
         while True:
             # tangential increment that would zero c_t this step, capped at mu dpn
@@ -181,7 +185,8 @@ def test_mirror_symmetry(c, mu, e, m, line):
 
 @settings(max_examples=25, deadline=None)
 @given(contacts(), st.floats(0.05, 1.5), restitutions)
-def test_routh_matches_small_step_integration(c, mu, e):
+@example((1.0, 1e-4, np.array([-0.0625, 0.0625]), np.array([1.0, 0.0]), np.array([0.54030231, -0.84147098])), 1.5, 0.0)
+def test_routh_matches_small_step_integration(c, mu, e):  # (the example: a long compression while sticking)
     M, I, r, n, u = c
     K = np.column_stack([n, perp(n)]).T @ contact_inverse_mass(M, I, r) @ np.column_stack([n, perp(n)])
     uc = np.array([u @ n, u @ perp(n)])
