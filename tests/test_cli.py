@@ -238,3 +238,14 @@ def test_results_render_themselves():
     assert json.loads(json.dumps(r.to_dict()))["stop_time"] == pytest.approx(r.stop_time)
     inv = InverseSolver(s).solve(0.01, 0.05)
     assert json.loads(json.dumps(inv.to_dict()))["method"] == "table"
+
+
+def test_outputs_get_the_usual_permissions(tmp_path, capsys):
+    import os
+    import stat
+
+    out = tmp_path / "t.csv"
+    assert main(["slide", DISK, "--v0", "0.3", "0", "--omega0", "1", "--rate", "100", "--csv", str(out)]) == 0
+    mask = os.umask(0)
+    os.umask(mask)
+    assert stat.S_IMODE(out.stat().st_mode) == 0o666 & ~mask

@@ -126,6 +126,7 @@ def test_schema_table_states_the_ranges_the_validation_uses():
     for phrase in cli:
         assert " ".join(phrase.split()) in text, phrase
     assert f"{config.MAX_FILE_BYTES // 2**20} MiB" in text and f"deeper than {config.MAX_DEPTH} levels" in text
+    assert f"(and {g(common.MAX_SAMPLES)} samples)" in text
 
 
 @pytest.mark.parametrize("key", ["object.mass", "surface.mu", "striker.restitution"])

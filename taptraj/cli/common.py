@@ -44,7 +44,7 @@ MAX_ANGLE = 1000.0  # rad: rotations and headings (about 160 turns)
 MAX_SPEED = 100.0  # m/s: initial velocities
 MAX_SPIN = 1e4  # rad/s: initial angular velocities
 MAX_RATE = 1e5  # Hz: trajectory sampling
-MAX_SAMPLES = 1_000_000  # rows a sampled trajectory may have
+MAX_SAMPLES = 100_000  # rows a sampled trajectory may have (a 1 s slide at 100 kHz; ~10 s to write)
 
 
 # --------------------------------------------------------------------------- numbers
@@ -240,6 +240,9 @@ def atomic_output(path: Path) -> Iterator[Path]:
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name[:100]}.", suffix=".part" + path.suffix, dir=path.parent)
     os.close(fd)
     tmp = Path(tmp)
+    mask = os.umask(0)
+    os.umask(mask)
+    os.chmod(tmp, 0o666 & ~mask)  # the permissions of a file created normally, not mkstemp's 0600
     try:
         yield tmp
     except BaseException:

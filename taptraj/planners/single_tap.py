@@ -37,9 +37,12 @@ class OutsideConeError(InfeasibleError):
     """The move needs more rotation per translation than one tap gives; ``nearest_move`` (3,)
     is the reachable move nearest to it (m, m, rad; see :meth:`TapPlanner.nearest_move`)."""
 
-    def __init__(self, message: str, nearest_move: np.ndarray | None):
+    def __init__(self, message: str, nearest_move: np.ndarray | None, needed_ratio: float | None = None,
+                 ratios=None):
         super().__init__(message)
         self.nearest_move = nearest_move
+        self.needed_ratio = needed_ratio  # omega0 / |v0| (rad/m) the move needs
+        self.ratios = ratios  # the RatioSet one tap gives along the move's push direction
 
 
 @dataclass(frozen=True, eq=False)
@@ -218,7 +221,7 @@ class TapPlanner:
                    f"omega0/|v0| = {inv.omega0 / speed:+.4g} rad/m, but along {math.degrees(psi):.2f} deg "
                    f"one tap gives only {have} rad/m (friction cone, striker mu = {mu:g})")
         if not nearest:
-            return OutsideConeError(f"{what} is outside the reachable cone: {why}", None)
+            return OutsideConeError(f"{what} is outside the reachable cone: {why}", None, inv.omega0 / speed, ratios)
         near = self.nearest_move(move, pose0)
         if near is None:
             return OutsideConeError(f"{what} is outside the reachable cone: {why}; no nearby move could be "
@@ -234,11 +237,12 @@ class TapPlanner:
         slope of the reachable cone along ``e`` (§3.1): for a direction and a slope the best
         ``t`` is a projection, the best slope is an end of the cone or the move's own slope, and
         the best direction is searched over the half circle facing the move (``directions``
-        points, with the cones of nonaxisymmetric objects mapped through the equivalent disk's
-        table), then refined with exact cones (:func:`~taptraj.planners.cones.reachable_cone`)
-        around the best. The answer is moved a little inside the cone (cones of
-        nonaxisymmetric objects are measured along the push, so their edges are approximate)
-        until it plans; None if nothing does.
+        points, then a bounded 1-D minimisation), with the cones of nonaxisymmetric objects
+        mapped through the equivalent disk's table. At the direction found the exact cone
+        (:func:`~taptraj.planners.cones.reachable_cone`, two slides) gives the move, moved a
+        little inside it (cones of nonaxisymmetric objects are measured along the push, so their
+        edges are approximate); it is returned once it plans (two tries), else None. The cost is
+        bounded: one exact cone and at most two plans beyond the table lookups.
         """
         move = np.asarray(move, dtype=float)
         pose0 = np.asarray(pose0, dtype=float)
@@ -278,9 +282,7 @@ class TapPlanner:
 
             # the gain is unimodal in s on the ray's side: ends, the free optimum s = th / a, clipped
             cands = [lo, hi] + ([min(max(th / a, lo), hi)] if a > 0 else [])
-            s = max(cands, key=gain)
-            t = max(a + rho2 * th * s, 0.0) / (1 + rho2 * s * s)
-            cand = np.array([t * e[0], t * e[1], t * s])
+            cand = _project(move, psi, max(cands, key=gain), rho2)
             dv = cand - move
             return float(dv[:2] @ dv[:2] + rho2 * dv[2] ** 2), cand
 
@@ -293,19 +295,36 @@ class TapPlanner:
         if not math.isfinite(costs[i]):
             return None
         step = math.pi / (directions - 1)
-        best = minimize_scalar(lambda p: along(p)[0], bounds=(grid[i] - step, grid[i] + step), method="bounded",
-                               options={"xatol": 1e-6})
-        psi = float(best.x)
-        if not math.isfinite(best.fun):
-            psi = float(grid[i])
-        for inset in (1e-4, 1e-3, 1e-2, 0.05):
-            _, cand = along(psi, inset)
+        best = minimize_scalar(lambda p: along(p, exact=False)[0], bounds=(grid[i] - step, grid[i] + step),
+                               method="bounded", options={"xatol": 1e-6})
+        psi = float(best.x) if math.isfinite(best.fun) else float(grid[i])
+        # the exact cone there (two slides), a hair inside; then plans to confirm, each failure
+        # scaling the slope by how far the ratio it needed was outside what a tap gives
+        _, cand = along(psi, 1e-3)
+        for _ in range(3):
             if cand is None or not np.any(cand[:2]):
                 return None
             cand = np.round(cand, 6)  # the move as it is printed must itself be reachable
             try:
                 self.plan(cand, pose0, nearest=False)
                 return cand
+            except OutsideConeError as e:
+                if e.needed_ratio is None or e.ratios is None or e.ratios.empty:
+                    return None
+                lo, hi = e.ratios.bounds
+                bound = hi if e.needed_ratio > hi else lo
+                f = bound / e.needed_ratio if e.needed_ratio else 0.0
+                if not 0 < f < 1:
+                    return None
+                cand = _project(move, psi, cand[2] / math.hypot(cand[0], cand[1]) * f * (1 - 1e-3), rho2)
             except InfeasibleError:
-                continue
+                return None
         return None
+
+
+def _project(move: np.ndarray, psi: float, slope: float, rho2: float) -> np.ndarray:
+    """The point ``t (e, slope)``, t >= 0, of the ray along world angle ``psi`` nearest to ``move``
+    in the norm |dp|^2 + rho2 dtheta^2."""
+    e = np.array([math.cos(psi), math.sin(psi)])
+    t = max(float(move[:2] @ e) + rho2 * float(move[2]) * slope, 0.0) / (1 + rho2 * slope * slope)
+    return np.array([t * e[0], t * e[1], t * slope])
