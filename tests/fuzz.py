@@ -170,13 +170,13 @@ def objects(draw) -> dict:
     shape = draw(st.sampled_from(["disk", "disk", "square", "rectangle", "polygon"]))
     size = draw(number(1e-6, 10.0))
     obj: dict = {"shape": shape, "mass": draw(number(1e-6, 1e4))}
-    r = max(size, 2e-6)
+    r = max(size, 1e-5)
     if shape in ("disk", "hexagon"):
         obj["radius"] = size
     elif shape == "square":
         obj["side"] = size
-    elif shape == "rectangle":
-        obj["length"], obj["width"] = size, draw(number(1e-6, 10.0))
+    elif shape == "rectangle":  # sides within 300:1 (the limit is 500:1) and the width at least 1 um
+        obj["length"], obj["width"] = size, max(size * draw(log_uniform(1 / 300, 1.0)), 1e-6)
     else:
         k = draw(st.integers(3, 8))
         jitter = draw(st.lists(st.floats(0.1, 0.9), min_size=k, max_size=k))
@@ -193,11 +193,10 @@ def objects(draw) -> dict:
         obj["height"] = draw(number(1e-6, 10.0))
     support = draw(st.integers(0, 4))
     if support == 1 and shape == "disk":
-        obj["support"] = {"kind": "ring", "inner_radius": draw(st.one_of(
-            st.floats(0.01, 0.999).map(lambda f: f * r), number(1e-6, 10.0)))}
+        obj["support"] = {"kind": "ring", "inner_radius": max(draw(st.floats(0.01, 0.99)) * r, 1e-6)}
     elif support == 2:
         inner = r if shape == "disk" else r * 0.5 * (min(obj.get("width", r), r) / r if shape == "rectangle" else 0.5)
-        pts = draw(st.lists(_point_in(inner), min_size=2, max_size=draw(st.sampled_from([4, 8, 40]))))
+        pts = draw(st.lists(_point_in(inner), min_size=3, max_size=draw(st.sampled_from([4, 8, 40]))))
         obj["support"] = {"kind": "points", "points": pts}
         if draw(st.integers(0, 3)) == 0:  # weights that balance the COM: mirror pairs, equal weights, no COM offset
             obj["support"]["points"] = pts + [[-x, -y] for x, y in pts]

@@ -249,3 +249,13 @@ def test_outputs_get_the_usual_permissions(tmp_path, capsys):
     mask = os.umask(0)
     os.umask(mask)
     assert stat.S_IMODE(out.stat().st_mode) == 0o666 & ~mask
+
+
+def test_an_hours_long_slide_is_recorded_sparsely(tmp_path, capsys):
+    """Slow friction (mu g = 1e-4 m/s^2): a 10000 s slide; the recording samples it at most
+    MAX_SLIDE_SAMPLES times instead of a million times at 100 Hz (which ran for minutes)."""
+    p = tmp_path / "slow.yaml"
+    p.write_text("object: {shape: disk, radius: 0.05, mass: 1}\nsurface: {mu: 0.001, g: 0.1}\n")
+    out = tmp_path / "r.rrd"
+    assert main(["slide", str(p), "--v0", "1", "0", "--omega0", "-1", "--rrd", str(out), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["stop_time"] > 9000 and out.stat().st_size > 0

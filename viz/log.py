@@ -40,6 +40,8 @@ OMEGA_COLOR = (80, 200, 255)
 
 #: rate (Hz) at which slides are sampled unless told
 DEFAULT_RATE_HZ = 100.0
+#: a logged slide has at most this many samples (a slow slide of hours would otherwise log millions)
+MAX_SLIDE_SAMPLES = 20_000
 #: display length (m) of devices and arrows before an object has been logged
 DEFAULT_LENGTH = 0.05
 _LINE = rr.Radius.ui_points(1.5)
@@ -151,7 +153,8 @@ class Logger:
         t_start : float, optional
             Time (s, ``time`` timeline) at which the slide starts; default the clock.
         rate_hz : float, optional
-            Sampling rate (Hz); default the logger's.
+            Sampling rate (Hz); default the logger's. A long slide is sampled more sparsely, so
+            that it never takes more than :data:`MAX_SLIDE_SAMPLES` samples.
 
         Returns
         -------
@@ -159,7 +162,10 @@ class Logger:
             The samples that were logged (times relative to the slide's start).
         """
         self.log_object(slide.slider.body)
-        traj = slide.sample(rate_hz=rate_hz or self.rate_hz)
+        rate = rate_hz or self.rate_hz
+        if slide.stop_time * rate > MAX_SLIDE_SAMPLES:
+            rate = MAX_SLIDE_SAMPLES / slide.stop_time
+        traj = slide.sample(rate_hz=rate)
         k = self._set_tap(tap)
         t0 = self.clock if t_start is None else float(t_start)
         n = len(traj.t)
