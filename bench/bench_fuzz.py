@@ -32,7 +32,8 @@ def main() -> int:
     ap.add_argument("--seed", type=int, default=LONG["seed"])
     ap.add_argument("--short", action="store_true", help="the CI profile of tests/test_fuzz.py (its examples and seed)")
     ap.add_argument("--commands", nargs="+", default=list(COMMANDS), choices=list(COMMANDS))
-    ap.add_argument("--limit", type=float, default=60.0, help="seconds before an example counts as a hang")
+    ap.add_argument("--limit", type=float, default=120.0,
+                    help="seconds before an example counts as a hang (commands give up at 60 s)")
     a = ap.parse_args()
     if a.short:
         a.examples, a.seed = SHORT["examples"], SHORT["seed"]

@@ -259,3 +259,15 @@ def test_an_hours_long_slide_is_recorded_sparsely(tmp_path, capsys):
     out = tmp_path / "r.rrd"
     assert main(["slide", str(p), "--v0", "1", "0", "--omega0", "-1", "--rrd", str(out), "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["stop_time"] > 9000 and out.stat().st_size > 0
+
+
+def test_a_command_gives_up_at_its_time_limit(capsys, monkeypatch):
+    import taptraj.cli as cli
+
+    monkeypatch.setattr(cli, "COMMAND_SECONDS", 0.0)
+    code = main(["inverse", SQUARE, "--distance", "0.01", "--rotation", "0.05"])
+    err = capsys.readouterr().err
+    assert code == 2 and "gave up: over the 0 s time limit for one command" in err and err.count("\n") == 1
+    from taptraj.deadline import check
+
+    check()  # outside a command: no limit

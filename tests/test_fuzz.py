@@ -12,7 +12,7 @@ from fuzz import COMMANDS, SHORT, fuzz, os_supports_timer
 @pytest.mark.parametrize("name", sorted(COMMANDS))
 def test_every_generated_input_is_answered_or_refused_in_one_line(name, tmp_path):
     seed = SHORT["seed"] + sorted(COMMANDS).index(name)
-    results = fuzz(name, SHORT["examples"], seed, tmp_path, time_limit=60.0)
+    results = fuzz(name, SHORT["examples"], seed, tmp_path, time_limit=120.0)  # commands give up at 60 s
     bad = [r for r in results if not r.outcome.good]
     report = "\n".join(f"{r.outcome.value} ({r.fault.value}): taptraj {' '.join(r.argv)}\n  {r.detail[:300]}\n"
                        f"  problem.yaml: {' '.join(r.document.split())[:500]}" for r in bad)

@@ -3,7 +3,8 @@
 User errors (bad files, bad arguments, unreachable goals, failed solves) print one line,
 ``taptraj <command>: error: ...``, to stderr and exit with code 2; never a traceback. Output
 files are checked before a command starts and written atomically, so a failed run leaves none
-(:mod:`taptraj.cli.common`). Python and numpy warnings are errors inside a command: a
+(:mod:`taptraj.cli.common`). A command gives up after :data:`~taptraj.deadline.COMMAND_SECONDS`
+of computation, on one line. Python and numpy warnings are errors inside a command: a
 numerical failure says so on one line (exit code 2) instead of printing warnings. A bug in
 taptraj itself is one line too, ``internal error`` with exit code 1 (set ``TAPTRAJ_DEBUG=1``
 for the traceback).
@@ -18,6 +19,7 @@ import sys
 import warnings
 
 from taptraj import __version__
+from taptraj.deadline import COMMAND_SECONDS, time_limit
 from taptraj.errors import TaptrajError
 
 #: modules that add subcommands; each has ``register(subparsers)``
@@ -65,7 +67,7 @@ def main(argv: list[str] | None = None) -> int:
             warnings.simplefilter("error")  # a warning inside a command is a numerical failure, not noise
             outputs = check_outputs(args)
             try:
-                with output_transaction():
+                with output_transaction(), time_limit(COMMAND_SECONDS):
                     return int(args.run(args) or 0)
             except BaseException:
                 outputs.discard_fresh()

@@ -34,6 +34,7 @@ from enum import Enum
 import numpy as np
 from scipy.optimize import brentq
 
+from taptraj import deadline
 from taptraj.errors import InfeasibleError, SolveError
 from taptraj.model.contact import BoundaryPoint, line_entry
 from taptraj.model.shapes import Body, Disk, cross, perp, to_world
@@ -697,6 +698,7 @@ def nearest_twist(body: Body, pose, striker: Striker, v0, omega0: float,
     rho2 = body.inertia / body.mass
 
     def best_at(a):  # (clipped a hair inside: the ends of an edge's interval are its vertices)
+        deadline.check("the search for the nearest producible twist")
         q = velocity_ratios(body, pose, striker, a).nearest(ratio, inset=inset)
         if q is None:
             return math.inf, None

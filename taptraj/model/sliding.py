@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from taptraj import deadline
 from taptraj.errors import InfeasibleError, SolveError
 from taptraj.model.pivot import PivotSegment, pivot_event, start_pivot
 from taptraj.model.shapes import to_world
@@ -201,6 +202,8 @@ def _slide(slider: Slider, v0, omega0: float, pose0, rtol: float, pivots: int, b
         calls[0] += 1
         if calls[0] > budget:
             raise _OutOfBudget(u, y)
+        if calls[0] % 256 == 0:
+            deadline.check("the slide")
         return _rate_in_u(u, y, slider, s0)
 
     event = pivot_event(slider, s0, eps=max(100 * rtol, 1e-12))  # None: no support point can stick
