@@ -227,3 +227,17 @@ def test_malformed_content_is_one_line(tmp_path, content, needle):
 def test_merge_keys_still_work(tmp_path):
     doc = read_yaml(write(tmp_path, "base: &b {mu: 0.3}\nsurface: {<<: *b, torque_scale: 2}\n"))
     assert doc["surface"] == {"mu": 0.3, "torque_scale": 2}
+
+
+def test_a_centre_of_mass_the_legs_cannot_carry_is_refused():
+    """Outside the legs' triangle no pressure (>= 0) puts its centre under the COM: a ConfigError,
+    not a silently unbalanced support (a mutated tolerance in the tilt once passed the suite)."""
+    legs = [[0.02, 0.0], [-0.02, 0.02], [-0.02, -0.02]]
+    with pytest.raises(ConfigError, match=r"object.support.points: centre of mass \[0.03, 0.0\] cannot be balanced"):
+        slider_from_blocks({"shape": "disk", "radius": 0.05, "mass": 0.2, "com": [0.03, 0.0],
+                            "support": {"kind": "points", "points": legs}}, {"mu": 0.3})
+    inside = slider_from_blocks({"shape": "disk", "radius": 0.05, "mass": 0.2, "com": [0.019, 0.0],
+                                 "support": {"kind": "points", "points": legs}}, {"mu": 0.3})
+    sup = inside.body.support
+    np.testing.assert_allclose(sup.weights @ sup.points, [0.019, 0.0], atol=1e-13)
+    assert np.all(sup.weights >= 0)
