@@ -103,10 +103,19 @@ def test_outside_the_cone_names_the_nearest_reachable_move(disk_solvers):
     with pytest.raises(OutsideConeError, match="outside the reachable cone") as info:
         planner.plan([0.0, d, 1.05 * half * d])
     near = info.value.nearest_move
-    # the projection onto the cone's edge in the norm |dp|^2 + rho^2 dtheta^2, along the same direction
+    # the exact answer: the projection onto the cone's edge in the norm |dp|^2 + rho^2 dtheta^2;
+    # the answer given is a hair (0.1 % of the cone's width) inside it and rounded to 1e-6
     rho2 = solver.slider.rho ** 2
     t = (d + rho2 * 1.05 * half * d * half) / (1 + rho2 * half * half)
-    np.testing.assert_allclose(near, [0.0, t, t * half], rtol=2e-4, atol=2e-6)
+    move = np.array([0.0, d, 1.05 * half * d])
+
+    def dist(m):
+        dv = np.asarray(m) - move
+        return math.sqrt(dv[0] ** 2 + dv[1] ** 2 + rho2 * dv[2] ** 2)
+
+    exact = [0.0, t, t * half]
+    assert dist(exact) <= dist(near) <= dist(exact) + 2e-5  # the inset and rounding: 0.2 % of the move
+    assert abs(near[0]) < 1e-6 and near[2] / near[1] <= half
     plan = planner.plan(near)  # and it is reachable
     assert np.max(np.abs(plan.error)) < 1e-6
     with pytest.raises(InfeasibleError, match="rotate the object in place"):
