@@ -62,7 +62,10 @@ def main() -> int:
          if src.is_dir() else shutil.copy(src, work / name))
     t0 = time.perf_counter()
     print("generating mutants and collecting which tests reach which function (one full run) ...", flush=True)
-    mutmut(work, "run", "--max-children", str(a.max_children), "no_such_mutant_*")  # generate + stats, run none
+    out = mutmut(work, "run", "--max-children", str(a.max_children), "no_such_mutant_*")  # generate + stats only
+    if not (work / "mutants" / "mutmut-stats.json").exists():
+        print("the unmutated test suite failed under mutmut, so nothing can be measured:\n" + out[-3000:])
+        return 1
     every = statuses(work)
     if not every:
         print("mutmut produced no mutants; its output:\n" + mutmut(work, "run", "no_such_mutant_*")[-3000:])
