@@ -425,7 +425,7 @@ def build_body(obj: DiskObject | SquareObject | RectangleObject | PolygonObject,
         support = shapes.ring_support(fp, sup.inner_radius)
     else:
         support = None
-    if fp.size < RANGE_SIZE[0]:
+    if isinstance(obj, PolygonObject) and fp.size < RANGE_SIZE[0]:
         raise ConfigError(f"{pre}.vertices: polygon of size {fp.size:.3g} m is below {RANGE_SIZE[0]:g} m")
     if not fp.contains(np.asarray([obj.com]))[0]:
         raise ConfigError(f"{pre}.com: centre of mass {list(obj.com)} lies outside the footprint")
