@@ -136,7 +136,7 @@ class ReachableCone:
 
 
 def reachable_cone(slider: Slider, device: TappingDevice, direction: float = 0.0, pose0=(0.0, 0.0, 0.0),
-                   table: SlideTable | None = None) -> ReachableCone:
+                   table: SlideTable | None = None, sides: tuple[int, ...] = (1, -1)) -> ReachableCone:
     """The reachable displacement cone of one tap from ``pose0`` along world ``direction``.
 
     Parameters
@@ -149,6 +149,8 @@ def reachable_cone(slider: Slider, device: TappingDevice, direction: float = 0.0
         The object's footprint pose; the apex is (0, pose0[2]).
     table : SlideTable, optional
         A prebuilt table for an axisymmetric slider (else built here).
+    sides : tuple of int
+        The wedges to compute: taps pushing along ``+direction`` (1) and/or ``-direction`` (-1).
 
     Returns
     -------
@@ -166,7 +168,7 @@ def reachable_cone(slider: Slider, device: TappingDevice, direction: float = 0.0
     if axi and table is None:
         table = SlideTable(slider)
     wedges = []
-    for sign in (1, -1):
+    for sign in sides:
         psi = direction if sign > 0 else direction + math.pi
         rs = velocity_ratios(slider.body, pose0, device.striker, psi)
         if rs.empty:

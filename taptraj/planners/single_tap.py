@@ -256,7 +256,8 @@ class TapPlanner:
             key = (psi, exact or axi)
             if key not in cache:
                 if exact or axi:
-                    w = reachable_cone(self.slider, self.device, psi, pose0, table=table if axi else None).wedge(+1)
+                    w = reachable_cone(self.slider, self.device, psi, pose0, table=table if axi else None,
+                                       sides=(1,)).wedge(+1)
                     cache[key] = None if w is None else (w.slope_min, w.slope_max)
                 else:
                     rs = velocity_ratios(self.slider.body, pose0, self.device.striker, psi)
