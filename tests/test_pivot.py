@@ -93,3 +93,34 @@ def test_breakaway_spin_solves_the_friction_limit():
     assert p.holds(2.0) and not p.holds(0.0) and not p.holds(3.0)
     assert p.breakaway(2.0) == pytest.approx(math.sqrt(2.0), rel=1e-12)
     assert p.holds_on(2.0) and not p.holds_on(math.sqrt(2.0))
+
+
+BREAKS_AWAY = [[0.025837197056161013, 0.035118182483538984], [-0.020792901087435346, -0.0033776329088018075],
+               [0.0019780118837728704, -0.01669258507240449]]
+
+
+def test_a_pivot_that_breaks_away_then_slides_on():
+    """Leg 1 holds at 4 rad/s only thanks to the centripetal term: it breaks away at 3.33 rad/s and
+    the slide goes on; the whole matches the regularised implicit integration (found by a search
+    over random three-leg supports)."""
+    s = slider_from_blocks({"shape": "disk", "radius": 0.05, "mass": 0.2, "inertia": 0.00042732422605102163,
+                            "support": {"kind": "points", "points": BREAKS_AWAY}}, {"mu": 0.3})
+    law = s.friction
+    p = pivot_about(s, point_support_of(s), 1, 1.0)
+    assert p.holds(4.0) and not p.holds(0.0) and p.breakaway(4.0) == pytest.approx(3.3313475153, rel=1e-9)
+    om = 4.0
+    rj = law.points[1]
+    v = -om * np.array([-rj[1], rj[0]])  # starts on the pivot: leg 1 at rest
+    ours = slide(s, v, om)
+    assert ours._pivot is not None and ours._then is not None and ours._pivot.omega_end == pytest.approx(3.3313475153)
+    com, t = ind.simulate_regularised(law.points, law.weights, s.body.mass, s.body.inertia, 0.3, v, om)
+    assert np.hypot(*(ours.final_pose[:2] - com[:2])) < 5e-6  # (COM at the footprint centre here)
+    assert ours.final_pose[2] == pytest.approx(com[2], abs=5e-5)
+    assert ours.stop_time == pytest.approx(t, abs=5e-5)
+    # sampled across the pivot, the breakaway and the rest: continuous, ending at the rest pose
+    tr = ours.sample(times=np.linspace(0, ours.stop_time, 2001))
+    np.testing.assert_allclose(tr.t, np.linspace(0, ours.stop_time, 2001))
+    assert np.abs(np.diff(tr.pose, axis=0)).max() < 1e-3
+    np.testing.assert_allclose(tr.pose[-1], ours.final_pose, atol=1e-12)
+    after = tr.t > ours._pivot.t_end
+    np.testing.assert_allclose(tr.pose[after], ours._then.sample(times=tr.t[after] - ours._pivot.t_end).pose)

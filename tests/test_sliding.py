@@ -258,3 +258,17 @@ def test_a_law_that_never_stops_the_slide_is_an_error_not_nan():
     point = disk().with_law(PointSupportFriction(np.zeros((1, 2)), np.ones(1)))  # one contact at the COM
     with pytest.raises(SolveError, match="does not come to rest"):
         slide(point, (0.0, 0.0), 5.0)
+
+
+def test_sample_times_are_the_requested_ones_and_end_at_rest():
+    r = slide(disk(), (0.5, 0.0), 10.0)
+    tr = r.sample(rate_hz=100)
+    n = int(r.stop_time * 100) + 1
+    np.testing.assert_allclose(tr.t[:n], np.arange(n) / 100, atol=1e-15)
+    assert tr.t[-1] == r.stop_time and np.all(np.diff(tr.t) > 0)
+    np.testing.assert_allclose(tr.pose[-1], r.final_pose) and np.testing.assert_array_equal(tr.twist[-1], 0.0)
+    times = np.array([0.0, 0.05, 0.1, r.stop_time, r.stop_time + 1.0])
+    got = r.sample(times=times)
+    np.testing.assert_array_equal(got.t, times)
+    np.testing.assert_allclose(got.pose[0], r.pose0) and np.testing.assert_allclose(got.twist[0], [0.5, 0.0, 10.0])
+    np.testing.assert_allclose(got.pose[-1], r.final_pose)

@@ -189,6 +189,13 @@ class PivotSegment:
     def t_end(self) -> float:
         return self.t0 + self.duration
 
+    def slip_direction(self) -> np.ndarray:
+        """World unit vector along which the pivot point starts to slip when it breaks away:
+        against the friction force it needs there (which has reached its limit)."""
+        f = self.pivot.A + self.omega_end**2 * self.pivot.B
+        turn = self.com0[2] + self.omega0 * self.duration + self.pivot.alpha * self.duration**2 / 2
+        return -(rotation(float(turn)) @ f) / max(float(np.hypot(*f)), 1e-300)
+
     def at(self, times) -> tuple[np.ndarray, np.ndarray]:
         """COM poses (N, 3) and world twists (N, 3) at ``times`` (s) within the segment."""
         tau = np.clip(np.asarray(times, float) - self.t0, 0.0, self.duration)

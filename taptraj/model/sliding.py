@@ -250,7 +250,12 @@ def _pivot_on(slider, pose0, twist0, u_a, y_a, dense, event, s0, rtol, pivots, b
     pose_end = _pose_from_com(slider, com_end)[0]
     if seg.omega_end == 0.0:
         return Slide(slider, pose0, twist0, pose_end, seg.t_end, dense, s0, u_a, seg, evaluations=used)
-    then = _slide(slider, twist_end[0, :2], twist_end[0, 2], pose_end, rtol, pivots + 1, budget)
+    # the pivot breaks away: its point starts to slip against the force that no longer holds it.
+    # Start the rest with that slip at 1e-6 of the speed: from the kink itself the integrator
+    # creeps (80000 evaluations in tests/test_pivot.py's case, 20000 from here), and the final
+    # pose moves by 2e-8 relative
+    v_end = twist_end[0, :2] + 1e-6 * np.hypot(*twist_end[0, :2]) * seg.slip_direction()
+    then = _slide(slider, v_end, twist_end[0, 2], pose_end, rtol, pivots + 1, budget)
     return Slide(slider, pose0, twist0, then.final_pose, seg.t_end + then.stop_time, dense, s0, u_a, seg, then,
                  used + then.evaluations)
 
