@@ -127,3 +127,13 @@ def test_property_1_closed_forms():
     sq = square()
     w = pure_rotation_spin(sq, 0.7)
     assert slide(sq, (0.0, 0.0), w).displacement[2] == pytest.approx(0.7, rel=1e-9)
+
+
+def test_table_splines_slopes_are_their_derivatives(solver):
+    """The Newton polish of the fast inverse uses the splines' slopes: check them by central differences."""
+    t = solver.table
+    h = 1e-6
+    for phi in np.linspace(0.05, 1.5, 13):
+        for f in (t._X, t._TH, t._T):
+            fd = (f(phi + h) - f(phi - h)) / (2 * h)
+            assert f.slope(phi) == pytest.approx(fd, rel=1e-5, abs=1e-9 * abs(f(phi)))
