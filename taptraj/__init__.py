@@ -10,6 +10,12 @@ The planning API, imported on first use (so that ``import taptraj`` and ``taptra
 from __future__ import annotations
 
 import importlib
+from importlib.metadata import PackageNotFoundError, version
+
+try:
+    __version__ = version("taptraj")
+except PackageNotFoundError:  # pragma: no cover - running from a source tree that is not installed
+    __version__ = "0+unknown"
 
 _EXPORTS = {
     "load_problem": "taptraj.problem",

@@ -264,7 +264,7 @@ def test_the_jacobian_against_finite_differences_of_the_full_forward_model(paper
 # --------------------------------------------------------------------------- configuration and the CLI
 def test_world_blocks_are_typed_with_key_paths(tmp_path):
     doc = read_yaml(PAPER_TASK)
-    with pytest.raises(ConfigError, match=r"^x.yaml: plant.scatter.mux: unknown key$"):
+    with pytest.raises(ConfigError, match=r"^x.yaml: plant.scatter.mux: unknown key \(did you mean 'mu'\?\)$"):
         setup_from_dict({**doc, "plant": {"scatter": {"mux": 0.1}}}, "x.yaml")
     with pytest.raises(ConfigError, match=r"x.yaml: camera.heading_noise: "):
         setup_from_dict({**doc, "camera": {"heading_noise": "a lot"}}, "x.yaml")
@@ -276,7 +276,10 @@ def test_world_blocks_are_typed_with_key_paths(tmp_path):
 
 
 def _run(args, capsys):
-    code = main(args)
+    try:
+        code = main(args)
+    except SystemExit as e:  # argparse refuses a malformed option before the command runs
+        code = e.code
     out = capsys.readouterr()
     return code, out.out, out.err
 
@@ -322,7 +325,7 @@ def test_cli_sensitivity_results_hold_the_jacobian_and_the_example(tmp_path, cap
 @pytest.mark.parametrize("args, message", [
     (["positioning", "missing.yaml"], "missing.yaml: no such file"),
     (["positioning", str(PAPER_TASK), "--trials", "0"], "--trials: must be >= 1"),
-    (["positioning", str(PAPER_TASK), "--workers", "0"], "--workers: must be >= 1"),
+    (["positioning", str(PAPER_TASK), "--workers", "0"], "--workers: the number of workers must be in [1, 256]"),
     (["precision", str(PAPER_TASK), "--trials", "1"], "round_to_resolution"),
     (["tradeoff", str(PAPER_TASK), "--trials", "1", "--dask", "tcp://127.0.0.1:9"], "--dask tcp://127.0.0.1:9"),
 ])

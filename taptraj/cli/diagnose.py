@@ -8,30 +8,26 @@ import math
 import sys
 from pathlib import Path
 
-from taptraj.cli.common import add_recording_flags, emit_json, new_file, open_recording, recording_note, refuse_overwrite
+from taptraj.cli.common import add_command, emit_json, new_file, open_recording, recording_note, refuse_overwrite
 from taptraj.errors import ConfigError, TaptrajError
 
 
 def register(sub) -> None:
-    p = sub.add_parser(
-        "diagnose",
+    p = add_command(
+        sub, "diagnose", shared=("json", "rrd", "spawn", "force", "seed", "workers"),
         help="diagnose the sim-to-real gap of an experiment folder",
         description="Where the nominal model misses the measured trials (impact or sliding stage, channel), "
                     "which catalogue effect causes it, and how far adding it closes the gap on held-out trials.",
     )
     p.add_argument("folder", help="experiment folder (experiment.yaml and one CSV per trial)")
-    p.add_argument("--json", action="store_true", help="print the diagnosis as JSON")
     p.add_argument("--report", type=new_file, metavar="PATH",
                    help="write a Markdown report with PNG figures beside it (PATH_<figure>.png)")
-    p.add_argument("--seed", type=int, default=0, help="assigns trials to cross-validation folds (default 0)")
-    p.add_argument("--workers", type=int, default=1, metavar="N", help="processes for the fits (default 1)")
     p.add_argument("--skip-bad", action="store_true", help="skip bad trials with a warning instead of stopping")
     p.add_argument("--folds", type=int, default=5, help="cross-validation folds (default 5)")
-    add_recording_flags(p)
-    p.set_defaults(run=run_diagnose)
+    p.set_defaults(run=run_diagnose, time_limit=None)
 
-    q = sub.add_parser(
-        "synth",
+    q = add_command(
+        sub, "synth", shared=("json", "force", "seed"),
         help="write a synthetic experiment whose truth hides one effect",
         description="Simulate trials with a truth model (the nominal model of FILE plus one effect), mu scatter "
                     "and pose noise, and write them in the experiment format (the label goes to truth.json only).",
@@ -44,7 +40,6 @@ def register(sub) -> None:
     q.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                    help="a truth parameter of the effect (default: a typical magnitude)")
     q.add_argument("--trials", type=int, default=30, help="number of trials (default 30)")
-    q.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     q.add_argument("--no-tap", action="store_true", help="slides from random twists instead of taps")
     q.add_argument("--rate", type=float, default=500.0, metavar="HZ", help="sampling rate (default 500)")
     q.add_argument("--noise-position", type=float, default=1e-4, metavar="M", help="pose noise, m (default 1e-4)")
@@ -53,9 +48,7 @@ def register(sub) -> None:
     q.add_argument("--scatter", type=float, default=0.03, help="relative trial-to-trial scatter of mu (default 0.03)")
     q.add_argument("--engine", choices=["taptraj", "mujoco"], default="taptraj",
                    help="the truth simulator (mujoco: an independent physics engine, needs the mujoco extra)")
-    q.add_argument("--force", action="store_true", help="write into an existing, non-empty folder")
-    q.add_argument("--json", action="store_true", help="print what was written as JSON")
-    q.set_defaults(run=run_synth)
+    q.set_defaults(run=run_synth, time_limit=None)
 
 
 class _Progress:

@@ -9,7 +9,7 @@ import shlex
 import sys
 from pathlib import Path
 
-from taptraj.cli.common import add_recording_flags, emit_json, open_recording, recording_note, refuse_overwrite
+from taptraj.cli.common import add_command, emit_json, open_recording, recording_note, refuse_overwrite
 from taptraj.errors import TaptrajError
 
 CLOSED_LOOP = {
@@ -26,11 +26,10 @@ def register(sub) -> None:
                                    "re-plan. Each writes a report folder (--out).")
     kinds = p.add_subparsers(dest="experiment", required=True, metavar="KIND", parser_class=type(p))
     for kind, text in CLOSED_LOOP.items():
-        q = kinds.add_parser(kind, help=text, description=text[0].upper() + text[1:] + ".")
+        q = add_command(kinds, kind, shared=("json", "rrd", "spawn", "force", "seed", "workers"), help=text,
+                        description=text[0].upper() + text[1:] + ".")
         _common(q, kind)
         q.add_argument("--trials", type=int, default=100, metavar="N", help="trials per planner (default 100)")
-        q.add_argument("--seed", type=int, default=0, metavar="S", help="random seed of the run (default 0)")
-        q.add_argument("--workers", type=int, default=1, metavar="N", help="processes on this machine (default 1)")
         q.add_argument("--dask", metavar="ADDRESS",
                        help="run the trials on an existing Dask cluster (scheduler address; needs taptraj[dask])")
         q.add_argument("--budget", type=int, default=None, metavar="N",
@@ -38,22 +37,19 @@ def register(sub) -> None:
         if kind == "positioning":
             q.add_argument("--calibration-taps", type=int, default=400, metavar="N",
                            help="single taps of the world's calibration (default 400; 0: none)")
-        q.set_defaults(run=run_closed_loop)
-    q = kinds.add_parser("sensitivity", help="the Jacobian of the final pose with respect to the device pose (§3.4.1)",
+        q.set_defaults(run=run_closed_loop, time_limit=None)
+    q = add_command(kinds, "sensitivity", shared=("json", "rrd", "spawn", "force"), help="the Jacobian of the final pose with respect to the device pose (§3.4.1)",
                          description="The Jacobian of the object's final pose with respect to the device pose "
                                      "(analytic impact, numerical slide, checked by finite differences), the paper's "
                                      "10 mm, 3 degree example, and its norm over the space of taps (Fig. 11).")
     _common(q, "sensitivity")
-    q.set_defaults(run=run_sensitivity)
+    q.set_defaults(run=run_sensitivity, time_limit=None)
 
 
 def _common(q, kind: str) -> None:
     q.add_argument("file", help="YAML problem (optionally with plant: and camera: blocks)")
     q.add_argument("--out", type=Path, metavar="DIR",
                    help=f"report folder, new or empty unless --force (default ./{kind}_<file name>)")
-    q.add_argument("--json", action="store_true", help="print results.json to stdout")
-    add_recording_flags(q, force=False)
-    q.add_argument("--force", action="store_true", help="write into a non-empty --out and replace --rrd")
 
 
 def _out_dir(args) -> Path:

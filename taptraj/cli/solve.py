@@ -5,14 +5,14 @@ from __future__ import annotations
 import argparse
 import math
 
-from taptraj.cli.common import add_recording_flags, emit_json, open_recording, recording_note
+from taptraj.cli.common import add_command, emit_json, open_recording, recording_note
 from taptraj.errors import TaptrajError
 from taptraj.planners.registry import PLANNERS
 
 
 def register(sub) -> None:
-    p = sub.add_parser(
-        "solve",
+    p = add_command(
+        sub, "solve", shared=("json", "rrd", "spawn", "force"),
         help="plan a sequence of taps that brings an object to a goal pose, and verify it",
         description="Solve a planning problem (start:, goal:, tolerance:, max_taps:, error_model:, planner: "
                     "next to the object:, surface: and striker: blocks) with the paper's planners (§3.2), then "
@@ -21,8 +21,6 @@ def register(sub) -> None:
     p.add_argument("file", help="YAML planning problem (see problems/paper_positioning.yaml)")
     p.add_argument("--planner", choices=[k.value for k in PLANNERS], metavar="KIND",
                    help=f"planner kind, overriding the file's planner: ({', '.join(k.value for k in PLANNERS)})")
-    p.add_argument("--json", action="store_true", help="print the plan as JSON")
-    add_recording_flags(p)
     p.set_defaults(run=run_solve)
 
 

@@ -22,6 +22,7 @@ from __future__ import annotations
 import math
 from bisect import bisect_right
 from dataclasses import dataclass
+from enum import Enum
 from functools import cached_property
 
 import numpy as np
@@ -32,7 +33,7 @@ from scipy.optimize import brentq, root
 from taptraj.errors import InfeasibleError, SolveError
 from taptraj.model.friction import DiskFriction, TorqueScaled
 from taptraj.model.slider import Slider
-from taptraj.model.sliding import U_END, add_tail, rate_in_u, slide
+from taptraj.model.sliding import MAX_EVALUATIONS, U_END, Slide, add_tail, rate_in_u, slide
 
 
 # --------------------------------------------------------------------------- closed forms
@@ -333,6 +334,24 @@ def inverse_subdivision(
 
 
 # --------------------------------------------------------------------------- the general solver
+class Method(str, Enum):
+    """How :meth:`InverseSolver.solve` finds the twist."""
+
+    AUTO = "auto"  # table for axisymmetric sliders, else full
+    TABLE = "table"  # the scaling-law table and a Newton polish (axisymmetric)
+    SUBDIVISION = "subdivision"  # the paper's method (axisymmetric)
+    IGNORE_NORMAL = "ignore-normal"  # §2.1.1: match along-track distance and rotation (any object)
+    FULL = "full"  # root find on all three displacement components (any object)
+
+
+#: a verified slide may miss the goal by this much, relative to the move (else SolveError)
+RESIDUAL_TOL = 1e-6
+#: the nonaxisymmetric root finds try at most this many slides each, and all the slides of one
+#: solve evaluate their rates at most MAX_INVERSE_EVALUATIONS times: the bound on an inverse's time
+MAX_ROOT_SLIDES = 100
+MAX_INVERSE_EVALUATIONS = 300_000
+
+
 @dataclass(frozen=True)
 class InverseSlide:
     """An initial twist for a wanted displacement, checked by a forward slide.
@@ -344,7 +363,7 @@ class InverseSlide:
 
     v0: np.ndarray
     omega0: float
-    method: str
+    method: Method
     goal_pose: np.ndarray
     verified_pose: np.ndarray
     stop_time: float
@@ -356,6 +375,22 @@ class InverseSlide:
     def residual(self) -> np.ndarray:
         """verified - goal pose (m, m, rad)."""
         return self.verified_pose - self.goal_pose
+
+    def to_dict(self) -> dict:
+        """Plain numbers for JSON (SI units; poses are footprint-centre poses, world frame)."""
+        out = {
+            "v0": self.v0.tolist(),
+            "omega0": float(self.omega0),
+            "method": Method(self.method).value,
+            "goal_pose": self.goal_pose.tolist(),
+            "verified_final_pose": self.verified_pose.tolist(),
+            "verified_stop_time": float(self.stop_time),
+            "residual": self.residual.tolist(),
+            "lateral_error": float(self.lateral_error),
+        }
+        if self.ignore_normal_lateral_error is not None:
+            out["ignore_normal_lateral_error"] = float(self.ignore_normal_lateral_error)
+        return out
 
 
 @dataclass(eq=False)
@@ -373,46 +408,74 @@ class InverseSolver:
         return SlideTable(s.with_law(equivalent_disk_law(s)), samples=0)
 
     def solve(self, distance: float, rotation: float, direction: float = 0.0, pose0=(0.0, 0.0, 0.0),
-              method: str = "auto", rtol: float = 1e-10) -> InverseSlide:
+              method: Method | str = Method.AUTO, rtol: float = 1e-10) -> InverseSlide:
         """Twist sliding from ``pose0`` by ``distance`` (m) along world angle ``direction`` (rad)
         while turning ``rotation`` (rad).
 
         ``method``: ``table`` or ``subdivision`` (axisymmetric), ``ignore-normal`` or ``full``
         (any object); ``auto`` picks ``table`` for axisymmetric sliders, else ``full``.
+
+        Raises
+        ------
+        InfeasibleError
+            For a negative distance or a method the object does not allow.
+        SolveError
+            If a root find fails, or the verifying slide misses the goal by more than
+            :data:`RESIDUAL_TOL` of the move (along-track and rotation only for ignore-normal,
+            whose sideways drift is reported, not corrected).
         """
+        try:
+            method = Method(method)
+        except ValueError:
+            raise ValueError(f"unknown method {method!r}") from None
+        if not (math.isfinite(distance) and math.isfinite(rotation) and math.isfinite(direction)):
+            raise InfeasibleError("distance, rotation and direction must be finite numbers")
         if distance < 0:
             raise InfeasibleError(f"distance must be >= 0 (got {distance}); reverse the direction instead")
         pose0 = np.asarray(pose0, dtype=float)
         e = np.array([math.cos(direction), math.sin(direction)])
         goal = pose0 + np.array([distance * e[0], distance * e[1], rotation])
         axi = self.slider.friction.axisymmetric and self.slider.friction.homogeneous
-        if method == "auto":
-            method = "table" if axi else "full"
-        if method in ("table", "subdivision") and not axi:
-            raise InfeasibleError(f"method {method!r} needs an axisymmetric object; use 'ignore-normal' or 'full'")
+        if method is Method.AUTO:
+            method = Method.TABLE if axi else Method.FULL
+        if method in (Method.TABLE, Method.SUBDIVISION) and not axi:
+            raise InfeasibleError(f"method {method.value!r} needs an axisymmetric object; use 'ignore-normal' "
+                                  "or 'full'")
         evals = 0
         ign_err = None
-        if method == "table":
+        if method is Method.TABLE:
             v, w = self.table.inverse(distance, rotation)
             v0 = v * e
-        elif method == "subdivision":
+        elif method is Method.SUBDIVISION:
             r = inverse_subdivision(self.slider, distance, rotation)
             v0, w, evals = r.speed * e, r.omega0, r.evaluations
-        elif method in ("ignore-normal", "full"):
+        else:
             v0, w, evals = self._ignore_normal(distance, rotation, e, pose0, rtol)
-            if method == "full":
+            if method is Method.FULL:
                 ign = slide(self.slider, v0, w, pose0, rtol).final_pose
                 ign_err = _lateral(ign - goal, e)
                 v0, w, n = self._full(goal, v0, w, pose0, rtol)
                 evals += n + 1
-        else:
-            raise ValueError(f"unknown method {method!r}")
         check = slide(self.slider, v0, w, pose0, rtol)
         lat = _lateral(check.final_pose - goal, e)
-        if method == "ignore-normal":
+        if method is Method.IGNORE_NORMAL:
             ign_err = lat
-        return InverseSlide(np.asarray(v0, float), float(w), method, goal, check.final_pose,
-                            check.stop_time, lat, ign_err, evals)
+        out = InverseSlide(np.asarray(v0, float), float(w), method, goal, check.final_pose,
+                           check.stop_time, lat, ign_err, evals)
+        self._check_residual(out, distance, rotation, e)
+        return out
+
+    def _check_residual(self, sol: InverseSlide, distance: float, rotation: float, e: np.ndarray) -> None:
+        """SolveError if the verifying slide missed the goal by more than RESIDUAL_TOL of the move."""
+        rho = self.slider.rho
+        r = sol.residual
+        miss = float(r[:2] @ e) if sol.method is Method.IGNORE_NORMAL else float(np.hypot(r[0], r[1]))
+        tol_x = RESIDUAL_TOL * max(distance, rho * abs(rotation)) + 1e-12
+        tol_th = RESIDUAL_TOL * max(abs(rotation), distance / rho) + 1e-12
+        if not (abs(miss) <= tol_x and abs(r[2]) <= tol_th):
+            raise SolveError(f"the {sol.method.value} inverse did not verify: its twist slides to within "
+                             f"{abs(miss):.3g} m and {abs(r[2]):.3g} rad of the goal (tolerance {tol_x:.2g} m, "
+                             f"{tol_th:.2g} rad)")
 
     def _ignore_normal(self, distance, rotation, e, pose0, rtol):
         """Paper §2.1.1: v0 along the goal direction; match along-track distance and rotation."""
@@ -421,11 +484,12 @@ class InverseSolver:
             return v_guess * e, w_guess, 0
         scale = np.array([max(v_guess, 1e-3), max(abs(w_guess), 1e-3 / self.slider.rho)])
         count = [0]
+        run = self._budgeted_slide(pose0, rtol, "ignore-normal")
 
         def resid(z):
             count[0] += 1
             v, w = z * scale
-            p = slide(self.slider, v * e, w, pose0, rtol).final_pose - pose0
+            p = run(v * e, w).final_pose - pose0
             return [(p[:2] @ e - distance) / max(distance, self.slider.body.footprint.size),
                     (p[2] - rotation) / max(abs(rotation), 1e-2)]
 
@@ -443,9 +507,9 @@ class InverseSolver:
             r_new = np.asarray(resid(z + dz))
             J = J + np.outer(r_new - r - J @ dz, dz) / (dz @ dz)
             z, r = z + dz, r_new
-        sol = root(resid, z, method="hybr", options={"xtol": 1e-12})  # the fallback: from where Newton got
+        sol = root(resid, z, method="hybr", options={"xtol": 1e-12, "maxfev": MAX_ROOT_SLIDES})  # the fallback: from where Newton got
         if not sol.success and np.max(np.abs(sol.fun)) > 1e-8:
-            raise SolveError(f"ignore-normal inverse did not converge: {sol.message}")
+            raise SolveError(f"ignore-normal inverse did not converge: {' '.join(sol.message.split())}")
         v, w = sol.x * scale
         return v * e, float(w), count[0]
 
@@ -459,6 +523,20 @@ class InverseSolver:
         return np.column_stack([(final(vw[0] + hv, vw[1]) - final(vw[0] - hv, vw[1])) / (2 * hv),
                                 (final(vw[0], vw[1] + hw) - final(vw[0], vw[1] - hw)) / (2 * hw)])
 
+    def _budgeted_slide(self, pose0, rtol, what: str):
+        """``slide`` from ``pose0`` drawing on one budget of :data:`MAX_INVERSE_EVALUATIONS` per solve."""
+        left = [MAX_INVERSE_EVALUATIONS]
+
+        def run(v0, omega0) -> Slide:
+            if left[0] <= 0:
+                raise SolveError(f"the {what} inverse did not converge within {MAX_INVERSE_EVALUATIONS} "
+                                 "evaluations of its trial slides")
+            sl = slide(self.slider, v0, omega0, pose0, rtol, max_evaluations=min(MAX_EVALUATIONS, left[0]))
+            left[0] -= max(sl.evaluations, 1)
+            return sl
+
+        return run
+
     def _full(self, goal, v0, w0, pose0, rtol):
         """Full root find on (dx, dy, dtheta) from the ignore-normal solution."""
         size = self.slider.body.footprint.size
@@ -466,15 +544,18 @@ class InverseSolver:
         sw = max(abs(w0), 1e-3 / self.slider.rho)
         count = [0]
         d_scale = max(float(np.hypot(*(goal[:2] - pose0[:2]))), size)
+        run = self._budgeted_slide(pose0, rtol, "full")
 
         def resid(z):
             count[0] += 1
-            p = slide(self.slider, z[:2] * sv, z[2] * sw, pose0, rtol).final_pose - goal
+            p = run(z[:2] * sv, z[2] * sw).final_pose - goal
             return [p[0] / d_scale, p[1] / d_scale, p[2] / max(abs(goal[2] - pose0[2]), 1e-2)]
 
-        sol = root(resid, [v0[0] / sv, v0[1] / sv, w0 / sw], method="hybr", options={"xtol": 1e-12})
+        sol = root(resid, [v0[0] / sv, v0[1] / sv, w0 / sw], method="hybr",
+                   options={"xtol": 1e-12, "maxfev": MAX_ROOT_SLIDES})
         if not sol.success and np.max(np.abs(sol.fun)) > 1e-8:
-            raise SolveError(f"full inverse did not converge: {sol.message} (residual {np.max(np.abs(sol.fun)):.2e})")
+            raise SolveError(f"full inverse did not converge: {' '.join(sol.message.split())} "
+                             f"(residual {np.max(np.abs(sol.fun)):.2e})")
         return sol.x[:2] * sv, float(sol.x[2] * sw), count[0]
 
 
