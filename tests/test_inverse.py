@@ -153,3 +153,13 @@ def test_table_at_the_degenerate_torque_scale_two():
     sol = InverseSolver(s).solve(0.01, 0.05)
     p = slide(s, sol.v0, sol.omega0).final_pose
     assert p[0] == pytest.approx(0.01, rel=1e-8) and p[2] == pytest.approx(0.05, rel=1e-8)
+
+
+def test_table_splines_slopes_are_their_derivatives(solver):
+    """The Newton polish of the fast inverse uses the splines' slopes: check them by central differences."""
+    t = solver.table
+    h = 1e-6
+    for phi in np.linspace(0.05, 1.5, 13):
+        for f in (t._X, t._TH, t._T):
+            fd = (f(phi + h) - f(phi - h)) / (2 * h)
+            assert f.slope(phi) == pytest.approx(fd, rel=1e-5, abs=1e-9 * abs(f(phi)))

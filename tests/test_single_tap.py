@@ -103,12 +103,46 @@ def test_outside_the_cone_names_the_nearest_reachable_move(disk_solvers):
     with pytest.raises(OutsideConeError, match="outside the reachable cone") as info:
         planner.plan([0.0, d, 1.05 * half * d])
     near = info.value.nearest_move
-    assert np.hypot(near[0], near[1]) == pytest.approx(d, rel=1e-9)
-    assert near[2] == pytest.approx(half * d, rel=1e-4)
+    # the exact answer: the projection onto the cone's edge in the norm |dp|^2 + rho^2 dtheta^2;
+    # the answer given is a hair (0.1 % of the cone's width) inside it and rounded to 1e-6
+    rho2 = solver.slider.rho ** 2
+    t = (d + rho2 * 1.05 * half * d * half) / (1 + rho2 * half * half)
+    move = np.array([0.0, d, 1.05 * half * d])
+
+    def dist(m):
+        dv = np.asarray(m) - move
+        return math.sqrt(dv[0] ** 2 + dv[1] ** 2 + rho2 * dv[2] ** 2)
+
+    exact = [0.0, t, t * half]
+    assert dist(exact) <= dist(near) <= dist(exact) + 2e-5  # the inset and rounding: 0.2 % of the move
+    assert abs(near[0]) < 1e-6 and near[2] / near[1] <= half
     plan = planner.plan(near)  # and it is reachable
     assert np.max(np.abs(plan.error)) < 1e-6
     with pytest.raises(InfeasibleError, match="rotate the object in place"):
         planner.plan([0.0, 0.0, 0.1])
+
+
+def test_nearest_reachable_move_is_nearer_than_a_known_reachable_one():
+    """The review's case: a flat face on the square cannot give -0.1 rad along 26.6 deg; the old
+    answer turned +0.304 rad, while (0.010402, 0.004098, -0.1), 0.99 mm away in the norm, plans."""
+    from taptraj.config import load_tap_problem
+
+    planner = TapPlanner(*load_tap_problem(str(ROOT / "problems" / "square_tap.yaml")))
+    move = np.array([0.01, 0.005, -0.1])
+    with pytest.raises(OutsideConeError) as info:
+        planner.plan(move)
+    near = info.value.nearest_move
+    rho2 = planner.slider.rho ** 2
+
+    def dist(m):
+        dv = np.asarray(m) - move
+        return math.sqrt(dv[0] ** 2 + dv[1] ** 2 + rho2 * dv[2] ** 2)
+
+    known = [0.010402, 0.004098, -0.1]
+    planner.plan(known, nearest=False)  # reachable
+    assert dist(near) <= dist(known)
+    assert near[2] == pytest.approx(-0.1, abs=1e-6)  # the wanted rotation is kept here
+    # (nearest_move returns only a move it has planned: that it is reachable is checked inside)
 
 
 def test_speed_range_is_enforced(disk_solvers):
@@ -196,7 +230,7 @@ def test_striker_block():
         ({"mass": 0.1, "mu": 0.2, "restitution": 0.5, "colour": 1}, "striker.colour: unknown key"),
         ({"mass": 0.1, "mu": 0.2}, "striker.restitution: missing"),
         ({"mass": 0.1, "mu": 0.2, "restitution": 1.5}, "striker.restitution"),
-        ({"mass": 0.1, "mu": 0.2, "restitution": 0.5, "shape": "flat"}, "face_width > 0"),
+        ({"mass": 0.1, "mu": 0.2, "restitution": 0.5, "shape": "flat"}, "face_width of at least"),
         ({"mass": 0.1, "mu": 0.2, "restitution": 0.5, "shape": "round"}, "striker.shape"),
         ({"mass": 0.1, "mu": 0.2, "restitution": 0.5, "speed": {"min": 2, "max": 1}}, "striker.speed"),
         ({"mass": 0.1, "mu": 0.2, "restitution": 0.5, "resolution": {"heading": "ten"}}, "not an angle"),
@@ -266,3 +300,21 @@ def test_pure_translation_tap_in_closed_form(disk_solvers, shape, m, e):
     assert plan.outcome.contact.kind == ("face" if shape == "flat" else "edge")
     np.testing.assert_allclose(plan.outcome.contact_point, -0.05 * np.array([math.cos(psi), math.sin(psi)]),
                                atol=1e-9)
+
+
+def test_flush_flat_face_lies_between_its_limits():
+    """The flush rule (impulse at the middle of the overlap) and its effect, as documented in
+    taptraj.model.contact: 0 rad flush, -/+0.206 rad at headings 1e-9 rad either side."""
+    from taptraj.config import load_tap_problem
+    from taptraj.model.device import Command, simulate_command
+
+    slider, device = load_tap_problem(str(ROOT / "problems" / "square_tap.yaml"))
+    turn = {}
+    for dh in (-1e-9, 0.0, 1e-9):
+        out = simulate_command(slider, device, Command(np.array([-0.06, 0.0, dh]), 0.3))
+        turn[dh] = (out.contact.kind, round(float(out.final_pose[2]), 3))
+    assert turn == {-1e-9: ("edge", -0.206), 0.0: ("line", 0.0), 1e-9: ("edge", 0.206)}
+    for lateral in (0.004, 0.013):  # off centre: the flush result still lies between the two ends'
+        t = [float(simulate_command(slider, device, Command(np.array([-0.06, lateral, dh]), 0.3)).final_pose[2])
+             for dh in (-1e-9, 0.0, 1e-9)]
+        assert min(t[0], t[2]) < t[1] < max(t[0], t[2])
