@@ -292,7 +292,8 @@ def test_cli_positioning_writes_the_report_and_results_keys(tmp_path, capsys):
     assert code == 0, err
     assert {p.name for p in out.iterdir()} == {"report.md", "results.json", "taps.png", "trials.png"}
     res = json.loads((out / "results.json").read_text())
-    assert set(res["planners"]) == {"exact", "conservative", "multitap"}
+    from taptraj.planners.registry import PLANNERS
+    assert set(res["planners"]) == set(PLANNERS)  # every registered planner kind gets a row
     for row in res["planners"].values():
         assert {"trials", "success_rate", "taps_mean", "taps_std", "taps_max", "plan_time_s_per_tap"} <= set(row)
         assert row["trials"] == 3
