@@ -97,8 +97,8 @@ def run(task: str, kind: str, draws: int, seed: int) -> dict:
     feasible, reached, counts, step_times, failures, fallbacks = 0, 0, [], [], 0, 0
     for i in range(draws):
         rng = np.random.default_rng([seed, i])
-        if hasattr(pol, "restart"):
-            pol.restart()
+        if hasattr(pol, "reset"):
+            pol.reset()
         first = nominal.taps[0]
         pose = execute(problem.start, first.predicted_pose, errors, rng.normal(size=3))
         feasible += rest_feasible(oracle, problem, nominal, pose)

@@ -122,7 +122,7 @@ class NlpPolicy(FeedbackPolicy):
 
     def plan(self) -> Plan:
         """The policy rolled out (see the module docstring), with every solve in ``solver_info``.
-        Afterwards :meth:`restart` acts on this plan again."""
+        Afterwards :meth:`reset` acts on this plan again."""
         self._sol, self._next, self.solves = None, 0, []
         self._nominal = None
         plan = super().plan()
@@ -133,7 +133,7 @@ class NlpPolicy(FeedbackPolicy):
         """The :class:`~taptraj.nlp.result.NlpSolution` in effect (None before the first step)."""
         return self._sol
 
-    def restart(self) -> None:
+    def reset(self) -> None:
         """A new trial from the start: act on the first solution of the last :meth:`plan` again
         (its first tap next, nothing re-solved), or, without one, forget the solution in effect."""
         self._sol, self._fallback = self._nominal if self._nominal is not None else (None, False)
