@@ -3,6 +3,7 @@ rest of the plan re-planned after every draw, for the paper's three planners and
 
 Run:  python bench/bench_robustness.py [--draws 200] [--task paper|long|both]
       [--planners exact,conservative,multitap,nlp,robust_nlp] [--seed 1] [--json rows.json]
+      [--confidence C]   (the planners' margins at C sigma; the draws keep the error model's sigmas)
       python bench/bench_robustness.py --merge rows_a.json rows_b.json     (print one table)
 
 Tasks: the shipped problems/paper_positioning.yaml (10 mm and 10 deg to 1 mm and 1 deg) and
@@ -15,10 +16,11 @@ distance sideways). Every planner runs as the feedback policy ``taptraj.policy(p
   ``d (1 + sigma_t xi_1)`` along the planned one, ``d sigma_l xi_2`` across it and
   ``alpha (1 + sigma_r xi_3)`` in heading (``xi`` standard normal); draw i uses the same random
   numbers for every planner (seeded by (seed, i)).
-* **rest feasible**: after the first tap's draw, can the planned N - 1 remaining taps still reach
-  the goal? One test for every planner: the plain NLP with N - 1 taps solved from the executed
-  pose (warm from the plan's remaining twists); for a one-tap plan, the executed tap landed within
-  the tolerance. The robust planners promise this for errors inside their ellipses (2 sigma).
+* **rest feasible**: after the first tap's draw, can N - 1 taps (the plan's remaining number)
+  still reach the goal from the executed pose, in the planners' nominal model? One test for
+  every planner (:class:`RestOracle`: the exact planner's cones, or the plain NLP from two warm
+  starts); for a one-tap plan, the executed tap landed within the tolerance. The robust planners
+  promise this for errors inside their ellipses.
 * **taps to goal**: the closed loop goes on, each later tap executed with fresh errors from the
   same draw's stream, the policy asked for the next tap from where the object really is, until
   the pose is within tolerance (or 16 taps, or the policy finds no tap): the share of draws that
@@ -26,7 +28,11 @@ distance sideways). Every planner runs as the feedback policy ``taptraj.policy(p
   previous solution shifted by one tap (``taptraj.planners.nlp``).
 
 The errors are those the margins are planned for (the planners' own error model), so this checks
-the margins' construction, not the model's fidelity to a real table. Times are per policy step
+the margins' construction, not the model's fidelity to a real table. A margin at ``confidence``
+c sigma covers the draws inside the c-sigma ellipse: for c = 2 that is 86 % of Gaussian draws in
+two dimensions (the paper task, no lateral error) and 74 % in three (the long task), so a robust
+planner's "rest feasible" can fall short of 95 % with margins that are exactly right;
+``--confidence`` re-plans with wider margins (``c = 2.8`` covers 95 % in three dimensions). Times are per policy step
 (median), on a shared machine: compare within a run.
 """
 
@@ -38,9 +44,11 @@ import math
 import statistics
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
+from tqdm import tqdm
 
 from taptraj.errors import TaptrajError
 from taptraj.nlp import NlpPlanner, TapSequenceProblem, from_guesses
@@ -63,45 +71,88 @@ def execute(pose0, predicted, errors, xi) -> np.ndarray:
     return pose0 + np.array([*(along * e + side * np.array([-e[1], e[0]])), D[2] * (1 + errors.rotation * xi[2])])
 
 
-def rest_feasible(oracle: NlpPlanner, problem, plan, pose) -> bool:
-    """Can the plan's remaining taps (their number) reach the goal from ``pose``?"""
-    n = len(plan.taps) - 1
-    if problem.tolerance.holds(pose, problem.goal):
-        return True
-    if n == 0:
-        return False
-    goal = problem.goal.copy()
-    goal[2] = pose[2] + math.remainder(goal[2] - pose[2], 2 * math.pi)
-    values = oracle.problem.values(start=pose, goal=goal)
-    try:
-        warm = from_guesses(problem.slider, oracle.mesh, pose, [t.twist for t in plan.taps[1:]])
-    except (TaptrajError, ValueError):
-        warm = None
-    return oracle.solve(n, values, warm).solved
+class RestOracle:
+    """Can N remaining taps still reach the goal from a pose (in the planners' nominal model)?
+
+    Yes if any of three independent witnesses finds such a plan: the paper's exact planner (its
+    one or two taps through the reachable cones; axisymmetric objects), the plain NLP with the
+    plan's remaining taps warm-started from their twists, or the plain NLP's fewest taps (1 .. N)
+    from its own split of the move. One witness alone is not enough: from a plan's own twists
+    IPOPT reports ``Infeasible_Problem_Detected`` for poses the exact planner reaches in one tap
+    (measured on the paper task, robust plan at 2.8 sigma: 2 of 6 draws).
+    """
+
+    def __init__(self, problem):
+        self.problem = problem
+        self.nlp = NlpPlanner(TapSequenceProblem.from_problem(problem))
+        self.exact = policy(problem, "exact") if policy_applies(problem, "exact") else None
+        self.witness: dict[str, int] = {"tolerance": 0, "exact": 0, "nlp_plan_warm": 0, "nlp_split": 0, "none": 0}
+
+    def __call__(self, plan, pose) -> bool:
+        problem, n = self.problem, len(plan.taps) - 1
+        found = self._witness(plan, pose, n)
+        self.witness[found or "none"] += 1
+        return found is not None
+
+    def _witness(self, plan, pose, n: int) -> str | None:
+        problem = self.problem
+        if problem.tolerance.holds(pose, problem.goal):
+            return "tolerance"
+        if n == 0:
+            return None
+        if self.exact is not None:
+            try:
+                tap = self.exact.step(pose, 0)
+            except TaptrajError:
+                tap = None
+            if tap is not None and tap.expected_taps is not None and tap.expected_taps <= n:
+                return "exact"
+        goal = problem.goal.copy()
+        goal[2] = pose[2] + math.remainder(goal[2] - pose[2], 2 * math.pi)
+        values = self.nlp.problem.values(start=pose, goal=goal)
+        try:
+            warm = from_guesses(problem.slider, self.nlp.mesh, pose, [t.twist for t in plan.taps[1:]])
+        except (TaptrajError, ValueError):
+            warm = None
+        if warm is not None and self.nlp.solve(n, values, warm).solved:
+            return "nlp_plan_warm"
+        if self.nlp.plan(values, first=1, last=n).solved:
+            return "nlp_split"
+        return None
 
 
-def run(task: str, kind: str, draws: int, seed: int) -> dict:
+def policy_applies(problem, kind: str) -> bool:
+    from taptraj.planners.registry import planner_class
+    from taptraj.problem import PlannerKind
+
+    return planner_class(PlannerKind(kind)).applies(problem) is None
+
+
+def run(task: str, kind: str, draws: int, seed: int, confidence: float | None = None) -> dict:
     problem = load_problem(PROBLEMS / TASKS[task])
+    if confidence is not None:  # the planners' margins at another confidence (the draws' sigmas unchanged)
+        problem = replace(problem, error_model=replace(problem.error_model, confidence=confidence))
     pol = policy(problem, kind)
     t0 = time.perf_counter()
     nominal = pol.plan()
     plan_time = time.perf_counter() - t0
-    row = dict(task=task, planner=kind, draws=draws, planned=len(nominal.taps), status=nominal.status.value,
+    row = dict(task=task, planner=kind, confidence=problem.error_model.confidence, draws=draws, planned=len(nominal.taps), status=nominal.status.value,
                plan_time=plan_time)
     if nominal.status.value not in ("unverified", "solved") or not nominal.taps:
         return row | {"message": nominal.message}
     margins = [t.margin for t in nominal.taps if t.margin is not None]
     row["margin"] = min(margins) if margins else None
-    oracle = NlpPlanner(TapSequenceProblem.from_problem(problem))
+    oracle = RestOracle(problem)
     errors = problem.error_model
     feasible, reached, counts, step_times, failures, fallbacks = 0, 0, [], [], 0, 0
-    for i in range(draws):
+    bar = tqdm(range(draws), desc=f"{task} {kind}", unit="draw", file=sys.stderr, leave=False)
+    for i in bar:
         rng = np.random.default_rng([seed, i])
         if hasattr(pol, "reset"):
             pol.reset()
         first = nominal.taps[0]
         pose = execute(problem.start, first.predicted_pose, errors, rng.normal(size=3))
-        feasible += rest_feasible(oracle, problem, nominal, pose)
+        feasible += oracle(nominal, pose)
         # the closed loop: the policy's next tap from where the object really is
         pol.step(problem.start, 0)  # (the plan's first tap, executed above: the policy now acts on its plan)
         n = 1
@@ -121,15 +172,19 @@ def run(task: str, kind: str, draws: int, seed: int) -> dict:
         if problem.tolerance.holds(pose, problem.goal):
             reached += 1
             counts.append(n)
-        if (i + 1) % 20 == 0 or i + 1 == draws:
-            print(f"  ... {task} {kind}: {i + 1}/{draws} draws, rest feasible {feasible / (i + 1) * 100:.1f} %, reached "
-                  f"{reached / (i + 1) * 100:.1f} %, taps {statistics.mean(counts) if counts else math.nan:.2f}, "
-                  f"{time.perf_counter() - t0:.0f} s", file=sys.stderr, flush=True)
+        bar.set_postfix_str(f"rest feasible {feasible / (i + 1) * 100:.1f} %, reached {reached / (i + 1) * 100:.1f} %")
+    bar.close()
     return row | dict(feasible=feasible / draws, reached=reached / draws,
                       mean=statistics.mean(counts) if counts else math.nan,
                       sd=statistics.pstdev(counts) if counts else math.nan,
                       step=statistics.median(step_times) if step_times else math.nan,
-                      failures=failures, fallbacks=fallbacks / draws, wall=time.perf_counter() - t0)
+                      failures=failures, fallbacks=fallbacks / draws, witness=oracle.witness, wall=time.perf_counter() - t0)
+
+
+def label(row: dict) -> str:
+    """The planner kind, with the margins' confidence where it is not the task's (2 sigma)."""
+    c = row.get("confidence", 2.0)
+    return row["planner"] if c == 2.0 else f"{row['planner']} (margins at {c:g} sigma)"
 
 
 def table(rows: list[dict]) -> str:
@@ -138,10 +193,10 @@ def table(rows: list[dict]) -> str:
              "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for r in rows:
         if "feasible" not in r:
-            lines.append(f"| {r['task']} | {r['planner']} | - | - | - | - | {r.get('message', r['status'])} | - | - |")
+            lines.append(f"| {r['task']} | {label(r)} | - | - | - | - | {r.get('message', r['status'])} | - | - |")
             continue
-        margin = "-" if r.get("margin") is None else f"{r['margin'] * 1e3:+.3f}"
-        lines.append(f"| {r['task']} | {r['planner']} | {r['planned']} | {margin} | {r['feasible'] * 100:.1f} % | "
+        margin = "-" if r.get("margin") is None else f"{round(r['margin'] * 1e3, 3) + 0.0:+.3f}"
+        lines.append(f"| {r['task']} | {label(r)} | {r['planned']} | {margin} | {r['feasible'] * 100:.1f} % | "
                      f"{r['reached'] * 100:.1f} % | {r['mean']:.2f} +- {r['sd']:.2f} | {r['step'] * 1e3:.1f} ms | "
                      f"{r['plan_time']:.2f} s |")
     return "\n".join(lines)
@@ -153,6 +208,7 @@ def main() -> None:
     ap.add_argument("--task", choices=("paper", "long", "both"), default="both")
     ap.add_argument("--planners", default=",".join(KINDS), help="comma-separated planner kinds")
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--confidence", type=float, help="the planners' margins at this many sigma (default: the task's)")
     ap.add_argument("--json", type=Path, help="write the rows here (JSON) as well")
     ap.add_argument("--merge", type=Path, nargs="+", help="print one table from rows written by --json")
     args = ap.parse_args()
@@ -168,7 +224,7 @@ def main() -> None:
     rows = []
     for task in tasks:
         for kind in kinds:
-            rows.append(run(task, kind, args.draws, args.seed))
+            rows.append(run(task, kind, args.draws, args.seed, args.confidence))
             print(f"row: {json.dumps(rows[-1])}", file=sys.stderr, flush=True)
             if args.json:
                 args.json.write_text(json.dumps(rows, indent=1))
