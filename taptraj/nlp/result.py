@@ -155,6 +155,7 @@ class NlpSolution:
     values: object = field(default=None, repr=False)
     progress: tuple = field(default=(), repr=False)
     warm: object = field(default=None, repr=False)
+    ipopt_cpu_time: float = 0.0
 
     @property
     def solved(self) -> bool:
@@ -182,5 +183,6 @@ class NlpSolution:
             "iterations": self.iterations,
             "solve_time_s": self.solve_time,
             "ipopt_time_s": self.ipopt_time,
+            "ipopt_cpu_time_s": self.ipopt_cpu_time,
             "build_time_s": self.build_time,
         }

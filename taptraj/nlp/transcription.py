@@ -164,7 +164,7 @@ class TapSequenceNLP:
     hessian : str
         ``exact`` or ``limited-memory``.
     jit : bool
-        Compile the NLP's functions (one-time cost of seconds; needs gcc).
+        Compile the collocated rates (one-time cost of seconds; needs gcc).
     max_iter : int
         IPOPT's iteration cap.
 
@@ -362,6 +362,7 @@ class TapSequenceNLP:
                           "hessian_approximation": hessian}}
         self._opts = opts
         self._solvers: dict[tuple, ca.Function] = {}
+        self._warm_ipopt = dict(WARM_IPOPT)
         outs = {"final": self.final}
         if self.cone_slope is not None:
             outs["cone_slope"] = self.cone_slope
@@ -462,12 +463,28 @@ class TapSequenceNLP:
         """(variables, constraints) of the NLP."""
         return self._x.numel(), self.opti.ng
 
+    def set_ipopt_options(self, cold: dict | None = None, warm: dict | None = None) -> None:
+        """Change IPOPT's options: ``cold`` for every solve, ``warm`` (replacing
+        :data:`WARM_IPOPT`) for starts from a solution of this NLP. The solvers are re-created
+        on their next use (for benchmarks of IPOPT's settings)."""
+        self._opts["ipopt"].update(cold or {})
+        if warm is not None:
+            self._warm_ipopt = dict(warm)
+        self._solvers.clear()
+
+    def solver_stats(self, warm: bool = False) -> dict:
+        """CasADi's statistics of the last solve by the cold (or warm) solver: IPOPT's return
+        status and iterations, and the wall and CPU time of each NLP function
+        (``t_wall_nlp_hess_l``, ``t_proc_nlp_jac_g``, ...; s)."""
+        solver = self._solvers.get(warm)
+        return dict(solver.stats()) if solver is not None else {}
+
     def _solver(self, warm: bool) -> ca.Function:
         """IPOPT on the declared problem; a warm start keeps the barrier small and the iterate put."""
         if warm not in self._solvers:
             opts = {**self._opts, "ipopt": dict(self._opts["ipopt"])}
             if warm:
-                opts["ipopt"].update(WARM_IPOPT)
+                opts["ipopt"].update(self._warm_ipopt)
             self._solvers[warm] = ca.nlpsol("taps", "ipopt", self._nlp, opts)
         return self._solvers[warm]
 
@@ -531,9 +548,9 @@ class TapSequenceNLP:
         if same:
             args.update(lam_g0=warm.lam_g, lam_x0=warm.lam_x)
         solver = self._solver(same) if callback is None else self._live_solver(callback, lbg, ubg)
-        t1 = time.perf_counter()
+        t1, c1 = time.perf_counter(), time.process_time()
         res = solver(**args)
-        ipopt_time = time.perf_counter() - t1
+        ipopt_time, ipopt_cpu = time.perf_counter() - t1, time.process_time() - c1
         stats = solver.stats()
         ipopt_status = str(stats.get("return_status", "unknown"))
         status = IPOPT_STATUS.get(ipopt_status, NlpStatus.FAILED)
@@ -542,7 +559,7 @@ class TapSequenceNLP:
         self._fresh = False
         hist = stats.get("iterations", {})
         progress = tuple(zip(*(hist.get(k, []) for k in ("obj", "inf_pr", "inf_du")))) if hist else ()
-        base = dict(n_taps=self.n_taps, iterations=iters, ipopt_time=ipopt_time, build_time=build,
+        base = dict(n_taps=self.n_taps, iterations=iters, ipopt_time=ipopt_time, ipopt_cpu_time=ipopt_cpu, build_time=build,
                     robust=self.robust, values=values, progress=progress)
         if status is not NlpStatus.SOLVED:
             return NlpSolution(status, ipopt_status, self._failure(status, ipopt_status, iters), taps=(),
