@@ -284,13 +284,14 @@ def test_cli_json_carries_ipopt_and_the_collocated_poses(capsys):
         assert max(abs(m) for m in t["mismatch"]) < HEAD
 
 
-def test_cli_recording_holds_ipopt_the_collocated_and_the_shot_taps(tmp_path, capsys):
+@pytest.mark.parametrize("kind", ["nlp", "robust_nlp"])
+def test_cli_recording_holds_ipopt_the_collocated_and_the_shot_taps(kind, tmp_path, capsys):
     from test_viz import read, verify as verify_rrd
 
     from taptraj.viz import schema
 
     path = tmp_path / "nlp.rrd"
-    assert main(["solve", str(PROBLEMS / "paper_positioning.yaml"), "--planner", "robust_nlp", "--rrd", str(path),
+    assert main(["solve", str(PROBLEMS / "paper_positioning.yaml"), "--planner", kind, "--rrd", str(path),
                  "--json"]) == 0
     r = json.loads(capsys.readouterr().out)
     verify_rrd(path)
@@ -299,15 +300,16 @@ def test_cli_recording_holds_ipopt_the_collocated_and_the_shot_taps(tmp_path, ca
     assert not [e for e in logged if schema.entity_for(e) is None]
     solves = r["solver_info"]["solves"]
     # IPOPT's progress per iteration, every solve of the plan on one iteration timeline
-    assert rows[schema.plan_ipopt("robust_nlp", "objective")].temporal == sum(s["iterations"] + 1 for s in solves)
-    assert "iteration" in rows[schema.plan_ipopt("robust_nlp", "inf_du")].timelines
+    assert rows[schema.plan_ipopt(kind, "objective")].temporal == sum(s["iterations"] + 1 for s in solves)
+    assert "iteration" in rows[schema.plan_ipopt(kind, "inf_du")].timelines
     for k in range(len(r["taps"])):  # collocated next to shot, with the ellipse and its margin
-        assert rows[schema.plan_tap_part("robust_nlp", k, "path")].temporal == 1
-        assert rows[schema.plan_ellipse("robust_nlp", k)].temporal == 1
+        assert rows[schema.plan_tap_part(kind, k, "path")].temporal == 1
+        assert rows[schema.plan_tap_part(kind, k, "rest")].temporal == 1
+        assert rows[schema.plan_ellipse(kind, k)].temporal == 1
         for part in ("device", "contact", "impulse", "friction_cone", "path"):
             assert rows[schema.tap_part(k, part)].temporal == 1
-    assert rows[schema.plan_margin("robust_nlp")].temporal == len(r["taps"])
-    assert f"world/plan/robust_nlp/path" in logged and "plan/robust_nlp/summary" in logged
+    assert rows[schema.plan_margin(kind)].temporal == len(r["taps"])
+    assert f"world/plan/{kind}/path" in logged and f"plan/{kind}/summary" in logged
 
 
 def test_docstring_examples(monkeypatch):
