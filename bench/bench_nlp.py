@@ -1,7 +1,7 @@
 """Benchmark of the tap-sequence NLP (issue 9): speed of builds, cold and warm solves, and the
 collocation's accuracy against shooting.
 
-Run:  python bench/bench_nlp.py [--quick] [--no-jit] [--no-variants]
+Run:  python bench/bench_nlp.py [--quick] [--no-jit] [--no-variants] [--accuracy-only]
 
 Tasks (taptraj.nlp.examples): the paper's (10 mm and 10 deg to 1 mm and 1 deg, a disk whose
 striker gives a third of the rotation per 10 mm tap) and a long one (40 mm, 10 mm sideways,
@@ -174,6 +174,7 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="fewer re-solves and meshes")
     ap.add_argument("--no-jit", action="store_true", help="skip the compiled variants (they need gcc)")
     ap.add_argument("--no-variants", action="store_true", help="skip the table of speed variants")
+    ap.add_argument("--accuracy-only", action="store_true", help="only the collocation-vs-shooting table")
     args = ap.parse_args()
     repeats = 6 if args.quick else 20
 
@@ -192,7 +193,8 @@ def main() -> None:
     from taptraj.planners.solve import policy
 
     steps = {}
-    for task_file, name in (("paper_positioning.yaml", "paper"), ("long_positioning.yaml", "long")):
+    for task_file, name in (() if args.accuracy_only else (("paper_positioning.yaml", "paper"),
+                                                             ("long_positioning.yaml", "long"))):
         prob = load_problem(PROBLEMS / task_file)
         for kind in ("exact", "conservative", "multitap"):
             pol = policy(prob, kind)
@@ -207,25 +209,26 @@ def main() -> None:
             steps[(name, kind)] = statistics.median(t)
 
     rows = []
-    for task, name in ((paper_task, "paper"), (long_task, "long")):
+    for task, name in (() if args.accuracy_only else ((paper_task, "paper"), (long_task, "long"))):
         for n, robust in ((2, False), (5, True)):
             for jit in ((False,) if args.no_jit else (False, True)):
                 progress(f"{name}: {n} {'robust ' if robust else ''}taps{' (jit)' if jit else ''}")
                 rows.append(speed_rows(task, name, n, robust, jit, repeats, baseline))
 
-    print(f"\nSpeed (one run; warm = median of {repeats} perturbed re-solves; baseline: the geometric "
-          f"single-tap planner, {baseline * 1e3:.1f} ms per tap)\n")
-    print("Geometric planners, one policy step from a perturbed pose (median): " + "; ".join(
-        f"{name} {kind} {t * 1e3:.2f} ms" for (name, kind), t in steps.items()) + "\n")
-    print("| task | NLP | build | cold solve (iterations) | warm re-solve (iterations) | its CPU time | solved | "
-          "command recovery | warm / single-tap planner |")
-    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
-    for r in rows:
-        print(f"| {r['task']} | {r['config']} | {r['build']:.2f} s | {r['cold'] * 1e3:.0f} ms ({r['cold_iters']}) | "
-              f"{r['warm'] * 1e3:.1f} ms ({r['warm_iters']:g}) | {r['cpu'] * 1e3:.1f} ms | {r['ok']} | {r['recover'] * 1e3:.1f} ms | "
-              f"{r['ratio']:.2f}x |")
+    if rows:
+        print(f"\nSpeed (one run; warm = median of {repeats} perturbed re-solves; baseline: the geometric "
+              f"single-tap planner, {baseline * 1e3:.1f} ms per tap)\n")
+        print("Geometric planners, one policy step from a perturbed pose (median): " + "; ".join(
+            f"{name} {kind} {t * 1e3:.2f} ms" for (name, kind), t in steps.items()) + "\n")
+        print("| task | NLP | build | cold solve (iterations) | warm re-solve (iterations) | its CPU time | solved | "
+              "command recovery | warm / single-tap planner |")
+        print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+        for r in rows:
+            print(f"| {r['task']} | {r['config']} | {r['build']:.2f} s | {r['cold'] * 1e3:.0f} ms ({r['cold_iters']}) | "
+                  f"{r['warm'] * 1e3:.1f} ms ({r['warm_iters']:g}) | {r['cpu'] * 1e3:.1f} ms | {r['ok']} | {r['recover'] * 1e3:.1f} ms | "
+                  f"{r['ratio']:.2f}x |")
 
-    if not args.no_variants:
+    if not (args.no_variants or args.accuracy_only):
         var = variant_rows(repeats, not args.no_jit)
         print(f"\nWhat the robust 5-tap warm re-solve spends (paper task, median of {repeats} perturbed re-solves; "
               "CPU ms; one change per row)\n")
@@ -244,7 +247,8 @@ def main() -> None:
     goals = [problem.goal] + [np.array([rng.uniform(-0.02, 0.02), rng.uniform(-0.02, 0.02), rng.uniform(-0.3, 0.3)])
                               for _ in range(2 if args.quick else 5)]
     meshes = [LogSpeedMesh(4, 4, 5.0), LogSpeedMesh(8, 3, 7.0), LogSpeedMesh(12, 3, 7.0, 1.0), LogSpeedMesh(4, 4, 7.0),
-              LogSpeedMesh(3, 4, 5.0), LogSpeedMesh(4, 5, 5.0), LogSpeedMesh(8, 2, 5.0)]
+              LogSpeedMesh(3, 4, 5.0), LogSpeedMesh(4, 5, 5.0), LogSpeedMesh(8, 2, 5.0), LogSpeedMesh(1, 8, 5.0),
+              LogSpeedMesh(1, 9, 5.0), LogSpeedMesh(2, 5, 5.0)]
     if args.quick:
         meshes = meshes[:3]
     acc = accuracy_rows(meshes, goals)

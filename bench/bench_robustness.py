@@ -29,10 +29,11 @@ distance sideways). Every planner runs as the feedback policy ``taptraj.policy(p
 
 The errors are those the margins are planned for (the planners' own error model), so this checks
 the margins' construction, not the model's fidelity to a real table. A margin at ``confidence``
-c sigma covers the draws inside the c-sigma ellipse: for c = 2 that is 86 % of Gaussian draws in
-two dimensions (the paper task, no lateral error) and 74 % in three (the long task), so a robust
-planner's "rest feasible" can fall short of 95 % with margins that are exactly right;
-``--confidence`` re-plans with wider margins (``c = 2.8`` covers 95 % in three dimensions). Times are per policy step
+c sigma covers the draws inside the c-sigma ellipse (for c = 2, 86 % of Gaussian draws in two
+dimensions, 74 % in three), but the margins are worst cases of linearised constraints, so draws
+outside the ellipse mostly stay feasible too; ``--confidence`` re-plans with other margins.
+The test is weak for plans of three taps or more: in the README's run the exact planner's two
+taps reached the goal from every executed pose of every such plan. Times are per policy step
 (median), on a shared machine: compare within a run.
 """
 
