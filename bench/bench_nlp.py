@@ -147,9 +147,14 @@ def variant_rows(repeats: int, jit: bool) -> list[dict]:
     return rows
 
 
-def accuracy_rows(meshes, goals) -> list[dict]:
+def square_task() -> TapSequenceProblem:
+    """The shipped square task (problems/square_positioning.yaml)."""
+    return TapSequenceProblem.from_problem(load_problem(PROBLEMS / "square_positioning.yaml"))
+
+
+def accuracy_rows(meshes, goals, task=paper_task) -> list[dict]:
     rows = []
-    problem = paper_task()
+    problem = task()
     for mesh in meshes:
         planner = NlpPlanner(problem, mesh=mesh)
         worst = [0.0, 0.0]
@@ -160,7 +165,7 @@ def accuracy_rows(meshes, goals) -> list[dict]:
                 continue
             shot = shoot(sol, problem.slider, problem.device)
             worst = [max(worst[0], shot.position), max(worst[1], shot.heading)]
-            again = planner.nlp(sol.n_taps).solve(problem.values(goal=g + [2e-4, 0, 0.002]), sol.warm)
+            again = planner.nlp(sol.n_taps, sol.warm.edges).solve(problem.values(goal=g + [2e-4, 0, 0.002]), sol.warm)
             t_warm.append(again.ipopt_time)
         rows.append(dict(mesh=f"{mesh.intervals} x {mesh.degree}, U {mesh.horizon:g}, grading {mesh.grading:g}",
                          nodes=mesh.n_nodes, position=worst[0], heading=worst[1],
@@ -253,6 +258,16 @@ def main() -> None:
         meshes = meshes[:3]
     acc = accuracy_rows(meshes, goals)
     print(f"\nCollocation vs shooting ({len(goals)} paper-task goals, fewest taps; worst shot rest-pose mismatch)\n")
+    print("| mesh (intervals x degree, horizon U, grading) | nodes per slide | position | heading | warm re-solve |")
+    print("| --- | --- | --- | --- | --- |")
+    for r in acc:
+        print(f"| {r['mesh']} | {r['nodes']} | {r['position']:.1e} m | {r['heading']:.1e} rad | {r['warm'] * 1e3:.1f} ms |")
+
+    square = square_task()
+    goals = [square.goal] + [square.goal + np.array([rng.uniform(-0.01, 0.01), rng.uniform(-0.01, 0.01),
+                                                     rng.uniform(-0.2, 0.2)]) for _ in range(2 if args.quick else 4)]
+    acc = accuracy_rows([LogSpeedMesh(), LogSpeedMesh(1, 8, 5.0)], goals, square_task)
+    print(f"\nThe same for the square (problems/square_positioning.yaml, {len(goals)} goals)\n")
     print("| mesh (intervals x degree, horizon U, grading) | nodes per slide | position | heading | warm re-solve |")
     print("| --- | --- | --- | --- | --- |")
     for r in acc:
