@@ -223,6 +223,24 @@ def test_iteration_cap_is_a_status_not_a_plan(paper):
     assert "Maximum_Iterations_Exceeded" in sol.message and "\n" not in sol.message
 
 
+def test_ipopt_options_and_statistics_of_a_built_nlp(planner, paper):
+    """set_ipopt_options re-creates the solvers (a cap of 2 stops the next solve), solver_stats
+    reports the last solve, and a solution carries IPOPT's CPU time."""
+    nlp = planner.nlp(2)
+    base = planner.plan()
+    sol = nlp.solve(paper.values(goal=paper.goal + [2e-4, 0, 0.002]), base.warm)
+    stats = nlp.solver_stats(warm=True)
+    assert sol.solved and stats["iter_count"] == sol.iterations and stats["t_proc_nlp_hess_l"] > 0
+    assert 0 < sol.ipopt_cpu_time and sol.to_dict()["ipopt_cpu_time_s"] == sol.ipopt_cpu_time
+    try:
+        nlp.set_ipopt_options({"max_iter": 2})
+        capped = nlp.solve(paper.values(goal=paper.goal + [1e-3, 1e-3, 0.02]), split_guess(paper, 2, nlp.mesh))
+        assert capped.status is NlpStatus.ITERATION_LIMIT and capped.iterations == 2
+    finally:
+        nlp.set_ipopt_options({"max_iter": planner.max_iter})
+    assert nlp.solve(paper.values(), base.warm).solved
+
+
 def test_a_solution_is_logged_collocated_next_to_shot(tmp_path, planner, paper):
     """IPOPT's progress per iteration, the collocated taps and the shot ones, in one recording."""
     from rerun.chunk import RrdReader
