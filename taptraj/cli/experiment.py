@@ -129,6 +129,12 @@ def run_closed_loop(args: argparse.Namespace) -> int:
     for s in result.summaries:
         print(f"{s.label:24s} {s.trials:6d} {100 * s.success_rate:7.0f}% {s.taps_mean:8.2f} ± {s.taps_std:5.2f} "
               f"{s.taps_max:4d} {str(s.planned_taps or '-'):>8s} {s.plan_time_s_per_tap * 1e3:7.2f} ms")
+    for s in result.summaries:
+        if math.isfinite(s.resolve_rate):
+            fails = ", ".join(f"{k} {v}" for k, v in sorted(s.failures.items())) or "no failed solve"
+            rt = s.resolve_time_s_per_tap * 1e3 if math.isfinite(s.resolve_time_s_per_tap) else math.nan
+            print(f"{'':12s} {s.label}: {100 * s.resolve_rate:.0f}% of the steps re-solved, {rt:.1f} ms each "
+                  f"(median), longest step {s.plan_time_s_max:.2f} s; {fails}")
     for kind, why in result.skipped.items():
         print(f"not run      {kind}: {why}")
     if result.calibration is not None:

@@ -18,6 +18,13 @@ solution); if it has ``reset()``, the loop calls it before the trial's first ste
 never depends on the trials that ran before it on the same worker (which keeps a run's numbers
 independent of the worker count).
 
+Solves. A policy that keeps a list ``solves`` of its numerical solves (the NLP: one dict per
+IPOPT solve with ``n_taps``, ``ipopt_status``, ``iterations``, ``time_s``, ``start``) has the
+solves of each step copied into that step's :class:`TrialTap` (``solves``; none for a step on
+the plan in effect, which re-solves nothing), and a trial stopped by a failed step carries the
+last failed solve's status (``solver_status``, IPOPT's return status, e.g.
+``Maximum_Iterations_Exceeded``).
+
 Random numbers: the loop uses one generator for the whole trial; the camera draws 3 and the plant
 7 standard normals per observation and tap, so the k-th tap of every planner meets the same world.
 """
@@ -68,11 +75,18 @@ class TrialTap:
     execution: Execution
     plan_time_s: float
     observed_after: np.ndarray
+    solves: tuple[dict, ...] = ()
+
+    @property
+    def solve_time_s(self) -> float:
+        """Wall time of this step's numerical solves (s; 0 without any)."""
+        return float(sum(s["time_s"] for s in self.solves))
 
     def to_dict(self) -> dict:
         return {"index": self.index, "observed_pose": _lst(self.observed_pose), "true_pose": _lst(self.true_pose),
                 "planned": self.planned.to_dict(), "execution": self.execution.to_dict(),
-                "plan_time_s": self.plan_time_s, "observed_after": _lst(self.observed_after)}
+                "plan_time_s": self.plan_time_s, "observed_after": _lst(self.observed_after),
+                "solves": [dict(s) for s in self.solves]}
 
 
 @dataclass(frozen=True, eq=False)
@@ -84,7 +98,8 @@ class Trial:
     ``observed_success`` whether the camera said so; ``final_pose`` and ``final_observed`` (3,);
     ``error`` the true final pose's :class:`~taptraj.problem.GoalError`; ``expected_taps`` what
     the policy's first step expected (None if it made no tap); ``message`` the reason of a stop
-    other than ``reached``.
+    other than ``reached``; ``solver_status`` the status of the last solve of a step that failed
+    (IPOPT's, for the NLP; None otherwise).
     """
 
     label: str
@@ -100,6 +115,7 @@ class Trial:
     error: GoalError
     expected_taps: int | None = None
     message: str = ""
+    solver_status: str | None = None
 
     @property
     def n_taps(self) -> int:
@@ -116,6 +132,7 @@ class Trial:
                 "expected_taps": self.expected_taps, "start": _lst(self.start), "goal": _lst(self.goal),
                 "final_pose": _lst(self.final_pose), "final_observed": _lst(self.final_observed),
                 "error": self.error.to_dict(), "plan_time_s": self.plan_time_s, "message": self.message,
+                "solver_status": self.solver_status,
                 "tap_records": [t.to_dict() for t in self.taps]}
 
 
@@ -164,21 +181,24 @@ def run_trial(problem: Problem, policy, plant: Plant, camera: Camera, rng: np.ra
     pose = np.asarray(problem.start, float).copy()
     observed = camera.observe(pose, rng)
     taps: list[TrialTap] = []
-    stop, message, expected = StopReason.BUDGET, "", None
+    stop, message, expected, status = StopReason.BUDGET, "", None, None
+    log = getattr(policy, "solves", None)
     for k in range(budget):
         if tol.holds(observed, goal):
             stop = StopReason.REACHED
             break
+        seen = len(log) if isinstance(log, list) else 0
         t0 = time.perf_counter()
         try:
             tap = policy.step(observed, k)
-        except InfeasibleError as e:
-            stop, message = StopReason.INFEASIBLE, f"tap {k}: {e}"
-            break
-        except SolveError as e:
-            stop, message = StopReason.SOLVE_FAILED, f"tap {k}: {e}"
+        except (InfeasibleError, SolveError) as e:
+            failed = StopReason.INFEASIBLE if isinstance(e, InfeasibleError) else StopReason.SOLVE_FAILED
+            stop, message = failed, f"tap {k}: {e}"
+            if isinstance(log, list) and len(log) > seen:
+                status = log[-1].get("ipopt_status")
             break
         dt = time.perf_counter() - t0
+        solves = tuple(dict(s) for s in log[seen:]) if isinstance(log, list) else ()
         if tap is None:  # the policy says the pose is within the tolerance
             stop = StopReason.REACHED
             break
@@ -187,7 +207,7 @@ def run_trial(problem: Problem, policy, plant: Plant, camera: Camera, rng: np.ra
         ex = plant.execute(tap.command, pose, rng)
         pose = ex.final_pose
         after = camera.observe(pose, rng)
-        taps.append(TrialTap(k, observed, ex.pose0, tap, ex, dt, after))
+        taps.append(TrialTap(k, observed, ex.pose0, tap, ex, dt, after, solves))
         observed = after
     else:
         if tol.holds(observed, goal):
@@ -198,7 +218,7 @@ def run_trial(problem: Problem, policy, plant: Plant, camera: Camera, rng: np.ra
                    f"{math.degrees(e.heading):.3g} deg from the goal (observed)")
     return Trial(label, index, stop, tol.holds(pose, goal), stop is StopReason.REACHED,
                  np.asarray(problem.start, float).copy(), np.asarray(goal, float).copy(), tuple(taps),
-                 pose.copy(), observed.copy(), tol.error(pose, goal), expected, message)
+                 pose.copy(), observed.copy(), tol.error(pose, goal), expected, message, status)
 
 
 def unplanned_trial(problem: Problem, label: str, index: int, message: str) -> Trial:

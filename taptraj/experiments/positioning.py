@@ -2,9 +2,11 @@
 
 The rows are taken from the planner registry (:data:`taptraj.planners.registry.PLANNERS`): one
 per kind that applies to the problem and is a feedback policy (a kind that does not apply, such as
-multitap on a square, is listed in ``skipped`` with its reason), and two, plain and robust, for a
-kind whose options have a ``robust`` switch (the NLP). A row's options are the file's when the
-file's ``planner:`` names that kind, else the kind's defaults.
+multitap or robust_nlp on a square, is listed in ``skipped`` with its reason), labelled with the
+kind (``exact``, ``conservative``, ``multitap``, ``nlp``, ``robust_nlp``). A row's options are the
+file's when the file's ``planner:`` names that kind, else the kind's defaults. The NLP kinds run
+as receding-horizon control (:class:`~taptraj.planners.nlp.NlpPolicy`: re-solved after every
+observation, warm-started from the previous solution shifted by the taps taken).
 
 Each row runs ``trials`` trials (:mod:`taptraj.experiments.closed_loop`) on common random numbers
 (trial i of every row meets the same worlds) and is summarised (:mod:`taptraj.experiments.summary`)
@@ -37,7 +39,6 @@ PAPER: dict[str, str] = {
 def planner_variants(setup: Setup) -> tuple[list[Variant], dict[str, str]]:
     """The rows for ``setup``'s problem, and the kinds left out with why."""
     from taptraj.planners.registry import PLANNERS, planner_class
-    from taptraj.problem import SPECS
 
     rows, skipped = [], {}
     for kind in PLANNERS:
@@ -48,14 +49,7 @@ def planner_variants(setup: Setup) -> tuple[list[Variant], dict[str, str]]:
         if why is not None:
             skipped[kind.value] = why
             continue
-        options = SPECS[kind].model_fields
-        if "robust" in options:
-            base = setup.document.get("planner")
-            base = dict(base) if isinstance(base, dict) and base.get("kind") == kind.value else {"kind": kind.value}
-            rows.append(Variant(kind.value, kind.value, {"planner": {**base, "robust": False}}))
-            rows.append(Variant(f"{kind.value}-robust", kind.value, {"planner": {**base, "robust": True}}))
-        else:
-            rows.append(Variant(kind.value, kind.value))
+        rows.append(Variant(kind.value, kind.value))
     return rows, skipped
 
 

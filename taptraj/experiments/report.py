@@ -92,6 +92,25 @@ def planner_table(result: ExperimentResult) -> list[str]:
     return rows
 
 
+def solver_table(result: ExperimentResult) -> list[str]:
+    """The receding-horizon rows (policies that report their solves, the NLP): how often a step
+    re-solved, the re-solve time, IPOPT solves per step, the longest step, and the failures per
+    IPOPT status; empty if no row has solves."""
+    mine = [s for s in result.summaries if math.isfinite(s.resolve_rate)]
+    if not mine:
+        return []
+    rows = ["| planner | steps that re-solved | re-solve time (median) | IPOPT solves per step | longest step | "
+            "stops: infeasible, solve failed | failed trials by IPOPT status |",
+            "| --- | --- | --- | --- | --- | --- | --- |"]
+    for s in mine:
+        fails = ", ".join(f"{k} {v}" for k, v in sorted(s.failures.items())) or "none"
+        rt = "-" if not math.isfinite(s.resolve_time_s_per_tap) else f"{s.resolve_time_s_per_tap * 1e3:.3g} ms"
+        rows.append(f"| {s.label} | {pct(s.resolve_rate)} | {rt} | {s.solves_per_tap:.2f} | "
+                    f"{s.plan_time_s_max:.3g} s | {s.stops.get('infeasible', 0)}, {s.stops.get('solve_failed', 0)} | "
+                    f"{fails} |")
+    return rows
+
+
 def _ordering(result: ExperimentResult) -> list[str]:
     ss = result.summaries
     if len(ss) < 2:
@@ -161,6 +180,11 @@ def experiment_text(result: ExperimentResult, command: str = "") -> str:
         lines += ["## Mean against spread", "", *frontier_table(result), "", "![mean against spread](tradeoff.png)", ""]
     else:
         lines += ["## Planners", "", *planner_table(result), "", *_ordering(result), ""]
+        solver = solver_table(result)
+        if solver:
+            lines += ["## Receding horizon", "", "The NLP rows re-solve after every observation unless the object "
+                      "rests exactly where the plan in effect predicted; a re-solve starts from the previous solution "
+                      "shifted by the taps taken.", "", *solver, ""]
     for kind, why in result.skipped.items():
         lines.append(f"Not run: {kind} ({why}).")
     if result.skipped:

@@ -5,7 +5,10 @@ variant's overrides, the plant and camera blocks, the seed and the trial's index
 to any process or machine; effect objects and models are rebuilt where the trial runs (they do not
 pickle). Each worker builds a setup's problem, policy, plant and camera once and reuses them for
 every trial of the same kind (:func:`context`), calling the policy's ``reset()`` before each
-trial (:mod:`taptraj.experiments.closed_loop`).
+trial (:mod:`taptraj.experiments.closed_loop`). Building a policy includes its nominal plan from
+the problem's start (``plan()``), so that one-time set-up (a tap fan, the NLP's transcriptions
+for the plan's tap counts) stays out of the trials' planning times, and a policy that acts on its
+nominal solution after ``reset()`` (the NLP) acts on the same one in every process.
 
 Reproducibility. Trial i of a run with seed S draws from ``numpy.random.default_rng(s_i)`` with
 ``s_i = SeedSequence(S).spawn(n)[i]`` (built directly as ``SeedSequence(S, spawn_key=(i,))``,
@@ -104,6 +107,11 @@ def context(job: TrialJob) -> tuple:
             pol = policy(problem, job.variant.kind)
         except TaptrajError as e:  # e.g. a multitap chain that cannot hold this error model
             pol = f"the {job.variant.label} planner cannot be set up: {e}"
+        else:
+            try:
+                pol.plan()  # the one-time set-up, outside the trials (see the module docstring)
+            except TaptrajError:
+                pass  # no nominal plan: the trials say what happens from their poses
         _CONTEXTS[key] = (problem, pol, plant, Camera(setup.camera))
     return _CONTEXTS[key]
 

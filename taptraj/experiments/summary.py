@@ -4,7 +4,14 @@
 counted over **all** trials (a trial that ran out of budget counts the taps it used);
 ``taps_std`` is the sample standard deviation (ddof 1); ``plan_time_s_per_tap`` is the median
 wall time of one policy step (s; the median leaves out the one-time set-up a policy does at its
-first step in a process, such as building its tap fan; noisy on a shared machine). ``success_rate``
+first step in a process, such as building its tap fan; noisy on a shared machine) and
+``plan_time_s_max`` the longest step. For a policy that reports its numerical solves (the NLP:
+:mod:`taptraj.experiments.closed_loop`), ``resolve_rate`` is the fraction of steps that solved
+anything (the rest acted on the plan in effect: an observation exactly where it predicted),
+``resolve_time_s_per_tap`` the median wall time of those steps (the re-solve time of receding-
+horizon control), ``solves_per_tap`` the mean number of IPOPT solves per step (a fresh search
+tries N = 1, 2, ...) and ``failures`` counts the failed trials per solver status (IPOPT's return
+status); NaN / empty for the other policies. ``success_rate``
 is the truth (the true final pose within the tolerance), ``observed_success_rate`` the camera's
 verdict, the paper's measure. ``setbacks`` counts, per trial, the taps after which the planner
 expected at least as many taps as before that tap (its own tally did not go down by one: the
@@ -51,6 +58,11 @@ class Summary:
     setbacks: float = 0.0
     stops: dict = field(default_factory=dict)
     histogram: dict = field(default_factory=dict)
+    plan_time_s_max: float = 0.0
+    resolve_rate: float = math.nan
+    resolve_time_s_per_tap: float = math.nan
+    solves_per_tap: float = math.nan
+    failures: dict = field(default_factory=dict)
 
     def to_dict(self) -> dict:
         return {"label": self.label, "kind": self.kind, "trials": self.trials, "success_rate": self.success_rate,
@@ -60,7 +72,15 @@ class Summary:
                 "as_planned_rate": None if math.isnan(self.as_planned_rate) else self.as_planned_rate,
                 "planned_taps": self.planned_taps, "final_position_error": self.final_position_error,
                 "final_heading_error": self.final_heading_error, "worst_position_error": self.worst_position_error,
-                "setbacks": self.setbacks, "stops": dict(self.stops), "histogram": {str(k): v for k, v in sorted(self.histogram.items())}}
+                "setbacks": self.setbacks, "stops": dict(self.stops),
+                "histogram": {str(k): v for k, v in sorted(self.histogram.items())},
+                "plan_time_s_max": self.plan_time_s_max, "resolve_rate": _finite(self.resolve_rate),
+                "resolve_time_s_per_tap": _finite(self.resolve_time_s_per_tap),
+                "solves_per_tap": _finite(self.solves_per_tap), "failures": dict(self.failures)}
+
+
+def _finite(x: float) -> float | None:
+    return None if math.isnan(x) else x
 
 
 def summarize(label: str, kind: str, trials: list[Trial], planned_taps: int | None = None) -> Summary:
@@ -68,8 +88,11 @@ def summarize(label: str, kind: str, trials: list[Trial], planned_taps: int | No
     if not trials:
         raise ValueError(f"{label}: no trials to summarize")
     n = np.array([t.n_taps for t in trials], float)
-    steps = [tap.plan_time_s for t in trials for tap in t.taps]
+    all_taps = [tap for t in trials for tap in t.taps]
+    steps = [tap.plan_time_s for tap in all_taps]
     stops = Counter(t.stop.value for t in trials)
+    solving = any(tap.solves for tap in all_taps) or any(t.solver_status for t in trials)
+    resolved = [tap.plan_time_s for tap in all_taps if tap.solves]
     return Summary(
         label=label, kind=kind, trials=len(trials),
         success_rate=float(np.mean([t.success for t in trials])),
@@ -87,6 +110,11 @@ def summarize(label: str, kind: str, trials: list[Trial], planned_taps: int | No
         setbacks=float(np.mean([_setbacks(t) for t in trials])),
         stops={s.value: stops.get(s.value, 0) for s in StopReason},
         histogram=dict(Counter(int(k) for k in n)),
+        plan_time_s_max=float(max(steps)) if steps else 0.0,
+        resolve_rate=len(resolved) / len(all_taps) if solving and all_taps else math.nan,
+        resolve_time_s_per_tap=float(np.median(resolved)) if solving and resolved else math.nan,
+        solves_per_tap=float(np.mean([len(tap.solves) for tap in all_taps])) if solving and all_taps else math.nan,
+        failures=dict(Counter(t.solver_status for t in trials if t.solver_status)),
     )
 
 

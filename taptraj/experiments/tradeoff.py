@@ -3,8 +3,9 @@
 The paper saw that "the exact two tap plans have the lowest average number of taps but the
 highest variance. The multitap plans have very little variance but a higher average" and hoped
 to characterise the trade-off formally (§3.3). Here every planner variant of the registry is run
-in closed loop, and every variant that reads the error model (all but ``exact`` and a non-robust
-NLP) is swept over its robustness settings: the confidence at which margins are drawn
+in closed loop, and every variant that reads the error model (all but ``exact`` and ``nlp``, whose
+margins are reported, not constrained: robust on or off is the pair ``nlp`` / ``robust_nlp``) is
+swept over its robustness settings: the confidence at which margins are drawn
 (:data:`CONFIDENCES`) and a scale on the error model's translation and rotation
 (:data:`SCALES`: the planner believes the taps are this many times as good or bad as the
 problem file says). Each point is (mean, standard deviation) of the taps over the same trials
@@ -19,15 +20,20 @@ from taptraj.experiments.positioning import ExperimentResult, planner_variants, 
 from taptraj.experiments.runner import Variant
 from taptraj.experiments.setup import Setup
 from taptraj.experiments.summary import Summary
+from taptraj.problem import PlannerKind
 
 CONFIDENCES = (1.0, 2.0, 3.0)
 SCALES = (0.5, 1.0, 1.5)
 
 
+#: the planner kinds whose taps do not depend on the error model
+IGNORE_ERROR_MODEL = frozenset({PlannerKind.EXACT, PlannerKind.NLP})
+
+
 def reads_error_model(v: Variant) -> bool:
-    """Whether a variant's planner uses the error model (exact does not; nor a non-robust NLP)."""
-    planner = v.overrides.get("planner", {})
-    return v.kind != "exact" and planner.get("robust", True) is not False
+    """Whether a variant's planner uses the error model (exact does not; nor the plain NLP, which
+    only reports its margins)."""
+    return PlannerKind(v.kind) not in IGNORE_ERROR_MODEL
 
 
 def sweep(setup: Setup, confidences=CONFIDENCES, scales=SCALES) -> tuple[list[Variant], dict[str, str]]:
