@@ -55,6 +55,44 @@ def test_zero_noise_reaches_the_goal_in_exactly_the_planned_taps(path, kind):
     assert t.final_pose == pytest.approx(plan.final_pose, abs=1e-7)
 
 
+def test_zero_noise_the_nlp_reaches_the_goal_in_exactly_its_planned_taps(paper):
+    # receding horizon without noise: the observed pose differs from the collocated one only by the
+    # collocation error, so each step re-solves the rest of the plan (shifted warm start) and the
+    # trial takes exactly the nominal plan's taps; the plain and robust NLP share their transcriptions
+    from taptraj.verify import verify
+
+    plant, camera = _ideal(paper)
+    for kind, planned in (("nlp", 2), ("robust_nlp", 3)):
+        pol = taptraj.policy(paper, kind)
+        plan = verify(paper, pol.plan())
+        assert plan.verified and len(plan.taps) == planned
+        t = run_trial(paper, pol, plant, camera, np.random.default_rng(1), budget=8)
+        assert t.stop is StopReason.REACHED and t.success and t.n_taps == planned, (kind, t.message)
+        assert t.taps[0].solves == ()  # after reset() the first tap is the nominal plan's: nothing re-solved
+        assert all(len(tap.solves) >= 1 for tap in t.taps[1:])  # then re-solved after every observation
+        assert all(s["ipopt_status"] == "Solve_Succeeded" for tap in t.taps for s in tap.solves)
+        assert t.taps[0].planned.command == plan.taps[0].command
+        if kind == "nlp":  # the plain NLP's re-solve lands where the plan did, to the collocation's accuracy
+            assert t.final_pose == pytest.approx(plan.final_pose, abs=1e-6)
+
+
+def test_the_nlp_plans_from_a_pose_on_the_goals_position_with_a_turn_left(paper):
+    # the camera's pixel grid can put the observed position exactly on the goal's: the NLP's own
+    # initialiser split the move into taps without translation there (a ValueError ended the run)
+    # (after a failed shifted re-solve with one tap left, the fresh search starts at one tap)
+    from dataclasses import replace
+
+    from taptraj.nlp.warmstart import split_guess
+
+    pose = np.array([paper.goal[0], paper.goal[1], paper.goal[2] - math.radians(3)])
+    pol = taptraj.policy(paper, "nlp")
+    warm = split_guess(replace(pol.task, start=pose, goal=paper.goal), 1, pol.mesh)
+    assert len(warm.taps) == 1
+    sol = pol.nlp.solve(1, pol.values(pose), warm)  # one tap cannot turn without moving: IPOPT says so
+    assert not sol.solved and sol.ipopt_status
+    assert pol.step(pose, 0).expected_taps >= 2
+
+
 def test_the_ideal_plant_is_the_forward_model_and_scatter_of_mu_is_the_analytic_stop(paper):
     cmd = Command(np.array([-0.07, 0.0, 0.0]), 0.5)  # head on: pure translation
     ideal = Plant(paper.slider, paper.device, PlantSpec.ideal())
@@ -135,6 +173,8 @@ def _strip_times(trials):
         d.pop("plan_time_s")
         for r in d["tap_records"]:
             r.pop("plan_time_s")
+            for solve in r["solves"]:
+                solve.pop("time_s")
         out.append(d)
     return out
 
@@ -157,6 +197,16 @@ def test_parallel_and_serial_runs_agree(jobs, serial):
     assert [t.label for t in serial] == ["exact"] * 4 + ["multitap"] * 4
     # the same trial index meets the same first world for every planner (common random numbers)
     assert serial[0].taps[0].execution.perturbation.to_dict() == serial[4].taps[0].execution.perturbation.to_dict()
+
+
+def test_parallel_and_serial_nlp_runs_agree():
+    # the NLP keeps state between steps (its solution in effect) and is built with its nominal plan in
+    # every process: its outcomes and IPOPT's iterations must not depend on the worker count either
+    jobs = jobs_for(load_setup(PAPER_TASK), [Variant("nlp", "nlp")], 4, seed=11, budget=8)
+    serial, parallel = run_jobs(jobs, workers=1), run_jobs(jobs, workers=2)
+    assert _strip_times(parallel) == _strip_times(serial)
+    solves = [s for t in serial for tap in t.taps for s in tap.solves]
+    assert solves and all("ipopt_status" in s and s["iterations"] >= 0 for s in solves)
 
 
 def _same(a, b, rel=1e-9):
@@ -304,7 +354,14 @@ def test_cli_positioning_writes_the_report_and_results_keys(tmp_path, capsys):
 
     logged = {p for p in read(rrd) if not p.startswith("__")}
     assert not [p for p in logged if schema.entity_for(p) is None]
-    assert any(p.startswith("world/experiment/positioning/multitap/trials/t002") for p in logged)
+    for kind in PLANNERS:  # every planner's trials, the NLP's included
+        assert any(p.startswith(f"world/experiment/positioning/{kind.value}/trials/t002") for p in logged), kind
+    for kind in ("nlp", "robust_nlp"):  # the receding-horizon rows say how often and how long they re-solved
+        row = res["planners"][kind]
+        assert 0 < row["resolve_rate"] <= 1 and row["resolve_time_s_per_tap"] > 0 and row["solves_per_tap"] >= 0.5
+        assert row["plan_time_s_max"] >= row["plan_time_s_per_tap"] and isinstance(row["failures"], dict)
+    assert res["planners"]["exact"]["resolve_rate"] is None
+    assert "## Receding horizon" in (out / "report.md").read_text()
     # nothing is overwritten: the folder is not empty now
     code, _, err = _run(["experiment", "positioning", str(PAPER_TASK), "--trials", "1", "--out", str(out)], capsys)
     assert code == 2 and err.count("\n") == 1 and "not empty" in err

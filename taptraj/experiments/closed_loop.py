@@ -6,8 +6,10 @@ it; while the observed pose is outside the tolerance and taps remain in the budg
 the planner's own nominal model from the *observed* pose), the plant fires its command at the
 *true* pose (:class:`~taptraj.experiments.plant.Plant`), and the camera observes where the
 object came to rest. The loop stops when the camera sees the object within the tolerance
-(``reached``), the budget is spent (``budget``), the policy finds no tap (``infeasible``) or a
-numerical solve inside it fails (``solve_failed``). ``success`` is the truth: the *true* final
+(``reached``), the budget is spent (``budget``), the policy finds no tap (``infeasible``), a
+numerical solve inside it fails (``solve_failed``) or the policy raises anything else
+(``policy_error``: a planner's bug, e.g. a warm start it cannot build from some pose; the trial
+is a failure with the exception in its message, and the run goes on). ``success`` is the truth: the *true* final
 pose within the tolerance (the camera can be wrong; the paper judged by its camera, which the
 report gives as ``observed success``).
 
@@ -52,6 +54,7 @@ class StopReason(str, Enum):
     BUDGET = "budget"  # the tap budget was spent first
     INFEASIBLE = "infeasible"  # the policy found no tap from an observed pose
     SOLVE_FAILED = "solve_failed"  # a numerical solve inside the policy failed
+    POLICY_ERROR = "policy_error"  # the policy raised an unexpected exception (a planner's bug)
 
 
 def _lst(a) -> list[float] | None:
@@ -196,6 +199,9 @@ def run_trial(problem: Problem, policy, plant: Plant, camera: Camera, rng: np.ra
             stop, message = failed, f"tap {k}: {e}"
             if isinstance(log, list) and len(log) > seen:
                 status = log[-1].get("ipopt_status")
+            break
+        except Exception as e:  # noqa: BLE001 - a planner's bug ends this trial, not the run
+            stop, message = StopReason.POLICY_ERROR, f"tap {k}: {type(e).__name__}: {e}"
             break
         dt = time.perf_counter() - t0
         solves = tuple(dict(s) for s in log[seen:]) if isinstance(log, list) else ()

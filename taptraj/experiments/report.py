@@ -100,13 +100,14 @@ def solver_table(result: ExperimentResult) -> list[str]:
     if not mine:
         return []
     rows = ["| planner | steps that re-solved | re-solve time (median) | IPOPT solves per step | longest step | "
-            "stops: infeasible, solve failed | failed trials by IPOPT status |",
+            "stops: infeasible, solve failed, policy error | failed trials by status |",
             "| --- | --- | --- | --- | --- | --- | --- |"]
     for s in mine:
         fails = ", ".join(f"{k} {v}" for k, v in sorted(s.failures.items())) or "none"
         rt = "-" if not math.isfinite(s.resolve_time_s_per_tap) else f"{s.resolve_time_s_per_tap * 1e3:.3g} ms"
         rows.append(f"| {s.label} | {pct(s.resolve_rate)} | {rt} | {s.solves_per_tap:.2f} | "
-                    f"{s.plan_time_s_max:.3g} s | {s.stops.get('infeasible', 0)}, {s.stops.get('solve_failed', 0)} | "
+                    f"{s.plan_time_s_max:.3g} s | {s.stops.get('infeasible', 0)}, {s.stops.get('solve_failed', 0)}, "
+                    f"{s.stops.get('policy_error', 0)} | "
                     f"{fails} |")
     return rows
 

@@ -11,7 +11,8 @@ anything (the rest acted on the plan in effect: an observation exactly where it 
 ``resolve_time_s_per_tap`` the median wall time of those steps (the re-solve time of receding-
 horizon control), ``solves_per_tap`` the mean number of IPOPT solves per step (a fresh search
 tries N = 1, 2, ...) and ``failures`` counts the failed trials per solver status (IPOPT's return
-status); NaN / empty for the other policies. ``success_rate``
+status; ``policy_error: <exception>`` for a policy that raised); NaN / empty for the other
+policies. ``success_rate``
 is the truth (the true final pose within the tolerance), ``observed_success_rate`` the camera's
 verdict, the paper's measure. ``setbacks`` counts, per trial, the taps after which the planner
 expected at least as many taps as before that tap (its own tally did not go down by one: the
@@ -114,8 +115,15 @@ def summarize(label: str, kind: str, trials: list[Trial], planned_taps: int | No
         resolve_rate=len(resolved) / len(all_taps) if solving and all_taps else math.nan,
         resolve_time_s_per_tap=float(np.median(resolved)) if solving and resolved else math.nan,
         solves_per_tap=float(np.mean([len(tap.solves) for tap in all_taps])) if solving and all_taps else math.nan,
-        failures=dict(Counter(t.solver_status for t in trials if t.solver_status)),
+        failures=dict(Counter(_failure(t) for t in trials if _failure(t))),
     )
+
+
+def _failure(t: Trial) -> str | None:
+    """A failed step's solver status, or ``policy_error: <exception>``; None for the others."""
+    if t.stop is StopReason.POLICY_ERROR:
+        return f"policy_error: {t.message.split(': ', 2)[1]}"
+    return t.solver_status
 
 
 def _setbacks(t: Trial) -> int:

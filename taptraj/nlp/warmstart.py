@@ -132,7 +132,10 @@ def split_guess(problem: TapSequenceProblem, n: int, mesh: LogSpeedMesh | None =
     for mv in sub_moves(problem, n, solver):
         d = math.hypot(mv[0], mv[1])
         v, w = table.inverse(max(d, 1e-6), float(mv[2]))
-        twists.append([v * mv[0] / max(d, 1e-12), v * mv[1] / max(d, 1e-12), w])
+        # a sub-move without translation (the position already at the goal's, a turn left: e.g. a
+        # camera's pixel grid puts it there exactly) gets a 1e-6 m tap along the body's x axis
+        u = np.asarray(mv[:2]) / d if d > 1e-12 else np.array([math.cos(pose[2]), math.sin(pose[2])])
+        twists.append([v * u[0], v * u[1], w])
         poses.append(pose.copy())
         pose = pose + mv
     return from_guesses(slider, mesh, problem.start, twists, poses)
