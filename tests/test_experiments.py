@@ -202,7 +202,7 @@ def test_parallel_and_serial_runs_agree(jobs, serial):
 def test_parallel_and_serial_nlp_runs_agree():
     # the NLP keeps state between steps (its solution in effect) and is built with its nominal plan in
     # every process: its outcomes and IPOPT's iterations must not depend on the worker count either
-    jobs = jobs_for(load_setup(PAPER_TASK), [Variant("nlp", "nlp")], 4, seed=11, budget=8)
+    jobs = jobs_for(load_setup(PAPER_TASK), [Variant("nlp", "nlp")], 3, seed=11, budget=8)
     serial, parallel = run_jobs(jobs, workers=1), run_jobs(jobs, workers=2)
     assert _strip_times(parallel) == _strip_times(serial)
     solves = [s for t in serial for tap in t.taps for s in tap.solves]

@@ -79,6 +79,11 @@ def _deg(x: float) -> str:
     return f"{math.degrees(x):.3g} deg"
 
 
+def seconds(t: float) -> str:
+    """A wall time (s) as ms below one second, three significant digits."""
+    return f"{t * 1e3:.3g} ms" if t < 1 else f"{t:.3g} s"
+
+
 def planner_table(result: ExperimentResult) -> list[str]:
     """The Markdown table of the planner variants."""
     rows = ["| planner | trials | success | camera says reached | taps mean ± std | max | planned | as planned | "
@@ -87,7 +92,7 @@ def planner_table(result: ExperimentResult) -> list[str]:
     for s in result.summaries:
         rows.append(f"| {s.label} | {s.trials} | {pct(s.success_rate)} | {pct(s.observed_success_rate)} | "
                     f"{s.taps_mean:.2f} ± {s.taps_std:.2f} | {s.taps_max} | {s.planned_taps or '-'} | "
-                    f"{pct(s.as_planned_rate)} | {s.setbacks:.2f} | {s.plan_time_s_per_tap * 1e3:.2g} ms | "
+                    f"{pct(s.as_planned_rate)} | {s.setbacks:.2f} | {seconds(s.plan_time_s_per_tap)} | "
                     f"{result.paper.get(s.label, '')} |")
     return rows
 
@@ -104,9 +109,9 @@ def solver_table(result: ExperimentResult) -> list[str]:
             "| --- | --- | --- | --- | --- | --- | --- |"]
     for s in mine:
         fails = ", ".join(f"{k} {v}" for k, v in sorted(s.failures.items())) or "none"
-        rt = "-" if not math.isfinite(s.resolve_time_s_per_tap) else f"{s.resolve_time_s_per_tap * 1e3:.3g} ms"
+        rt = "-" if not math.isfinite(s.resolve_time_s_per_tap) else seconds(s.resolve_time_s_per_tap)
         rows.append(f"| {s.label} | {pct(s.resolve_rate)} | {rt} | {s.solves_per_tap:.2f} | "
-                    f"{s.plan_time_s_max:.3g} s | {s.stops.get('infeasible', 0)}, {s.stops.get('solve_failed', 0)}, "
+                    f"{seconds(s.plan_time_s_max)} | {s.stops.get('infeasible', 0)}, {s.stops.get('solve_failed', 0)}, "
                     f"{s.stops.get('policy_error', 0)} | "
                     f"{fails} |")
     return rows
