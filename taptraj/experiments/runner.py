@@ -16,7 +16,10 @@ which is the same), and nothing else in a trial is random, so every number of a 
 measured wall times is the same, bit for bit, for the same seed whatever ``workers`` is. On a Dask
 cluster the outcomes are the same too, but the poses may differ in their last digits (about
 1e-13 relative): Dask starts its workers with ``OPENBLAS_NUM_THREADS=1``, under which OpenBLAS
-rounds the slide table's spline solve differently (so might a worker on another CPU). Trial i of
+rounds the slide table's spline solve differently (so might a worker on another CPU); the NLP
+policies amplify those last digits (IPOPT's path from a start 1e-13 away may take another tap), so
+for a Dask run that equals a local one, NLP included, run the driver with
+``OPENBLAS_NUM_THREADS=1`` as well. Trial i of
 every planner variant uses the same stream: the planners meet the same worlds.
 
 :func:`run_jobs` returns the trials in the order of the jobs. ``workers=1`` runs in this
