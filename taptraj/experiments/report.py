@@ -79,6 +79,11 @@ def _deg(x: float) -> str:
     return f"{math.degrees(x):.3g} deg"
 
 
+def seconds(t: float) -> str:
+    """A wall time (s) as ms below one second, three significant digits."""
+    return f"{t * 1e3:.3g} ms" if t < 1 else f"{t:.3g} s"
+
+
 def planner_table(result: ExperimentResult) -> list[str]:
     """The Markdown table of the planner variants."""
     rows = ["| planner | trials | success | camera says reached | taps mean ± std | max | planned | as planned | "
@@ -87,8 +92,28 @@ def planner_table(result: ExperimentResult) -> list[str]:
     for s in result.summaries:
         rows.append(f"| {s.label} | {s.trials} | {pct(s.success_rate)} | {pct(s.observed_success_rate)} | "
                     f"{s.taps_mean:.2f} ± {s.taps_std:.2f} | {s.taps_max} | {s.planned_taps or '-'} | "
-                    f"{pct(s.as_planned_rate)} | {s.setbacks:.2f} | {s.plan_time_s_per_tap * 1e3:.2g} ms | "
+                    f"{pct(s.as_planned_rate)} | {s.setbacks:.2f} | {seconds(s.plan_time_s_per_tap)} | "
                     f"{result.paper.get(s.label, '')} |")
+    return rows
+
+
+def solver_table(result: ExperimentResult) -> list[str]:
+    """The receding-horizon rows (policies that report their solves, the NLP): how often a step
+    re-solved, the re-solve time, IPOPT solves per step, the longest step, and the failures per
+    IPOPT status; empty if no row has solves."""
+    mine = [s for s in result.summaries if math.isfinite(s.resolve_rate)]
+    if not mine:
+        return []
+    rows = ["| planner | steps that re-solved | re-solve time (median) | IPOPT solves per step | longest step | "
+            "stops: infeasible, solve failed, policy error | failed trials by status |",
+            "| --- | --- | --- | --- | --- | --- | --- |"]
+    for s in mine:
+        fails = ", ".join(f"{k} {v}" for k, v in sorted(s.failures.items())) or "none"
+        rt = "-" if not math.isfinite(s.resolve_time_s_per_tap) else seconds(s.resolve_time_s_per_tap)
+        rows.append(f"| {s.label} | {pct(s.resolve_rate)} | {rt} | {s.solves_per_tap:.2f} | "
+                    f"{seconds(s.plan_time_s_max)} | {s.stops.get('infeasible', 0)}, {s.stops.get('solve_failed', 0)}, "
+                    f"{s.stops.get('policy_error', 0)} | "
+                    f"{fails} |")
     return rows
 
 
@@ -161,6 +186,11 @@ def experiment_text(result: ExperimentResult, command: str = "") -> str:
         lines += ["## Mean against spread", "", *frontier_table(result), "", "![mean against spread](tradeoff.png)", ""]
     else:
         lines += ["## Planners", "", *planner_table(result), "", *_ordering(result), ""]
+        solver = solver_table(result)
+        if solver:
+            lines += ["## Receding horizon", "", "The NLP rows re-solve after every observation unless the object "
+                      "rests exactly where the plan in effect predicted; a re-solve starts from the previous solution "
+                      "shifted by the taps taken.", "", *solver, ""]
     for kind, why in result.skipped.items():
         lines.append(f"Not run: {kind} ({why}).")
     if result.skipped:

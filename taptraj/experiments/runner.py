@@ -5,7 +5,10 @@ variant's overrides, the plant and camera blocks, the seed and the trial's index
 to any process or machine; effect objects and models are rebuilt where the trial runs (they do not
 pickle). Each worker builds a setup's problem, policy, plant and camera once and reuses them for
 every trial of the same kind (:func:`context`), calling the policy's ``reset()`` before each
-trial (:mod:`taptraj.experiments.closed_loop`).
+trial (:mod:`taptraj.experiments.closed_loop`). Building a policy includes its nominal plan from
+the problem's start (``plan()``), so that one-time set-up (a tap fan, the NLP's transcriptions
+for the plan's tap counts) stays out of the trials' planning times, and a policy that acts on its
+nominal solution after ``reset()`` (the NLP) acts on the same one in every process.
 
 Reproducibility. Trial i of a run with seed S draws from ``numpy.random.default_rng(s_i)`` with
 ``s_i = SeedSequence(S).spawn(n)[i]`` (built directly as ``SeedSequence(S, spawn_key=(i,))``,
@@ -13,7 +16,10 @@ which is the same), and nothing else in a trial is random, so every number of a 
 measured wall times is the same, bit for bit, for the same seed whatever ``workers`` is. On a Dask
 cluster the outcomes are the same too, but the poses may differ in their last digits (about
 1e-13 relative): Dask starts its workers with ``OPENBLAS_NUM_THREADS=1``, under which OpenBLAS
-rounds the slide table's spline solve differently (so might a worker on another CPU). Trial i of
+rounds the slide table's spline solve differently (so might a worker on another CPU); the NLP
+policies amplify those last digits (IPOPT's path from a start 1e-13 away may take another tap), so
+for a Dask run that equals a local one, NLP included, run the driver with
+``OPENBLAS_NUM_THREADS=1`` as well. Trial i of
 every planner variant uses the same stream: the planners meet the same worlds.
 
 :func:`run_jobs` returns the trials in the order of the jobs. ``workers=1`` runs in this
@@ -104,6 +110,11 @@ def context(job: TrialJob) -> tuple:
             pol = policy(problem, job.variant.kind)
         except TaptrajError as e:  # e.g. a multitap chain that cannot hold this error model
             pol = f"the {job.variant.label} planner cannot be set up: {e}"
+        else:
+            try:
+                pol.plan()  # the one-time set-up, outside the trials (see the module docstring)
+            except TaptrajError:
+                pass  # no nominal plan: the trials say what happens from their poses
         _CONTEXTS[key] = (problem, pol, plant, Camera(setup.camera))
     return _CONTEXTS[key]
 
