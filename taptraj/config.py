@@ -119,8 +119,18 @@ Coordinate = Real(-RANGE_SIZE[1], RANGE_SIZE[1])
 Point2 = tuple[Coordinate, Coordinate]
 
 
+def _numeric(annotation: Any) -> bool:
+    """Whether a field of this type holds a number (``float``, ``int``, optionally ``None``), not a boolean."""
+    if annotation in (float, int):
+        return True
+    union = getattr(annotation, "__origin__", None) is Union or type(annotation).__name__ == "UnionType"
+    args = getattr(annotation, "__args__", ())
+    return union and all(a in (float, int, type(None)) for a in args) and any(a in (float, int) for a in args)
+
+
 class Block(BaseModel):
-    """A YAML block: strict keys (an unknown one is named, with a did-you-mean), immutable."""
+    """A YAML block: strict keys (an unknown one is named, with a did-you-mean), immutable, and
+    booleans are not numbers in any numeric field (``max_taps: true`` is an error, not 1)."""
 
     model_config = ConfigDict(extra="forbid", frozen=True)
 
@@ -128,10 +138,12 @@ class Block(BaseModel):
     @classmethod
     def _known_keys(cls, data: Any) -> Any:
         if isinstance(data, dict):
-            for key in data:
+            for key, value in data.items():
                 if key not in cls.model_fields:
                     raise PydanticCustomError("unknown_key", "unknown key",
                                               {"key": str(key), "hint": did_you_mean(key, cls.model_fields)})
+                if isinstance(value, bool) and _numeric(cls.model_fields[key].annotation):
+                    raise PydanticCustomError("bool_field", "expected a number, not a boolean", {"key": str(key)})
         return data
 
 
@@ -258,6 +270,9 @@ def format_validation_error(err: ValidationError, where: str, tags: dict[str, se
         ctx = e.get("ctx", {})
         path = f"{path}.{ctx['key']}" if path else ctx["key"]
         msg = f"unknown key{ctx.get('hint', '')}"
+    elif kind == "bool_field":
+        key = e.get("ctx", {})["key"]
+        path = f"{path}.{key}" if path else key
     elif kind == "extra_forbidden":
         msg = "unknown key"
     elif kind == "union_tag_invalid":

@@ -11,6 +11,8 @@ classifies what happened (:class:`Outcome`):
 * anything else is a failure: ``internal`` (exit 1, a bug reported on one line), ``escaped``
   (an exception or a traceback got out), ``lines`` (exit 2 with other than one line),
   ``hang`` (over the time limit), ``nonfinite`` (exit 0 with inf/nan in the output),
+  ``wrong`` (exit 0 with an answer that fails the command's own check, e.g. a ``solve`` plan
+  whose verified final pose is not within the tolerance),
   ``touched`` (a file the user had changed without ``--force``, or the input changed),
   ``leftover`` (a failed run left an output or a temporary file behind), ``exit`` (another
   exit code).
@@ -46,6 +48,7 @@ import signal
 import time
 from dataclasses import dataclass, field
 from enum import Enum
+from collections.abc import Callable
 from pathlib import Path
 
 import yaml
@@ -64,6 +67,7 @@ class Outcome(str, Enum):
     LINES = "lines"
     HANG = "hang"
     NONFINITE = "nonfinite"
+    WRONG = "wrong"
     TOUCHED = "touched"
     LEFTOVER = "leftover"
     EXIT = "exit"
@@ -73,12 +77,45 @@ class Outcome(str, Enum):
         return self in (Outcome.OK, Outcome.REFUSED)
 
 
+class OutKind(str, Enum):
+    """What a command writes at an output path."""
+
+    FILE = "file"  # one file at the path
+    FOLDER = "folder"  # files inside the path (a report folder); an existing one holds a user's file
+    FAMILY = "family"  # the path and siblings named after it (a report and its PATH_<figure>.png)
+
+
 @dataclass(frozen=True)
 class Out:
-    """An output path ``name`` in the scratch directory; ``existing`` puts a user's file there first."""
+    """An output path ``name`` in the scratch directory; ``existing`` puts a user's file there
+    first (inside it, for a folder); ``implicit``: not on the command line (a default the command
+    picks), only expected."""
 
     name: str
     existing: bool = False
+    kind: OutKind = OutKind.FILE
+    implicit: bool = False
+
+    def holds(self, rel: str) -> bool:
+        """Whether the scratch-relative file ``rel`` is (part of) this output."""
+        if not self.name:
+            return False
+        if rel == self.name:
+            return True
+        if self.kind is OutKind.FOLDER:
+            return rel.startswith(self.name.rstrip("/") + "/")
+        if self.kind is OutKind.FAMILY:
+            stem = str(Path(self.name).with_suffix(""))
+            return rel.startswith(stem + "_") and "/" not in rel[len(stem):]
+        return False
+
+
+@dataclass(frozen=True)
+class Folder:
+    """A document that is a folder: file name -> content (a dict is written as YAML, bytes and
+    str as they are). The command gets the folder's path as its input."""
+
+    files: dict
 
 
 INPUT = object()  # stands for the input file's path in an argument list
@@ -90,10 +127,21 @@ class FuzzCommand:
     bytes), and a strategy for the argument list after the file (strings, :class:`Out`,
     :data:`INPUT`)."""
 
-    name: str
+    name: str  # the command's words, e.g. "experiment positioning"
     documents: st.SearchStrategy
     arguments: st.SearchStrategy
     outputs: tuple[tuple[str, str], ...] = ()  # (option, extension) of each output file it writes
+    #: the input's path goes right after the command's words; False: the arguments hold INPUT
+    input_first: bool = True
+    #: the harness's own time limit (s) for commands without the 60 s limit of one command
+    time_limit: float | None = None
+    #: ``check(stdout, argv) -> failure or ''``: what an answer (exit 0) must also satisfy
+    check: Callable[[str, list[str]], str] | None = None
+    faults: tuple = ()  # the mix of faults drawn from (default FAULTS)
+
+    def __post_init__(self):
+        if not self.faults:
+            object.__setattr__(self, "faults", tuple(FAULTS))
 
 
 @dataclass
@@ -155,7 +203,9 @@ def _slots(x):
     for k, v in items:
         if isinstance(v, (dict, list)) and v:
             yield from _slots(v)
-        if not (isinstance(v, str) and v.startswith("--")):  # keep the option names
+        keep = (isinstance(v, str) and v.startswith("--")) or v is INPUT or (  # keep the option names, the
+            isinstance(v, Out) and (v.kind is OutKind.FOLDER or v.implicit))  # input and the report folders
+        if not keep:
             yield x, k
 
 
@@ -249,6 +299,206 @@ def problem_documents(striker: bool = False) -> st.SearchStrategy[dict]:
     return st.fixed_dictionaries(blocks)
 
 
+# --------------------------------------------------------------------------- planning problems
+PLANNER_KINDS = ["exact", "exact", "conservative", "multitap", "nlp", "robust_nlp"]
+
+
+@st.composite
+def planners(draw) -> dict | str:
+    """A ``planner:`` block: a kind and some of its options (each within its documented range)."""
+    kind = draw(st.sampled_from(PLANNER_KINDS))
+    if draw(st.integers(0, 4)) == 0:
+        return kind  # the shorthand
+    block: dict = {"kind": kind}
+    if kind in ("exact", "conservative", "multitap"):
+        if draw(st.booleans()):
+            block["inset"] = draw(st.floats(0.01, 0.49))
+        if draw(st.integers(0, 3)) == 0:
+            block["rays"] = draw(st.integers(5, 101))
+        if kind == "multitap" and draw(st.booleans()):
+            block["cones"] = draw(st.integers(1, 12))
+        elif kind != "multitap" and draw(st.booleans()):
+            block["closest_to"] = draw(st.sampled_from(["current", "goal"]))
+    else:
+        if draw(st.booleans()):
+            block["objective"] = draw(st.sampled_from(["fewest-taps", "total-impulse", "excursion", "final-error"]))
+        if draw(st.integers(0, 2)) == 0:
+            block["mesh"] = {"intervals": draw(st.integers(1, 8)), "degree": draw(st.integers(1, 6))}
+        if draw(st.booleans()):
+            block["max_iter"] = draw(st.integers(1, 300))
+        if draw(st.integers(0, 3)) == 0:
+            block["hessian"] = "limited-memory"
+        if draw(st.booleans()):
+            block["warm_start"] = draw(st.sampled_from(["exact", "multitap", "split"]))
+    return block
+
+
+@st.composite
+def planning_documents(draw, world: bool = False) -> dict:
+    """A planning problem (tap blocks plus start, goal, tolerance, max_taps, error_model, planner)
+    with the goal a fraction to a few of the object's sizes away; ``world`` adds an experiment's
+    plant: and camera: blocks."""
+    doc = draw(problem_documents(striker=True))
+    obj = doc["object"]
+    size = obj.get("radius", obj.get("side", obj.get("length", 0.05)))
+    if "vertices" in obj:
+        size = max(math.hypot(*v) for v in obj["vertices"])
+    if draw(st.booleans()):
+        doc["start"] = [draw(st.floats(-size, size)), draw(st.floats(-size, size)),
+                        draw(st.one_of(st.floats(-math.pi, math.pi), st.sampled_from(["0deg", "30deg"])))]
+    sx, sy, st0 = doc.get("start", [0.0, 0.0, 0.0])
+    st0 = 0.0 if isinstance(st0, str) else st0
+    d = size * draw(log_uniform(1e-3, 5.0))
+    a = draw(st.floats(-math.pi, math.pi))
+    turn = draw(st.floats(-1.5, 1.5))
+    doc["goal"] = [sx + d * math.cos(a), sy + d * math.sin(a),
+                   draw(st.sampled_from([st0 + turn, f"{math.degrees(st0 + turn):.4f}deg"]))]
+    doc["tolerance"] = {"position": size * draw(log_uniform(1e-4, 0.5)),
+                        "heading": draw(st.one_of(log_uniform(1e-4, 0.5), st.sampled_from(["1deg", "5 deg"])))}
+    if draw(st.booleans()):
+        doc["max_taps"] = draw(st.sampled_from([1, 2, 3, 4, 8, 8, 12, 100]))
+    if draw(st.integers(0, 2)) == 0:
+        doc["error_model"] = {k: draw(st.floats(0, 1 if k != "confidence" else 10, exclude_min=k == "confidence"))
+                              for k in draw(st.lists(st.sampled_from(["translation", "rotation", "lateral",
+                                                                      "confidence"]), unique=True))}
+    if draw(st.integers(0, 4)) > 0:
+        doc["planner"] = draw(planners())
+    if draw(st.integers(0, 3)) == 0:
+        doc["striker"]["round_to_resolution"] = True
+    if world:
+        if draw(st.booleans()):
+            doc["plant"] = draw(plants())
+        if draw(st.booleans()):
+            doc["camera"] = {k: draw(st.floats(0, 0.01) if "position" in k else st.floats(0, 0.17))
+                             for k in draw(st.lists(st.sampled_from(["position_noise", "heading_noise",
+                                                                     "position_resolution", "heading_resolution"]),
+                                                    unique=True))}
+    return doc
+
+
+EFFECTS = {"support_friction": {"mu": 0.35}, "torque_scale": {"scale": 1.5}, "pressure_distribution": {"rim": 0.5},
+           "velocity_friction": {"beta": 0.5}, "impact_restitution": {"restitution": 0.6}, "com_offset": {}}
+
+
+@st.composite
+def plants(draw) -> dict:
+    """A ``plant:`` block: catalogue effects (sometimes with values) and the per-tap scatter."""
+    plant: dict = {}
+    if draw(st.booleans()):
+        names = draw(st.lists(st.sampled_from(sorted(EFFECTS)), max_size=2, unique=True))
+        plant["effects"] = [{"name": n, **({"values": EFFECTS[n]} if EFFECTS[n] and draw(st.booleans()) else {})}
+                            for n in names]
+    if draw(st.booleans()):
+        plant["scatter"] = {k: draw(st.floats(0, hi)) for k, hi in draw(st.lists(st.sampled_from(
+            [("mu", 1.0), ("torque_scale", 1.0), ("striker_mu", 1.0), ("restitution", 0.5),
+             ("device_position", 0.01), ("device_heading", 0.17)]), unique=True))}
+    if draw(st.integers(0, 3)) == 0:
+        plant["rtol"] = draw(log_uniform(1e-10, 1e-4))
+    return plant
+
+
+# --------------------------------------------------------------------------- experiment folders (diagnose)
+EXAMPLES = Path(__file__).resolve().parents[1] / "problems" / "experiments"
+
+
+def _example_folder(name: str) -> dict:
+    """The shipped synthetic experiment ``name`` (problems/experiments/): file name -> content."""
+    folder = EXAMPLES / name
+    files: dict = {"experiment.yaml": yaml.safe_load((folder / "experiment.yaml").read_text())}
+    for p in sorted(folder.glob("*.csv")):
+        files[p.name] = p.read_text()
+    return files
+
+
+def _csv_rows(text: str) -> list[str]:
+    return text.splitlines()
+
+
+#: one thing wrong with a trial CSV: (name, function of the CSV's lines -> new text or bytes)
+CSV_FAULTS = {
+    "missing column": lambda rows: "\n".join(",".join(c for i, c in enumerate(r.split(",")) if i != 3)
+                                             for r in rows),
+    "renamed column": lambda rows: "\n".join(["t,x,y,heading"] + rows[1:]),
+    "NaN": lambda rows: "\n".join(rows[:5] + [rows[5].rsplit(",", 1)[0] + ",nan"] + rows[6:]),
+    "inf": lambda rows: "\n".join(rows[:7] + [rows[7].split(",", 1)[0] + ",inf,0,0"] + rows[8:]),
+    "text": lambda rows: "\n".join(rows[:3] + [rows[3].replace(rows[3].split(",")[1], "12mm", 1)] + rows[4:]),
+    "degrees": lambda rows: "\n".join(rows[:1] + [",".join(r.split(",")[:3] + [f"{math.degrees(float(r.split(',')[3])):.4f}"])
+                                                  for r in rows[1:]]),
+    "milliseconds": lambda rows: "\n".join(rows[:1] + [",".join([f"{1e3 * float(r.split(',')[0]):.3f}"] + r.split(",")[1:])
+                                                       for r in rows[1:]]),
+    "millimetres": lambda rows: "\n".join(rows[:1] + [",".join([r.split(",")[0]] + [f"{1e3 * float(q):.4f}" for q in
+                                                                                      r.split(",")[1:3]] + r.split(",")[3:])
+                                                      for r in rows[1:]]),
+    "empty": lambda rows: "",
+    "header only": lambda rows: rows[0] + "\n",
+    "duplicated rows": lambda rows: "\n".join(rows[:10] + rows[5:]),
+    "repeated time": lambda rows: "\n".join(rows[:4] + [rows[4]] + rows[4:]),
+    "short row": lambda rows: "\n".join(rows[:6] + [rows[6].rsplit(",", 2)[0]] + rows[7:]),
+    "few samples": lambda rows: "\n".join(rows[:4]),
+    "huge": lambda rows: "\n".join(rows[:1] + [f"{i * 1e-5:.6f},0,0,0" for i in range(120_000)]),
+    "non-UTF-8": lambda rows: ("\n".join(rows[:3]) + "\n").encode() + b"0.1,\xff\xfe,0,0\n",
+    "binary": lambda rows: b"\x00\x01\x02\x03" * 64,
+    "extra columns": lambda rows: "\n".join([rows[0] + ",vx,note"] + [r + ",0.0,ok" for r in rows[1:]]),
+    "semicolons": lambda rows: "\n".join(r.replace(",", ";") for r in rows),
+}
+
+#: one thing wrong with the trials list of experiment.yaml
+TRIAL_FAULTS = ["missing file", "duplicate id", "no tap, no slide_start", "normal not unit", "point inside",
+                "striker receding", "time NaN", "few trials", "file is a folder", "rate zero"]
+
+
+@st.composite
+def experiment_folders(draw) -> Folder:
+    """A shipped synthetic experiment (a copy), sometimes with fewer trials or other nominal
+    numbers; :func:`cases` adds the faults (:data:`CSV_FAULTS`, :data:`TRIAL_FAULTS`)."""
+    files = _example_folder(draw(st.sampled_from(["clean_disk", "restitution_disk", "torque_disk"])))
+    exp = files["experiment.yaml"]
+    keep = draw(st.integers(6, len(exp["trials"])))
+    for t in exp["trials"][keep:]:
+        files.pop(t["file"])
+    exp["trials"] = exp["trials"][:keep]
+    if draw(st.booleans()):
+        exp["surface"]["mu"] = draw(number(0.05, 2.0))
+    if draw(st.integers(0, 3)) == 0:
+        exp["rate_hz"] = draw(number(1.0, 1e4))
+    return Folder(files)
+
+
+def _data_fault(draw, doc: Folder) -> Folder:
+    files = doc.files
+    exp = files["experiment.yaml"]
+    trials = exp["trials"]
+    i = draw(st.integers(0, len(trials) - 1))
+    t = trials[i]
+    if draw(st.booleans()):
+        name = draw(st.sampled_from(sorted(CSV_FAULTS)))
+        files[t["file"]] = CSV_FAULTS[name](_csv_rows(files[t["file"]]))
+        return doc
+    kind = draw(st.sampled_from(TRIAL_FAULTS))
+    if kind == "missing file":
+        files.pop(t["file"])
+    elif kind == "duplicate id":
+        t["id"] = trials[(i + 1) % len(trials)]["id"]
+    elif kind == "no tap, no slide_start":
+        t["tap"] = None
+    elif kind == "normal not unit":
+        t["tap"]["normal"] = [2 * q for q in t["tap"]["normal"]]
+    elif kind == "point inside":
+        t["tap"]["point"] = [0.5 * q for q in t["tap"]["point"]]
+    elif kind == "striker receding":
+        t["tap"]["striker_velocity"] = [-q for q in t["tap"]["striker_velocity"]]
+    elif kind == "time NaN":
+        t["tap"]["time"] = math.nan
+    elif kind == "few trials":
+        exp["trials"] = trials[:3]
+    elif kind == "file is a folder":
+        files.pop(t["file"])
+        t["file"] = "."
+    else:
+        exp["rate_hz"] = 0
+    return doc
+
+
 class Fault(str, Enum):
     """At most one thing wrong with a generated case."""
 
@@ -258,37 +508,51 @@ class Fault(str, Enum):
     RAW = "raw"  # a file that is not a problem file at all
     ARGUMENT = "argument"  # one command-line value replaced by junk text
     OUTPUT = "output"  # an output path that is a directory, the input, in no directory, ...
+    DATA = "data"  # (experiment folders) a trial CSV or a trial entry that is bad
 
 
 FAULTS = [Fault.NONE] * 6 + [Fault.VALUE] * 2 + [Fault.KEY, Fault.RAW, Fault.ARGUMENT, Fault.ARGUMENT, Fault.OUTPUT]
+#: the mix for commands that read an experiment folder: bad data as often as bad values
+FOLDER_FAULTS = FAULTS + [Fault.DATA] * 3
 
 
 @st.composite
 def cases(draw, command: "FuzzCommand"):
     """(fault, document, arguments) for ``command``: valid, or with exactly one fault."""
-    fault = draw(st.sampled_from(FAULTS))
+    fault = draw(st.sampled_from(command.faults))
     doc = draw(command.documents)
     args = draw(command.arguments)
+    # the YAML mapping a fault goes into: the document, or a folder's experiment.yaml
+    target = doc.files["experiment.yaml"] if isinstance(doc, Folder) else doc
     if fault is Fault.VALUE:
-        doc = _replace_one(draw, doc, JUNK_VALUES)
+        _replace_one(draw, target, JUNK_VALUES)
     elif fault is Fault.KEY:
         kind = draw(st.integers(0, 3))
         if kind == 0:
-            doc[draw(st.sampled_from(["surfce", "objet", "strikr", "notes"]))] = {"mu": 0.3}
+            target[draw(st.sampled_from(["surfce", "objet", "strikr", "notes", "goall", "toleranse", "plnner"]))] = {
+                "mu": 0.3}
         elif kind == 1:
-            doc[draw(st.sampled_from(sorted(set(DOCUMENT_KEYS) - {"object", "surface", "striker"})))] = {"x": 1}
+            target[draw(st.sampled_from(sorted(set(DOCUMENT_KEYS) - set(target))))] = {"x": 1}
         elif kind == 2:
-            del doc[draw(st.sampled_from(sorted(doc)))]
+            del target[draw(st.sampled_from(sorted(target)))]
         else:
-            block = doc[draw(st.sampled_from(sorted(doc)))]
-            block[draw(st.sampled_from(["radus", "colour", "mass ", "Inertia", "mu_"]))] = 1
+            blocks = [k for k in sorted(target) if isinstance(target[k], dict)]
+            if blocks:
+                block = target[draw(st.sampled_from(blocks))]
+                block[draw(st.sampled_from(["radus", "colour", "mass ", "Inertia", "mu_", "knd", "max_iters"]))] = 1
     elif fault is Fault.RAW:
-        doc = draw(st.sampled_from(RAW_TEXTS))
+        raw = draw(st.sampled_from(RAW_TEXTS))
+        if isinstance(doc, Folder):
+            doc.files["experiment.yaml"] = raw
+        else:
+            doc = raw
     elif fault is Fault.ARGUMENT:
         args = _replace_one(draw, args, st.sampled_from(JUNK_TEXT))
     elif fault is Fault.OUTPUT and command.outputs:
         option, suffix = draw(st.sampled_from(command.outputs))
         args = args + draw(bad_outputs(option, suffix))
+    elif fault is Fault.DATA and isinstance(doc, Folder):
+        doc = _data_fault(draw, doc)
     return fault, doc, args
 
 
@@ -376,12 +640,143 @@ def cone_arguments(draw) -> list:
     return argv + draw(_flags("--json", "--force"))
 
 
+def _count(lo: int, hi: int, big: int) -> st.SearchStrategy[str]:
+    """Command-line text of a whole number: mostly in [lo, hi] (small, to keep an example
+    bounded), sometimes 0, negative or ``big`` (which must be refused, not run)."""
+    return st.one_of(st.integers(lo, hi).map(str), st.integers(lo, hi).map(str), st.integers(lo, hi).map(str),
+                     st.sampled_from(["0", "-1", str(big), "1.5"]))
+
+
+@st.composite
+def solve_arguments(draw) -> list:
+    argv: list = []
+    if draw(st.booleans()):
+        argv += ["--planner", draw(st.sampled_from(PLANNER_KINDS + ["magic"]))]
+    argv += draw(_outputs("--rrd", ".rrd"))
+    flags = draw(_flags("--json", "--force"))
+    if draw(st.booleans()) and "--json" not in flags:
+        flags.append("--json")  # most answers are checked from the JSON (the text is checked too)
+    return argv + flags
+
+
+def _goal_error_text(stdout: str) -> tuple[float, float] | None:
+    m = re.search(r"goal error\s+([-\d.e+]+) mm, ([-\d.e+]+) deg", stdout)
+    return None if m is None else (float(m.group(1)) * 1e-3, math.radians(float(m.group(2))))
+
+
+def check_solve(stdout: str, argv: list[str]) -> str:
+    """A plan that exits 0 verified: its re-simulated final pose is within the tolerance of the
+    goal. From the JSON, the distance and the wrapped heading error are recomputed here from
+    ``final_pose`` and ``goal``; from the text, the printed goal error against the printed tolerance."""
+    if "--json" in argv:
+        plan = json.loads(stdout)
+        if plan.get("status") != "solved" or plan.get("verified") is not True:
+            return f"exit 0 but status {plan.get('status')!r}, verified {plan.get('verified')!r}"
+        p, g, tol = plan["final_pose"], plan["goal"], plan["tolerance"]
+        dist = math.hypot(p[0] - g[0], p[1] - g[1])
+        turn = abs(math.remainder(p[2] - g[2], 2 * math.pi))
+        if not (dist <= tol["position"] * (1 + 1e-9) and turn <= tol["heading"] * (1 + 1e-9)):
+            return (f"exit 0 but the verified final pose misses the goal by {dist:.3g} m and {turn:.3g} rad "
+                    f"(tolerance {tol['position']:.3g} m, {tol['heading']:.3g} rad)")
+        if len(plan["taps"]) == 0 and not (math.hypot(plan["start"][0] - g[0], plan["start"][1] - g[1]) <=
+                                            tol["position"] * (1 + 1e-9)):
+            return "exit 0 with no taps, but the start is not at the goal"
+        return ""
+    if not re.search(r"^status\s+solved", stdout, flags=re.M):
+        return "exit 0 but the status line does not say solved"
+    err = _goal_error_text(stdout)
+    tol = re.search(r"within ([-\d.e+]+) mm and ([-\d.e+]+) deg", stdout)
+    if err is None or tol is None:
+        return "exit 0 but no goal error or tolerance printed"
+    # the text rounds: the error to 1e-4 mm / deg, the tolerance to 6 digits
+    if err[0] > float(tol.group(1)) * 1e-3 * (1 + 1e-5) + 5e-8 or \
+            err[1] > math.radians(float(tol.group(2))) * (1 + 1e-5) + math.radians(5e-5):
+        return f"exit 0 but the printed goal error {err} exceeds the printed tolerance {tol.groups()}"
+    return ""
+
+
+@st.composite
+def diagnose_arguments(draw) -> list:
+    argv: list = []
+    if draw(st.booleans()):
+        argv += ["--folds", draw(_count(2, 6, 10**9))]
+    if draw(st.integers(0, 3)) == 0:
+        argv += ["--workers", draw(st.sampled_from(["1", "2"]))]
+    if draw(st.booleans()):
+        argv += ["--seed", draw(_count(0, 1000, 2**70))]
+    if draw(st.integers(0, 2)) == 0:
+        argv += ["--report", Out("report.md", draw(st.integers(0, 3)) == 0, OutKind.FAMILY)]
+    argv += draw(_outputs("--rrd", ".rrd"))
+    return argv + draw(_flags("--json", "--force", "--skip-bad"))
+
+
+SYNTH_EFFECTS = ["none", "none", "support_friction", "torque_scale", "pressure_distribution", "impact_restitution",
+                 "table_tilt", "no_such_effect"]
+
+
+@st.composite
+def synth_arguments(draw) -> list:
+    out = Out("synth_out", draw(st.integers(0, 3)) == 0, OutKind.FOLDER)
+    argv: list = [out, "--problem", INPUT, "--trials", draw(_count(1, 4, 10**9))]
+    effect = draw(st.sampled_from(SYNTH_EFFECTS))
+    if effect != "none" or draw(st.booleans()):
+        argv += ["--effect", effect]
+    if effect in EFFECTS and EFFECTS[effect] and draw(st.booleans()):
+        name, value = next(iter(EFFECTS[effect].items()))
+        argv += ["--param", f"{name}={draw(st.sampled_from([value, value * 2, 0.0]))}"]
+    if draw(st.integers(0, 3)) == 0:
+        argv.append("--no-tap")
+    if draw(st.booleans()):
+        argv += ["--rate", draw(cli_number(10.0, 2000.0, signed=False))]
+    for flag, lo, hi in (("--noise-position", 1e-6, 1e-3), ("--noise-theta", 1e-5, 0.05), ("--scatter", 1e-3, 0.3)):
+        if draw(st.integers(0, 3)) == 0:
+            argv += [flag, draw(cli_number(lo, hi, signed=False))]
+    if draw(st.booleans()):
+        argv += ["--seed", draw(_count(0, 1000, 2**70))]
+    return argv + draw(_flags("--json", "--force"))
+
+
+EXPERIMENT_KINDS = ["positioning", "precision", "tradeoff", "sensitivity"]
+
+
+@st.composite
+def experiment_arguments(draw) -> list:
+    kind = draw(st.sampled_from(EXPERIMENT_KINDS))
+    out = Out(f"{kind}_problem", draw(st.integers(0, 3)) == 0, OutKind.FOLDER)
+    argv: list = [kind, INPUT]
+    if draw(st.integers(0, 4)) == 0:
+        argv.append(Out(out.name, out.existing, OutKind.FOLDER, implicit=True))  # the default: ./KIND_<file name>
+    else:
+        argv += ["--out", Out("report", out.existing, OutKind.FOLDER)]
+    if kind != "sensitivity":
+        argv += ["--trials", draw(_count(1, 2, 10**9))]
+        if draw(st.booleans()):
+            argv += ["--budget", draw(_count(1, 6, 10**9))]
+        if draw(st.integers(0, 3)) == 0:
+            argv += ["--seed", draw(_count(0, 1000, 2**70))]
+        if draw(st.integers(0, 5)) == 0:
+            argv += ["--workers", draw(st.sampled_from(["1", "2", "100000"]))]
+        if draw(st.integers(0, 7)) == 0:
+            argv += ["--dask", draw(st.sampled_from(["tcp://127.0.0.1:1", "not an address"]))]
+        if kind == "positioning":
+            argv += ["--calibration-taps", draw(_count(0, 3, 10**9))]
+    argv += draw(_outputs("--rrd", ".rrd"))
+    return argv + draw(_flags("--json", "--force"))
+
+
 #: the commands under fuzz; a new command joins with one entry (see the module docstring)
 COMMANDS: dict[str, FuzzCommand] = {
     "slide": FuzzCommand("slide", problem_documents(), slide_arguments(), (("--csv", ".csv"), ("--rrd", ".rrd"))),
     "inverse": FuzzCommand("inverse", problem_documents(), inverse_arguments(), (("--rrd", ".rrd"),)),
     "tap": FuzzCommand("tap", problem_documents(striker=True), tap_arguments(), (("--rrd", ".rrd"),)),
     "cone": FuzzCommand("cone", problem_documents(striker=True), cone_arguments(), (("--png", ".png"), ("--rrd", ".rrd"))),
+    "solve": FuzzCommand("solve", planning_documents(), solve_arguments(), (("--rrd", ".rrd"),), check=check_solve),
+    "diagnose": FuzzCommand("diagnose", experiment_folders(), diagnose_arguments(),
+                            (("--rrd", ".rrd"), ("--report", ".md")), time_limit=90.0, faults=tuple(FOLDER_FAULTS)),
+    "synth": FuzzCommand("synth", problem_documents(striker=True), synth_arguments(), (), input_first=False,
+                         time_limit=90.0),
+    "experiment": FuzzCommand("experiment", planning_documents(world=True), experiment_arguments(),
+                              (("--rrd", ".rrd"),), input_first=False, time_limit=90.0),
 }
 
 
@@ -408,25 +803,53 @@ def _finite_json(x) -> bool:
     return True
 
 
-def run_case(command: str, document, arguments: list, scratch: Path, time_limit: float = 30.0) -> Result:
-    """Run one generated case in the empty directory ``scratch`` and classify it."""
+def _write_input(document, scratch: Path) -> tuple[Path, str]:
+    """Write the case's input into ``scratch``: a problem file, or a folder; (its path, its text)."""
+    if isinstance(document, Folder):
+        folder = scratch / "experiment"
+        folder.mkdir()
+        texts = []
+        for name, content in document.files.items():
+            p = folder / name
+            if isinstance(content, bytes):
+                p.write_bytes(content)
+            elif isinstance(content, str):
+                p.write_text(content)
+            else:
+                p.write_text(yaml.safe_dump(content, sort_keys=False, default_flow_style=None, width=1000))
+            texts.append(f"{name}: " + p.read_bytes()[:400].decode("utf-8", "replace"))
+        return folder, "\n".join(texts)
     src = scratch / "problem.yaml"
     if isinstance(document, bytes):
         src.write_bytes(document)
     else:
         src.write_text(yaml.safe_dump(document, sort_keys=False, default_flow_style=None, width=1000))
-    text = src.read_bytes().decode("utf-8", "replace")
+    return src, src.read_bytes().decode("utf-8", "replace")
+
+
+def run_case(command: str, document, arguments: list, scratch: Path, time_limit: float = 30.0) -> Result:
+    """Run one generated case in the empty directory ``scratch`` (also the working directory,
+    so that default output paths land there) and classify it."""
+    cmd = COMMANDS.get(command)
+    if cmd is not None and cmd.time_limit is not None:
+        time_limit = min(time_limit, cmd.time_limit)
+    src, text = _write_input(document, scratch)
     (scratch / "dir.png").mkdir()
     (scratch / "dir.rrd").mkdir()
-    argv = [command, str(src)]
+    argv = command.split() + ([str(src)] if cmd is None or cmd.input_first else [])
+    outs = [a for a in arguments if isinstance(a, Out)]
     for a in arguments:
         if a is INPUT:
             argv.append(str(src))
         elif isinstance(a, Out):
             p = scratch / a.name
-            if a.existing:
+            if a.existing and a.kind is OutKind.FOLDER:
+                p.mkdir(exist_ok=True)
+                (p / "notes.txt").write_text("the user's file")
+            elif a.existing:
                 p.write_text("the user's file")
-            argv.append(str(p) if a.name else "")
+            if not a.implicit:
+                argv.append(str(p) if a.name else "")
         else:
             argv.append(a)
     before = _snapshot(scratch)
@@ -438,6 +861,8 @@ def run_case(command: str, document, arguments: list, scratch: Path, time_limit:
         raise _Hang()
 
     old = signal.signal(signal.SIGALRM, alarm)
+    cwd = os.getcwd()
+    os.chdir(scratch)
     signal.setitimer(signal.ITIMER_REAL, time_limit)
     t0 = time.perf_counter()
     try:
@@ -455,6 +880,7 @@ def run_case(command: str, document, arguments: list, scratch: Path, time_limit:
     finally:
         signal.setitimer(signal.ITIMER_REAL, 0)
         signal.signal(signal.SIGALRM, old)
+        os.chdir(cwd)
     seconds = time.perf_counter() - t0
     stdout, stderr = out.getvalue(), err.getvalue()
     after = _snapshot(scratch)
@@ -464,8 +890,11 @@ def run_case(command: str, document, arguments: list, scratch: Path, time_limit:
         return r
     changed = [k for k in before if after.get(k) != before[k]]
     force = "--force" in argv
-    outputs = {str(Path(a.name)) for a in arguments if isinstance(a, Out) and a.name}
-    illegal = [k for k in changed if not (force and code == 0 and k in outputs)]
+
+    def expected(k: str) -> bool:
+        return any(o.holds(k) for o in outs)
+
+    illegal = [k for k in changed if not (force and code == 0 and expected(k))]
     if illegal:
         r.outcome, r.detail = Outcome.TOUCHED, f"changed: {illegal}"
         return r
@@ -473,8 +902,8 @@ def run_case(command: str, document, arguments: list, scratch: Path, time_limit:
     if code != 0 and new:
         r.outcome, r.detail = Outcome.LEFTOVER, f"left behind: {new}"
         return r
-    if code == 0 and any(k not in outputs for k in new):
-        r.outcome, r.detail = Outcome.LEFTOVER, f"unexpected files: {[k for k in new if k not in outputs]}"
+    if code == 0 and any(not expected(k) for k in new):
+        r.outcome, r.detail = Outcome.LEFTOVER, f"unexpected files: {[k for k in new if not expected(k)]}"
         return r
     if code == 0:
         if "--json" in argv and "--help" not in argv:
@@ -486,8 +915,10 @@ def run_case(command: str, document, arguments: list, scratch: Path, time_limit:
             ok = not re.search(r"\b(nan|inf)\b", stdout)
         if not ok:
             r.outcome, r.detail = Outcome.NONFINITE, stdout[:300]
-        elif stderr.strip() and "warning: --spawn" not in stderr:
+        elif stderr.strip() and not all(_warning(line) for line in stderr.strip().splitlines()):
             r.outcome, r.detail = Outcome.LINES, stderr[:300]
+        elif cmd is not None and cmd.check is not None and (why := cmd.check(stdout, argv)):
+            r.outcome, r.detail = Outcome.WRONG, why
         return r
     if code == 2:
         lines = stderr.splitlines()
@@ -499,6 +930,11 @@ def run_case(command: str, document, arguments: list, scratch: Path, time_limit:
     r.outcome = Outcome.INTERNAL if code == 1 else Outcome.EXIT
     r.detail = stderr[:300]
     return r
+
+
+def _warning(line: str) -> bool:
+    """A documented one-line warning of a run that succeeded (a viewer that would not open, a skipped trial)."""
+    return bool(re.match(r"taptraj [\w ]+: warning: (--spawn|skipping trial)", line))
 
 
 def fuzz(name: str, examples: int, seed_value: int, root: Path, time_limit: float = 30.0, progress=None) -> list[Result]:

@@ -15,7 +15,7 @@ from taptraj.model.device import TappingDevice
 from taptraj.model.impact import Striker
 from taptraj.model.inverse_sliding import InverseSolver
 from taptraj.model.sliding import slide
-from taptraj.planners.cones import clip_convex, polygon_area, reachable_cone, subgoal_region
+from taptraj.planners.cones import ConeMethod, clip_convex, polygon_area, reachable_cone, subgoal_region
 from taptraj.planners.single_tap import TapPlanner
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -93,7 +93,7 @@ def test_square_cone_by_boundary_search():
                             "resolution": 5}}, {"mu": 0.35})
     point = TappingDevice(Striker(mu=0.5, restitution=0.4))
     cone = reachable_cone(s, point, 0.0)
-    assert cone.method == "forward-slides" and len(cone.wedges) == 2
+    assert cone.method is ConeMethod.FORWARD_SLIDES and len(cone.wedges) == 2
     # along a side the square is symmetric: so is its cone; the extreme ratios hit the corners
     w = cone.wedge(+1)
     assert w.slope_min == pytest.approx(-w.slope_max, rel=1e-6)
@@ -122,6 +122,7 @@ def test_cli_cone(tmp_path, capsys):
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert out["disk_check"]["R_ratio_limit"] == pytest.approx(out["disk_check"]["analytic_uniform_disk"])
     assert out["goal"]["reachable_in_one_tap"] is False and out["goal"]["subgoal_region"]
+    assert out["cone"]["method"] == "table"  # the enum's value: the JSON is plain text
     assert main(["cone", DISK_TAP, "--png", str(png)]) == 2
     assert "refusing to overwrite" in capsys.readouterr().err
     assert main(["cone", DISK_TAP, "--png", str(png), "--force"]) == 0

@@ -9,6 +9,7 @@ import pytest
 from hypothesis import example, given, settings, strategies as st
 
 from taptraj.errors import InfeasibleError
+from taptraj.model.contact import ContactKind
 from taptraj.model import shapes
 from taptraj.model.shapes import perp
 from taptraj.model.impact import (
@@ -353,7 +354,7 @@ def test_flat_face_on_a_vertex():
     e = np.array([math.cos(0.5), math.sin(0.5)])
     w0 = (corner[0] * e[1] - corner[1] * e[0]) * body.mass / body.inertia * 0.3  # line through the corner
     sol = inverse_impact(body, (0, 0, 0), s, 0.3 * e, w0)
-    assert sol.kind == "face"
+    assert sol.kind is ContactKind.FACE
     np.testing.assert_allclose(sol.contact.point, corner, atol=1e-12)
     np.testing.assert_allclose(sol.impact.object_velocity, 0.3 * e, atol=1e-10)
 

@@ -16,7 +16,7 @@ import taptraj.planners.single_tap
 from taptraj.cli import main
 from taptraj.config import device_from_block, load_tap_problem, slider_from_blocks
 from taptraj.errors import ConfigError, InfeasibleError
-from taptraj.model.contact import face_contact
+from taptraj.model.contact import ContactKind, face_contact
 from taptraj.model.device import Command, TappingDevice, round_command, simulate_command
 from taptraj.model.impact import Striker
 from taptraj.model.inverse_sliding import InverseSolver
@@ -199,19 +199,19 @@ def test_flat_face_contacts():
     sq = slider_from_blocks({"shape": "square", "side": 0.06, "mass": 0.2}, {"mu": 0.3}).body.footprint
     # flush with the left side: a line contact in the middle of the overlap
     c = face_contact(sq, (0, 0, 0), [-0.1, 0.025], [1, 0], 0.02)
-    assert c.kind == "line" and c.distance == pytest.approx(0.07)
+    assert c.kind is ContactKind.LINE and c.distance == pytest.approx(0.07)
     np.testing.assert_allclose(c.point, [-0.03, 0.0225])
     # tilted: the corner touches the face, the normal is the heading
     h = np.array([math.cos(0.2), math.sin(0.2)])
     c = face_contact(sq, (0, 0, 0), np.array([-0.03, -0.03]) - 0.05 * h, h, 0.02)
-    assert c.kind == "face"
+    assert c.kind is ContactKind.FACE
     np.testing.assert_allclose(c.point, [-0.03, -0.03], atol=1e-15)
     np.testing.assert_allclose(c.normal, h)
     disk = slider_from_blocks({"shape": "disk", "radius": 0.05, "mass": 0.2}, {"mu": 0.3}).body.footprint
     c = face_contact(disk, (0, 0, 0), [-0.1, 0.0], [1, 0], 0.02)  # the extreme point on the face
-    assert c.kind == "face" and c.distance == pytest.approx(0.05)
+    assert c.kind is ContactKind.FACE and c.distance == pytest.approx(0.05)
     c = face_contact(disk, (0, 0, 0), [-0.1, 0.04], [1, 0], 0.02)  # one end of the face on the rim
-    assert c.kind == "edge"
+    assert c.kind is ContactKind.EDGE
     np.testing.assert_allclose(c.point, [-math.sqrt(0.05**2 - 0.03**2), 0.03])
     np.testing.assert_allclose(c.normal, -c.point / 0.05)
 
@@ -297,7 +297,7 @@ def test_pure_translation_tap_in_closed_form(disk_solvers, shape, m, e):
     assert plan.command.speed == pytest.approx(u, rel=1e-8)
     assert plan.command.pose[2] == pytest.approx(psi, abs=1e-9)
     assert plan.mode == "sticking"
-    assert plan.outcome.contact.kind == ("face" if shape == "flat" else "edge")
+    assert plan.outcome.contact.kind is (ContactKind.FACE if shape == "flat" else ContactKind.EDGE)
     np.testing.assert_allclose(plan.outcome.contact_point, -0.05 * np.array([math.cos(psi), math.sin(psi)]),
                                atol=1e-9)
 
@@ -312,7 +312,7 @@ def test_flush_flat_face_lies_between_its_limits():
     turn = {}
     for dh in (-1e-9, 0.0, 1e-9):
         out = simulate_command(slider, device, Command(np.array([-0.06, 0.0, dh]), 0.3))
-        turn[dh] = (out.contact.kind, round(float(out.final_pose[2]), 3))
+        turn[dh] = (out.contact.kind.value, round(float(out.final_pose[2]), 3))
     assert turn == {-1e-9: ("edge", -0.206), 0.0: ("line", 0.0), 1e-9: ("edge", 0.206)}
     for lateral in (0.004, 0.013):  # off centre: the flush result still lies between the two ends'
         t = [float(simulate_command(slider, device, Command(np.array([-0.06, lateral, dh]), 0.3)).final_pose[2])

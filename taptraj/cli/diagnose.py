@@ -130,7 +130,7 @@ def _params(items: list[str]) -> dict[str, float]:
 
 
 def run_synth(args: argparse.Namespace) -> int:
-    from taptraj.config import read_yaml
+    from taptraj.config import read_problem
     from taptraj.diagnosis.synth import SynthSettings, synthesize
     from taptraj.model.effects import effect
 
@@ -143,7 +143,7 @@ def run_synth(args: argparse.Namespace) -> int:
                     ("--noise-theta", args.noise_theta + 1e-300), ("--scatter", args.scatter + 1e-300)):
         if not (math.isfinite(v) and v > 0):
             raise TaptrajError(f"{flag}: must be a positive number (got {v:g})")
-    doc = read_yaml(args.problem)
+    doc = read_problem(args.problem)
     blocks = {k: doc.get(k) for k in ("object", "surface", "striker")}
     for k in ("object", "surface") + (() if args.no_tap else ("striker",)):
         if blocks[k] is None:
@@ -164,9 +164,9 @@ def run_synth(args: argparse.Namespace) -> int:
         if args.engine == "mujoco":
             from taptraj.diagnosis.mujoco_engine import synthesize_mujoco
 
-            case = synthesize_mujoco(args.out, blocks, settings, seed=args.seed)
+            case = synthesize_mujoco(args.out, blocks, settings, seed=args.seed, where=str(args.problem))
         else:
-            case = synthesize(args.out, blocks, effects, settings, seed=args.seed)
+            case = synthesize(args.out, blocks, effects, settings, seed=args.seed, where=str(args.problem))
     except ValueError as e:
         raise TaptrajError(str(e)) from None
     out = {"folder": str(case.folder), "trials": settings.trials, "effects": [

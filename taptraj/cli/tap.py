@@ -71,7 +71,7 @@ def run_tap(args: argparse.Namespace) -> int:
     o = plan.outcome
     print(f"command      device at ({c.pose[0]:+.6f}, {c.pose[1]:+.6f}) m, heading {c.pose[2]:+.6f} rad "
           f"({math.degrees(c.pose[2]):+.3f} deg), speed {c.speed:.6f} m/s")
-    print(f"contact      ({o.contact_point[0]:+.6f}, {o.contact_point[1]:+.6f}) m ({o.contact.kind}), "
+    print(f"contact      ({o.contact_point[0]:+.6f}, {o.contact_point[1]:+.6f}) m ({o.contact.kind.value}), "
           f"incidence {math.degrees(plan.inverse_impact.incidence):+.3f} deg, impact {plan.mode}")
     print(f"impulse      ({o.impulse[0]:+.6g}, {o.impulse[1]:+.6g}) N s")
     v0, w0 = plan.inverse_slide.v0, plan.inverse_slide.omega0
@@ -132,7 +132,7 @@ def _log_cones(rec, slider, study: ConeStudy) -> None:
         rec.log_cspace_set(f"subgoals_{i}", poly, tap=0, t=0.0)
     values = {"half_width": cone.half_width, "ratio_limit": cone.ratio_limit}
     rec.log_results(values, f"reachable cone along {math.degrees(cone.direction):.2f} deg: half-width "
-                            f"{cone.half_width:.6g} rad/m ({cone.method}); {len(regions)} subgoal region(s)",
+                            f"{cone.half_width:.6g} rad/m ({cone.method.value}); {len(regions)} subgoal region(s)",
                     tap=0, t=0.0)
 
 
@@ -159,7 +159,7 @@ def run_cone(args: argparse.Namespace) -> int:
     if args.json:
         emit_json(out)
         return 0
-    print(f"direction    {math.degrees(cone.direction):+.3f} deg ({cone.method})")
+    print(f"direction    {math.degrees(cone.direction):+.3f} deg ({cone.method.value})")
     for w in cone.wedges:
         side = "+x" if w.sign > 0 else "-x"
         print(f"taps to {side}  slopes dtheta/dx in [{w.slope_min:+.6g}, {w.slope_max:+.6g}] rad/m "

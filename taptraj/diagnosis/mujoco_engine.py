@@ -133,8 +133,10 @@ def simulate_tap(blocks: dict, mu: float, point_angle: float, incidence: float, 
     return np.array(t), pose, tap
 
 
-def synthesize_mujoco(folder: Path, blocks: dict, settings: SynthSettings, seed: int = 0, progress=None) -> SynthCase:
-    """Write ``settings.trials`` MuJoCo trials into ``folder`` in the experiment format."""
+def synthesize_mujoco(folder: Path, blocks: dict, settings: SynthSettings, seed: int = 0, progress=None,
+                      where: str = "<blocks>") -> SynthCase:
+    """Write ``settings.trials`` MuJoCo trials into ``folder`` in the experiment format (errors in
+    the blocks name ``where``, the file they came from)."""
     try:
         import mujoco  # noqa: F401
     except ImportError:
@@ -145,10 +147,10 @@ def synthesize_mujoco(folder: Path, blocks: dict, settings: SynthSettings, seed:
     from taptraj.model.impact import planar_impact
 
     rng = np.random.default_rng(seed)
+    nominal = slider_from_blocks(blocks["object"], blocks["surface"], where)  # validated before anything is written
+    striker = device_from_block(blocks["striker"], where).striker
+    mu0 = nominal.mu
     folder.mkdir(parents=True, exist_ok=True)
-    mu0 = float(blocks["surface"]["mu"])
-    nominal = slider_from_blocks(blocks["object"], blocks["surface"])
-    striker = device_from_block(blocks["striker"]).striker
     b = nominal.body
     trials = []
     for k in range(settings.trials):

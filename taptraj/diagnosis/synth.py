@@ -89,7 +89,7 @@ def truth_values(name: str, model: Model, values: dict | None = None) -> dict[st
 
 
 def synthesize(folder: Path, blocks: dict, effects: list[tuple[str, dict]], settings: SynthSettings,
-               seed: int = 0, progress=None) -> SynthCase:
+               seed: int = 0, progress=None, where: str = "<blocks>") -> SynthCase:
     """Write a synthetic experiment into ``folder`` (created; must not hold an experiment yet).
 
     Parameters
@@ -104,12 +104,14 @@ def synthesize(folder: Path, blocks: dict, effects: list[tuple[str, dict]], sett
         Seed of the one random generator used for everything.
     progress : callable, optional
         Called once per finished trial.
+    where : str
+        The file the blocks came from, named in errors (``file: object.radius: ...``).
     """
     from taptraj.config import slider_from_blocks, device_from_block
 
     rng = np.random.default_rng(seed)
-    slider = slider_from_blocks(blocks["object"], blocks["surface"])
-    striker = device_from_block(blocks["striker"]).striker if settings.taps else None
+    slider = slider_from_blocks(blocks["object"], blocks["surface"], where)
+    striker = device_from_block(blocks["striker"], where).striker if settings.taps else None
     nominal = Model(slider, striker)
     effects = [(n, truth_values(n, nominal, v)) for n, v in effects]
     apply_all(nominal, effects)  # fail early on bad values

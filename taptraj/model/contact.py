@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from enum import Enum
 
 import numpy as np
 
@@ -139,12 +140,20 @@ def line_entry(fp: Footprint, pose, origin, direction) -> BoundaryPoint | None:
     return BoundaryPoint(bp.point, bp.normal, lam, bp.edge, bp.vertex, bp.normal_cone)
 
 
+class ContactKind(str, Enum):
+    """How a striker first touches the object (:attr:`FaceContact.kind`, :attr:`InverseImpact.kind`)."""
+
+    EDGE = "edge"  # the striker's tip or a face end on the object's boundary: normal = the object's
+    FACE = "face"  # a vertex or the disk's extreme point on the striker's flat face: normal = the heading
+    LINE = "line"  # the face flush with a polygon edge: impulse at the middle of the overlap
+
+
 @dataclass(frozen=True, eq=False)
 class FaceContact:
     """First contact of a striker moving along ``heading`` with the object, world frame.
 
     ``distance`` (m) travelled before contact; ``point`` (2,) contact point; ``normal`` (2,)
-    inward contact normal; ``kind`` is ``edge`` (the striker's tip or a face end touches the
+    inward contact normal; ``kind`` (:class:`ContactKind`) is ``edge`` (the striker's tip or a face end touches the
     object's boundary: normal = the object's), ``face`` (a vertex or the disk's extreme point
     touches the striker's face: normal = the heading) or ``line`` (the face lies flush with a
     polygon edge: the impulse acts at the middle of the overlap, normal = the heading).
@@ -154,7 +163,7 @@ class FaceContact:
     distance: float
     point: np.ndarray
     normal: np.ndarray
-    kind: str
+    kind: ContactKind
     lateral: float
     boundary: BoundaryPoint | None = None
 
@@ -182,7 +191,7 @@ def face_contact(fp: Footprint, pose, centre, heading, width: float) -> FaceCont
     h = h / np.hypot(*h)
     side = perp(h)
     tol = TOL * fp.size
-    cands: list[tuple[float, np.ndarray, str, BoundaryPoint | None]] = []
+    cands: list[tuple[float, np.ndarray, ContactKind, BoundaryPoint | None]] = []
     latest = -math.inf  # the far end of the object within the strip, to tell "behind" from "overlap"
     ends = [0.0] if width <= 0 else [-width / 2, width / 2]
     for sigma in ends:
@@ -193,7 +202,7 @@ def face_contact(fp: Footprint, pose, centre, heading, width: float) -> FaceCont
         lam, lam_out, edge = seg
         latest = max(latest, lam_out)
         p = o + lam * h
-        cands.append((lam, p, "edge", boundary_point_at(fp, pose, p, edge, facing=h)))
+        cands.append((lam, p, ContactKind.EDGE, boundary_point_at(fp, pose, p, edge, facing=h)))
     if width > 0:
         if isinstance(fp, Disk):
             pts = [np.asarray(pose[:2], float) - fp.radius * h]
@@ -204,7 +213,7 @@ def face_contact(fp: Footprint, pose, centre, heading, width: float) -> FaceCont
             if abs(sigma) <= width / 2 + tol:
                 lam = float((p - c) @ h)
                 latest = max(latest, lam)
-                cands.append((lam, p, "face", None))
+                cands.append((lam, p, ContactKind.FACE, None))
     if not cands:
         raise NoContact("the striker's path misses the object")
     first = min(q[0] for q in cands)
@@ -217,10 +226,10 @@ def face_contact(fp: Footprint, pose, centre, heading, width: float) -> FaceCont
     if lat.max() - lat.min() > tol:  # flush with an edge: a line contact
         mid = (lat.max() + lat.min()) / 2
         p = c + first * h + mid * side
-        return FaceContact(first, p, h.copy(), "line", mid, boundary_point_at(fp, pose, p, facing=h))
-    face = [q for q in tied if q[2] == "face"]
+        return FaceContact(first, p, h.copy(), ContactKind.LINE, mid, boundary_point_at(fp, pose, p, facing=h))
+    face = [q for q in tied if q[2] is ContactKind.FACE]
     lam, p, kind, bp = face[0] if face else tied[0]
-    if kind == "face":
+    if kind is ContactKind.FACE:
         bp = boundary_point_at(fp, pose, p, facing=h)
-        return FaceContact(lam, p, h.copy(), "face", float((p - c) @ side), bp)
-    return FaceContact(lam, p, bp.normal, "edge", float((p - c) @ side), bp)
+        return FaceContact(lam, p, h.copy(), ContactKind.FACE, float((p - c) @ side), bp)
+    return FaceContact(lam, p, bp.normal, ContactKind.EDGE, float((p - c) @ side), bp)

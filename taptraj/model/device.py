@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from taptraj.errors import InfeasibleError, SolveError
-from taptraj.model.contact import TOL, FaceContact, NoContact, face_contact
+from taptraj.model.contact import TOL, ContactKind, FaceContact, NoContact, face_contact
 from taptraj.model.shapes import perp
 from taptraj.model.impact import Impact, InverseImpact, Striker, impact_on_body, inverse_impact
 from taptraj.model.slider import Slider
@@ -211,7 +211,7 @@ def place_device(slider: Slider, device: TappingDevice, sol: InverseImpact, pose
     w = device.striker.width
     side = perp(h)
     back = sol.contact.point - device.standoff * h
-    if w == 0 or sol.kind == "face":
+    if w == 0 or sol.kind is ContactKind.FACE:
         offsets = [0.0]
     else:
         # the face must lie outside the object: on the side where side . n < 0 seen from the contact

@@ -36,7 +36,7 @@ from scipy.optimize import brentq
 
 from taptraj import deadline
 from taptraj.errors import InfeasibleError, SolveError
-from taptraj.model.contact import BoundaryPoint, line_entry
+from taptraj.model.contact import BoundaryPoint, ContactKind, line_entry
 from taptraj.model.shapes import Body, Disk, cross, perp, to_world
 
 #: angles (rad) closer than this to a friction-cone edge count as on it (inside the cone)
@@ -561,7 +561,8 @@ class InverseImpact:
     gives it; ``contact`` the boundary point struck (world); ``normal`` (2,) the contact normal
     into the object (for a flat face on a vertex, the face normal); ``approach`` (2,) the unit
     direction of the striker's velocity; ``incidence`` (rad) its angle from the normal, positive
-    towards ``t = z x n``; ``speed`` (m/s) the striker speed at impact; ``kind`` ``edge`` (the
+    towards ``t = z x n``; ``speed`` (m/s) the striker speed at impact; ``kind`` (a
+    :class:`~taptraj.model.contact.ContactKind`) ``edge`` (the
     striker's tip or face end on the object's boundary) or ``face`` (a vertex on the flat face);
     ``impact`` the forward model at that approach and speed (it reproduces ``impulse``).
     """
@@ -574,7 +575,7 @@ class InverseImpact:
     approach: np.ndarray
     incidence: float
     speed: float
-    kind: str
+    kind: ContactKind
     impact: Impact
 
     @property
@@ -699,7 +700,7 @@ def _solve_edge(body, pose, striker, hit, n, P, v0, omega0, guess=None) -> Inver
     beta, speed = best
     h = math.cos(beta) * n + math.sin(beta) * t
     imp = planar_impact(body.mass, body.inertia, r, n, speed * h, striker)
-    return InverseImpact(np.asarray(v0, float), float(omega0), P, hit, n, h, beta, speed, "edge", imp)
+    return InverseImpact(np.asarray(v0, float), float(omega0), P, hit, n, h, beta, speed, ContactKind.EDGE, imp)
 
 
 def _root_near(miss, guess: float, lim: float) -> list[float]:
@@ -749,7 +750,7 @@ def _solve_vertex(body, pose, striker, hit, P) -> InverseImpact | None:
     h, speed = best
     imp = planar_impact(body.mass, body.inertia, r, h, speed * h, striker)
     v0 = P / body.mass
-    return InverseImpact(v0, float(cross(r, P) / body.inertia), P, hit, h, h, 0.0, speed, "face", imp)
+    return InverseImpact(v0, float(cross(r, P) / body.inertia), P, hit, h, h, 0.0, speed, ContactKind.FACE, imp)
 
 
 def nearest_twist(body: Body, pose, striker: Striker, v0, omega0: float,

@@ -413,7 +413,7 @@ class TimedSlide(Slide):
 
 
 def slide_in_time(slider: Slider, v0, omega0: float, pose0=(0.0, 0.0, 0.0), rtol: float = 1e-10,
-                  stop_fraction: float = STOP_FRACTION) -> TimedSlide:
+                  stop_fraction: float = STOP_FRACTION, max_evaluations: int = MAX_EVALUATIONS) -> TimedSlide:
     """Slide to rest integrating the equations of motion in time: an independent check of :func:`slide`.
 
     :func:`planar_rates` (eq. 3-4 in the plane) integrated in t by scipy's DOP853, ended by an
@@ -435,6 +435,9 @@ def slide_in_time(slider: Slider, v0, omega0: float, pose0=(0.0, 0.0, 0.0), rtol
         Relative tolerance of the integration.
     stop_fraction : float
         Speed fraction at which the tail takes over, in (0, 0.1].
+    max_evaluations : int
+        SolveError (one line, saying how far it got) after this many evaluations of the rates, as
+        for :func:`slide`; inside a command's time limit (:mod:`taptraj.deadline`) also when that passes.
 
     Returns
     -------
@@ -458,7 +461,14 @@ def slide_in_time(slider: Slider, v0, omega0: float, pose0=(0.0, 0.0, 0.0), rtol
     y0 = np.array([com0[0], com0[1], pose0[2], v0[0], v0[1], omega0])
     k = slider.mu * slider.g
 
+    calls = [0]
+
     def rate(t, y):
+        calls[0] += 1  # bounded like slide(): an evaluation budget, and the command's time limit
+        if calls[0] > max_evaluations:
+            raise _OutOfBudget(t, y)
+        if calls[0] % 256 == 0:
+            deadline.check("the time-domain slide")
         return np.array(planar_rates(slider, y), dtype=float)
 
     def slow(t, y):
@@ -471,8 +481,14 @@ def slide_in_time(slider: Slider, v0, omega0: float, pose0=(0.0, 0.0, 0.0), rtol
     t_end = 100.0 * s0 / min(dissipation, k)  # far beyond the stop: the event ends the integration
     L = s0**2 / k
     atol = rtol * np.array([L, L, L / rho, s0, s0, s0 / rho])
-    sol = solve_ivp(rate, (0.0, t_end), y0, method="DOP853", rtol=rtol, atol=atol, dense_output=True,
-                    events=slow)
+    try:
+        sol = solve_ivp(rate, (0.0, t_end), y0, method="DOP853", rtol=rtol, atol=atol, dense_output=True,
+                        events=slow)
+    except _OutOfBudget as e:
+        speed = math.sqrt(e.y[3] ** 2 + e.y[4] ** 2 + (rho * e.y[5]) ** 2)
+        raise SolveError(f"the time-domain slide did not come to rest within {max_evaluations} evaluations: it "
+                         f"had slowed to {speed / s0:.3g} of its initial speed norm at t = {e.u:.3g} s and turned "
+                         f"{abs(e.y[2] - pose0[2]):.3g} rad") from None
     if sol.status != 1:
         raise SolveError(f"time-domain slide did not slow down to rest: {sol.message}")
     t_h, h = float(sol.t_events[0][0]), sol.y_events[0][0]

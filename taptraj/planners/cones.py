@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from enum import Enum
 
 import numpy as np
 
@@ -77,19 +78,27 @@ class Wedge:
         return np.array([[x0, t0], [x1, t0 + self.slope_min * dx], [x1, t0 + self.slope_max * dx]])
 
 
+class ConeMethod(str, Enum):
+    """How a cone's wedges were computed (:attr:`ReachableCone.method`)."""
+
+    TABLE = "table"  # exact: the scaling-law table of an axisymmetric object
+    FORWARD_SLIDES = "forward-slides"  # approximate: forward slides of sampled taps (see the module)
+
+
 @dataclass(frozen=True)
 class ReachableCone:
     """The displacements one tap can make, as a cone at ``apex`` in the (x, theta) plane.
 
     ``apex`` (2,) = (x m, theta rad); ``direction`` (rad) the world direction of the plane's x
     axis; ``wedges`` the taps along +x and -x (a direction no tap can push along has no wedge);
-    ``method`` ``table`` (exact, axisymmetric) or ``forward-slides`` (approximate, see module).
+    ``method`` (:class:`ConeMethod`) ``table`` (exact, axisymmetric) or ``forward-slides``
+    (approximate, see module).
     """
 
     apex: np.ndarray
     direction: float
     wedges: tuple[Wedge, ...]
-    method: str
+    method: ConeMethod
 
     @property
     def half_width(self) -> float:
@@ -124,7 +133,7 @@ class ReachableCone:
         return {
             "apex": self.apex.tolist(),
             "direction": self.direction,
-            "method": self.method,
+            "method": self.method.value,
             "half_width": self.half_width,
             "ratio_limit": self.ratio_limit,
             "wedges": [
@@ -186,7 +195,7 @@ def reachable_cone(slider: Slider, device: TappingDevice, direction: float = 0.0
             slopes.append(sign * per_distance)  # dtheta/dx in the plane: x = sign * distance
         wedges.append(Wedge(sign, min(slopes), max(slopes), lo, hi, rs.intervals))
     return ReachableCone(np.array([0.0, pose0[2]]), float(direction), tuple(wedges),
-                         "table" if axi else "forward-slides")
+                         ConeMethod.TABLE if axi else ConeMethod.FORWARD_SLIDES)
 
 
 @dataclass(frozen=True, eq=False)

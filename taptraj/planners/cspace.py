@@ -264,6 +264,8 @@ class Fan:
             return self._sectors
         pieces = []
         idx = self.rays(sign)
+        if not len(idx):  # no tap of this sign (e.g. a fan whose every ray of it the device cannot fire)
+            return Region.empty()
         cuts = np.unique(np.linspace(0, len(idx) - 1, SECTORS + 1).round().astype(int))
         for a, b in zip(cuts[:-1], cuts[1:]):
             run = idx[a : b + 1]

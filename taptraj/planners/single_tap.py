@@ -103,7 +103,7 @@ class TapPlan:
             "twist": {"v0": self.inverse_slide.v0.tolist(), "omega0": self.inverse_slide.omega0},
             "contact_point": o.contact_point.tolist(),
             "contact_normal": o.contact.normal.tolist(),
-            "contact_kind": o.contact.kind,
+            "contact_kind": o.contact.kind.value,
             "impulse": o.impulse.tolist(),
             "incidence": self.inverse_impact.incidence,
             "striker_velocity_after": o.impact.striker_velocity_after.tolist(),
