@@ -20,17 +20,20 @@ classifies what happened (:class:`Outcome`):
 The registry. :data:`COMMANDS` maps a command name to a :class:`FuzzCommand`: a strategy for
 its document and one for its arguments after the file. Argument lists may hold
 :class:`Out` placeholders (an output path in the scratch directory, optionally a file the user
-already has) and :data:`INPUT` (the input file's own path). A command added later joins by one
-entry, e.g.::
+already has; a report folder, or a report with its figures beside it) and :data:`INPUT` (the
+input file's own path). A command added later joins by one entry, e.g.::
 
     COMMANDS["solve"] = FuzzCommand(
-        "solve", documents=problem_documents(planning=True),
-        arguments=st.lists(st.sampled_from(["--json", "--force"]), unique=True).map(
-            lambda flags: ["--planner", "exact-two-tap", *flags, "--out", Out("plan.json")]),
-    )
+        "solve", documents=planning_documents(), arguments=solve_arguments(),
+        outputs=(("--rrd", ".rrd"),), check=check_solve)
 
-(``diagnose`` and ``experiment`` take a folder: give them ``documents`` that return a dict of
-file name -> content, written as a folder, and pass :data:`INPUT` as the folder.) The short
+``check`` is what an answer must also satisfy (a solved plan's verified final pose within the
+tolerance); ``diagnose`` reads a folder (its documents are :class:`Folder` s: a copy of a shipped
+experiment, with bad trial data among the faults); ``synth`` and ``experiment`` place
+:data:`INPUT` themselves (``input_first=False``: ``synth OUT --problem FILE``, ``experiment
+KIND FILE``); the batch commands have no per-command time limit, so they give the harness
+its own (``time_limit``). Every case runs in its scratch directory as the working directory,
+so a default output path (``./positioning_problem``) lands there and is checked too. The short
 profile (``tests/test_fuzz.py``) runs in CI; ``python bench/bench_fuzz.py`` is the long one and
 prints the counts by outcome.
 """
@@ -133,7 +136,8 @@ class FuzzCommand:
     outputs: tuple[tuple[str, str], ...] = ()  # (option, extension) of each output file it writes
     #: the input's path goes right after the command's words; False: the arguments hold INPUT
     input_first: bool = True
-    #: the harness's own time limit (s) for commands without the 60 s limit of one command
+    #: the harness's own time limit (s) for commands without the 60 s limit of one command (each of
+    #: their slides is bounded by its evaluation budget, so an example of a few trials ends in minutes)
     time_limit: float | None = None
     #: ``check(stdout, argv) -> failure or ''``: what an answer (exit 0) must also satisfy
     check: Callable[[str, list[str]], str] | None = None
@@ -355,7 +359,9 @@ def planning_documents(draw, world: bool = False) -> dict:
                    draw(st.sampled_from([st0 + turn, f"{math.degrees(st0 + turn):.4f}deg"]))]
     doc["tolerance"] = {"position": size * draw(log_uniform(1e-4, 0.5)),
                         "heading": draw(st.one_of(log_uniform(1e-4, 0.5), st.sampled_from(["1deg", "5 deg"])))}
-    if draw(st.booleans()):
+    if world:  # an experiment runs every planner on every trial (the NLP searches N = 1 .. max_taps): keep it short
+        doc["max_taps"] = draw(st.integers(1, 3))
+    elif draw(st.booleans()):
         doc["max_taps"] = draw(st.sampled_from([1, 2, 3, 4, 8, 8, 12, 100]))
     if draw(st.integers(0, 2)) == 0:
         doc["error_model"] = {k: draw(st.floats(0, 1 if k != "confidence" else 10, exclude_min=k == "confidence"))
@@ -453,7 +459,7 @@ def experiment_folders(draw) -> Folder:
     numbers; :func:`cases` adds the faults (:data:`CSV_FAULTS`, :data:`TRIAL_FAULTS`)."""
     files = _example_folder(draw(st.sampled_from(["clean_disk", "restitution_disk", "torque_disk"])))
     exp = files["experiment.yaml"]
-    keep = draw(st.integers(6, len(exp["trials"])))
+    keep = draw(st.integers(6, 8))  # the fewest a diagnosis takes, and a few more
     for t in exp["trials"][keep:]:
         files.pop(t["file"])
     exp["trials"] = exp["trials"][:keep]
@@ -698,8 +704,8 @@ def check_solve(stdout: str, argv: list[str]) -> str:
 @st.composite
 def diagnose_arguments(draw) -> list:
     argv: list = []
-    if draw(st.booleans()):
-        argv += ["--folds", draw(_count(2, 6, 10**9))]
+    if draw(st.integers(0, 4)) > 0:  # few folds (each fits every catalogue effect): a bounded example
+        argv += ["--folds", draw(_count(2, 3, 10**9))]
     if draw(st.integers(0, 3)) == 0:
         argv += ["--workers", draw(st.sampled_from(["1", "2"]))]
     if draw(st.booleans()):
@@ -751,7 +757,7 @@ def experiment_arguments(draw) -> list:
     if kind != "sensitivity":
         argv += ["--trials", draw(_count(1, 2, 10**9))]
         if draw(st.booleans()):
-            argv += ["--budget", draw(_count(1, 6, 10**9))]
+            argv += ["--budget", draw(_count(1, 3, 10**9))]
         if draw(st.integers(0, 3)) == 0:
             argv += ["--seed", draw(_count(0, 1000, 2**70))]
         if draw(st.integers(0, 5)) == 0:
@@ -766,17 +772,18 @@ def experiment_arguments(draw) -> list:
 
 #: the commands under fuzz; a new command joins with one entry (see the module docstring)
 COMMANDS: dict[str, FuzzCommand] = {
-    "slide": FuzzCommand("slide", problem_documents(), slide_arguments(), (("--csv", ".csv"), ("--rrd", ".rrd"))),
-    "inverse": FuzzCommand("inverse", problem_documents(), inverse_arguments(), (("--rrd", ".rrd"),)),
-    "tap": FuzzCommand("tap", problem_documents(striker=True), tap_arguments(), (("--rrd", ".rrd"),)),
+    # in the order the commands joined (their seeds are offset by it: see command_seed)
     "cone": FuzzCommand("cone", problem_documents(striker=True), cone_arguments(), (("--png", ".png"), ("--rrd", ".rrd"))),
+    "inverse": FuzzCommand("inverse", problem_documents(), inverse_arguments(), (("--rrd", ".rrd"),)),
+    "slide": FuzzCommand("slide", problem_documents(), slide_arguments(), (("--csv", ".csv"), ("--rrd", ".rrd"))),
+    "tap": FuzzCommand("tap", problem_documents(striker=True), tap_arguments(), (("--rrd", ".rrd"),)),
     "solve": FuzzCommand("solve", planning_documents(), solve_arguments(), (("--rrd", ".rrd"),), check=check_solve),
     "diagnose": FuzzCommand("diagnose", experiment_folders(), diagnose_arguments(),
-                            (("--rrd", ".rrd"), ("--report", ".md")), time_limit=90.0, faults=tuple(FOLDER_FAULTS)),
+                            (("--rrd", ".rrd"), ("--report", ".md")), time_limit=300.0, faults=tuple(FOLDER_FAULTS)),
     "synth": FuzzCommand("synth", problem_documents(striker=True), synth_arguments(), (), input_first=False,
-                         time_limit=90.0),
+                         time_limit=300.0),
     "experiment": FuzzCommand("experiment", planning_documents(world=True), experiment_arguments(),
-                              (("--rrd", ".rrd"),), input_first=False, time_limit=90.0),
+                              (("--rrd", ".rrd"),), input_first=False, time_limit=300.0),
 }
 
 
@@ -831,8 +838,8 @@ def run_case(command: str, document, arguments: list, scratch: Path, time_limit:
     """Run one generated case in the empty directory ``scratch`` (also the working directory,
     so that default output paths land there) and classify it."""
     cmd = COMMANDS.get(command)
-    if cmd is not None and cmd.time_limit is not None:
-        time_limit = min(time_limit, cmd.time_limit)
+    if cmd is not None and cmd.time_limit is not None:  # a batch command, without the 60 s limit of one command
+        time_limit = cmd.time_limit
     src, text = _write_input(document, scratch)
     (scratch / "dir.png").mkdir()
     (scratch / "dir.rrd").mkdir()
@@ -962,9 +969,22 @@ def fuzz(name: str, examples: int, seed_value: int, root: Path, time_limit: floa
     return results
 
 
-#: the short profile (CI, tests/test_fuzz.py) and the long one (bench/bench_fuzz.py): examples per command, seed
-SHORT = {"examples": 8, "seed": 7}
-LONG = {"examples": 300, "seed": 1}
+#: the short profile (CI, tests/test_fuzz.py) and the long one (bench/bench_fuzz.py): examples per command
+#: (``per_command`` overrides it for the commands whose answers cost seconds: every answered
+#: ``solve`` plans and verifies, every ``experiment`` runs each planner in closed loop), seed
+SHORT = {"examples": 8, "seed": 7, "per_command": {"solve": 4, "diagnose": 4, "synth": 4, "experiment": 2}}
+LONG = {"examples": 300, "seed": 1, "per_command": {"solve": 150, "diagnose": 150, "synth": 150, "experiment": 40}}
+
+
+def command_seed(seed_value: int, name: str) -> int:
+    """The seed of command ``name`` in a profile of seed ``seed_value``: offset by the order in
+    which the commands joined the registry, so a command that joins never changes the others' cases."""
+    return seed_value + list(COMMANDS).index(name)
+
+
+def examples(profile: dict, name: str) -> int:
+    """Examples of command ``name`` in ``profile`` (:data:`SHORT` or :data:`LONG`)."""
+    return profile.get("per_command", {}).get(name, profile["examples"])
 
 
 def scratch_dir(root: Path, i: int) -> Path:

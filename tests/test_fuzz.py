@@ -1,20 +1,22 @@
 """The short fuzz profile (CI): generated problem files and arguments for every command in the
-harness's registry (tests/fuzz.py), each answered (exit 0, finite output) or refused in one
-line (exit 2), within the time limit, with no user file touched. The long profile is
+harness's registry (tests/fuzz.py), each answered (exit 0, finite output; a solved plan's
+verified final pose within the tolerance) or refused in one line (exit 2), within the time
+limit, with no user file touched. The long profile is
 ``python bench/bench_fuzz.py``; ``--short`` reruns exactly these examples."""
 
 import pytest
 
-from fuzz import COMMANDS, SHORT, fuzz, os_supports_timer
+from fuzz import COMMANDS, SHORT, command_seed, examples, fuzz, os_supports_timer
 
 
 @pytest.mark.skipif(not os_supports_timer(), reason="the time limit needs POSIX interval timers")
-@pytest.mark.parametrize("name", sorted(COMMANDS))
+@pytest.mark.parametrize("name", list(COMMANDS))
 def test_every_generated_input_is_answered_or_refused_in_one_line(name, tmp_path):
-    seed = SHORT["seed"] + sorted(COMMANDS).index(name)
-    results = fuzz(name, SHORT["examples"], seed, tmp_path, time_limit=120.0)  # commands give up at 60 s
+    seed = command_seed(SHORT["seed"], name)
+    n = examples(SHORT, name)
+    results = fuzz(name, n, seed, tmp_path, time_limit=120.0)  # commands give up at 60 s
     bad = [r for r in results if not r.outcome.good]
     report = "\n".join(f"{r.outcome.value} ({r.fault.value}): taptraj {' '.join(r.argv)}\n  {r.detail[:300]}\n"
                        f"  problem.yaml: {' '.join(r.document.split())[:500]}" for r in bad)
     assert not bad, f"{len(bad)} of {len(results)} inputs misbehaved:\n{report}"
-    assert len(results) == SHORT["examples"]
+    assert len(results) == n

@@ -241,3 +241,69 @@ def test_a_centre_of_mass_the_legs_cannot_carry_is_refused():
     sup = inside.body.support
     np.testing.assert_allclose(sup.weights @ sup.points, [0.019, 0.0], atol=1e-13)
     assert np.all(sup.weights >= 0)
+
+
+# --------------------------------------------------------------------------- found by the fuzz suite (issue 7)
+PLANNING = STRIKER + "goal: [0.01, 0.0, 10deg]\ntolerance: {position: 0.001, heading: 1deg}\n"
+
+
+@pytest.mark.parametrize("block, path", [
+    ("max_taps: true\n", "max_taps"),
+    ("tolerance: {position: true, heading: 1deg}\n", "tolerance.position"),
+    ("error_model: {confidence: true}\n", "error_model.confidence"),
+    ("planner: {kind: multitap, cones: false}\n", "planner.cones"),
+    ("planner: {kind: nlp, mesh: {intervals: true}}\n", "planner.mesh.intervals"),
+    ("camera: {position_noise: true}\n", "camera.position_noise"),
+    ("plant: {scatter: {mu: false}}\n", "plant.scatter.mu"),
+])
+def test_booleans_are_not_numbers_in_the_planning_and_world_blocks(tmp_path, block, path):
+    from taptraj.experiments.setup import load_setup
+
+    text = DISK + SURFACE + PLANNING.replace("tolerance: {position: 0.001, heading: 1deg}\n", "")
+    text += "" if block.startswith("tolerance") else "tolerance: {position: 0.001, heading: 1deg}\n"
+    assert refused(tmp_path, text + block, load_setup) == f"{path}: expected a number, not a boolean"
+
+
+def test_time_domain_slide_and_batch_are_bounded():
+    from taptraj.errors import SolveError
+    from taptraj.model.sliding import slide_batch, slide_in_time
+
+    s = slider_from_blocks({"shape": "disk", "radius": 0.05, "mass": 0.2}, {"mu": 0.3})
+    with pytest.raises(SolveError, match="did not come to rest within 20 evaluations"):
+        slide_in_time(s, [0.5, 0.0], 3.0, max_evaluations=20)
+    with pytest.raises(SolveError, match="did not come to rest within 20 evaluations"):
+        slide_batch(s, [[0.5, 0.0, 3.0]], [[0.0, 0.0, 0.0]], max_evaluations=20)
+    assert slide_in_time(s, [0.5, 0.0], 0.0).final_pose[0] == pytest.approx(0.5**2 / (2 * 0.3 * 9.81), rel=1e-6)
+
+
+def test_a_fan_without_taps_of_one_sign_has_no_sectors_of_it():
+    from taptraj.planners.cspace import Fan
+
+    one = np.ones(3)
+    fan = Fan(one, np.array([-1.0, 0.0, 1.0]), 0.01 * one, 0.1 * one, np.full(3, np.nan), np.full(3, np.nan))
+    assert len(fan.sectors(-1).A) == 0 and len(fan.sectors(1).A) > 0
+
+
+def test_synth_names_the_problem_file_and_writes_nothing_on_a_bad_block(tmp_path, capsys):
+    from taptraj.cli import main
+
+    bad = write(tmp_path, "object: {shape: polygon, mass: 0.2, vertices: [[0, 0], [0.05, 0.05], [0.05, 0], [0, 0.05]]}\n"
+                + SURFACE + STRIKER)
+    out = tmp_path / "out"
+    assert main(["synth", str(out), "--problem", str(bad), "--trials", "1"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith(f"taptraj synth: error: {bad}: object.vertices:") and "\n" not in err
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("argv", [["synth", "OUT", "--problem", "P", "--trials", "100000000"],
+                                  ["synth", "OUT", "--problem", "P", "--rate", "1e9"],
+                                  ["diagnose", "P", "--folds", "1000000"],
+                                  ["experiment", "positioning", "P", "--trials", "0"],
+                                  ["experiment", "tradeoff", "P", "--budget", "1000"]])
+def test_batch_command_counts_and_rates_are_ranges(argv, capsys):
+    from taptraj.cli import main
+
+    with pytest.raises(SystemExit) as e:
+        main(argv)
+    assert e.value.code == 2 and "must be in" in capsys.readouterr().err

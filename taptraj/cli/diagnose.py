@@ -8,8 +8,14 @@ import math
 import sys
 from pathlib import Path
 
-from taptraj.cli.common import add_command, emit_json, new_file, open_recording, recording_note, refuse_overwrite
+from taptraj.cli.common import (MAX_RATE, add_command, count, emit_json, new_file, open_recording, real,
+                                recording_note, refuse_overwrite)
 from taptraj.errors import ConfigError, TaptrajError
+
+
+#: command-line ranges: cross-validation folds, synthetic trials
+MAX_FOLDS = 100
+MAX_SYNTH_TRIALS = 10_000
 
 
 def register(sub) -> None:
@@ -23,7 +29,8 @@ def register(sub) -> None:
     p.add_argument("--report", type=new_file, metavar="PATH",
                    help="write a Markdown report with PNG figures beside it (PATH_<figure>.png)")
     p.add_argument("--skip-bad", action="store_true", help="skip bad trials with a warning instead of stopping")
-    p.add_argument("--folds", type=int, default=5, help="cross-validation folds (default 5)")
+    p.add_argument("--folds", type=count(2, MAX_FOLDS, "the number of folds"), default=5,
+                   help=f"cross-validation folds, 2 to {MAX_FOLDS} (default 5)")
     p.set_defaults(run=run_diagnose, time_limit=None)
 
     q = add_command(
@@ -39,13 +46,17 @@ def register(sub) -> None:
                    help="the hidden effect: a catalogue name, table_tilt, or none (default)")
     q.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                    help="a truth parameter of the effect (default: a typical magnitude)")
-    q.add_argument("--trials", type=int, default=30, help="number of trials (default 30)")
+    q.add_argument("--trials", type=count(1, MAX_SYNTH_TRIALS, "the number of trials"), default=30,
+                   help=f"number of trials, 1 to {MAX_SYNTH_TRIALS} (default 30)")
     q.add_argument("--no-tap", action="store_true", help="slides from random twists instead of taps")
-    q.add_argument("--rate", type=float, default=500.0, metavar="HZ", help="sampling rate (default 500)")
-    q.add_argument("--noise-position", type=float, default=1e-4, metavar="M", help="pose noise, m (default 1e-4)")
-    q.add_argument("--noise-theta", type=float, default=math.radians(0.1), metavar="RAD",
-                   help="heading noise, rad (default 0.1 degree)")
-    q.add_argument("--scatter", type=float, default=0.03, help="relative trial-to-trial scatter of mu (default 0.03)")
+    q.add_argument("--rate", type=real(0.0, MAX_RATE, "Hz", lo_open=True), default=500.0, metavar="HZ",
+                   help=f"sampling rate, at most {MAX_RATE:g} Hz (default 500)")
+    q.add_argument("--noise-position", type=real(0.0, 0.1, "m"), default=1e-4, metavar="M",
+                   help="pose noise, 0 to 0.1 m (default 1e-4)")
+    q.add_argument("--noise-theta", type=real(0.0, 1.0, "rad"), default=math.radians(0.1), metavar="RAD",
+                   help="heading noise, 0 to 1 rad (default 0.1 degree)")
+    q.add_argument("--scatter", type=real(0.0, 1.0), default=0.03,
+                   help="relative trial-to-trial scatter of mu, 0 to 1 (default 0.03)")
     q.add_argument("--engine", choices=["taptraj", "mujoco"], default="taptraj",
                    help="the truth simulator (mujoco: an independent physics engine, needs the mujoco extra)")
     q.set_defaults(run=run_synth, time_limit=None)

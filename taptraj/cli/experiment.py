@@ -9,7 +9,7 @@ import shlex
 import sys
 from pathlib import Path
 
-from taptraj.cli.common import add_command, emit_json, open_recording, recording_note, refuse_overwrite
+from taptraj.cli.common import add_command, count, emit_json, open_recording, recording_note, refuse_overwrite
 from taptraj.errors import TaptrajError
 
 CLOSED_LOOP = {
@@ -17,6 +17,11 @@ CLOSED_LOOP = {
     "precision": "high-precision positioning with a device rounded to a grid (§3.4), and the paper's conjecture",
     "tradeoff": "mean against spread of the taps over the planners and a sweep of their robustness settings",
 }
+
+
+#: command-line ranges: trials per planner (and calibration taps), taps per trial (max_taps' range)
+MAX_TRIALS = 100_000
+MAX_BUDGET = 100
 
 
 def register(sub) -> None:
@@ -29,13 +34,15 @@ def register(sub) -> None:
         q = add_command(kinds, kind, shared=("json", "rrd", "spawn", "force", "seed", "workers"), help=text,
                         description=text[0].upper() + text[1:] + ".")
         _common(q, kind)
-        q.add_argument("--trials", type=int, default=100, metavar="N", help="trials per planner (default 100)")
+        q.add_argument("--trials", type=count(1, MAX_TRIALS, "the number of trials"), default=100, metavar="N",
+                       help=f"trials per planner, 1 to {MAX_TRIALS} (default 100)")
         q.add_argument("--dask", metavar="ADDRESS",
                        help="run the trials on an existing Dask cluster (scheduler address; needs taptraj[dask])")
-        q.add_argument("--budget", type=int, default=None, metavar="N",
-                       help="at most N taps per trial (default: the file's max_taps)")
+        q.add_argument("--budget", type=count(1, MAX_BUDGET, "the tap budget"), default=None, metavar="N",
+                       help=f"at most N taps per trial, 1 to {MAX_BUDGET} (default: the file's max_taps)")
         if kind == "positioning":
-            q.add_argument("--calibration-taps", type=int, default=400, metavar="N",
+            q.add_argument("--calibration-taps", type=count(0, MAX_TRIALS, "the number of calibration taps"),
+                           default=400, metavar="N",
                            help="single taps of the world's calibration (default 400; 0: none)")
         q.set_defaults(run=run_closed_loop, time_limit=None)
     q = add_command(kinds, "sensitivity", shared=("json", "rrd", "spawn", "force"), help="the Jacobian of the final pose with respect to the device pose (§3.4.1)",

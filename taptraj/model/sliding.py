@@ -516,7 +516,7 @@ class SlideBatch:
 
 
 def slide_batch(slider: Slider, twist0, pose0, times=None, rtol: float = 1e-7, u_end: float = 14.0,
-                method: str = "DOP853") -> SlideBatch:
+                method: str = "DOP853", max_evaluations: int = MAX_EVALUATIONS) -> SlideBatch:
     """Slide ``m`` initial conditions at once: one vectorised integration in u = ln(s0/s).
 
     Each column has its own speed norm s0, so laws that are not homogeneous (speed-dependent
@@ -535,6 +535,8 @@ def slide_batch(slider: Slider, twist0, pose0, times=None, rtol: float = 1e-7, u
         Times (s from each slide's start) at which to report poses; past the stop, the rest pose.
     method : str
         scipy's integrator (``RK45`` is cheaper than ``DOP853`` at loose tolerances).
+    max_evaluations : int
+        SolveError after this many evaluations of the (vectorised) rates, as for :func:`slide`.
     """
     tw = np.atleast_2d(np.asarray(twist0, dtype=float))
     p0 = np.atleast_2d(np.asarray(pose0, dtype=float))
@@ -548,7 +550,14 @@ def slide_batch(slider: Slider, twist0, pose0, times=None, rtol: float = 1e-7, u
     y0 = np.array([p0[:, 0] + c * com[0] - s * com[1], p0[:, 1] + s * com[0] + c * com[1], p0[:, 2],
                    tw[:, 0] / s0, tw[:, 1] / s0, rho * tw[:, 2] / s0, np.zeros(m)])
 
+    calls = [0]
+
     def rate(u, y):
+        calls[0] += 1  # bounded like slide(): an evaluation budget, and the command's time limit
+        if calls[0] > max_evaluations:
+            raise _OutOfBudget(u, y)
+        if calls[0] % 256 == 0:
+            deadline.check("the batch of slides")
         return rate_in_u(u, y.reshape(7, m), slider, s0).ravel()
 
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -557,8 +566,12 @@ def slide_batch(slider: Slider, twist0, pose0, times=None, rtol: float = 1e-7, u
         raise SolveError("the slide does not come to rest: the friction law dissipates no energy for this twist")
     L = s0**2 / (slider.mu * slider.g)
     atol = rtol * np.concatenate([L, L, L / rho, np.ones(m), np.ones(m), np.ones(m), s0 / (slider.mu * slider.g)])
-    sol = solve_ivp(rate, (0.0, u_end), y0.ravel(), method=method, rtol=rtol, atol=atol,
-                    dense_output=times is not None)
+    try:
+        sol = solve_ivp(rate, (0.0, u_end), y0.ravel(), method=method, rtol=rtol, atol=atol,
+                        dense_output=times is not None)
+    except _OutOfBudget as e:
+        raise SolveError(f"a batch of {m} slides did not come to rest within {max_evaluations} evaluations "
+                         f"(at u = ln(s0/s) = {e.u:.3g} of {u_end:g})") from None
     if not sol.success:
         raise SolveError(f"slide integration failed: {sol.message}")
     yU = sol.y[:, -1].reshape(7, m)

@@ -91,6 +91,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from taptraj import deadline
 from taptraj.errors import TaptrajError
 from taptraj.model.device import TappingDevice, command_for_twist
 from taptraj.model.impact import (
@@ -359,7 +360,10 @@ class TapSequenceNLP:
                 "ipopt": {"print_level": 0, "sb": "yes", "max_iter": int(max_iter), "tol": 1e-10,
                           "bound_relax_factor": 1e-10,
                           "acceptable_tol": 1e-8, "acceptable_constr_viol_tol": 1e-9,
-                          "hessian_approximation": hessian}}
+                          "hessian_approximation": hessian,
+                          # one solve never outlasts a command's time limit (taptraj.deadline); IPOPT
+                          # itself does not look at the clock otherwise
+                          "max_wall_time": deadline.COMMAND_SECONDS}}
         self._opts = opts
         self._solvers: dict[tuple, ca.Function] = {}
         outs = {"final": self.final}

@@ -108,7 +108,7 @@ def sub_moves(problem: TapSequenceProblem, n: int, solver: InverseSolver | None 
     e = np.array([math.cos(direction), math.sin(direction)])
     slope = 0.8 * reachable_cone(*numeric_models(problem.slider, problem.device, problem.values()),
                                  direction, problem.start, table=_table(problem, solver)).half_width
-    if n == 1 or abs(rot) <= slope * dist:
+    if n == 1 or not slope > 0 or abs(rot) <= slope * dist:  # (a cone of no width: no zig-zag turns)
         return [np.array([*(dist / n * e), rot / n])] * n
     # zig-zag: forward taps (odd) and back taps (even) at the slope, adding up to the move
     total = abs(rot) / slope

@@ -216,6 +216,8 @@ class FeedbackPolicy(Planner):
         fan, _ = self.model.fan(pose, plane.direction)
         goal = plane.point(self.problem.goal)
         dirs = fan.directions
+        if not len(dirs):
+            raise InfeasibleError("no tap the device can fire moves the object from this pose towards the goal")
         w = np.array([1.0, self.rho**2])
         lam = np.clip((dirs @ (w * goal)) / ((dirs**2) @ w), fan.length_min, fan.length_max)
         miss = lam[:, None] * dirs - goal
