@@ -102,13 +102,14 @@ class SubgoalChoice(str, Enum):
 # --------------------------------------------------------------------------- blocks
 def _pose(v: Any) -> Any:
     """``[x, y, theta]``: metres and an angle (rad, or a string such as '10deg')."""
+    # (the message gets the value appended, "(got ...)", where the error is formatted)
     if not isinstance(v, (list, tuple)) or len(v) != 3:
-        raise ValueError(f"expected [x, y, theta] (m, m, angle), got {v!r}")
+        raise ValueError("expected [x, y, theta] (m, m, angle)")
     x, y, theta = v[0], v[1], angle_field(v[2])
     if not all(isinstance(q, (int, float)) and not isinstance(q, bool) for q in (x, y, theta)):
-        raise ValueError(f"expected [x, y, theta]: numbers in m, m and an angle (rad or e.g. 10deg), got {v!r}")
+        raise ValueError("expected [x, y, theta]: numbers in m, m and an angle (rad or e.g. 10deg)")
     if not all(math.isfinite(q) for q in (x, y, theta)):
-        raise ValueError(f"must be finite numbers (got {v!r})")
+        raise ValueError("must be finite numbers")
     return (float(x), float(y), float(theta))
 
 
