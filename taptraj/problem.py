@@ -211,6 +211,10 @@ SPECS: dict[PlannerKind, type[Block]] = {
 _UNION_TAGS = {"planner": {k.value for k in SPECS}}
 
 
+#: the largest tap budget a problem may give (``max_taps``)
+MAX_TAPS = 100
+
+
 class _ProblemFile(Block):
     model_config = ConfigDict(extra="forbid", frozen=True)
     object: ObjectSpec
@@ -219,7 +223,7 @@ class _ProblemFile(Block):
     start: Pose = (0.0, 0.0, 0.0)
     goal: Pose
     tolerance: ToleranceSpec
-    max_taps: int = Field(8, ge=1, le=100)
+    max_taps: int = Field(8, ge=1, le=MAX_TAPS)
     error_model: ErrorModelSpec = Field(default_factory=ErrorModelSpec)
     planner: PlannerSpec = Field(default_factory=ExactSpec)
 
