@@ -152,11 +152,11 @@ def run_sensitivity(args: argparse.Namespace) -> int:
     from taptraj.experiments.report import sensitivity_text, write_report
     from taptraj.experiments.sensitivity import PAPER_UNITS, run_sensitivity as sensitivity
     from taptraj.model.device import simulate_command
-    from taptraj.problem import load_problem
+    from taptraj.experiments.setup import load_setup
 
     out = _out_dir(args)
     refuse_overwrite(args.rrd, args.force)
-    problem = load_problem(args.file)
+    problem = load_setup(args.file).problem  # an experiment file: its plant: and camera: blocks are allowed
     with open_recording(args, "experiment sensitivity") as rec:
         bar = _Bar("sensitivity")
         try:
