@@ -142,6 +142,7 @@ class FuzzCommand:
     #: ``check(stdout, argv) -> failure or ''``: what an answer (exit 0) must also satisfy
     check: Callable[[str, list[str]], str] | None = None
     faults: tuple = ()  # the mix of faults drawn from (default FAULTS)
+    junk: tuple = ()  # argument junk beyond JUNK_TEXT (e.g. JUNK_COUNTS for commands with counts)
 
     def __post_init__(self):
         if not self.faults:
@@ -343,6 +344,9 @@ def planning_documents(draw, world: bool = False) -> dict:
     with the goal a fraction to a few of the object's sizes away; ``world`` adds an experiment's
     plant: and camera: blocks."""
     doc = draw(problem_documents(striker=True))
+    if draw(st.integers(0, 2)) > 0 if world else draw(st.booleans()):  # the paper's tasks are on disks (the
+        # multitap and robust planners and the sensitivity experiment need one); the others span every shape
+        doc["object"] = {"shape": "disk", "radius": draw(number(0.01, 0.2)), "mass": draw(number(0.05, 2.0))}
     obj = doc["object"]
     size = obj.get("radius", obj.get("side", obj.get("length", 0.05)))
     if "vertices" in obj:
@@ -553,7 +557,7 @@ def cases(draw, command: "FuzzCommand"):
         else:
             doc = raw
     elif fault is Fault.ARGUMENT:
-        args = _replace_one(draw, args, st.sampled_from(JUNK_TEXT))
+        args = _replace_one(draw, args, st.sampled_from(JUNK_TEXT + list(command.junk)))
     elif fault is Fault.OUTPUT and command.outputs:
         option, suffix = draw(st.sampled_from(command.outputs))
         args = args + draw(bad_outputs(option, suffix))
@@ -647,17 +651,22 @@ def cone_arguments(draw) -> list:
 
 
 def _count(lo: int, hi: int, big: int) -> st.SearchStrategy[str]:
-    """Command-line text of a whole number: mostly in [lo, hi] (small, to keep an example
-    bounded), sometimes 0, negative or ``big`` (which must be refused, not run)."""
-    return st.one_of(st.integers(lo, hi).map(str), st.integers(lo, hi).map(str), st.integers(lo, hi).map(str),
-                     st.sampled_from(["0", "-1", str(big), "1.5"]))
+    """Command-line text of a whole number in [lo, hi] (small, to keep an example bounded; the
+    argument fault puts in the out-of-range ones, :data:`JUNK_COUNTS`). ``big``: unused, kept for
+    the call sites' documentation of the range that must be refused."""
+    return st.integers(lo, hi).map(str)
+
+
+#: junk for whole-number options, beyond :data:`JUNK_TEXT`: valid syntax, out of any range (a run
+#: of a billion trials must be refused, not started)
+JUNK_COUNTS = ["1000000000", "100000000000000000000000", "-1", "1.5", "0x10"]
 
 
 @st.composite
 def solve_arguments(draw) -> list:
     argv: list = []
     if draw(st.booleans()):
-        argv += ["--planner", draw(st.sampled_from(PLANNER_KINDS + ["magic"]))]
+        argv += ["--planner", draw(st.sampled_from(PLANNER_KINDS))]
     argv += draw(_outputs("--rrd", ".rrd"))
     flags = draw(_flags("--json", "--force"))
     if draw(st.booleans()) and "--json" not in flags:
@@ -761,8 +770,8 @@ def experiment_arguments(draw) -> list:
         if draw(st.integers(0, 3)) == 0:
             argv += ["--seed", draw(_count(0, 1000, 2**70))]
         if draw(st.integers(0, 5)) == 0:
-            argv += ["--workers", draw(st.sampled_from(["1", "2", "100000"]))]
-        if draw(st.integers(0, 7)) == 0:
+            argv += ["--workers", draw(st.sampled_from(["1", "2"]))]
+        if draw(st.integers(0, 11)) == 0:  # no scheduler there: refused after its 5 s connect timeout
             argv += ["--dask", draw(st.sampled_from(["tcp://127.0.0.1:1", "not an address"]))]
         if kind == "positioning":
             argv += ["--calibration-taps", draw(_count(0, 3, 10**9))]
@@ -779,11 +788,12 @@ COMMANDS: dict[str, FuzzCommand] = {
     "tap": FuzzCommand("tap", problem_documents(striker=True), tap_arguments(), (("--rrd", ".rrd"),)),
     "solve": FuzzCommand("solve", planning_documents(), solve_arguments(), (("--rrd", ".rrd"),), check=check_solve),
     "diagnose": FuzzCommand("diagnose", experiment_folders(), diagnose_arguments(),
-                            (("--rrd", ".rrd"), ("--report", ".md")), time_limit=300.0, faults=tuple(FOLDER_FAULTS)),
+                            (("--rrd", ".rrd"), ("--report", ".md")), time_limit=300.0, faults=tuple(FOLDER_FAULTS),
+                            junk=tuple(JUNK_COUNTS)),
     "synth": FuzzCommand("synth", problem_documents(striker=True), synth_arguments(), (), input_first=False,
-                         time_limit=300.0),
+                         time_limit=300.0, junk=tuple(JUNK_COUNTS)),
     "experiment": FuzzCommand("experiment", planning_documents(world=True), experiment_arguments(),
-                              (("--rrd", ".rrd"),), input_first=False, time_limit=300.0),
+                              (("--rrd", ".rrd"),), input_first=False, time_limit=300.0, junk=tuple(JUNK_COUNTS)),
 }
 
 

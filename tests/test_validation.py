@@ -307,3 +307,25 @@ def test_batch_command_counts_and_rates_are_ranges(argv, capsys):
     with pytest.raises(SystemExit) as e:
         main(argv)
     assert e.value.code == 2 and "must be in" in capsys.readouterr().err
+
+
+def test_a_tight_layout_that_cannot_fit_is_no_failure():
+    """A report figure whose labels do not fit is drawn as it is (an experiment with extreme
+    numbers failed on matplotlib's warning, which the command line turns into an error)."""
+    import warnings
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from taptraj.plotting import tight_layout
+
+    fig, ax = plt.subplots(figsize=(2, 0.3))
+    ax.set_ylabel("x\n" * 60)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(UserWarning, match="Tight layout not applied"):
+            fig.tight_layout()
+        tight_layout(fig)
+    plt.close(fig)

@@ -14,6 +14,7 @@ from taptraj.config import load_tap_problem
 from taptraj.errors import TaptrajError
 from taptraj.planners.cones import ConeStudy, study_cone
 from taptraj.planners.single_tap import TapPlanner
+from taptraj.plotting import tight_layout
 
 
 def register(sub) -> None:
@@ -217,6 +218,6 @@ def draw_cones(path, study: ConeStudy, title: str) -> None:
     ax.set_title(f"reachable displacement cone: {title}", fontsize=9)
     ax.legend(loc="best", fontsize=8)
     ax.grid(alpha=0.3)
-    fig.tight_layout()
+    tight_layout(fig)
     fig.savefig(path)
     plt.close(fig)

@@ -9,6 +9,7 @@ import numpy as np
 
 from taptraj.diagnosis.diagnose import NONE, UNEXPLAINED, Diagnosis
 from taptraj.model.sliding import slide_batch
+from taptraj.plotting import tight_layout
 
 
 def figure_paths(report: Path) -> dict[str, Path]:
@@ -136,7 +137,7 @@ def _profiles_figure(d: Diagnosis, path: Path, plt):
                     ax.set_title(x.m.trial.id, fontsize=9)
         axes[0, 0].legend(fontsize=7)
     fig.suptitle("Velocity profiles: measured vs predicted from the measured initial twist", fontsize=10)
-    fig.tight_layout()
+    tight_layout(fig)
     fig.savefig(path, dpi=90)
     plt.close(fig)
 
@@ -157,7 +158,7 @@ def _residuals_figure(d: Diagnosis, path: Path, plt):
         ax.set_title(f"{name} (% of displacement)", fontsize=9)
         ax.set_xlabel("trial")
     axes[0].legend(fontsize=7)
-    fig.tight_layout()
+    tight_layout(fig)
     fig.savefig(path, dpi=90)
     plt.close(fig)
 
@@ -169,6 +170,6 @@ def _ranking_figure(d: Diagnosis, path: Path, plt):
     vals = [100 * d.gap.before] + [100 * c.heldout_gap for c in cv]
     ax.barh(names[::-1], vals[::-1], color=["tab:red"] * len(cv) + ["tab:blue"])
     ax.set_xlabel("held-out gap (%)")
-    fig.tight_layout()
+    tight_layout(fig)
     fig.savefig(path, dpi=90)
     plt.close(fig)

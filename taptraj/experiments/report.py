@@ -23,6 +23,7 @@ import numpy as np
 from taptraj.experiments.positioning import ExperimentResult
 from taptraj.experiments.sensitivity import PAPER_UNITS, SensitivityResult
 from taptraj.experiments.summary import pct
+from taptraj.plotting import tight_layout
 
 FIGURES = {"positioning": ("taps.png", "trials.png"), "precision": ("taps.png", "trials.png", "conjecture.png"),
            "tradeoff": ("tradeoff.png",), "sensitivity": ("heat_map.png",)}
@@ -212,7 +213,7 @@ def taps_figure(result: ExperimentResult, path: Path) -> None:
     ax.set_xticks(range(0, top + 1))
     ax.legend(fontsize=8, frameon=False)
     ax.set_title(f"{result.name}: {result.setup.source}", fontsize=9)
-    fig.tight_layout()
+    tight_layout(fig)
     fig.savefig(path)
     plt.close(fig)
 
@@ -253,7 +254,7 @@ def trials_figure(result: ExperimentResult, path: Path) -> None:
         ax.set_title(f"{s.label}: trial {t.index}, {t.n_taps} taps", fontsize=8)
         ax.set_xlabel("x along the start-goal line (mm)", fontsize=8)
     axes[0][0].set_ylabel("heading (deg)", fontsize=8)
-    fig.tight_layout()
+    tight_layout(fig)
     fig.savefig(path)
     plt.close(fig)
 
@@ -277,7 +278,7 @@ def conjecture_figure(result: ExperimentResult, path: Path) -> None:
     b.set_xlabel("heading error (deg)")
     a.legend(fontsize=6, frameon=False)
     fig.suptitle("device error per tap (lines) against final object error per trial (filled)", fontsize=8)
-    fig.tight_layout()
+    tight_layout(fig)
     fig.savefig(path)
     plt.close(fig)
 
@@ -306,7 +307,7 @@ def tradeoff_figure(result: ExperimentResult, path: Path) -> None:
     ax.legend(fontsize=8, frameon=False)
     ax.set_title(f"{result.trials} trials per point: {result.setup.source} (c: confidence, s: error-model scale)",
                  fontsize=8)
-    fig.tight_layout()
+    tight_layout(fig)
     fig.savefig(path)
     plt.close(fig)
 
@@ -362,6 +363,6 @@ def heat_map_figure(result: SensitivityResult, path: Path) -> None:
     ax.set_ylabel("theta_f (deg)")
     ax.legend(fontsize=8, frameon=False, loc="lower left")
     ax.set_title(result.source, fontsize=9)
-    fig.tight_layout()
+    tight_layout(fig)
     fig.savefig(path)
     plt.close(fig)
