@@ -538,11 +538,14 @@ def cases(draw, command: "FuzzCommand"):
         _replace_one(draw, target, JUNK_VALUES)
     elif fault is Fault.KEY:
         kind = draw(st.integers(0, 3))
+        unused = sorted(set(DOCUMENT_KEYS) - set(target))
+        if kind == 1 and not unused:  # a planning problem uses every registered key: a typo instead
+            kind = 0
         if kind == 0:
             target[draw(st.sampled_from(["surfce", "objet", "strikr", "notes", "goall", "toleranse", "plnner"]))] = {
                 "mu": 0.3}
         elif kind == 1:
-            target[draw(st.sampled_from(sorted(set(DOCUMENT_KEYS) - set(target))))] = {"x": 1}
+            target[draw(st.sampled_from(unused))] = {"x": 1}
         elif kind == 2:
             del target[draw(st.sampled_from(sorted(target)))]
         else:
@@ -911,7 +914,8 @@ def run_case(command: str, document, arguments: list, scratch: Path, time_limit:
     def expected(k: str) -> bool:
         return any(o.holds(k) for o in outs)
 
-    illegal = [k for k in changed if not (force and code == 0 and expected(k))]
+    # --force lets a run replace its own outputs; it never deletes a file (a user's notes in a report folder)
+    illegal = [k for k in changed if k not in after or not (force and code == 0 and expected(k))]
     if illegal:
         r.outcome, r.detail = Outcome.TOUCHED, f"changed: {illegal}"
         return r
