@@ -209,7 +209,8 @@ def _slots(x):
         if isinstance(v, (dict, list)) and v:
             yield from _slots(v)
         keep = (isinstance(v, str) and v.startswith("--")) or v is INPUT or (  # keep the option names, the
-            isinstance(v, Out) and (v.kind is OutKind.FOLDER or v.implicit))  # input and the report folders
+            isinstance(v, Out) and (v.kind is not OutKind.FILE or v.implicit))  # input and the reports (any
+        # name is a valid report path: junk there would be a request, not a fault)
         if not keep:
             yield x, k
 
