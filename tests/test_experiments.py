@@ -325,7 +325,7 @@ def test_cli_sensitivity_results_hold_the_jacobian_and_the_example(tmp_path, cap
 
 @pytest.mark.parametrize("args, message", [
     (["positioning", "missing.yaml"], "missing.yaml: no such file"),
-    (["positioning", str(PAPER_TASK), "--trials", "0"], "--trials: must be >= 1"),
+    (["positioning", str(PAPER_TASK), "--trials", "0"], "--trials: the number of trials must be in [1, 100000]"),
     (["positioning", str(PAPER_TASK), "--workers", "0"], "--workers: the number of workers must be in [1, 256]"),
     (["precision", str(PAPER_TASK), "--trials", "1"], "round_to_resolution"),
     (["tradeoff", str(PAPER_TASK), "--trials", "1", "--dask", "tcp://127.0.0.1:9"], "--dask tcp://127.0.0.1:9"),
