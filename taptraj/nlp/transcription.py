@@ -105,6 +105,10 @@ from taptraj.nlp.mesh import LogSpeedMesh
 from taptraj.nlp.problem import Objective, ParameterValues, numeric_models
 from taptraj.nlp.result import IPOPT_STATUS, NlpSolution, NlpStatus, NlpTap, TapMargin
 
+#: wall-time cap (s) of one IPOPT solve (warm solves take well under a second): with the clock
+#: checked before each solve, a command ends within its time limit plus one capped solve
+IPOPT_WALL_SECONDS = deadline.COMMAND_SECONDS / 4
+
 #: fraction of a polygon edge kept clear of its vertices
 EDGE_INSET = 0.02
 #: the friction cone and speed range are shrunk by this fraction (commands stay strictly inside)
@@ -205,6 +209,7 @@ class TapSequenceNLP:
         if self.robust and not self.axisymmetric:
             raise ValueError("robust margins use the reachable cone of an axisymmetric object (this one is not)")
         self._jit = bool(jit)
+        deadline.check("building the NLP")  # (building a long one costs seconds; the command's clock counts)
         self._functions()
         self._build(hessian, jit, max_iter)
         self._solver(False)  # (creating IPOPT's solver is most of the build: count it here)
@@ -361,9 +366,9 @@ class TapSequenceNLP:
                           "bound_relax_factor": 1e-10,
                           "acceptable_tol": 1e-8, "acceptable_constr_viol_tol": 1e-9,
                           "hessian_approximation": hessian,
-                          # one solve never outlasts a command's time limit (taptraj.deadline); IPOPT
-                          # itself does not look at the clock otherwise
-                          "max_wall_time": deadline.COMMAND_SECONDS}}
+                          # IPOPT does not look at the command's clock (taptraj.deadline): each solve
+                          # is capped instead, and solve() checks the clock before it starts one
+                          "max_wall_time": IPOPT_WALL_SECONDS}}
         self._opts = opts
         self._solvers: dict[tuple, ca.Function] = {}
         outs = {"final": self.final}
@@ -526,6 +531,7 @@ class TapSequenceNLP:
         at every IPOPT iteration (for live progress); IPOPT's own per-iteration record
         (objective, primal and dual infeasibility) is in ``solution.progress``.
         """
+        deadline.check("the NLP")
         t0 = time.perf_counter()
         pvec = self.parameter_vector(values)
         lbg, ubg = (np.array(b).ravel() for b in self._bounds(pvec))
