@@ -589,11 +589,16 @@ def _outputs(option: str, suffix: str) -> st.SearchStrategy[list]:
                      st.builds(lambda e: [option, Out("out" + suffix, e == 0)], st.integers(0, 3)))
 
 
+#: options whose output is a report with figures beside it (PATH and PATH-stem_<figure>.png), of any extension
+REPORTS = ("--report",)
+
+
 def bad_outputs(option: str, suffix: str) -> st.SearchStrategy[list]:
     """An output path that must be refused before any work (or, with --force, replace a file)."""
-    return st.sampled_from([[option, Out("out.txt")], [option, Out("sub/out" + suffix)], [option, INPUT],
-                            [option, Out("")], [option, Out("dir" + suffix)], [option, "/proc/out" + suffix],
-                            [option, Out("out" + suffix.upper())]])
+    kind = OutKind.FAMILY if option in REPORTS else OutKind.FILE
+    return st.sampled_from([[option, Out("out.txt", kind=kind)], [option, Out("sub/out" + suffix, kind=kind)],
+                            [option, INPUT], [option, Out("", kind=kind)], [option, Out("dir" + suffix, kind=kind)],
+                            [option, "/proc/out" + suffix], [option, Out("out" + suffix.upper(), kind=kind)]])
 
 
 L, A, W, V = 100.0, 1000.0, 1e4, 100.0  # the command line's ranges: m, rad, rad/s, m/s
