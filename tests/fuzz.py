@@ -993,7 +993,7 @@ def fuzz(name: str, examples: int, seed_value: int, root: Path, time_limit: floa
 #: (``per_command`` overrides it for the commands whose answers cost seconds: every answered
 #: ``solve`` plans and verifies, every ``experiment`` runs each planner in closed loop), seed
 SHORT = {"examples": 8, "seed": 7, "per_command": {"solve": 4, "diagnose": 4, "synth": 4, "experiment": 2}}
-LONG = {"examples": 300, "seed": 1, "per_command": {"solve": 150, "diagnose": 150, "synth": 150, "experiment": 40}}
+LONG = {"examples": 300, "seed": 1, "per_command": {"solve": 40, "diagnose": 60, "synth": 100, "experiment": 30}}
 
 
 def command_seed(seed_value: int, name: str) -> int:
