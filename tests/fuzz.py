@@ -659,10 +659,9 @@ def cone_arguments(draw) -> list:
     return argv + draw(_flags("--json", "--force"))
 
 
-def _count(lo: int, hi: int, big: int) -> st.SearchStrategy[str]:
+def _count(lo: int, hi: int) -> st.SearchStrategy[str]:
     """Command-line text of a whole number in [lo, hi] (small, to keep an example bounded; the
-    argument fault puts in the out-of-range ones, :data:`JUNK_COUNTS`). ``big``: unused, kept for
-    the call sites' documentation of the range that must be refused."""
+    argument fault puts in the out-of-range ones, :data:`JUNK_COUNTS`)."""
     return st.integers(lo, hi).map(str)
 
 
@@ -723,11 +722,11 @@ def check_solve(stdout: str, argv: list[str]) -> str:
 def diagnose_arguments(draw) -> list:
     argv: list = []
     if draw(st.integers(0, 4)) > 0:  # few folds (each fits every catalogue effect): a bounded example
-        argv += ["--folds", draw(_count(2, 3, 10**9))]
+        argv += ["--folds", draw(_count(2, 3))]
     if draw(st.integers(0, 3)) == 0:
         argv += ["--workers", draw(st.sampled_from(["1", "2"]))]
     if draw(st.booleans()):
-        argv += ["--seed", draw(_count(0, 1000, 2**70))]
+        argv += ["--seed", draw(_count(0, 1000))]
     if draw(st.integers(0, 2)) == 0:
         argv += ["--report", Out("report.md", draw(st.integers(0, 3)) == 0, OutKind.FAMILY)]
     argv += draw(_outputs("--rrd", ".rrd"))
@@ -741,7 +740,7 @@ SYNTH_EFFECTS = ["none", "none", "support_friction", "torque_scale", "pressure_d
 @st.composite
 def synth_arguments(draw) -> list:
     out = Out("synth_out", draw(st.integers(0, 3)) == 0, OutKind.FOLDER)
-    argv: list = [out, "--problem", INPUT, "--trials", draw(_count(1, 4, 10**9))]
+    argv: list = [out, "--problem", INPUT, "--trials", draw(_count(1, 4))]
     effect = draw(st.sampled_from(SYNTH_EFFECTS))
     if effect != "none" or draw(st.booleans()):
         argv += ["--effect", effect]
@@ -756,7 +755,7 @@ def synth_arguments(draw) -> list:
         if draw(st.integers(0, 3)) == 0:
             argv += [flag, draw(cli_number(lo, hi, signed=False))]
     if draw(st.booleans()):
-        argv += ["--seed", draw(_count(0, 1000, 2**70))]
+        argv += ["--seed", draw(_count(0, 1000))]
     return argv + draw(_flags("--json", "--force"))
 
 
@@ -773,17 +772,17 @@ def experiment_arguments(draw) -> list:
     else:
         argv += ["--out", Out("report", out.existing, OutKind.FOLDER)]
     if kind != "sensitivity":
-        argv += ["--trials", draw(_count(1, 2, 10**9))]
+        argv += ["--trials", draw(_count(1, 2))]
         if draw(st.booleans()):
-            argv += ["--budget", draw(_count(1, 3, 10**9))]
+            argv += ["--budget", draw(_count(1, 3))]
         if draw(st.integers(0, 3)) == 0:
-            argv += ["--seed", draw(_count(0, 1000, 2**70))]
+            argv += ["--seed", draw(_count(0, 1000))]
         if draw(st.integers(0, 5)) == 0:
             argv += ["--workers", draw(st.sampled_from(["1", "2"]))]
         if draw(st.integers(0, 11)) == 0:  # no scheduler there: refused after its 5 s connect timeout
             argv += ["--dask", draw(st.sampled_from(["tcp://127.0.0.1:1", "not an address"]))]
         if kind == "positioning":
-            argv += ["--calibration-taps", draw(_count(0, 3, 10**9))]
+            argv += ["--calibration-taps", draw(_count(0, 3))]
     argv += draw(_outputs("--rrd", ".rrd"))
     return argv + draw(_flags("--json", "--force"))
 
