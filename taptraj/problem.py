@@ -102,13 +102,14 @@ class SubgoalChoice(str, Enum):
 # --------------------------------------------------------------------------- blocks
 def _pose(v: Any) -> Any:
     """``[x, y, theta]``: metres and an angle (rad, or a string such as '10deg')."""
+    # (the message gets the value appended, "(got ...)", where the error is formatted)
     if not isinstance(v, (list, tuple)) or len(v) != 3:
-        raise ValueError(f"expected [x, y, theta] (m, m, angle), got {v!r}")
+        raise ValueError("expected [x, y, theta] (m, m, angle)")
     x, y, theta = v[0], v[1], angle_field(v[2])
     if not all(isinstance(q, (int, float)) and not isinstance(q, bool) for q in (x, y, theta)):
-        raise ValueError(f"expected [x, y, theta]: numbers in m, m and an angle (rad or e.g. 10deg), got {v!r}")
+        raise ValueError("expected [x, y, theta]: numbers in m, m and an angle (rad or e.g. 10deg)")
     if not all(math.isfinite(q) for q in (x, y, theta)):
-        raise ValueError(f"must be finite numbers (got {v!r})")
+        raise ValueError("must be finite numbers")
     return (float(x), float(y), float(theta))
 
 
@@ -210,6 +211,10 @@ SPECS: dict[PlannerKind, type[Block]] = {
 _UNION_TAGS = {"planner": {k.value for k in SPECS}}
 
 
+#: the largest tap budget a problem may give (``max_taps``)
+MAX_TAPS = 100
+
+
 class _ProblemFile(Block):
     model_config = ConfigDict(extra="forbid", frozen=True)
     object: ObjectSpec
@@ -218,7 +223,7 @@ class _ProblemFile(Block):
     start: Pose = (0.0, 0.0, 0.0)
     goal: Pose
     tolerance: ToleranceSpec
-    max_taps: int = Field(8, ge=1, le=100)
+    max_taps: int = Field(8, ge=1, le=MAX_TAPS)
     error_model: ErrorModelSpec = Field(default_factory=ErrorModelSpec)
     planner: PlannerSpec = Field(default_factory=ExactSpec)
 
