@@ -55,15 +55,7 @@ def limit_surface() -> None:
 
 
 def slides() -> None:
-    cases = [
-        ({"shape": "disk", "radius": 0.03, "mass": 0.05}, {"mu": 0.45}, ind.disk_grid(0.03), (0.2, -0.35), 25.0),
-        ({"shape": "disk", "radius": 0.08, "mass": 1.3, "support": {"kind": "ring", "inner_radius": 0.06}},
-         {"mu": 0.15}, ind.disk_grid(0.08, 0.06), (-0.4, 0.1), -6.0),
-        ({"shape": "rectangle", "length": 0.1, "width": 0.03, "mass": 0.4}, {"mu": 0.22},
-         ind.rectangle_grid(0.1, 0.03, 128), (0.3, 0.25), -12.0),
-        ({"shape": "square", "side": 0.1048, "mass": 0.37, "inertia": 0.00081}, {"mu": 0.18},
-         ind.rectangle_grid(0.1048, 0.1048, 128), (0.05, -0.6), 3.0),
-    ]
+    cases = ind.accuracy_slides()
     print("\nslides vs the independent simulator (time-domain RK45, its own Gauss grids):")
     for obj, surf, (pts, wts), v0, w0 in cases:
         s = slider_from_blocks(obj, surf)

@@ -28,6 +28,21 @@ def rectangle_grid(length, width, n=64):
     return np.column_stack([X.ravel(), Y.ravel()]), (W / W.sum()).ravel()
 
 
+def accuracy_slides():
+    """The four slides bench/bench_accuracy.py reports against :func:`simulate` (and
+    tests/test_readme_numbers.py checks): (object block, surface block, (points, weights),
+    v0 (m/s, world frame), omega0 (rad/s))."""
+    return [
+        ({"shape": "disk", "radius": 0.03, "mass": 0.05}, {"mu": 0.45}, disk_grid(0.03), (0.2, -0.35), 25.0),
+        ({"shape": "disk", "radius": 0.08, "mass": 1.3, "support": {"kind": "ring", "inner_radius": 0.06}},
+         {"mu": 0.15}, disk_grid(0.08, 0.06), (-0.4, 0.1), -6.0),
+        ({"shape": "rectangle", "length": 0.1, "width": 0.03, "mass": 0.4}, {"mu": 0.22},
+         rectangle_grid(0.1, 0.03, 128), (0.3, 0.25), -12.0),
+        ({"shape": "square", "side": 0.1048, "mass": 0.37, "inertia": 0.00081}, {"mu": 0.18},
+         rectangle_grid(0.1048, 0.1048, 128), (0.05, -0.6), 3.0),
+    ]
+
+
 def simulate(points, weights, mass, inertia, mu, v0, omega0, g=9.81, torque_scale=1.0, energy_stop=1e-14):
     """Final (x, y, theta) of the support centre (== COM here) and the stop time."""
 

@@ -31,18 +31,6 @@ PROBLEMS = ROOT / "problems"
 POS, HEAD = 1e-6, 1e-5  # collocated vs verified rest poses (m, rad): the target
 
 
-@pytest.fixture(scope="module")
-def problems():
-    cache = {}
-
-    def get(name):
-        if name not in cache:
-            cache[name] = load_problem(PROBLEMS / name)
-        return cache[name]
-
-    return get
-
-
 def _doc(name: str) -> dict:
     return yaml.safe_load((PROBLEMS / name).read_text())
 

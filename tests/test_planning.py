@@ -30,18 +30,6 @@ INFEASIBLE = sorted(p.name for p in PROBLEMS.glob("*infeasible*.yaml"))
 MISMATCH_M, MISMATCH_RAD = 1e-6, 1e-6  # planners' model vs the time-domain verifier
 
 
-@pytest.fixture(scope="module")
-def problems():
-    cache = {}
-
-    def get(name):
-        if name not in cache:
-            cache[name] = load_problem(PROBLEMS / name)
-        return cache[name]
-
-    return get
-
-
 def _inside_polygon(poly: np.ndarray, pts: np.ndarray, tol: float) -> np.ndarray:
     """Points (n, 2) inside the convex polygon (k, 2), either orientation, in units scaled per axis."""
     v, w = poly, np.roll(poly, -1, axis=0)

@@ -166,15 +166,7 @@ def test_disk_and_annulus_closed_forms_against_adaptive_quadrature():
 
 def test_slides_against_the_independent_simulator():
     lo, hi = numbers(row("slides vs an independent time-domain simulator"))[:2]
-    cases = [  # bench/bench_accuracy.py's four slides
-        ({"shape": "disk", "radius": 0.03, "mass": 0.05}, {"mu": 0.45}, ind.disk_grid(0.03), (0.2, -0.35), 25.0),
-        ({"shape": "disk", "radius": 0.08, "mass": 1.3, "support": {"kind": "ring", "inner_radius": 0.06}},
-         {"mu": 0.15}, ind.disk_grid(0.08, 0.06), (-0.4, 0.1), -6.0),
-        ({"shape": "rectangle", "length": 0.1, "width": 0.03, "mass": 0.4}, {"mu": 0.22},
-         ind.rectangle_grid(0.1, 0.03, 128), (0.3, 0.25), -12.0),
-        ({"shape": "square", "side": 0.1048, "mass": 0.37, "inertia": 0.00081}, {"mu": 0.18},
-         ind.rectangle_grid(0.1048, 0.1048, 128), (0.05, -0.6), 3.0),
-    ]
+    cases = ind.accuracy_slides()  # bench/bench_accuracy.py's four slides
     errors = []
     for obj, surf, (pts, wts), v0, w0 in cases:
         s = slider_from_blocks(obj, surf)

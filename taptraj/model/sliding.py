@@ -185,15 +185,7 @@ def _slide(slider: Slider, v0, omega0: float, pose0, rtol: float, pivots: int, b
         return Slide(slider, pose0, twist0, _pose_from_com(slider, final_com[None, :])[0], stop_time)
     L = s0**2 / (slider.mu * slider.g)
     atol = rtol * np.array([L, L, L / rho, 1, 1, 1, s0 / (slider.mu * slider.g)])
-    calls = [0]
-
-    def rate(u, y):
-        calls[0] += 1
-        if calls[0] > budget:
-            raise _OutOfBudget(u, y)
-        if calls[0] % 256 == 0:
-            deadline.check("the slide")
-        return rate_in_u(u, y, slider, s0)
+    rate = Budgeted(lambda u, y: rate_in_u(u, y, slider, s0), budget, "the slide")
 
     event = pivot_event(slider, s0, eps=max(100 * rtol, 1e-12))  # None: no support point can stick
     if event is not None:
@@ -213,17 +205,35 @@ def _slide(slider: Slider, v0, omega0: float, pose0, rtol: float, pivots: int, b
     yU = sol.y[:, -1]
     if sol.status == 1:  # a support point stuck: pivot about it (closed form), maybe break away later
         return _pivot_on(slider, pose0, twist0, float(sol.t[-1]), yU, sol.sol, event, s0, rtol, pivots,
-                         budget - calls[0], calls[0])
+                         budget - rate.calls, rate.calls)
     final_com, stop_time = add_tail(slider, yU, s0 * np.exp(-U_END))
     final_pose = _pose_from_com(slider, final_com[None, :])[0]
     if not (np.all(np.isfinite(final_pose)) and np.isfinite(stop_time)):
         raise SolveError("the slide does not come to rest: the friction law dissipates no energy for this twist")
-    return Slide(slider, pose0, twist0, final_pose, stop_time, sol.sol, s0, evaluations=calls[0])
+    return Slide(slider, pose0, twist0, final_pose, stop_time, sol.sol, s0, evaluations=rate.calls)
 
 
 class _OutOfBudget(Exception):
     def __init__(self, u: float, y: np.ndarray):
         self.u, self.y = u, y
+
+
+class Budgeted:
+    """A rate function ``f(x, y)`` for scipy's ``solve_ivp``, bounded: past ``budget`` calls it
+    raises ``_OutOfBudget(x, y)`` (callers turn it into a SolveError that says how far they got),
+    and every 256 calls it checks the command's time limit (:func:`taptraj.deadline.check`, naming
+    ``what``). ``calls`` counts the evaluations so far."""
+
+    def __init__(self, f, budget: int, what: str):
+        self.f, self.budget, self.what, self.calls = f, budget, what, 0
+
+    def __call__(self, x, y):
+        self.calls += 1
+        if self.calls > self.budget:
+            raise _OutOfBudget(x, y)
+        if self.calls % 256 == 0:
+            deadline.check(self.what)
+        return self.f(x, y)
 
 
 def _pivot_on(slider, pose0, twist0, u_a, y_a, dense, event, s0, rtol, pivots, budget, used) -> Slide:
@@ -461,15 +471,8 @@ def slide_in_time(slider: Slider, v0, omega0: float, pose0=(0.0, 0.0, 0.0), rtol
     y0 = np.array([com0[0], com0[1], pose0[2], v0[0], v0[1], omega0])
     k = slider.mu * slider.g
 
-    calls = [0]
-
-    def rate(t, y):
-        calls[0] += 1  # bounded like slide(): an evaluation budget, and the command's time limit
-        if calls[0] > max_evaluations:
-            raise _OutOfBudget(t, y)
-        if calls[0] % 256 == 0:
-            deadline.check("the time-domain slide")
-        return np.array(planar_rates(slider, y), dtype=float)
+    rate = Budgeted(lambda t, y: np.array(planar_rates(slider, y), dtype=float), max_evaluations,
+                    "the time-domain slide")
 
     def slow(t, y):
         return math.sqrt(y[3] ** 2 + y[4] ** 2 + (rho * y[5]) ** 2) - stop_fraction * s0
@@ -550,15 +553,8 @@ def slide_batch(slider: Slider, twist0, pose0, times=None, rtol: float = 1e-7, u
     y0 = np.array([p0[:, 0] + c * com[0] - s * com[1], p0[:, 1] + s * com[0] + c * com[1], p0[:, 2],
                    tw[:, 0] / s0, tw[:, 1] / s0, rho * tw[:, 2] / s0, np.zeros(m)])
 
-    calls = [0]
-
-    def rate(u, y):
-        calls[0] += 1  # bounded like slide(): an evaluation budget, and the command's time limit
-        if calls[0] > max_evaluations:
-            raise _OutOfBudget(u, y)
-        if calls[0] % 256 == 0:
-            deadline.check("the batch of slides")
-        return rate_in_u(u, y.reshape(7, m), slider, s0).ravel()
+    rate = Budgeted(lambda u, y: rate_in_u(u, y.reshape(7, m), slider, s0).ravel(), max_evaluations,
+                    "the batch of slides")
 
     with np.errstate(divide="ignore", invalid="ignore"):
         dt_du = rate(0.0, y0.ravel()).reshape(7, m)[6]
