@@ -10,6 +10,7 @@ import pytest
 import yaml
 
 import taptraj
+from documentation import page
 from taptraj.cli import main
 from taptraj.config import read_yaml
 from taptraj.errors import ConfigError, InfeasibleError
@@ -240,15 +241,14 @@ def test_variants_come_from_the_registry():
 
 # --------------------------------------------------------------------------- calibration
 def _readme_calibration() -> dict:
-    text = (ROOT / "README.md").read_text()
-    section = text.split("## The paper's experiments", 1)[1].split("\n## ", 1)[0]
+    section = page("experiments.md")
     rows = re.findall(r"^\| (translation|rotation|velocity|spin) \| (mean|median|p90) \| ([\d.]+)% \|", section,
                       flags=re.MULTILINE)
     return {(q, s): float(v) / 100 for q, s, v in rows}
 
 
 def test_the_readme_documents_the_plant_and_camera_defaults():
-    text = (ROOT / "README.md").read_text().split("## The paper's experiments", 1)[1].split("\n## ", 1)[0]
+    text = page("experiments.md")
     block = yaml.safe_load(re.findall(r"```yaml\n(.*?)```", text, flags=re.S)[0])
     s = setup_from_dict({**read_yaml(PAPER_TASK), **block}, "README.md")
     assert s.plant == PlantSpec() and s.camera == CameraSpec()

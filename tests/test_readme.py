@@ -1,4 +1,5 @@
-"""The README's examples run as written: every `taptraj ...` command line and every Python block."""
+"""The documentation's examples run as written: every `taptraj ...` command line and every Python block of
+README.md and of the pages in docs/ (a command that stands on several pages runs once)."""
 
 import re
 import shlex
@@ -8,12 +9,13 @@ import pytest
 
 from taptraj.cli import main
 
+from documentation import PAGES
+
 ROOT = Path(__file__).resolve().parents[1]
-README = (ROOT / "README.md").read_text()
 
 
 def _blocks(lang: str) -> list[str]:
-    return re.findall(rf"```{lang}\n(.*?)```", README, flags=re.S)
+    return [b for p in PAGES for b in re.findall(rf"```{lang}\n(.*?)```", p.read_text(), flags=re.S)]
 
 
 def _commands() -> list[str]:
@@ -23,7 +25,7 @@ def _commands() -> list[str]:
             line = line.split("  #")[0].strip()
             for part in line.split("&&"):
                 part = part.strip()
-                if part.startswith("taptraj "):
+                if part.startswith("taptraj ") and part not in out:
                     out.append(part)
     return out
 

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 import independent as ind
+from documentation import ALL, page
 from taptraj import config
 from taptraj.cli import common
 from taptraj.config import load_tap_problem, slider_from_blocks
@@ -20,7 +21,7 @@ from taptraj.model.sliding import slide
 from taptraj.planners.cones import reachable_cone
 
 ROOT = Path(__file__).resolve().parents[1]
-README = (ROOT / "README.md").read_text()
+README = ALL  # every page: a number may stand on any of them
 
 
 def row(label: str) -> str:
@@ -119,7 +120,7 @@ def test_schema_table_states_the_ranges_the_validation_uses():
     for key, text in want.items():
         assert cell(key).startswith(text), (key, cell(key), text)
     for key in config.DOCUMENT_KEYS:
-        assert f"`{key}`" in README.split("## Problem files")[1].split("## Sliding")[0], key
+        assert f"`{key}`" in page("problem-files.md"), key
     cli = (f"within {g(common.MAX_LENGTH)} m", f"within {g(common.MAX_ANGLE)}\nrad", f"within {g(common.MAX_SPEED)} m/s",
            f"within {g(common.MAX_SPIN)} rad/s", f"up to {g(common.MAX_RATE)} Hz")
     text = " ".join(README.split())

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from documentation import page
 from rerun.chunk import RrdReader
 
 from taptraj.cli import main
@@ -229,7 +230,7 @@ def test_everything_logged_is_in_the_schema_and_the_schema_is_documented(tmp_pat
     unknown = sorted(p for p in logged if schema.entity_for(p) is None)
     assert not unknown
     assert all(any(e.matches(p) for p in logged) for e in schema.ENTITIES), "every schema row is exercised"
-    readme = (ROOT / "viz" / "README.md").read_text()
+    readme = page("rerun.md")
     section = readme.split("## Entity paths", 1)[1].split("\n## ", 1)[0]
     table = set(re.findall(r"^\| `([^`]+)` \|", section, flags=re.MULTILINE))
     assert table == {e.pattern for e in schema.ENTITIES}

@@ -1,4 +1,4 @@
-"""taptraj's Rerun layer (installed as ``taptraj.viz``). See viz/README.md for the schema.
+"""taptraj's Rerun layer (installed as ``taptraj.viz``). See docs/rerun.md for the schema.
 
 The physics never imports this package; the CLI hands results to a :class:`Recording`.
 """

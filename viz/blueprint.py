@@ -48,7 +48,7 @@ class Extent:
 def default_blueprint(
     world: Extent | None = None, cspace: Extent | None = None, cspace_scale: float = 1.0
 ) -> rrb.Blueprint:
-    """The layout of viz/README.md; spatial views frame ``world`` and ``cspace`` when given.
+    """The layout of docs/rerun.md; spatial views frame ``world`` and ``cspace`` when given.
 
     Parameters
     ----------

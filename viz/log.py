@@ -493,7 +493,7 @@ class Logger:
             quantity (e.g. ``measured_speed``) -> ``(t, values)``: times (s from the trial's
             start, put on the ``time`` timeline) and values (m/s or rad/s).
         residuals : mapping
-            quantity -> one number for this trial (relative, see viz/README.md).
+            quantity -> one number for this trial (relative, see docs/rerun.md).
         """
         colors = {"measured": (240, 240, 240), "nominal": (80, 170, 255), "fitted": (255, 90, 70)}
         self._at(self._set_tap(k), 0.0)

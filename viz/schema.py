@@ -1,4 +1,4 @@
-"""The one entity-path schema of taptraj's Rerun recordings (documented in viz/README.md).
+"""The one entity-path schema of taptraj's Rerun recordings (documented in docs/rerun.md).
 
 Frames and units. Two spatial roots, each a right-handed plane drawn top-down:
 
@@ -20,7 +20,7 @@ Timelines: ``tap`` (sequence, the tap index k = 0, 1, ...) and ``time`` (duratio
 since the start of the run; slide k starts where slide k - 1 came to rest). Static entities
 carry no timeline and are logged once.
 
-``ENTITIES`` lists every path the loggers write; viz/README.md's table is the same list and a
+``ENTITIES`` lists every path the loggers write; docs/rerun.md's table is the same list and a
 test keeps the two equal.
 """
 
@@ -42,7 +42,7 @@ WORLD = "world"
 CSPACE = "cspace"
 SERIES = "series"
 RESULTS = "results"
-#: roots kept for later capabilities (see viz/README.md for their layout)
+#: roots kept for later capabilities (see docs/rerun.md for their layout)
 PLAN = "plan"
 DIAGNOSIS = "diagnosis"
 EXPERIMENT = "experiment"
@@ -193,7 +193,7 @@ def _pattern_regex(pattern: str) -> str:
 
 
 _T = "tap, time"
-#: every entity the loggers write (the table in viz/README.md)
+#: every entity the loggers write (the table in docs/rerun.md)
 ENTITIES: tuple[Entity, ...] = (
     Entity(ROOT, "ViewCoordinates", "-", True, "right-handed, z up: both planes are seen from above"),
     Entity(

@@ -4,7 +4,7 @@ Per trial, on ``tap`` = the trial's index: the measured path and the paths the n
 the model with the diagnosed effect predict from the measured initial twist
 (``world/diagnosis/{run}/trials/{trial}/...``), the measured and predicted velocity profiles on
 the ``time`` timeline (s from the trial's start) and the rest-pose residuals; then the fitted
-parameters and the report text. Entity paths: viz/README.md.
+parameters and the report text. Entity paths: docs/rerun.md.
 """
 
 from __future__ import annotations

@@ -5,7 +5,7 @@ rest poses, the camera's observations and each tap as planned (observed pose to 
 pose), on the table and in the configuration plane along the start-goal line, under
 ``{world,cspace}/experiment/{name}/{plan}/trials/{trial}/``; its true errors after each tap
 (``experiment/{name}/{plan}/trials/{trial}/position_error``, ``heading_error``); the goal region
-once; each variant's summary numbers and the report text. Entity paths: viz/README.md.
+once; each variant's summary numbers and the report text. Entity paths: docs/rerun.md.
 """
 
 from __future__ import annotations

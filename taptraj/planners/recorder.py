@@ -1,7 +1,7 @@
 """What planners and the verifier draw while they work, into an optional logger.
 
 Core code never imports rerun: a :class:`PlanRecorder` calls the methods of whatever logger it
-is given (a :class:`taptraj.viz.Logger` or a recording; see viz/README.md for the entity paths)
+is given (a :class:`taptraj.viz.Logger` or a recording; see docs/rerun.md for the entity paths)
 and does nothing without one. Everything is logged as it is computed, at the tap it belongs to.
 
 The recording's configuration plane is the start-goal line (:func:`recording_plane`): x is the
