@@ -22,7 +22,7 @@ from test_friction import disk_wrench_by_quadrature  # noqa: E402
 
 from taptraj.config import slider_from_blocks  # noqa: E402
 from taptraj.model.friction import DiskFriction, PointSupportFriction, PolygonFriction  # noqa: E402
-from taptraj.model.inverse_sliding import InverseSolver  # noqa: E402
+from taptraj.inverse.sliding import InverseSolver
 from taptraj.model.sliding import slide  # noqa: E402
 
 

@@ -195,7 +195,7 @@ def main() -> None:
     baseline = statistics.median(t)
 
     # the geometric planners' policy step ("which tap now?") from perturbed poses, for comparison
-    from taptraj.planners.solve import policy
+    from taptraj.solving import policy
 
     steps = {}
     for task_file, name in (() if args.accuracy_only else (("paper_positioning.yaml", "paper"),

@@ -23,7 +23,7 @@ import numpy as np
 from taptraj.errors import InfeasibleError
 from taptraj.planners.registry import PLANNERS, planner_class
 from taptraj.planners.single_tap import TapPlanner
-from taptraj.planners.solve import policy
+from taptraj.solving import policy
 from taptraj.problem import load_problem
 from taptraj.verify import verify
 

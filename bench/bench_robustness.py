@@ -53,7 +53,7 @@ from tqdm import tqdm
 
 from taptraj.errors import TaptrajError
 from taptraj.nlp import NlpPlanner, TapSequenceProblem, from_guesses
-from taptraj.planners.solve import policy
+from taptraj.solving import policy
 from taptraj.problem import load_problem
 
 PROBLEMS = Path(__file__).resolve().parents[1] / "problems"

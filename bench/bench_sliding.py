@@ -19,7 +19,7 @@ import time
 import numpy as np
 
 from taptraj.config import slider_from_blocks
-from taptraj.model.inverse_sliding import SlideTable, inverse_subdivision
+from taptraj.inverse.sliding import inverse_subdivision, SlideTable
 from taptraj.model.sliding import slide
 
 

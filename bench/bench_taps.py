@@ -20,7 +20,7 @@ import numpy as np
 from taptraj.config import slider_from_blocks
 from taptraj.model.device import TappingDevice
 from taptraj.model.impact import Striker
-from taptraj.planners.cones import reachable_cone
+from taptraj.inverse.cone import reachable_cone
 from taptraj.planners.single_tap import TapPlanner
 
 

@@ -1,7 +1,7 @@
 """A wall-clock bound on a whole computation.
 
 The evaluation budgets bound each slide and each inverse (:data:`taptraj.model.sliding.MAX_EVALUATIONS`,
-:data:`taptraj.model.inverse_sliding.MAX_INVERSE_EVALUATIONS`); a command that chains many of
+:data:`taptraj.inverse.sliding.MAX_INVERSE_EVALUATIONS`); a command that chains many of
 them (a tap that searches for the nearest reachable move, a cone of a costly object) is bounded
 as a whole by :func:`time_limit`, which the command line opens around every command. Long loops
 call :func:`check`; outside a time limit it does nothing.

@@ -39,8 +39,8 @@ from taptraj.config import (Block, ObjectSpec, StrikerSpec, SurfaceSpec, angle_f
                             read_yaml, validate)
 from taptraj.errors import ConfigError
 from taptraj.model.device import TappingDevice
-from taptraj.model.inverse_sliding import InverseSolver
-from taptraj.model.shapes import wrap_angle
+from taptraj.inverse.sliding import InverseSolver
+from taptraj.geometry import wrap_angle
 from taptraj.model.slider import Slider
 
 

@@ -29,8 +29,8 @@ from taptraj.model.device import first_contact
 from taptraj.model.impact import impact_on_body
 from taptraj.model.sliding import slide_in_time
 from taptraj.plan import Plan, PlanStatus
-from taptraj.planners.recorder import PlanRecorder, recording_plane
 from taptraj.problem import Problem
+from taptraj.recording import begin_recording, log_summary
 
 #: rtol of the verifier's time-domain slides
 RTOL = 1e-10
@@ -45,10 +45,7 @@ def verify(problem: Problem, plan: Plan, logger=None, rtol: float = RTOL) -> Pla
     """
     t0 = time.perf_counter()
     slider, device = problem.slider, problem.device
-    if logger is not None:
-        plane = recording_plane(problem)
-        logger.log_object(slider.body)
-        logger.set_cspace_axis(plane.direction, plane.origin)
+    begin_recording(logger, problem)
     pose = np.asarray(problem.start, float)
     taps = list(plan.taps)
     broken, why = None, ""
@@ -86,7 +83,7 @@ def verify(problem: Problem, plan: Plan, logger=None, rtol: float = RTOL) -> Pla
                    f"{math.degrees(tol.heading):.3g} deg); {why}")
     out = replace(plan, status=status, taps=tuple(taps), final_pose=pose.copy(), goal_error=err,
                   verify_time_s=time.perf_counter() - t0, message=message, broken_tap=None if ok else broken)
-    PlanRecorder(logger, problem, plan.planner, begin=False).summary(out)
+    log_summary(logger, out)
     return out
 
 

@@ -230,7 +230,7 @@ def test_json_never_prints_infinities(capsys):
 
 def test_results_render_themselves():
     from taptraj.config import load_slider
-    from taptraj.model.inverse_sliding import InverseSolver
+    from taptraj.inverse.sliding import InverseSolver
     from taptraj.model.sliding import slide
 
     s = load_slider(DISK)

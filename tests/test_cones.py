@@ -13,9 +13,11 @@ from taptraj.config import slider_from_blocks
 from taptraj.errors import InfeasibleError
 from taptraj.model.device import TappingDevice
 from taptraj.model.impact import Striker
-from taptraj.model.inverse_sliding import InverseSolver
+from taptraj.inverse.sliding import InverseSolver
 from taptraj.model.sliding import slide
-from taptraj.planners.cones import ConeMethod, clip_convex, polygon_area, reachable_cone, subgoal_region
+from taptraj.geometry import clip_convex, polygon_area
+from taptraj.inverse.cone import ConeMethod, reachable_cone
+from taptraj.planners.cones import subgoal_region
 from taptraj.planners.single_tap import TapPlanner
 
 ROOT = Path(__file__).resolve().parent.parent

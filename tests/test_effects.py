@@ -8,6 +8,7 @@ import pytest
 from cases import G, disk, square
 from independent import disk_grid
 from taptraj.model.effect_laws import LoadTransferFriction, element_directions
+from taptraj.inverse.sliding import slide_table
 from taptraj.model.effects import CATALOGUE, OUTSIDE, Model, ScalingLawBroken, apply_all, effect
 from taptraj.model.friction import PointSupportFriction
 from taptraj.model.impact import Striker
@@ -97,11 +98,11 @@ def test_speed_dependent_friction_stops_where_the_ode_says(beta):
 
 def test_scaling_law_is_explicit():
     m = _model(disk())
-    assert m.with_effect("torque_scale", [1.2]).slide_table() is not None
+    assert slide_table(m.with_effect("torque_scale", [1.2])) is not None
     with pytest.raises(ScalingLawBroken, match="break the scaling law"):
-        m.with_effect("velocity_friction", [1.0]).slide_table()
+        slide_table(m.with_effect("velocity_friction", [1.0]))
     with pytest.raises(ScalingLawBroken, match="curve"):
-        m.with_effect("load_transfer", [0.02]).slide_table()
+        slide_table(m.with_effect("load_transfer", [0.02]))
     assert not CATALOGUE["velocity_friction"].scaling_law and CATALOGUE["load_transfer"].scaling_law
 
 

@@ -11,13 +11,14 @@ from hypothesis import example, given, settings, strategies as st
 from taptraj.errors import InfeasibleError
 from taptraj.model.contact import ContactKind
 from taptraj.model import shapes
-from taptraj.model.shapes import perp
-from taptraj.model.impact import (
-    ImpactInfeasible, ImpactMode, Striker, contact_inverse_mass, disk_ratio_limit, friction_cone,
-    impact_on_body, inverse_impact, planar_impact, routh_impulse, velocity_ratios,
-)
+from taptraj.geometry import perp
+from taptraj.inverse.impact import ImpactInfeasible, inverse_impact
+from taptraj.inverse.ratios import velocity_ratios
+from taptraj.model.friction_cone import disk_ratio_limit, friction_cone
+from taptraj.model.impact import impact_on_body, ImpactMode, planar_impact, routh_impulse, Striker
+from taptraj.model.impulse import contact_inverse_mass
 from taptraj.model.contact import boundary_point_at
-from taptraj.model.shapes import to_world
+from taptraj.geometry import to_world
 
 SETTINGS = settings(max_examples=60, deadline=None)
 

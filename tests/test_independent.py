@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from taptraj.config import slider_from_blocks
-from taptraj.model.inverse_sliding import InverseSolver
+from taptraj.inverse.sliding import InverseSolver
 from taptraj.model.sliding import slide
 
 import independent as ind

@@ -22,7 +22,7 @@ from taptraj.cli import main
 from taptraj.nlp import NlpPlanner, NlpStatus, TapSequenceProblem
 from taptraj.plan import PlanStatus
 from taptraj.planners.nlp import NlpPolicy, RobustNlpPolicy
-from taptraj.planners.solve import policy, solve
+from taptraj.solving import policy, solve
 from taptraj.planners.tapmodel import TapModel
 from taptraj.problem import PlannerKind, load_problem, problem_from_dict
 

@@ -12,7 +12,8 @@ from hypothesis import given, settings, strategies as st
 
 from taptraj.config import slider_from_blocks
 from taptraj.model.device import Command, TappingDevice, first_contact
-from taptraj.model.impact import Striker, impact_on_body, velocity_ratios
+from taptraj.inverse.ratios import velocity_ratios
+from taptraj.model.impact import impact_on_body, Striker
 from taptraj.model.sliding import slide
 from taptraj.planners.single_tap import TapPlanner
 

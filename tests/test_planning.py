@@ -20,7 +20,7 @@ from hypothesis import given, settings, strategies as st
 from taptraj.cli import main
 from taptraj.plan import PlanStatus
 from taptraj.planners.registry import PLANNERS, planner_class
-from taptraj.planners.solve import policy, solve
+from taptraj.solving import policy, solve
 from taptraj.problem import PlannerKind, load_problem, problem_from_dict
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -371,7 +371,7 @@ def test_rounding_takes_a_grid_neighbour_when_the_nearest_grid_pose_misses(probl
 
 
 @pytest.mark.parametrize("module", ["taptraj.problem", "taptraj.planners.exact", "taptraj.planners.conservative",
-                                    "taptraj.planners.multitap", "taptraj.planners.solve"])
+                                    "taptraj.planners.multitap", "taptraj.solving"])
 def test_docstring_examples_run(module, monkeypatch):
     import doctest
     import importlib
@@ -430,7 +430,7 @@ def paper_problem():
 
 def test_the_warm_started_inverse_impact_is_the_grid_search(paper_problem):
     """The fan's stored approach angles only bracket the root: the strike is the same."""
-    from taptraj.model.impact import inverse_impact
+    from taptraj.inverse.impact import inverse_impact
 
     p = paper_problem
     fan, _ = policy(p).model.fan(p.start, 0.0)

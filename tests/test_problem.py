@@ -108,7 +108,7 @@ def test_cli_reports_bad_files_in_one_line(tmp_path, capsys):
 
 def test_api_exports_are_lazy_and_typed():
     assert taptraj.load_problem is load_problem
-    from taptraj.planners.solve import policy, solve
+    from taptraj.solving import policy, solve
 
     assert taptraj.solve is solve and taptraj.policy is policy
     with pytest.raises(AttributeError):

@@ -15,10 +15,10 @@ from taptraj import config
 from taptraj.cli import common
 from taptraj.config import load_tap_problem, slider_from_blocks
 from taptraj.model.friction import PointSupportFriction, PolygonFriction
-from taptraj.model.inverse_sliding import InverseSolver, Method
+from taptraj.inverse.sliding import InverseSolver, Method
 from taptraj.model.shapes import MIN_FILL
 from taptraj.model.sliding import slide
-from taptraj.planners.cones import reachable_cone
+from taptraj.inverse.cone import reachable_cone
 
 ROOT = Path(__file__).resolve().parents[1]
 README = ALL  # every page: a number may stand on any of them

@@ -13,11 +13,11 @@ from scipy.special import ellipe, ellipk
 
 from cases import disk, ring, square
 from taptraj.model.friction import DiskFriction, TorqueScaled, elliptic_ke_agm, friction_law, ops_for
-from taptraj.model.impact import (
-    ImpactMode, Striker, contact_inverse_mass, contact_inverse_mass_nt, friction_cone_slacks,
-    impulse_contact_components, impulse_twist, planar_impact, routh_impulse, striker_velocity_for_impulse,
-)
-from taptraj.model.shapes import perp
+from taptraj.model.friction_cone import friction_cone_slacks
+from taptraj.model.impact import ImpactMode, planar_impact, routh_impulse, Striker
+from taptraj.model.impulse import (contact_inverse_mass, contact_inverse_mass_nt, impulse_contact_components,
+    impulse_twist, striker_velocity_for_impulse)
+from taptraj.geometry import perp
 from taptraj.model.slider import Slider
 from taptraj.model.sliding import add_tail, frozen_tail, rate_in_u
 

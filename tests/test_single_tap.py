@@ -19,8 +19,8 @@ from taptraj.errors import ConfigError, InfeasibleError
 from taptraj.model.contact import ContactKind, face_contact
 from taptraj.model.device import Command, TappingDevice, round_command, simulate_command
 from taptraj.model.impact import Striker
-from taptraj.model.inverse_sliding import InverseSolver
-from taptraj.planners.cones import reachable_cone
+from taptraj.inverse.sliding import InverseSolver
+from taptraj.inverse.cone import reachable_cone
 from taptraj.planners.single_tap import OutsideConeError, TapPlanner
 
 ROOT = Path(__file__).resolve().parent.parent

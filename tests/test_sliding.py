@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from taptraj.model.inverse_sliding import SlideTable
+from taptraj.inverse.sliding import SlideTable
 from taptraj.model.sliding import slide
 
 from cases import (G, RATIO_AT_REST, REFERENCE, disk, disk_spin_angle, ring, square, translation_distance,

@@ -350,7 +350,7 @@ def test_docstring_examples_run(module):
 
 def test_physics_and_plain_commands_never_import_rerun():
     code = (
-        "import sys, taptraj.model.sliding, taptraj.model.inverse_sliding, taptraj.config\n"
+        "import sys, taptraj.model.sliding, taptraj.inverse.sliding, taptraj.config\n"
         "from taptraj.cli import main\n"
         f"main(['slide', {str(DISK)!r}, '--v0', '0.2', '0', '--omega0', '1', '--json'])\n"
         "assert not any(m == 'rerun' or m.startswith('rerun.') for m in sys.modules), 'rerun imported'\n"

@@ -25,7 +25,7 @@ from taptraj.cli.common import (
 )
 from taptraj.config import load_slider
 from taptraj.errors import TaptrajError
-from taptraj.model.inverse_sliding import InverseSolver, Method
+from taptraj.inverse.sliding import InverseSolver, Method
 from taptraj.model.sliding import slide
 
 SHARED = ("json", "rrd", "spawn", "force", "pose")

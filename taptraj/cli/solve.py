@@ -35,7 +35,7 @@ def _pose(p) -> str:
 
 def run_solve(args: argparse.Namespace) -> int:
     from taptraj.plan import PlanStatus
-    from taptraj.planners.solve import solve
+    from taptraj.solving import solve
     from taptraj.problem import load_problem
 
     problem = load_problem(args.file)

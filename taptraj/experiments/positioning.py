@@ -55,7 +55,7 @@ def planner_variants(setup: Setup) -> tuple[list[Variant], dict[str, str]]:
 
 def nominal_taps(setup: Setup, variant: Variant) -> int | None:
     """Taps of the variant's verified nominal plan (None if it does not solve)."""
-    from taptraj.planners.solve import solve
+    from taptraj.solving import solve
 
     problem = setup_from_dict(setup.document, setup.source, variant.overrides).problem
     plan = solve(problem, variant.kind)

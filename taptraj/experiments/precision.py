@@ -24,7 +24,7 @@ import numpy as np
 from taptraj.errors import TaptrajError
 from taptraj.experiments.positioning import ExperimentResult, planner_variants, run_variants
 from taptraj.experiments.setup import Setup
-from taptraj.model.shapes import wrap_angle
+from taptraj.geometry import wrap_angle
 from taptraj.planners.tapmodel import TapModel
 
 PAPER: dict[str, str] = {

@@ -100,7 +100,7 @@ def context(job: TrialJob) -> tuple:
     key = json.dumps([job.document, job.source, job.variant.kind, job.variant.overrides, job.plant, job.camera],
                      sort_keys=True, default=str)
     if key not in _CONTEXTS:
-        from taptraj.planners.solve import policy
+        from taptraj.solving import policy
 
         setup = setup_from_dict({**job.document, "plant": job.plant, "camera": job.camera}, job.source,
                                 job.variant.overrides)

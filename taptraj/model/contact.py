@@ -33,7 +33,8 @@ from enum import Enum
 
 import numpy as np
 
-from taptraj.model.shapes import Disk, Footprint, Polygon, perp, rotation, to_body, to_world
+from taptraj.geometry import perp, rotation, to_body, to_world
+from taptraj.model.shapes import Disk, Footprint, Polygon
 
 TOL = 1e-10  # relative to the footprint size: points closer than TOL * size are the same point
 

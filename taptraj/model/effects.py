@@ -26,8 +26,9 @@ name                        stage      change      scaling law  parameters
 ==========================  =========  ==========  ===========  ================================
 
 (*) The law stays homogeneous (the final pose scales with s0^2) but is no longer axisymmetric,
-so slides are not straight and :class:`~taptraj.model.inverse_sliding.SlideTable` (which needs
-both) cannot be used. :meth:`Model.slide_table` says so instead of falling back silently:
+so slides are not straight and :class:`~taptraj.inverse.sliding.SlideTable` (which needs
+both) cannot be used. :meth:`Model.check_scaling_law` (and
+:func:`taptraj.inverse.sliding.slide_table`) says so instead of falling back silently:
 ``Model.scaling_law`` is False after ``velocity_friction``, ``Model.axisymmetric`` False after
 the starred effects. The laws are in :mod:`taptraj.model.effect_laws`.
 
@@ -113,16 +114,14 @@ class Model:
     def axisymmetric(self) -> bool:
         return bool(self.slider.friction.axisymmetric)
 
-    def slide_table(self):
-        """The scaling-law table of this model; :class:`ScalingLawBroken` if it does not apply."""
-        from taptraj.model.inverse_sliding import SlideTable
-
+    def check_scaling_law(self) -> None:
+        """:class:`ScalingLawBroken` unless this model's slides obey the scaling law and run straight
+        (what :func:`taptraj.inverse.sliding.slide_table` needs)."""
         if not self.scaling_law or not self.slider.friction.homogeneous:
             raise ScalingLawBroken(f"effects {self.effect_names} break the scaling law: integrate slides directly")
         if not self.axisymmetric:
             raise ScalingLawBroken(f"effects {self.effect_names} make slides curve: the table needs an "
                                    "axisymmetric law; integrate slides directly")
-        return SlideTable(self.slider)
 
     @property
     def effect_names(self) -> list[str]:

@@ -35,7 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from taptraj.model.friction import PointSupportFriction, TorqueScaled
-from taptraj.model.shapes import rotation
+from taptraj.geometry import rotation
 from taptraj.model.slider import Slider
 
 

@@ -23,38 +23,8 @@ from functools import cached_property
 import numpy as np
 
 from taptraj.errors import ConfigError
-
-
-# --------------------------------------------------------------------------- planar frames
-def rotation(theta: float) -> np.ndarray:
-    """The 2x2 rotation matrix by ``theta`` (rad)."""
-    c, s = math.cos(theta), math.sin(theta)
-    return np.array([[c, -s], [s, c]])
-
-
-def perp(v: np.ndarray) -> np.ndarray:
-    """z x v: ``v`` turned a quarter turn counter-clockwise."""
-    return np.array([-v[1], v[0]])
-
-
-def cross(a, b) -> float:
-    """The z component of a x b for planar vectors."""
-    return float(a[0] * b[1] - a[1] * b[0])
-
-
-def wrap_angle(a: float) -> float:
-    """The angle ``a`` (rad) wrapped to [-pi, pi)."""
-    return (a + math.pi) % (2 * math.pi) - math.pi
-
-
-def to_body(pose, p: np.ndarray) -> np.ndarray:
-    """World point -> body-frame point about the footprint centre of a body at ``pose``."""
-    return rotation(pose[2]).T @ (np.asarray(p, float) - np.asarray(pose[:2], float))
-
-
-def to_world(pose, q: np.ndarray) -> np.ndarray:
-    """Body-frame point about the footprint centre of a body at ``pose`` -> world point."""
-    return np.asarray(pose[:2], float) + rotation(pose[2]) @ np.asarray(q, float)
+from taptraj.geometry import (cross, perp, polygon_centroid, rotation, signed_area, to_body,  # noqa: F401 (frames: used here and by importers)
+                              to_world, wrap_angle)
 
 
 # --------------------------------------------------------------------------- footprints
@@ -118,7 +88,7 @@ class Polygon:
 
     @property
     def area(self) -> float:
-        return _polygon_area(self._v)
+        return signed_area(self._v)
 
     @property
     def polar_moment(self) -> float:
@@ -195,7 +165,7 @@ def polygon(vertices, kind: str = "polygon", where: str = "vertices") -> Polygon
         raise ConfigError(f"{where}: vertices must be finite numbers")
     v = v - v.mean(axis=0)  # work about the vertex mean: far from the origin the sums below would cancel
     size = float(np.max(np.hypot(v[:, 0], v[:, 1])))
-    area = _polygon_area(v)
+    area = signed_area(v)
     if abs(area) < MIN_FILL * size**2:
         raise ConfigError(f"{where}: polygon has (nearly) zero area ({abs(area):.3g} m^2 for a size of "
                           f"{size:.3g} m): a sliver is not a slider footprint")
@@ -214,10 +184,7 @@ def polygon(vertices, kind: str = "polygon", where: str = "vertices") -> Polygon
     winding = np.sum(np.arctan2(turn, np.sum(e * e_next, axis=1))) / (2 * np.pi)
     if abs(winding - 1) > 1e-6:
         raise ConfigError(f"{where}: polygon is self-intersecting (its outline winds {winding:.0f} times)")
-    # area centroid
-    w = np.roll(v, -1, axis=0)
-    cross = v[:, 0] * w[:, 1] - w[:, 0] * v[:, 1]
-    c = np.array([np.sum((v[:, 0] + w[:, 0]) * cross), np.sum((v[:, 1] + w[:, 1]) * cross)]) / (6 * area)
+    c = polygon_centroid(v)
     return Polygon(tuple(map(tuple, (v - c).tolist())), kind=kind)
 
 
@@ -335,6 +302,11 @@ class Body:
         )
 
 
+def com_world(body: Body, pose) -> np.ndarray:
+    """World position (2,) of the centre of mass of ``body`` at footprint pose ``pose`` (m)."""
+    return to_world(pose, body.com)
+
+
 def default_inertia(footprint: Footprint, mass: float, com=(0.0, 0.0)) -> float:
     """The uniform lamina's moment of inertia moved to the centre of mass (kg m^2).
 
@@ -368,11 +340,6 @@ def make_body(
 
 
 # --------------------------------------------------------------------------- quadrature rules
-def _polygon_area(v: np.ndarray) -> float:
-    w = np.roll(v, -1, axis=0)
-    return float(np.sum(v[:, 0] * w[:, 1] - w[:, 0] * v[:, 1]) / 2)
-
-
 def _annulus_quadrature(r_in: float, r_out: float, n_radial: int, n_angular: int):
     x, wx = np.polynomial.legendre.leggauss(n_radial)
     r = r_in + (r_out - r_in) * (x + 1) / 2

@@ -30,7 +30,7 @@ from taptraj import deadline
 from taptraj.errors import InfeasibleError, SolveError
 from taptraj.model.friction import ops_for
 from taptraj.model.pivot import PivotSegment, pivot_event, start_pivot
-from taptraj.model.shapes import to_world
+from taptraj.geometry import to_world
 from taptraj.model.slider import Slider
 
 U_END = 20.0  # e^{-2U} ~ 4e-18 of the displacement is left to the frozen-direction tail

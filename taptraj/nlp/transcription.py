@@ -14,15 +14,15 @@ inertia about the centre of mass):
   built per edge sequence; :class:`~taptraj.nlp.planner.NlpPlanner` caches them); vertices and a
   flat face on a vertex are not modelled.
 * **Impact.** The impulse ``P_k`` (2,) is a variable in the striker's friction cone,
-  ``mu_s P_n -+ P_t >= 0`` (linear, :func:`~taptraj.model.impact.friction_cone_slacks`, with
+  ``mu_s P_n -+ P_t >= 0`` (linear, :func:`~taptraj.model.friction_cone.friction_cone_slacks`, with
   ``mu_s`` shrunk by 1e-5 so that the inverse impact's strict test accepts it). The twist just
   after the impact is ``v0 = P / M``, ``omega0 = (r x P) / I``
-  (:func:`~taptraj.model.impact.impulse_twist`; the object is at rest before every tap). The
+  (:func:`~taptraj.model.impulse.impulse_twist`; the object is at rest before every tap). The
   striker velocity that produces ``P`` is :func:`~taptraj.model.impact.striker_velocity_for_impulse`
   (Poisson restitution, contact stuck from the end of compression: exact for disks), and its
   squared speed lies in the device's range. The command itself (device pose and speed) is
   recovered after the solve by the landed inverse impact
-  (:func:`~taptraj.model.device.command_for_twist`).
+  (:func:`~taptraj.inverse.command.command_for_twist`).
 * **Slides.** Each slide is collocated in u = ln(s0/s) (:mod:`taptraj.nlp.mesh`) with the landed
   rates :func:`~taptraj.model.sliding.rate_in_u` and closed by the landed
   :func:`~taptraj.model.sliding.frozen_tail` — the same functions the simulator integrates, on
@@ -93,11 +93,11 @@ import numpy as np
 
 from taptraj import deadline
 from taptraj.errors import TaptrajError
-from taptraj.model.device import TappingDevice, command_for_twist
-from taptraj.model.impact import (
-    contact_inverse_mass_nt, friction_cone_slacks, impulse_contact_components, impulse_twist,
-    striker_velocity_for_impulse,
-)
+from taptraj.inverse.command import command_for_twist
+from taptraj.model.device import TappingDevice
+from taptraj.model.friction_cone import friction_cone_slacks
+from taptraj.model.impulse import (contact_inverse_mass_nt, impulse_contact_components, impulse_twist,
+    striker_velocity_for_impulse)
 from taptraj.model.shapes import Disk
 from taptraj.model.slider import Slider
 from taptraj.model.sliding import frozen_tail, rate_in_u
@@ -712,8 +712,8 @@ def cone_half_width(slider: Slider, device: TappingDevice) -> float:
     """The reachable cone's half-width (rad/m) of an axisymmetric slider (cached per model values)."""
     key = (id(slider.body), float(slider.mu), float(slider.torque_scale), float(device.striker.mu))
     if key not in _CONES:
-        from taptraj.model.inverse_sliding import SlideTable
-        from taptraj.planners.cones import reachable_cone
+        from taptraj.inverse.sliding import SlideTable
+        from taptraj.inverse.cone import reachable_cone
 
         tkey = key[:3]
         if tkey not in _TABLES:

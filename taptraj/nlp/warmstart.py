@@ -27,8 +27,8 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from taptraj.model.contact import line_entry
-from taptraj.model.impact import com_world
-from taptraj.model.inverse_sliding import InverseSolver
+from taptraj.model.shapes import com_world
+from taptraj.inverse.sliding import InverseSolver
 from taptraj.model.shapes import Disk, perp, to_body
 from taptraj.model.slider import Slider
 from taptraj.model.sliding import slide, rate_in_u
@@ -36,7 +36,7 @@ from taptraj.nlp.mesh import LogSpeedMesh
 from taptraj.nlp.problem import TapSequenceProblem, move_of, numeric_models
 from taptraj.nlp.result import NlpSolution
 from taptraj.nlp.transcription import EDGE_INSET, WarmStart
-from taptraj.planners.cones import reachable_cone
+from taptraj.inverse.cone import reachable_cone
 
 
 def tap_guess(slider: Slider, mesh: LogSpeedMesh, pose0, twist, contact=None) -> tuple[dict, int | None]:

@@ -7,7 +7,7 @@ tap, moves to the tap's predicted rest pose (the policy's nominal model,
 :mod:`taptraj.planners.tapmodel`), and repeats until the policy says the pose is within the
 tolerance or ``max_taps`` taps are used. The plan comes back :attr:`~taptraj.plan.PlanStatus.UNVERIFIED`
 (or infeasible, with the reason and the best pose found, or ``solve_failed`` if a numerical
-solve inside a step did not converge); :func:`taptraj.planners.solve.solve` then verifies it.
+solve inside a step did not converge); :func:`taptraj.solving.solve` then verifies it.
 
 Infeasibility. Before rolling out, an axisymmetric problem is checked against bounds that hold
 for any planner: one tap turns the object by at most (cone half-width) x (longest tap) and moves it
@@ -28,7 +28,7 @@ import numpy as np
 
 from taptraj.errors import ConfigError, InfeasibleError, SolveError, TaptrajError
 from taptraj.plan import Plan, PlannedTap, PlanStatus
-from taptraj.planners.cspace import Plane
+from taptraj.geometry import Plane
 from taptraj.planners.recorder import PlanRecorder
 from taptraj.planners.tapmodel import Prediction, TapModel
 from taptraj.problem import PlannerKind, Problem

@@ -25,7 +25,8 @@ to the exact subgoal (``extras: fallback: exact``) and reports its negative marg
 
 from __future__ import annotations
 
-from taptraj.planners.cspace import Fan, Plane, Region, cast, ellipse_margin, nearest
+from taptraj.geometry import Plane
+from taptraj.planners.cspace import cast, ellipse_margin, Fan, nearest, Region
 from taptraj.planners.exact import ExactPolicy
 from taptraj.problem import PlannerKind
 

@@ -42,51 +42,12 @@ from functools import cached_property
 
 import numpy as np
 
-from taptraj.model.shapes import wrap_angle
+from taptraj.geometry import Plane, clip_halfplane, polygon_area, polygon_centroid, signed_area  # noqa: F401 (Plane: the plane of this module's geometry)
 
 #: a row that every point satisfies (0 . z <= 1), used to pad pieces to one row count
 _PAD_B = 1.0
 #: convex sectors per wedge of a fan's one-tap set
 SECTORS = 8
-
-
-# --------------------------------------------------------------------------- the plane
-@dataclass(frozen=True)
-class Plane:
-    """The configuration plane at a pose: x along world ``direction`` (rad) from ``origin`` (2,)
-    (m), theta relative to ``heading`` (rad). Plane points are (x m, theta rad)."""
-
-    origin: np.ndarray
-    direction: float
-    heading: float
-
-    @classmethod
-    def towards(cls, pose, goal, size: float) -> "Plane":
-        """The plane at ``pose`` whose x axis points at ``goal``; along the body x axis when the
-        goal is straight above (closer than ``1e-9 * size`` in the world, ``size`` a length)."""
-        p, g = np.asarray(pose, float), np.asarray(goal, float)
-        dx, dy = g[0] - p[0], g[1] - p[1]
-        direction = math.atan2(dy, dx) if math.hypot(dx, dy) > 1e-9 * size else float(p[2])
-        return cls(p[:2].copy(), direction, float(p[2]))
-
-    @property
-    def axis(self) -> np.ndarray:
-        return np.array([math.cos(self.direction), math.sin(self.direction)])
-
-    def point(self, pose) -> np.ndarray:
-        """The plane point (x, theta) of a world pose; theta relative to ``heading``, wrapped."""
-        p = np.asarray(pose, float)
-        return np.array([float((p[:2] - self.origin) @ self.axis), wrap_angle(float(p[2]) - self.heading)])
-
-    def pose(self, z) -> np.ndarray:
-        """The world pose (x, y, theta) of the plane point ``z`` (on the plane's line)."""
-        xy = self.origin + float(z[0]) * self.axis
-        return np.array([xy[0], xy[1], self.heading + float(z[1])])
-
-    def move(self, d) -> np.ndarray:
-        """The world displacement (dx, dy, dtheta) of the plane displacement ``d``."""
-        e = float(d[0]) * self.axis
-        return np.array([e[0], e[1], float(d[1])])
 
 
 # --------------------------------------------------------------------------- regions
@@ -120,8 +81,7 @@ class Region:
         """The convex polygon with these vertices (either orientation), one piece."""
         v = np.asarray(vertices, float)
         e = np.roll(v, -1, axis=0) - v
-        area2 = float(np.sum(v[:, 0] * np.roll(v[:, 1], -1) - np.roll(v[:, 0], -1) * v[:, 1]))
-        n = np.column_stack([e[:, 1], -e[:, 0]]) * (1.0 if area2 > 0 else -1.0)  # outward normals
+        n = np.column_stack([e[:, 1], -e[:, 0]]) * (1.0 if signed_area(v) > 0 else -1.0)  # outward normals
         keep = np.hypot(n[:, 0], n[:, 1]) > 0
         n, v = n[keep], v[keep]
         return cls(n[None], np.sum(n * v, axis=1)[None])
@@ -194,34 +154,6 @@ def _pad_A(A, m):
 
 def _pad_b(b, m):
     return np.concatenate([b, np.full((len(b), m - b.shape[1]), _PAD_B)], axis=1)
-
-
-def clip_halfplane(poly: np.ndarray, a, b: float) -> np.ndarray:
-    """The convex polygon ``poly`` (k, 2) cut by the half-plane ``a . z <= b``."""
-    s = poly @ np.asarray(a, float) - b
-    out = []
-    for i in range(len(poly)):
-        p, q = poly[i], poly[(i + 1) % len(poly)]
-        sp, sq = s[i], s[(i + 1) % len(poly)]
-        if sp <= 0:
-            out.append(p)
-        if (sp < 0 < sq) or (sq < 0 < sp):
-            out.append(p + (q - p) * (sp / (sp - sq)))
-    return np.array(out, float).reshape(-1, 2)
-
-
-def polygon_area(poly: np.ndarray) -> float:
-    x, y = poly[:, 0], poly[:, 1]
-    return float(abs(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y)) / 2)
-
-
-def polygon_centroid(poly: np.ndarray) -> np.ndarray:
-    """Area centroid of a simple polygon (k, 2)."""
-    x, y = poly[:, 0], poly[:, 1]
-    xn, yn = np.roll(x, -1), np.roll(y, -1)
-    cr = x * yn - xn * y
-    a = np.sum(cr) / 2
-    return np.array([np.sum((x + xn) * cr), np.sum((y + yn) * cr)]) / (6 * a)
 
 
 # --------------------------------------------------------------------------- fans of taps

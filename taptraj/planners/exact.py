@@ -1,11 +1,11 @@
 """The exact two-tap planner (paper §3.2.1) as a feedback policy.
 
 At every step, in the configuration plane re-oriented at the current pose
-(:class:`~taptraj.planners.cspace.Plane`: x towards the goal, theta the heading change):
+(:class:`~taptraj.geometry.Plane`: x towards the goal, theta the heading change):
 
 1. If the pose is within the tolerance, stop.
 2. If the goal ``G = (d, alpha)`` lies in the reachable cone (the landed
-   :class:`~taptraj.planners.cones.ReachableCone`) and one tap of that slope and length is
+   :class:`~taptraj.inverse.cone.ReachableCone`) and one tap of that slope and length is
    within the device's speed range, tap straight to it.
 3. Otherwise tap to the first point of an exact two-tap plan: a **subgoal** in the current
    state's one-tap set (its fan, device limits included) from which one more tap reaches G,
@@ -38,7 +38,8 @@ from taptraj.errors import InfeasibleError
 from taptraj.plan import PlannedTap
 from taptraj.planners.base import FeedbackPolicy
 from taptraj.planners.cones import subgoal_region
-from taptraj.planners.cspace import Fan, Plane, RayChoice, Region, cast, nearest
+from taptraj.geometry import Plane
+from taptraj.planners.cspace import cast, Fan, nearest, RayChoice, Region
 from taptraj.problem import PlannerKind, SubgoalChoice
 
 

@@ -43,7 +43,8 @@ import numpy as np
 from taptraj.errors import InfeasibleError
 from taptraj.plan import PlannedTap
 from taptraj.planners.base import FeedbackPolicy
-from taptraj.planners.cspace import Region, cast, ellipse_margin, fit_lengths, nearest, polygon_centroid
+from taptraj.geometry import polygon_centroid
+from taptraj.planners.cspace import cast, ellipse_margin, fit_lengths, nearest, Region
 from taptraj.planners.exact import ExactPolicy
 from taptraj.problem import PlannerKind, Problem
 

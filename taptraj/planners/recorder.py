@@ -6,7 +6,7 @@ and does nothing without one. Everything is logged as it is computed, at the tap
 
 The recording's configuration plane is the start-goal line (:func:`recording_plane`): x is the
 distance from the start along it, theta the absolute heading. A policy step works in its own
-re-oriented plane (:class:`~taptraj.planners.cspace.Plane`); its points map into the recording's
+re-oriented plane (:class:`~taptraj.geometry.Plane`); its points map into the recording's
 exactly (the plane's line is straight, so x maps affinely), and its cones map with their slopes
 divided by the cosine between the two lines (a step whose line is almost perpendicular to the
 start-goal line draws no cones).
@@ -14,18 +14,13 @@ start-goal line draws no cones).
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
-from taptraj.planners.cones import ReachableCone
-from taptraj.planners.cspace import Plane, ellipse_polygon
+from taptraj.inverse.cone import ReachableCone
+from taptraj.geometry import Plane
+from taptraj.planners.cspace import ellipse_polygon
 from taptraj.problem import Problem
-
-
-def recording_plane(problem: Problem) -> Plane:
-    """The plane of a plan's recording: along the start-goal line, from the start."""
-    return Plane.towards(problem.start, problem.goal, problem.slider.body.footprint.size)
+from taptraj.recording import begin_recording, log_summary, recording_plane
 
 
 class PlanRecorder:
@@ -47,8 +42,7 @@ class PlanRecorder:
         self._path: list[np.ndarray] = [problem.start]
         self._iterations = 0
         if logger is not None and begin:
-            logger.log_object(problem.slider.body)
-            logger.set_cspace_axis(self.plane.direction, self.plane.origin)
+            begin_recording(logger, problem)
             logger.log_goal(problem.goal, tap=0, t=0.0)
             tol = problem.tolerance
             g = self.plane.point(problem.goal) + np.array([0.0, self.plane.heading])
@@ -133,19 +127,4 @@ class PlanRecorder:
 
     def summary(self, plan) -> None:
         """The finished plan's text and scalars, at the end of its last tap."""
-        if self.logger is None:
-            return
-        e = plan.goal_error
-        lines = [f"**{plan.planner}**: {plan.status.value}, {len(plan.taps)} tap(s)"
-                 + (f" (expected {plan.expected_taps})" if plan.expected_taps is not None else ""),
-                 plan.message]
-        values = {"taps": len(plan.taps), "solve_time_s": plan.solve_time_s}
-        if e is not None:
-            lines.append(f"goal error {e.position * 1e3:.3f} mm, {math.degrees(e.heading):.3f} deg")
-            values |= {"error_position": e.position, "error_heading": e.heading}
-        if plan.verify_time_s:
-            values["verify_time_s"] = plan.verify_time_s
-        text = "\n\n".join(line for line in lines if line)
-        k = max(len(plan.taps) - 1, 0)
-        self.logger.log_plan_results(self.name, values, text, tap=k)
-        self.logger.log_results({}, text, tap=k)
+        log_summary(self.logger, plan, self.name)

@@ -1,10 +1,10 @@
 """Single-tap planning (paper §2): a wanted displacement -> one device command, re-simulated.
 
 The problem splits in two (§2): the inverse sliding problem gives the initial twist that
-slides the object by the displacement (:class:`~taptraj.model.inverse_sliding.InverseSolver`:
+slides the object by the displacement (:class:`~taptraj.inverse.sliding.InverseSolver`:
 the fast table for axisymmetric objects, a full root find otherwise), and the inverse impact
 gives the strike that starts it with that twist
-(:func:`~taptraj.model.device.command_for_twist`). Every command is then fired again through
+(:func:`~taptraj.inverse.command.command_for_twist`). Every command is then fired again through
 the forward model (contact, impact, slide; :func:`~taptraj.model.device.simulate_command`)
 and the pose it really reaches is reported next to the prediction.
 
@@ -24,13 +24,14 @@ import numpy as np
 from scipy.optimize import minimize_scalar
 
 from taptraj.errors import InfeasibleError
-from taptraj.model.device import (
-    Command, TapOutcome, TappingDevice, check_speed_range, command_for_twist, round_command, simulate_command,
-)
-from taptraj.model.impact import ImpactInfeasible, InverseImpact, velocity_ratios
-from taptraj.model.inverse_sliding import InverseSlide, InverseSolver
+from taptraj.inverse.command import command_for_twist
+from taptraj.model.device import (check_speed_range, Command, round_command, simulate_command, TapOutcome,
+    TappingDevice)
+from taptraj.inverse.impact import ImpactInfeasible, InverseImpact
+from taptraj.inverse.ratios import velocity_ratios
+from taptraj.inverse.sliding import InverseSlide, InverseSolver
 from taptraj.model.slider import Slider
-from taptraj.planners.cones import reachable_cone
+from taptraj.inverse.cone import reachable_cone
 
 
 class OutsideConeError(InfeasibleError):
@@ -239,7 +240,7 @@ class TapPlanner:
         the best direction is searched over the half circle facing the move (``directions``
         points, then a bounded 1-D minimisation), with the cones of nonaxisymmetric objects
         mapped through the equivalent disk's table. At the direction found the exact cone
-        (:func:`~taptraj.planners.cones.reachable_cone`, two slides) gives the move, moved a
+        (:func:`~taptraj.inverse.cone.reachable_cone`, two slides) gives the move, moved a
         little inside it (cones of nonaxisymmetric objects are measured along the push, so their
         edges are approximate); it is returned once it plans (two tries), else None. The cost is
         bounded: one exact cone and at most two plans beyond the table lookups.

@@ -11,7 +11,7 @@ Inverse (:meth:`TapModel.command`): the inverse sliding problem, by the table fo
 sliders and by the paper's ignore-normal inverse for the others (§2.1.1: v0 along the move,
 match the along-track distance and the rotation, leave the small sideways drift to the next
 tap's re-oriented plane), then the inverse impact and the device's placement
-(:func:`~taptraj.model.device.command_for_twist`), with the speed range checked.
+(:func:`~taptraj.inverse.command.command_for_twist`), with the speed range checked.
 
 Fans (:meth:`TapModel.fan`): the tap directions of a configuration plane
 (:class:`~taptraj.planners.cspace.Fan`). For an axisymmetric slider the cone is the same at every
@@ -19,7 +19,7 @@ pose and in every direction, so one fan is built per problem: for each ray the t
 twist of a 1 m tap and the inverse impact the striker speed ``q`` it needs, which fixes the ray's
 length bounds; the rays' approach angles then warm-start every later inverse impact (a bracket
 around the guess instead of a grid: 8 ms -> 0.8 ms). For other objects the cone is computed at
-the pose (forward slides, :func:`~taptraj.planners.cones.reachable_cone`) and each wedge's length
+the pose (forward slides, :func:`~taptraj.inverse.cone.reachable_cone`) and each wedge's length
 bounds come from one strike at its middle ratio (its travel per speed^2 from the equivalent
 disk's table): an approximation, since the actual command's speed is checked again.
 
@@ -37,10 +37,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from taptraj.errors import InfeasibleError
-from taptraj.model.device import Command, command_for_twist, first_contact, round_command
-from taptraj.model.impact import InverseImpact, impact_on_body, inverse_impact
+from taptraj.inverse.command import command_for_twist
+from taptraj.model.device import Command, first_contact, round_command
+from taptraj.inverse.impact import inverse_impact, InverseImpact
+from taptraj.model.impact import impact_on_body
 from taptraj.model.sliding import slide
-from taptraj.planners.cones import ReachableCone, reachable_cone
+from taptraj.inverse.cone import reachable_cone, ReachableCone
 from taptraj.planners.cspace import Fan
 from taptraj.problem import Problem
 

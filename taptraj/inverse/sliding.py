@@ -172,6 +172,14 @@ class SlideTable:
         return s0 * math.cos(phi), math.copysign(s0 * math.sin(phi) / self.rho, rotation)
 
 
+def slide_table(model) -> "SlideTable":
+    """The scaling-law table of a catalogue :class:`~taptraj.model.effects.Model`;
+    :class:`~taptraj.model.effects.ScalingLawBroken` if its effects break the scaling law or make
+    slides curve (:meth:`~taptraj.model.effects.Model.check_scaling_law`)."""
+    model.check_scaling_law()
+    return SlideTable(model.slider)
+
+
 def _direction_rates(slider: Slider, phi: float):
     """(g, h_x, h_theta, h_t) at twist direction phi with s = 1: the slide ODE's own rates."""
     y = np.array([0.0, 0.0, 0.0, math.cos(phi), 0.0, math.sin(phi), 0.0])
