@@ -21,6 +21,8 @@ from pathlib import Path
 import numpy as np
 
 from taptraj.errors import InfeasibleError
+from taptraj.inverse.sliding import inverse_solver
+from taptraj.model.slider import clear_caches
 from taptraj.planners.registry import PLANNERS, planner_class
 from taptraj.planners.single_tap import TapPlanner
 from taptraj.solving import policy
@@ -48,8 +50,9 @@ def main() -> None:
           f"{'step ms':>8} {'verify s':>9} {'step/base':>10} {'mismatch':>9}")
     for path in files:
         problem = load_problem(path)
+        clear_caches()  # each problem's one-time setup is timed, even where an earlier one had the same models
         t = time.perf_counter()
-        problem.solver.table  # the one-time setup: slide table ...
+        inverse_solver(problem.slider).table  # the one-time setup: slide table ...
         first = None
         for kind in PLANNERS:
             if planner_class(kind).applies(problem) is None:
@@ -65,7 +68,7 @@ def main() -> None:
             try:
                 tap = first.step(problem.start)
                 if tap is not None:
-                    tp = TapPlanner(problem.slider, problem.device, solver=problem.solver)
+                    tp = TapPlanner(problem.slider, problem.device)
                     move = tap.target - problem.start
                     base = median_time(lambda: tp.plan(move, problem.start), max(3, args.repeats // 5))
             except Exception:  # noqa: BLE001 - infeasible problems have no first tap

@@ -39,7 +39,6 @@ from taptraj.config import (Block, ObjectSpec, StrikerSpec, SurfaceSpec, angle_f
                             read_yaml, validate)
 from taptraj.errors import ConfigError
 from taptraj.model.device import TappingDevice
-from taptraj.inverse.sliding import InverseSolver
 from taptraj.geometry import wrap_angle
 from taptraj.model.slider import Slider
 
@@ -312,8 +311,8 @@ class Problem:
 
     ``error_model`` is what conservative planners guard against; ``planner`` the chosen planner's
     options (``planner.kind`` a :class:`PlannerKind` value); ``source`` the file it came from.
-    ``solver`` is the slider's inverse-sliding solver, shared by every planner of the problem (its
-    table is built on first use); ``cache`` holds models planners build once per problem.
+    A problem holds no planner state: what planners build once (slide tables, tap fans, NLPs) they
+    keep by the value of the models (:func:`taptraj.inverse.sliding.inverse_solver`).
     """
 
     slider: Slider
@@ -325,18 +324,12 @@ class Problem:
     max_taps: int = 8
     planner: Block = field(default_factory=ExactSpec)
     source: str = "<problem>"
-    solver: InverseSolver | None = None
-    cache: dict = field(default_factory=dict, repr=False)
 
     def __post_init__(self):
         object.__setattr__(self, "start", np.asarray(self.start, dtype=float).copy())
         object.__setattr__(self, "goal", np.asarray(self.goal, dtype=float).copy())
         if self.start.shape != (3,) or self.goal.shape != (3,):
             raise ValueError("start and goal are poses (x, y, theta)")
-        if self.solver is None:
-            object.__setattr__(self, "solver", InverseSolver(self.slider))
-        elif self.solver.slider is not self.slider:
-            raise ValueError("the InverseSolver belongs to another slider")
 
     @property
     def kind(self) -> PlannerKind:
@@ -344,7 +337,7 @@ class Problem:
 
     def with_planner(self, kind: PlannerKind | str) -> "Problem":
         """The same problem with another planner kind: its options from the file if the file
-        names that kind, else its defaults. Shares the solver and cache."""
+        names that kind, else its defaults (the same models)."""
         kind = planner_kind(kind)
         if kind is self.kind:
             return self

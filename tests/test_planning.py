@@ -345,7 +345,6 @@ def test_policies_fall_back_to_the_exact_tap_when_their_margins_cannot_be_met():
     wide = problem_from_dict(doc | {"planner": "conservative",
                                     "error_model": {"translation": 0.5, "rotation": 0.9, "confidence": 3}},
                              "wide.yaml")
-    wide.cache.update(short.cache)  # same object and striker: share the built models
     plan = solve(wide)
     first = plan.taps[0]
     assert plan.verified and first.extras["fallback"] == "exact" and first.margin < 0  # says it does not fit
@@ -386,14 +385,12 @@ def test_a_pure_rotation_is_an_away_and_back_pair(problems):
     paper = problems("paper_positioning.yaml")
     doc = yaml.safe_load((PROBLEMS / "paper_positioning.yaml").read_text())
     p = problem_from_dict(doc | {"goal": [0.0, 0.0, "-20deg"]})
-    p.cache.update(paper.cache)  # the same disk and striker: share the tap fan
     plan = solve(p, "exact")
     assert plan.verified and len(plan.taps) == 2
     away = plan.taps[0].predicted_pose
     assert np.hypot(*away[:2]) > 1e-3  # the first tap leaves the goal position ...
     assert np.hypot(*plan.final_pose[:2]) < p.tolerance.position  # ... and the second comes back
     there = problem_from_dict(doc | {"goal": [0.0003, 0.0, "0.5deg"]})
-    there.cache.update(paper.cache)
     assert solve(there).taps == () and solve(there).verified  # already within the tolerance
 
 

@@ -66,7 +66,7 @@ def test_defaults_and_shorthands(tmp_path):
     p = problem_from_dict(doc)
     assert p.start == pytest.approx([0.001, -0.002, math.radians(-5)]) and p.planner.inset == 0.1
     q = p.with_planner("exact")
-    assert q.kind is PlannerKind.EXACT and q.solver is p.solver and q.cache is p.cache
+    assert q.kind is PlannerKind.EXACT and q.slider is p.slider and q.device is p.device  # the same models
     assert p.with_planner(PlannerKind.CONSERVATIVE) is p
 
 

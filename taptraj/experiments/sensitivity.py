@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from taptraj.errors import TaptrajError
+from taptraj.inverse.sliding import inverse_solver
 from taptraj.model.device import Command, simulate_command
 from taptraj.model.tap_sensitivity import disk_point_twist_jacobian, forward_jacobian, tap_jacobian
 from taptraj.planners.tapmodel import TapModel
@@ -178,7 +179,7 @@ def heat_map(problem: Problem, distances=None, rotations: int = 41, progress=Non
     top = float(distances.max()) * k
     rot = np.linspace(-top, top, rotations)
     norm = np.full((len(rot), len(distances)), np.nan)
-    table = problem.solver.table
+    table = inverse_solver(problem.slider).table
     for j, d in enumerate(distances):
         for i, a in enumerate(rot):
             if abs(a) > 0.98 * k * d:

@@ -19,8 +19,7 @@ its options, the error model) without touching the file: :func:`merged`.
 from __future__ import annotations
 
 import copy
-import json
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from pydantic import Field
@@ -74,23 +73,11 @@ def setup_from_dict(doc: dict, where: str = "<experiment>", overrides: dict | No
         raise ConfigError(f"{where}: expected a mapping (a planning problem, optionally with plant: and camera:)")
     world = validate(_WorldBlocks, {k: doc[k] for k in WORLD_KEYS if k in doc}, where)
     document = merged({k: v for k, v in doc.items() if k not in WORLD_KEYS}, overrides)
-    problem = _shared(problem_from_dict(document, where), document)
+    problem = problem_from_dict(document, where)  # (its slide table and tap fan are shared by value)
     return Setup(document, where, problem, world.plant, world.camera)
 
 
 #: the first problem built for each (object, surface, striker): its slider, device, solver and cache
-_PHYSICS: dict[str, Problem] = {}
-
-
-def _shared(problem: Problem, document: dict) -> Problem:
-    """``problem`` on the slider, device, inverse solver and cache of the first problem with the same
-    physical blocks, so that variants (which change only the goal side: planner, error model)
-    build the slide table and the tap fan once per process."""
-    key = json.dumps([document.get(k) for k in ("object", "surface", "striker")], sort_keys=True, default=str)
-    base = _PHYSICS.setdefault(key, problem)
-    if base is problem:
-        return problem
-    return replace(problem, slider=base.slider, device=base.device, solver=base.solver, cache=base.cache)
 
 
 def load_setup(path: str | Path) -> Setup:

@@ -32,7 +32,7 @@ from scipy.optimize import brentq, root
 
 from taptraj.errors import InfeasibleError, SolveError
 from taptraj.model.friction import DiskFriction, TorqueScaled
-from taptraj.model.slider import Slider
+from taptraj.model.slider import Slider, ValueCache
 from taptraj.model.sliding import MAX_EVALUATIONS, U_END, Slide, add_tail, rate_in_u, slide
 
 
@@ -565,6 +565,15 @@ class InverseSolver:
             raise SolveError(f"full inverse did not converge: {' '.join(sol.message.split())} "
                              f"(residual {np.max(np.abs(sol.fun)):.2e})")
         return sol.x[:2] * sv, float(sol.x[2] * sw), count[0]
+
+
+_SOLVERS = ValueCache(16)
+
+
+def inverse_solver(slider: Slider) -> InverseSolver:
+    """The :class:`InverseSolver` of ``slider``, shared by every slider of the same value (its table
+    is built once: about half a second)."""
+    return _SOLVERS.get(slider.key, lambda: InverseSolver(slider))
 
 
 def equivalent_disk_law(slider: Slider):

@@ -16,7 +16,6 @@ Frames and units (used throughout taptraj):
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from functools import cached_property
 

@@ -99,7 +99,7 @@ from taptraj.model.friction_cone import friction_cone_slacks
 from taptraj.model.impulse import (contact_inverse_mass_nt, impulse_contact_components, impulse_twist,
     striker_velocity_for_impulse)
 from taptraj.model.shapes import Disk
-from taptraj.model.slider import Slider
+from taptraj.model.slider import Slider, ValueCache
 from taptraj.model.sliding import frozen_tail, rate_in_u
 from taptraj.nlp.mesh import LogSpeedMesh
 from taptraj.nlp.problem import Objective, ParameterValues, numeric_models
@@ -710,20 +710,14 @@ class _Progress(ca.Callback):
 
 def cone_half_width(slider: Slider, device: TappingDevice) -> float:
     """The reachable cone's half-width (rad/m) of an axisymmetric slider (cached per model values)."""
-    key = (id(slider.body), float(slider.mu), float(slider.torque_scale), float(device.striker.mu))
-    if key not in _CONES:
-        from taptraj.inverse.sliding import SlideTable
-        from taptraj.inverse.cone import reachable_cone
+    from taptraj.inverse.cone import reachable_cone
+    from taptraj.inverse.sliding import inverse_solver
 
-        tkey = key[:3]
-        if tkey not in _TABLES:
-            _TABLES[tkey] = SlideTable(slider, samples=0)
-        _CONES[key] = reachable_cone(slider, device, table=_TABLES[tkey]).half_width
-    return _CONES[key]
+    return _CONES.get((slider.key, float(device.striker.mu)),
+                      lambda: reachable_cone(slider, device, table=inverse_solver(slider).table).half_width)
 
 
-_CONES: dict[tuple, float] = {}
-_TABLES: dict[tuple, object] = {}
+_CONES = ValueCache(64)
 
 
 def _rot(theta):

@@ -28,7 +28,7 @@ from scipy.integrate import solve_ivp
 
 from taptraj.model.contact import line_entry
 from taptraj.model.shapes import com_world
-from taptraj.inverse.sliding import InverseSolver
+from taptraj.inverse.sliding import InverseSolver, inverse_solver
 from taptraj.model.shapes import Disk, perp, to_body
 from taptraj.model.slider import Slider
 from taptraj.model.sliding import slide, rate_in_u
@@ -149,18 +149,12 @@ def shifted(solution: NlpSolution, k: int = 1) -> WarmStart:
     return WarmStart([dict(t) for t in w.taps[k:]], None if w.edges is None else tuple(w.edges[k:]))
 
 
-_TABLES: dict[int, object] = {}
-
-
 def _table(problem: TapSequenceProblem, solver: InverseSolver | None):
-    """The inverse-sliding table of the problem's slider (built once per slider, 0.7 s)."""
+    """The inverse-sliding table of the problem's slider (built once per slider value, 0.7 s)."""
     if solver is not None:
         return solver.table
-    key = id(problem.slider)
-    if key not in _TABLES:
-        slider, _ = numeric_models(problem.slider, problem.device, problem.values())
-        _TABLES[key] = (problem.slider, InverseSolver(slider).table)  # (keep the slider alive with its id)
-    return _TABLES[key][1]
+    slider, _ = numeric_models(problem.slider, problem.device, problem.values())
+    return inverse_solver(slider).table
 
 
 def _nearest_edge(verts: np.ndarray, qb: np.ndarray) -> int:

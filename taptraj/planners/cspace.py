@@ -3,7 +3,7 @@ regions, and rays cast through them with error ellipses.
 
 The plane. At every policy step the plane's x axis is the world line from the object's current
 position to the goal's, x (m) the distance along it from the current position and theta (rad)
-the heading (:class:`Plane`). The goal is then ``G = (d, alpha)``: its distance and the heading
+the heading (:class:`~taptraj.geometry.Plane`). The goal is then ``G = (d, alpha)``: its distance and the heading
 change (wrapped to [-pi, pi)). Re-orienting the plane at every step absorbs any sideways error
 of the previous tap. A goal straight above the current pose (d = 0, a pure rotation) has no
 line: the plane then runs along the object's body x axis, and since a pure rotation lies
@@ -36,13 +36,12 @@ that both components are lengths (m).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
 
-from taptraj.geometry import Plane, clip_halfplane, polygon_area, polygon_centroid, signed_area  # noqa: F401 (Plane: the plane of this module's geometry)
+from taptraj.geometry import clip_halfplane, polygon_area, signed_area
 
 #: a row that every point satisfies (0 . z <= 1), used to pad pieces to one row count
 _PAD_B = 1.0

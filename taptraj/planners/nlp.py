@@ -53,6 +53,7 @@ from typing import ClassVar
 import numpy as np
 
 from taptraj.errors import InfeasibleError, SolveError, TaptrajError
+from taptraj.model.slider import ValueCache
 from taptraj.plan import Plan, PlannedTap
 from taptraj.planners.base import FeedbackPolicy
 from taptraj.problem import PlannerKind, Problem, WarmStartSource
@@ -61,6 +62,8 @@ from taptraj.problem import PlannerKind, Problem, WarmStartSource
 ON_PLAN = 1e-9
 #: after a failed re-solve, a fresh search tries at most this many taps more than it had
 MORE_TAPS = 2
+#: the NLPs built so far, by the value of their models and options (building one takes about a second)
+_PLANNERS = ValueCache(8)
 
 
 class NlpPolicy(FeedbackPolicy):
@@ -89,10 +92,8 @@ class NlpPolicy(FeedbackPolicy):
         self.mesh = LogSpeedMesh(m.intervals, m.degree, m.horizon, m.grading)
 
         def planner(robust: bool):
-            key = ("nlp-planner", robust, self.mesh, o.hessian, o.max_iter, o.objective, id(p.slider), id(p.device))
-            if key not in p.cache:
-                p.cache[key] = NlpPlanner(self.task, self.mesh, robust, o.hessian.value, o.max_iter)
-            return p.cache[key]
+            key = (robust, self.mesh, o.hessian, o.max_iter, o.objective, p.slider.key, p.device)
+            return _PLANNERS.get(key, lambda: NlpPlanner(self.task, self.mesh, robust, o.hessian.value, o.max_iter))
 
         self.nlp = planner(self.robust)
         self.plain = planner(False) if self.robust else self.nlp

@@ -29,7 +29,7 @@ from taptraj.model.device import (check_speed_range, Command, round_command, sim
     TappingDevice)
 from taptraj.inverse.impact import ImpactInfeasible, InverseImpact
 from taptraj.inverse.ratios import velocity_ratios
-from taptraj.inverse.sliding import InverseSlide, InverseSolver
+from taptraj.inverse.sliding import InverseSlide, InverseSolver, inverse_solver
 from taptraj.model.slider import Slider
 from taptraj.inverse.cone import reachable_cone
 
@@ -132,7 +132,8 @@ class TapPlanner:
     rtol : float
         Tolerance of the forward slides used to check plans.
     solver : InverseSolver, optional
-        An inverse-sliding solver for the same slider to share (its table is costly to build).
+        An inverse-sliding solver for the same slider (default: the one shared by every slider of
+        its value, :func:`~taptraj.inverse.sliding.inverse_solver`).
 
     Examples
     --------
@@ -145,7 +146,7 @@ class TapPlanner:
 
     def __init__(self, slider: Slider, device: TappingDevice, rtol: float = 1e-10,
                  solver: InverseSolver | None = None):
-        if solver is not None and solver.slider is not slider:
+        if solver is not None and solver.slider.key != slider.key:
             raise ValueError("the shared InverseSolver belongs to another slider")
         self.slider = slider
         self.device = device
@@ -155,7 +156,7 @@ class TapPlanner:
     @property
     def solver(self) -> InverseSolver:
         if self._solver is None:
-            self._solver = InverseSolver(self.slider)
+            self._solver = inverse_solver(self.slider)
         return self._solver
 
     def plan(self, move, pose0=(0.0, 0.0, 0.0), round_to_resolution: bool = False, nearest: bool = True) -> TapPlan:

@@ -41,6 +41,8 @@ from taptraj.inverse.command import command_for_twist
 from taptraj.model.device import Command, first_contact, round_command
 from taptraj.inverse.impact import inverse_impact, InverseImpact
 from taptraj.model.impact import impact_on_body
+from taptraj.inverse.sliding import inverse_solver
+from taptraj.model.slider import ValueCache
 from taptraj.model.sliding import slide
 from taptraj.inverse.cone import reachable_cone, ReachableCone
 from taptraj.planners.cspace import Fan
@@ -48,6 +50,8 @@ from taptraj.problem import Problem
 
 #: rtol of the planners' slides of non-axisymmetric objects (the verifier uses 1e-10)
 SLIDE_RTOL = 1e-9
+#: the tap models built so far, by the value of their models and settings
+_MODELS = ValueCache(16)
 
 
 @dataclass(frozen=True, eq=False)
@@ -81,8 +85,8 @@ class TapModel:
     """
 
     def __init__(self, problem: Problem, rays: int = 41, inset: float = 0.05):
-        self.problem = problem
         self.slider, self.device = problem.slider, problem.device
+        self.solver = inverse_solver(self.slider)
         self.rays, self.inset = int(rays), float(inset)
         law = self.slider.friction
         self.axisymmetric = bool(law.axisymmetric and law.homogeneous)
@@ -92,16 +96,15 @@ class TapModel:
 
     @classmethod
     def for_problem(cls, problem: Problem, rays: int = 41, inset: float = 0.05) -> "TapModel":
-        """The model shared by every planner of ``problem`` with these settings (built once)."""
-        key = ("tap-model", int(rays), float(inset))
-        if key not in problem.cache:
-            problem.cache[key] = cls(problem, rays, inset)
-        return problem.cache[key]
+        """The model shared by every planner of a problem with these models and settings (built
+        once per value of the slider, the device, ``rays`` and ``inset``)."""
+        key = (problem.slider.key, problem.device, int(rays), float(inset))
+        return _MODELS.get(key, lambda: cls(problem, rays, inset))
 
     @property
     def table(self):
         """The slide table: the slider's own if axisymmetric, else its equivalent disk's."""
-        return self.problem.solver.table
+        return self.solver.table
 
     # ------------------------------------------------------------------ fans and cones
     def cone(self, pose, direction: float) -> ReachableCone:
@@ -202,7 +205,7 @@ class TapModel:
             ratios, incidences = self._guesses
             guess = float(np.interp(om / v, ratios, incidences)) if v > 0 else None
             return command_for_twist(self.slider, self.device, v0, om, pose, incidence_guess=guess)
-        inv = self.problem.solver.solve(distance, float(move[2]), direction, pose, method="ignore-normal",
+        inv = self.solver.solve(distance, float(move[2]), direction, pose, method="ignore-normal",
                                         rtol=SLIDE_RTOL * 10)
         return command_for_twist(self.slider, self.device, inv.v0, inv.omega0, pose)
 
