@@ -24,6 +24,7 @@ import difflib
 import math
 import os
 import stat
+import typing
 from collections.abc import Iterable
 from pathlib import Path
 from typing import Annotated, Any, Literal, Union
@@ -145,6 +146,32 @@ class Block(BaseModel):
                 if isinstance(value, bool) and _numeric(cls.model_fields[key].annotation):
                     raise PydanticCustomError("bool_field", "expected a number, not a boolean", {"key": str(key)})
         return data
+
+
+def dataclass_block(cls: type) -> Any:
+    """A frozen stdlib dataclass ``cls`` (its fields ``Annotated`` with ``Field`` bounds) as a YAML
+    block: the keys and numbers are as strict as a :class:`Block`'s, with the same one-line errors,
+    and what comes out is an instance of ``cls`` itself (one type for the file and the code)."""
+    hints = typing.get_type_hints(cls, include_extras=True)
+
+    def check(data: Any) -> Any:
+        if isinstance(data, cls):
+            return data
+        if not isinstance(data, dict):
+            raise PydanticCustomError("model_type", "Input should be a valid dictionary or instance of {name}",
+                                      {"name": cls.__name__})
+        for key, value in data.items():
+            if key not in hints:
+                raise PydanticCustomError("unknown_key", "unknown key",
+                                          {"key": str(key), "hint": did_you_mean(key, hints)})
+            hint = hints[key]
+            if typing.get_origin(hint) is Annotated:
+                hint = typing.get_args(hint)[0]
+            if isinstance(value, bool) and _numeric(hint):
+                raise PydanticCustomError("bool_field", "expected a number, not a boolean", {"key": str(key)})
+        return data
+
+    return Annotated[cls, BeforeValidator(check)]
 
 
 # --------------------------------------------------------------------------- support

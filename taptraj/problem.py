@@ -36,7 +36,7 @@ import numpy as np
 from pydantic import ConfigDict, Field, field_validator
 
 from taptraj.config import (Block, ObjectSpec, StrikerSpec, SurfaceSpec, angle_field, build_body, build_device,
-                            read_yaml, validate)
+                            dataclass_block, read_yaml, validate)
 from taptraj.errors import ConfigError
 from taptraj.model.device import TappingDevice
 from taptraj.geometry import wrap_angle
@@ -124,13 +124,44 @@ class ToleranceSpec(Block):
     _heading = field_validator("heading", mode="before")(angle_field)
 
 
-class ErrorModelSpec(Block):
-    """``error_model:``: one tap's execution error, 1-sigma, relative to the tap's size."""
+@dataclass(frozen=True)
+class ErrorModel:
+    """One tap's execution error, 1-sigma, relative to the tap's size: the ``error_model:`` block,
+    the planners' ellipses and the NLP's margins (one type for all three).
 
-    translation: float = Field(0.07, ge=0, le=1, description="relative error of the slide distance")
-    rotation: float = Field(0.20, ge=0, le=1, description="relative error of the rotation")
-    lateral: float = Field(0.0, ge=0, le=1, description="sideways error per unit distance")
-    confidence: float = Field(2.0, gt=0, le=10, description="margins are drawn at this many sigma")
+    In a configuration plane (x along the tap, theta) a tap of displacement ``(dx, dtheta)``
+    lands within the **error ellipse** centred on its nominal rest point with semi-axes
+    ``confidence * translation * |dx|`` along x and ``confidence * rotation * |dtheta|`` along
+    theta (the paper's degenerate error line is ``translation = 0``). The sideways error,
+    ``confidence * lateral * |dx|``, leaves the plane. The bounds below are checked where the block
+    is read from a file.
+    """
+
+    #: relative error of the slide distance
+    translation: Annotated[float, Field(ge=0, le=1, description="relative error of the slide distance")] = 0.07
+    #: relative error of the rotation
+    rotation: Annotated[float, Field(ge=0, le=1, description="relative error of the rotation")] = 0.20
+    #: sideways error per unit distance
+    lateral: Annotated[float, Field(ge=0, le=1, description="sideways error per unit distance")] = 0.0
+    #: margins are drawn at this many sigma
+    confidence: Annotated[float, Field(gt=0, le=10, description="margins are drawn at this many sigma")] = 2.0
+
+    @property
+    def coefficients(self) -> np.ndarray:
+        """``(confidence * translation, confidence * rotation)``: semi-axes per unit |dx| and |dtheta|."""
+        return self.confidence * np.array([self.translation, self.rotation])
+
+    def semi_axes(self, dx: float, dtheta: float) -> np.ndarray:
+        """Semi-axes (m, rad) of the error ellipse of a tap of displacement ``(dx, dtheta)``."""
+        return self.coefficients * np.abs([dx, dtheta])
+
+    @property
+    def zero(self) -> bool:
+        return self.translation == 0 and self.rotation == 0 and self.lateral == 0
+
+    def to_dict(self) -> dict:
+        return {"translation": self.translation, "rotation": self.rotation, "lateral": self.lateral,
+                "confidence": self.confidence}
 
 
 class _TwoTapOptions(Block):
@@ -223,7 +254,7 @@ class _ProblemFile(Block):
     goal: Pose
     tolerance: ToleranceSpec
     max_taps: int = Field(8, ge=1, le=MAX_TAPS)
-    error_model: ErrorModelSpec = Field(default_factory=ErrorModelSpec)
+    error_model: dataclass_block(ErrorModel) = Field(default_factory=ErrorModel)
     planner: PlannerSpec = Field(default_factory=ExactSpec)
 
     _poses = field_validator("start", "goal", mode="before")(_pose)
@@ -238,10 +269,21 @@ class _ProblemFile(Block):
 # --------------------------------------------------------------------------- the model side
 @dataclass(frozen=True)
 class GoalError:
-    """How far a pose is from the goal: ``position`` (m) and ``heading`` (rad, wrapped, >= 0)."""
+    """How far a pose is from the goal: ``position`` (m) between the footprint centres and
+    ``heading`` (rad, wrapped to [0, pi], >= 0). The one goal error of plans, trials and NLP solutions."""
 
     position: float
     heading: float
+
+    @classmethod
+    def between(cls, pose, goal) -> "GoalError":
+        """The errors of ``pose`` against ``goal`` (both (3,) footprint-centre poses, m, m, rad)."""
+        p, g = np.asarray(pose, float), np.asarray(goal, float)
+        return cls(float(math.hypot(p[0] - g[0], p[1] - g[1])), abs(wrap_angle(float(g[2] - p[2]))))
+
+    def within(self, tolerance) -> bool:
+        """Whether both errors are within ``tolerance`` (a :class:`Tolerance`)."""
+        return self.position <= tolerance.position and self.heading <= tolerance.heading
 
     def to_dict(self) -> dict:
         return {"position": self.position, "heading": self.heading}
@@ -257,51 +299,13 @@ class Tolerance:
 
     def error(self, pose, goal) -> GoalError:
         """The errors of ``pose`` against ``goal`` (both (3,) footprint-centre poses)."""
-        p, g = np.asarray(pose, float), np.asarray(goal, float)
-        return GoalError(float(math.hypot(p[0] - g[0], p[1] - g[1])), abs(wrap_angle(float(g[2] - p[2]))))
+        return GoalError.between(pose, goal)
 
     def holds(self, pose, goal) -> bool:
-        e = self.error(pose, goal)
-        return e.position <= self.position and e.heading <= self.heading
+        return self.error(pose, goal).within(self)
 
     def to_dict(self) -> dict:
         return {"position": self.position, "heading": self.heading}
-
-
-@dataclass(frozen=True)
-class ErrorModel:
-    """One tap's execution error, 1-sigma: relative errors of its distance (``translation``) and
-    rotation (``rotation``), sideways error per unit distance (``lateral``); margins are drawn at
-    ``confidence`` sigma.
-
-    In a configuration plane (x along the tap, theta) a tap of displacement ``(dx, dtheta)``
-    lands within the **error ellipse** centred on its nominal rest point with semi-axes
-    ``confidence * translation * |dx|`` along x and ``confidence * rotation * |dtheta|`` along
-    theta (the paper's degenerate error line is ``translation = 0``). The sideways error,
-    ``confidence * lateral * |dx|``, leaves the plane.
-    """
-
-    translation: float = 0.07
-    rotation: float = 0.20
-    lateral: float = 0.0
-    confidence: float = 2.0
-
-    @property
-    def coefficients(self) -> np.ndarray:
-        """``(confidence * translation, confidence * rotation)``: semi-axes per unit |dx| and |dtheta|."""
-        return self.confidence * np.array([self.translation, self.rotation])
-
-    def semi_axes(self, dx: float, dtheta: float) -> np.ndarray:
-        """Semi-axes (m, rad) of the error ellipse of a tap of displacement ``(dx, dtheta)``."""
-        return self.coefficients * np.abs([dx, dtheta])
-
-    @property
-    def zero(self) -> bool:
-        return self.translation == 0 and self.rotation == 0 and self.lateral == 0
-
-    def to_dict(self) -> dict:
-        return {"translation": self.translation, "rotation": self.rotation, "lateral": self.lateral,
-                "confidence": self.confidence}
 
 
 @dataclass(frozen=True, eq=False)
@@ -361,14 +365,13 @@ def problem_from_dict(doc: dict, where: str = "<problem>") -> Problem:
     body = build_body(spec.object, where)
     s = spec.surface
     slider = Slider(body, s.mu, s.torque_scale, s.g)
-    e = spec.error_model
     return Problem(
         slider=slider,
         device=build_device(spec.striker),
         start=np.array(spec.start),
         goal=np.array(spec.goal),
         tolerance=Tolerance(spec.tolerance.position, spec.tolerance.heading),
-        error_model=ErrorModel(e.translation, e.rotation, e.lateral, e.confidence),
+        error_model=spec.error_model,
         max_taps=spec.max_taps,
         planner=spec.planner,
         source=where,

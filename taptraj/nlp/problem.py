@@ -22,21 +22,15 @@ import numpy as np
 
 from taptraj.model.device import TappingDevice
 from taptraj.model.slider import Slider
-from taptraj.problem import NlpObjective
+from taptraj.problem import ErrorModel, NlpObjective
 
 
 #: what the NLP minimises (defined with the planner options, :class:`taptraj.problem.NlpObjective`)
 Objective = NlpObjective
 
 
-@dataclass(frozen=True)
-class ErrorValues:
-    """One tap's execution error, 1-sigma (see the module docstring)."""
-
-    translation: float = 0.07
-    rotation: float = 0.20
-    lateral: float = 0.0
-    confidence: float = 2.0
+#: one tap's execution error, 1-sigma: the one error-model type (:class:`taptraj.problem.ErrorModel`)
+ErrorValues = ErrorModel
 
 
 def _pair(tolerance) -> tuple[float, float]:

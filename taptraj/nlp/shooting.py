@@ -17,6 +17,7 @@ from taptraj.model.device import TapOutcome, TappingDevice, simulate_command
 from taptraj.model.slider import Slider
 from taptraj.nlp.problem import numeric_models
 from taptraj.nlp.result import NlpSolution
+from taptraj.problem import GoalError
 
 
 @dataclass(frozen=True, eq=False)
@@ -81,8 +82,7 @@ def shoot(solution: NlpSolution, slider: Slider, device: TappingDevice, rtol: fl
         d = out.final_pose - tap.rest_pose
         shots.append(ShotTap(pose, out, tap.rest_pose, float(np.hypot(d[0], d[1])), float(abs(d[2]))))
         pose = out.final_pose
-    miss = pose - values.goal
-    err = {"position": float(np.hypot(miss[0], miss[1])), "heading": float(abs(miss[2]))}
+    err = GoalError.between(pose, values.goal).to_dict()
     tol_p, tol_h = values.tolerance
     return ShotPlan(tuple(shots), pose, max(s.position for s in shots), max(s.heading for s in shots), err,
                     err["position"] <= tol_p and err["heading"] <= tol_h)

@@ -104,6 +104,7 @@ from taptraj.model.sliding import frozen_tail, rate_in_u
 from taptraj.nlp.mesh import LogSpeedMesh
 from taptraj.nlp.problem import Objective, ParameterValues, numeric_models
 from taptraj.nlp.result import IPOPT_STATUS, NlpSolution, NlpStatus, NlpTap, TapMargin
+from taptraj.problem import GoalError
 
 #: wall-time cap (s) of one IPOPT solve (warm solves take well under a second): with the clock
 #: checked before each solve, a command ends within its time limit plus one capped solve
@@ -587,10 +588,9 @@ class TapSequenceNLP:
                              x=x, lam_g=np.array(res["lam_g"]).ravel(),
                              lam_x=np.array(res["lam_x"]).ravel(), owner=self)
         final = val["final"]
-        miss = final - values.goal
         return NlpSolution(NlpStatus.SOLVED, ipopt_status, f"solved with {self.n_taps} tap(s) in {iters} IPOPT "
                            "iterations", taps=taps, final_pose=final,
-                           goal_error={"position": float(np.hypot(*miss[:2])), "heading": float(abs(miss[2]))},
+                           goal_error=GoalError.between(final, values.goal).to_dict(),
                            objective=float(res["f"]), warm=warm_out, solve_time=time.perf_counter() - t0, **base)
 
     def _live_solver(self, callback, lbg, ubg):
