@@ -3,7 +3,7 @@
 Run:  python bench/bench_sliding.py [--quick]
 
 One table from one run, on the uniform disk R = 0.05 m, M = 0.2 kg, mu = 0.3. Accuracy is
-measured against a far tighter integration (rtol 1e-13) in the same process, and every time
+measured against a far tighter integration (rtol 5e-14) in the same process, and every time
 is a median over repeats; ratios are against the paper's subdivision method (the baseline)
 and the direct integration, both measured here too. The machine is shared: compare ratios,
 not absolute times, between runs.
@@ -55,8 +55,9 @@ def main() -> None:
     build = time.perf_counter() - t0
 
     rows = []
-    # --- forward: direct integration (rtol 1e-10) and the table, against rtol 1e-13
-    ref = [slide(s, (v, 0.0), w, rtol=1e-13) for v, w in twists]
+    # --- forward: direct integration (rtol 1e-10) and the table, against rtol 5e-14 (at 1e-13 the reference
+    # itself erred by up to 1.2e-11 in one case: more than the table it measures)
+    ref = [slide(s, (v, 0.0), w, rtol=5e-14) for v, w in twists]
     t_ode = statistics.median(median_time(lambda v=v, w=w: slide(s, (v, 0.0), w), max(3, reps // 10)) for v, w in twists)
     e_ode = max(rel_pose_error(slide(s, (v, 0.0), w).final_pose, r.final_pose) for (v, w), r in zip(twists, ref))
     t_tab = statistics.median(median_time(lambda v=v, w=w: table.final((v, 0.0), w), reps) for v, w in twists)

@@ -105,3 +105,53 @@ def simulate_regularised(points, weights, mass, inertia, mu, v0, omega0, delta=1
     sol = solve_ivp(rhs, (0, 100.0), [0, 0, 0, v0[0], v0[1], omega0], method="Radau", rtol=1e-10, atol=1e-14,
                     events=stopped)
     return sol.y[:3, -1], sol.t[-1]
+
+
+def disk_force_torque_carlson(speed, spin, radius):
+    """|f| and |t| (per unit mu M g; t in m) of the uniform disk for arrays of |v| (m/s) and |omega|
+    (rad/s), in Carlson's symmetric integrals (scipy's ``elliprf``, ``elliprd``): a second
+    evaluation of the closed form of Farkas et al. (2003) beside taptraj's AGM one, sharing none of
+    its code.
+
+    With k the ratio of the smaller to the larger of |v| and R |omega|, q = k^2, K = R_F(0, 1-q, 1)
+    and E = R_F - q R_D(0, 1-q, 1) / 3: inside (|v| < R |omega|) |f| = 4/(3 pi) k P and
+    |t| = 4 R/(9 pi) [(4-2q)E - (1-q)K]; outside |f| = 4/(3 pi) P and |t| = 4 R/(9 pi) k Q, with
+    P = 2 R_F - (1+q) R_D / 3 and Q = [(4q-2)E + (2-3q)(1-q)K] / q^2 (a power series in q below
+    k = 1/2, where Q cancels: K and E's series multiplied out exactly in rationals).
+    """
+    from fractions import Fraction
+    from math import comb, pi
+
+    from scipy.special import elliprd, elliprf
+
+    n = 26
+    c = [Fraction(comb(2 * j, j), 4**j) ** 2 for j in range(n)]
+    Ks, Es = c, [cj / (1 - 2 * j) for j, cj in enumerate(c)]
+
+    def times(a, b):
+        out = [Fraction(0)] * n
+        for i, ai in enumerate(a):
+            for j, bj in enumerate(b[: n - i]):
+                out[i + j] += ai * bj
+        return out
+
+    bracket = [x + y for x, y in zip(times([-2, 4], Es), times([2, -5, 3], Ks))][2:]
+    speed, spin = np.broadcast_arrays(np.asarray(speed, float), np.asarray(spin, float))
+    u = radius * spin
+    big, small = np.maximum(speed, u), np.minimum(speed, u)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        k = np.where(big > 0, small / big, 0.0)
+        q = np.minimum(k * k, 1 - 1e-300)
+        rf, rd = elliprf(0.0, 1 - q, 1.0), elliprd(0.0, 1 - q, 1.0)
+        E, omqK = rf - q * rd / 3, (1 - q) * rf
+        P = 2 * rf - (1 + q) * rd / 3
+        t_in = (4 - 2 * q) * E - omqK
+        Q = ((4 * q - 2) * E + (2 - 3 * q) * omqK) / (q * q)
+        series = sum(float(b) * q**j for j, b in enumerate(bracket)) * pi / 2
+        Q = np.where(k < 0.5, series, Q)
+        P, Q, t_in = (np.where(k >= 1, 2.0, x) for x in (P, Q, t_in))
+    inside = speed < u
+    f = 4 / (3 * pi) * np.where(inside, k * P, P)
+    t = 4 * radius / (9 * pi) * np.where(inside, t_in, k * Q)
+    rest = big <= 0
+    return np.where(rest, 0.0, f), np.where(rest, 0.0, t)

@@ -11,6 +11,7 @@ from taptraj.model.friction import DiskFriction, PointSupportFriction, PolygonFr
 from taptraj.model.shapes import rectangle
 
 from cases import disk, ring, square, square_spin_torque
+import independent as ind
 
 
 def disk_wrench_by_quadrature(R, v, w, inner=0.0):
@@ -64,6 +65,29 @@ def test_annulus_closed_form_matches_quadrature(ratio):
     qf, qt = disk_wrench_by_quadrature(R, 1.0, w, inner=r)
     assert fx == pytest.approx(qf, abs=1e-9)
     assert t == pytest.approx(qt, abs=1e-9 * R)
+
+
+@pytest.mark.parametrize("inner", [0.0, 0.02], ids=["disk", "annulus"])
+def test_disk_law_matches_carlsons_integrals(inner):
+    """The one closed form (AGM elliptic integrals, every backend) against a second evaluation in
+    Carlson's integrals (tests/independent.py), scalar and vectorised, over many orders of magnitude
+    of |v| / (R |omega|), the rim and the series switch included."""
+    R = 0.05
+    rng = np.random.default_rng(11)
+    speed = np.abs(rng.normal(size=4000)) * 0.3 * np.exp(rng.normal(size=4000) * 3)
+    spin = np.abs(rng.normal(size=4000)) * 6.0 * np.exp(rng.normal(size=4000) * 3)
+    speed = np.concatenate([speed, [0.3, 0.0, 0.3, 0.3, 0.15, 0.6, 0.0]])
+    spin = np.concatenate([spin, [0.0, 6.0, 6.0, 6.0 * (1 + 1e-12), 6.0, 6.0, 0.0]])
+    f, t = ind.disk_force_torque_carlson(speed, spin, R)
+    if inner:
+        fi, ti = ind.disk_force_torque_carlson(speed, spin, inner)
+        f, t = (R**2 * f - inner**2 * fi) / (R**2 - inner**2), (R**2 * t - inner**2 * ti) / (R**2 - inner**2)
+    law = DiskFriction(R, inner)
+    fx, _, tz = law.wrench(speed, np.zeros_like(speed), spin)
+    assert np.max(np.abs(-fx - f)) < 2e-14 and np.max(np.abs(-tz - t) / R) < 2e-14
+    for j in range(0, len(speed), 97):
+        sx, _, st_ = law.wrench(float(speed[j]), 0.0, float(spin[j]))
+        assert abs(-sx - f[j]) < 2e-14 and abs(-st_ - t[j]) < 2e-14 * R
 
 
 def test_disk_limits():

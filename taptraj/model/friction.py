@@ -27,7 +27,6 @@ from fractions import Fraction
 from math import comb
 
 import numpy as np
-from scipy.special import elliprd, elliprf
 
 from taptraj.model.shapes import Body, Disk, Polygon, Support
 
@@ -74,6 +73,36 @@ class _NumpyOps:
         """Components -> one array (stacked along a new first axis)."""
         return np.array(items)
 
+    @staticmethod
+    def select(cond, then, otherwise):
+        """``where(cond, then(), otherwise())``: both branches evaluated (arrays)."""
+        return np.where(cond, then(), otherwise())
+
+
+class _MathOps:
+    """Plain floats through :mod:`math`: the integrator's hot path (no numpy per-call overhead).
+    :meth:`select` evaluates only the branch it takes."""
+
+    numeric = True
+    sqrt = staticmethod(math.sqrt)
+    fabs = staticmethod(abs)
+
+    @staticmethod
+    def fmax(a, b):
+        return a if a > b else b
+
+    @staticmethod
+    def fmin(a, b):
+        return a if a < b else b
+
+    @staticmethod
+    def where(cond, a, b):
+        return a if cond else b
+
+    @staticmethod
+    def select(cond, then, otherwise):
+        return then() if cond else otherwise()
+
 
 class _CasadiOps:
     def __init__(self):
@@ -106,6 +135,9 @@ class _CasadiOps:
 
     def stack(self, items):
         return self.ca.vertcat(*items)
+
+    def select(self, cond, then, otherwise):
+        return self.ca.if_else(cond, then(), otherwise())
 
 
 def ops_for(*xs):
@@ -201,11 +233,13 @@ class DiskFriction(FrictionLaw):
     The force is antiparallel to v and the torque opposes omega. An annulus ``inner_radius``
     is the disk minus the hole, weighted by area.
 
-    ``symbolic`` evaluates the same closed form on CasADi expressions (a few hundred nodes): K
-    and E by :data:`AGM_STEPS` arithmetic-geometric-mean steps instead of Carlson's integrals
-    (:func:`elliptic_ke_agm`; it agrees with them to about 1e-14), the same exact series for the
-    outer torque bracket below k = 1/2, and both branches of every switch kept finite so that
-    CasADi's ``if_else`` (which evaluates both) and its derivatives stay NaN-free.
+    One closed form for every backend (:func:`disk_force_torque`): floats (the integrator's hot
+    path), numpy arrays and CasADi expressions (a few hundred nodes) evaluate the same
+    expressions, with K and E by :data:`AGM_STEPS` arithmetic-geometric-mean steps
+    (:func:`elliptic_ke_agm`) and an exact series for the outer torque bracket below k = 1/2, where
+    the closed form cancels. Every branch is kept finite so that CasADi's ``if_else`` (which
+    evaluates both) and its derivatives stay NaN-free. The tests check it against Carlson's
+    integrals (scipy) and against quadrature.
     """
 
     radius: float
@@ -216,23 +250,24 @@ class DiskFriction(FrictionLaw):
         if np.ndim(vx) == 0 and np.ndim(vy) == 0 and np.ndim(omega) == 0:  # the integrator's hot path
             vx, vy, omega = float(vx), float(vy), float(omega)
             speed = math.hypot(vx, vy)
-            f, t = self._magnitudes(speed, abs(omega))
+            f, t = self.magnitudes(speed, abs(omega), _MathOps)
             ex, ey = (vx / speed, vy / speed) if speed > 0 else (0.0, 0.0)
             return -f * ex, -f * ey, -math.copysign(t, omega) if omega else 0.0
         vx, vy, omega = np.broadcast_arrays(*(np.asarray(q, dtype=float) for q in (vx, vy, omega)))
         speed = np.hypot(vx, vy)
-        f, t = self._magnitudes(speed, np.abs(omega))
         with np.errstate(invalid="ignore", divide="ignore"):
+            f, t = self.magnitudes(speed, np.abs(omega), _NumpyOps)
             ex, ey = np.where(speed > 0, vx / speed, 0.0), np.where(speed > 0, vy / speed, 0.0)
         out = -f * ex, -f * ey, -np.sign(omega) * t
         return tuple(o[()] if o.ndim == 0 else o for o in out)
 
-    def _magnitudes(self, speed, spin):
-        """|f| and |t| for |v| and |omega| (floats or arrays): the disk, minus the hole by area."""
+    def magnitudes(self, speed, spin, ops):
+        """|f| and |t| (per unit mu M g; t in m) for |v| (m/s) and |omega| (rad/s) on the backend
+        ``ops``: the disk of :func:`disk_force_torque`, minus the hole by area."""
         R, r = self.radius, self.inner_radius
-        f, t = _disk_force_torque(speed, spin, R)
+        f, t = disk_force_torque(speed, spin, R, ops)
         if r > 0:
-            fi, ti = _disk_force_torque(speed, spin, r)
+            fi, ti = disk_force_torque(speed, spin, r, ops)
             f, t = (R**2 * f - r**2 * fi) / (R**2 - r**2), (R**2 * t - r**2 * ti) / (R**2 - r**2)
         return f, t
 
@@ -240,12 +275,7 @@ class DiskFriction(FrictionLaw):
         ops = ops_for(vx, vy, omega)
         # (the floor, 1e-100 m/s, only keeps the direction finite at exact rest)
         speed = ops.sqrt(vx * vx + vy * vy + 1e-200)
-        spin = ops.fabs(omega)
-        R, r = self.radius, self.inner_radius
-        f, t = _disk_force_torque_agm(speed, spin, R, ops)
-        if r > 0:
-            fi, ti = _disk_force_torque_agm(speed, spin, r, ops)
-            f, t = (R**2 * f - r**2 * fi) / (R**2 - r**2), (R**2 * t - r**2 * ti) / (R**2 - r**2)
+        f, t = self.magnitudes(speed, ops.fabs(omega), ops)
         return -f * vx / speed, -f * vy / speed, -ops.sign(omega) * t
 
 
@@ -374,7 +404,7 @@ def friction_law(body: Body, torque_scale: float = 1.0) -> FrictionLaw:
     return TorqueScaled(law, torque_scale)
 
 
-# --------------------------------------------------------------------------- disk closed form
+# --------------------------------------------------------------------------- disk closed form (every backend)
 _N_SERIES = 24  # at k = 0.5 the truncation is 0.25^24 ~ 4e-15
 
 
@@ -400,85 +430,14 @@ def _outer_torque_series() -> np.ndarray:
     return np.array([float(x) for x in br[2:]][::-1]) * np.pi / 2
 
 
-_Q_SERIES = _outer_torque_series()
-_Q_SERIES_LIST = _Q_SERIES.tolist()
+_Q_SERIES = _outer_torque_series().tolist()
 _K_SWITCH = 0.5  # k below: series for Q; above: closed form
-
-
-def _brackets(q, rf, rd):
-    """P(q), the inner torque bracket, E and (1-q)K from Carlson's R_F, R_D.
-
-    K = R_F(0, 1-q, 1) and E = R_F - q R_D(0, 1-q, 1) / 3, in which
-    P(q) = [(1+q)E - (1-q)K] / q = 2 R_F - (1+q) R_D / 3 has no cancellation. Floats or arrays.
-    """
-    E = rf - q * rd / 3
-    one_minus_q_K = (1 - q) * rf
-    P = 2 * rf - (1 + q) * rd / 3
-    t_in = (4 - 2 * q) * E - one_minus_q_K
-    return P, t_in, E, one_minus_q_K
-
-
-def _q_closed(q, E, one_minus_q_K):
-    """Q(q) = [(4q-2)E + (2-5q+3q^2)K] / q^2 in closed form (cancels badly for small q)."""
-    return ((4 * q - 2) * E + (2 - 3 * q) * one_minus_q_K) / (q * q)
 
 
 _F = 4 / (3 * math.pi)
 _T = 4 / (9 * math.pi)
 
 
-def _disk_force_torque(speed, spin, R):
-    """|f| and |t| for a uniform disk of radius R; arrays of |v| (m/s) and |omega| (rad/s)."""
-    if np.ndim(speed) == 0 and np.ndim(spin) == 0:
-        return _disk_force_torque_scalar(float(speed), float(spin), R)
-    u = R * spin
-    big, small = np.maximum(speed, u), np.minimum(speed, u)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        k = np.where(big > 0, small / big, 0.0)
-        inside = speed < u  # instantaneous centre inside the disk
-        q = np.minimum(k * k, 1 - 1e-300)
-        P, t_in, E, omqK = _brackets(q, elliprf(0.0, 1 - q, 1.0), elliprd(0.0, 1 - q, 1.0))
-        Q_closed = _q_closed(q, E, omqK)
-        rim = k >= 1  # k = 1: P = 2 E(1) = 2, Q = 2, inner bracket = 2
-        P, Q_closed, t_in = (np.where(rim, 2.0, x) for x in (P, Q_closed, t_in))
-        Q = np.where(k < _K_SWITCH, _horner(_Q_SERIES, q), Q_closed)
-    f = _F * np.where(inside, k * P, P)
-    t = R * _T * np.where(inside, t_in, k * Q)
-    rest = big <= 0
-    return np.where(rest, 0.0, f), np.where(rest, 0.0, t)
-
-
-def _disk_force_torque_scalar(speed: float, spin: float, R: float):
-    """The same for floats, without numpy's per-call overhead (the integrator's hot path)."""
-    u = R * spin
-    big, small = max(speed, u), min(speed, u)
-    if big <= 0:
-        return 0.0, 0.0
-    k = small / big
-    if k >= 1:
-        P = Q = t_in = 2.0
-    else:
-        q = k * k
-        P, t_in, E, omqK = _brackets(q, float(elliprf(0.0, 1 - q, 1.0)), float(elliprd(0.0, 1 - q, 1.0)))
-        if k < _K_SWITCH:
-            Q = 0.0
-            for c in _Q_SERIES_LIST:
-                Q = Q * q + c
-        else:
-            Q = _q_closed(q, E, omqK)
-    if speed < u:
-        return _F * k * P, R * _T * t_in
-    return _F * P, R * _T * k * Q
-
-
-def _horner(coeffs: np.ndarray, x):
-    acc = np.zeros_like(x) + coeffs[0]
-    for c in coeffs[1:]:
-        acc = acc * x + c
-    return acc
-
-
-# --------------------------------------------------------------------------- the same, generic (CasADi)
 #: AGM steps of :func:`elliptic_ke_agm`: 8 reach double precision down to 1 - k^2 = 1e-16
 AGM_STEPS = 8
 _KP2_FLOOR = 1e-16  # 1 - k^2 is floored here: K stays finite and its derivative bounded at the rim
@@ -513,23 +472,35 @@ def elliptic_ke_agm(q, ops=None, steps: int = AGM_STEPS):
     return K, K - q * D, D
 
 
-def _disk_force_torque_agm(speed, spin, R, ops):
-    """|f| and |t| of the uniform disk as :func:`_disk_force_torque`, every branch finite."""
+def disk_force_torque(speed, spin, R, ops):
+    """|f| and |t| of the uniform disk of radius ``R`` (m) for the speed |v| (m/s) and the spin
+    |omega| (rad/s): the closed form of :class:`DiskFriction` on the backend ``ops`` (floats,
+    numpy arrays or CasADi expressions), every branch finite.
+
+    With ``k = min(|v|, R |omega|) / max(|v|, R |omega|)`` and ``q = k^2``, ``P(q) = [(1+q)E -
+    (1-q)K] / q = 2K - (1+q)D`` (no cancellation), the inner torque bracket ``(4 - 2q)E - (1-q)K``
+    and the outer one ``Q(q) = [(4q-2)E + (2-5q+3q^2)K] / q^2`` (its exact series below k = 1/2).
+    """
     u = R * spin
     big, small = ops.fmax(speed, u), ops.fmin(speed, u)
     k = small / ops.fmax(big, 1e-300)
     q = k * k
     K, E, D = elliptic_ke_agm(q, ops)
-    # Carlson's R_F = K and R_D = 3 D, so these are _brackets() term by term
     P = 2 * K - (1 + q) * D
     omqK = (1 - q) * K
-    t_in = (4 - 2 * q) * E - omqK
-    Q_closed = ((4 * q - 2) * E + (2 - 3 * q) * omqK) / ops.fmax(q * q, _K_SWITCH**4 / 4)
-    Q_series = 0.0
-    for coeff in _Q_SERIES_LIST:
-        Q_series = Q_series * q + coeff
-    Q = ops.where(k < _K_SWITCH, Q_series, Q_closed)
-    inside = speed < u
+
+    def series():
+        acc = 0.0
+        for coeff in _Q_SERIES:
+            acc = acc * q + coeff
+        return acc
+
+    def closed():
+        return ((4 * q - 2) * E + (2 - 3 * q) * omqK) / ops.fmax(q * q, _K_SWITCH**4 / 4)
+
+    inside = speed < u  # the instantaneous centre of rotation inside the disk
     f = _F * ops.where(inside, k * P, P)
-    t = R * _T * ops.where(inside, t_in, k * Q)
+    t = R * _T * ops.select(inside, lambda: (4 - 2 * q) * E - omqK,
+                            lambda: k * ops.select(k < _K_SWITCH, series, closed))
     return f, t
+
