@@ -116,26 +116,14 @@ def disk_force_torque_carlson(speed, spin, radius):
     With k the ratio of the smaller to the larger of |v| and R |omega|, q = k^2, K = R_F(0, 1-q, 1)
     and E = R_F - q R_D(0, 1-q, 1) / 3: inside (|v| < R |omega|) |f| = 4/(3 pi) k P and
     |t| = 4 R/(9 pi) [(4-2q)E - (1-q)K]; outside |f| = 4/(3 pi) P and |t| = 4 R/(9 pi) k Q, with
-    P = 2 R_F - (1+q) R_D / 3 and Q = [(4q-2)E + (2-3q)(1-q)K] / q^2 (a power series in q below
-    k = 1/2, where Q cancels: K and E's series multiplied out exactly in rationals).
+    P = 2 R_F - (1+q) R_D / 3 and Q = [(4q-2)E + (2-3q)(1-q)K] / q^2. Below k = 1/2, where Q
+    cancels in floating point, Q is evaluated in 40-digit arithmetic (mpmath's K and E) instead.
     """
-    from fractions import Fraction
-    from math import comb, pi
+    import mpmath
+    from math import pi
 
     from scipy.special import elliprd, elliprf
 
-    n = 26
-    c = [Fraction(comb(2 * j, j), 4**j) ** 2 for j in range(n)]
-    Ks, Es = c, [cj / (1 - 2 * j) for j, cj in enumerate(c)]
-
-    def times(a, b):
-        out = [Fraction(0)] * n
-        for i, ai in enumerate(a):
-            for j, bj in enumerate(b[: n - i]):
-                out[i + j] += ai * bj
-        return out
-
-    bracket = [x + y for x, y in zip(times([-2, 4], Es), times([2, -5, 3], Ks))][2:]
     speed, spin = np.broadcast_arrays(np.asarray(speed, float), np.asarray(spin, float))
     u = radius * spin
     big, small = np.maximum(speed, u), np.minimum(speed, u)
@@ -147,9 +135,15 @@ def disk_force_torque_carlson(speed, spin, radius):
         P = 2 * rf - (1 + q) * rd / 3
         t_in = (4 - 2 * q) * E - omqK
         Q = ((4 * q - 2) * E + (2 - 3 * q) * omqK) / (q * q)
-        series = sum(float(b) * q**j for j, b in enumerate(bracket)) * pi / 2
-        Q = np.where(k < 0.5, series, Q)
-        P, Q, t_in = (np.where(k >= 1, 2.0, x) for x in (P, Q, t_in))
+    with mpmath.workdps(40):
+        for i in np.flatnonzero((k < 0.5) & ~(speed < u)):
+            m = mpmath.mpf(float(q.flat[i]))
+            if m == 0:
+                Q.flat[i] = 9 * pi / 16  # the limit of Q as q -> 0 (t = k Q vanishes there anyway)
+                continue
+            Km, Em = mpmath.ellipk(m), mpmath.ellipe(m)
+            Q.flat[i] = float(((4 * m - 2) * Em + (2 - 5 * m + 3 * m * m) * Km) / (m * m))
+    P, Q, t_in = (np.where(k >= 1, 2.0, x) for x in (P, Q, t_in))
     inside = speed < u
     f = 4 / (3 * pi) * np.where(inside, k * P, P)
     t = 4 * radius / (9 * pi) * np.where(inside, t_in, k * Q)
