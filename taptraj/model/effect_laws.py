@@ -43,29 +43,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from taptraj.model.friction import FrictionLaw
-
-
-def element_directions(points: np.ndarray, vx, vy, omega):
-    """Unit sliding directions ``(ux, uy)`` (..., N) of support points under a body-frame twist.
-
-    The element at ``r`` moves with ``v + omega z x r``; at an element exactly at the
-    instantaneous centre of rotation the direction is 0.
-    """
-    vx, vy, om = (np.asarray(q, dtype=float)[..., None] for q in (vx, vy, omega))
-    ux = vx - om * points[:, 1]
-    uy = vy + om * points[:, 0]
-    norm = np.sqrt(ux * ux + uy * uy)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        return np.where(norm > 0, ux / norm, 0.0), np.where(norm > 0, uy / norm, 0.0)
-
-
-def _pressure_wrench(points, dw, ux, uy):
-    """Coulomb wrench of the (signed) extra pressure ``dw`` (..., N) on elements moving along u."""
-    fx = -np.sum(dw * ux, axis=-1)
-    fy = -np.sum(dw * uy, axis=-1)
-    t = -np.sum(dw * (points[:, 0] * uy - points[:, 1] * ux), axis=-1)
-    return fx, fy, t
+from taptraj.model.friction import FrictionLaw, element_directions, support_wrench
 
 
 def _out(*qs):
@@ -193,7 +171,7 @@ class LoadTransferFriction(FrictionLaw):
             b = (c - self._cp) @ self._Sinv.T  # linear tilt p_i = w_i (1 + b . q_i)
             tilt = 1.0 + b @ self._q.T
             dw = self.weights * (np.maximum(tilt, 0.0) - 1.0)
-            extra = _pressure_wrench(self.points, dw, ux, uy)
+            extra = support_wrench(self.points, dw, ux, uy)
             f = [a + e for a, e in zip(f0, extra)]
             cp = c
         return f, cp
@@ -227,7 +205,7 @@ class AnisotropicFriction(FrictionLaw):
         cb, sb = ux * ux - uy * uy, 2 * ux * uy
         cos2, sin2 = c2 * cb - s2 * sb, s2 * cb + c2 * sb
         dw = self.weights * (self.eps_c * cos2 + self.eps_s * sin2)
-        extra = _pressure_wrench(self.points, dw, ux, uy)
+        extra = support_wrench(self.points, dw, ux, uy)
         base = self.inner.wrench(vx, vy, omega)
         return _out(*(np.asarray(a, float) + e for a, e in zip(base, extra)))
 

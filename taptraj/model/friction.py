@@ -65,8 +65,8 @@ class _NumpyOps:
 
     @staticmethod
     def wsum(w, x):
-        """sum_i w_i x_i over the last axis."""
-        return x @ w
+        """sum_i w_i x_i over the last axis (``w`` (N,) fixed weights, or (..., N) per twist)."""
+        return x @ w if w.ndim == 1 else np.sum(w * x, axis=-1)
 
     @staticmethod
     def stack(items):
@@ -152,6 +152,43 @@ def _casadi_ops() -> _CasadiOps:
     return _CasadiOps()
 
 
+# --------------------------------------------------------------------------- support elements (eq. 1-2)
+def _columns(points):
+    """``(x, y)`` coordinate columns of ``points`` (N, 2), or ``points`` if it is already that pair."""
+    if isinstance(points, tuple):
+        return points
+    p = np.asarray(points, float)
+    return p[:, 0], p[:, 1]
+
+
+def element_directions(points, vx, vy, omega, ops=None):
+    """Unit sliding directions ``(ux, uy)`` (..., N) of support elements at ``points`` (N, 2), or
+    its columns ``(x, y)``, about the centre of mass (m, body frame) under the body-frame twist
+    ``(vx, vy, omega)``: the element at ``r`` moves with ``v + omega z x r``. An element exactly at
+    the instantaneous centre of rotation gets direction 0 (the floor under the norm only matters
+    there). numpy or CasADi."""
+    ops = ops or ops_for(vx, vy, omega)
+    X, Y = _columns(points)
+    X, Y = ops.const(X), ops.const(Y)
+    vx, vy, om = ops.lift(vx), ops.lift(vy), ops.lift(omega)
+    ux = vx - om * Y
+    uy = vy + om * X
+    norm = ops.sqrt(ux * ux + uy * uy + 1e-300)
+    return ux / norm, uy / norm
+
+
+def support_wrench(points, weights, ux, uy, ops=None):
+    """The paper's eq. (1)-(2) on support elements: ``f = -sum_i w_i u_i``,
+    ``t = -sum_i w_i (r_i x u_i)`` for elements at ``points`` (N, 2) with pressure ``weights``
+    ((N,), or (..., N) per twist; signed for a correction to a pressure) sliding along ``u``.
+    numpy or CasADi."""
+    ops = ops or ops_for(ux)
+    X, Y = _columns(points)
+    X, Y = ops.const(X), ops.const(Y)
+    W = ops.const(weights)
+    return -ops.wsum(W, ux), -ops.wsum(W, uy), -ops.wsum(W, X * uy - Y * ux)
+
+
 # --------------------------------------------------------------------------- the laws
 class FrictionLaw(ABC):
     """Base class: net friction wrench per unit mu*M*g for a body-frame twist at the COM.
@@ -201,20 +238,14 @@ class PointSupportFriction(FrictionLaw):
     weights: np.ndarray
     axisymmetric: bool = False
 
+    def __post_init__(self):
+        p = np.asarray(self.points, float)
+        object.__setattr__(self, "_xy", (np.ascontiguousarray(p[:, 0]), np.ascontiguousarray(p[:, 1])))
+
     def wrench(self, vx, vy, omega):
         ops = ops_for(vx)
-        X, Y, W = ops.const(self.points[:, 0]), ops.const(self.points[:, 1]), ops.const(self.weights)
-        vx, vy, om = ops.lift(vx), ops.lift(vy), ops.lift(omega)
-        # element velocities v_i = v + omega z x r_i
-        ux = vx - om * Y
-        uy = vy + om * X
-        norm = ops.sqrt(ux * ux + uy * uy + 1e-300)  # (the floor only matters at exact rest)
-        ux, uy = ux / norm, uy / norm
-        # eq. (1)-(2): f = -sum w u, t = -sum w (r x u)
-        fx = -ops.wsum(W, ux)
-        fy = -ops.wsum(W, uy)
-        t = -ops.wsum(W, X * uy - Y * ux)
-        return fx, fy, t
+        ux, uy = element_directions(self._xy, vx, vy, omega, ops)
+        return support_wrench(self._xy, self.weights, ux, uy, ops)
 
 
 @dataclass(frozen=True, eq=False)
