@@ -2,10 +2,10 @@
 
 Each tap's device command is fired through the forward model from the pose the previous
 *verified* tap really reached (the start for the first): first contact of the striker with the
-object (:func:`~taptraj.model.device.first_contact`), Routh's impact
-(:func:`~taptraj.model.impact.impact_on_body`), then the slide integrated **in the time domain**
-by scipy (:func:`~taptraj.model.sliding.slide_in_time`; not the scaling-law table and not a
-collocation, so a planner's model and the verifier share only the equations of motion). Each
+object and Routh's impact (:func:`~taptraj.model.device.simulate_command`), then the slide
+integrated **in the time domain** by scipy (:func:`~taptraj.model.sliding.slide_in_time`; not the
+scaling-law table and not a collocation, so a planner's model and the verifier share only the
+equations of motion). Each
 tap records its verified pose and twist next to the planner's prediction (``mismatch`` = verified
 - predicted).
 
@@ -21,12 +21,12 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import replace
+from functools import partial
 
 import numpy as np
 
 from taptraj.errors import InfeasibleError
-from taptraj.model.device import first_contact
-from taptraj.model.impact import impact_on_body
+from taptraj.model.device import simulate_command
 from taptraj.model.sliding import slide_in_time
 from taptraj.plan import Plan, PlanStatus
 from taptraj.problem import Problem
@@ -49,18 +49,18 @@ def verify(problem: Problem, plan: Plan, logger=None, rtol: float = RTOL) -> Pla
     pose = np.asarray(problem.start, float)
     taps = list(plan.taps)
     broken, why = None, ""
+    in_time = partial(slide_in_time, rtol=rtol)
     for k, tap in enumerate(plan.taps):
         try:
-            contact = first_contact(slider, device, tap.command, pose)
+            out = simulate_command(slider, device, tap.command, pose, rest=in_time)
         except InfeasibleError as e:
             broken, why = k, f"tap {k} fired from the verified pose: {e}"
             break
-        imp = impact_on_body(slider.body, pose, contact.point, contact.normal, tap.command.velocity, device.striker)
-        s = slide_in_time(slider, imp.object_velocity, imp.object_omega, pose, rtol=rtol)
+        s = out.slide
         taps[k] = replace(tap, verified_pose=s.final_pose, verified_twist=s.twist0.copy())
         if logger is not None:
-            logger.log_tap(k, tap.command.pose, contact.point, imp.impulse, tap.command.speed, slide=s,
-                           normal=contact.normal, mu_contact=device.striker.mu)
+            logger.log_tap(k, tap.command.pose, out.contact.point, out.impulse, tap.command.speed, slide=s,
+                           normal=out.contact.normal, mu_contact=device.striker.mu)
         pose = s.final_pose
     tol = problem.tolerance
     err = tol.error(pose, problem.goal)

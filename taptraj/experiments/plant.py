@@ -1,11 +1,9 @@
 """The simulated world a closed loop taps: its own model and parameters, apart from the planner's.
 
 As do-mpc keeps a simulator apart from its controller, the :class:`Plant` holds a model of the
-world that the planner never reads. It is the landed forward model (first contact
-:func:`~taptraj.model.device.first_contact`, Routh's impact
-:func:`~taptraj.model.impact.impact_on_body`, the slide to rest
-:func:`~taptraj.model.sliding.slide`) with documented perturbations, all built from the effect
-catalogue (:mod:`taptraj.model.effects`):
+world that the planner never reads. It is the forward model (first contact, Routh's impact and
+the slide to rest: :func:`~taptraj.model.device.simulate_command`) with documented perturbations,
+all built from the effect catalogue (:mod:`taptraj.model.effects`):
 
 * **Model error** (``plant.effects``, systematic, the same at every tap): catalogue effects with
   fixed values. The default is the first deviation the paper names (§2.3): the disk's pressure
@@ -39,11 +37,9 @@ from pydantic import Field, field_validator
 
 from taptraj.config import Block, angle_field
 from taptraj.errors import ConfigError, InfeasibleError
-from taptraj.model.device import Command, TappingDevice, first_contact
+from taptraj.model.device import Command, TappingDevice, simulate_command
 from taptraj.model.effects import Model, apply_all, effect
-from taptraj.model.impact import impact_on_body
 from taptraj.model.slider import Slider
-from taptraj.model.sliding import slide
 
 #: the number of standard normals one tap draws (mu, torque, striker mu, restitution, device x, y, heading)
 DRAWS_PER_TAP = 7
@@ -207,12 +203,8 @@ class Plant:
         placed = Command(np.asarray(command.pose, float) + p.device_offset, float(command.speed))
         device = replace(self.device, striker=world.striker)
         try:
-            contact = first_contact(world.slider, device, placed, pose)
-            imp = impact_on_body(world.slider.body, pose, contact.point, contact.normal, placed.velocity,
-                                 world.striker)
+            out = simulate_command(world.slider, device, placed, pose, rtol=self.spec.rtol)
         except InfeasibleError as e:  # the striker missed (or grazed) the object: nothing moves
             return Execution(placed, pose, p, missed=True, final_pose=pose.copy(), message=str(e))
-        s = slide(world.slider, imp.object_velocity, imp.object_omega, pose, rtol=self.spec.rtol)
-        twist = np.array([*imp.object_velocity, imp.object_omega])
-        return Execution(placed, pose, p, False, contact.point.copy(), imp.impulse.copy(), twist,
-                         s.final_pose.copy(), float(s.stop_time))
+        return Execution(placed, pose, p, False, out.contact_point.copy(), out.impulse.copy(), out.twist,
+                         out.final_pose.copy(), float(out.slide.stop_time))

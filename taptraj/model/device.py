@@ -8,11 +8,14 @@ contact: the planner puts the device ``standoff`` behind the contact point along
 (for a flat face struck near one end, the face centre is offset across the heading as well).
 A flat face lies across the heading, so its normal is the heading.
 
-Forward simulation of a command (:func:`simulate_command`): first contact of the striker's path
-with the object's outline at its pose (:func:`taptraj.model.contact.face_contact`), contact
-normal, impact (:func:`taptraj.model.impact.planar_impact`), initial twist, slide to rest
-(:func:`taptraj.model.sliding.slide`). A command that misses the object raises
-:class:`~taptraj.errors.InfeasibleError` saying so.
+Firing a command (:func:`simulate_command`, the one composition every consumer fires through:
+the planners' nominal model, the shooting verifier, the simulated plant, the NLP's shooting):
+first contact of the striker's path with the object's outline at its pose
+(:func:`taptraj.model.contact.face_contact`), contact normal, impact
+(:func:`taptraj.model.impact.planar_impact`), initial twist, slide to rest (by default
+:func:`taptraj.model.sliding.slide`; the caller may choose another integration of the same
+equations). A command that misses the object raises :class:`~taptraj.errors.InfeasibleError`
+saying so.
 
 Pose resolution (paper §3.4): :func:`round_command` rounds the position to a grid of
 ``position_resolution`` and the heading to multiples of ``heading_resolution`` (world frame),
@@ -22,6 +25,7 @@ as in the high-precision experiments; re-simulate the rounded command to see its
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -30,7 +34,7 @@ from taptraj.errors import InfeasibleError
 from taptraj.model.contact import FaceContact, NoContact, face_contact
 from taptraj.model.impact import Impact, Striker, impact_on_body
 from taptraj.model.slider import Slider
-from taptraj.model.sliding import Slide, slide
+from taptraj.model.sliding import Rest, Slide, slide
 
 
 @dataclass(frozen=True)
@@ -99,6 +103,11 @@ def round_command(command: Command, device: TappingDevice) -> Command:
     return Command(np.array([round(x / dx) * dx, round(y / dx) * dx, h]), command.speed)
 
 
+#: how a fired command's slide to rest is computed: ``(slider, v0, omega0, pose0) -> Slide`` (or any
+#: result with ``final_pose`` and ``stop_time``, such as :class:`~taptraj.model.sliding.Rest`)
+RestFunction = Callable[[Slider, np.ndarray, float, np.ndarray], "Slide | Rest"]
+
+
 @dataclass(frozen=True, eq=False)
 class TapOutcome:
     """What one command did: contact, impact and slide, world frame.
@@ -106,14 +115,15 @@ class TapOutcome:
     ``command`` the command; ``pose0`` (3,) the object's footprint pose before the tap;
     ``contact`` the first contact (point, inward normal, kind, distance travelled);
     ``impact`` the solved impact (impulse N s, mode, initial twist, striker velocity after);
-    ``slide`` the slide to rest. Convenience properties give what loggers and reports need.
+    ``slide`` the slide to rest (a :class:`~taptraj.model.sliding.Rest` where only its end was
+    computed). Convenience properties give what loggers and reports need.
     """
 
     command: Command
     pose0: np.ndarray
     contact: FaceContact
     impact: Impact
-    slide: Slide
+    slide: Slide | Rest
 
     @property
     def final_pose(self) -> np.ndarray:
@@ -162,7 +172,7 @@ def first_contact(slider: Slider, device: TappingDevice, command: Command, pose0
 
 
 def simulate_command(slider: Slider, device: TappingDevice, command: Command, pose0=(0.0, 0.0, 0.0),
-                     rtol: float = 1e-10) -> TapOutcome:
+                     rtol: float = 1e-10, rest: RestFunction | None = None) -> TapOutcome:
     """Fire ``command`` at the object resting at ``pose0``: contact, impact, slide to rest.
 
     Parameters
@@ -173,11 +183,21 @@ def simulate_command(slider: Slider, device: TappingDevice, command: Command, po
     pose0 : array_like, shape (3,)
         The object's footprint pose (m, m, rad) before the tap.
     rtol : float
-        Relative tolerance of the slide integration.
+        Relative tolerance of the slide integration (of the default ``rest``).
+    rest : callable, optional
+        ``rest(slider, v0, omega0, pose0)``: the slide to rest from the impact's twist. Default
+        :func:`~taptraj.model.sliding.slide` at ``rtol``; the shooting verifier integrates in time
+        (:func:`~taptraj.model.sliding.slide_in_time`), the planners' nominal model reads the
+        scaling-law table.
 
     Returns
     -------
     TapOutcome
+
+    Raises
+    ------
+    InfeasibleError
+        If the speed is not positive or the striker misses the object (or starts overlapping it).
 
     Examples
     --------
@@ -193,7 +213,10 @@ def simulate_command(slider: Slider, device: TappingDevice, command: Command, po
         raise InfeasibleError(f"striker speed must be > 0 (got {command.speed})")
     contact = first_contact(slider, device, command, pose0)
     imp = impact_on_body(slider.body, pose0, contact.point, contact.normal, command.velocity, device.striker)
-    sl = slide(slider, imp.object_velocity, imp.object_omega, pose0, rtol=rtol)
+    if rest is None:
+        sl = slide(slider, imp.object_velocity, imp.object_omega, pose0, rtol=rtol)
+    else:
+        sl = rest(slider, imp.object_velocity, imp.object_omega, pose0)
     return TapOutcome(command, pose0, contact, imp, sl)
 
 

@@ -61,6 +61,23 @@ class Trajectory:
 
 
 @dataclass(frozen=True, eq=False)
+class Rest:
+    """Where a slide from ``pose0`` with the world-frame twist ``twist0`` (3,) comes to rest,
+    without its path: ``final_pose`` (3,) and ``stop_time`` (s) (e.g. from the scaling-law table,
+    :class:`~taptraj.inverse.sliding.SlideTable`)."""
+
+    pose0: np.ndarray
+    twist0: np.ndarray
+    final_pose: np.ndarray
+    stop_time: float
+
+    @property
+    def displacement(self) -> np.ndarray:
+        """Final minus initial pose (m, m, rad), world frame."""
+        return self.final_pose - self.pose0
+
+
+@dataclass(frozen=True, eq=False)
 class Slide:
     """A slide to rest. ``final_pose`` (3,) and ``stop_time`` (s); :meth:`sample` for the path."""
 

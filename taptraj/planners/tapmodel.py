@@ -38,13 +38,12 @@ import numpy as np
 
 from taptraj.errors import InfeasibleError
 from taptraj.inverse.command import command_for_twist
-from taptraj.model.device import Command, first_contact, round_command
-from taptraj.inverse.impact import inverse_impact, InverseImpact
-from taptraj.model.impact import impact_on_body
+from taptraj.inverse.cone import ReachableCone, reachable_cone
+from taptraj.inverse.impact import InverseImpact, inverse_impact
 from taptraj.inverse.sliding import inverse_solver
+from taptraj.model.device import Command, round_command, simulate_command
 from taptraj.model.slider import ValueCache
-from taptraj.model.sliding import slide
-from taptraj.inverse.cone import reachable_cone, ReachableCone
+from taptraj.model.sliding import Rest, Slide, slide
 from taptraj.planners.cspace import Fan
 from taptraj.problem import Problem
 
@@ -218,19 +217,17 @@ class TapModel:
             If the striker misses the object or starts overlapping it.
         """
         pose = np.asarray(pose, float)
-        if not command.speed > 0:
-            raise InfeasibleError(f"striker speed must be > 0 (got {command.speed})")
-        contact = first_contact(self.slider, self.device, command, pose)
-        imp = impact_on_body(self.slider.body, pose, contact.point, contact.normal, command.velocity,
-                             self.device.striker)
-        v0, om = imp.object_velocity, imp.object_omega
+        out = simulate_command(self.slider, self.device, command, pose, rtol=SLIDE_RTOL, rest=self._rest)
+        return Prediction(command, pose, out.contact.point, out.contact.normal, out.impulse, out.twist,
+                          out.final_pose, float(out.slide.stop_time))
+
+    def _rest(self, slider, v0, omega0: float, pose0) -> Rest | Slide:
+        """The nominal slide to rest: the scaling-law table for axisymmetric sliders, else the
+        log-speed slide at :data:`SLIDE_RTOL`."""
         if self.axisymmetric:
-            final, stop = self.table.final(v0, om, pose)
-        else:
-            s = slide(self.slider, v0, om, pose, rtol=SLIDE_RTOL)
-            final, stop = s.final_pose, s.stop_time
-        return Prediction(command, pose, contact.point, contact.normal, imp.impulse,
-                          np.array([v0[0], v0[1], om]), final, float(stop))
+            final, stop = self.table.final(v0, omega0, pose0)
+            return Rest(np.asarray(pose0, float), np.array([v0[0], v0[1], omega0]), final, stop)
+        return slide(slider, v0, omega0, pose0, rtol=SLIDE_RTOL)
 
     def rounded(self, command: Command, pose, target) -> Prediction:
         """The command rounded to the device's pose resolution (§3.4) and what it does.
