@@ -382,3 +382,30 @@ def test_inverse_impact_on_a_disk_in_closed_form(m, mu, e, k):
     assert sol.speed == pytest.approx(math.hypot(un, ut), rel=1e-10)
     assert abs(sol.incidence) == pytest.approx(math.atan2(ut, un), rel=1e-9)
     assert sol.mode is ImpactMode.SLIDING_THEN_STICKING
+
+
+def test_decoupled_closed_form_is_rouths_path_for_a_diagonal_contact_mass():
+    """K_nt = 0 (a normal through the centre of mass): the closed form of Routh's method, its mode
+    and its derivative in u agree with the step-by-step path (and with central differences)."""
+    from taptraj.model.impact import routh_impulse_decoupled
+
+    rng = np.random.default_rng(3)
+    modes = set()
+    for _ in range(300):
+        kn, kt = rng.uniform(1, 10), rng.uniform(1, 40)
+        u = np.array([rng.uniform(0.05, 2), rng.normal()])
+        mu, e = rng.uniform(0, 1.5), rng.uniform(0, 1)
+        P, J, sticking = routh_impulse_decoupled(kn, kt, u, mu, e)
+        ref = routh_impulse(np.diag([kn, kt]), u, mu, e)
+        np.testing.assert_allclose(P, ref.impulse, rtol=1e-12, atol=1e-15)
+        assert sticking == (ref.mode in (ImpactMode.STICKING, ImpactMode.SLIDING_THEN_STICKING)) or \
+            ref.mode is ImpactMode.FRICTIONLESS
+        modes.add(sticking)
+        h = 1e-7
+        for j in range(2):
+            du = np.zeros(2)
+            du[j] = h
+            lo, hi = routh_impulse(np.diag([kn, kt]), u - du, mu, e), routh_impulse(np.diag([kn, kt]), u + du, mu, e)
+            if lo.mode is hi.mode is ref.mode:  # (not across a change of mode)
+                np.testing.assert_allclose(J[:, j], (hi.impulse - lo.impulse) / (2 * h), rtol=1e-6, atol=1e-8)
+    assert modes == {True, False}

@@ -24,7 +24,7 @@ from taptraj.inverse.ratios import velocity_ratios, vertex_normals_for
 from taptraj.model.contact import BoundaryPoint, ContactKind, line_entry
 from taptraj.model.friction_cone import ANGLE_TOL, friction_cone
 from taptraj.model.impact import ContactImpulse, Impact, ImpactMode, Striker, planar_impact, routh_impulse
-from taptraj.model.impulse import contact_inverse_mass_nt, contact_matrix
+from taptraj.model.impulse import contact_inverse_mass_nt, contact_matrix, impulse_twist
 from taptraj.model.shapes import Body, com_world
 
 
@@ -223,8 +223,8 @@ def _solve_vertex(body, pose, striker, hit, P) -> InverseImpact | None:
         return None
     h, speed = best
     imp = planar_impact(body.mass, body.inertia, r, h, speed * h, striker)
-    v0 = P / body.mass
-    return InverseImpact(v0, float(cross(r, P) / body.inertia), P, hit, h, h, 0.0, speed, ContactKind.FACE, imp)
+    vx, vy, omega = impulse_twist(body.mass, body.inertia, r, P)
+    return InverseImpact(np.array([vx, vy]), float(omega), P, hit, h, h, 0.0, speed, ContactKind.FACE, imp)
 
 
 def nearest_twist(body: Body, pose, striker: Striker, v0, omega0: float,

@@ -33,7 +33,7 @@ import numpy as np
 
 from taptraj.errors import InfeasibleError, SolveError
 from taptraj.geometry import cross, perp
-from taptraj.model.impulse import contact_inverse_mass_nt, contact_matrix
+from taptraj.model.impulse import contact_inverse_mass_nt, contact_matrix, impulse_twist
 from taptraj.model.shapes import Body, com_world
 
 class ImpactMode(str, Enum):
@@ -202,6 +202,44 @@ def routh_impulse(K, u, mu: float, restitution: float) -> ContactImpulse:
     return ContactImpulse(p, float(compression), mode, np.array(path), c, loss)
 
 
+def routh_impulse_decoupled(k_n: float, k_t: float, u, mu: float, restitution: float
+                            ) -> tuple[np.ndarray, np.ndarray, bool]:
+    """Routh's method in closed form when the contact inverse mass is diagonal, ``K = diag(k_n, k_t)``.
+
+    ``K_nt = 0`` when the contact normal passes through the centre of mass (every contact of a disk
+    whose centre of mass is its centre). The normal impulse is ``P_n = (1 + e) u_n / k_n``
+    (compression ends at ``u_n / k_n``; Poisson's hypothesis); the tangential impulse grows along
+    the cone edge while the contact slips, and since the sticking line (``K_nt = 0``) lies inside
+    every cone the contact sticks once the slip stops: ``P_t = sign(u_t) min(mu P_n, |u_t| / k_t)``.
+    :func:`routh_impulse` follows the same path step by step (the tests check they agree).
+
+    Parameters
+    ----------
+    k_n, k_t : float
+        The diagonal of K in contact coordinates (1/kg).
+    u : array_like, shape (2,)
+        Relative velocity of striker over object at the contact before impact, ``(u_n, u_t)`` (m/s).
+    mu, restitution : float
+
+    Returns
+    -------
+    impulse : ndarray, shape (2,)
+        ``(P_n, P_t)`` (N s).
+    jacobian : ndarray, shape (2, 2)
+        ``d(P_n, P_t) / d(u_n, u_t)`` (kg), constant within the mode.
+    sticking : bool
+        Whether the contact stuck (else it slid throughout, on the cone's edge).
+    """
+    un, ut = (float(q) for q in u)
+    e1 = 1.0 + restitution
+    pn = e1 * un / k_n
+    sign = math.copysign(1.0, ut) if ut != 0 else 0.0
+    sticking = mu * pn >= abs(ut) / k_t
+    if sticking:  # the slip stops before the impact ends: c_t = 0 from then on
+        return np.array([pn, ut / k_t]), np.array([[e1 / k_n, 0.0], [0.0, 1.0 / k_t]]), True
+    return (np.array([pn, sign * mu * pn]), np.array([[e1 / k_n, 0.0], [sign * mu * e1 / k_n, 0.0]]), False)
+
+
 # --------------------------------------------------------------------------- in the world
 @dataclass(frozen=True, eq=False)
 class Impact:
@@ -278,7 +316,8 @@ def planar_impact(mass: float, inertia: float, r, normal, velocity, striker: Str
     ci = routh_impulse(K, uc, striker.mu, striker.restitution)
     P = B @ ci.impulse
     after = u if math.isinf(striker.mass) else u - P / striker.mass
-    return Impact(P, r, n, u, after, P / mass, cross(r, P) / inertia, ci.mode, ci.compression,
+    vx, vy, omega = impulse_twist(mass, inertia, r, P)
+    return Impact(P, r, n, u, after, np.array([vx, vy]), float(omega), ci.mode, ci.compression,
                   ci.energy_loss, ci.path)
 
 

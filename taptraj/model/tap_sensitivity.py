@@ -14,14 +14,14 @@ so ``J = J_slide @ J_twist`` (3 x 3). As the paper says, every factor but the sl
   ``h_perp = z x h``) and ``s = b / R``, ``C = sqrt(1 - s^2)``, the inward normal is
   ``n = C h - s h_perp`` and the tangent ``t = z x n``; the contact offset is ``r = -R n``, so the
   contact-space inverse mass is diagonal, ``K = diag(a, k_t)`` with ``a = 1/M + 1/m`` and
-  ``k_t = a + R^2 / I``. Routh's method then has a closed form: the normal impulse is
-  ``P_n = (1 + e) V C / a``; the tangential one grows along the cone edge until the slip stops
-  and, since ``K_nt = 0`` lies inside any cone, sticks: ``P_t = sign(s) min(mu P_n, V |s| / k_t)``.
-  The twist is ``v0 = (P_n n + P_t t) / M``, ``omega0 = -R P_t / I``. Its derivatives with respect
-  to ``d`` follow by the chain rule through ``s(d)`` and ``h(psi)`` (written out in the code);
-  :func:`disk_point_twist` is the same closed form, which the tests check against the landed
-  impact (:func:`~taptraj.model.impact.impact_on_body`).
-* :func:`slide_jacobian` — d(final pose)/d(twist) by central differences of the landed slide
+  ``k_t = a + R^2 / I``, and Routh's method has a closed form
+  (:func:`~taptraj.model.impact.routh_impulse_decoupled`, with its derivative in the striker's
+  contact velocity ``u = (V C, V s)``): ``P_n = (1 + e) V C / a``,
+  ``P_t = sign(s) min(mu P_n, V |s| / k_t)``. The twist is ``v0 = (P_n n + P_t t) / M``,
+  ``omega0 = -R P_t / I``. Its derivatives with respect to ``d`` follow by the chain rule through
+  ``s(d)`` and ``h(psi)`` (written out in the code); the tests check :func:`disk_point_twist`
+  against the forward model's step-by-step Routh impact (:func:`~taptraj.model.impact.impact_on_body`).
+* :func:`slide_jacobian` — d(final pose)/d(twist) by central differences of the log-speed slide
   (the log-speed integration :func:`~taptraj.model.sliding.slide`, or the scaling-law table for
   speed when many are needed): there is no analytic form of the sliding displacements (§2.1).
 
@@ -40,6 +40,8 @@ import numpy as np
 
 from taptraj.errors import InfeasibleError
 from taptraj.model.device import Command, TappingDevice, simulate_command
+from taptraj.model.impact import routh_impulse_decoupled
+from taptraj.model.impulse import contact_inverse_mass_nt, impulse_twist
 from taptraj.model.shapes import Disk
 from taptraj.model.slider import Slider
 from taptraj.model.sliding import slide
@@ -84,9 +86,6 @@ def disk_point_twist_jacobian(slider: Slider, device: TappingDevice, command: Co
     R, M, I = fp.radius, slider.body.mass, slider.body.inertia
     st = device.striker
     V = float(command.speed)
-    a = 1.0 / M + (0.0 if math.isinf(st.mass) else 1.0 / st.mass)
-    kt = a + R * R / I
-    e1 = 1.0 + st.restitution
     px, py, psi = (float(q) for q in command.pose)
     h = np.array([math.cos(psi), math.sin(psi)])
     hp = np.array([-h[1], h[0]])
@@ -97,14 +96,11 @@ def disk_point_twist_jacobian(slider: Slider, device: TappingDevice, command: Co
         raise InfeasibleError("the striker's path misses the disk (or starts inside it)")
     C = math.sqrt(1 - s * s)
     dC = -s / C
-    sign = math.copysign(1.0, s) if s != 0 else 0.0
-    Pn = e1 * V * C / a
-    dPn = e1 * V * dC / a
-    sticking = st.mu * Pn >= V * abs(s) / kt
-    if sticking:  # the slip stops before the impact ends: c_t = 0 from then on
-        Pt, dPt = V * s / kt, V / kt
-    else:  # slipping throughout: on the cone's edge
-        Pt, dPt = sign * st.mu * Pn, sign * st.mu * dPn
+    # contact normal n = C h - s h_perp at r = -R n: K is diagonal, Routh's method in closed form
+    n = C * h - s * hp
+    k_n, _, k_t = contact_inverse_mass_nt(M, I, -R * n, n, st.mass)
+    (Pn, Pt), dP_du, sticking = routh_impulse_decoupled(k_n, k_t, (V * C, V * s), st.mu, st.restitution)
+    dPn, dPt = dP_du @ np.array([V * dC, V])  # u = (V C, V s): its derivative in s
     # the impulse in the (h, h_perp) frame, and its derivative in s
     Ph, Pp = Pn * C + Pt * s, -Pn * s + Pt * C
     dPh = dPn * C + Pn * dC + dPt * s + Pt
@@ -114,13 +110,13 @@ def disk_point_twist_jacobian(slider: Slider, device: TappingDevice, command: Co
     dP = np.outer(dPh * h + dPp * hp, ds)  # (2, 3) through s
     dP[:, 2] += Ph * hp - Pp * h  # the frame turns with psi
     P = Ph * h + Pp * hp
-    twist = np.array([P[0] / M, P[1] / M, -R * Pt / I])
+    twist = np.array(impulse_twist(M, I, -R * n, P))  # omega0 = (r x P) / I = -R P_t / I
     jac = np.vstack([dP / M, -R * dPt * ds / I])
     return TwistJacobian(twist, jac, bool(sticking))
 
 
 def disk_point_twist(slider: Slider, device: TappingDevice, command: Command, pose0) -> np.ndarray:
-    """The closed-form twist (3,) of the analytic Jacobian (for checks against the landed impact)."""
+    """The closed-form twist (3,) of the analytic Jacobian (for checks against the forward model's impact)."""
     return disk_point_twist_jacobian(slider, device, command, pose0).twist
 
 
