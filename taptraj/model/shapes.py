@@ -303,7 +303,24 @@ class Body:
 
 def com_world(body: Body, pose) -> np.ndarray:
     """World position (2,) of the centre of mass of ``body`` at footprint pose ``pose`` (m)."""
-    return to_world(pose, body.com)
+    return com_pose(body, pose)[:2]
+
+
+def com_pose(body: Body, pose) -> np.ndarray:
+    """Centre-of-mass poses (..., 3) of ``body`` at footprint-centre poses ``pose`` (..., 3) (m, m, rad,
+    world frame): the footprint centre moved by the body-frame offset ``com`` turned by theta."""
+    p = np.asarray(pose, float)
+    c, th = body.com, p[..., 2]
+    cos, sin = np.cos(th), np.sin(th)
+    return np.stack([p[..., 0] + (cos * c[0] - sin * c[1]), p[..., 1] + (sin * c[0] + cos * c[1]), th], axis=-1)
+
+
+def footprint_pose(body: Body, com: np.ndarray) -> np.ndarray:
+    """Footprint-centre poses (..., 3) from centre-of-mass poses ``com`` (..., 3): :func:`com_pose` undone."""
+    q = np.asarray(com, float)
+    c, th = body.com, q[..., 2]
+    cos, sin = np.cos(th), np.sin(th)
+    return np.stack([q[..., 0] - (cos * c[0] - sin * c[1]), q[..., 1] - (sin * c[0] + cos * c[1]), th], axis=-1)
 
 
 def default_inertia(footprint: Footprint, mass: float, com=(0.0, 0.0)) -> float:

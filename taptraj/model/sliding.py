@@ -30,7 +30,7 @@ from taptraj import deadline
 from taptraj.errors import InfeasibleError, SolveError
 from taptraj.model.friction import ops_for
 from taptraj.model.pivot import PivotSegment, pivot_event, start_pivot
-from taptraj.geometry import to_world
+from taptraj.model.shapes import com_pose, footprint_pose
 from taptraj.model.slider import Slider
 
 U_END = 20.0  # e^{-2U} ~ 4e-18 of the displacement is left to the frozen-direction tail
@@ -121,7 +121,7 @@ class Slide:
         if np.any(ode):
             u = _invert_time(self, times[ode])
             y = self._solution(u)
-            pose[ode] = _pose_from_com(self.slider, y[:3].T)
+            pose[ode] = footprint_pose(self.slider.body, y[:3].T)
             s = self._s0 * np.exp(-u)
             n = y[3:6] / np.linalg.norm(y[3:6], axis=0)
             twist[ode] = np.column_stack([s * n[0], s * n[1], s * n[2] / self.slider.rho])
@@ -130,7 +130,7 @@ class Slide:
             on = (times >= t_ode) & (times < min(seg.t_end, self.stop_time))
             if np.any(on):
                 com, tw = seg.at(times[on])
-                pose[on], twist[on] = _pose_from_com(self.slider, com), tw
+                pose[on], twist[on] = footprint_pose(self.slider.body, com), tw
             later = (times >= seg.t_end) & (times < self.stop_time)
             if self._then is not None and np.any(later):
                 rest = self._then.sample(times=times[later] - seg.t_end)
@@ -191,7 +191,7 @@ def _slide(slider: Slider, v0, omega0: float, pose0, rtol: float, pivots: int, b
     v0, rho = twist0[:2], slider.rho
     if s0 == 0.0:
         return Slide(slider, pose0, twist0, pose0.copy(), 0.0)
-    com0 = to_world(pose0, slider.body.com)
+    com0 = com_pose(slider.body, pose0)
     y0 = np.array([com0[0], com0[1], pose0[2], v0[0] / s0, v0[1] / s0, rho * omega0 / s0, 0.0])
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         dt_du = rate_in_u(0.0, y0, slider, s0)[6]  # s / (-ds/dt): finite and positive if friction dissipates
@@ -199,7 +199,7 @@ def _slide(slider: Slider, v0, omega0: float, pose0, rtol: float, pivots: int, b
         raise SolveError("the slide does not come to rest: the friction law dissipates no energy for this twist")
     if s0 < S_TINY:  # it moves less than 1e-200 m: the frozen-direction stop is exact to that
         final_com, stop_time = add_tail(slider, y0, s0)
-        return Slide(slider, pose0, twist0, _pose_from_com(slider, final_com[None, :])[0], stop_time)
+        return Slide(slider, pose0, twist0, footprint_pose(slider.body, final_com[None, :])[0], stop_time)
     L = s0**2 / (slider.mu * slider.g)
     atol = rtol * np.array([L, L, L / rho, 1, 1, 1, s0 / (slider.mu * slider.g)])
     rate = Budgeted(lambda u, y: rate_in_u(u, y, slider, s0), budget, "the slide")
@@ -224,7 +224,7 @@ def _slide(slider: Slider, v0, omega0: float, pose0, rtol: float, pivots: int, b
         return _pivot_on(slider, pose0, twist0, float(sol.t[-1]), yU, sol.sol, event, s0, rtol, pivots,
                          budget - rate.calls, rate.calls)
     final_com, stop_time = add_tail(slider, yU, s0 * np.exp(-U_END))
-    final_pose = _pose_from_com(slider, final_com[None, :])[0]
+    final_pose = footprint_pose(slider.body, final_com[None, :])[0]
     if not (np.all(np.isfinite(final_pose)) and np.isfinite(stop_time)):
         raise SolveError("the slide does not come to rest: the friction law dissipates no energy for this twist")
     return Slide(slider, pose0, twist0, final_pose, stop_time, sol.sol, s0, evaluations=rate.calls)
@@ -263,7 +263,7 @@ def _pivot_on(slider, pose0, twist0, u_a, y_a, dense, event, s0, rtol, pivots, b
     omega_a = s0 * math.exp(-u_a) * n[2] / slider.rho
     seg = start_pivot(slider, pivot, y_a[:3], omega_a, float(y_a[6]))
     com_end, twist_end = seg.at([seg.t_end])
-    pose_end = _pose_from_com(slider, com_end)[0]
+    pose_end = footprint_pose(slider.body, com_end)[0]
     if seg.omega_end == 0.0:
         return Slide(slider, pose0, twist0, pose_end, seg.t_end, dense, s0, u_a, seg, evaluations=used)
     # the pivot breaks away: its point starts to slip against the force that no longer holds it.
@@ -380,15 +380,6 @@ def _invert_time(sl: Slide, times: np.ndarray) -> np.ndarray:
     return u
 
 
-def _pose_from_com(slider: Slider, com: np.ndarray) -> np.ndarray:
-    """Footprint-centre poses (N, 3) from COM poses (N, 3)."""
-    c = slider.body.com
-    th = com[:, 2]
-    x = com[:, 0] - (np.cos(th) * c[0] - np.sin(th) * c[1])
-    y = com[:, 1] - (np.sin(th) * c[0] + np.cos(th) * c[1])
-    return np.column_stack([x, y, th])
-
-
 # --------------------------------------------------------------------------- the time domain
 #: the time-domain slide hands over to the frozen-direction tail when the speed norm falls to
 #: this fraction of its initial value: the displacement left then is ~ (1e-7)^2 of the total and
@@ -431,7 +422,7 @@ class TimedSlide(Slide):
         state[~ode, 3] = n[0] * speed
         state[~ode, 4] = n[1] * speed
         state[~ode, 5] = n[2] / rho * speed
-        pose = _pose_from_com(self.slider, state[:, :3])
+        pose = footprint_pose(self.slider.body, state[:, :3])
         twist = state[:, 3:].copy()
         at_rest = times >= self.stop_time
         pose[at_rest] = self.final_pose
@@ -484,7 +475,7 @@ def slide_in_time(slider: Slider, v0, omega0: float, pose0=(0.0, 0.0, 0.0), rtol
     v0, rho = twist0[:2], slider.rho
     if s0 == 0.0:
         return TimedSlide(slider, pose0, twist0, pose0.copy(), 0.0)
-    com0 = to_world(pose0, slider.body.com)
+    com0 = com_pose(slider.body, pose0)
     y0 = np.array([com0[0], com0[1], pose0[2], v0[0], v0[1], omega0])
     k = slider.mu * slider.g
 
@@ -516,7 +507,7 @@ def slide_in_time(slider: Slider, v0, omega0: float, pose0=(0.0, 0.0, 0.0), rtol
     n = np.array([h[3], h[4], rho * h[5]]) / s_h
     y_tail = np.array([h[0], h[1], h[2], n[0], n[1], n[2], t_h])
     final_com, stop_time = add_tail(slider, y_tail, s_h)
-    final_pose = _pose_from_com(slider, final_com[None, :])[0]
+    final_pose = footprint_pose(slider.body, final_com[None, :])[0]
     decel = s_h / (stop_time - t_h)
     return TimedSlide(slider, pose0, twist0, final_pose, stop_time, sol.sol, s0, handover_time=t_h,
                       _handover=h, _deceleration=decel)
@@ -565,10 +556,8 @@ def slide_batch(slider: Slider, twist0, pose0, times=None, rtol: float = 1e-7, u
     s0 = np.sqrt(tw[:, 0] ** 2 + tw[:, 1] ** 2 + (rho * tw[:, 2]) ** 2)
     if not (np.all(np.isfinite(s0)) and np.all(s0 > 0) and np.all(s0 < 1e100)):
         raise InfeasibleError("slide_batch: every initial twist must be finite and non-zero")
-    c, s = np.cos(p0[:, 2]), np.sin(p0[:, 2])
-    com = slider.body.com
-    y0 = np.array([p0[:, 0] + c * com[0] - s * com[1], p0[:, 1] + s * com[0] + c * com[1], p0[:, 2],
-                   tw[:, 0] / s0, tw[:, 1] / s0, rho * tw[:, 2] / s0, np.zeros(m)])
+    com = com_pose(slider.body, p0)
+    y0 = np.array([com[:, 0], com[:, 1], p0[:, 2], tw[:, 0] / s0, tw[:, 1] / s0, rho * tw[:, 2] / s0, np.zeros(m)])
 
     rate = Budgeted(lambda u, y: rate_in_u(u, y.reshape(7, m), slider, s0).ravel(), max_evaluations,
                     "the batch of slides")
@@ -593,7 +582,7 @@ def slide_batch(slider: Slider, twist0, pose0, times=None, rtol: float = 1e-7, u
         com_f, t_stop = add_tail(slider, yU[:, j], s0[j] * np.exp(-u_end))
         finals.append(com_f)
         stops.append(t_stop)
-    final = _pose_from_com(slider, np.array(finals))
+    final = footprint_pose(slider.body, np.array(finals))
     stop = np.array(stops)
     if not (np.all(np.isfinite(final)) and np.all(np.isfinite(stop))):
         raise SolveError("the slide does not come to rest: the friction law dissipates no energy for this twist")
@@ -612,7 +601,7 @@ def slide_batch(slider: Slider, twist0, pose0, times=None, rtol: float = 1e-7, u
             r = rate_in_u(u, yy, slider, s0[col])
             u = np.clip(u - (yy[6] - tc) / r[6], 0.0, u_end)
         yy = sol.sol(u).reshape(7, m, -1)[:, col, idx]
-        pose = _pose_from_com(slider, yy[:3].T)
+        pose = footprint_pose(slider.body, yy[:3].T)
         start = 0
         for j, t in enumerate(ts):
             pj = pose[start:start + len(t)]
