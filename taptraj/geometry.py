@@ -3,7 +3,8 @@
 Conventions (used throughout taptraj). Lengths in m, angles in rad, counter-clockwise positive.
 A pose ``(x, y, theta)`` places a body frame in the world: its origin at ``(x, y)`` and its x axis
 at heading ``theta``. Polygons are vertex arrays ``(k, 2)``; their signed area is positive when
-the vertices run counter-clockwise. Angles are wrapped to ``[-pi, pi)`` (:func:`wrap_angle`).
+the vertices run counter-clockwise. Angle differences are wrapped to ``[-pi, pi)`` (:func:`wrap_angle`),
+device headings to ``(-pi, pi]`` (:func:`wrap_heading`).
 
 The configuration plane (paper §3.1, :class:`Plane`) is the 2-D slice of configuration space
 along one world direction: ``x`` (m) the distance along it from an origin, ``theta`` (rad) the
@@ -41,6 +42,11 @@ def cross(a, b) -> float:
 def wrap_angle(a: float) -> float:
     """The angle ``a`` (rad) wrapped to [-pi, pi)."""
     return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+def wrap_heading(a: float) -> float:
+    """The angle ``a`` (rad) as a heading in (-pi, pi] (atan2's range: device headings)."""
+    return math.atan2(math.sin(a), math.cos(a))
 
 
 def to_body(pose, p: np.ndarray) -> np.ndarray:

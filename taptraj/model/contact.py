@@ -33,7 +33,7 @@ from enum import Enum
 
 import numpy as np
 
-from taptraj.geometry import perp, rotation, to_body, to_world
+from taptraj.geometry import edge_normals, perp, rotation, to_body, to_world
 from taptraj.model.shapes import Disk, Footprint, Polygon
 
 TOL = 1e-10  # relative to the footprint size: points closer than TOL * size are the same point
@@ -61,9 +61,7 @@ class BoundaryPoint:
 def _edges(fp: Polygon):
     """Vertices (k, 2), edge vectors (k, 2) and outward unit normals (k, 2), body frame."""
     v = np.asarray(fp.vertices, float)
-    e = np.roll(v, -1, axis=0) - v
-    n = np.column_stack([e[:, 1], -e[:, 0]]) / np.hypot(e[:, 0], e[:, 1])[:, None]
-    return v, e, n
+    return v, np.roll(v, -1, axis=0) - v, edge_normals(v)
 
 
 def line_segment(fp: Footprint, pose, origin, direction) -> tuple[float, float, int | None] | None:

@@ -31,6 +31,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from taptraj.errors import InfeasibleError
+from taptraj.geometry import wrap_heading
 from taptraj.model.contact import FaceContact, NoContact, face_contact
 from taptraj.model.impact import Impact, Striker, impact_on_body
 from taptraj.model.slider import Slider
@@ -98,8 +99,7 @@ def round_command(command: Command, device: TappingDevice) -> Command:
     """
     dx, dh = device.position_resolution, device.heading_resolution
     x, y, h = (float(q) for q in command.pose)
-    h = round(h / dh) * dh
-    h = math.atan2(math.sin(h), math.cos(h))
+    h = wrap_heading(round(h / dh) * dh)
     return Command(np.array([round(x / dx) * dx, round(y / dx) * dx, h]), command.speed)
 
 

@@ -37,6 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from taptraj.errors import InfeasibleError
+from taptraj.geometry import wrap_heading
 from taptraj.inverse.command import command_for_twist
 from taptraj.inverse.cone import ReachableCone, reachable_cone
 from taptraj.inverse.impact import InverseImpact, inverse_impact
@@ -247,7 +248,7 @@ class TapModel:
         rho = self.slider.rho
         for fx, fy, fh in itertools.product((math.floor, math.ceil), repeat=3):
             hh = fh(h / dh) * dh
-            cand = Command(np.array([fx(x / dx) * dx, fy(y / dx) * dx, math.atan2(math.sin(hh), math.cos(hh))]),
+            cand = Command(np.array([fx(x / dx) * dx, fy(y / dx) * dx, wrap_heading(hh)]),
                            command.speed)
             try:
                 p = self.predict(cand, pose)
