@@ -6,7 +6,7 @@ Per problem and planner: taps (and the count the planner expected), whether the 
 verifier confirmed the plan, the one-time setup (the slide table and the tap fan, shared by the
 planners of a problem), the time to plan (the nominal rollout), one policy step from the start
 (the feedback use: "which tap now?", median of N), and the verifier's time. The baseline, timed
-in the same run, is the landed single-tap planner (`TapPlanner.plan`: inverse sliding, inverse
+in the same run, is the single-tap planner (`TapPlanner.plan`: inverse sliding, inverse
 impact, and a forward re-simulation) on the same object: ratios below 1 mean a policy step
 answers faster than one single-tap plan. A 30 Hz camera frame is 33 ms. The machine is shared:
 compare ratios, not absolute times, between runs.
@@ -62,7 +62,7 @@ def main() -> None:
                     pass
                 break
         setup = time.perf_counter() - t
-        # baseline: one landed single-tap plan of the first tap's move, on the same object
+        # baseline: one single-tap plan of the first tap's move, on the same object
         base = None
         if first is not None:
             try:

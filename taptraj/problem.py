@@ -59,11 +59,8 @@ class NlpObjective(str, Enum):
 
     ``fewest-taps`` (the default): within the fewest N, the ``excursion`` objective plus the
     squared miss in units of the tolerance (aim at the goal's centre) and 1e-3 of the squared
-    impulses in units of a one-object-size tap (keeps it well posed). Chosen by measurement: the
-    bare squared miss leaves a flat valley of equally good plans along which IPOPT crawls (tens to
-    hundreds of iterations), and ``final-error``, which shrinks the last tap, fights the robust
-    margins (no convergence in 300 iterations); the excursion converges in a handful of warm
-    iterations, robust or not. ``total-impulse``: the sum of the impulses' magnitudes.
+    impulses in units of a one-object-size tap (keeps it well posed). ``total-impulse``: the sum
+    of the impulses' magnitudes.
     ``excursion``: the sum over taps of the squared step ``|dx|^2 + |dy|^2 + (rho dtheta)^2`` (how
     far the object wanders; smooth). ``final-error``: the predicted mean squared final error under
     the error model: the squared nominal miss plus the last tap's error variance (earlier errors
@@ -79,8 +76,8 @@ class NlpObjective(str, Enum):
 class HessianKind(str, Enum):
     """IPOPT's Hessian of the Lagrangian (``planner.hessian`` of the NLP kinds)."""
 
-    EXACT = "exact"  # CasADi's exact second derivatives (the default: 4-16 warm iterations)
-    LIMITED_MEMORY = "limited-memory"  # IPOPT's quasi-Newton approximation (35-200 warm iterations)
+    EXACT = "exact"  # CasADi's exact second derivatives (the default)
+    LIMITED_MEMORY = "limited-memory"  # IPOPT's quasi-Newton approximation
 
 
 class WarmStartSource(str, Enum):

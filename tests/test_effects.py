@@ -108,7 +108,7 @@ def test_scaling_law_is_explicit():
 
 def test_load_transfer_moment_balance():
     """Centre of pressure at -h mu f (forward along the motion), checked by an independent fixed
-    point on the landed pressure tilt (with lift-off) of a fine grid; homogeneous, not axisymmetric."""
+    point on the model's pressure tilt (with lift-off) of a fine grid; homogeneous, not axisymmetric."""
     R, mu, h = 0.05, 0.3, 0.04
     m = _model(disk(radius=R, mu=mu))
     law = m.with_effect("load_transfer", [h]).slider.friction

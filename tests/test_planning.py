@@ -1,7 +1,7 @@
 """The paper's planners (§3.2) against its geometry, every shipped problem solved and shot, and
 problems nobody has seen.
 
-Geometric properties are checked with the landed cones (:mod:`taptraj.planners.cones`) and
+Geometric properties are checked with the reachable cones (:mod:`taptraj.inverse.cone`) and
 brute-force grids, not with the ray casting the planners use; plans are checked by the
 time-domain verifier, an integration independent of the planners' table.
 """
@@ -399,7 +399,7 @@ def test_a_pure_rotation_is_an_away_and_back_pair(problems):
        kind=st.sampled_from(["exact", "conservative"]))
 def test_property_every_first_tap_is_one_the_cones_allow(paper_problem, d, alpha, psi, kind):
     """Any goal: the first tap goes to the goal if the cone holds it, else to a point in both
-    the start's cone and the goal's backprojection (landed cones, §3.1), and lands there."""
+    the start's cone and the goal's backprojection (the reachable cones, §3.1), and lands there."""
     from dataclasses import replace
 
     p = replace(paper_problem, goal=np.array([d * math.cos(psi), d * math.sin(psi), alpha])).with_planner(kind)

@@ -1,5 +1,5 @@
 """One physics for the NLP and the simulator: every formula the CasADi transcription uses is the
-landed numpy one evaluated on symbols, checked here against the numpy closed forms, against
+numpy one evaluated on symbols, checked here against the numpy closed forms, against
 finite differences, and (impulse space) against Routh's method."""
 
 from __future__ import annotations

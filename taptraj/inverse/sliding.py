@@ -503,7 +503,7 @@ class InverseSolver:
 
         z = np.array([v_guess / scale[0], w_guess / scale[1]])
         # Newton with Broyden updates, started from the equivalent disk's Jacobian (the table, in
-        # microseconds): one slide per step, 3-5 slides where the finite-difference root find took 11-37
+        # microseconds): one slide per step
         den = np.array([max(distance, self.slider.body.footprint.size), max(abs(rotation), 1e-2)])
         J = self._table_jacobian(z * scale) * scale[None, :] / den[:, None]
         r = np.asarray(resid(z))

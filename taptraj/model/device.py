@@ -134,6 +134,11 @@ class TapOutcome:
         return self.contact.point
 
     @property
+    def stop_time(self) -> float:
+        """Seconds from the impact to rest."""
+        return float(self.slide.stop_time)
+
+    @property
     def impulse(self) -> np.ndarray:
         return self.impact.impulse
 

@@ -1,10 +1,12 @@
-"""Friction laws for effects beyond the nominal model: each wraps or combines a landed law.
+"""Friction laws for effects beyond the nominal model: each wraps or combines a nominal law.
 
 Conventions as in :mod:`taptraj.model.friction`: a law maps a body-frame twist ``(vx, vy,
 omega)`` (m/s, rad/s, about the centre of mass) to the wrench per unit nominal friction load
 ``mu M g``: a dimensionless force ``(fx, fy)`` and a torque ``t`` in m. Every law here keeps the
-landed law as its ``inner`` term and adds or scales on top of it, so with its parameter at the
-nominal value it *is* the landed law (no second copy of the physics):
+nominal law as its ``inner`` term and adds or scales on top of it, so with its parameter at the
+nominal value it *is* the nominal law; the support-element sums are
+:func:`~taptraj.model.friction.element_directions` and :func:`~taptraj.model.friction.support_wrench`
+(no second copy of the physics):
 
 * :class:`LinearCombinationFriction` — a pressure that is a weighted sum of pressures has the
   weighted sum of their wrenches (the wrench is linear in the pressure). A rim-heavy or a

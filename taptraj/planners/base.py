@@ -22,16 +22,36 @@ from __future__ import annotations
 import math
 import time
 from abc import ABC, abstractmethod
+from dataclasses import dataclass
 from typing import ClassVar
 
 import numpy as np
 
 from taptraj.errors import ConfigError, InfeasibleError, SolveError, TaptrajError
+from taptraj.model.device import TapOutcome
 from taptraj.plan import Plan, PlannedTap, PlanStatus
 from taptraj.geometry import Plane
 from taptraj.planners.recorder import PlanRecorder
-from taptraj.planners.tapmodel import Prediction, TapModel
+from taptraj.planners.tapmodel import TapModel
 from taptraj.problem import PlannerKind, Problem
+
+
+@dataclass(frozen=True)
+class ReachBounds:
+    """The goal seen from a pose, against what one tap can do (axisymmetric objects exactly).
+
+    ``distance`` (m) and ``rotation`` (rad) of the goal in the pose's configuration plane;
+    ``longest`` (m) the longest tap the device's top speed gives; ``half_width`` (rad/m) the
+    reachable cone's; ``taps`` the taps the distance and the rotation need at least (the
+    tolerance's slack allowed; ``inf`` if none reach); ``in_cone`` whether one tap's cone holds the goal.
+    """
+
+    distance: float
+    rotation: float
+    longest: float
+    half_width: float
+    taps: float
+    in_cone: bool
 
 
 class Planner(ABC):
@@ -150,8 +170,8 @@ class FeedbackPolicy(Planner):
         p = self.problem
         if not self.model.axisymmetric:
             return
-        b = self._bounds(p.start)
-        d, alpha, longest, k, need = b["d"], b["alpha"], b["longest"], b["k"], b["need"]
+        b = self.bounds(p.start)
+        d, alpha, longest, k, need = b.distance, b.rotation, b.longest, b.half_width, b.taps
         speed = p.device.speed_max
         if need > p.max_taps:
             raise InfeasibleError(
@@ -159,7 +179,7 @@ class FeedbackPolicy(Planner):
                 f"object at most {longest * 1e3:.4g} mm (striker speed at most {speed:g} m/s) and turns it at most "
                 f"{math.degrees(k * longest):.4g} deg ({math.degrees(k) / 1e3:.4g} deg/mm): at least {need} taps, "
                 f"max_taps is {p.max_taps}")
-        if p.max_taps == 1 and not self.done(p.start) and not b["in_cone"]:
+        if p.max_taps == 1 and not self.done(p.start) and not b.in_cone:
             raise InfeasibleError(
                 f"one tap turns the object at most {math.degrees(k) / 1e3:.4g} deg per mm, and the goal needs "
                 f"{math.degrees(abs(alpha)) / max(d * 1e3, 1e-12):.4g} deg per mm ({math.degrees(abs(alpha)):.4g} deg "
@@ -172,16 +192,14 @@ class FeedbackPolicy(Planner):
         (approximate, forward-slide) cone at the pose by more than a quarter of its width, else 1."""
         if self.done(pose):
             return 0
-        b = self._bounds(pose)
+        b = self.bounds(pose)
         tol = self.problem.tolerance
         slack = 1.0 if self.model.axisymmetric else 1.25
-        one = abs(b["alpha"]) - tol.heading <= slack * b["k"] * (b["d"] + tol.position)  # the cone, with slack
-        return max(b["need"] if self.model.axisymmetric else 1, 1 if one else 2)
+        one = abs(b.rotation) - tol.heading <= slack * b.half_width * (b.distance + tol.position)  # the cone, with slack
+        return max(b.taps if self.model.axisymmetric else 1, 1 if one else 2)
 
-    def _bounds(self, pose) -> dict:
-        """The goal seen from ``pose``: distance d (m) and rotation alpha (rad) in its plane, the
-        longest tap (m), the cone's half-width k (rad/m), the taps the distance and the rotation
-        need at least, and whether the cone holds the goal."""
+    def bounds(self, pose) -> ReachBounds:
+        """The goal seen from ``pose`` against one tap's reach (:class:`ReachBounds`)."""
         p = self.problem
         plane = self.plane(pose)
         fan, cone = self.model.fan(pose, plane.direction)
@@ -192,8 +210,8 @@ class FeedbackPolicy(Planner):
         a_need = max(abs(alpha) - p.tolerance.heading, 0.0)
         need = max(math.ceil(d_need / longest - 1e-12) if longest > 0 else math.inf,
                    math.ceil(a_need / (k * longest) - 1e-12) if k * longest > 0 else math.inf)
-        return {"d": d, "alpha": alpha, "longest": longest, "k": k, "need": need,
-                "in_cone": cone.contains([d, plane.heading + alpha])}
+        return ReachBounds(float(d), float(alpha), float(longest), float(k), need,
+                           bool(cone.contains([d, plane.heading + alpha])))
 
     def best_pose(self, taps) -> np.ndarray:
         """The pose nearest the goal (in (x, y, rho theta)) among the start, the taps' predicted
@@ -225,7 +243,7 @@ class FeedbackPolicy(Planner):
         return self.fire(pose, plane, lam[i] * dirs[i]).final_pose
 
     # ------------------------------------------------------------------ making a tap
-    def fire(self, pose, plane: Plane, aim) -> Prediction:
+    def fire(self, pose, plane: Plane, aim) -> TapOutcome:
         """The command aiming at plane point ``aim`` (the current state is (0, 0)) and its
         predicted outcome; rounded to the device's resolution when the problem asks (§3.4)."""
         command, _ = self.model.command(plane.move(aim), pose)
@@ -239,6 +257,6 @@ class FeedbackPolicy(Planner):
         pred = self.fire(pose, plane, aim)
         if self.problem.device.round_to_resolution:
             extras["rounded"] = True
-        return PlannedTap(index, np.asarray(pose, float).copy(), pred.command, pred.twist, pred.contact,
+        return PlannedTap(index, np.asarray(pose, float).copy(), pred.command, pred.twist, pred.contact_point,
                           pred.impulse, pred.final_pose, plane.pose(aim), margin, expected, pred.stop_time,
                           extras=extras)

@@ -4,8 +4,8 @@ At every step, in the configuration plane re-oriented at the current pose
 (:class:`~taptraj.geometry.Plane`: x towards the goal, theta the heading change):
 
 1. If the pose is within the tolerance, stop.
-2. If the goal ``G = (d, alpha)`` lies in the reachable cone (the landed
-   :class:`~taptraj.inverse.cone.ReachableCone`) and one tap of that slope and length is
+2. If the goal ``G = (d, alpha)`` lies in the reachable cone
+   (:class:`~taptraj.inverse.cone.ReachableCone`) and one tap of that slope and length is
    within the device's speed range, tap straight to it.
 3. Otherwise tap to the first point of an exact two-tap plan: a **subgoal** in the current
    state's one-tap set (its fan, device limits included) from which one more tap reaches G,
@@ -126,7 +126,7 @@ class ExactPolicy(FeedbackPolicy):
                 f"device's speed range (taps {fan.length_min.min() * 1e3:.3g} to {longest * 1e3:.4g} mm long)")
 
     def _log_subgoals(self, index, plane: Plane, cone, goal) -> None:
-        """The landed two-tap subgoal region (cone ∩ backprojection, Fig. 4) for the recording."""
+        """The two-tap subgoal region of the reachable cones (cone ∩ backprojection, Fig. 4) for the recording."""
         h = plane.heading
         g = np.array([goal[0], h + goal[1]])
         span = max(abs(goal[0]), self.size * 0.2)

@@ -244,7 +244,7 @@ class NlpPolicy(FeedbackPolicy):
         if self.problem.device.round_to_resolution:
             pred = self.model.rounded(t.command, pose, t.rest_pose)
             extras["rounded"] = True
-            out = PlannedTap(index, pose.copy(), pred.command, pred.twist, pred.contact, pred.impulse,
+            out = PlannedTap(index, pose.copy(), pred.command, pred.twist, pred.contact_point, pred.impulse,
                              pred.final_pose, t.rest_pose.copy(), t.margin.clearance, sol.n_taps - k,
                              pred.stop_time, extras=extras)
         else:

@@ -62,7 +62,7 @@ class PlanRecorder:
 
     # ------------------------------------------------------------------ per step
     def cone(self, k: int, plane: Plane, cone: ReachableCone, name: str, apex, reach: float) -> None:
-        """The wedges of a landed cone placed at ``apex`` (plane point), rays ``reach`` m long."""
+        """The wedges of a reachable cone placed at ``apex`` (plane point), rays ``reach`` m long."""
         if self.logger is None:
             return
         c = float(plane.axis @ self.plane.axis)

@@ -2,7 +2,7 @@
 leaves the object. Policies roll out in this model; the verifier (:mod:`taptraj.verify`) then
 re-simulates every command in the time domain.
 
-Forward (:meth:`TapModel.predict`): the landed device model, first contact and Routh impact
+Forward (:meth:`TapModel.predict`): the forward model of the device, first contact and Routh impact
 (:func:`~taptraj.model.device.first_contact`, :func:`~taptraj.model.impact.impact_on_body`),
 then the slide to rest: the scaling-law table for axisymmetric sliders (exact to about 2e-10,
 microseconds), the log-speed slide (:func:`~taptraj.model.sliding.slide`) otherwise.
@@ -18,7 +18,7 @@ Fans (:meth:`TapModel.fan`): the tap directions of a configuration plane
 pose and in every direction, so one fan is built per problem: for each ray the table gives the
 twist of a 1 m tap and the inverse impact the striker speed ``q`` it needs, which fixes the ray's
 length bounds; the rays' approach angles then warm-start every later inverse impact (a bracket
-around the guess instead of a grid: 8 ms -> 0.8 ms). For other objects the cone is computed at
+around the guess instead of a grid). For other objects the cone is computed at
 the pose (forward slides, :func:`~taptraj.inverse.cone.reachable_cone`) and each wedge's length
 bounds come from one strike at its middle ratio (its travel per speed^2 from the equivalent
 disk's table): an approximation, since the actual command's speed is checked again.
@@ -32,7 +32,6 @@ from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -42,7 +41,7 @@ from taptraj.inverse.command import command_for_twist
 from taptraj.inverse.cone import ReachableCone, reachable_cone
 from taptraj.inverse.impact import InverseImpact, inverse_impact
 from taptraj.inverse.sliding import inverse_solver
-from taptraj.model.device import Command, round_command, simulate_command
+from taptraj.model.device import Command, TapOutcome, round_command, simulate_command
 from taptraj.model.slider import ValueCache
 from taptraj.model.sliding import Rest, Slide, slide
 from taptraj.planners.cspace import Fan
@@ -52,24 +51,6 @@ from taptraj.problem import Problem
 SLIDE_RTOL = 1e-9
 #: the tap models built so far, by the value of their models and settings
 _MODELS = ValueCache(16)
-
-
-@dataclass(frozen=True, eq=False)
-class Prediction:
-    """What the nominal model says a command does to the object resting at ``pose0``.
-
-    ``contact`` (2,) and ``normal`` (2,) world frame; ``impulse`` (2,) N s; ``twist`` (3,) the
-    initial twist (m/s, m/s, rad/s, world); ``final_pose`` (3,); ``stop_time`` (s).
-    """
-
-    command: Command
-    pose0: np.ndarray
-    contact: np.ndarray
-    normal: np.ndarray
-    impulse: np.ndarray
-    twist: np.ndarray
-    final_pose: np.ndarray
-    stop_time: float
 
 
 class TapModel:
@@ -108,7 +89,7 @@ class TapModel:
 
     # ------------------------------------------------------------------ fans and cones
     def cone(self, pose, direction: float) -> ReachableCone:
-        """The landed reachable cone at ``pose`` along world ``direction`` (apex (0, heading))."""
+        """The reachable cone at ``pose`` along world ``direction`` (apex (0, heading))."""
         pose = np.asarray(pose, float)
         if self.axisymmetric:
             if self._cone is None:
@@ -209,7 +190,7 @@ class TapModel:
                                         rtol=SLIDE_RTOL * 10)
         return command_for_twist(self.slider, self.device, inv.v0, inv.omega0, pose)
 
-    def predict(self, command: Command, pose) -> Prediction:
+    def predict(self, command: Command, pose) -> TapOutcome:
         """Fire ``command`` at the object resting at ``pose`` in the nominal model.
 
         Raises
@@ -217,10 +198,7 @@ class TapModel:
         InfeasibleError
             If the striker misses the object or starts overlapping it.
         """
-        pose = np.asarray(pose, float)
-        out = simulate_command(self.slider, self.device, command, pose, rtol=SLIDE_RTOL, rest=self._rest)
-        return Prediction(command, pose, out.contact.point, out.contact.normal, out.impulse, out.twist,
-                          out.final_pose, float(out.slide.stop_time))
+        return simulate_command(self.slider, self.device, command, np.asarray(pose, float), rest=self._rest)
 
     def _rest(self, slider, v0, omega0: float, pose0) -> Rest | Slide:
         """The nominal slide to rest: the scaling-law table for axisymmetric sliders, else the
@@ -230,7 +208,7 @@ class TapModel:
             return Rest(np.asarray(pose0, float), np.array([v0[0], v0[1], omega0]), final, stop)
         return slide(slider, v0, omega0, pose0, rtol=SLIDE_RTOL)
 
-    def rounded(self, command: Command, pose, target) -> Prediction:
+    def rounded(self, command: Command, pose, target) -> TapOutcome:
         """The command rounded to the device's pose resolution (§3.4) and what it does.
 
         The nearest grid pose, as the paper rounded; if that one misses or starts overlapping
