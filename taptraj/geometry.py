@@ -29,6 +29,17 @@ def rotation(theta: float) -> np.ndarray:
     return np.array([[c, -s], [s, c]])
 
 
+def rotate(c, s, x, y):
+    """``(x, y)`` turned counter-clockwise by the angle whose cosine and sine are ``c``, ``s`` (body
+    -> world): numbers, arrays (broadcast) or CasADi expressions."""
+    return c * x - s * y, s * x + c * y
+
+
+def unrotate(c, s, x, y):
+    """``(x, y)`` turned clockwise by that angle (world -> body): :func:`rotate` undone."""
+    return c * x + s * y, -s * x + c * y
+
+
 def perp(v: np.ndarray) -> np.ndarray:
     """z x v: ``v`` turned a quarter turn counter-clockwise."""
     return np.array([-v[1], v[0]])

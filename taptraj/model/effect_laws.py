@@ -45,6 +45,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from taptraj.geometry import rotate, unrotate
 from taptraj.model.friction import FrictionLaw, element_directions, support_wrench
 
 
@@ -205,7 +206,7 @@ class AnisotropicFriction(FrictionLaw):
         c2, s2 = np.cos(2 * th), np.sin(2 * th)
         # cos 2psi, sin 2psi of the world direction psi = theta + body direction
         cb, sb = ux * ux - uy * uy, 2 * ux * uy
-        cos2, sin2 = c2 * cb - s2 * sb, s2 * cb + c2 * sb
+        cos2, sin2 = rotate(c2, s2, cb, sb)
         dw = self.weights * (self.eps_c * cos2 + self.eps_s * sin2)
         extra = support_wrench(self.points, dw, ux, uy)
         base = self.inner.wrench(vx, vy, omega)
@@ -233,4 +234,5 @@ class TiltedTable(FrictionLaw):
         fx, fy, t = (np.asarray(q, float) for q in self.inner.wrench(vx, vy, omega))
         gx, gy = -np.sin(self.slope_x) / self.mu, -np.sin(self.slope_y) / self.mu
         c, s = np.cos(theta), np.sin(theta)
-        return _out(fx + c * gx + s * gy, fy - s * gx + c * gy, t + 0.0 * fx)
+        bx, by = unrotate(c, s, gx, gy)  # the world force in the body frame
+        return _out(fx + bx, fy + by, t + 0.0 * fx)

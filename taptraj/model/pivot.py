@@ -35,7 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from taptraj.model.friction import PointSupportFriction, TorqueScaled
-from taptraj.geometry import rotation
+from taptraj.geometry import rotate, rotation, unrotate
 from taptraj.model.slider import Slider
 
 
@@ -137,7 +137,7 @@ def pivot_event(slider: Slider, s0: float, eps: float):
     def nearest(y, u):
         n = y[3:6] / math.sqrt(y[3] ** 2 + y[4] ** 2 + y[5] ** 2)
         c, s = math.cos(y[2]), math.sin(y[2])
-        vb = (c * n[0] + s * n[1], -s * n[0] + c * n[1])
+        vb = unrotate(c, s, n[0], n[1])
         om = n[2] / rho  # spin per unit speed norm
         # velocity of each support point (per unit speed norm): v + omega z x r_i
         sp = np.hypot(vb[0] - om * pts[:, 1], vb[1] + om * pts[:, 0])
@@ -204,7 +204,7 @@ class PivotSegment:
         turn = self.omega0 * tau + alpha * tau**2 / 2
         c, s = np.cos(turn), np.sin(turn)
         d0 = self.com0[:2] - self.centre
-        d = np.column_stack([c * d0[0] - s * d0[1], s * d0[0] + c * d0[1]])
+        d = np.column_stack(rotate(c, s, d0[0], d0[1]))
         com = np.column_stack([self.centre + d, self.com0[2] + turn])
         twist = np.column_stack([-om * d[:, 1], om * d[:, 0], om])
         return com, twist

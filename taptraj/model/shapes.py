@@ -22,8 +22,8 @@ from functools import cached_property
 import numpy as np
 
 from taptraj.errors import ConfigError
-from taptraj.geometry import (cross, perp, polygon_centroid, rotation, signed_area, to_body,  # noqa: F401 (frames: used here and by importers)
-                              to_world, wrap_angle)
+from taptraj.geometry import (cross, perp, polygon_centroid, rotate, rotation, signed_area,  # noqa: F401 (frames: used here and by importers)
+                              to_body, to_world, wrap_angle)
 
 
 # --------------------------------------------------------------------------- footprints
@@ -312,7 +312,8 @@ def com_pose(body: Body, pose) -> np.ndarray:
     p = np.asarray(pose, float)
     c, th = body.com, p[..., 2]
     cos, sin = np.cos(th), np.sin(th)
-    return np.stack([p[..., 0] + (cos * c[0] - sin * c[1]), p[..., 1] + (sin * c[0] + cos * c[1]), th], axis=-1)
+    dx, dy = rotate(cos, sin, c[0], c[1])
+    return np.stack([p[..., 0] + dx, p[..., 1] + dy, th], axis=-1)
 
 
 def footprint_pose(body: Body, com: np.ndarray) -> np.ndarray:
@@ -320,7 +321,8 @@ def footprint_pose(body: Body, com: np.ndarray) -> np.ndarray:
     q = np.asarray(com, float)
     c, th = body.com, q[..., 2]
     cos, sin = np.cos(th), np.sin(th)
-    return np.stack([q[..., 0] - (cos * c[0] - sin * c[1]), q[..., 1] - (sin * c[0] + cos * c[1]), th], axis=-1)
+    dx, dy = rotate(cos, sin, c[0], c[1])
+    return np.stack([q[..., 0] - dx, q[..., 1] - dy, th], axis=-1)
 
 
 def default_inertia(footprint: Footprint, mass: float, com=(0.0, 0.0)) -> float:

@@ -14,6 +14,7 @@ from typing import Callable, Hashable, TypeVar
 
 import numpy as np
 
+from taptraj.geometry import rotate, unrotate
 from taptraj.model.friction import FrictionLaw, friction_law, ops_for
 from taptraj.model.shapes import Body
 
@@ -127,12 +128,13 @@ class Slider:
         ops = ops_for(theta, vx, vy, omega)
         c, s = ops.cos(theta), ops.sin(theta)
         # twist into the body frame, friction there, force back to the world frame
-        bx, by = c * vx + s * vy, -s * vx + c * vy
+        bx, by = unrotate(c, s, vx, vy)
         if self.friction.heading_dependent:
             fx, fy, t = self.friction.wrench_at(theta, bx, by, omega)
         else:
             law = self.friction.wrench if ops.numeric else self.friction.symbolic
             fx, fy, t = law(bx, by, omega)
         k = self.mu * self.g
-        return k * (c * fx - s * fy), k * (s * fx + c * fy), k * self.body.mass * t / self.body.inertia
+        wx, wy = rotate(c, s, fx, fy)
+        return k * wx, k * wy, k * self.body.mass * t / self.body.inertia
 
