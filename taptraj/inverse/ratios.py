@@ -15,8 +15,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
-from taptraj.geometry import angle_of, cross, edge_normals, rotation, to_world, wrap_angle
-from taptraj.model.friction_cone import in_cone
+from taptraj.geometry import angle_of, edge_normals, rotation, to_world, wrap_angle
+from taptraj.model.friction_cone import disk_ratio_limit, in_cone, velocity_ratio
 from taptraj.model.impact import Striker, planar_impact
 from taptraj.model.shapes import Body, Disk, com_world
 
@@ -75,10 +75,10 @@ def velocity_ratios(body: Body, pose, striker: Striker, direction: float) -> Rat
     com = com_world(body, pose) - np.asarray(pose[:2], float)  # centre of mass from the footprint centre
     fp = body.footprint
     gamma = striker.half_angle
-    if isinstance(fp, Disk):
-        dmax = fp.radius * math.sin(gamma)
-        shift = -cross(com, e)
-        return RatioSet(direction, (((-dmax + shift) / rho2, (dmax + shift) / rho2),))
+    if isinstance(fp, Disk):  # every normal through the centre; an offset centre of mass shifts the range
+        limit = disk_ratio_limit(fp.radius, rho2, striker.mu)
+        shift = velocity_ratio(-com, e, rho2)
+        return RatioSet(direction, ((shift - limit, shift + limit),))
     R = rotation(pose[2])
     v = np.array([to_world(pose, q) for q in np.asarray(fp.vertices, float)]) - com_world(body, pose)
     k = len(v)
@@ -88,13 +88,13 @@ def velocity_ratios(body: Body, pose, striker: Striker, direction: float) -> Rat
         a, b = v[i], v[(i + 1) % k]
         n_in = R @ inward[i]
         if in_cone(direction, angle_of(n_in), gamma):
-            ra, rb = cross(a, e) / rho2, cross(b, e) / rho2
+            ra, rb = velocity_ratio(a, e, rho2), velocity_ratio(b, e, rho2)
             pieces.append((min(ra, rb), max(ra, rb)))
     if striker.flat:
         for j in range(k):
             cone = (R @ inward[(j - 1) % k], R @ inward[j])
             for _ in vertex_normals_for(body, v[j], cone, striker, direction):
-                q = cross(v[j], e) / rho2
+                q = velocity_ratio(v[j], e, rho2)
                 pieces.append((q, q))
     return RatioSet(direction, _merge(pieces, 1e-12 * max(1.0, fp.size / rho2)))
 

@@ -34,6 +34,12 @@ def in_cone(direction: float, normal_angle: float, half_angle: float, tol: float
     return abs(wrap_angle(direction - normal_angle)) <= half_angle + tol
 
 
+def velocity_ratio(offset, direction, rho2: float) -> float:
+    """``omega0 / |v0|`` (rad/m) of an impulse along the unit vector ``direction`` (2,) acting at
+    ``offset`` (2,) from the centre of mass (m), ``rho2 = I / M`` (m^2): ``(offset x P_hat) / rho2``."""
+    return cross(offset, direction) / rho2
+
+
 def friction_cone_slacks(impulse, normal, mu):
     """``(mu P_n - P_t, mu P_n + P_t)``: both >= 0 exactly when the impulse lies in the friction
     cone at a contact with inward normal ``normal`` (linear in the impulse). numpy or CasADi."""
@@ -74,7 +80,7 @@ class FrictionCone:
 
     def ratio(self, direction: float) -> float:
         """Velocity ratio omega0/|v0| (rad/m) of an impulse along world angle ``direction``."""
-        return cross(self.offset, (math.cos(direction), math.sin(direction))) / self.rho2
+        return velocity_ratio(self.offset, (math.cos(direction), math.sin(direction)), self.rho2)
 
     def contains(self, direction: float, tol: float = ANGLE_TOL) -> bool:
         """Whether an impulse along world angle ``direction`` lies in the cone."""

@@ -179,7 +179,7 @@ def slide(slider: Slider, v0, omega0: float, pose0=(0.0, 0.0, 0.0), rtol: float 
     >>> from taptraj.config import slider_from_blocks
     >>> s = slider_from_blocks({"shape": "disk", "radius": 0.05, "mass": 0.2}, {"mu": 0.3})
     >>> r = slide(s, [0.5, 0.0], 0.0)
-    >>> round(r.final_pose[0], 6)  # v0^2 / (2 mu g)
+    >>> round(float(r.final_pose[0]), 6)  # v0^2 / (2 mu g)
     0.042474
     """
     return _slide(slider, v0, omega0, pose0, rtol, 0, max_evaluations)
