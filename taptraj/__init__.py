@@ -10,12 +10,6 @@ The planning API, imported on first use (so that ``import taptraj`` and ``taptra
 from __future__ import annotations
 
 import importlib
-from importlib.metadata import PackageNotFoundError, version
-
-try:
-    __version__ = version("taptraj")
-except PackageNotFoundError:  # pragma: no cover - running from a source tree that is not installed
-    __version__ = "0+unknown"
 
 _EXPORTS = {
     "load_problem": "taptraj.problem",
@@ -33,6 +27,15 @@ __all__ = sorted(_EXPORTS)
 
 
 def __getattr__(name: str):
+    if name == "__version__":  # looked up on first use: importlib.metadata costs the command's start time
+        from importlib.metadata import PackageNotFoundError, version
+
+        try:
+            value = version("taptraj")
+        except PackageNotFoundError:  # pragma: no cover - a source tree that is not installed
+            value = "0+unknown"
+        globals()[name] = value
+        return value
     if name in _EXPORTS:
         value = getattr(importlib.import_module(_EXPORTS[name]), name)
         globals()[name] = value

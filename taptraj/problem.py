@@ -36,7 +36,7 @@ import numpy as np
 from pydantic import ConfigDict, Field, field_validator
 
 from taptraj.config import (Block, ObjectSpec, StrikerSpec, SurfaceSpec, angle_field, build_body, build_device,
-                            dataclass_block, read_yaml, validate)
+                            check_keys, dataclass_block, read_yaml, validate)
 from taptraj.errors import ConfigError
 from taptraj.model.device import TappingDevice
 from taptraj.geometry import wrap_angle
@@ -358,7 +358,8 @@ def problem_from_dict(doc: dict, where: str = "<problem>") -> Problem:
     """A :class:`Problem` from a parsed YAML mapping; ConfigError naming ``where`` and the key path."""
     if not isinstance(doc, dict):
         raise ConfigError(f"{where}: expected a mapping with object:, surface:, striker:, goal: and tolerance:")
-    spec = validate(_ProblemFile, doc, where, _UNION_TAGS)
+    check_keys(doc, where)  # every registered block may be there; a planning problem reads its own
+    spec = validate(_ProblemFile, {k: v for k, v in doc.items() if k in _ProblemFile.model_fields}, where, _UNION_TAGS)
     body = build_body(spec.object, where)
     s = spec.surface
     slider = Slider(body, s.mu, s.torque_scale, s.g)

@@ -2,6 +2,7 @@
 
 import json
 import math
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -271,3 +272,130 @@ def test_a_command_gives_up_at_its_time_limit(capsys, monkeypatch):
     from taptraj.deadline import check
 
     check()  # outside a command: no limit
+
+
+# --------------------------------------------------------------------------- outputs checked before the work
+NOISY = str(ROOT / "problems" / "paper_noisy_world.yaml")
+DISK_TAP = str(ROOT / "problems" / "disk_tap.yaml")
+CLEAN = ROOT / "problems" / "experiments" / "clean_disk"
+
+
+def refused_line(capsys, *argv) -> str:
+    code, out, err = run(capsys, *argv)
+    assert code == 2 and err.count("\n") == 1 and "Traceback" not in err, (code, err)
+    return err
+
+
+@pytest.mark.skipif(not Path("/proc/self").is_dir(), reason="needs /proc (Linux): a folder no one can write")
+@pytest.mark.parametrize("argv, flag", [
+    (["experiment", "sensitivity", NOISY, "--out", "/proc/r"], "--out /proc/r"),
+    (["experiment", "positioning", NOISY, "--out", "/proc/r", "--trials", "1"], "--out /proc/r"),
+    (["synth", "/proc/r", "--problem", DISK_TAP, "--trials", "6"], "OUT /proc/r"),
+    (["solve", NOISY, "--rrd", "/proc/r.rrd"], "--rrd /proc/r.rrd"),
+    (["diagnose", str(CLEAN), "--report", "/proc/r.md"], "--report /proc/r.md"),
+    (["experiment", "tradeoff", NOISY, "--out", "/proc/self/r", "--trials", "1"], "--out /proc/self/r"),
+])
+def test_unwritable_outputs_are_refused_before_any_work(capsys, argv, flag):
+    """Issue 20: `--out /proc/r` computed for 49 s before an internal error; now one line at once."""
+    import time
+
+    t = time.process_time()
+    err = refused_line(capsys, *argv)
+    assert flag in err and "cannot create files" in err
+    assert time.process_time() - t < 5  # refused before the computation (a sensitivity run takes a minute)
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root may write into a read-only folder")
+def test_read_only_parent_is_refused_before_any_work(capsys, tmp_path):
+    ro = tmp_path / "ro"
+    ro.mkdir()
+    ro.chmod(0o555)
+    try:
+        assert "cannot create files" in refused_line(capsys, "synth", str(ro / "out"), "--problem", DISK_TAP)
+        assert "cannot create files" in refused_line(capsys, "experiment", "sensitivity", NOISY, "--out",
+                                                     str(ro / "out"))
+    finally:
+        ro.chmod(0o755)
+
+
+def test_a_failed_synth_names_file_and_trial_and_leaves_nothing(capsys, tmp_path):
+    """Issue 20: table_tilt on a table of mu 0.02 cannot be integrated; the line says where, no out/ stays."""
+    p = tmp_path / "lowmu.yaml"
+    p.write_text(Path(DISK_TAP).read_text().replace("surface:\n  mu: 0.3", "surface:\n  mu: 0.02"))
+    out = tmp_path / "out"
+    err = refused_line(capsys, "synth", str(out), "--problem", str(p), "--trials", "6", "--effect", "table_tilt",
+                       "--param", "slope_x=0.1")
+    assert f"{p}: trial_000" in err and "slide integration failed" in err
+    assert sorted(x.name for x in tmp_path.iterdir()) == ["lowmu.yaml"]
+    # an existing empty folder stays, empty
+    out.mkdir()
+    refused_line(capsys, "synth", str(out), "--problem", str(p), "--trials", "6", "--effect", "table_tilt",
+                 "--param", "slope_x=0.1")
+    assert out.is_dir() and not any(out.iterdir())
+
+
+@pytest.mark.parametrize("rate", ["1e-300", "1", "50"])
+def test_synth_refuses_a_rate_diagnose_cannot_use(capsys, tmp_path, rate):
+    err = refused_line(capsys, "synth", str(tmp_path / "out"), "--problem", DISK_TAP, "--trials", "6",
+                       "--rate", rate)
+    assert f"--rate {float(rate):g} Hz" in err and "sample(s)" in err
+    assert not any(tmp_path.iterdir())
+
+
+def test_synth_refuses_fewer_trials_than_diagnose_needs(capsys, tmp_path):
+    assert "--trials: must be >= 6" in refused_line(capsys, "synth", str(tmp_path / "o"), "--problem", DISK_TAP,
+                                                    "--trials", "5")
+
+
+# --------------------------------------------------------------------------- trial files stay in their folder
+def _experiment_with_file(tmp_path, name, link_to=None):
+    import shutil
+
+    import yaml
+
+    folder = tmp_path / "exp"
+    shutil.copytree(CLEAN, folder)
+    doc = yaml.safe_load((folder / "experiment.yaml").read_text())
+    if link_to is not None:
+        (folder / name).unlink(missing_ok=True)
+        (folder / name).symlink_to(link_to)
+    else:
+        doc["trials"][0]["file"] = name
+    (folder / "experiment.yaml").write_text(yaml.safe_dump(doc, sort_keys=False))
+    return folder
+
+
+@pytest.mark.parametrize("case", ["absolute", "dotdot", "link"])
+def test_trial_files_outside_the_folder_are_refused(capsys, tmp_path, case):
+    """Issue 20: `file: /etc/passwd` was opened and parsed, a link to ../outside.csv read."""
+    from taptraj.diagnosis.experiment import load_experiment
+
+    outside = tmp_path / "outside.csv"
+    outside.write_text((CLEAN / "trial_000.csv").read_text())
+    folder = {"absolute": lambda: _experiment_with_file(tmp_path, str(outside)),
+              "dotdot": lambda: _experiment_with_file(tmp_path, "../outside.csv"),
+              "link": lambda: _experiment_with_file(tmp_path, "trial_000.csv", link_to=outside)}[case]()
+    err = refused_line(capsys, "diagnose", str(folder))
+    assert "trials[0].file" in err and ("inside the experiment folder" in err or "outside the experiment folder" in err)
+    assert "--allow-outside" in err
+    assert load_experiment(folder, allow_outside=True).trials[0].t.size > 10  # the explicit option reads it
+
+
+def test_a_link_inside_the_folder_is_read(tmp_path):
+    from taptraj.diagnosis.experiment import load_experiment
+
+    folder = _experiment_with_file(tmp_path, "trial_000.csv", link_to=CLEAN / "trial_001.csv")
+    (folder / "data").mkdir()
+    (folder / "data" / "t1.csv").write_text((CLEAN / "trial_001.csv").read_text())
+    (folder / "trial_000.csv").unlink()
+    (folder / "trial_000.csv").symlink_to("data/t1.csv")
+    assert load_experiment(folder).trials[0].t.size > 10
+
+
+# --------------------------------------------------------------------------- consistency
+def test_spawn_without_a_display_is_one_warning_line(capsys, monkeypatch):
+    for v in ("DISPLAY", "WAYLAND_DISPLAY", "WAYLAND_SOCKET"):
+        monkeypatch.delenv(v, raising=False)
+    code, out, err = run(capsys, "slide", DISK, "--v0", "0.3", "0", "--omega0", "1", "--spawn")
+    assert code == 0 and "final pose" in out
+    assert err.count("\n") == 1 and "warning: --spawn: no display" in err, err

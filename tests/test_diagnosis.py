@@ -220,7 +220,7 @@ def test_real_cube_tosses(tmp_path):
     doc = yaml.safe_load((src / "experiment.yaml").read_text())
     doc["trials"] = [dict(t, file=str(src / t["file"])) for t in doc["trials"][:8]]
     (tmp_path / "experiment.yaml").write_text(yaml.safe_dump(doc, sort_keys=False))
-    exp = load_experiment(tmp_path)
+    exp = load_experiment(tmp_path, allow_outside=True)  # the trial files stay where the data are
     assert not exp.tapped and exp.rate_hz == 148.0
     d = diagnose(exp, DiagnoseSettings(skip_bad=True, folds=3, screen=2))
     # the tosses slide decimetres and come to rest; the nominal model misses them by far more than noise

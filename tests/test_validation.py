@@ -7,6 +7,7 @@ import math
 import re
 import os
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -290,7 +291,7 @@ def test_synth_names_the_problem_file_and_writes_nothing_on_a_bad_block(tmp_path
     bad = write(tmp_path, "object: {shape: polygon, mass: 0.2, vertices: [[0, 0], [0.05, 0.05], [0.05, 0], [0, 0.05]]}\n"
                 + SURFACE + STRIKER)
     out = tmp_path / "out"
-    assert main(["synth", str(out), "--problem", str(bad), "--trials", "1"]) == 2
+    assert main(["synth", str(out), "--problem", str(bad), "--trials", "6"]) == 2
     err = capsys.readouterr().err.strip()
     assert err.startswith(f"taptraj synth: error: {bad}: object.vertices:") and "\n" not in err
     assert not out.exists()
@@ -329,3 +330,97 @@ def test_a_tight_layout_that_cannot_fit_is_no_failure():
             fig.tight_layout()
         tight_layout(fig)
     plt.close(fig)
+
+
+# --------------------------------------------------------------------------- every number of a file
+def _numbers(doc, path=""):
+    """(key path as the errors print it, setter) for every number in a parsed YAML document."""
+    if isinstance(doc, dict):
+        items = [(f"{path}.{k}" if path else str(k), doc, k) for k in doc]
+    elif isinstance(doc, list):
+        items = [(f"{path}[{i}]", doc, i) for i in range(len(doc))]
+    else:
+        return []
+    out = []
+    for p, parent, k in items:
+        v = parent[k]
+        if isinstance(v, (int, float)) and not isinstance(v, bool):
+            out.append((p, parent, k))
+        else:
+            out.extend(_numbers(v, p))
+    return out
+
+
+#: where the schema documents .inf (an unstoppable striker, an unlimited top speed)
+DOCUMENTED_INFINITIES = {"striker.mass", "striker.speed.max"}
+EXPERIMENT = Path(__file__).resolve().parents[1] / "problems" / "experiments" / "clean_disk"
+
+
+def _experiment_numbers():
+    import yaml
+
+    doc = yaml.safe_load((EXPERIMENT / "experiment.yaml").read_text())
+    doc["trials"] = doc["trials"][:2]
+    return doc, [p for p, _, _ in _numbers(doc)]
+
+
+@pytest.mark.parametrize("junk", [True, False, math.nan, math.inf, -math.inf])
+def test_every_number_of_an_experiment_refuses_booleans_and_non_finite_values(tmp_path, junk):
+    """Each number of experiment.yaml (every block, rate_hz, every tap key) given a boolean, NaN or
+    an infinity is one ConfigError naming that key path (issue 20: ``rate_hz: true``, ``tap.time: .nan``)."""
+    import copy
+
+    import yaml
+
+    from taptraj.diagnosis.experiment import load_experiment
+
+    doc, paths = _experiment_numbers()
+    assert {"rate_hz", "trials[0].tap.time", "trials[1].tap.point[0]", "object.radius"} <= set(paths)
+    for path in paths:
+        if junk == math.inf and path in DOCUMENTED_INFINITIES:
+            continue
+        bad = copy.deepcopy(doc)
+        _, parent, key = next(x for x in _numbers(bad) if x[0] == path)
+        parent[key] = junk
+        folder = tmp_path / re.sub(r"\W", "_", path)
+        folder.mkdir()
+        (folder / "experiment.yaml").write_text(yaml.safe_dump(bad))
+        with pytest.raises(ConfigError) as e:
+            load_experiment(folder)
+        msg = str(e.value)
+        assert "\n" not in msg and f"experiment.yaml: {path}:" in msg, (path, msg)
+
+
+@pytest.mark.parametrize("junk", [True, math.nan, -math.inf])
+def test_every_number_of_a_world_file_refuses_booleans_and_non_finite_values(tmp_path, junk):
+    """The same for every number of a planning problem with plant: and camera: blocks."""
+    import copy
+
+    import yaml
+
+    from taptraj.experiments.setup import load_setup
+
+    doc = yaml.safe_load((Path(__file__).resolve().parents[1] / "problems" / "paper_noisy_world.yaml").read_text())
+    paths = [p for p, _, _ in _numbers(doc)]
+    assert {"plant.scatter.mu", "camera.position_noise", "error_model.translation", "goal[0]"} <= set(paths)
+    for path in paths:
+        bad = copy.deepcopy(doc)
+        _, parent, key = next(x for x in _numbers(bad) if x[0] == path)
+        parent[key] = junk
+        p = write(tmp_path, yaml.safe_dump(bad))
+        with pytest.raises(ConfigError) as e:
+            load_setup(p)
+        msg = str(e.value)
+        pose = re.sub(r"\[\d\]$", "", path) if path.startswith(("start", "goal")) else path  # a pose is one key
+        assert "\n" not in msg and f"p.yaml: {pose}:" in msg, (path, msg)
+
+
+def test_a_planning_problem_reads_its_blocks_and_ignores_the_worlds(tmp_path):
+    """``solve`` takes the experiment file (plant:, camera: are registered blocks); a typo is still named."""
+    from taptraj.problem import load_problem
+
+    world = Path(__file__).resolve().parents[1] / "problems" / "paper_noisy_world.yaml"
+    assert load_problem(world).goal[0] == 0.010
+    p = write(tmp_path, "plnt: {}\n" + world.read_text())
+    with pytest.raises(ConfigError, match=r"plnt: unknown top-level key \(did you mean 'plant'\?\)"):
+        load_problem(p)

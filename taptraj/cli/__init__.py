@@ -8,20 +8,26 @@ of computation, on one line (batch commands, whose every slide is bounded by its
 whose progress bar shows how far they got, set ``time_limit=None``). Python and numpy warnings are errors inside a command: a
 numerical failure says so on one line (exit code 2) instead of printing warnings. A bug in
 taptraj itself is one line too, ``internal error`` with exit code 1 (set ``TAPTRAJ_DEBUG=1``
-for the traceback).
+for the traceback). Ctrl-C, at any instant, prints one line, ``taptraj <command>: interrupted``,
+and exits with code 130 (128 + SIGINT, the shells' convention), leaving no output behind
+(:mod:`taptraj.cli.interrupts`).
 """
 
 from __future__ import annotations
 
-import argparse
-import os
-import re
-import sys
-import warnings
+from taptraj.cli import interrupts
 
-from taptraj import __version__
-from taptraj.deadline import COMMAND_SECONDS, time_limit
-from taptraj.errors import TaptrajError
+if interrupts.is_command():
+    interrupts.startup()  # before anything heavy: Ctrl-C while the command starts is one line too
+
+import argparse  # noqa: E402
+import os  # noqa: E402
+import re  # noqa: E402
+import sys  # noqa: E402
+import warnings  # noqa: E402
+
+from taptraj.deadline import COMMAND_SECONDS, time_limit  # noqa: E402
+from taptraj.errors import TaptrajError  # noqa: E402
 
 #: modules that add subcommands; each has ``register(subparsers)``
 COMMAND_MODULES = ("taptraj.cli.slide", "taptraj.cli.tap", "taptraj.cli.solve", "taptraj.cli.diagnose",
@@ -50,6 +56,8 @@ def one_line(text: str) -> str:
 def build_parser() -> argparse.ArgumentParser:
     import importlib
 
+    from taptraj import __version__
+
     parser = _Parser(prog="taptraj", description=__doc__.splitlines()[0])
     parser.add_argument("--version", action="version", version=f"taptraj {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -59,22 +67,34 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run ``taptraj`` with ``argv`` (default: the command line); the exit code."""
+    previous = interrupts.startup()
+    try:
+        return _main(argv)
+    finally:
+        interrupts.restore(previous)  # main may be called in-process (tests): their handler again
+
+
+def _main(argv: list[str] | None) -> int:
     from taptraj.cli.common import check_outputs, output_transaction
 
     parser = build_parser()
     args = parser.parse_args(argv)
     name = f"taptraj {args.command}"
+    interrupts.set_name(name)
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("error")  # a warning inside a command is a numerical failure, not noise
             outputs = check_outputs(args)
+            interrupts.running()  # from here Ctrl-C unwinds through the cleanup below
             try:
                 # batch commands (many bounded computations, with a progress bar) set time_limit=None
                 seconds = getattr(args, "time_limit", COMMAND_SECONDS)
                 with output_transaction(), time_limit(seconds):
                     return int(args.run(args) or 0)
             except BaseException:
-                outputs.discard_fresh()
+                with interrupts.quietly():
+                    outputs.discard_fresh()
                 raise
     except TaptrajError as e:
         print(f"{name}: error: {one_line(e)}", file=sys.stderr)
@@ -83,8 +103,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{name}: error: numerical failure ({type(w).__name__}: {one_line(w)})", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print(f"{name}: interrupted", file=sys.stderr)
-        return 130
+        return interrupts.report(name)
     except BrokenPipeError:  # e.g. `taptraj ... --json | head`: the reader left, nothing to report
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0

@@ -8,8 +8,8 @@ import math
 import sys
 from pathlib import Path
 
-from taptraj.cli.common import (MAX_RATE, add_command, count, emit_json, new_file, open_recording, real,
-                                recording_note, refuse_overwrite)
+from taptraj.cli.common import (MAX_RATE, add_command, claim_folder, count, emit_json, new_file, open_recording,
+                                real, recording_note, refuse_overwrite)
 from taptraj.errors import ConfigError, TaptrajError
 
 
@@ -29,6 +29,8 @@ def register(sub) -> None:
     p.add_argument("--report", type=new_file, metavar="PATH",
                    help="write a Markdown report with PNG figures beside it (PATH_<figure>.png)")
     p.add_argument("--skip-bad", action="store_true", help="skip bad trials with a warning instead of stopping")
+    p.add_argument("--allow-outside", action="store_true",
+                   help="read trial files outside the folder (absolute paths, '..', links leaving it)")
     p.add_argument("--folds", type=count(2, MAX_FOLDS, "the number of folds"), default=5,
                    help=f"cross-validation folds, 2 to {MAX_FOLDS} (default 5)")
     p.set_defaults(run=run_diagnose, time_limit=None)
@@ -47,7 +49,8 @@ def register(sub) -> None:
     q.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                    help="a truth parameter of the effect (default: a typical magnitude)")
     q.add_argument("--trials", type=count(1, MAX_SYNTH_TRIALS, "the number of trials"), default=30,
-                   help=f"number of trials, 1 to {MAX_SYNTH_TRIALS} (default 30)")
+                   help=f"number of trials, at most {MAX_SYNTH_TRIALS} and at least what diagnose needs (6) "
+                        "(default 30)")
     q.add_argument("--no-tap", action="store_true", help="slides from random twists instead of taps")
     q.add_argument("--rate", type=real(0.0, MAX_RATE, "Hz", lo_open=True), default=500.0, metavar="HZ",
                    help=f"sampling rate, at most {MAX_RATE:g} Hz (default 500)")
@@ -95,7 +98,7 @@ def run_diagnose(args: argparse.Namespace) -> int:
             refuse_overwrite(f, args.force)
         if not args.report.parent.is_dir():
             raise TaptrajError(f"--report {args.report}: directory {args.report.parent} does not exist")
-    exp = load_experiment(args.folder, skip_bad=args.skip_bad)
+    exp = load_experiment(args.folder, skip_bad=args.skip_bad, allow_outside=args.allow_outside)
     settings = DiagnoseSettings(folds=args.folds, seed=args.seed, workers=args.workers, skip_bad=args.skip_bad)
     with open_recording(args, "diagnose") as rec:
         bar = _Progress("diagnose")
@@ -142,14 +145,13 @@ def _params(items: list[str]) -> dict[str, float]:
 
 def run_synth(args: argparse.Namespace) -> int:
     from taptraj.config import read_problem
+    from taptraj.diagnosis.experiment import MIN_TRIALS, load_experiment
     from taptraj.diagnosis.synth import SynthSettings, synthesize
     from taptraj.model.effects import effect
 
-    if args.out.exists() and (not args.out.is_dir() or any(args.out.iterdir())) and not args.force:
-        raise TaptrajError(f"{args.out}: exists and is not empty; refusing to overwrite (pass --force or choose "
-                           "another folder)")
-    if args.trials < 1:
-        raise TaptrajError(f"--trials: must be >= 1 (got {args.trials})")
+    claim_folder(args.out, "OUT", args.force)
+    if args.trials < MIN_TRIALS:
+        raise TaptrajError(f"--trials: must be >= {MIN_TRIALS}, the fewest diagnose works with (got {args.trials})")
     for flag, v in (("--rate", args.rate), ("--noise-position", args.noise_position + 1e-300),
                     ("--noise-theta", args.noise_theta + 1e-300), ("--scatter", args.scatter + 1e-300)):
         if not (math.isfinite(v) and v > 0):
@@ -180,6 +182,11 @@ def run_synth(args: argparse.Namespace) -> int:
             case = synthesize(args.out, blocks, effects, settings, seed=args.seed, where=str(args.problem))
     except ValueError as e:
         raise TaptrajError(str(e)) from None
+    try:  # write only what diagnose can read (e.g. enough samples per trial at this --rate)
+        load_experiment(case.folder)
+    except ConfigError as e:
+        raise TaptrajError(f"the synthetic experiment is not one diagnose can use at --rate {args.rate:g} Hz "
+                           f"({e}); nothing written") from None
     out = {"folder": str(case.folder), "trials": settings.trials, "effects": [
         {"name": n, "params": v} for n, v in case.effects], "seed": args.seed, "engine": args.engine}
     if args.json:

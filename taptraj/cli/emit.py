@@ -32,13 +32,16 @@ def open_recording(args: argparse.Namespace, name: str, rate_hz: float | None = 
         yield None
         return
     refuse_overwrite(path, getattr(args, "force", False))
-    if path is not None and not path.parent.is_dir():
-        raise TaptrajError(f"--rrd {path}: directory {path.parent} does not exist")
     from taptraj.viz.log import DEFAULT_RATE_HZ
-    from taptraj.viz.recording import Recording
+    from taptraj.viz.recording import Recording, viewer_unavailable
 
     def warn(message: str) -> None:
         print(f"taptraj {args.command}: warning: --spawn: {message}", file=sys.stderr)
+
+    if path is None and (why := viewer_unavailable()):  # no viewer and no file: no recording (one warning line)
+        warn(f"{why}; not opening the viewer")
+        yield None
+        return
 
     def recording(save):
         try:

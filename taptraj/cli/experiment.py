@@ -9,7 +9,8 @@ import shlex
 import sys
 from pathlib import Path
 
-from taptraj.cli.common import add_command, count, emit_json, open_recording, recording_note, refuse_overwrite
+from taptraj.cli.common import (add_command, claim_folder, count, emit_json, open_recording, recording_note,
+                                refuse_overwrite)
 from taptraj.errors import TaptrajError
 
 CLOSED_LOOP = {
@@ -60,15 +61,9 @@ def _common(q, kind: str) -> None:
 
 
 def _out_dir(args) -> Path:
+    """The report folder, checked (new or empty, in a directory that takes new files) before any work."""
     out = args.out if args.out is not None else Path(f"{args.experiment}_{Path(args.file).stem}")
-    if out.exists() and not out.is_dir():
-        raise TaptrajError(f"--out {out}: exists and is not a folder")
-    if out.exists() and any(out.iterdir()) and not args.force:
-        raise TaptrajError(f"--out {out}: exists and is not empty; refusing to overwrite (pass --force or choose "
-                           "another folder)")
-    if not out.parent.exists():
-        raise TaptrajError(f"--out {out}: directory {out.parent} does not exist")
-    return out
+    return claim_folder(out, "--out", args.force)
 
 
 def _command(args) -> str:

@@ -7,13 +7,16 @@ not the same file as another output or as an input, and not an existing file unl
 is given. Writers use :func:`atomic_output`: the data go to a temporary file beside the target,
 which replaces it only when the whole command succeeds (:func:`output_transaction`, which
 ``main`` opens around every command), so a failed run leaves no output at all and an existing
-file is untouched until then.
+file is untouched until then. A command that writes a folder (a report, a synthetic experiment)
+checks it with :func:`claim_folder` before its work; a failed or interrupted run removes the
+folder again, or what it added to an existing one.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import shutil
 import tempfile
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -61,7 +64,8 @@ class Outputs:
     existed: dict[str, bool]
 
     def discard_fresh(self) -> None:
-        """Remove outputs that did not exist before the run (a failed run leaves nothing behind)."""
+        """Remove outputs that did not exist before the run, and what the run put into the folders
+        it claimed (:func:`claim_folder`): a failed run leaves nothing behind."""
         for dest, p in self.paths.items():
             if not self.existed[dest]:
                 try:
@@ -69,6 +73,80 @@ class Outputs:
                         p.unlink()
                 except OSError:
                     pass
+        discard_folders()
+
+
+# --------------------------------------------------------------------------- output folders
+#: folders claimed by the running command: path -> the entries it held before (None: it did not exist)
+_claimed: dict[Path, frozenset[str] | None] = {}
+
+
+def _probe(folder: Path, flag: str, shown: Path) -> None:
+    """TaptrajError unless files can be created in ``folder`` (read-only, /proc, a full disk)."""
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".taptraj.", suffix=".probe", dir=folder)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as e:
+        raise TaptrajError(f"{flag} {shown}: cannot create files in {folder} ({e.strerror or e})") from None
+
+
+def claim_folder(path: Path, flag: str, force: bool = False) -> Path:
+    """Check an output folder before any work and claim it: new (its parent a directory that takes
+    new files), or an empty directory (any directory with ``force``) that takes new files. If the
+    command then fails or is interrupted, ``main`` removes the folder again (if it was new) or
+    what the command added to it (:meth:`Outputs.discard_fresh`).
+
+    Raises
+    ------
+    TaptrajError
+        One line naming ``flag`` and the path.
+    """
+    path = Path(path)
+    if os.path.lexists(path) and not path.is_dir():
+        raise TaptrajError(f"{flag} {path}: exists and is not a folder; choose another path")
+    if path.is_dir():
+        try:
+            entries = frozenset(os.listdir(path))
+        except OSError as e:
+            raise TaptrajError(f"{flag} {path}: cannot read the folder ({e.strerror or e})") from None
+        if entries and not force:
+            raise TaptrajError(f"{flag} {path}: exists and is not empty; refusing to overwrite (pass --force or "
+                               "choose another folder)")
+        _probe(path, flag, path)
+        _claimed.setdefault(path, entries)
+        return path
+    parent = path.parent
+    if not parent.is_dir():
+        why = "does not exist" if not os.path.lexists(parent) else "is not a directory"
+        raise TaptrajError(f"{flag} {path}: directory {parent} {why}")
+    _probe(parent, flag, path)
+    _claimed.setdefault(path, None)
+    return path
+
+
+def discard_folders() -> None:
+    """Undo the claimed folders: remove a folder the run created, or the entries it added to one."""
+    while _claimed:
+        path, before = _claimed.popitem()
+        try:
+            if before is None:
+                if path.is_dir() and not path.is_symlink():
+                    shutil.rmtree(path, ignore_errors=True)
+                continue
+            for name in set(os.listdir(path)) - before:
+                p = path / name
+                if p.is_dir() and not p.is_symlink():
+                    shutil.rmtree(p, ignore_errors=True)
+                else:
+                    p.unlink(missing_ok=True)
+        except OSError:
+            pass
+
+
+def keep_folders() -> None:
+    """The run succeeded: its claimed folders stay."""
+    _claimed.clear()
 
 
 def _flag(dest: str) -> str:
@@ -111,12 +189,7 @@ def check_outputs(args: argparse.Namespace) -> Outputs:
             raise TaptrajError(f"{flag} {p}: exists and is not a regular file; choose another path")
         if exists and not force:
             raise TaptrajError(f"{p}: exists; refusing to overwrite (pass --force or choose another path)")
-        try:  # can we create files there? (a read-only directory, /proc, a full disk)
-            fd, probe = tempfile.mkstemp(prefix=f".{p.name[:100]}.", suffix=".probe", dir=parent)
-            os.close(fd)
-            os.unlink(probe)
-        except OSError as e:
-            raise TaptrajError(f"{flag} {p}: cannot create files in {parent} ({e.strerror or e})") from None
+        _probe(parent, flag, p)  # can we create files there? (a read-only directory, /proc, a full disk)
         existed[dest] = exists
     return Outputs(paths, existed)
 
@@ -140,8 +213,12 @@ def output_transaction() -> Iterator[None]:
     outer, _pending = _pending, []
     try:
         yield
-        for tmp, path in _pending:
-            os.replace(tmp, path)
+        from taptraj.cli.interrupts import quietly
+
+        with quietly():  # the replacements all happen, Ctrl-C or not
+            for tmp, path in _pending:
+                os.replace(tmp, path)
+            keep_folders()
     finally:
         for tmp, _ in _pending:
             tmp.unlink(missing_ok=True)

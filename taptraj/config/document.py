@@ -33,6 +33,8 @@ DOCUMENT_KEYS: dict[str, str] = {
     "max_taps": "planning: the tap budget (taptraj.problem)",
     "error_model": "planning: the model of a tap's error (taptraj.problem)",
     "planner": "planning: which planner and its settings (taptraj.problem)",
+    "plant": "experiments: the simulated world that executes taps (taptraj.experiments.plant)",
+    "camera": "experiments: the simulated camera that observes poses (taptraj.experiments.camera)",
 }
 
 #: input files larger than this (bytes) are refused: problem files are a few hundred bytes

@@ -41,9 +41,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import Field, field_validator, model_validator
 
-from taptraj.config import ObjectSpec, StrikerSpec, SurfaceSpec, build_body, build_device, read_yaml, validate
+from taptraj.config import (Block, ObjectSpec, Real, StrikerSpec, SurfaceSpec, build_body, build_device, read_yaml,
+                            validate)
 from taptraj.errors import ConfigError
 from taptraj.model.effects import Model
 from taptraj.model.shapes import rotation
@@ -55,17 +56,17 @@ MIN_SLIDE = 8
 #: fewest good trials a diagnosis works with (cross-validation needs a few per fold)
 MIN_TRIALS = 6
 
-Vec2 = tuple[float, float]
+Number = Real()  # finite, not a boolean
+Vec2 = tuple[Number, Number]
 
 
-class TapSpec(BaseModel):
+class TapSpec(Block):
     """One tap: contact (object frame), inward normal (object frame), striker velocity (world)."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
     point: Vec2 = Field(description="m, contact point from the footprint centre, object frame")
     normal: Vec2 = Field(description="unit contact normal into the object, object frame")
     striker_velocity: Vec2 = Field(description="m/s, striker velocity just before impact, world frame")
-    time: float = Field(description="s, impact time on the CSV's clock")
+    time: Number = Field(description="s, impact time on the CSV's clock")
 
     @field_validator("normal")
     @classmethod
@@ -85,12 +86,11 @@ class TapSpec(BaseModel):
         return v
 
 
-class TrialSpec(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+class TrialSpec(Block):
     id: str = Field(min_length=1)
     file: str = Field(min_length=1)
     tap: TapSpec | None = None
-    slide_start: float | None = Field(None, description="s, start of the flat slide (trials without a tap)")
+    slide_start: Number | None = Field(None, description="s, start of the flat slide (trials without a tap)")
 
     @model_validator(mode="after")
     def _start(self):
@@ -99,15 +99,14 @@ class TrialSpec(BaseModel):
         return self
 
 
-class ExperimentSpec(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+class ExperimentSpec(Block):
     name: str = Field(min_length=1)
     source: str | None = None
     description: str | None = None
     object: ObjectSpec
     surface: SurfaceSpec
     striker: StrikerSpec | None = None
-    rate_hz: float = Field(gt=0, description="Hz, nominal sampling rate of the CSVs")
+    rate_hz: Real(gt=0.0) = Field(description="Hz, nominal sampling rate of the CSVs")
     trials: list[TrialSpec] = Field(min_length=1)
 
     @model_validator(mode="after")
@@ -173,11 +172,12 @@ class Experiment:
         return any(t.tap is not None for t in self.trials)
 
 
-def load_experiment(folder: str | Path, skip_bad: bool = False) -> Experiment:
+def load_experiment(folder: str | Path, skip_bad: bool = False, allow_outside: bool = False) -> Experiment:
     """Load and check an experiment folder; ConfigError (one line) for bad data.
 
     With ``skip_bad`` a trial whose CSV or tap is bad is skipped and listed in
-    ``Experiment.skipped``; errors in ``experiment.yaml``'s blocks are always fatal.
+    ``Experiment.skipped``; errors in ``experiment.yaml``'s blocks are always fatal. Trial files
+    must lie inside the folder (:func:`trial_path`) unless ``allow_outside``.
     """
     folder = Path(folder)
     if not folder.is_dir():
@@ -194,7 +194,7 @@ def load_experiment(folder: str | Path, skip_bad: bool = False) -> Experiment:
     trials, skipped = [], []
     for i, ts in enumerate(spec.trials):
         try:
-            trials.append(_load_trial(folder, yml, i, ts, model))
+            trials.append(_load_trial(folder, yml, i, ts, model, allow_outside))
         except ConfigError as e:
             if not skip_bad:
                 raise
@@ -247,9 +247,26 @@ def read_poses(path: Path) -> tuple[np.ndarray, np.ndarray]:
     return a[:, 0], a[:, 1:]
 
 
-def _load_trial(folder: Path, yml: Path, i: int, ts: TrialSpec, model: Model) -> Trial:
+def trial_path(folder: Path, name: str, where: str, allow_outside: bool = False) -> Path:
+    """The trial file ``name`` of the experiment in ``folder``: a relative path that stays inside
+    the folder, symbolic links resolved (a shared folder never makes taptraj read files outside
+    it); with ``allow_outside`` any path. ConfigError naming ``where`` otherwise."""
+    path = folder / name
+    if allow_outside:
+        return path
+    if Path(name).is_absolute() or ".." in Path(name).parts:
+        why = "an absolute path" if Path(name).is_absolute() else "a path with '..'"
+        raise ConfigError(f"{where}: {name}: {why}; trial files must lie inside the experiment folder "
+                          "(--allow-outside reads it anyway)")
+    if path.exists() and not path.resolve().is_relative_to(folder.resolve()):
+        raise ConfigError(f"{where}: {name}: a link to {path.resolve()}, outside the experiment folder "
+                          "(--allow-outside reads it anyway)")
+    return path
+
+
+def _load_trial(folder: Path, yml: Path, i: int, ts: TrialSpec, model: Model, allow_outside: bool = False) -> Trial:
     where = f"{yml}: trials[{i}]"
-    path = folder / ts.file
+    path = trial_path(folder, ts.file, f"{where}.file", allow_outside)
     if not path.is_file():
         raise ConfigError(f"{where}.file: {ts.file}: no such file")
     t, pose = read_poses(path)

@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from taptraj.errors import TaptrajError
 from taptraj.model.effects import CATALOGUE, Model, apply_all, effect
 from taptraj.model.impact import planar_impact
 from taptraj.model.shapes import Disk, rotation
@@ -122,12 +123,15 @@ def synthesize(folder: Path, blocks: dict, effects: list[tuple[str, dict]], sett
         scatter = math.exp(settings.mu_scatter * rng.standard_normal())
         world = apply_all(Model(Slider(slider.body, slider.mu * scatter, slider.torque_scale, slider.g), striker),
                           effects)
-        if settings.taps:
-            t, pose, tap = _tapped_trial(world, nominal, settings, rng)
-            trials.append({"id": tid, "file": f"{tid}.csv", "tap": tap})
-        else:
-            t, pose = _untapped_trial(world, settings, rng)
-            trials.append({"id": tid, "file": f"{tid}.csv", "tap": None, "slide_start": 0.0})
+        try:
+            if settings.taps:
+                t, pose, tap = _tapped_trial(world, nominal, settings, rng)
+                trials.append({"id": tid, "file": f"{tid}.csv", "tap": tap})
+            else:
+                t, pose = _untapped_trial(world, settings, rng)
+                trials.append({"id": tid, "file": f"{tid}.csv", "tap": None, "slide_start": 0.0})
+        except TaptrajError as e:  # name the file and the trial (the truth's mu is scattered per trial)
+            raise type(e)(f"{where}: {tid} (truth mu {world.slider.mu:.4g}): {e}") from None
         pose = pose + rng.standard_normal(pose.shape) * [settings.noise_position, settings.noise_position,
                                                           settings.noise_theta]
         _write_csv(folder / f"{tid}.csv", t, pose)

@@ -35,7 +35,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from pydantic import Field, field_validator
 
-from taptraj.config import Block, angle_field
+from taptraj.config import Block, Real, angle_field
 from taptraj.errors import ConfigError, InfeasibleError
 from taptraj.model.device import Command, TappingDevice, simulate_command
 from taptraj.model.effects import Model, apply_all, effect
@@ -50,7 +50,7 @@ class EffectSpec(Block):
     """One systematic model error: a catalogue effect and its parameter values (SI units)."""
 
     name: str = Field(description="a catalogue effect (taptraj.model.effects.CATALOGUE)")
-    values: dict[str, float] = Field(default_factory=dict, description="parameter values; others nominal")
+    values: dict[str, Real()] = Field(default_factory=dict, description="parameter values; others nominal")
 
 
 class ScatterSpec(Block):
