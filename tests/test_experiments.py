@@ -111,13 +111,38 @@ def test_the_ideal_plant_is_the_forward_model_and_scatter_of_mu_is_the_analytic_
     assert ex.final_pose[0] == pytest.approx(v0**2 / (2 * mu * G), rel=1e-6)
 
 
+def test_tradeoff_says_why_multitap_plans_its_taps():
+    """Issue 20: multitap-c3-s1.5 plans 2 taps and c3-s1 plans 6; the summary says why (the exact
+    planner's plan as a fallback; the chain entered at cone 5)."""
+    from taptraj.experiments.positioning import nominal_taps
+    from taptraj.experiments.tradeoff import sweep
+
+    setup = load_setup(PAPER_TASK)
+    rows = {v.label: v for v in sweep(setup)[0]}
+    taps, why = nominal_taps(setup, rows["multitap-c3-s1.5"])
+    assert taps == 2 and "exact planner's plan" in why
+    taps, why = nominal_taps(setup, rows["multitap-c3-s1"])
+    assert taps == 6 and "enters cone 5 of the chain: 1 + 5 taps" in why
+
+
 def test_every_tap_draws_the_same_numbers_even_when_the_striker_misses(paper):
     plant = Plant(paper.slider, paper.device)
     a, b = np.random.default_rng(3), np.random.default_rng(3)
     miss = plant.execute(Command(np.array([-0.07, 0.2, 0.0]), 0.5), np.zeros(3), a)
     assert miss.missed and np.array_equal(miss.final_pose, np.zeros(3))
-    b.standard_normal(DRAWS_PER_TAP)
+    # one standard normal per scattered quantity of plant.scatter (docs/experiments.md): table mu, torque
+    # scale, striker mu, restitution, device x and y (device_position is per world axis) and heading
+    scattered = ["mu", "torque_scale", "striker_mu", "restitution", "device_x", "device_y", "device_heading"]
+    assert len(ScatterSpec.model_fields) + 1 == len(scattered)  # the schema's keys, position counted per axis
+    b.standard_normal(len(scattered))
     assert a.standard_normal() == b.standard_normal()
+    # and a tap that lands draws the same count
+    c, d = np.random.default_rng(4), np.random.default_rng(4)
+    hit = plant.execute(Command(np.array([-0.07, 0.0, 0.0]), 0.3), np.zeros(3), c)
+    assert not hit.missed
+    d.standard_normal(len(scattered))
+    assert c.standard_normal() == d.standard_normal()
+    assert DRAWS_PER_TAP == len(scattered)  # the plant's constant says what it does
 
 
 def test_the_camera_rounds_to_its_grid_and_has_its_noise():
@@ -349,6 +374,8 @@ def test_cli_positioning_writes_the_report_and_results_keys(tmp_path, capsys):
         assert row["trials"] == 3
     assert res["calibration"]["taps"] == 20 and res["seed"] == 2
     assert "| exact | 3 |" in (out / "report.md").read_text() and "exact" in stdout
+    assert "enters cone" in res["planners"]["multitap"]["planned_why"]  # why multitap plans its taps
+    assert "## Why the nominal plans have their taps" in (out / "report.md").read_text()
     from test_viz import read
     from taptraj.viz import schema
 

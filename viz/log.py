@@ -611,7 +611,7 @@ class Logger:
             Per tap, its predicted footprint poses ``(x, y, theta)`` from the pose before the tap
             to the rest pose (an NLP's collocation nodes), world frame, m and rad.
         margins : sequence of float, optional
-            Per tap, its robustness margin (``plan/{plan}/margin`` on the ``tap`` timeline).
+            Per tap, its robustness margin, the clearance in m (``plan/{plan}/margin`` on the ``tap`` timeline).
         ellipses : sequence of array_like, shape (r, 2), optional
             Per tap, its error ellipse as a ring of (x, theta) configurations.
 

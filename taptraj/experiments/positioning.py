@@ -53,13 +53,27 @@ def planner_variants(setup: Setup) -> tuple[list[Variant], dict[str, str]]:
     return rows, skipped
 
 
-def nominal_taps(setup: Setup, variant: Variant) -> int | None:
-    """Taps of the variant's verified nominal plan (None if it does not solve)."""
+def nominal_taps(setup: Setup, variant: Variant) -> tuple[int | None, str]:
+    """Taps of the variant's verified nominal plan (None if it does not solve), and why that many:
+    its first tap's own account (a multitap chain entered at cone i: 1 + i taps; a fallback to
+    another planner's tap when no tap of its own exists from the start), or ``""``."""
     from taptraj.solving import solve
 
     problem = setup_from_dict(setup.document, setup.source, variant.overrides).problem
     plan = solve(problem, variant.kind)
-    return len(plan.taps) if plan.verified else None
+    return (len(plan.taps) if plan.verified else None), (plan_reason(plan.taps[0].extras) if plan.taps else "")
+
+
+def plan_reason(extras: dict) -> str:
+    """Why a plan starting with a tap of these ``extras`` has its number of taps, or ``""``."""
+    if "fallback" in extras:
+        return (f"no tap of its own reaches its target region from the start with the whole error ellipse "
+                f"inside, so it takes the {extras['fallback']} planner's plan")
+    if extras.get("entry"):
+        return f"its first tap enters cone {extras['cone']} of the chain: 1 + {extras['cone']} taps expected"
+    if "cone" in extras:
+        return f"the start lies in cone {extras['cone']} of the chain: {extras['cone']} taps expected"
+    return ""
 
 
 @dataclass(frozen=True, eq=False)
@@ -134,7 +148,7 @@ def run_variants(name: str, setup: Setup, variants: list[Variant], trials: int, 
     budget = setup.problem.max_taps if budget is None else budget
     results = run_jobs(jobs_for(setup, variants, trials, seed, budget), workers, dask, progress)
     runs = {v.label: results[i * trials:(i + 1) * trials] for i, v in enumerate(variants)}
-    summaries = [summarize(v.label, v.kind, runs[v.label], nominal_taps(setup, v)) for v in variants]
+    summaries = [summarize(v.label, v.kind, runs[v.label], *nominal_taps(setup, v)) for v in variants]
     cal = None
     if calibration_taps:
         p = setup.problem

@@ -192,6 +192,10 @@ def experiment_text(result: ExperimentResult, command: str = "") -> str:
             lines += ["## Receding horizon", "", "The NLP rows re-solve after every observation unless the object "
                       "rests exactly where the plan in effect predicted; a re-solve starts from the previous solution "
                       "shifted by the taps taken.", "", *solver, ""]
+    reasons = [f"* {s.label}: {s.planned_taps or 'no'} planned tap(s); {s.planned_why}." for s in result.summaries
+               if s.planned_why]
+    if reasons:
+        lines += ["## Why the nominal plans have their taps", "", *reasons, ""]
     for kind, why in result.skipped.items():
         lines.append(f"Not run: {kind} ({why}).")
     if result.skipped:

@@ -36,7 +36,9 @@ class Summary:
 
     ``planned_taps`` is the number of taps of the variant's nominal plan (the policy rolled out
     in its own model, verified), ``as_planned_rate`` the fraction of trials that succeeded in
-    exactly that many taps (the paper's "executed exactly as planned"; NaN without a plan); ``stops`` counts the trials per
+    exactly that many taps (the paper's "executed exactly as planned"; NaN without a plan),
+    ``planned_why`` why the plan has that many (e.g. the multitap cone its first tap enters, or a
+    fallback to the exact planner; ``""`` if the planner says nothing); ``stops`` counts the trials per
     :class:`~taptraj.experiments.closed_loop.StopReason`; ``histogram`` the trials per number of
     taps; ``final_position_error`` / ``final_heading_error`` the mean true final errors.
     """
@@ -64,6 +66,7 @@ class Summary:
     resolve_time_s_per_tap: float = math.nan
     solves_per_tap: float = math.nan
     failures: dict = field(default_factory=dict)
+    planned_why: str = ""
 
     def to_dict(self) -> dict:
         return {"label": self.label, "kind": self.kind, "trials": self.trials, "success_rate": self.success_rate,
@@ -71,7 +74,8 @@ class Summary:
                 "taps_std": self.taps_std, "taps_max": self.taps_max, "taps_min": self.taps_min,
                 "plan_time_s_per_tap": self.plan_time_s_per_tap,
                 "as_planned_rate": None if math.isnan(self.as_planned_rate) else self.as_planned_rate,
-                "planned_taps": self.planned_taps, "final_position_error": self.final_position_error,
+                "planned_taps": self.planned_taps, "planned_why": self.planned_why,
+                "final_position_error": self.final_position_error,
                 "final_heading_error": self.final_heading_error, "worst_position_error": self.worst_position_error,
                 "setbacks": self.setbacks, "stops": dict(self.stops),
                 "histogram": {str(k): v for k, v in sorted(self.histogram.items())},
@@ -84,7 +88,8 @@ def _finite(x: float) -> float | None:
     return None if math.isnan(x) else x
 
 
-def summarize(label: str, kind: str, trials: list[Trial], planned_taps: int | None = None) -> Summary:
+def summarize(label: str, kind: str, trials: list[Trial], planned_taps: int | None = None,
+              planned_why: str = "") -> Summary:
     """The :class:`Summary` of ``trials`` (all of one variant)."""
     if not trials:
         raise ValueError(f"{label}: no trials to summarize")
@@ -104,7 +109,7 @@ def summarize(label: str, kind: str, trials: list[Trial], planned_taps: int | No
         plan_time_s_per_tap=float(np.median(steps)) if steps else 0.0,
         as_planned_rate=(float(np.mean([t.success and t.n_taps == planned_taps for t in trials]))
                          if planned_taps else math.nan),
-        planned_taps=planned_taps,
+        planned_taps=planned_taps, planned_why=planned_why,
         final_position_error=float(np.mean([t.error.position for t in trials])),
         final_heading_error=float(np.mean([t.error.heading for t in trials])),
         worst_position_error=float(max(t.error.position for t in trials)),

@@ -48,7 +48,7 @@ def log_solution(logger, solution: NlpSolution, shot: ShotPlan | None = None, na
     logger.set_cspace_axis(direction, start[:2])
     if shot is not None:
         logger.log_object(shot.taps[0].outcome.slide.slider.body)
-    logger.log_plan(name, [t.path for t in solution.taps], margins=[t.margin.value for t in solution.taps],
+    logger.log_plan(name, [t.path for t in solution.taps], margins=[t.margin.clearance for t in solution.taps],
                     ellipses=[ellipse_ring(t, v.errors, start[:2], direction) for t in solution.taps])
     if shot is not None:
         logger.log_goal(goal, tap=0)
