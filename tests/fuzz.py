@@ -15,7 +15,14 @@ classifies what happened (:class:`Outcome`):
   whose verified final pose is not within the tolerance),
   ``touched`` (a file the user had changed without ``--force``, or the input changed),
   ``leftover`` (a failed run left an output or a temporary file behind), ``exit`` (another
-  exit code).
+  exit code);
+* ``interrupted``: a case that sends Ctrl-C at a random instant (:class:`Interrupt`, the fault
+  ``interrupt``) and gets exit code 130, exactly the line ``taptraj <command>: interrupted``
+  and nothing left behind (an interrupted case may also finish first and be judged as usual).
+
+Experiment folders may hold trial files outside the folder (an absolute path, ``..``, a link
+leaving it): an answer to those is ``wrong``. Report folders (``synth``, ``experiment --out``)
+may be unusable (:data:`BAD_FOLDERS`: /proc, under a file, a file), refused before any work.
 
 The registry. :data:`COMMANDS` maps a command name to a :class:`FuzzCommand`: a strategy for
 its document and one for its arguments after the file. Argument lists may hold
@@ -59,6 +66,7 @@ from hypothesis import HealthCheck, Phase, given, seed, settings
 from hypothesis import strategies as st
 
 from taptraj.cli import main
+from taptraj.cli.interrupts import INTERRUPTED
 from taptraj.config import DOCUMENT_KEYS
 
 
@@ -74,10 +82,11 @@ class Outcome(str, Enum):
     TOUCHED = "touched"
     LEFTOVER = "leftover"
     EXIT = "exit"
+    INTERRUPTED = "interrupted"  # Ctrl-C (an INTERRUPT case): exit 130, the one line, nothing left behind
 
     @property
     def good(self) -> bool:
-        return self in (Outcome.OK, Outcome.REFUSED)
+        return self in (Outcome.OK, Outcome.REFUSED, Outcome.INTERRUPTED)
 
 
 class OutKind(str, Enum):
@@ -116,9 +125,20 @@ class Out:
 @dataclass(frozen=True)
 class Folder:
     """A document that is a folder: file name -> content (a dict is written as YAML, bytes and
-    str as they are). The command gets the folder's path as its input."""
+    str as they are, a :class:`Link` as a symbolic link; ``{SCRATCH}`` in a YAML string is the
+    scratch directory, a name starting ``../`` lands beside the folder). The command gets the
+    folder's path as its input. ``outside``: a trial file lies outside the folder (an absolute
+    path, ``..``, a link leaving it), so an answer is wrong: it must be refused."""
 
     files: dict
+    outside: bool = False
+
+
+@dataclass(frozen=True)
+class Link:
+    """A symbolic link to ``target`` (relative to the link's folder)."""
+
+    target: str
 
 
 INPUT = object()  # stands for the input file's path in an argument list
@@ -455,7 +475,8 @@ CSV_FAULTS = {
 
 #: one thing wrong with the trials list of experiment.yaml
 TRIAL_FAULTS = ["missing file", "duplicate id", "no tap, no slide_start", "normal not unit", "point inside",
-                "striker receding", "time NaN", "few trials", "file is a folder", "rate zero"]
+                "striker receding", "time NaN", "few trials", "file is a folder", "rate zero",
+                "absolute path", "path with ..", "link leaving", "rate true", "time true"]
 
 
 @st.composite
@@ -505,6 +526,20 @@ def _data_fault(draw, doc: Folder) -> Folder:
     elif kind == "file is a folder":
         files.pop(t["file"])
         t["file"] = "."
+    elif kind in ("absolute path", "path with ..", "link leaving"):  # a good CSV, but outside the folder
+        outside = "../outside.csv"
+        files[outside] = files.pop(t["file"])
+        if kind == "absolute path":
+            t["file"] = "{SCRATCH}/outside.csv"
+        elif kind == "path with ..":
+            t["file"] = outside
+        else:
+            files[t["file"]] = Link(outside)
+        return Folder(files, outside=True)
+    elif kind == "rate true":
+        exp["rate_hz"] = True
+    elif kind == "time true":
+        t["tap"]["time"] = True
     else:
         exp["rate_hz"] = 0
     return doc
@@ -520,16 +555,19 @@ class Fault(str, Enum):
     ARGUMENT = "argument"  # one command-line value replaced by junk text
     OUTPUT = "output"  # an output path that is a directory, the input, in no directory, ...
     DATA = "data"  # (experiment folders) a trial CSV or a trial entry that is bad
+    INTERRUPT = "interrupt"  # a valid case, Ctrl-C at a random instant (see run_case)
 
 
-FAULTS = [Fault.NONE] * 6 + [Fault.VALUE] * 2 + [Fault.KEY, Fault.RAW, Fault.ARGUMENT, Fault.ARGUMENT, Fault.OUTPUT]
+FAULTS = [Fault.NONE] * 6 + [Fault.VALUE] * 2 + [Fault.KEY, Fault.RAW, Fault.ARGUMENT, Fault.ARGUMENT, Fault.OUTPUT,
+                                                  Fault.INTERRUPT]
 #: the mix for commands that read an experiment folder: bad data as often as bad values
 FOLDER_FAULTS = FAULTS + [Fault.DATA] * 3
 
 
 @st.composite
 def cases(draw, command: "FuzzCommand"):
-    """(fault, document, arguments) for ``command``: valid, or with exactly one fault."""
+    """(fault, document, arguments) for ``command``: valid, or with exactly one fault. An
+    INTERRUPT case ends its arguments with :class:`Interrupt` (the instant, CPU seconds)."""
     fault = draw(st.sampled_from(command.faults))
     doc = draw(command.documents)
     args = draw(command.arguments)
@@ -567,7 +605,17 @@ def cases(draw, command: "FuzzCommand"):
         args = args + draw(bad_outputs(option, suffix))
     elif fault is Fault.DATA and isinstance(doc, Folder):
         doc = _data_fault(draw, doc)
+    elif fault is Fault.INTERRUPT:
+        args = args + [Interrupt(draw(st.floats(0.0, 3.0)))]
     return fault, doc, args
+
+
+@dataclass(frozen=True)
+class Interrupt:
+    """Ctrl-C after ``after`` s of the harness's CPU time (the start-up included): SIGINT sent to
+    the process, as a terminal does; not an argument of the command."""
+
+    after: float
 
 
 def _replace_one(draw, x, junk):
@@ -599,6 +647,17 @@ def bad_outputs(option: str, suffix: str) -> st.SearchStrategy[list]:
     return st.sampled_from([[option, Out("out.txt", kind=kind)], [option, Out("sub/out" + suffix, kind=kind)],
                             [option, INPUT], [option, Out("", kind=kind)], [option, Out("dir" + suffix, kind=kind)],
                             [option, "/proc/out" + suffix], [option, Out("out" + suffix.upper(), kind=kind)]])
+
+
+#: output folders that must be refused before any work: where no one can create files, under a
+#: file, a file itself, in no directory (a synth or experiment report folder)
+BAD_FOLDERS = ["/proc/taptraj_out", "/proc/self/taptraj_out", "problem.yaml/out", "problem.yaml", "no/such/out"]
+
+
+def bad_folder(kind: str = "report") -> st.SearchStrategy:
+    """A bad output folder (1 in 6), else a good one (``Out`` of kind FOLDER, sometimes existing)."""
+    return st.one_of(*[st.builds(lambda e: Out(kind, e == 0, OutKind.FOLDER), st.integers(0, 3))] * 5,
+                     st.sampled_from(BAD_FOLDERS))
 
 
 L, A, W, V = 100.0, 1000.0, 1e4, 100.0  # the command line's ranges: m, rad, rad/s, m/s
@@ -739,8 +798,8 @@ SYNTH_EFFECTS = ["none", "none", "support_friction", "torque_scale", "pressure_d
 
 @st.composite
 def synth_arguments(draw) -> list:
-    out = Out("synth_out", draw(st.integers(0, 3)) == 0, OutKind.FOLDER)
-    argv: list = [out, "--problem", INPUT, "--trials", draw(_count(1, 4))]
+    out = draw(bad_folder("synth_out"))
+    argv: list = [out, "--problem", INPUT, "--trials", draw(st.sampled_from(["5", "6", "6", "7"]))]
     effect = draw(st.sampled_from(SYNTH_EFFECTS))
     if effect != "none" or draw(st.booleans()):
         argv += ["--effect", effect]
@@ -770,7 +829,7 @@ def experiment_arguments(draw) -> list:
     if draw(st.integers(0, 4)) == 0:
         argv.append(Out(out.name, out.existing, OutKind.FOLDER, implicit=True))  # the default: ./KIND_<file name>
     else:
-        argv += ["--out", Out("report", out.existing, OutKind.FOLDER)]
+        argv += ["--out", draw(bad_folder())]
     if kind != "sensitivity":
         argv += ["--trials", draw(_count(1, 2))]
         if draw(st.booleans()):
@@ -836,12 +895,17 @@ def _write_input(document, scratch: Path) -> tuple[Path, str]:
         texts = []
         for name, content in document.files.items():
             p = folder / name
+            if isinstance(content, Link):
+                p.symlink_to(content.target)
+                texts.append(f"{name}: a link to {content.target}")
+                continue
             if isinstance(content, bytes):
                 p.write_bytes(content)
             elif isinstance(content, str):
                 p.write_text(content)
             else:
-                p.write_text(yaml.safe_dump(content, sort_keys=False, default_flow_style=None, width=1000))
+                text = yaml.safe_dump(content, sort_keys=False, default_flow_style=None, width=1000)
+                p.write_text(text.replace("{SCRATCH}", str(scratch)))
             texts.append(f"{name}: " + p.read_bytes()[:400].decode("utf-8", "replace"))
         return folder, "\n".join(texts)
     src = scratch / "problem.yaml"
@@ -858,6 +922,8 @@ def run_case(command: str, document, arguments: list, scratch: Path, time_limit:
     cmd = COMMANDS.get(command)
     if cmd is not None and cmd.time_limit is not None:  # a batch command, without the 60 s limit of one command
         time_limit = cmd.time_limit
+    interrupt = next((a for a in arguments if isinstance(a, Interrupt)), None)
+    arguments = [a for a in arguments if not isinstance(a, Interrupt)]
     src, text = _write_input(document, scratch)
     (scratch / "dir.png").mkdir()
     (scratch / "dir.rrd").mkdir()
@@ -885,26 +951,47 @@ def run_case(command: str, document, arguments: list, scratch: Path, time_limit:
     def alarm(signum, frame):
         raise _Hang()
 
+    in_main = False
+
+    def ctrl_c(signum, frame):  # what a terminal does on Ctrl-C: SIGINT to the process
+        if in_main:
+            os.kill(os.getpid(), signal.SIGINT)
+
     old = signal.signal(signal.SIGALRM, alarm)
+    old_vt = signal.signal(signal.SIGVTALRM, ctrl_c)
+    old_int = signal.getsignal(signal.SIGINT)
     cwd = os.getcwd()
     os.chdir(scratch)
     signal.setitimer(signal.ITIMER_REAL, time_limit)
+    if interrupt is not None:
+        argv.append(f"# Ctrl-C after {interrupt.after:.3f} s of CPU time")
+        signal.setitimer(signal.ITIMER_VIRTUAL, max(interrupt.after, 1e-6))
     t0 = time.perf_counter()
     try:
         with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
             try:
-                code = main(argv)
+                in_main = True
+                code = main(argv[:-1] if interrupt is not None else argv)
             except SystemExit as e:  # argparse's own errors and --help/--version
                 code = e.code if isinstance(e.code, int) else (0 if e.code is None else 2)
+            finally:
+                in_main = False
     except _Hang:
         signal.setitimer(signal.ITIMER_REAL, 0)
         return Result(Outcome.HANG, None, time.perf_counter() - t0, err.getvalue(), f"over {time_limit:g} s", argv,
                       text)
+    except KeyboardInterrupt:  # Ctrl-C that got out of main
+        escaped = "KeyboardInterrupt"
     except Exception as e:  # noqa: BLE001 - an exception that got out of main is the finding
         escaped = f"{type(e).__name__}: {e}"
     finally:
         signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.setitimer(signal.ITIMER_VIRTUAL, 0)
         signal.signal(signal.SIGALRM, old)
+        signal.signal(signal.SIGVTALRM, old_vt)
+        if signal.getsignal(signal.SIGINT) is not old_int:
+            escaped = escaped or f"the SIGINT handler was left changed ({signal.getsignal(signal.SIGINT)})"
+            signal.signal(signal.SIGINT, old_int)
         os.chdir(cwd)
     seconds = time.perf_counter() - t0
     stdout, stderr = out.getvalue(), err.getvalue()
@@ -931,6 +1018,9 @@ def run_case(command: str, document, arguments: list, scratch: Path, time_limit:
     if code == 0 and any(not expected(k) for k in new):
         r.outcome, r.detail = Outcome.LEFTOVER, f"unexpected files: {[k for k in new if not expected(k)]}"
         return r
+    if code == 0 and isinstance(document, Folder) and document.outside and "--allow-outside" not in argv:
+        r.outcome, r.detail = Outcome.WRONG, "read a trial file outside the experiment folder"
+        return r
     if code == 0:
         if "--json" in argv and "--help" not in argv:
             try:
@@ -950,6 +1040,12 @@ def run_case(command: str, document, arguments: list, scratch: Path, time_limit:
         lines = stderr.splitlines()
         if len(lines) == 1:
             r.outcome = Outcome.REFUSED
+        else:
+            r.outcome, r.detail = Outcome.LINES, stderr[:300]
+        return r
+    if code == INTERRUPTED and interrupt is not None:
+        if re.fullmatch(r"taptraj[\w ]*: interrupted\n", stderr):
+            r.outcome = Outcome.INTERRUPTED
         else:
             r.outcome, r.detail = Outcome.LINES, stderr[:300]
         return r

@@ -68,11 +68,16 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     """Run ``taptraj`` with ``argv`` (default: the command line); the exit code."""
-    previous = interrupts.startup()
+    previous = interrupts.current()
+    interrupts.set_name("taptraj")  # until the arguments say which command
+    if interrupts.is_command():
+        interrupts.startup()  # Ctrl-C while the command starts ends it at once (one line, 130)
     try:
         return _main(argv)
+    except KeyboardInterrupt:  # main() called in-process, interrupted before the command ran: nothing written
+        return interrupts.report()
     finally:
-        interrupts.restore(previous)  # main may be called in-process (tests): their handler again
+        interrupts.restore(previous)  # main called in-process (tests): their handler again
 
 
 def _main(argv: list[str] | None) -> int:
@@ -103,7 +108,7 @@ def _main(argv: list[str] | None) -> int:
         print(f"{name}: error: numerical failure ({type(w).__name__}: {one_line(w)})", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        return interrupts.report(name)
+        return interrupts.report()
     except BrokenPipeError:  # e.g. `taptraj ... --json | head`: the reader left, nothing to report
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0

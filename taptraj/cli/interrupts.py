@@ -38,17 +38,21 @@ def _exit_now(signum, frame) -> None:  # the startup handler: nothing to clean u
         os._exit(INTERRUPTED)
 
 
-def startup(name: str = "taptraj"):
-    """Until :func:`running`: Ctrl-C prints :func:`message` and exits :data:`INTERRUPTED` at once.
-    The handler it replaced (to restore), or None."""
+def startup(name: str = "taptraj") -> None:
+    """Until :func:`running`: Ctrl-C prints :func:`message` and exits :data:`INTERRUPTED` at once."""
     global _name
     _name = name
     if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:  # started with Ctrl-C ignored (nohup, `&`): keep it so
-        return None
+        return
     try:
-        return signal.signal(signal.SIGINT, _exit_now)
+        signal.signal(signal.SIGINT, _exit_now)
     except ValueError:  # not the main thread (main() called from a thread): leave Python's handler
-        return None
+        pass
+
+
+def current():
+    """The SIGINT handler now (to :func:`restore` after a command run in-process)."""
+    return signal.getsignal(signal.SIGINT)
 
 
 def is_command() -> bool:
@@ -59,7 +63,7 @@ def is_command() -> bool:
 
 
 def restore(handler) -> None:
-    """Put back the handler :func:`startup` returned."""
+    """Put back the handler :func:`current` returned."""
     if handler is not None:
         try:
             signal.signal(signal.SIGINT, handler)
@@ -113,7 +117,7 @@ def quietly() -> Iterator[None]:
         signal.signal(signal.SIGINT, old)
 
 
-def report(name: str) -> int:
-    """Print the interrupted line; :data:`INTERRUPTED`."""
-    print(message(name), file=sys.stderr)
+def report() -> int:
+    """Print the interrupted line (naming the command, once known); :data:`INTERRUPTED`."""
+    print(message(_name), file=sys.stderr)
     return INTERRUPTED
