@@ -10,12 +10,10 @@ The planning API, imported on first use (so that ``import taptraj`` and ``taptra
 from __future__ import annotations
 
 import importlib
-from importlib.metadata import PackageNotFoundError, version
 
-try:
-    __version__ = version("taptraj")
-except PackageNotFoundError:  # pragma: no cover - running from a source tree that is not installed
-    __version__ = "0+unknown"
+#: the package's version, read by the build (pyproject.toml: dynamic version) and by ``taptraj --version``
+#: (here, not from importlib.metadata, whose import costs more than the rest of ``--version``)
+__version__ = "0.1.0"
 
 _EXPORTS = {
     "load_problem": "taptraj.problem",

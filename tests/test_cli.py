@@ -271,3 +271,29 @@ def test_a_command_gives_up_at_its_time_limit(capsys, monkeypatch):
     from taptraj.deadline import check
 
     check()  # outside a command: no limit
+
+
+#: what a command imports only where it uses it (the NLP, recordings, figures, the MuJoCo engine)
+HEAVY = ("casadi", "rerun", "matplotlib", "mujoco")
+
+
+def _imported_after(code: str) -> set[str]:
+    """The top-level packages a fresh interpreter has imported after running ``code``."""
+    probe = f"import sys\n{code}\nprint(' '.join(sorted({{m.split('.')[0] for m in sys.modules}})))"
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=120, cwd=ROOT)
+    assert out.returncode == 0, out.stderr
+    return set(out.stdout.split())
+
+
+def test_version_and_help_import_nothing_heavy():
+    # not a timing assertion: what `taptraj --version` and `--help` load (bench/bench_speed.py times them)
+    loaded = _imported_after("import taptraj.cli\ntry:\n    taptraj.cli.main(['--version'])\nexcept SystemExit:\n    pass")
+    assert "taptraj" in loaded and not loaded & {*HEAVY, "numpy", "scipy", "pydantic"}, loaded
+    loaded = _imported_after("import taptraj.cli\nparser = taptraj.cli.build_parser()\nparser.format_help()")
+    assert not loaded & {*HEAVY, "numpy", "scipy", "pydantic"}, loaded
+
+
+def test_a_geometric_solve_imports_no_nlp_viewer_or_figures():
+    loaded = _imported_after("import taptraj.cli\nassert taptraj.cli.main(['solve', "
+                             f"{str(ROOT / 'problems' / 'paper_positioning.yaml')!r}, '--json']) == 0")
+    assert "numpy" in loaded and not loaded & set(HEAVY), loaded

@@ -234,7 +234,7 @@ def test_a_local_dask_cluster_gives_the_same_numbers(jobs, serial):
 
 def test_variants_come_from_the_registry():
     rows, skipped = planner_variants(load_setup(PAPER_TASK))
-    assert {r.kind for r in rows} | set(skipped) == {k.value for k in PLANNERS}
+    assert {r.kind for r in rows} | set(skipped) == set(PLANNERS)
     rows, skipped = planner_variants(load_setup(ROOT / "problems" / "square_positioning.yaml"))
     assert "multitap" in skipped and "axisymmetric" in skipped["multitap"]
 
@@ -355,7 +355,7 @@ def test_cli_positioning_writes_the_report_and_results_keys(tmp_path, capsys):
     logged = {p for p in read(rrd) if not p.startswith("__")}
     assert not [p for p in logged if schema.entity_for(p) is None]
     for kind in PLANNERS:  # every planner's trials, the NLP's included
-        assert any(p.startswith(f"world/experiment/positioning/{kind.value}/trials/t002") for p in logged), kind
+        assert any(p.startswith(f"world/experiment/positioning/{kind}/trials/t002") for p in logged), kind
     for kind in ("nlp", "robust_nlp"):  # the receding-horizon rows say how often and how long they re-solved
         row = res["planners"][kind]
         assert 0 < row["resolve_rate"] <= 1 and row["resolve_time_s_per_tap"] > 0 and row["solves_per_tap"] >= 0.5

@@ -316,5 +316,6 @@ def test_the_planner_kinds_are_separate_choices():
     from taptraj.planners.registry import PLANNERS
 
     assert {PlannerKind.NLP, PlannerKind.ROBUST_NLP} <= set(PLANNERS)
+    assert set(PLANNERS) == {k.value for k in PlannerKind}  # the registry's names are the kinds, all of them
     p = load_problem(PROBLEMS / "paper_positioning.yaml")
     assert replace(p).with_planner("robust_nlp").planner.kind == "robust_nlp"

@@ -16,12 +16,14 @@ from __future__ import annotations
 import argparse
 import math
 from collections.abc import Callable
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from taptraj.errors import TaptrajError
 from taptraj.cli.files import output_file
 from taptraj.units import parse_angle, parse_angular_rate
+
+if TYPE_CHECKING:
+    import numpy as np
 
 #: command-line ranges (SI): positions and distances, angles, speeds, spins, sample rates
 MAX_LENGTH = 100.0  # m: poses, moves, distances, goals
@@ -72,6 +74,8 @@ speed = real(-MAX_SPEED, MAX_SPEED, "m/s")
 
 def triple(values, what: str) -> np.ndarray:
     """Two lengths (m) and an angle (rad or with a unit), e.g. a pose or a move; TaptrajError naming ``what``."""
+    import numpy as np  # here, not at the top: `taptraj --help` imports no numpy
+
     try:
         return np.array([length(values[0]), length(values[1]), angle(values[2])])
     except argparse.ArgumentTypeError as e:
@@ -107,7 +111,7 @@ def _force(p: argparse.ArgumentParser) -> None:
 
 
 def _pose(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--pose", nargs=3, action=PoseAction, default=np.zeros(3), metavar=("X", "Y", "THETA"),
+    p.add_argument("--pose", nargs=3, action=PoseAction, default=(0.0, 0.0, 0.0), metavar=("X", "Y", "THETA"),
                    help="the object's footprint-centre pose at the start: m, m, angle (rad, or e.g. 10deg); "
                         "default 0 0 0")
 

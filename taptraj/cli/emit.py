@@ -11,8 +11,6 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
-import numpy as np
-
 from taptraj.errors import TaptrajError
 from taptraj.cli.files import atomic_output, refuse_overwrite
 
@@ -71,6 +69,8 @@ def emit_json(obj: dict) -> None:
 
 
 def _plain(x):
+    import numpy as np  # here, not at the top: `taptraj --help` imports no numpy
+
     if isinstance(x, dict):
         return {k: _plain(v) for k, v in x.items()}
     if isinstance(x, (list, tuple)):
@@ -85,6 +85,8 @@ def _plain(x):
 
 
 def _first_nonfinite(x, key: str = "") -> str:
+    import numpy as np
+
     if isinstance(x, dict):
         return next((r for k, v in x.items() if (r := _first_nonfinite(v, f"{key}.{k}" if key else str(k)))), "")
     if isinstance(x, (list, tuple, np.ndarray)):
@@ -95,4 +97,4 @@ def _first_nonfinite(x, key: str = "") -> str:
 
 
 def fmt_pose(p) -> str:
-    return f"x = {p[0]:+.6f} m, y = {p[1]:+.6f} m, theta = {p[2]:+.6f} rad ({np.degrees(p[2]):+.3f} deg)"
+    return f"x = {p[0]:+.6f} m, y = {p[1]:+.6f} m, theta = {p[2]:+.6f} rad ({math.degrees(p[2]):+.3f} deg)"

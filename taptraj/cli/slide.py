@@ -5,8 +5,6 @@ from __future__ import annotations
 import argparse
 import csv
 
-import numpy as np
-
 from taptraj.cli.common import (
     MAX_LENGTH,
     MAX_RATE,
@@ -23,10 +21,8 @@ from taptraj.cli.common import (
     recording_note,
     speed,
 )
-from taptraj.config import load_slider
 from taptraj.errors import TaptrajError
-from taptraj.inverse.sliding import InverseSolver, Method
-from taptraj.model.sliding import slide
+from taptraj.inverse.method import Method
 
 SHARED = ("json", "rrd", "spawn", "force", "pose")
 
@@ -70,6 +66,9 @@ def register(sub) -> None:
 
 
 def run_slide(args: argparse.Namespace) -> int:
+    from taptraj.config import load_slider
+    from taptraj.model.sliding import slide
+
     slider = load_slider(args.file)
     if args.csv is not None and not args.rate:
         raise TaptrajError("--csv needs --rate HZ")
@@ -106,6 +105,12 @@ def run_slide(args: argparse.Namespace) -> int:
 
 
 def run_inverse(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from taptraj.config import load_slider
+    from taptraj.inverse.sliding import InverseSolver
+    from taptraj.model.sliding import slide
+
     slider = load_slider(args.file)
     pose0 = np.array(args.pose, dtype=float)
     if args.heading is not None:
@@ -137,6 +142,8 @@ def run_inverse(args: argparse.Namespace) -> int:
 
 
 def _inverse_lines(sol) -> list[str]:
+    import numpy as np
+
     r = sol.residual
     lines = [
         f"v0           ({sol.v0[0]:+.6f}, {sol.v0[1]:+.6f}) m/s   |v0| = {np.hypot(*sol.v0):.6f} m/s",

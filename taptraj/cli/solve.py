@@ -20,8 +20,8 @@ def register(sub) -> None:
                     "the previous one really ended.",
     )
     p.add_argument("file", help="YAML planning problem (see problems/paper_positioning.yaml)")
-    p.add_argument("--planner", choices=[k.value for k in PLANNERS], metavar="KIND",
-                   help=f"planner kind, overriding the file's planner: ({', '.join(k.value for k in PLANNERS)})")
+    p.add_argument("--planner", choices=list(PLANNERS), metavar="KIND",
+                   help=f"planner kind, overriding the file's planner: ({', '.join(PLANNERS)})")
     p.set_defaults(run=run_solve)
 
 

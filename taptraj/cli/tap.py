@@ -5,16 +5,14 @@ from __future__ import annotations
 
 import argparse
 import math
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from taptraj.cli.common import (MAX_LENGTH, add_command, angle, atomic_output, emit_json, fmt_pose, open_recording,
                                 output_file, real, recording_note, triple)
-from taptraj.config import load_tap_problem
 from taptraj.errors import TaptrajError
-from taptraj.planners.cones import ConeStudy, study_cone
-from taptraj.planners.single_tap import TapPlanner
-from taptraj.plotting import tight_layout
+
+if TYPE_CHECKING:
+    from taptraj.planners.cones import ConeStudy
 
 
 def register(sub) -> None:
@@ -55,6 +53,11 @@ _goal_x = real(-MAX_LENGTH, MAX_LENGTH, "m")
 
 
 def run_tap(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from taptraj.config import load_tap_problem
+    from taptraj.planners.single_tap import TapPlanner
+
     slider, device = load_tap_problem(args.file)
     move = triple(args.move, "--move")
     pose0 = np.asarray(args.pose, dtype=float)
@@ -81,7 +84,7 @@ def run_tap(args: argparse.Namespace) -> int:
     print(f"predicted    {fmt_pose(plan.predicted_pose)}")
     print(f"verified     {fmt_pose(plan.verified_pose)}  (re-simulated, {o.slide.stop_time:.4f} s)")
     e = plan.error
-    print(f"error        {np.hypot(e[0], e[1]):.2e} m, {abs(e[2]):.2e} rad")
+    print(f"error        {math.hypot(e[0], e[1]):.2e} m, {abs(e[2]):.2e} rad")
     if plan.rounded_command is not None:
         r = plan.rounded_command
         print(f"rounded      device at ({r.pose[0]:+.6f}, {r.pose[1]:+.6f}) m, heading "
@@ -93,7 +96,7 @@ def run_tap(args: argparse.Namespace) -> int:
             ro = plan.rounded_outcome
             er = ro.final_pose - plan.goal_pose
             print(f"  reaches    {fmt_pose(ro.final_pose)}  (impact {ro.mode})")
-            print(f"  error      {np.hypot(er[0], er[1]):.2e} m, {abs(er[2]):.2e} rad")
+            print(f"  error      {math.hypot(er[0], er[1]):.2e} m, {abs(er[2]):.2e} rad")
     if recording_note(args):
         print(recording_note(args))
     return 0
@@ -107,13 +110,13 @@ def _log_plan(rec, plan, slider, device) -> None:
     rec.log_tap(0, c.pose, o.contact_point, o.impulse, c.speed, slide=o.slide, normal=o.contact.normal,
                 mu_contact=device.striker.mu)
     e = plan.error
-    values = {"speed": c.speed, "error_translation": float(np.hypot(e[0], e[1])), "error_rotation": float(abs(e[2]))}
+    values = {"speed": c.speed, "error_translation": float(math.hypot(e[0], e[1])), "error_rotation": float(abs(e[2]))}
     text = (f"**tap** device ({c.pose[0]:+.4f}, {c.pose[1]:+.4f}) m, heading {math.degrees(c.pose[2]):+.2f} deg, "
             f"speed {c.speed:.4f} m/s; impact {plan.mode}; verified error {values['error_translation']:.1e} m, "
             f"{values['error_rotation']:.1e} rad")
     if plan.rounded_outcome is not None:
         er = plan.rounded_outcome.final_pose - plan.goal_pose
-        values |= {"rounded_error_translation": float(np.hypot(er[0], er[1])), "rounded_error_rotation": float(abs(er[2]))}
+        values |= {"rounded_error_translation": float(math.hypot(er[0], er[1])), "rounded_error_rotation": float(abs(er[2]))}
         text += (f"; rounded to the device resolution: error {values['rounded_error_translation']:.1e} m, "
                  f"{values['rounded_error_rotation']:.1e} rad")
     rec.log_results(values, text)
@@ -138,6 +141,11 @@ def _log_cones(rec, slider, study: ConeStudy) -> None:
 
 
 def run_cone(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from taptraj.config import load_tap_problem
+    from taptraj.planners.cones import study_cone
+
     slider, device = load_tap_problem(args.file)
     goal = None
     if args.goal is not None:
@@ -189,7 +197,10 @@ def draw_cones(path, study: ConeStudy, title: str) -> None:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    import numpy as np
     from matplotlib.patches import Polygon as Patch
+
+    from taptraj.plotting import tight_layout
 
     if back is not None:
         window = study.window

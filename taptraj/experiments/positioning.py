@@ -47,9 +47,9 @@ def planner_variants(setup: Setup) -> tuple[list[Variant], dict[str, str]]:
         if why is None and not hasattr(cls, "step"):
             why = "not a feedback policy (no step(pose))"
         if why is not None:
-            skipped[kind.value] = why
+            skipped[kind] = why
             continue
-        rows.append(Variant(kind.value, kind.value))
+        rows.append(Variant(kind, kind))
     return rows, skipped
 
 

@@ -22,7 +22,6 @@ from __future__ import annotations
 import math
 from bisect import bisect_right
 from dataclasses import dataclass
-from enum import Enum
 from functools import cached_property
 
 import numpy as np
@@ -31,6 +30,7 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq, root
 
 from taptraj.errors import InfeasibleError, SolveError
+from taptraj.inverse.method import Method  # noqa: F401 (the solver's methods, re-exported)
 from taptraj.model.friction import DiskFriction, TorqueScaled
 from taptraj.model.slider import Slider, ValueCache
 from taptraj.model.sliding import MAX_EVALUATIONS, U_END, Slide, add_tail, rate_in_u, slide
@@ -342,16 +342,6 @@ def inverse_subdivision(
 
 
 # --------------------------------------------------------------------------- the general solver
-class Method(str, Enum):
-    """How :meth:`InverseSolver.solve` finds the twist."""
-
-    AUTO = "auto"  # table for axisymmetric sliders, else full
-    TABLE = "table"  # the scaling-law table and a Newton polish (axisymmetric)
-    SUBDIVISION = "subdivision"  # the paper's method (axisymmetric)
-    IGNORE_NORMAL = "ignore-normal"  # §2.1.1: match along-track distance and rotation (any object)
-    FULL = "full"  # root find on all three displacement components (any object)
-
-
 #: a verified slide may miss the goal by this much, relative to the move (else SolveError)
 RESIDUAL_TOL = 1e-6
 #: the nonaxisymmetric root finds try at most this many slides each, and all the slides of one

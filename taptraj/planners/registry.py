@@ -9,20 +9,26 @@ adds its kind to ``PlannerKind``, its options to :data:`taptraj.problem.SPECS`, 
 from __future__ import annotations
 
 import importlib
+from typing import TYPE_CHECKING
 
-from taptraj.problem import PlannerKind, Problem, planner_kind
+if TYPE_CHECKING:
+    from taptraj.problem import PlannerKind, Problem
 
-PLANNERS: dict[PlannerKind, str] = {
-    PlannerKind.EXACT: "taptraj.planners.exact:ExactPolicy",
-    PlannerKind.CONSERVATIVE: "taptraj.planners.conservative:ConservativePolicy",
-    PlannerKind.MULTITAP: "taptraj.planners.multitap:MultitapPolicy",
-    PlannerKind.NLP: "taptraj.planners.nlp:NlpPolicy",
-    PlannerKind.ROBUST_NLP: "taptraj.planners.nlp:RobustNlpPolicy",
+#: keyed by the kinds' values (a ``PlannerKind`` is a ``str`` and finds its entry), so that
+#: ``taptraj solve --help`` lists them without importing the problem layer
+PLANNERS: dict[str, str] = {
+    "exact": "taptraj.planners.exact:ExactPolicy",
+    "conservative": "taptraj.planners.conservative:ConservativePolicy",
+    "multitap": "taptraj.planners.multitap:MultitapPolicy",
+    "nlp": "taptraj.planners.nlp:NlpPolicy",
+    "robust_nlp": "taptraj.planners.nlp:RobustNlpPolicy",
 }
 
 
 def planner_class(kind: PlannerKind | str):
     """The planner class of ``kind``."""
+    from taptraj.problem import planner_kind
+
     kind = planner_kind(kind)
     module, name = PLANNERS[kind].split(":")
     return getattr(importlib.import_module(module), name)
