@@ -98,16 +98,17 @@ class SlideTable:
     T - h_t``), h being the rates of :func:`~taptraj.model.sliding.rate_in_u` at s = 1. So
     ``dX/dphi = (2 X - h_x) / g``: one ODE in phi from each attracting direction (where the
     slide ends, X = h_x / 2) out to the neighbouring repelling ones (pure translation, pure
-    rotation). Two short integrations give the whole table, sampled into cubic splines; the
-    build then checks ``samples`` directions against full slides (:attr:`accuracy`).
+    rotation), collocated on ``nodes`` directions per piece (:func:`_table_piece`: fixed-step
+    Radau IIA, exact at the fixed points where the ODE is singular) and put into cubic splines.
+    :attr:`accuracy` checks ``samples`` directions against full slides.
     """
 
-    def __init__(self, slider: Slider, rtol: float = 1e-12, nodes: int = 800, samples: int = 12):
+    def __init__(self, slider: Slider, nodes: int = 1200, samples: int = 12):
         if not (slider.friction.axisymmetric and slider.friction.homogeneous):
             raise ValueError("SlideTable needs an axisymmetric, homogeneous friction law")
         self.slider = slider
         self.rho = slider.rho
-        phi, X, TH, T = _direction_table(slider, rtol, nodes)
+        phi, X, TH, T = _direction_table(slider, nodes)
         self.phi, self.X, self.THETA, self.T = phi, X, TH, T
         self._X, self._TH, self._T = (_Cubic(CubicSpline(phi, q)) for q in (X, TH, T))
         # displacement direction psi(phi) = atan2(rho Theta, X), strictly increasing 0 -> pi/2
@@ -115,7 +116,13 @@ class SlideTable:
         if np.any(np.diff(psi) <= 0):
             raise SolveError("displacement ratio is not monotone in the velocity ratio (Property 4 fails)")
         self._phi_of_psi = _Cubic(CubicSpline(psi, phi))
-        self.accuracy = self._check(samples) if samples else None
+        self._samples = samples
+
+    @cached_property
+    def accuracy(self) -> TableAccuracy | None:
+        """The table against ``samples`` full slides (None if ``samples`` is 0), measured on first
+        access: the slides cost ten times the build, which planning does not need."""
+        return self._check(self._samples) if self._samples else None
 
     def _check(self, n: int) -> TableAccuracy:
         """Compare with direct integrations at ``n`` directions between the nodes."""
@@ -180,29 +187,32 @@ def slide_table(model) -> "SlideTable":
     return SlideTable(model.slider)
 
 
-def _direction_rates(slider: Slider, phi: float):
-    """(g, h_x, h_theta, h_t) at twist direction phi with s = 1: the slide ODE's own rates."""
-    y = np.array([0.0, 0.0, 0.0, math.cos(phi), 0.0, math.sin(phi), 0.0])
+def _direction_rates(slider: Slider, phi):
+    """(g, h_x, h_theta, h_t) at twist direction(s) ``phi`` (float or array) with s = 1: the slide
+    ODE's own rates, one vectorised evaluation of :func:`~taptraj.model.sliding.rate_in_u`."""
+    phi = np.asarray(phi, dtype=float)
+    c, s = np.cos(phi), np.sin(phi)
+    y = np.zeros((7,) + phi.shape)
+    y[3], y[5] = c, s
     r = rate_in_u(0.0, y, slider, 1.0)
-    g = math.cos(phi) * r[5] - math.sin(phi) * r[3]  # dphi/du from dn/du
+    g = c * r[5] - s * r[3]  # dphi/du from dn/du
     return g, r[0], r[2], r[6]
 
 
-def _direction_table(slider: Slider, rtol: float, nodes: int):
+def _direction_table(slider: Slider, nodes: int):
     """phi (ascending) and X, Theta, T on it, from the ODEs in phi (see :class:`SlideTable`)."""
     ends = (0.0, math.pi / 2)
     grid = np.linspace(*ends, 401)[1:-1]
-    gs = np.array([_direction_rates(slider, p)[0] for p in grid])
+    gs = _direction_rates(slider, grid)[0]
     fixed = [ends[0]]
     for i in np.nonzero(np.sign(gs[:-1]) != np.sign(gs[1:]))[0]:
-        fixed.append(brentq(lambda p: _direction_rates(slider, p)[0], grid[i], grid[i + 1], xtol=1e-15))
+        fixed.append(brentq(lambda p: float(_direction_rates(slider, p)[0]), grid[i], grid[i + 1], xtol=1e-15))
     fixed.append(ends[1])
-    step = 1e-7
     pieces = []
     for lo, hi in zip(fixed[:-1], fixed[1:]):
-        g_mid = _direction_rates(slider, (lo + hi) / 2)[0]
+        g_mid = float(_direction_rates(slider, (lo + hi) / 2)[0])
         start, stop = (hi, lo) if g_mid > 0 else (lo, hi)  # the flow runs towards ``start``
-        pieces.append(_table_piece(slider, start, stop, rtol, nodes, step))
+        pieces.append(_table_piece(slider, start, stop, nodes))
     phi = np.concatenate([p[0] for p in pieces])
     order = np.argsort(phi)
     phi, vals = phi[order], np.concatenate([p[1] for p in pieces], axis=1)[:, order]
@@ -210,47 +220,48 @@ def _direction_table(slider: Slider, rtol: float, nodes: int):
     return phi[keep], vals[0][keep], vals[1][keep], vals[2][keep]
 
 
-#: attractors whose linear rate |d g / d phi| is below this are integrated with an implicit method
-STIFF_ATTRACTOR_RATE = 0.1
+#: the 3-stage Radau IIA collocation (order 5, L-stable, its last node the step's end): nodes, matrix
+_RADAU_C = np.array([(4 - math.sqrt(6)) / 10, (4 + math.sqrt(6)) / 10, 1.0])
+_RADAU_A = np.array([
+    [(88 - 7 * math.sqrt(6)) / 360, (296 - 169 * math.sqrt(6)) / 1800, (-2 + 3 * math.sqrt(6)) / 225],
+    [(296 + 169 * math.sqrt(6)) / 1800, (88 + 7 * math.sqrt(6)) / 360, (-2 - 3 * math.sqrt(6)) / 225],
+    [(16 - math.sqrt(6)) / 36, (16 + math.sqrt(6)) / 36, 1 / 9],
+])
 
 
-def _table_piece(slider: Slider, attractor: float, stop: float, rtol: float, nodes: int, step: float):
-    """Integrate dX/dphi = (2X - h)/g from the attracting direction out to ``stop``."""
-    def at_rest(p):  # the slide ends in direction p: remaining travel is the frozen-direction stop
-        g, hx, hth, ht = _direction_rates(slider, p)
-        return np.array([hx / 2, hth / 2, ht]), g
+def _table_piece(slider: Slider, attractor: float, stop: float, nodes: int):
+    """X, Theta, T on ``nodes + 2`` directions from the attracting direction out to ``stop``.
 
-    sgn = 1.0 if stop > attractor else -1.0
-    # leave the singular point along its linearisation, X' = h' / (2 - g') (and T' = h_t' / (1 - g'))
-    y_a, _ = at_rest(attractor)
-    d = 1e-6 * sgn
-    g1, *h1 = _direction_rates(slider, attractor + d)
-    g0, *h0 = _direction_rates(slider, attractor - d)
-    dg = (g1 - g0) / (2 * d)
-    dh = (np.array(h1) - np.array(h0)) / (2 * d)
-    slope = np.array([dh[0] / (2 - dg), dh[1] / (2 - dg), dh[2] / (1 - dg)])
-    p_start = attractor + sgn * step
-    y_start = y_a + slope * (p_start - attractor)
-
-    def rate(p, y):
-        g, hx, hth, ht = _direction_rates(slider, p)
-        return [(2 * y[0] - hx) / g, (2 * y[1] - hth) / g, (y[2] - ht) / g]
-
-    p_end = stop - sgn * step
-    # Near a degenerate attractor (its linear rate dg -> 0, e.g. a uniform disk at torque scale 2,
-    # where pure translation turns from repelling to attracting) g ~ (phi - phi_a)^3 and the ODE in
-    # phi is too stiff for an explicit method (DOP853 does not finish): use an implicit one there.
-    method = "Radau" if abs(dg) < STIFF_ATTRACTOR_RATE else "DOP853"
-    sol = solve_ivp(rate, (p_start, p_end), y_start, method=method, rtol=rtol,
-                    atol=rtol * np.abs(y_a).max(), dense_output=True)
-    if not sol.success:
-        raise SolveError(f"table integration failed: {sol.message}")
-    # nodes clustered at both ends of the piece, plus the exact values at the ends
-    c = (1 - np.cos(np.linspace(0, np.pi, nodes))) / 2
-    p = p_start + (p_end - p_start) * c
-    y = sol.sol(p)
-    y_stop, _ = at_rest(stop)
-    return np.concatenate([[attractor], p, [stop]]), np.column_stack([y_a, y, y_stop])
+    The ODEs ``g dX/dphi = 2 X - h_x`` (likewise Theta; ``g dT/dphi = T - h_t``) are linear in the
+    unknowns, and stiff at both ends of the piece, where g vanishes (near a degenerate attractor,
+    e.g. a uniform disk at torque scale 2, g ~ (phi - phi_a)^3). Written as they stand, multiplied
+    through by g, they are collocated step by step with Radau IIA, which is L-stable and never
+    divides by g: at a fixed point its rows give X = h_x / 2, the slide that ends in that
+    direction (the frozen-direction stop). Being linear, each step is an affine map
+    ``y_{n+1} = alpha_n y_n + beta_n`` whose coefficients come from one vectorised evaluation of
+    the rates at every stage of every step and a batch of 3 x 3 solves.
+    """
+    # nodes clustered at both ends of the piece (where the solution bends most), ends included
+    c = (1 - np.cos(np.linspace(0, np.pi, nodes + 2))) / 2
+    p = attractor + (stop - attractor) * c
+    step = np.diff(p)
+    stages = p[:-1, None] + step[:, None] * _RADAU_C  # (steps, 3)
+    g, hx, hth, ht = _direction_rates(slider, stages)
+    # F = W (Y - y_n 1) with W = A^-1 / step; g F = k Y - h  =>  (G W - k I) Y = G W 1 y_n - h
+    gw = g[:, :, None] * np.linalg.inv(_RADAU_A)[None] / step[:, None, None]
+    gw1 = gw.sum(axis=2)
+    out = np.empty((3, len(p)))
+    _, hx_a, hth_a, ht_a = (float(v) for v in _direction_rates(slider, attractor))
+    out[:, 0] = hx_a / 2, hth_a / 2, ht_a  # the slide that starts in the attracting direction
+    for rows, k, hs in ((slice(0, 2), 2.0, (hx, hth)), (slice(2, 3), 1.0, (ht,))):
+        rhs = np.stack([gw1, *hs], axis=2)  # (steps, 3 stages, 1 + len(hs))
+        sol = np.linalg.solve(gw - k * np.eye(3), rhs)[:, -1, :]  # the last stage: the step's end
+        alpha, beta = sol[:, 0], -sol[:, 1:]
+        y = out[rows, 0].copy()
+        for n in range(len(step)):
+            y = alpha[n] * y + beta[n]
+            out[rows, n + 1] = y
+    return p, out
 
 
 def _slide_directions(slider: Slider, phi: np.ndarray, rtol: float = 1e-12):
