@@ -11,6 +11,10 @@ from __future__ import annotations
 
 import importlib
 
+#: the package's version, read by the build (pyproject.toml: dynamic version) and by ``taptraj --version``
+#: (here, not from importlib.metadata, whose import costs more than the rest of ``--version``)
+__version__ = "0.1.0"
+
 _EXPORTS = {
     "load_problem": "taptraj.problem",
     "Problem": "taptraj.problem",
@@ -27,15 +31,6 @@ __all__ = sorted(_EXPORTS)
 
 
 def __getattr__(name: str):
-    if name == "__version__":  # looked up on first use: importlib.metadata costs the command's start time
-        from importlib.metadata import PackageNotFoundError, version
-
-        try:
-            value = version("taptraj")
-        except PackageNotFoundError:  # pragma: no cover - a source tree that is not installed
-            value = "0+unknown"
-        globals()[name] = value
-        return value
     if name in _EXPORTS:
         value = getattr(importlib.import_module(_EXPORTS[name]), name)
         globals()[name] = value
