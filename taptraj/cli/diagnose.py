@@ -42,10 +42,12 @@ def register(sub) -> None:
     q.add_argument("out", type=Path, help="folder to write (must not exist, or be empty, unless --force)")
     q.add_argument("--problem", required=True, metavar="FILE",
                    help="YAML file with object:, surface: and (for taps) striker: blocks: the nominal model")
-    q.add_argument("--effect", default="none", metavar="NAME",
-                   help="the hidden effect: a catalogue name, table_tilt, or none (default)")
+    q.add_argument("--effect", action="append", default=[], metavar="NAME",
+                   help="a hidden effect (repeat for two at once): a catalogue name, table_tilt, friction_patch, "
+                        "striker_mass, camera_latency, camera_scale, or none (the default)")
     q.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
-                   help="a truth parameter of the effect (default: a typical magnitude)")
+                   help="a truth parameter of the effect that has it, or EFFECT.NAME=VALUE (default: a typical "
+                        "magnitude)")
     q.add_argument("--trials", type=count(1, MAX_SYNTH_TRIALS, "the number of trials"), default=30,
                    help=f"number of trials, 1 to {MAX_SYNTH_TRIALS} (default 30)")
     q.add_argument("--no-tap", action="store_true", help="slides from random twists instead of taps")
@@ -57,6 +59,9 @@ def register(sub) -> None:
                    help="heading noise, 0 to 1 rad (default 0.1 degree)")
     q.add_argument("--scatter", type=real(0.0, 1.0), default=0.03,
                    help="relative trial-to-trial scatter of mu, 0 to 1 (default 0.03)")
+    q.add_argument("--speed", nargs=2, type=real(0.0, 10.0, "m/s", lo_open=True), default=(0.2, 0.45),
+                   metavar=("MIN", "MAX"), help="range of the centre-of-mass speeds the taps aim for, m/s "
+                   "(default 0.2 0.45; v^2 / (2 mu g) is the tap's length in translation)")
     q.add_argument("--engine", choices=["taptraj", "mujoco"], default="taptraj",
                    help="the truth simulator (mujoco: an independent physics engine, needs the mujoco extra)")
     q.set_defaults(run=run_synth, time_limit=None)
@@ -140,10 +145,43 @@ def _params(items: list[str]) -> dict[str, float]:
     return out
 
 
+def _effects(names: list[str], params: dict[str, float]) -> list[tuple[str, dict]]:
+    """``--effect`` names with their ``--param`` values (``NAME`` goes to the one effect that has it)."""
+    from taptraj.config import slider_from_blocks
+    from taptraj.diagnosis.synth import OUT_OF_CATALOGUE
+    from taptraj.model.effects import Model, effect
+    from taptraj.model.impact import Striker
+
+    probe = Model(slider_from_blocks({"shape": "disk", "radius": 0.05, "mass": 0.2}, {"mu": 0.3}), Striker())
+    names = [n for n in names if n != "none"]
+    if len(set(names)) != len(names):
+        raise TaptrajError(f"--effect: each effect at most once (got {', '.join(names)})")
+    known = {}
+    for n in names:
+        if n in OUT_OF_CATALOGUE:
+            known[n] = set(OUT_OF_CATALOGUE[n].defaults)
+            continue
+        try:
+            e = effect(n)
+        except ValueError as err:
+            raise TaptrajError(f"--effect: {err}; or one of {', '.join(OUT_OF_CATALOGUE)}") from None
+        known[n] = {p.name for p in e.parameters(probe)}
+    values: dict[str, dict] = {n: {} for n in names}
+    for key, v in params.items():
+        owner, dot, pname = key.rpartition(".")
+        owners = [owner] if dot else [n for n in names if pname in known[n]]
+        if not names:
+            raise TaptrajError("--param needs --effect")
+        if len(owners) != 1 or owners[0] not in known or pname not in known[owners[0]]:
+            raise TaptrajError(f"--param {key}: not a parameter of {' or '.join(names)}" if len(owners) < 2 else
+                               f"--param {key}: ambiguous, write EFFECT.{pname}=VALUE")
+        values[owners[0]][pname] = v
+    return [(n, values[n]) for n in names]
+
+
 def run_synth(args: argparse.Namespace) -> int:
     from taptraj.config import read_problem
     from taptraj.diagnosis.synth import SynthSettings, synthesize
-    from taptraj.model.effects import effect
 
     if args.out.exists() and (not args.out.is_dir() or any(args.out.iterdir())) and not args.force:
         raise TaptrajError(f"{args.out}: exists and is not empty; refusing to overwrite (pass --force or choose "
@@ -159,18 +197,14 @@ def run_synth(args: argparse.Namespace) -> int:
     for k in ("object", "surface") + (() if args.no_tap else ("striker",)):
         if blocks[k] is None:
             raise ConfigError(f"{args.problem}: {k}: missing" + (" (or pass --no-tap)" if k == "striker" else ""))
-    params = _params(args.param)
-    effects = []
-    if args.effect != "none":
-        try:
-            effect(args.effect)
-        except ValueError as e:
-            raise TaptrajError(f"--effect: {e}") from None
-        effects = [(args.effect, params)]
-    elif params:
-        raise TaptrajError("--param needs --effect")
+    effects = _effects(args.effect, _params(args.param))
+    if args.speed[0] > args.speed[1]:
+        raise TaptrajError(f"--speed: MIN {args.speed[0]:g} is above MAX {args.speed[1]:g}")
     settings = SynthSettings(trials=args.trials, rate_hz=args.rate, noise_position=args.noise_position,
-                             noise_theta=args.noise_theta, mu_scatter=args.scatter, taps=not args.no_tap)
+                             noise_theta=args.noise_theta, mu_scatter=args.scatter, taps=not args.no_tap,
+                             speed=tuple(args.speed))
+    if args.engine == "mujoco" and effects:
+        raise TaptrajError("--engine mujoco: the truth is MuJoCo's physics; drop --effect")
     try:
         if args.engine == "mujoco":
             from taptraj.diagnosis.mujoco_engine import synthesize_mujoco
