@@ -1,128 +1,334 @@
-"""Withheld-effect benchmark: synthesize cases with a hidden effect, diagnose them blind, tabulate.
+"""Regime-spanning benchmark of `taptraj diagnose`: withheld truths across shapes, cameras, slide lengths.
 
-    python bench/bench_diagnosis.py [--seeds 3] [--trials 30] [--workers 1] [--problem problems/disk_tap.yaml]
+    python bench/bench_diagnosis.py OUT [--profile quick|full|heldout] [--workers 2] [--only TEXT]
+    python bench/bench_diagnosis.py OUT --rescore      # the tables again from OUT/results.json
 
-For every catalogue effect, no effect (``none``) and an effect outside the catalogue
-(``table_tilt``), and every seed: ``synth`` writes 30 trials (0.1 mm / 0.1 degree noise at 500 Hz,
-3% mu scatter, the truth magnitudes of ``taptraj.diagnosis.synth.DEFAULT_TRUTH``), the diagnosis
-runs on the folder (it never reads truth.json), and the table compares. "Right stage": the truth
-effect's stage (a body effect is right in any stage with a gap); "shrink" the held-out shrink of
-the documented gap. Prints a Markdown table and the totals against the issue's targets, plus the
-median diagnosis time per case relative to the time of one 30-trial nominal batch slide measured
-in the same run.
+Writes every case of the profile (bench/diagnosis_corpus.py: regimes, truths, seeds) into
+``OUT/<case id>/`` (the folder must not hold results yet), runs ``taptraj diagnose <folder> --json``
+on each, as a user would (a separate process, default settings, no ``--skip-bad``; it never reads
+truth.json), and prints, per regime (shape / camera / slide length) and per kind of truth, the
+issue's target terms with the targets beside:
+
+* **effect right**: a control gives ``none``; one catalogue effect is named (at the ``small``
+  size, ``none`` also counts: "lenient"; "strict" does not); a pair is named with both effects
+  (``combination`` with a positive held-out shrink); a truth outside the catalogue comes out
+  ``unexplained`` or ``none``, or is named with a held-out shrink >= 0.3 ("explained away" is a
+  catalogue effect named with a shrink < 0.3).
+* **stage right**: the located stage is the truth's (``impact`` or ``sliding``; ``both`` for an
+  impact plus a sliding effect; any stage but ``none`` for a body effect; ``none`` for a control;
+  any for a camera error).
+* **none on controls**, **median held-out shrink** (``gap.shrink``, catalogue and pair cases),
+  **2-sigma coverage** (named right: every fitted parameter within 2 sigma of the truth), and
+  **CPU s / case** (the diagnosing process's user + system time; wall time beside it).
+
+A case the diagnosis refuses (exit code 2) is wrong in every column and counted as ``refused``.
+Seeds: quick and full use the tuning seeds, heldout the held-out ones (never tuned on); see
+bench/diagnosis_corpus.py.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
+import resource
+import subprocess
 import sys
-import tempfile
 import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "bench"))
 sys.path.insert(0, str(ROOT))
 
-from taptraj.diagnosis.diagnose import NONE, UNEXPLAINED, DiagnoseSettings, diagnose  # noqa: E402
-from taptraj.diagnosis.experiment import load_experiment  # noqa: E402
-from taptraj.diagnosis.synth import SynthSettings, synthesize  # noqa: E402
-from taptraj.model.effects import CATALOGUE, OUTSIDE  # noqa: E402
-from taptraj.model.sliding import slide_batch  # noqa: E402
+import diagnosis_corpus as dc  # noqa: E402
+
+#: the issue's targets (fractions; the shrink a median; seconds of CPU per 30-trial case)
+TARGETS = {"effect": 0.85, "stage": 0.90, "none": 0.95, "shrink": 0.6, "coverage": 0.90, "cpu": 20.0}
+#: a catalogue effect named with less held-out shrink than this explains an outside truth away
+EXPLAINED_AWAY = 0.3
+TIMEOUT_S = 1800
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seeds", type=int, default=3)
-    ap.add_argument("--trials", type=int, default=30)
-    ap.add_argument("--workers", type=int, default=1)
-    ap.add_argument("--problem", default=str(ROOT / "problems" / "disk_tap.yaml"))
-    ap.add_argument("--cases", nargs="*", default=None, help="subset of cases (default: all)")
-    ap.add_argument("--json", metavar="PATH", help="also write the rows as JSON")
-    args = ap.parse_args()
-    blocks = yaml.safe_load(Path(args.problem).read_text())
-    cases = args.cases or ["none", *CATALOGUE, *OUTSIDE]
-    rows = []
-    with tempfile.TemporaryDirectory() as tmp:
-        for case in cases:
-            for seed in range(args.seeds):
-                folder = Path(tmp) / f"{case}_{seed}"
-                effects = [] if case == "none" else [(case, {})]
-                synthesize(folder, blocks, effects, SynthSettings(trials=args.trials), seed=100 + seed)
-                exp = load_experiment(folder)
-                t0 = time.perf_counter()
-                d = diagnose(exp, DiagnoseSettings(seed=seed, workers=args.workers))
-                rows.append(_row(case, seed, d, time.perf_counter() - t0))
-                print(f"  {case:22s} seed {seed}: {rows[-1]['found']:22s} stage {rows[-1]['stage']:8s} "
-                      f"shrink {rows[-1]['shrink']:+.2f}  {rows[-1]['seconds']:.1f} s", file=sys.stderr, flush=True)
-        base = _baseline(exp)
-    if args.json:
-        Path(args.json).write_text(json.dumps(rows, indent=1))
-    _table(rows, base)
+# --------------------------------------------------------------------------- running one case
+def run_case(case: dc.Case, out: Path) -> dict:
+    """Write ``case`` into ``out / case.id``, diagnose it in a fresh process; the result row."""
+    folder = out / case.id
+    t0 = time.process_time()
+    case.write(folder)
+    gen_cpu = time.process_time() - t0
+    r0, w0 = resource.getrusage(resource.RUSAGE_CHILDREN), time.perf_counter()
+    try:
+        proc = subprocess.run([sys.executable, "-m", "taptraj", "diagnose", str(folder), "--json"],
+                              capture_output=True, text=True, timeout=TIMEOUT_S, env={**os.environ, "TQDM_DISABLE": "1"})
+        status = {0: "ok", 2: "refused"}.get(proc.returncode, "crashed")
+        stdout, message = proc.stdout, proc.stderr.strip().splitlines()[-1:] if proc.stderr.strip() else []
+    except subprocess.TimeoutExpired:
+        status, stdout, message = "timeout", "", [f"no answer in {TIMEOUT_S} s"]
+    r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    row = case.to_dict()
+    row["corpus_truths"] = row["truths"]
+    row["truths"] = json.loads((folder / "truth.json").read_text())["effects"] or row["truths"]
+    row.update(status=status, message=message[0] if message and status != "ok" else "",
+               cpu_s=(r1.ru_utime + r1.ru_stime) - (r0.ru_utime + r0.ru_stime), wall_s=time.perf_counter() - w0,
+               gen_cpu_s=gen_cpu)
+    if status == "ok":
+        row.update(outcome(json.loads(stdout)))
+    return row
 
 
-def _row(case, seed, d, seconds):
-    truth_stage = "none" if case == "none" else (CATALOGUE.get(case) or OUTSIDE[case]).stage.value
-    return {"case": case, "seed": seed, "found": d.effect, "stage": d.location.stage.value, "truth_stage": truth_stage,
-            "shrink": d.gap.shrink, "before": d.gap.before, "after": d.gap.after, "seconds": seconds,
-            "params": d.ranking[0].params if d.ranking else {}, "chi2": d.location.chi2}
+def outcome(d: dict) -> dict:
+    """What a diagnosis JSON says, in the benchmark's terms (robust to added keys)."""
+    loc = d.get("location") or {}
+    effect = d.get("effect")
+    named = set(str(effect).split("+")) if effect not in (None, "none", "unexplained") else set()
+    combo = d.get("combination") or None
+    combo_shrink = (combo or {}).get("shrink")
+    if combo and (combo_shrink is None or combo_shrink > 0):
+        named |= set(combo.get("effects", []))
+    ranking = d.get("ranking") or []
+    fitted = {r.get("effect"): (r.get("params") or {}, r.get("sigma") or {}) for r in ranking}
+    if combo:
+        for key, v in (combo.get("params") or {}).items():
+            name, _, p = key.rpartition(".")
+            if name:
+                fitted.setdefault(f"combo:{name}", ({}, {}))[0][p] = v
+                fitted[f"combo:{name}"][1][p] = (combo.get("sigma") or {}).get(key)
+    gap = d.get("gap") or {}
+    return {"effect": effect, "verdict": d.get("verdict"), "stage": loc.get("stage"), "channel": loc.get("channel"),
+            "named": sorted(named), "combination": (combo or {}).get("effects"), "combination_shrink": combo_shrink,
+            "shrink": gap.get("shrink"), "fitted": fitted, "skipped": len(d.get("skipped") or [])}
 
 
-def _right_stage(r) -> bool:
-    if r["truth_stage"] == "body":
-        return r["stage"] != "none"
-    return r["stage"] == r["truth_stage"]
+# --------------------------------------------------------------------------- scoring
+def truth_stage(truths: list[dict]) -> str:
+    """The stage the diagnosis should locate for these truths (``any`` when it may be any)."""
+    stages = {t["stage"] for t in truths}
+    if not stages:
+        return "none"
+    if "camera" in stages:
+        return "any"
+    if "body" in stages:
+        return "located"
+    return "both" if stages == {"impact", "sliding"} else stages.pop()
 
 
-def _baseline(exp) -> float:
-    m = exp.model
-    rng = np.random.default_rng(0)
-    tw = np.column_stack([rng.uniform(0.2, 0.4, 30), rng.uniform(-0.1, 0.1, 30), rng.uniform(-5, 5, 30)])
-    t0 = time.perf_counter()
-    for _ in range(3):
-        slide_batch(m.slider, tw, np.zeros((30, 3)), rtol=1e-5, method="RK45", u_end=10.0)
-    return (time.perf_counter() - t0) / 3
+def judge(row: dict) -> dict:
+    """Per-case verdicts: effect right (strict, lenient), stage right, explained away, covered, shrink.
+
+    ``None`` where a column does not apply (e.g. no coverage unless a catalogue effect was named right).
+    """
+    kind, ok = row["kind"], row["status"] == "ok"
+    truths = row["truths"]
+    names = {t["name"] for t in truths}
+    small = any(t.get("size") == "small" for t in row.get("corpus_truths", truths))
+    found = set(row.get("named", [])) if ok else None
+    effect = row.get("effect") if ok else None
+    j = {"effect": None, "effect_strict": None, "stage": None, "explained_away": None, "covered": None,
+         "shrink": None, "none": None}
+    if kind == "mujoco":
+        return j
+    want = truth_stage(truths)
+    stage = row.get("stage") if ok else None
+    if want == "any":
+        j["stage"] = ok
+    elif want == "located":
+        j["stage"] = ok and stage not in (None, "none")
+    else:
+        j["stage"] = ok and stage == want
+    if kind == "control":
+        j["effect"] = j["effect_strict"] = j["none"] = ok and effect == "none"
+    elif kind == "catalogue":
+        strict = ok and found == names
+        j["effect_strict"] = strict
+        j["effect"] = strict or (ok and small and effect == "none")
+        if small and ok and effect == "none":
+            j["stage"] = j["stage"] or stage == "none"
+    elif kind == "pair":
+        j["effect"] = j["effect_strict"] = ok and found == names
+    else:  # outside the catalogue
+        shrink = row.get("shrink")
+        away = ok and bool(found) and (shrink is None or shrink < EXPLAINED_AWAY)
+        j["explained_away"] = away
+        j["effect"] = j["effect_strict"] = ok and not away
+    if kind in ("catalogue", "pair") and ok:
+        j["shrink"] = row.get("shrink")
+        if j["effect_strict"]:
+            j["covered"] = covered(row)
+    return j
 
 
-def _table(rows, base):
-    print("| truth | diagnosed (per seed) | right effect | right stage | held-out shrink (mean) | median time |")
-    print("| --- | --- | --- | --- | --- | --- |")
-    cases = list(dict.fromkeys(r["case"] for r in rows))
-    tot = {"effect": [], "stage": [], "none": [], "shrink_in": [], "outside": []}
-    for c in cases:
-        rs = [r for r in rows if r["case"] == c]
-        if c == "none":
-            right = [r["found"] == NONE for r in rs]
-            tot["none"] += right
-        elif c in OUTSIDE:
-            right = [r["found"] in (UNEXPLAINED, NONE) or r["shrink"] < 0.5 for r in rs]
-            tot["outside"] += right
+def covered(row: dict) -> bool | None:
+    """Every fitted parameter of the named truth within 2 sigma of its true value (None: no sigma)."""
+    fitted = row.get("fitted") or {}
+    ok = []
+    for t in row["truths"]:
+        params, sigma = fitted.get(f"combo:{t['name']}") or fitted.get(t["name"]) or ({}, {})
+        for p, v in t["params"].items():
+            if p not in params or sigma.get(p) is None:
+                return None
+            ok.append(abs(params[p] - v) <= 2 * sigma[p] + 1e-12)
+    return all(ok) if ok else None
+
+
+def _rate(xs) -> tuple[int, int]:
+    xs = [x for x in xs if x is not None]
+    return sum(map(bool, xs)), len(xs)
+
+
+def _frac(xs) -> str:
+    k, n = _rate(xs)
+    return f"{k}/{n}" if n else "-"
+
+
+def summary(rows: list[dict], key) -> list[dict]:
+    """Rows of a table grouped by ``key(row)``: counts per column (see :func:`judge`)."""
+    groups: dict[str, list] = {}
+    for r in rows:
+        groups.setdefault(key(r), []).append(r)
+    out = []
+    for g, rs in groups.items():
+        js = [judge(r) for r in rs]
+        shr = [j["shrink"] for j in js if j["shrink"] is not None]
+        cpu = [r["cpu_s"] for r in rs if r["status"] == "ok"]
+        out.append({"group": g, "cases": len(rs), "effect": _rate(j["effect"] for j in js),
+                    "effect_strict": _rate(j["effect_strict"] for j in js), "stage": _rate(j["stage"] for j in js),
+                    "none": _rate(j["none"] for j in js), "away": _rate(j["explained_away"] for j in js),
+                    "shrink": float(np.median(shr)) if shr else None, "coverage": _rate(j["covered"] for j in js),
+                    "cpu": float(np.median(cpu)) if cpu else None,
+                    "refused": sum(r["status"] != "ok" for r in rs)})
+    return out
+
+
+def _cell(kn) -> str:
+    k, n = kn
+    return f"{k}/{n}" if n else "-"
+
+
+def table(rows: list[dict], key, title: str) -> list[str]:
+    lines = [f"| {title} | cases | effect right | (strict) | stage right | none on controls | explained away | "
+             "median shrink | 2-sigma coverage | CPU s / case | refused |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for s in summary(rows, key):
+        lines.append(f"| {s['group']} | {s['cases']} | {_cell(s['effect'])} | {_cell(s['effect_strict'])} | "
+                     f"{_cell(s['stage'])} | {_cell(s['none'])} | {_cell(s['away'])} | "
+                     f"{'-' if s['shrink'] is None else format(s['shrink'], '.2f')} | {_cell(s['coverage'])} | "
+                     f"{'-' if s['cpu'] is None else format(s['cpu'], '.1f')} | {s['refused']} |")
+    return lines
+
+
+def totals(rows: list[dict]) -> list[str]:
+    """The whole profile against the targets."""
+    js = [judge(r) for r in rows]
+    scored = [r for r in rows if r["kind"] != "mujoco"]
+
+    def pct(xs):
+        k, n = _rate(xs)
+        return (f"{100 * k / n:.0f}% ({k}/{n})" if n else "-"), (k / n if n else None)
+
+    cat = [j for j, r in zip(js, rows) if r["kind"] == "catalogue"]
+    e, _ = pct(j["effect"] for j in cat)
+    es, _ = pct(j["effect_strict"] for j in cat)
+    st, _ = pct(j["stage"] for j in js)
+    no, _ = pct(j["none"] for j in js)
+    pr, _ = pct(j["effect"] for j, r in zip(js, rows) if r["kind"] == "pair")
+    out_ok, _ = pct(j["effect"] for j, r in zip(js, rows) if r["kind"] == "outside")
+    away, _ = pct(j["explained_away"] for j in js)
+    cov, _ = pct(j["covered"] for j in js)
+    shr = [j["shrink"] for j in js if j["shrink"] is not None]
+    cpu30 = [r["cpu_s"] * 30 / r["trials"] for r in scored if r["status"] == "ok"]
+    lines = [
+        f"* effect right, catalogue cases: {e} lenient, {es} strict (target >= {100 * TARGETS['effect']:.0f}%)",
+        f"* stage right, all scored cases: {st} (target >= {100 * TARGETS['stage']:.0f}%)",
+        f"* none on clean controls: {no} (target >= {100 * TARGETS['none']:.0f}% in every regime)",
+        f"* held-out shrink, catalogue and pair cases: median "
+        f"{'-' if not shr else format(float(np.median(shr)), '.2f')} (target >= {TARGETS['shrink']})",
+        f"* two effects named together: {pr}",
+        f"* outside the catalogue: unexplained, none or shrink >= {EXPLAINED_AWAY} in {out_ok}; "
+        f"explained away (named, shrink < {EXPLAINED_AWAY}) in {away} (target 0)",
+        f"* 2-sigma coverage of named effects: {cov} (target >= {100 * TARGETS['coverage']:.0f}%)",
+        f"* CPU per case scaled to 30 trials: median "
+        f"{'-' if not cpu30 else format(float(np.median(cpu30)), '.1f')} s, max "
+        f"{'-' if not cpu30 else format(float(np.max(cpu30)), '.1f')} s (target <= {TARGETS['cpu']:.0f} s)",
+        f"* refused or failed: {sum(r['status'] != 'ok' for r in rows)} of {len(rows)}",
+    ]
+    return lines
+
+
+def cases_table(rows: list[dict]) -> list[str]:
+    lines = ["| case | truth | diagnosed | stage (truth) | shrink | CPU s |", "| --- | --- | --- | --- | --- | --- |"]
+    for r in rows:
+        t = ", ".join(f"{x['name']} {_params(x['params'])}" for x in r["truths"]) or "none"
+        if r["status"] != "ok":
+            found = f"{r['status']}: {r['message'][:80]}"
+            stage = "-"
         else:
-            right = [r["found"] == c for r in rs]
-            tot["effect"] += right
-            tot["shrink_in"] += [r["shrink"] for r in rs]
-        st = [_right_stage(r) for r in rs]
-        tot["stage"] += st
-        shrink = np.mean([r["shrink"] for r in rs])
-        med = np.median([r["seconds"] for r in rs])
-        found = ", ".join(r["found"] for r in rs)
-        print(f"| {c} | {found} | {sum(right)}/{len(rs)} | {sum(st)}/{len(rs)} | {shrink:.2f} | {med:.1f} s "
-              f"({med / base:.0f}x) |")
-    pct = lambda xs: 100 * np.mean(xs) if xs else float("nan")  # noqa: E731
-    print()
-    print(f"right effect (catalogue cases): {pct(tot['effect']):.0f}% (target >= 90%)")
-    print(f"right stage (all cases): {pct(tot['stage']):.0f}% (target >= 95%)")
-    print(f"none on clean data: {pct(tot['none']):.0f}% (target >= 95%)")
-    ins = tot["shrink_in"]
-    if ins:
-        print(f"held-out shrink, catalogue cases: median {np.median(ins):.2f}, min {np.min(ins):.2f}, "
-              f">= 0.7 in {pct([s >= 0.7 for s in ins]):.0f}% (target >= 70%)")
-    print(f"outside the catalogue: unexplained, none or shrink < 0.5 in {pct(tot['outside']):.0f}%")
-    print(f"baseline: one 30-trial batch slide (RK45, rtol 1e-5) {1e3 * base:.1f} ms")
+            found = r["effect"] + (f" (+ {'/'.join(r['combination'])})" if r.get("combination") else "")
+            stage = r["stage"]
+        shrink = r.get("shrink")
+        lines.append(f"| {r['id']} | {t} | {found} | {stage} ({truth_stage(r['truths'])}) | "
+                     f"{'-' if shrink is None else format(shrink, '+.2f')} | {r['cpu_s']:.1f} |")
+    return lines
+
+
+def _params(p: dict) -> str:
+    return " ".join(f"{k}={v:.4g}" for k, v in p.items())
+
+
+def report(rows: list[dict], profile: str) -> str:
+    load = os.getloadavg()
+    cpu = sum(r["cpu_s"] + r["gen_cpu_s"] for r in rows)
+    lines = [f"## profile {profile}: {len(rows)} cases (load average {load[0]:.1f}, {cpu / 60:.1f} min of CPU "
+             "generating and diagnosing)", ""]
+    lines += table(rows, lambda r: r["regime"] + (f" ({r['engine']})" if r["engine"] != "synth" else ""),
+                   "regime (shape/camera/length)")
+    lines += [""] + table(rows, lambda r: r["kind"] if r["kind"] not in ("catalogue",) else
+                          f"catalogue {r.get('corpus_truths', r['truths'])[0].get('size', '')}", "kind of truth")
+    lines += [""] + totals(rows) + [""] + cases_table(rows)
+    return "\n".join(lines)
+
+
+# --------------------------------------------------------------------------- the command
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("out", type=Path, help="folder for the corpus and results.json")
+    ap.add_argument("--profile", choices=["quick", "full", "heldout"], default="quick")
+    ap.add_argument("--workers", type=int, default=1, help="cases diagnosed at once (processes)")
+    ap.add_argument("--only", default=None, metavar="TEXT", help="only the cases whose id contains TEXT")
+    ap.add_argument("--rescore", action="store_true", help="print the tables of OUT/results.json again")
+    args = ap.parse_args(argv)
+    results = args.out / "results.json"
+    if args.rescore:
+        doc = json.loads(results.read_text())
+        print(report(doc["rows"], doc["profile"]))
+        return 0
+    if args.workers < 1:
+        ap.error("--workers: must be >= 1")
+    if results.exists():
+        ap.error(f"{results} exists: choose another folder (or --rescore)")
+    cases = [c for c in dc.corpus(args.profile) if args.only is None or args.only in c.id]
+    args.out.mkdir(parents=True, exist_ok=True)
+    from tqdm import tqdm
+
+    rows = []
+    with ProcessPoolExecutor(args.workers) as pool, tqdm(total=len(cases), desc=f"bench {args.profile}",
+                                                          file=sys.stderr) as bar:
+        futures = {pool.submit(run_case, c, args.out): c for c in cases}
+        for f in as_completed(futures):
+            c = futures[f]
+            row = f.result()
+            rows.append(row)
+            bar.update()
+            bar.write(f"  {c.id}: {row['status']} {row.get('effect', '')} stage {row.get('stage', '-')} "
+                      f"shrink {row.get('shrink')} cpu {row['cpu_s']:.1f} s")
+    rows.sort(key=lambda r: r["id"])
+    results.write_text(json.dumps({"profile": args.profile, "rows": rows}, indent=1, default=float) + "\n")
+    print(report(rows, args.profile))
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())
