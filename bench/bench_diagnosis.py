@@ -263,7 +263,7 @@ def cases_table(rows: list[dict]) -> list[str]:
     for r in rows:
         t = ", ".join(f"{x['name']} {_params(x['params'])}" for x in r["truths"]) or "none"
         if r["status"] != "ok":
-            found = f"{r['status']}: {r['message'][:80]}"
+            found = f"{r['status']}: {r['message'].split(r['id'] + '/', 1)[-1][:90]}"
             stage = "-"
         else:
             found = r["effect"] + (f" (+ {'/'.join(r['combination'])})" if r.get("combination") else "")
@@ -323,7 +323,7 @@ def main(argv=None) -> int:
             rows.append(row)
             bar.update()
             bar.write(f"  {c.id}: {row['status']} {row.get('effect', '')} stage {row.get('stage', '-')} "
-                      f"shrink {row.get('shrink')} cpu {row['cpu_s']:.1f} s")
+                      f"shrink {row.get('shrink')} cpu {row['cpu_s']:.1f} s", file=sys.stderr)
     rows.sort(key=lambda r: r["id"])
     results.write_text(json.dumps({"profile": args.profile, "rows": rows}, indent=1, default=float) + "\n")
     print(report(rows, args.profile))

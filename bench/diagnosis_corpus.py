@@ -222,9 +222,10 @@ def corpus(profile: str) -> list[Case]:
         sizes, outs = ("small", "medium", "large"), list(OUTSIDE)
         cat = INDEPENDENT_CATALOGUE
         for i, (shape, cam, length) in enumerate(regimes(cameras=("fine", "coarse"))):
-            trials = (8, 20, 30, 40)[i % 4]
-            cases = [[], [(cat[(2 * i) % len(cat)], sizes[i % 3])], [(cat[(2 * i + 1) % len(cat)], sizes[(i + 1) % 3])],
-                     [(outs[i % len(outs)], "outside")]]
+            k = i + i // 4  # turned by one each shape, so that no camera or length keeps the same truths
+            trials = (8, 20, 30, 40)[k % 4]
+            cases = [[], [(cat[(2 * k + i // 4) % len(cat)], sizes[k % 3])],
+                     [(cat[(2 * k + i // 4 + 1) % len(cat)], sizes[(k + 1) % 3])], [(outs[i % len(outs)], "outside")]]
             plan += [("independent", shape, cam, length, trials, t) for t in cases]
         plan += [("mujoco", "disk", "fine", "long", 30, []), ("mujoco", "disk", "coarse", "short", 20, [])]
     else:

@@ -1,0 +1,100 @@
+"""The diagnosis benchmark's corpus and scoring (bench/diagnosis_corpus.py, bench/bench_diagnosis.py):
+a known confusion table scores as the issue's terms say; the profiles span the regimes; the seeds
+are split; a corpus case writes an experiment the diagnosis loads."""
+
+import importlib.util
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+import pytest
+
+from taptraj.diagnosis.experiment import load_experiment
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _module(name):
+    if name not in sys.modules:
+        spec = importlib.util.spec_from_file_location(name, ROOT / "bench" / f"{name}.py")
+        mod = importlib.util.module_from_spec(spec)
+        sys.modules[name] = mod
+        spec.loader.exec_module(mod)
+    return sys.modules[name]
+
+
+dc = _module("diagnosis_corpus")
+bench = _module("bench_diagnosis")
+
+
+def _row(kind, truths, effect, stage, shrink=0.8, status="ok", combination=None, fitted=None, size="medium",
+         regime="disk/fine/long", cpu=10.0, trials=30):
+    named = set() if effect in ("none", "unexplained") else {effect}
+    if combination:
+        named |= set(combination)
+    ts = [{"name": n, "params": p, "stage": s, "size": size} for n, p, s in truths]
+    return {"id": f"{len(truths)}{effect}", "kind": kind, "truths": ts, "corpus_truths": ts, "status": status,
+            "message": "", "effect": effect, "stage": stage, "named": sorted(named), "combination": combination,
+            "shrink": shrink, "fitted": fitted or {}, "cpu_s": cpu, "gen_cpu_s": 0.0, "wall_s": cpu, "trials": trials,
+            "regime": regime, "engine": "synth"}
+
+
+TS = [("torque_scale", {"scale": 1.8}, "sliding")]
+ROWS = [
+    _row("control", [], "none", "none"),  # right
+    _row("control", [], "unexplained", "sliding", regime="square/coarse/short"),  # a false alarm
+    _row("catalogue", TS, "torque_scale", "sliding", fitted={"torque_scale": ({"scale": 1.75}, {"scale": 0.03})}),
+    _row("catalogue", TS, "torque_scale", "sliding", fitted={"torque_scale": ({"scale": 1.6}, {"scale": 0.03})}),
+    _row("catalogue", [("impact_restitution", {"restitution": 0.56}, "impact")], "none", "none", size="small"),
+    _row("catalogue", [("impact_friction", {"mu": 0.12}, "impact")], "support_friction", "sliding", shrink=0.2),
+    _row("pair", TS + [("impact_restitution", {"restitution": 0.7}, "impact")], "unexplained", "both",
+         combination=["impact_restitution", "torque_scale"], shrink=0.4),
+    _row("outside", [("camera_scale", {"scale": 0.03}, "camera")], "support_friction", "sliding", shrink=0.1),
+    _row("outside", [("striker_mass", {"ratio": 2.0}, "impact")], "unexplained", "impact", shrink=-0.1),
+    _row("catalogue", TS, None, None, status="refused", shrink=None),
+]
+
+
+def test_a_known_confusion_table_scores_as_documented():
+    js = [bench.judge(r) for r in ROWS]
+    assert [j["none"] for j in js[:2]] == [True, False]
+    assert [j["effect"] for j in js] == [True, False, True, True, True, False, True, False, True, False]
+    assert [j["effect_strict"] for j in js][4] is False  # a small effect answered `none`: lenient only
+    assert [j["stage"] for j in js] == [True, False, True, True, True, False, True, True, True, False]
+    assert [j["covered"] for j in js][2:4] == [True, False]  # 1.75 +- 0.03 covers 1.8; 1.6 does not
+    assert js[7]["explained_away"] is True and js[8]["explained_away"] is False
+    by = {s["group"]: s for s in bench.summary(ROWS, lambda r: r["regime"])}
+    assert by["square/coarse/short"]["none"] == (0, 1) and by["disk/fine/long"]["none"] == (1, 1)
+    assert by["disk/fine/long"]["refused"] == 1
+    assert by["disk/fine/long"]["shrink"] == pytest.approx(0.8)  # median of 0.8, 0.8, 0.8, 0.2, 0.4
+    text = "\n".join(bench.totals(ROWS))
+    assert "catalogue cases: 60% (3/5) lenient, 40% (2/5) strict" in text
+    assert "none on clean controls: 50% (1/2)" in text
+    assert "explained away (named, shrink < 0.3) in 50% (1/2)" in text
+    assert "refused or failed: 1 of 10" in text
+
+
+def test_the_profiles_span_the_regimes_and_split_the_seeds():
+    quick, full, held = (dc.corpus(p) for p in ("quick", "full", "heldout"))
+    assert len(quick) == 12 and sum(c.trials for c in quick) <= 150
+    assert {c.regime for c in full} == {"/".join(r) for r in dc.regimes()}
+    sized = {(t.name, t.size) for c in full for t in c.truths}
+    assert {(e, s) for e in dc.SIZES for s in ("small", "medium", "large")} <= sized
+    assert set(dc.OUTSIDE) <= {t.name for c in full for t in c.truths}
+    assert {c.kind for c in held} == {"control", "catalogue", "outside", "mujoco"}
+    assert {c.engine for c in held} == {"independent", "mujoco"} and {c.split for c in held} == {"heldout"}
+    tuning = {c.seed for c in quick + full}
+    assert not tuning & {c.seed for c in held}
+    assert min(c.trials for c in full + held) == 8 and max(c.trials for c in full + held) == 40
+
+
+@pytest.mark.parametrize("engine", ["synth", "independent"])
+def test_a_corpus_case_writes_an_experiment_the_diagnosis_loads(tmp_path, engine):
+    case = next(c for c in dc.corpus("full") if c.shape == "pentagon" and c.camera == "coarse"
+                and c.length == "short" and c.kind == "pair")
+    case = replace(case, engine=engine, trials=6)
+    case.write(tmp_path / "x")
+    exp = load_experiment(tmp_path / "x")
+    assert len(exp.trials) == 6
+    truth = (tmp_path / "x" / "truth.json").read_text()
+    assert all(t.name in truth for t in case.truths)
