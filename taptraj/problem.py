@@ -35,8 +35,8 @@ from typing import Annotated, Any, Literal, Union
 import numpy as np
 from pydantic import ConfigDict, Field, field_validator
 
-from taptraj.config import (Block, ObjectSpec, StrikerSpec, SurfaceSpec, angle_field, build_body, build_device,
-                            dataclass_block, read_yaml, validate)
+from taptraj.config import (Block, EffectSpec, ObjectSpec, StrikerSpec, SurfaceSpec, angle_field, apply_effects,
+                            build_body, build_device, dataclass_block, read_yaml, validate)
 from taptraj.errors import ConfigError
 from taptraj.model.device import TappingDevice
 from taptraj.geometry import wrap_angle
@@ -247,6 +247,7 @@ class _ProblemFile(Block):
     object: ObjectSpec
     surface: SurfaceSpec
     striker: StrikerSpec
+    effects: list[EffectSpec] = Field(default_factory=list)
     start: Pose = (0.0, 0.0, 0.0)
     goal: Pose
     tolerance: ToleranceSpec
@@ -311,7 +312,9 @@ class Problem:
     m, m, rad) within ``tolerance`` in at most ``max_taps`` taps of ``device``.
 
     ``error_model`` is what conservative planners guard against; ``planner`` the chosen planner's
-    options (``planner.kind`` a :class:`PlannerKind` value); ``source`` the file it came from.
+    options (``planner.kind`` a :class:`PlannerKind` value); ``source`` the file it came from;
+    ``effects`` the file's ``effects:`` as ``(name, values)`` pairs, already applied to ``slider``
+    and ``device`` (:func:`taptraj.config.apply_effects`).
     A problem holds no planner state: what planners build once (slide tables, tap fans, NLPs) they
     keep by the value of the models (:func:`taptraj.inverse.sliding.inverse_solver`).
     """
@@ -325,6 +328,7 @@ class Problem:
     max_taps: int = 8
     planner: Block = field(default_factory=ExactSpec)
     source: str = "<problem>"
+    effects: tuple = ()
 
     def __post_init__(self):
         object.__setattr__(self, "start", np.asarray(self.start, dtype=float).copy())
@@ -345,6 +349,42 @@ class Problem:
         return replace(self, planner=SPECS[kind]())
 
 
+#: the planner kinds that collocate slides (CasADi): their friction law needs a CasADi form,
+#: homogeneous (slides per unit s0^2) and free of the world heading
+COLLOCATING = (PlannerKind.NLP, PlannerKind.ROBUST_NLP)
+
+
+def _collocatable(law) -> bool:
+    if not law.homogeneous or law.heading_dependent:
+        return False
+    try:
+        law.casadi_function()
+    except Exception:  # noqa: BLE001 - a numeric-only law fails on CasADi symbols, whatever it raises
+        return False
+    return True
+
+
+def check_planner(problem: Problem, kind: PlannerKind | str | None = None) -> None:
+    """ConfigError (one line) if planner ``kind`` (default the problem's) cannot plan on the
+    problem's ``effects:``: the NLP kinds refuse an effect whose friction law they cannot collocate
+    (not homogeneous, heading-dependent, or without a CasADi form), naming it and the kinds that
+    accept it."""
+    kind = problem.kind if kind is None else planner_kind(kind)
+    if kind not in COLLOCATING or not problem.effects:
+        return
+    from taptraj.model.effects import Change, Model, effect
+
+    s = problem.slider
+    base = Model(Slider(s.body, s.mu, s.torque_scale, s.g))  # (a com_offset's body, its nominal law)
+    for name, values in problem.effects:
+        e = effect(name)
+        if e.change is Change.LAW and not _collocatable(e.apply(base, values).slider.friction):
+            others = ", ".join(k.value for k in PlannerKind if k not in COLLOCATING)
+            raise ConfigError(f"{problem.source}: effects: {name}: planner {kind.value!r} cannot collocate this "
+                              f"effect's friction law (not homogeneous, heading-dependent or numeric only); "
+                              f"the planner kinds that accept it: {others}")
+
+
 def planner_kind(kind: PlannerKind | str) -> PlannerKind:
     """``kind`` as a :class:`PlannerKind`; ConfigError naming the known kinds otherwise."""
     try:
@@ -361,10 +401,11 @@ def problem_from_dict(doc: dict, where: str = "<problem>") -> Problem:
     spec = validate(_ProblemFile, doc, where, _UNION_TAGS)
     body = build_body(spec.object, where)
     s = spec.surface
-    slider = Slider(body, s.mu, s.torque_scale, s.g)
+    slider, device, effects = apply_effects(Slider(body, s.mu, s.torque_scale, s.g), build_device(spec.striker),
+                                            spec.effects, f"{where}: effects")
     return Problem(
         slider=slider,
-        device=build_device(spec.striker),
+        device=device,
         start=np.array(spec.start),
         goal=np.array(spec.goal),
         tolerance=Tolerance(spec.tolerance.position, spec.tolerance.heading),
@@ -372,6 +413,7 @@ def problem_from_dict(doc: dict, where: str = "<problem>") -> Problem:
         max_taps=spec.max_taps,
         planner=spec.planner,
         source=where,
+        effects=effects,
     )
 
 

@@ -27,6 +27,7 @@ from taptraj.config.blocks import (MAX_POINTS, RANGE_G, RANGE_HEADING_RESOLUTION
                                    Count, Real, dataclass_block, did_you_mean, format_validation_error, validate)
 from taptraj.config.document import (DOCUMENT_KEYS, MAX_DEPTH, MAX_FILE_BYTES, check_keys, read_problem,  # noqa: F401
                                      read_yaml)
+from taptraj.config.effects import EffectSpec, apply_effects, effect_pairs  # noqa: F401
 from taptraj.config.objects import (ObjectSpec, SurfaceSpec, build_body, load_slider,  # noqa: F401
                                     slider_from_blocks)
 from taptraj.config.striker import (StrikerSpec, angle_field, build_device, device_from_block,  # noqa: F401

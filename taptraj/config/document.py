@@ -27,6 +27,7 @@ DOCUMENT_KEYS: dict[str, str] = {
     "object": "the slider's body: ObjectSpec (taptraj.config)",
     "surface": "the support surface: SurfaceSpec (taptraj.config)",
     "striker": "the tapping device: StrikerSpec (taptraj.config)",
+    "effects": "catalogue effects on top of the nominal model: EffectSpec (taptraj.config.effects)",
     "start": "planning: the object's start pose (taptraj.problem)",
     "goal": "planning: the goal pose (taptraj.problem)",
     "tolerance": "planning: how close to the goal is done (taptraj.problem)",

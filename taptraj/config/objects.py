@@ -16,6 +16,7 @@ from taptraj.config.blocks import (MAX_POINTS, RANGE_G, RANGE_HEIGHT, RANGE_INER
                                    RANGE_MU, RANGE_SIZE, RANGE_TORQUE_SCALE, RING_MAX_FRACTION, Block, Count,
                                    Point2, Real, Size, validate)
 from taptraj.config.document import read_problem
+from taptraj.config.effects import EffectSpec, apply_effects
 
 
 # --------------------------------------------------------------------------- support
@@ -103,6 +104,7 @@ class _SliderFile(BaseModel):
     model_config = ConfigDict(extra="allow", frozen=True)
     object: ObjectSpec
     surface: SurfaceSpec
+    effects: list[EffectSpec] = Field(default_factory=list)
 
 
 def build_body(obj: DiskObject | SquareObject | RectangleObject | PolygonObject, where: str = "") -> shapes.Body:
@@ -192,10 +194,15 @@ def slider_from_blocks(obj: dict, surface: dict, where: str = "<blocks>") -> Sli
     return _slider(doc, where)
 
 
-def _slider(doc: _SliderFile, where: str) -> Slider:
+def _nominal_slider(doc: _SliderFile, where: str) -> Slider:
     body = build_body(doc.object, where)
     s = doc.surface
     return Slider(body, s.mu, s.torque_scale, s.g)
+
+
+def _slider(doc: _SliderFile, where: str) -> Slider:
+    """The slider of the blocks, with the file's ``effects:`` that act on the slide."""
+    return apply_effects(_nominal_slider(doc, where), None, doc.effects, f"{where}: effects")[0]
 
 
 def load_slider(path: str | Path) -> Slider:

@@ -13,7 +13,8 @@ from taptraj.units import parse_angle
 from taptraj.config.blocks import (RANGE_HEADING_RESOLUTION, RANGE_MASS, RANGE_RESOLUTION, RANGE_SIZE, RANGE_SPEED,
                                    RANGE_STRIKER_MU, Block, Real, Size, validate)
 from taptraj.config.document import read_problem
-from taptraj.config.objects import ObjectSpec, SurfaceSpec, _slider
+from taptraj.config.effects import EffectSpec, apply_effects
+from taptraj.config.objects import ObjectSpec, SurfaceSpec, _nominal_slider
 
 
 # --------------------------------------------------------------------------- the tapping device
@@ -101,6 +102,7 @@ class _TapFile(BaseModel):
     object: ObjectSpec
     surface: SurfaceSpec
     striker: StrikerSpec
+    effects: list[EffectSpec] = Field(default_factory=list)
 
 
 def build_device(spec: StrikerSpec):
@@ -129,6 +131,9 @@ def load_tap_problem(path: str | Path):
     Returns
     -------
     (Slider, TappingDevice)
+        With the file's ``effects:`` applied (:mod:`taptraj.config.effects`).
     """
     doc = validate(_TapFile, read_problem(path), str(path))
-    return _slider(doc, str(path)), build_device(doc.striker)
+    slider, device, _ = apply_effects(_nominal_slider(doc, str(path)), build_device(doc.striker), doc.effects,
+                                      f"{path}: effects")
+    return slider, device

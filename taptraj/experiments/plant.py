@@ -35,10 +35,10 @@ from dataclasses import dataclass, replace
 import numpy as np
 from pydantic import Field, field_validator
 
-from taptraj.config import Block, angle_field
+from taptraj.config import Block, EffectSpec, angle_field, effect_pairs
 from taptraj.errors import ConfigError, InfeasibleError
 from taptraj.model.device import Command, TappingDevice, simulate_command
-from taptraj.model.effects import Model, apply_all, effect
+from taptraj.model.effects import Model, apply_all
 from taptraj.model.slider import Slider
 
 #: the number of standard normals one tap draws (mu, torque, striker mu, restitution, device x, y, heading)
@@ -46,13 +46,6 @@ DRAWS_PER_TAP = 7
 
 
 # --------------------------------------------------------------------------- configuration
-class EffectSpec(Block):
-    """One systematic model error: a catalogue effect and its parameter values (SI units)."""
-
-    name: str = Field(description="a catalogue effect (taptraj.model.effects.CATALOGUE)")
-    values: dict[str, float] = Field(default_factory=dict, description="parameter values; others nominal")
-
-
 class ScatterSpec(Block):
     """``plant.scatter``: how much the world changes from tap to tap, 1-sigma."""
 
@@ -163,13 +156,7 @@ class Plant:
     def __init__(self, slider: Slider, device: TappingDevice, spec: PlantSpec | None = None, where: str = "plant"):
         self.spec = spec or PlantSpec()
         self.device = device
-        errors = []
-        for i, e in enumerate(self.spec.effects):
-            try:
-                effect(e.name)
-            except ValueError as err:
-                raise ConfigError(f"{where}.effects[{i}].name: {err}") from None
-            errors.append((e.name, dict(e.values)))
+        errors = effect_pairs(self.spec.effects, f"{where}.effects")
         try:
             self.model = apply_all(Model(slider, device.striker), errors)
         except ValueError as err:

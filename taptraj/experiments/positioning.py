@@ -23,7 +23,6 @@ from dataclasses import dataclass, field
 from taptraj.errors import TaptrajError
 from taptraj.experiments.calibration import Calibration, calibrate
 from taptraj.experiments.closed_loop import Trial
-from taptraj.experiments.plant import Plant
 from taptraj.experiments.runner import Variant, jobs_for, run_jobs
 from taptraj.experiments.setup import Setup, setup_from_dict
 from taptraj.experiments.summary import Summary, summarize
@@ -138,7 +137,7 @@ def run_variants(name: str, setup: Setup, variants: list[Variant], trials: int, 
     cal = None
     if calibration_taps:
         p = setup.problem
-        cal = calibrate(p, Plant(p.slider, p.device, setup.plant, f"{setup.source}: plant"), calibration_taps, seed)
+        cal = calibrate(p, setup.make_plant(), calibration_taps, seed)
     paper = {v.label: (paper or {}).get(v.kind) for v in variants if (paper or {}).get(v.kind)}
     return ExperimentResult(name, setup, seed, trials, budget, list(variants), summaries, runs, dict(skipped or {}),
                             cal, paper)

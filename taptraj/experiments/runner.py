@@ -40,7 +40,6 @@ import numpy as np
 from taptraj.errors import TaptrajError
 from taptraj.experiments.camera import Camera
 from taptraj.experiments.closed_loop import Trial, run_trial, unplanned_trial
-from taptraj.experiments.plant import Plant
 from taptraj.experiments.setup import Setup, setup_from_dict
 
 #: seconds to wait for a Dask scheduler to answer
@@ -105,7 +104,7 @@ def context(job: TrialJob) -> tuple:
         setup = setup_from_dict({**job.document, "plant": job.plant, "camera": job.camera}, job.source,
                                 job.variant.overrides)
         problem = setup.problem.with_planner(job.variant.kind)
-        plant = Plant(problem.slider, problem.device, setup.plant, f"{job.source}: plant")
+        plant = setup.make_plant()
         try:
             pol = policy(problem, job.variant.kind)
         except TaptrajError as e:  # e.g. a multitap chain that cannot hold this error model

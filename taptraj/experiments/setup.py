@@ -10,7 +10,10 @@ defaults are the calibrated ones (:mod:`taptraj.experiments.plant`, :mod:`taptra
     camera: {position_noise: 0.0001, heading_noise: 0.1deg, position_resolution: 0.00025,
              heading_resolution: 0.25deg}
 
-The planner sees only the problem blocks; the plant and the camera are the world's. Errors are
+The planner sees only the problem blocks (with the problem's own ``effects:``, if any: the model it
+believes, e.g. one written by ``taptraj diagnose --write-model``); the plant and the camera are the
+world's. The plant's effects act on the *nominal* blocks (``object``, ``surface``, ``striker``),
+never on the planner's ``effects:``: :meth:`Setup.make_plant`. Errors are
 one line naming the file and the key path (``exp.yaml: plant.scatter.mu: ...``), as for
 problems. A **variant** of a setup overrides keys of the problem document (the planner kind and
 its options, the error model) without touching the file: :func:`merged`.
@@ -27,7 +30,7 @@ from pydantic import Field
 from taptraj.config import Block, read_yaml, validate
 from taptraj.errors import ConfigError
 from taptraj.experiments.camera import CameraSpec
-from taptraj.experiments.plant import PlantSpec
+from taptraj.experiments.plant import Plant, PlantSpec
 from taptraj.problem import Problem, problem_from_dict
 
 #: top-level keys of an experiment file that are not the problem's
@@ -54,6 +57,14 @@ class Setup:
     problem: Problem
     plant: PlantSpec = field(default_factory=PlantSpec)
     camera: CameraSpec = field(default_factory=CameraSpec)
+
+    def make_plant(self) -> Plant:
+        """The world: the nominal blocks (the document without its ``effects:``) with the
+        plant's effects and scatter."""
+        nominal = self.problem
+        if nominal.effects:
+            nominal = problem_from_dict({k: v for k, v in self.document.items() if k != "effects"}, self.source)
+        return Plant(nominal.slider, nominal.device, self.plant, f"{self.source}: plant")
 
 
 def merged(document: dict, overrides: dict | None) -> dict:

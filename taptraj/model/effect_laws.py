@@ -36,7 +36,8 @@ nominal value it *is* the nominal law; the support-element sums are
 
 The corrections of the last three are sums over weighted support points ``points`` (N, 2) about
 the centre of mass with ``weights`` (N,) summing to 1, the nominal pressure. All laws evaluate on
-numpy arrays of any broadcastable shape (numeric only; they have no CasADi form yet).
+numpy arrays of any broadcastable shape; :class:`LinearCombinationFriction` also on CasADi
+expressions (the NLP plans with it), the others are numeric only.
 """
 
 from __future__ import annotations
@@ -83,6 +84,13 @@ class LinearCombinationFriction(FrictionLaw):
             w = [c * np.asarray(q, dtype=float) for q in law.wrench(vx, vy, omega)]
             acc = w if acc is None else [a + q for a, q in zip(acc, w)]
         return _out(*acc)
+
+    def symbolic(self, vx, vy, omega):
+        acc = None
+        for c, law in self.terms:
+            w = [c * q for q in law.symbolic(vx, vy, omega)]
+            acc = w if acc is None else [a + q for a, q in zip(acc, w)]
+        return tuple(acc)
 
 
 def rim_weighted_law(outer: FrictionLaw, inner: FrictionLaw, rim: float) -> LinearCombinationFriction:

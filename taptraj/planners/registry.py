@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import importlib
 
-from taptraj.problem import PlannerKind, Problem, planner_kind
+from taptraj.problem import PlannerKind, Problem, check_planner, planner_kind
 
 PLANNERS: dict[PlannerKind, str] = {
     PlannerKind.EXACT: "taptraj.planners.exact:ExactPolicy",
@@ -29,5 +29,7 @@ def planner_class(kind: PlannerKind | str):
 
 
 def make_planner(problem: Problem, kind: PlannerKind | str | None = None, logger=None):
-    """A planner of ``kind`` (default: the problem's ``planner.kind``) for ``problem``."""
+    """A planner of ``kind`` (default: the problem's ``planner.kind``) for ``problem``; ConfigError
+    if that kind cannot plan on the problem's effects (:func:`~taptraj.problem.check_planner`)."""
+    check_planner(problem, kind)
     return planner_class(problem.kind if kind is None else kind)(problem, logger)

@@ -1,0 +1,116 @@
+"""The ``effects:`` block of problem files: every command's models carry it, the NLP refuses what it
+cannot collocate, the plant of an experiment acts on the nominal blocks."""
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from taptraj.config import load_slider, load_tap_problem
+from taptraj.errors import ConfigError
+from taptraj.model.device import Command, simulate_command
+from taptraj.model.sliding import slide
+from taptraj.problem import check_planner, load_problem
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _write(tmp_path, name, doc) -> Path:
+    p = tmp_path / name
+    p.write_text(yaml.safe_dump(doc))
+    return p
+
+
+def _paper(**changes) -> dict:
+    doc = yaml.safe_load((ROOT / "problems/paper_positioning.yaml").read_text())
+    doc.update(changes)
+    return doc
+
+
+def test_torque_scale_effect_slides_as_the_surface_factor(tmp_path):
+    doc = _paper()
+    doc["surface"] = {"mu": 0.3}
+    with_effect = _write(tmp_path, "effect.yaml", {**doc, "effects": [{"name": "torque_scale", "values": {"scale": 2.17}}]})
+    nominal = _write(tmp_path, "surface.yaml", {**doc, "surface": {"mu": 0.3, "torque_scale": 2.17}})
+    a, b = load_slider(with_effect), load_slider(nominal)
+    assert a.law is not None and b.law is None  # two different routes to the same physics
+    for v0, w0 in (([0.3, 0.05], 4.0), ([0.1, -0.2], -9.0), ([0.4, 0.0], 0.5)):
+        ra, rb = slide(a, v0, w0), slide(b, v0, w0)
+        np.testing.assert_allclose(ra.final_pose, rb.final_pose, rtol=1e-9, atol=1e-12)
+        assert ra.stop_time == pytest.approx(rb.stop_time, rel=1e-9)
+    pa, pb = load_problem(with_effect), load_problem(nominal)
+    assert pa.effects == (("torque_scale", {"scale": 2.17}),) and pb.effects == ()
+
+
+@pytest.mark.parametrize("e", [0.0, 0.8, 1.0])
+def test_restitution_effect_changes_a_head_on_tap_as_poisson_says(tmp_path, e):
+    # head on, point striker of mass m at speed u on a disk of mass M: v0 = (1 + e) m u / (M + m),
+    # then a straight slide of v0^2 / (2 mu g) (no spin: the normal passes through the centre)
+    p = _write(tmp_path, "tap.yaml", {**yaml.safe_load((ROOT / "problems/disk_tap.yaml").read_text()),
+                                      "effects": [{"name": "impact_restitution", "values": {"restitution": e}}]})
+    slider, device = load_tap_problem(p)
+    assert device.striker.restitution == e
+    u, m, M, mu, g = 0.5, 0.1, 0.2, 0.3, 9.81
+    out = simulate_command(slider, device, Command(np.array([-0.07, 0.0, 0.0]), u), np.zeros(3))
+    v0 = (1 + e) * m * u / (M + m)
+    assert out.final_pose[0] == pytest.approx(v0 ** 2 / (2 * mu * g), rel=1e-6)
+    assert abs(out.final_pose[1]) < 1e-12 and abs(out.final_pose[2]) < 1e-12
+
+
+def test_impact_effects_do_not_touch_a_slide_only_file(tmp_path):
+    doc = {"object": {"shape": "disk", "radius": 0.05, "mass": 0.2}, "surface": {"mu": 0.3},
+           "effects": [{"name": "impact_friction", "values": {"mu": 0.1}}]}
+    s = load_slider(_write(tmp_path, "s.yaml", doc))
+    assert s.law is None
+
+
+def test_bad_effects_are_one_line_errors_naming_the_key(tmp_path):
+    doc = _paper(effects=[{"name": "torqe_scale"}])
+    with pytest.raises(ConfigError, match=r"effects\[0\]\.name: unknown effect 'torqe_scale'"):
+        load_problem(_write(tmp_path, "a.yaml", doc))
+    doc = _paper(effects=[{"name": "torque_scale", "values": {"scale": 50}}])
+    with pytest.raises(ConfigError, match=r"effects: torque_scale.scale: 50 outside"):
+        load_problem(_write(tmp_path, "b.yaml", doc))
+    doc = _paper(effects=[{"name": "torque_scale", "value": {"scale": 2}}])
+    with pytest.raises(ConfigError, match=r"effects\.0\.value|effects\[0\]\.value"):
+        load_problem(_write(tmp_path, "c.yaml", doc))
+
+
+def test_the_nlp_refuses_what_it_cannot_collocate_and_names_who_accepts_it(tmp_path):
+    for name, values in (("velocity_friction", {"beta": 1.0}), ("load_transfer", {"com_height": 0.02}),
+                         ("anisotropic_friction", {"eps_c": 0.2})):
+        p = load_problem(_write(tmp_path, f"{name}.yaml", _paper(effects=[{"name": name, "values": values}])))
+        check_planner(p, "exact")
+        with pytest.raises(ConfigError, match=rf"effects: {name}: planner 'nlp' .*accept it: exact, conservative, multitap"):
+            check_planner(p, "nlp")
+    for name, values in (("torque_scale", {"scale": 2.0}), ("pressure_distribution", {"rim": 0.5}),
+                         ("impact_restitution", {"restitution": 0.7}), ("com_offset", {"dx": 0.005})):
+        p = load_problem(_write(tmp_path, f"{name}.yaml", _paper(effects=[{"name": name, "values": values}])))
+        check_planner(p, "nlp")
+        check_planner(p, "robust_nlp")
+
+
+def test_pressure_distribution_law_has_the_same_casadi_form():
+    import casadi as ca
+
+    p = load_problem(ROOT / "problems/paper_positioning.yaml")
+    from taptraj.model.effects import CATALOGUE, Model
+
+    law = CATALOGUE["pressure_distribution"].apply(Model(p.slider), {"rim": 0.7}).slider.friction
+    f = law.casadi_function()
+    rng = np.random.default_rng(3)
+    for tw in rng.normal(size=(5, 3)):
+        np.testing.assert_allclose(f(ca.DM(tw)).full().ravel(), [float(q) for q in law.wrench(*tw)], rtol=1e-10)
+
+
+def test_the_plant_acts_on_the_nominal_blocks_not_the_planners_effects(tmp_path):
+    from taptraj.experiments.setup import load_setup
+
+    doc = _paper(effects=[{"name": "torque_scale", "values": {"scale": 1.5}}], plant={"effects": []})
+    setup = load_setup(_write(tmp_path, "exp.yaml", doc))
+    plant = setup.make_plant()
+    assert setup.problem.slider.law is not None and plant.model.slider.law is None
+    assert plant.model.slider.torque_scale == 2.17
+    assert math.isclose(setup.problem.slider.torque_scale, 2.17)
