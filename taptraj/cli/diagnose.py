@@ -8,8 +8,8 @@ import math
 import sys
 from pathlib import Path
 
-from taptraj.cli.common import (MAX_RATE, add_command, count, emit_json, new_file, open_recording, real,
-                                recording_note, refuse_overwrite)
+from taptraj.cli.common import (MAX_RATE, add_command, atomic_output, count, emit_json, new_file, open_recording,
+                                output_file, real, recording_note, refuse_overwrite)
 from taptraj.errors import ConfigError, TaptrajError
 
 
@@ -28,6 +28,9 @@ def register(sub) -> None:
     p.add_argument("folder", help="experiment folder (experiment.yaml and one CSV per trial)")
     p.add_argument("--report", type=new_file, metavar="PATH",
                    help="write a Markdown report with PNG figures beside it (PATH_<figure>.png)")
+    p.add_argument("--write-model", type=output_file(".yaml", ".yml"), metavar="FILE.yaml",
+                   help="write the calibrated model: the experiment's nominal blocks plus the identified effect(s) "
+                        "with their fitted values (refused when the verdict is unexplained)")
     p.add_argument("--skip-bad", action="store_true", help="skip bad trials with a warning instead of stopping")
     p.add_argument("--folds", type=count(2, MAX_FOLDS, "the number of folds"), default=5,
                    help=f"cross-validation folds, 2 to {MAX_FOLDS} (default 5)")
@@ -110,7 +113,11 @@ def run_diagnose(args: argparse.Namespace) -> int:
 
             log_diagnosis(rec, d)
         written = write_report(d, args.report) if args.report is not None else []
+    if args.write_model is not None:
+        _write_model(args.folder, d, args.write_model)
     out = d.to_dict()
+    if args.write_model is not None:
+        out["model"] = str(args.write_model)
     if args.report is not None:
         out["report"] = str(args.report)
     if args.rrd is not None:
@@ -121,10 +128,22 @@ def run_diagnose(args: argparse.Namespace) -> int:
         lines = summary_lines(d)
         if written:
             lines.append(f"report       {args.report} (+ {len(written) - 1} figures)")
+        if args.write_model is not None:
+            lines.append(f"model        {args.write_model} (loads in slide, inverse, tap, cone; add start, goal, tolerance for solve, experiment)")
         if recording_note(args):
             lines.append(recording_note(args))
         print("\n".join(lines))
     return 0
+
+
+def _write_model(folder, d, path: Path) -> None:
+    """The calibrated model file of diagnosis ``d`` (TaptrajError if the verdict is unexplained)."""
+    from taptraj.config import read_yaml
+    from taptraj.diagnosis.model_file import calibration_of, model_document
+
+    text = model_document(read_yaml(Path(folder) / "experiment.yaml"), calibration_of(d), str(folder))
+    with atomic_output(path) as tmp:
+        tmp.write_text(text)
 
 
 def _params(items: list[str]) -> dict[str, float]:

@@ -1,0 +1,95 @@
+"""``taptraj diagnose DIR --write-model FILE.yaml``: the calibrated model file, and that it loads everywhere."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from taptraj.cli import main
+from taptraj.config import load_slider, load_tap_problem, read_yaml
+from taptraj.diagnosis.diagnose import Verdict
+from taptraj.diagnosis.model_file import Calibration, model_document
+from taptraj.errors import TaptrajError
+from taptraj.problem import load_problem
+
+ROOT = Path(__file__).resolve().parents[1]
+EXAMPLES = ROOT / "problems" / "experiments"
+PLANNING = "start: [0, 0, 0]\ngoal: [0.01, 0.0, 0.05]\ntolerance: {position: 0.001, heading: 1deg}\nmax_taps: 4\n"
+
+
+def run(capsys, *argv):
+    code = main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+@pytest.fixture(scope="module")
+def torque_model(tmp_path_factory):
+    """The model file of the shipped torque_disk experiment (truth: torque_scale)."""
+    path = tmp_path_factory.mktemp("model") / "torque.yaml"
+    assert main(["diagnose", str(EXAMPLES / "torque_disk"), "--write-model", str(path), "--json"]) == 0
+    return path
+
+
+def test_the_model_file_holds_the_nominal_blocks_and_the_fitted_effect(torque_model):
+    text = torque_model.read_text()
+    doc = yaml.safe_load(text)
+    exp = read_yaml(EXAMPLES / "torque_disk" / "experiment.yaml")
+    for k in ("object", "surface", "striker"):
+        assert doc[k] == exp[k]
+    (e,) = doc["effects"]
+    truth = json.loads((EXAMPLES / "torque_disk" / "truth.json").read_text())["effects"][0]
+    assert e["name"] == truth["name"] == "torque_scale"
+    assert e["values"]["scale"] == pytest.approx(truth["params"]["scale"], rel=0.15)
+    assert "# +- " in text and "(1 sigma)" in text  # the uncertainty, as a comment
+
+
+def test_the_model_file_loads_in_every_command(torque_model, tmp_path, capsys):
+    slider = load_slider(torque_model)
+    _, device = load_tap_problem(torque_model)
+    scale = yaml.safe_load(torque_model.read_text())["effects"][0]["values"]["scale"]
+    assert slider.friction.scale == pytest.approx(scale) and device.striker.mu == 0.3
+    assert run(capsys, "slide", torque_model, "--v0", "0.3", "0", "--omega0", "2")[0] == 0
+    assert run(capsys, "tap", torque_model, "--move", "0.01", "0", "0.02")[0] == 0
+    assert run(capsys, "cone", torque_model)[0] == 0
+    assert run(capsys, "inverse", torque_model, "--distance", "0.01", "--rotation", "0.02")[0] == 0
+    problem = tmp_path / "problem.yaml"
+    problem.write_text(torque_model.read_text() + PLANNING)
+    p = load_problem(problem)
+    assert p.effects == (("torque_scale", {"scale": scale}),)
+    code, out, _ = run(capsys, "solve", problem, "--json")
+    assert code == 0 and json.loads(out)["status"] == "solved"
+    code, _, err = run(capsys, "experiment", "positioning", problem, "--trials", "1", "--calibration-taps", "0",
+                       "--out", tmp_path / "out", "--json")
+    assert code == 0, err
+
+
+def test_existing_files_are_kept_unless_forced(torque_model, capsys):
+    before = torque_model.read_text()
+    code, _, err = run(capsys, "diagnose", EXAMPLES / "torque_disk", "--write-model", torque_model)
+    assert code == 2 and "refusing to overwrite" in err and torque_model.read_text() == before
+
+
+def test_none_writes_the_nominal_model_and_unexplained_refuses(tmp_path):
+    blocks = read_yaml(EXAMPLES / "clean_disk" / "experiment.yaml")
+    p = tmp_path / "nominal.yaml"
+    p.write_text(model_document(blocks, Calibration(Verdict.NONE)))
+    assert yaml.safe_load(p.read_text())["effects"] == []
+    nominal = load_slider(p)
+    assert nominal.law is None and nominal.mu == blocks["surface"]["mu"]
+    with pytest.raises(TaptrajError, match="unexplained.*no calibrated model to write"):
+        model_document(blocks, Calibration(Verdict.UNEXPLAINED), "exp")
+
+
+def test_a_pair_is_written_with_both_effects(tmp_path):
+    blocks = read_yaml(EXAMPLES / "clean_disk" / "experiment.yaml")
+    cal = Calibration(Verdict.NAMED, ("impact_restitution", "torque_scale"),
+                      {"impact_restitution": {"restitution": 0.7}, "torque_scale": {"scale": 1.8}},
+                      {"impact_restitution": {"restitution": 0.02}, "torque_scale": {"scale": 0.05}})
+    p = tmp_path / "pair.yaml"
+    p.write_text(model_document(blocks, cal))
+    slider, device = load_tap_problem(p)
+    assert device.striker.restitution == 0.7 and slider.friction.scale == pytest.approx(1.8)
+    assert np.isfinite(slider.acceleration(0.0, 0.1, 0.0, 1.0)).all()
