@@ -35,5 +35,9 @@ def planner_class(kind: PlannerKind | str):
 
 
 def make_planner(problem: Problem, kind: PlannerKind | str | None = None, logger=None):
-    """A planner of ``kind`` (default: the problem's ``planner.kind``) for ``problem``."""
+    """A planner of ``kind`` (default: the problem's ``planner.kind``) for ``problem``; ConfigError
+    if that kind cannot plan on the problem's effects (:func:`~taptraj.problem.check_planner`)."""
+    from taptraj.problem import check_planner
+
+    check_planner(problem, kind)
     return planner_class(problem.kind if kind is None else kind)(problem, logger)
