@@ -25,10 +25,13 @@ to the exact subgoal (``extras: fallback: exact``) and reports its negative marg
 
 from __future__ import annotations
 
+import numpy as np
+
 from taptraj.geometry import Plane
+from taptraj.plan import PlannedTap
 from taptraj.planners.cspace import cast, ellipse_margin, Fan, nearest, Region
 from taptraj.planners.exact import ExactPolicy
-from taptraj.problem import PlannerKind
+from taptraj.problem import PlannerKind, SubgoalChoice
 
 
 class ConservativePolicy(ExactPolicy):
@@ -68,6 +71,27 @@ class ConservativePolicy(ExactPolicy):
             best = best.point
         self.record.ellipse(index, plane, best, self.problem.error_model.semi_axes(*best))
         return best, self.margin(region, best), extras
+
+    def polygon_step(self, pose, index: int) -> PlannedTap:
+        """The polygon's tap (:mod:`taptraj.planners.polygon`) whose error ellipse (sampled boundary)
+        lies in the goal's backprojection; else the exact subgoal (``fallback: exact``). ``margin``
+        (m): the ellipse could grow by ``(scale - 1)`` times its smallest semi-axis (x, y, rho theta)
+        and its sampled boundary would still reach the goal in one tap (negative: it does not fit);
+        None for a tap straight to the goal (its ellipse is the tolerance's business)."""
+        em = self.problem.error_model
+        errors = (em.confidence * em.translation, em.confidence * em.rotation, em.confidence * em.lateral)
+        search = self.model.two_taps
+        goal = self.problem.goal
+        sub = search.subgoal(pose, goal, errors, self.options.closest_to is SubgoalChoice.GOAL)
+        extras = {}
+        if sub is None:
+            sub = search.with_scale(pose, self.polygon_subgoal(pose), goal, errors)
+            extras["fallback"] = "exact"
+        if sub.expected == 1:
+            return self.polygon_tap(index, pose, sub, None, **extras)
+        axes = np.array(errors) * np.array([sub.length, abs(sub.pose[2] - pose[2]) * self.rho, sub.length])
+        smallest = float(np.min(axes[axes > 0])) if np.any(axes > 0) else 0.0
+        return self.polygon_tap(index, pose, sub, (sub.scale - 1.0) * smallest, **extras)
 
     def margin(self, region: Region, point) -> float:
         """The clearance of the tap's error ellipse in the best piece of ``region`` (m)."""

@@ -40,6 +40,7 @@ from taptraj.planners.base import FeedbackPolicy
 from taptraj.planners.cones import subgoal_region
 from taptraj.geometry import Plane
 from taptraj.planners.cspace import cast, Fan, nearest, RayChoice, Region
+from taptraj.planners.polygon import Subgoal
 from taptraj.problem import PlannerKind, SubgoalChoice
 
 
@@ -60,6 +61,8 @@ class ExactPolicy(FeedbackPolicy):
     def step(self, pose, index: int = 0) -> PlannedTap | None:
         if self.done(pose):
             return None
+        if not self.model.axisymmetric:
+            return self.polygon_step(pose, index)
         plane = self.plane(pose)
         fan, cone = self.model.fan(pose, plane.direction)
         goal = plane.point(self.problem.goal)
@@ -86,6 +89,31 @@ class ExactPolicy(FeedbackPolicy):
     def direct(self, index, pose, plane: Plane, goal) -> PlannedTap:
         """The tap straight to the goal (expected: this one)."""
         return self.make_tap(index, pose, plane, goal, 1, None, two_tap=False)
+
+    # ------------------------------------------------------------------ polygons
+    def polygon_step(self, pose, index: int) -> PlannedTap:
+        """The tap of a polygon (:mod:`taptraj.planners.polygon`): straight to the goal, or to
+        the closest subgoal of a two-tap plan in (x, y, theta)."""
+        sub = self.polygon_subgoal(pose)
+        return self.polygon_tap(index, pose, sub, None)
+
+    def polygon_subgoal(self, pose) -> Subgoal:
+        sub = self.model.two_taps.subgoal(pose, self.problem.goal, None, self.options.closest_to is SubgoalChoice.GOAL)
+        if sub is None:
+            e = self.problem.tolerance.error(pose, self.problem.goal)
+            raise InfeasibleError(f"no two-tap plan reaches the goal ({e.position * 1e3:.4g} mm, "
+                                  f"{math.degrees(e.heading):.4g} deg) with taps on the polygon's edges within the "
+                                  f"device's speed range")
+        return sub
+
+    def polygon_tap(self, index, pose, sub: Subgoal, margin: float | None, **extras) -> PlannedTap:
+        """The tap aiming at ``sub`` (its plane: x along the footprint centre's move)."""
+        pose = np.asarray(pose, float)
+        move = sub.pose - pose
+        plane = Plane(pose[:2].copy(), math.atan2(move[1], move[0]), float(pose[2]))
+        aim = (math.hypot(move[0], move[1]), float(move[2]))
+        return self.make_tap(index, pose, plane, aim, sub.expected, margin, two_tap=sub.expected == 2,
+                             **extras)
 
     # ------------------------------------------------------------------ two taps
     def two_tap(self, index, pose, plane: Plane, fan: Fan, cone, goal) -> PlannedTap:

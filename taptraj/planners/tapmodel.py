@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from functools import cached_property
 
 import numpy as np
 
@@ -40,11 +41,13 @@ from taptraj.geometry import wrap_heading
 from taptraj.inverse.command import command_for_twist
 from taptraj.inverse.cone import ReachableCone, reachable_cone
 from taptraj.inverse.impact import InverseImpact, inverse_impact
+from taptraj.inverse.polygon_reach import polygon_reach
 from taptraj.inverse.sliding import inverse_solver
 from taptraj.model.device import Command, TapOutcome, round_command, simulate_command
 from taptraj.model.slider import ValueCache
 from taptraj.model.sliding import Rest, Slide, slide
 from taptraj.planners.cspace import Fan
+from taptraj.planners.polygon import TwoTapSearch
 from taptraj.problem import Problem
 
 #: rtol of the planners' slides of non-axisymmetric objects (the verifier uses 1e-10)
@@ -81,6 +84,11 @@ class TapModel:
         once per value of the slider, the device, ``rays`` and ``inset``)."""
         key = (problem.slider.key, problem.device, int(rays), float(inset))
         return _MODELS.get(key, lambda: cls(problem, rays, inset))
+
+    @cached_property
+    def two_taps(self) -> TwoTapSearch:
+        """The two-tap search of a polygon (:mod:`taptraj.planners.polygon`), built on first use."""
+        return TwoTapSearch(polygon_reach(self.slider, self.device), self.slider.body, self.inset)
 
     @property
     def table(self):

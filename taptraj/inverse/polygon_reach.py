@@ -1,0 +1,189 @@
+"""The one-tap reachable set of a convex polygon, at any heading, from the impact model per edge.
+
+A polygon's reachable set depends on its heading relative to the push. Work in the body frame:
+a tap whose impulse points along body angle ``rel`` (rad) gives the centre of mass a velocity
+along it (v0 = P / M) and a velocity ratio ``omega0 / |v0| = (r x P_hat) / rho^2`` for the contact
+point ``r`` (from the centre of mass); the impulse must lie in the friction cone at the contact
+(paper §2.2). Along one edge the ratio is linear in the contact position, so each edge whose
+friction cone holds ``rel`` contributes one interval of ratios; the reachable set at ``rel`` is
+the union over edges (:meth:`PolygonReach.intervals`, vectorised over ``rel``, nothing sampled).
+
+The contacts modelled. A flat striker face meeting an edge at a point of the edge, kept
+``VERTEX_CLEARANCE`` of the edge's length away from both of its vertices, and impulses kept
+``CONE_INSET`` of the friction cone's half-angle inside the cone. Vertex contacts are left out
+on purpose: at a vertex the face's normal is free, but every such tap has one ratio per push
+direction (a ray of zero width), and the outcome jumps as the face slips off the vertex to either
+edge (the flush rule of :mod:`taptraj.model.contact`); a planner that needs them is one device
+placement error away from a different tap. With the clearance and the inset, a re-aimed tap a
+little off its plan still strikes the same edge within its cone.
+
+Slopes. By the scaling law a tap's slide grows with the speed squared along a fixed path, so
+each (``rel``, ratio) is a ray of displacements; its rotation per distance travelled (``turn``,
+rad/m) is taken from the equivalent disk's slide table (:func:`~taptraj.inverse.sliding.inverse_solver`),
+a function of the ratio alone. That is the approximation of this module: the polygon's own slide
+turns it by a slightly different amount and drifts a little sideways (measured in
+``tests/test_polygon_reach.py``: within 2% in turn on the square, about 1% at worst);
+the planners' commands then come from the polygon's own inverse and slide
+(:meth:`~taptraj.planners.tapmodel.TapModel.command`), and the next tap takes out what is left.
+
+Lengths. The device's speed range bounds every tap's length; :attr:`PolygonReach.length_min` and
+``length_max`` (m) come from inverse impacts of taps across every edge (the slowest and the
+fastest strike per unit travel among them) and are checked again on the actual command.
+
+Everything here depends on the slider and the striker only (not on where the object is): the
+planners keep one per value of both (:func:`polygon_reach`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from taptraj.errors import InfeasibleError
+from taptraj.geometry import edge_normals, wrap_angle
+from taptraj.inverse.impact import inverse_impact
+from taptraj.inverse.sliding import inverse_solver
+from taptraj.model.device import TappingDevice
+from taptraj.model.shapes import Polygon
+from taptraj.model.slider import Slider, ValueCache
+
+#: fraction of each edge kept clear of contact at both of its vertices
+VERTEX_CLEARANCE = 0.1
+#: fraction of the friction cone's half-angle kept clear at both of its edges
+CONE_INSET = 0.1
+#: velocity-ratio samples of the turn map (twist directions atan(rho k) evenly spaced)
+_TURN_NODES = 401
+
+_REACHES = ValueCache(8)
+
+
+@dataclass(frozen=True, eq=False)
+class PolygonReach:
+    """What one tap can do to a polygon, in its body frame (see the module docstring).
+
+    ``ends`` (k, 2, 2): each edge's contact segment (clearance applied), as its two end points
+    from the centre of mass (m, body frame); ``normal`` (k,) the edges' inward normal angles
+    (rad, body frame); ``half_angle`` (rad) the friction cone's, inset; ``rho2`` = I / M (m^2);
+    ``ratio_grid``, ``turn_grid`` (n,) the turn map (rad/m against rad/m, increasing);
+    ``length_min``, ``length_max`` (m) the tap lengths the device's speed range allows.
+    """
+
+    ends: np.ndarray
+    normal: np.ndarray
+    half_angle: float
+    rho2: float
+    ratio_grid: np.ndarray
+    turn_grid: np.ndarray
+    length_min: float
+    length_max: float
+
+    @property
+    def edges(self) -> int:
+        return len(self.normal)
+
+    def intervals(self, rel) -> tuple[np.ndarray, np.ndarray]:
+        """Ratio intervals per push angle and edge: ``lo``, ``hi`` (n, k) (rad/m), NaN where the
+        edge's (inset) friction cone does not hold body angle ``rel`` (n,) (rad)."""
+        rel = np.atleast_1d(np.asarray(rel, float))
+        e = np.stack([np.cos(rel), np.sin(rel)], axis=-1)  # (n, 2)
+        a, b = self.ends[:, 0], self.ends[:, 1]  # (k, 2)
+        ra = (a[None, :, 0] * e[:, None, 1] - a[None, :, 1] * e[:, None, 0]) / self.rho2
+        rb = (b[None, :, 0] * e[:, None, 1] - b[None, :, 1] * e[:, None, 0]) / self.rho2
+        inside = np.abs(wrap_angle(rel[:, None] - self.normal[None, :])) <= self.half_angle
+        lo = np.where(inside, np.minimum(ra, rb), np.nan)
+        hi = np.where(inside, np.maximum(ra, rb), np.nan)
+        return lo, hi
+
+    def slack(self, rel, ratio) -> np.ndarray:
+        """How far inside the reachable set the tap (``rel``, ``ratio``) is: the largest, over the
+        edges, of the smaller of its ratio's distance to the interval's ends (as a fraction of the
+        interval's width) and its angle's distance to the cone's edges (as a fraction of the
+        inset half-angle); negative outside every edge. Broadcasts (n,)."""
+        rel = np.atleast_1d(np.asarray(rel, float))
+        ratio = np.broadcast_to(np.asarray(ratio, float), rel.shape)
+        lo, hi = self.intervals(rel)
+        width = np.maximum(hi - lo, 1e-300)
+        in_ratio = np.minimum(ratio[:, None] - lo, hi - ratio[:, None]) / width
+        in_angle = (self.half_angle - np.abs(wrap_angle(rel[:, None] - self.normal[None, :]))) / self.half_angle
+        s = np.where(np.isnan(lo), -np.inf, np.minimum(in_ratio, in_angle))
+        return s.max(axis=1)
+
+    def turn(self, ratio) -> np.ndarray:
+        """Rotation per distance (rad/m) of a tap of velocity ratio ``ratio`` (rad/m)."""
+        return np.interp(ratio, self.ratio_grid, self.turn_grid)
+
+    def ratio_for(self, turn) -> np.ndarray:
+        """The velocity ratio (rad/m) whose tap turns ``turn`` (rad/m) per distance; NaN beyond
+        the map's range (no tap turns that much per distance)."""
+        turn = np.asarray(turn, float)
+        r = np.interp(turn, self.turn_grid, self.ratio_grid)
+        return np.where((turn < self.turn_grid[0]) | (turn > self.turn_grid[-1]), np.nan, r)
+
+    def rays(self, per_edge: int = 9, angles: int = 7, inset: float = 0.05) -> tuple[np.ndarray, np.ndarray]:
+        """A fan of taps over every edge: ``rel`` (m,) body push angles (``angles`` across each
+        edge's cone) and ``ratio`` (m,) (``per_edge`` across its interval, ``inset`` of its width
+        clear of the ends)."""
+        rels, ratios = [], []
+        for i in range(self.edges):
+            for f in np.linspace(-1 + inset, 1 - inset, angles):
+                rel = self.normal[i] + f * self.half_angle
+                lo, hi = self.intervals([rel])
+                if np.isnan(lo[0, i]):
+                    continue
+                pad = inset * (hi[0, i] - lo[0, i])
+                for q in np.linspace(lo[0, i] + pad, hi[0, i] - pad, per_edge):
+                    rels.append(rel)
+                    ratios.append(q)
+        return np.array(rels), np.array(ratios)
+
+
+def polygon_reach(slider: Slider, device: TappingDevice) -> PolygonReach:
+    """The :class:`PolygonReach` of ``slider`` struck by ``device`` (kept by their value)."""
+    return _REACHES.get((slider.key, device), lambda: _build(slider, device))
+
+
+def _build(slider: Slider, device: TappingDevice) -> PolygonReach:
+    body = slider.body
+    fp = body.footprint
+    if not isinstance(fp, Polygon):
+        raise InfeasibleError("the reachable set of a polygon needs a polygonal footprint")
+    v = np.asarray(fp.vertices, float) - np.asarray(body.com, float)  # from the centre of mass
+    w = np.roll(v, -1, axis=0)
+    c = VERTEX_CLEARANCE
+    ends = np.stack([v + c * (w - v), w - c * (w - v)], axis=1)
+    inward = -edge_normals(fp.vertices)
+    normal = np.arctan2(inward[:, 1], inward[:, 0])
+    rho2 = body.inertia / body.mass
+    rho = math.sqrt(rho2)
+    table = inverse_solver(slider).table
+    phi = np.linspace(-math.pi / 2, math.pi / 2, _TURN_NODES)[1:-1]
+    ratio = np.tan(phi) / rho
+    turn = np.empty_like(ratio)
+    for j, k in enumerate(ratio):
+        f, _ = table.final((1.0, 0.0), float(k))
+        turn[j] = f[2] / math.hypot(f[0], f[1])
+    reach = PolygonReach(ends, normal, (1 - CONE_INSET) * device.striker.half_angle, rho2, ratio, turn, 0.0, math.inf)
+    return _with_lengths(reach, slider, device)
+
+
+def _with_lengths(reach: PolygonReach, slider: Slider, device: TappingDevice) -> PolygonReach:
+    """``reach`` with the tap lengths of the device's speed range, from the inverse impacts of a
+    fan of taps over every edge (unit travel per (m/s)^2 of |v0| from the equivalent disk)."""
+    table = inverse_solver(slider).table
+    per_speed2 = []
+    for rel, k in zip(*reach.rays(per_edge=3, angles=3, inset=0.0)):
+        e = np.array([math.cos(rel), math.sin(rel)])
+        try:
+            q = inverse_impact(slider.body, np.zeros(3), device.striker, e, float(k)).speed  # striker speed per |v0|
+        except InfeasibleError:
+            continue
+        f, _ = table.final(e, float(k))
+        per_speed2.append(math.hypot(f[0], f[1]) / q**2)  # travel per striker speed^2
+    if not per_speed2:
+        raise InfeasibleError("no tap of the striker on any edge of the polygon is possible")
+    lmin = device.speed_min**2 * max(per_speed2)
+    lmax = device.speed_max**2 * min(per_speed2)
+    return PolygonReach(reach.ends, reach.normal, reach.half_angle, reach.rho2, reach.ratio_grid,
+                        reach.turn_grid, float(lmin), float(lmax))

@@ -1,0 +1,156 @@
+"""The reachable set of a polygon (:mod:`taptraj.inverse.polygon_reach`) against the forward model,
+and the two-tap plans built on it (:mod:`taptraj.planners.polygon`) against sampled errors and
+the closed loop.
+
+The set is checked with taps fired through the forward model (first contact, Routh's impact, the
+polygon's own slide), not with the intervals' formula: every tap that strikes a modelled contact
+(an edge, clear of its vertices, the impulse inside the inset cone) must lie in the set, and its
+slide must turn as the set's turn map says.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from taptraj.geometry import edge_normals, wrap_angle
+from taptraj.inverse.polygon_reach import CONE_INSET, VERTEX_CLEARANCE, polygon_reach
+from taptraj.model.device import Command, first_contact
+from taptraj.model.impact import impact_on_body, planar_impact
+from taptraj.model.shapes import com_pose
+from taptraj.problem import load_problem
+from taptraj.errors import InfeasibleError
+
+PROBLEMS = Path(__file__).resolve().parent.parent / "problems"
+POLYGONS = ["square_positioning.yaml"]
+
+
+def _modelled_contact(body, pose, point, impulse, half_angle):
+    """The edge index if ``point`` lies on an edge at least the clearance from its vertices and
+    ``impulse`` is inside the inset cone of that edge, else None (world frame in)."""
+    c, s = math.cos(pose[2]), math.sin(pose[2])
+    q = np.array([[c, s], [-s, c]]) @ (np.asarray(point) - pose[:2])  # body frame, from the footprint centre
+    v = np.asarray(body.footprint.vertices, float)
+    w = np.roll(v, -1, axis=0)
+    inward = -edge_normals(v)
+    for i in range(len(v)):
+        e = w[i] - v[i]
+        t = float((q - v[i]) @ e / (e @ e))
+        off = abs(float(e[0] * (q - v[i])[1] - e[1] * (q - v[i])[0])) / np.hypot(*e)
+        if off < 1e-9 and VERTEX_CLEARANCE <= t <= 1 - VERTEX_CLEARANCE:
+            rel = math.atan2(impulse[1], impulse[0]) - pose[2]
+            if abs(wrap_angle(rel - math.atan2(inward[i, 1], inward[i, 0]))) <= (1 - CONE_INSET) * half_angle:
+                return i
+    return None
+
+
+@pytest.mark.parametrize("name", POLYGONS)
+def test_fired_taps_land_in_the_reachable_set(name):
+    p = load_problem(PROBLEMS / name)
+    body, dev = p.slider.body, p.device
+    reach = polygon_reach(p.slider, dev)
+    rng = np.random.default_rng(1)
+    size = body.footprint.size
+    hits, slid = 0, 0
+    for _ in range(400):
+        pose = np.array([0.0, 0.0, rng.uniform(-math.pi, math.pi)])
+        h = rng.uniform(-math.pi, math.pi)
+        u = np.array([math.cos(h), math.sin(h)])
+        side = np.array([-u[1], u[0]])
+        start = -(size + dev.standoff) * u + rng.uniform(-0.9, 0.9) * size * side
+        cmd = Command(np.array([*start, h]), 0.3)
+        try:
+            contact = first_contact(p.slider, dev, cmd, pose)
+        except InfeasibleError:
+            continue
+        imp = impact_on_body(body, pose, contact.point, contact.normal, cmd.velocity, dev.striker)
+        edge = _modelled_contact(body, pose, contact.point, imp.impulse, dev.striker.half_angle)
+        if edge is None:
+            continue
+        hits += 1
+        v0, om = imp.object_velocity, imp.object_omega
+        rel = math.atan2(v0[1], v0[0]) - pose[2]
+        ratio = om / math.hypot(*v0)
+        assert reach.slack([rel], [ratio])[0] >= -1e-9
+        lo, hi = reach.intervals([rel])
+        assert lo[0, edge] - 1e-9 <= ratio <= hi[0, edge] + 1e-9
+        if slid < 6:  # the polygon's own slide turns it as the turn map says (the map's approximation)
+            slid += 1
+            from taptraj.model.sliding import slide
+            rest = slide(p.slider, v0, om, pose, rtol=1e-9).final_pose
+            d = com_pose(body, rest) - com_pose(body, pose)
+            along = float(d[:2] @ (v0 / math.hypot(*v0)))
+            assert d[2] / along == pytest.approx(float(reach.turn(ratio)), rel=2e-2, abs=1e-3)
+    assert hits >= 30  # enough of the random taps struck a modelled contact
+
+
+def test_the_cone_boundary_is_the_sliding_impulse():
+    """A striker sliding along an edge delivers its impulse on the friction cone's edge, atan(mu)
+    from the normal; the set holds the angles up to (1 - CONE_INSET) of that, and none beyond."""
+    p = load_problem(PROBLEMS / "square_positioning.yaml")
+    body, striker = p.slider.body, p.device.striker
+    reach = polygon_reach(p.slider, p.device)
+    r = np.array([-body.footprint.size / math.sqrt(2) * 0.7, 0.0])  # on the edge x = -side/2
+    r[0] = float(np.min(np.asarray(body.footprint.vertices)[:, 0]))
+    n = np.array([1.0, 0.0])  # inward normal of that edge
+    approach = np.array([math.cos(1.2), math.sin(1.2)])  # far outside the cone: the striker slides
+    P = planar_impact(body.mass, body.inertia, r, n, approach, striker).impulse
+    angle = math.atan2(P[1], P[0])
+    assert angle == pytest.approx(striker.half_angle, rel=1e-9)
+    edge = int(np.argmin(np.abs(wrap_angle(reach.normal - 0.0))))
+    inside = reach.intervals([(1 - CONE_INSET) * angle * 0.999])[0][0, edge]
+    beyond = reach.intervals([(1 - CONE_INSET) * angle * 1.001])[0][0, edge]
+    assert np.isfinite(inside) and np.isnan(beyond)
+
+
+def test_turn_map_inverts():
+    p = load_problem(PROBLEMS / "square_positioning.yaml")
+    reach = polygon_reach(p.slider, p.device)
+    k = np.linspace(-40, 40, 9)
+    np.testing.assert_allclose(reach.ratio_for(reach.turn(k)), k, atol=1e-6)
+    assert np.isnan(reach.ratio_for([2 * reach.turn_grid[-1]])[0])
+
+
+@pytest.mark.parametrize("kind", ["exact", "conservative"])
+def test_square_two_tap_plans_from_corner_headings(kind):
+    """From headings where no edge's cone holds the direction to the goal (the cone along it is
+    one ratio per side), a two-tap plan exists: its first tap pushes in another direction."""
+    from taptraj.solving import policy
+
+    p = load_problem(PROBLEMS / "square_positioning.yaml")
+    pol = policy(p, kind)
+    goal = p.goal
+    reach = pol.model.two_taps.reach
+    for heading in np.radians([15.0, 45.0, 105.0]):
+        pose = np.array([goal[0] - 0.004, goal[1] - 0.004, goal[2] - heading])  # direction 45 deg to the goal
+        tap = pol.step(pose)
+        assert tap.expected_taps in (1, 2)
+        nxt = pol.step(tap.predicted_pose)
+        assert nxt is not None and nxt.expected_taps == 1  # the second tap goes straight to the goal
+        assert p.tolerance.holds(nxt.predicted_pose, goal) or pol.step(nxt.predicted_pose) is not None
+    assert reach.length_min > 0 and reach.length_max > 0.1
+
+
+def test_conservative_ellipse_holds_sampled_errors():
+    """The conservative subgoal's error ellipse was checked on its boundary; sampled errors inside it
+    (uniform in the ellipse) leave the goal one tap away."""
+    p = load_problem(PROBLEMS / "square_positioning.yaml")
+    from taptraj.solving import policy
+
+    pol = policy(p, "conservative")
+    search = pol.model.two_taps
+    em = p.error_model
+    errors = (em.confidence * em.translation, em.confidence * em.rotation, em.confidence * em.lateral)
+    sub = search.subgoal(p.start, p.goal, errors)
+    assert sub.expected == 2 and sub.scale >= 1.0
+    c, s, g = (com_pose(p.slider.body, np.asarray(q, float)) for q in (p.start, sub.pose, p.goal))
+    rng = np.random.default_rng(0)
+    a, phi = np.sqrt(rng.uniform(0, 1, 500)), rng.uniform(0, 2 * math.pi, 500)
+    e = np.array([math.cos(sub.direction), math.sin(sub.direction)])
+    pts = np.tile(s, (500, 1))
+    pts[:, :2] += (errors[0] * sub.length * a * np.cos(phi))[:, None] * e
+    pts[:, 2] += errors[1] * abs(s[2] - c[2]) * a * np.sin(phi)
+    assert np.all(search.tap_slack(pts, g) >= 0.0)
