@@ -116,6 +116,8 @@ def _main(argv: list[str] | None) -> int:
         print(f"{name}: error: out of resources ({type(e).__name__})", file=sys.stderr)
         return 2
     except Exception as e:  # a bug in taptraj: still one line, but not exit code 2
+        if interrupts.received():  # Ctrl-C surfaced as another error (an import cut short)
+            return interrupts.report()
         if os.environ.get("TAPTRAJ_DEBUG"):
             raise
         print(f"{name}: internal error: {type(e).__name__}: {one_line(e)} (please report it; "

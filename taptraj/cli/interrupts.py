@@ -78,11 +78,20 @@ def set_name(name: str) -> None:
 
 
 _parent = os.getpid()
+_received = False
+
+
+def received() -> bool:
+    """Whether Ctrl-C reached the running handler: an error raised while it unwinds (e.g. an
+    ``ImportError`` from a C extension interrupted half-way through its import) is the interrupt."""
+    return _received
 
 
 def _interrupt(signum, frame) -> None:  # the running handler
+    global _received
     if os.getpid() != _parent:  # a forked worker: the parent answers Ctrl-C and stops it
         return
+    _received = True
     mp = sys.modules.get("multiprocessing")
     if mp is not None:  # stop the workers first: a pool would otherwise finish its queue before unwinding
         for child in mp.active_children():
@@ -93,8 +102,9 @@ def _interrupt(signum, frame) -> None:  # the running handler
 def running() -> None:
     """From here on Ctrl-C raises KeyboardInterrupt in this process (the command's cleanup runs);
     worker processes forked from it ignore it and are terminated by this process."""
-    global _parent
+    global _parent, _received
     _parent = os.getpid()
+    _received = False
     if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
         return
     try:
