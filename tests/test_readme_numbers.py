@@ -129,11 +129,12 @@ def test_schema_table_states_the_ranges_the_validation_uses():
     assert f"{config.MAX_FILE_BYTES // 2**20} MiB" in text and f"deeper than {config.MAX_DEPTH} levels" in text
     assert f"(and {g(common.MAX_SAMPLES)} samples)" in text
     from taptraj.cli import diagnose, experiment
+    from taptraj.diagnosis.experiment import MIN_TRIALS
     from taptraj.problem import MAX_TAPS
 
     assert f"`max_taps` 1 to {MAX_TAPS}" in text
     for phrase in (f"`experiment --trials` (and `--calibration-taps`) up to {experiment.MAX_TRIALS}",
-                   f"`--budget` 1 to {experiment.MAX_BUDGET}", f"`synth --trials` 1 to {diagnose.MAX_SYNTH_TRIALS}",
+                   f"`--budget` 1 to {experiment.MAX_BUDGET}", f"`synth --trials` {MIN_TRIALS} (the fewest `diagnose` works with) to {diagnose.MAX_SYNTH_TRIALS}",
                    f"`diagnose --folds` 2 to {diagnose.MAX_FOLDS}", f"`synth --rate` up to {g(common.MAX_RATE)} Hz"):
         assert phrase in text, phrase
 
