@@ -44,7 +44,8 @@ def test_unknown_top_level_key_suggests_the_nearest(tmp_path):
 
 def test_registered_blocks_of_other_commands_are_ignored(tmp_path):
     """A planning problem file (issue 8's keys) still slides, taps and cones."""
-    extra = "".join(f"{k}: {{anything: 1}}\n" for k in DOCUMENT_KEYS if k not in ("object", "surface", "striker"))
+    read = ("object", "surface", "striker", "effects")  # what slide, tap and cone read
+    extra = "".join(f"{k}: {{anything: 1}}\n" for k in DOCUMENT_KEYS if k not in read)
     p = write(tmp_path, DISK + SURFACE + STRIKER + extra)
     assert load_slider(p).mu == 0.3
     slider, device = load_tap_problem(p)
