@@ -1,16 +1,18 @@
-"""Mutation testing of the physics (taptraj/model/) with mutmut: how many one-token changes does the
-test suite catch? A benchmark, never CI (hours for every mutant).
+"""Mutation testing with mutmut, per package: how many one-token changes do the tests catch?
+A benchmark, never CI (hours for every mutant of every package).
 
-Run:  pip install -e '.[dev]' && python bench/bench_mutation.py [--sample N] [--seed S] [--modules pivot sliding ...]
+Run:  pip install -e '.[dev]' && python bench/bench_mutation.py [--packages model nlp planners verify diagnosis
+      experiments] [--sample N] [--seed S] [--keep DIR]
 
-The repository is copied to a temporary directory (mutmut writes ``mutants/`` where it runs;
-the checkout is never touched). There mutmut generates every mutant of ``taptraj/model/``
-([tool.mutmut] in pyproject.toml: the fuzz, packaging, Rerun and README tests are left out),
-runs the suite once to learn which tests reach which function, and then, for a random sample
-of ``--sample`` mutants (seeded), runs only the tests that reach the mutated function. Prints the
-mutation score (killed / tried), counts by outcome and module, and every survivor with its
-diff, so that tests can be written for the ones that reveal real gaps. ``--keep DIR`` keeps the
-mutmut directory for ``mutmut show`` / ``mutmut browse``.
+For each package (:data:`PACKAGES`: the code it mutates and the test files that exercise it) the
+repository is copied to a temporary directory (mutmut writes ``mutants/`` where it runs; the
+checkout is never touched) and its ``[tool.mutmut]`` narrowed to that package and those tests.
+mutmut generates every mutant of the package, runs the tests once to learn which tests reach which
+function, and then, for a seeded random sample of ``--sample`` mutants, runs only the tests that
+reach the mutated function, each mutant under mutmut's CPU-time limit (a multiple of the tests'
+own time: an endless loop counts as ``timeout``, i.e. caught). Prints per package the score
+(killed or timed out / tried), the counts by outcome, and every survivor with its diff, so that
+tests can be written for the ones that reveal real gaps; then a table of the packages.
 """
 
 from __future__ import annotations
@@ -27,12 +29,26 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-COPY = ["pyproject.toml", "setup.py", "README.md", "taptraj", "viz", "tests", "problems"]
+COPY = ["pyproject.toml", "setup.py", "README.md", "taptraj", "viz", "tests", "problems", "docs", "mkdocs.yml"]
+
+#: package -> (the files mutated, the test files run against them)
+PACKAGES: dict[str, tuple[str, list[str]]] = {
+    "model": ("taptraj/model/*", ["tests/test_sliding.py", "tests/test_friction.py", "tests/test_impact.py",
+                                  "tests/test_pivot.py", "tests/test_effects.py", "tests/test_independent.py",
+                                  "tests/test_shared_physics.py", "tests/test_offset_com.py",
+                                  "tests/test_timed_slide.py"]),
+    "nlp": ("taptraj/nlp/*", ["tests/test_nlp.py", "tests/test_nlp_planner.py"]),
+    "planners": ("taptraj/planners/*", ["tests/test_planning.py", "tests/test_single_tap.py",
+                                        "tests/test_polygon_reach.py"]),
+    "verify": ("taptraj/verify.py", ["tests/test_planning.py", "tests/test_timed_slide.py"]),
+    "diagnosis": ("taptraj/diagnosis/*", ["tests/test_diagnosis.py", "tests/test_synth.py"]),
+    "experiments": ("taptraj/experiments/*", ["tests/test_experiments.py", "tests/test_independent_experiments.py"]),
+}
 
 
 def mutmut(workdir: Path, *args: str, timeout: float | None = None) -> str:
-    exe = Path(sys.executable).with_name("mutmut")
-    out = subprocess.run([str(exe), *args], cwd=workdir, capture_output=True, text=True, timeout=timeout)
+    exe = shutil.which("mutmut") or str(Path(sys.executable).with_name("mutmut"))
+    out = subprocess.run([exe, *args], cwd=workdir, capture_output=True, text=True, timeout=timeout)
     return out.stdout + out.stderr
 
 
@@ -42,62 +58,86 @@ def statuses(workdir: Path) -> dict[str, str]:
     return dict(re.findall(r"^\s*(taptraj\.\S+): (.+?)\s*$", text, flags=re.M))
 
 
+def narrowed(pyproject: str, only: str, tests: list[str]) -> str:
+    """``pyproject`` with its [tool.mutmut] mutating ``only`` and running ``tests``."""
+    head, _, rest = pyproject.partition("[tool.mutmut]")
+    tail = rest[rest.find("\n[") + 1:] if "\n[" in rest else ""
+    quoted = ", ".join(f'"{t}"' for t in tests)
+    return (f'{head}[tool.mutmut]\nsource_paths = ["taptraj/"]\nonly_mutate = ["{only}"]\n'
+            'also_copy = ["problems/", "viz/", "setup.py", "README.md", "docs/", "mkdocs.yml"]\n'
+            'pytest_add_cli_args = ["-p", "no:cacheprovider", "-q", "-x"]\n'
+            f"pytest_add_cli_args_test_selection = [{quoted}]\n\n{tail}")
+
+
+def run_package(name: str, sample: int, seed: int, keep: Path | None, children: int) -> dict:
+    only, tests = PACKAGES[name]
+    tmp = Path(tempfile.mkdtemp(prefix=f"taptraj-mutation-{name}-"))
+    work = (keep / name) if keep else tmp / "repo"
+    work.mkdir(parents=True, exist_ok=True)
+    for item in COPY:
+        src = ROOT / item
+        if src.is_dir():
+            shutil.copytree(src, work / item, ignore=shutil.ignore_patterns("__pycache__", "*.egg-info"),
+                            dirs_exist_ok=True)
+        elif src.exists():
+            shutil.copy(src, work / item)
+    (work / "pyproject.toml").write_text(narrowed((ROOT / "pyproject.toml").read_text(), only, tests))
+    t0, c0 = time.perf_counter(), time.process_time()
+    print(f"[{name}] generating mutants of {only}; one run of {len(tests)} test files for the coverage ...",
+          flush=True)
+    out = mutmut(work, "run", "--max-children", str(children), "no_such_mutant_*")
+    every = statuses(work)
+    if not every:
+        print(f"[{name}] no mutants, or the unmutated tests failed under mutmut:\n{out[-3000:]}")
+        return {"package": name, "error": out[-500:]}
+    names = sorted(every)
+    random.Random(f"{seed}-{name}").shuffle(names)
+    chosen = names if sample == 0 else names[:sample]
+    print(f"[{name}] {len(every)} mutants; running {len(chosen)} (seed {seed}) ...", flush=True)
+    for i in range(0, len(chosen), 10):
+        mutmut(work, "run", "--max-children", str(children), *chosen[i:i + 10])
+        done = statuses(work)
+        killed = sum(done.get(n) in ("killed", "timeout") for n in chosen[: i + 10])
+        print(f"[{name}]   {min(i + 10, len(chosen))}/{len(chosen)} run, {killed} caught", flush=True)
+    result = statuses(work)
+    got = {n: result.get(n, "not checked") for n in chosen}
+    counts = collections.Counter(got.values())
+    tried = sum(v for k, v in counts.items() if k not in ("not checked", "skipped"))
+    caught = counts.get("killed", 0) + counts.get("timeout", 0)
+    wall = time.perf_counter() - t0
+    print(f"\n[{name}] mutation score: {caught} / {tried} = {caught / max(tried, 1):.1%} (killed or timed out, of a "
+          f"random sample of {len(chosen)} of {len(every)} mutants, seed {seed}; {wall:.0f} s wall)")
+    print(f"[{name}] by outcome: " + ", ".join(f"{k} {v}" for k, v in counts.most_common()))
+    survivors = [n for n, v in got.items() if v == "survived"]
+    print(f"[{name}] {len(survivors)} survivors:")
+    for n in survivors:
+        print(f"--- {n}\n{mutmut(work, 'show', n).strip()}\n", flush=True)
+    if not keep:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return {"package": name, "mutants": len(every), "sample": len(chosen), "tried": tried, "caught": caught,
+            "survived": len(survivors), "counts": dict(counts), "wall_s": wall, "cpu_s": time.process_time() - c0}
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--sample", type=int, default=200, help="mutants to run (default 200; 0 = all)")
+    ap.add_argument("--packages", nargs="+", default=list(PACKAGES), choices=list(PACKAGES))
+    ap.add_argument("--sample", type=int, default=40, help="mutants to run per package (default 40; 0 = all)")
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--modules", nargs="*", default=[], help="only these modules of taptraj/model/ (e.g. pivot impact)")
-    ap.add_argument("--keep", type=Path, help="keep the mutmut working directory here")
+    ap.add_argument("--keep", type=Path, help="keep the mutmut working directories here (one per package)")
     ap.add_argument("--max-children", type=int, default=2)
     a = ap.parse_args()
     if shutil.which("mutmut") is None and not Path(sys.executable).with_name("mutmut").exists():
         print("mutmut is not installed: pip install -e '.[dev]'")
         return 2
-    tmp = Path(tempfile.mkdtemp(prefix="taptraj-mutation-"))
-    work = a.keep or tmp / "repo"
-    work.mkdir(parents=True, exist_ok=True)
-    for name in COPY:
-        src = ROOT / name
-        (shutil.copytree(src, work / name, ignore=shutil.ignore_patterns("__pycache__", "*.egg-info"), dirs_exist_ok=True)
-         if src.is_dir() else shutil.copy(src, work / name))
-    t0 = time.perf_counter()
-    print("generating mutants and collecting which tests reach which function (one full run) ...", flush=True)
-    out = mutmut(work, "run", "--max-children", str(a.max_children), "no_such_mutant_*")  # generate + stats only
-    if not (work / "mutants" / "mutmut-stats.json").exists():
-        print("the unmutated test suite failed under mutmut, so nothing can be measured:\n" + out[-3000:])
-        return 1
-    every = statuses(work)
-    if not every:
-        print("mutmut produced no mutants; its output:\n" + mutmut(work, "run", "no_such_mutant_*")[-3000:])
-        return 1
-    names = sorted(n for n in every if not a.modules or n.split(".")[2] in a.modules)
-    random.Random(a.seed).shuffle(names)
-    chosen = names if a.sample == 0 else names[: a.sample]
-    print(f"{len(every)} mutants in taptraj/model/; running {len(chosen)} (seed {a.seed}) ...", flush=True)
-    for i in range(0, len(chosen), 20):
-        mutmut(work, "run", "--max-children", str(a.max_children), *chosen[i:i + 20])
-        done = statuses(work)
-        killed = sum(done.get(n) == "killed" for n in chosen[: i + 20])
-        print(f"  {min(i + 20, len(chosen))}/{len(chosen)} run, {killed} killed", flush=True)
-    result = statuses(work)
-    got = {n: result.get(n, "not checked") for n in chosen}
-    counts = collections.Counter(got.values())
-    tried = sum(v for k, v in counts.items() if k not in ("not checked", "skipped"))
-    killed = counts.get("killed", 0) + counts.get("timeout", 0)
-    print(f"\nmutation score: {killed} / {tried} = {killed / max(tried, 1):.1%} (killed or timed out, of a random "
-          f"sample of {len(chosen)} of {len(every)} mutants, seed {a.seed}; {time.perf_counter() - t0:.0f} s)")
-    print("by outcome: " + ", ".join(f"{k} {v}" for k, v in counts.most_common()))
-    per = collections.defaultdict(collections.Counter)
-    for n, v in got.items():
-        per[n.split(".")[2]][v] += 1
-    for mod, c in sorted(per.items()):
-        print(f"  {mod:16s} " + ", ".join(f"{k} {v}" for k, v in c.most_common()))
-    survivors = [n for n, v in got.items() if v == "survived"]
-    print(f"\n{len(survivors)} survivors:")
-    for n in survivors:
-        print(f"--- {n}\n{mutmut(work, 'show', n).strip()}\n")
-    if not a.keep:
-        shutil.rmtree(tmp, ignore_errors=True)
+    rows = [run_package(p, a.sample, a.seed, a.keep, a.max_children) for p in a.packages]
+    print("\n| package | mutants | sample | caught / tried | score | survivors | wall |")
+    print("| --- | --- | --- | --- | --- | --- | --- |")
+    for r in rows:
+        if "error" in r:
+            print(f"| {r['package']} | - | - | - | not measured (see above) | - | - |")
+            continue
+        print(f"| {r['package']} | {r['mutants']} | {r['sample']} | {r['caught']} / {r['tried']} | "
+              f"{r['caught'] / max(r['tried'], 1):.0%} | {r['survived']} | {r['wall_s']:.0f} s |")
     return 0
 
 

@@ -1018,7 +1018,9 @@ def run_case(command: str, document, arguments: list, scratch: Path, time_limit:
     if code == 0 and any(not expected(k) for k in new):
         r.outcome, r.detail = Outcome.LEFTOVER, f"unexpected files: {[k for k in new if not expected(k)]}"
         return r
-    if code == 0 and isinstance(document, Folder) and document.outside and "--allow-outside" not in argv:
+    skipped_outside = "--skip-bad" in argv and "the experiment folder (--allow-outside" in stderr  # a warning
+    if (code == 0 and isinstance(document, Folder) and document.outside and "--allow-outside" not in argv
+            and not skipped_outside):
         r.outcome, r.detail = Outcome.WRONG, "read a trial file outside the experiment folder"
         return r
     if code == 0:
