@@ -423,3 +423,31 @@ def test_a_geometric_solve_imports_no_nlp_viewer_or_figures():
     loaded = _imported_after("import taptraj.cli\nassert taptraj.cli.main(['solve', "
                              f"{str(ROOT / 'problems' / 'paper_positioning.yaml')!r}, '--json']) == 0")
     assert "numpy" in loaded and not loaded & set(HEAVY), loaded
+
+
+def test_claimed_outputs_are_undone_after_a_failure(tmp_path):
+    """What a failed run wrote into claimed places goes; what the user had stays."""
+    from taptraj.cli import files
+
+    new, old = tmp_path / "new", tmp_path / "old"
+    old.mkdir()
+    (old / "notes.txt").write_text("the user's")
+    files.claim_folder(new, "--out")
+    files.claim_folder(old, "--out", force=True)
+    figure = tmp_path / "report_profiles.png"
+    files.claim_files([figure])
+    new.mkdir()
+    (new / "report.md").write_text("half")
+    (old / "report.md").write_text("half")
+    (old / "figs").mkdir()
+    figure.write_bytes(b"png")
+    files.discard_folders()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["old"]
+    assert [p.name for p in old.iterdir()] == ["notes.txt"]
+    files.claim_folder(new, "--out")  # a success keeps them
+    new.mkdir()
+    files.keep_folders()
+    files.discard_folders()
+    assert new.is_dir()
+    with pytest.raises(Exception, match="exists; refusing to overwrite"):
+        files.claim_files([old / "notes.txt"])

@@ -13,5 +13,5 @@ from taptraj.cli.arguments import (MAX_ANGLE, MAX_LENGTH, MAX_RATE, MAX_SAMPLES,
                                    MAX_WORKERS, SHARED_OPTIONS, PoseAction, add_command, add_recording_flags,
                                    angle, angular_rate, count, length, real, shared_parser, speed, triple)
 from taptraj.cli.emit import emit_json, fmt_pose, open_recording, recording_note  # noqa: F401
-from taptraj.cli.files import (OutputPath, Outputs, atomic_output, check_outputs, claim_folder,  # noqa: F401
-                               new_file, output_file, output_transaction, refuse_overwrite)
+from taptraj.cli.files import (OutputPath, Outputs, atomic_output, check_outputs, claim_files,  # noqa: F401
+                               claim_folder, new_file, output_file, output_transaction, refuse_overwrite)

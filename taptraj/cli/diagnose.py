@@ -8,8 +8,8 @@ import math
 import sys
 from pathlib import Path
 
-from taptraj.cli.common import (MAX_RATE, add_command, atomic_output, claim_folder, count, emit_json, new_file,
-                                open_recording, output_file, real, recording_note, refuse_overwrite)
+from taptraj.cli.common import (MAX_RATE, add_command, atomic_output, claim_files, claim_folder, count, emit_json,
+                                new_file, open_recording, output_file, real, recording_note)
 from taptraj.errors import ConfigError, TaptrajError
 
 
@@ -101,11 +101,8 @@ def run_diagnose(args: argparse.Namespace) -> int:
         raise TaptrajError(f"--workers: must be >= 1 (got {args.workers})")
     if args.folds < 2:
         raise TaptrajError(f"--folds: must be >= 2 (got {args.folds})")
-    if args.report is not None:
-        for f in [args.report, *figure_paths(args.report).values()]:
-            refuse_overwrite(f, args.force)
-        if not args.report.parent.is_dir():
-            raise TaptrajError(f"--report {args.report}: directory {args.report.parent} does not exist")
+    if args.report is not None:  # the report itself is checked before the run; its figures beside it here
+        claim_files(list(figure_paths(args.report).values()), args.force)
     exp = load_experiment(args.folder, skip_bad=args.skip_bad, allow_outside=args.allow_outside)
     settings = DiagnoseSettings(folds=args.folds, seed=args.seed, workers=args.workers, skip_bad=args.skip_bad)
     with open_recording(args, "diagnose") as rec:

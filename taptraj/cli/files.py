@@ -125,8 +125,26 @@ def claim_folder(path: Path, flag: str, force: bool = False) -> Path:
     return path
 
 
+#: files a command writes beside a checked output (a report's figures) that did not exist before it
+_fresh_files: list[Path] = []
+
+
+def claim_files(paths: list[Path], force: bool = False) -> None:
+    """Files a writer creates directly beside a checked output (a report's figures): each must
+    not exist unless ``force``; those that are new are removed again if the run fails."""
+    for p in paths:
+        refuse_overwrite(p, force)
+    _fresh_files.extend(Path(p) for p in paths if not os.path.lexists(p))
+
+
 def discard_folders() -> None:
-    """Undo the claimed folders: remove a folder the run created, or the entries it added to one."""
+    """Undo the claimed folders and files: remove a folder the run created, or the entries it
+    added to one, and the new files beside a checked output."""
+    while _fresh_files:
+        try:
+            _fresh_files.pop().unlink(missing_ok=True)
+        except OSError:
+            pass
     while _claimed:
         path, before = _claimed.popitem()
         try:
@@ -145,8 +163,9 @@ def discard_folders() -> None:
 
 
 def keep_folders() -> None:
-    """The run succeeded: its claimed folders stay."""
+    """The run succeeded: its claimed folders and files stay."""
     _claimed.clear()
+    _fresh_files.clear()
 
 
 def _flag(dest: str) -> str:
