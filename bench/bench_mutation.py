@@ -9,8 +9,8 @@ repository is copied to a temporary directory (mutmut writes ``mutants/`` where 
 checkout is never touched) and its ``[tool.mutmut]`` narrowed to that package and those tests.
 mutmut generates every mutant of the package, runs the tests once to learn which tests reach which
 function, and then, for a seeded random sample of ``--sample`` mutants, runs only the tests that
-reach the mutated function, each mutant under mutmut's CPU-time limit (a multiple of the tests'
-own time: an endless loop counts as ``timeout``, i.e. caught). Prints per package the score
+reach the mutated function, each mutant under mutmut's CPU-time limit (:data:`TIMEOUT_MULTIPLIER`
+times the tests' own time: an endless loop counts as ``timeout``, i.e. caught). Prints per package the score
 (killed or timed out / tried), the counts by outcome, and every survivor with its diff, so that
 tests can be written for the ones that reveal real gaps; then a table of the packages.
 """
@@ -46,6 +46,11 @@ PACKAGES: dict[str, tuple[str, list[str]]] = {
 }
 
 
+#: a mutant's CPU-time limit in multiples of its tests' own time (mutmut's default, 15, lets one
+#: endless loop in a minute-long test run for half an hour on a shared machine)
+TIMEOUT_MULTIPLIER = 3.0
+
+
 def mutmut(workdir: Path, *args: str, timeout: float | None = None) -> str:
     exe = shutil.which("mutmut") or str(Path(sys.executable).with_name("mutmut"))
     out = subprocess.run([exe, *args], cwd=workdir, capture_output=True, text=True, timeout=timeout)
@@ -66,7 +71,8 @@ def narrowed(pyproject: str, only: str, tests: list[str]) -> str:
     return (f'{head}[tool.mutmut]\nsource_paths = ["taptraj/"]\nonly_mutate = ["{only}"]\n'
             'also_copy = ["problems/", "viz/", "setup.py", "README.md", "docs/", "mkdocs.yml"]\n'
             'pytest_add_cli_args = ["-p", "no:cacheprovider", "-q", "-x"]\n'
-            f"pytest_add_cli_args_test_selection = [{quoted}]\n\n{tail}")
+            f"pytest_add_cli_args_test_selection = [{quoted}]\n"
+            f"timeout_multiplier = {TIMEOUT_MULTIPLIER}\n\n{tail}")
 
 
 def run_package(name: str, sample: int, seed: int, keep: Path | None, children: int) -> dict:
