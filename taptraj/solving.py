@@ -9,6 +9,7 @@ from __future__ import annotations
 import time
 from dataclasses import replace
 
+from taptraj import deadline
 from taptraj.errors import InfeasibleError
 from taptraj.plan import Plan, PlanStatus
 from taptraj.planners.registry import make_planner
@@ -32,7 +33,8 @@ def policy(problem: Problem, kind: PlannerKind | str | None = None, logger=None)
     return planner
 
 
-def solve(problem: Problem, planner: PlannerKind | str | None = None, logger=None) -> Plan:
+def solve(problem: Problem, planner: PlannerKind | str | None = None, logger=None,
+          time_limit: float | None = None) -> Plan:
     """Plan ``problem`` with ``planner`` (default its ``planner.kind``), then verify the plan.
 
     Parameters
@@ -42,6 +44,10 @@ def solve(problem: Problem, planner: PlannerKind | str | None = None, logger=Non
         The planner kind; the problem file's options apply if it names the same kind.
     logger : taptraj.viz.Logger, optional
         Receives the plan as it is built and the verified taps as they are re-simulated.
+    time_limit : float, optional
+        Wall-clock seconds for planning and verifying (``taptraj solve --time-limit``); past it a
+        SolveError says so (default: no limit beyond the evaluation budgets, or the enclosing
+        command's limit).
 
     Returns
     -------
@@ -56,6 +62,11 @@ def solve(problem: Problem, planner: PlannerKind | str | None = None, logger=Non
     >>> plan.status.value, len(plan.taps), plan.verified
     ('solved', 2, True)
     """
+    with deadline.time_limit(time_limit):
+        return _solve(problem, planner, logger)
+
+
+def _solve(problem: Problem, planner, logger) -> Plan:
     t0 = time.perf_counter()
     try:
         nominal = make_planner(problem, planner, logger).plan()

@@ -1,8 +1,20 @@
-"""Fixtures shared by the planning tests."""
+"""Fixtures shared by the planning tests; the disk cache of every test run in a fresh folder."""
 
+import os
+import shutil
+import tempfile
 from pathlib import Path
 
 import pytest
+
+# the tests never read or write the user's cache (taptraj.cache): one empty folder per run (per
+# xdist worker), inherited by the commands the tests start in subprocesses
+_CACHE = tempfile.mkdtemp(prefix="taptraj-test-cache-")
+os.environ["TAPTRAJ_CACHE_DIR"] = _CACHE
+
+
+def pytest_unconfigure(config):
+    shutil.rmtree(_CACHE, ignore_errors=True)
 
 from taptraj.problem import load_problem
 

@@ -261,13 +261,24 @@ def test_an_hours_long_slide_is_recorded_sparsely(tmp_path, capsys):
     assert json.loads(capsys.readouterr().out)["stop_time"] > 9000 and out.stat().st_size > 0
 
 
-def test_a_command_gives_up_at_its_time_limit(capsys, monkeypatch):
-    import taptraj.cli as cli
-
-    monkeypatch.setattr(cli, "COMMAND_SECONDS", 0.0)
-    code = main(["inverse", SQUARE, "--distance", "0.01", "--rotation", "0.05"])
+def test_a_command_gives_up_at_its_time_limit(capsys):
+    code = main(["inverse", SQUARE, "--distance", "0.01", "--rotation", "0.05", "--time-limit", "1e-9"])
     err = capsys.readouterr().err
-    assert code == 2 and "gave up: over the 0 s time limit for one command" in err and err.count("\n") == 1
+    assert code == 2 and err.count("\n") == 1
+    assert "gave up: over the 1e-09 s time limit (raise it with --time-limit SECONDS)" in err
+    for bad in ("0", "-3", "nan", "1e9"):  # the limit itself is checked like every number
+        with pytest.raises(SystemExit) as e:
+            main(["inverse", SQUARE, "--distance", "0.01", "--rotation", "0.05", "--time-limit", bad])
+        assert e.value.code == 2 and "--time-limit" in capsys.readouterr().err
+    # the default, and the batch commands (bounded computation by computation) without the option
+    from taptraj.cli import build_parser
+    from taptraj.deadline import COMMAND_SECONDS
+
+    parser = build_parser()
+    assert parser.parse_args(["solve", DISK]).time_limit == COMMAND_SECONDS == 60.0
+    assert parser.parse_args(["diagnose", "x"]).time_limit is None
+    with pytest.raises(SystemExit):
+        parser.parse_args(["diagnose", "x", "--time-limit", "5"])
     from taptraj.deadline import check
 
     check()  # outside a command: no limit
@@ -297,3 +308,14 @@ def test_a_geometric_solve_imports_no_nlp_viewer_or_figures():
     loaded = _imported_after("import taptraj.cli\nassert taptraj.cli.main(['solve', "
                              f"{str(ROOT / 'problems' / 'paper_positioning.yaml')!r}, '--json']) == 0")
     assert "numpy" in loaded and not loaded & set(HEAVY), loaded
+
+
+def test_the_library_solve_takes_a_time_limit():
+    from taptraj.errors import SolveError
+    from taptraj.problem import load_problem
+    from taptraj.solving import solve
+
+    plan = solve(load_problem(ROOT / "problems" / "square_positioning.yaml"), time_limit=1e-9)
+    assert plan.status.value == "solve_failed" and "time limit (raise it with time_limit=SECONDS)" in plan.message
+    with pytest.raises(SolveError, match=r"time limit \(raise it with time_limit=SECONDS\)"):  # in the verifier
+        solve(load_problem(ROOT / "problems" / "paper_positioning.yaml"), time_limit=1e-9)

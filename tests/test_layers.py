@@ -29,7 +29,8 @@ LAYERS: list[tuple[str, ...]] = [
     ("taptraj.config",),
     ("taptraj.inverse",),
     ("taptraj.model",),
-    ("taptraj.geometry", "taptraj.plotting", "taptraj.units", "taptraj.deadline"),
+    ("taptraj.geometry", "taptraj.plotting", "taptraj.units", "taptraj.deadline", "taptraj.cache", "taptraj.roots",
+     "taptraj.integrate"),
     ("taptraj.errors",),
 ]
 

@@ -3,8 +3,8 @@
 User errors (bad files, bad arguments, unreachable goals, failed solves) print one line,
 ``taptraj <command>: error: ...``, to stderr and exit with code 2; never a traceback. Output
 files are checked before a command starts and written atomically, so a failed run leaves none
-(:mod:`taptraj.cli.common`). A command gives up after :data:`~taptraj.deadline.COMMAND_SECONDS`
-of computation, on one line (batch commands, whose every slide is bounded by its own budget and
+(:mod:`taptraj.cli.common`). A command gives up after ``--time-limit`` seconds of computation
+(default :data:`~taptraj.deadline.COMMAND_SECONDS`), on one line that says how to raise it (batch commands, whose every slide is bounded by its own budget and
 whose progress bar shows how far they got, set ``time_limit=None``). Python and numpy warnings are errors inside a command: a
 numerical failure says so on one line (exit code 2) instead of printing warnings. A bug in
 taptraj itself is one line too, ``internal error`` with exit code 1 (set ``TAPTRAJ_DEBUG=1``
@@ -25,7 +25,7 @@ from taptraj.errors import TaptrajError
 
 #: modules that add subcommands; each has ``register(subparsers)``
 COMMAND_MODULES = ("taptraj.cli.slide", "taptraj.cli.tap", "taptraj.cli.solve", "taptraj.cli.diagnose",
-                   "taptraj.cli.experiment")
+                   "taptraj.cli.experiment", "taptraj.cli.cache")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -71,7 +71,7 @@ def main(argv: list[str] | None = None) -> int:
             try:
                 # batch commands (many bounded computations, with a progress bar) set time_limit=None
                 seconds = getattr(args, "time_limit", COMMAND_SECONDS)
-                with output_transaction(), time_limit(seconds):
+                with output_transaction(), time_limit(seconds, "--time-limit SECONDS"):
                     return int(args.run(args) or 0)
             except BaseException:
                 outputs.discard_fresh()

@@ -18,6 +18,7 @@ import math
 from collections.abc import Callable
 from typing import TYPE_CHECKING
 
+from taptraj.deadline import COMMAND_SECONDS
 from taptraj.errors import TaptrajError
 from taptraj.cli.files import output_file
 from taptraj.units import parse_angle, parse_angular_rate
@@ -144,6 +145,15 @@ def _workers(p: argparse.ArgumentParser) -> None:
                    help="processes to run in parallel (default 1; the result does not depend on it)")
 
 
+#: the longest --time-limit (s): a day
+MAX_TIME_LIMIT = 86400.0
+
+
+def _time_limit(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--time-limit", type=real(0.0, MAX_TIME_LIMIT, "s", lo_open=True), default=COMMAND_SECONDS,
+                   metavar="SECONDS", help=f"give up after this much wall-clock time (default {COMMAND_SECONDS:g} s)")
+
+
 #: every option shared by several commands: name -> the function that adds it to a parser
 SHARED_OPTIONS: dict[str, Callable[[argparse.ArgumentParser], None]] = {
     "json": _json,
@@ -153,6 +163,7 @@ SHARED_OPTIONS: dict[str, Callable[[argparse.ArgumentParser], None]] = {
     "pose": _pose,
     "seed": _seed,
     "workers": _workers,
+    "time-limit": _time_limit,
 }
 
 
@@ -164,10 +175,12 @@ def shared_parser(*names: str) -> argparse.ArgumentParser:
     return parent
 
 
-def add_command(sub, name: str, *, shared: tuple[str, ...] = ("json", "rrd", "spawn", "force"),
+def add_command(sub, name: str, *, shared: tuple[str, ...] = ("json", "rrd", "spawn", "force"), timed: bool = True,
                 **kwargs) -> argparse.ArgumentParser:
-    """``sub.add_parser(name, **kwargs)`` with the shared options ``shared`` from one parent parser."""
-    return sub.add_parser(name, parents=[shared_parser(*shared)], **kwargs)
+    """``sub.add_parser(name, **kwargs)`` with the shared options ``shared`` from one parent parser,
+    and ``--time-limit`` if ``timed`` (batch commands, whose every computation is bounded on its
+    own and which show a progress bar, are not)."""
+    return sub.add_parser(name, parents=[shared_parser(*shared, *(("time-limit",) if timed else ()))], **kwargs)
 
 
 def add_recording_flags(parser: argparse.ArgumentParser, *, force: bool = True) -> None:

@@ -20,7 +20,7 @@ MAX_SYNTH_TRIALS = 10_000
 
 def register(sub) -> None:
     p = add_command(
-        sub, "diagnose", shared=("json", "rrd", "spawn", "force", "seed", "workers"),
+        sub, "diagnose", shared=("json", "rrd", "spawn", "force", "seed", "workers"), timed=False,
         help="diagnose the sim-to-real gap of an experiment folder",
         description="Where the nominal model misses the measured trials (impact or sliding stage, channel), "
                     "which catalogue effect causes it, and how far adding it closes the gap on held-out trials.",
@@ -34,7 +34,7 @@ def register(sub) -> None:
     p.set_defaults(run=run_diagnose, time_limit=None)
 
     q = add_command(
-        sub, "synth", shared=("json", "force", "seed"),
+        sub, "synth", shared=("json", "force", "seed"), timed=False,
         help="write a synthetic experiment whose truth hides one effect",
         description="Simulate trials with a truth model (the nominal model of FILE plus one effect), mu scatter "
                     "and pose noise, and write them in the experiment format (the label goes to truth.json only).",

@@ -31,7 +31,7 @@ def register(sub) -> None:
                                    "re-plan. Each writes a report folder (--out).")
     kinds = p.add_subparsers(dest="experiment", required=True, metavar="KIND", parser_class=type(p))
     for kind, text in CLOSED_LOOP.items():
-        q = add_command(kinds, kind, shared=("json", "rrd", "spawn", "force", "seed", "workers"), help=text,
+        q = add_command(kinds, kind, shared=("json", "rrd", "spawn", "force", "seed", "workers"), timed=False, help=text,
                         description=text[0].upper() + text[1:] + ".")
         _common(q, kind)
         q.add_argument("--trials", type=count(1, MAX_TRIALS, "the number of trials"), default=100, metavar="N",
@@ -45,7 +45,7 @@ def register(sub) -> None:
                            default=400, metavar="N",
                            help="single taps of the world's calibration (default 400; 0: none)")
         q.set_defaults(run=run_closed_loop, time_limit=None)
-    q = add_command(kinds, "sensitivity", shared=("json", "rrd", "spawn", "force"), help="the Jacobian of the final pose with respect to the device pose (§3.4.1)",
+    q = add_command(kinds, "sensitivity", shared=("json", "rrd", "spawn", "force"), timed=False, help="the Jacobian of the final pose with respect to the device pose (§3.4.1)",
                          description="The Jacobian of the object's final pose with respect to the device pose "
                                      "(analytic impact, numerical slide, checked by finite differences), the paper's "
                                      "10 mm, 3 degree example, and its norm over the space of taps (Fig. 11).")

@@ -15,7 +15,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import brentq
 
 from taptraj import deadline
 from taptraj.errors import InfeasibleError, SolveError
@@ -26,6 +25,7 @@ from taptraj.model.friction_cone import ANGLE_TOL, friction_cone
 from taptraj.model.impact import ContactImpulse, Impact, ImpactMode, Striker, planar_impact, routh_impulse
 from taptraj.model.impulse import contact_inverse_mass_nt, contact_matrix, impulse_twist
 from taptraj.model.shapes import Body, com_world
+from taptraj.roots import brentq
 
 
 @dataclass(frozen=True, eq=False)

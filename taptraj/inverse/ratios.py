@@ -13,12 +13,12 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import brentq
 
 from taptraj.geometry import angle_of, edge_normals, rotation, to_world, wrap_angle
 from taptraj.model.friction_cone import disk_ratio_limit, in_cone, velocity_ratio
 from taptraj.model.impact import Striker, planar_impact
 from taptraj.model.shapes import Body, Disk, com_world
+from taptraj.roots import brentq
 
 
 @dataclass(frozen=True)

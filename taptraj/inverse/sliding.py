@@ -25,15 +25,14 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
-from scipy.interpolate import CubicSpline
-from scipy.integrate import solve_ivp
-from scipy.optimize import brentq, root
 
+from taptraj.cache import cached, code_digest
 from taptraj.errors import InfeasibleError, SolveError
 from taptraj.inverse.method import Method  # noqa: F401 (the solver's methods, re-exported)
 from taptraj.model.friction import DiskFriction, TorqueScaled
 from taptraj.model.slider import Slider, ValueCache
 from taptraj.model.sliding import MAX_EVALUATIONS, U_END, Slide, add_tail, rate_in_u, slide
+from taptraj.roots import brentq
 
 
 # --------------------------------------------------------------------------- closed forms
@@ -57,11 +56,12 @@ def pure_rotation_spin(slider: Slider, angle: float) -> float:
 
 # --------------------------------------------------------------------------- the fast table
 class _Cubic:
-    """Piecewise cubic from scipy's CubicSpline, evaluated in plain Python (a few microseconds)."""
+    """Piecewise cubic (breakpoints ``x`` (n,), coefficients ``c`` (4, n - 1) highest power first,
+    as scipy's CubicSpline has them), evaluated in plain Python (a few microseconds)."""
 
-    def __init__(self, spline: CubicSpline):
-        self.x = spline.x.tolist()
-        self.c = spline.c.T.tolist()
+    def __init__(self, x, c):
+        self.x = np.asarray(x).tolist()
+        self.c = np.asarray(c).T.tolist()
 
     def __call__(self, x: float) -> float:
         i = min(max(bisect_right(self.x, x) - 1, 0), len(self.c) - 1)
@@ -108,14 +108,13 @@ class SlideTable:
             raise ValueError("SlideTable needs an axisymmetric, homogeneous friction law")
         self.slider = slider
         self.rho = slider.rho
-        phi, X, TH, T = _direction_table(slider, nodes)
-        self.phi, self.X, self.THETA, self.T = phi, X, TH, T
-        self._X, self._TH, self._T = (_Cubic(CubicSpline(phi, q)) for q in (X, TH, T))
-        # displacement direction psi(phi) = atan2(rho Theta, X), strictly increasing 0 -> pi/2
-        psi = np.arctan2(self.rho * TH, X)
-        if np.any(np.diff(psi) <= 0):
-            raise SolveError("displacement ratio is not monotone in the velocity ratio (Property 4 fails)")
-        self._phi_of_psi = _Cubic(CubicSpline(psi, phi))
+        # built once per law and kept on disk (taptraj.cache): keyed by the slider's value, the
+        # nodes and the code that builds it
+        key = (slider.key, int(nodes), code_digest("model", "inverse/sliding.py"))
+        a = cached("slide-table", key, _TABLE_ARRAYS, lambda: _table_arrays(slider, int(nodes)))
+        self.phi, self.X, self.THETA, self.T = a["phi"], a["X"], a["THETA"], a["T"]
+        self._X, self._TH, self._T = (_Cubic(self.phi, a[c]) for c in ("c_X", "c_THETA", "c_T"))
+        self._phi_of_psi = _Cubic(a["psi"], a["c_phi_of_psi"])
         self._samples = samples
 
     @cached_property
@@ -177,6 +176,24 @@ class SlideTable:
         s2 = (distance * X + self.rho**2 * a * TH) / (X * X + self.rho**2 * TH * TH)
         s0 = math.sqrt(s2)
         return s0 * math.cos(phi), math.copysign(s0 * math.sin(phi) / self.rho, rotation)
+
+
+#: what a slide table keeps on disk: its nodes and values, the coefficients of its splines
+_TABLE_ARRAYS = ("phi", "X", "THETA", "T", "c_X", "c_THETA", "c_T", "psi", "c_phi_of_psi")
+
+
+def _table_arrays(slider: Slider, nodes: int) -> dict:
+    """The table of ``slider`` as arrays (:data:`_TABLE_ARRAYS`): X, Theta, T on the directions
+    phi, their cubic splines, and the spline of phi in the displacement direction psi."""
+    from scipy.interpolate import CubicSpline  # imported here: a table read from the cache needs none
+
+    phi, X, TH, T = _direction_table(slider, nodes)
+    # displacement direction psi(phi) = atan2(rho Theta, X), strictly increasing 0 -> pi/2
+    psi = np.arctan2(slider.rho * TH, X)
+    if np.any(np.diff(psi) <= 0):
+        raise SolveError("displacement ratio is not monotone in the velocity ratio (Property 4 fails)")
+    return {"phi": phi, "X": X, "THETA": TH, "T": T, "c_X": CubicSpline(phi, X).c, "c_THETA": CubicSpline(phi, TH).c,
+            "c_T": CubicSpline(phi, T).c, "psi": psi, "c_phi_of_psi": CubicSpline(psi, phi).c}
 
 
 def slide_table(model) -> "SlideTable":
@@ -275,6 +292,7 @@ def _slide_directions(slider: Slider, phi: np.ndarray, rtol: float = 1e-12):
 
     L = 1 / (slider.mu * slider.g)
     atol = np.repeat(rtol * np.array([L, L, L / slider.rho, 1, 1, 1, L]), m)
+    from scipy.integrate import solve_ivp  # imported here: a table-driven plan needs no scipy
     sol = solve_ivp(rate, (0.0, U_END), y0.ravel(), method="DOP853", rtol=rtol, atol=atol)
     if not sol.success:
         raise SolveError(f"table integration failed: {sol.message}")
@@ -516,6 +534,7 @@ class InverseSolver:
             r_new = np.asarray(resid(z + dz))
             J = J + np.outer(r_new - r - J @ dz, dz) / (dz @ dz)
             z, r = z + dz, r_new
+        from scipy.optimize import root  # imported here: only non-axisymmetric inverses use it
         sol = root(resid, z, method="hybr", options={"xtol": 1e-12, "maxfev": MAX_ROOT_SLIDES})  # the fallback: from where Newton got
         if not sol.success and np.max(np.abs(sol.fun)) > 1e-8:
             raise SolveError(f"ignore-normal inverse did not converge: {' '.join(sol.message.split())}")
@@ -560,6 +579,7 @@ class InverseSolver:
             p = run(z[:2] * sv, z[2] * sw).final_pose - goal
             return [p[0] / d_scale, p[1] / d_scale, p[2] / max(abs(goal[2] - pose0[2]), 1e-2)]
 
+        from scipy.optimize import root  # imported here: only non-axisymmetric inverses use it
         sol = root(resid, [v0[0] / sv, v0[1] / sv, w0 / sw], method="hybr",
                    options={"xtol": 1e-12, "maxfev": MAX_ROOT_SLIDES})
         if not sol.success and np.max(np.abs(sol.fun)) > 1e-8:

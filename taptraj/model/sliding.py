@@ -24,10 +24,10 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from taptraj import deadline
 from taptraj.errors import InfeasibleError, SolveError
+from taptraj.integrate import dop853
 from taptraj.model.friction import ops_for
 from taptraj.model.pivot import PivotSegment, pivot_event, start_pivot
 from taptraj.model.shapes import com_pose, footprint_pose
@@ -210,6 +210,7 @@ def _slide(slider: Slider, v0, omega0: float, pose0, rtol: float, pivots: int, b
         if event.pivot(y0, 0.0, tol=max(100 * rtol, 1e-12)) is not None:  # it starts on one
             return _pivot_on(slider, pose0, twist0, 0.0, y0, None, event, s0, rtol, pivots, budget, 0)
     try:
+        from scipy.integrate import solve_ivp  # imported here: a table-driven plan needs no scipy
         sol = solve_ivp(rate, (0.0, U_END), y0, method="DOP853", rtol=rtol, atol=atol, dense_output=True,
                         events=event)
     except _OutOfBudget as e:
@@ -392,8 +393,9 @@ class TimedSlide(Slide):
     """A slide to rest integrated in time (:func:`slide_in_time`), sampled like any :class:`Slide`.
 
     ``final_pose`` (3,) and ``stop_time`` (s); ``handover_time`` (s) is when the integration
-    ended (speed norm at ``STOP_FRACTION`` of s0) and the frozen-direction tail took over. Its
-    ``_solution`` is the scipy OdeSolution in t of the COM pose and world twist.
+    ended (speed norm at most ``STOP_FRACTION`` of s0) and the frozen-direction tail took over. Its
+    ``_solution`` is the dense output in t of the COM pose and world twist
+    (:class:`taptraj.integrate.DenseSolution`).
     """
 
     handover_time: float = 0.0
@@ -434,11 +436,13 @@ def slide_in_time(slider: Slider, v0, omega0: float, pose0=(0.0, 0.0, 0.0), rtol
                   stop_fraction: float = STOP_FRACTION, max_evaluations: int = MAX_EVALUATIONS) -> TimedSlide:
     """Slide to rest integrating the equations of motion in time: an independent check of :func:`slide`.
 
-    :func:`planar_rates` (eq. 3-4 in the plane) integrated in t by scipy's DOP853, ended by an
-    event when the speed norm s = sqrt(|v|^2 + (rho omega)^2) falls to ``stop_fraction`` of its
-    initial value s0, and closed by the same frozen-direction tail as :func:`slide` (the
-    displacement left at the handover is about ``stop_fraction^2`` of the total, so the tail's
-    approximation does not show). Used by the shooting verifier (:mod:`taptraj.verify`).
+    :func:`planar_rates` (eq. 3-4 in the plane) integrated in t by DOP853 (:mod:`taptraj.integrate`,
+    scipy's method without scipy; no step longer than half the time the slide would take to stop
+    with its direction frozen), ended after the first step at which the speed norm
+    s = sqrt(|v|^2 + (rho omega)^2) has fallen to ``stop_fraction`` of its initial value s0, and
+    closed by the same frozen-direction tail as :func:`slide` (the displacement left at the
+    handover is at most ``stop_fraction^2`` of the total, so the tail's approximation does not
+    show). Used by the shooting verifier (:mod:`taptraj.verify`).
 
     Parameters
     ----------
@@ -482,35 +486,40 @@ def slide_in_time(slider: Slider, v0, omega0: float, pose0=(0.0, 0.0, 0.0), rtol
     rate = Budgeted(lambda t, y: np.array(planar_rates(slider, y), dtype=float), max_evaluations,
                     "the time-domain slide")
 
-    def slow(t, y):
-        return math.sqrt(y[3] ** 2 + y[4] ** 2 + (rho * y[5]) ** 2) - stop_fraction * s0
+    def speed(y) -> float:
+        return math.sqrt(y[3] ** 2 + y[4] ** 2 + (rho * y[5]) ** 2)
 
-    slow.terminal, slow.direction = True, -1
-    dissipation = -float(np.dot(rate(0.0, y0)[3:] * [1.0, 1.0, rho**2], y0[3:])) / s0  # -ds/dt at t = 0
-    if not dissipation > 0:
+    def dissipation(y, f) -> float:  # -ds/dt
+        return -(y[3] * f[3] + y[4] * f[4] + rho**2 * y[5] * f[5]) / speed(y)
+
+    def half_the_stop(t, y, f) -> float:  # never step past rest: at most half the time to it, direction frozen
+        d = dissipation(y, f)
+        return 0.5 * speed(y) / d if d > 0 else math.inf
+
+    f0 = rate(0.0, y0)
+    if not dissipation(y0, f0) > 0:
         raise SolveError("the slide does not come to rest: the friction law dissipates no energy for this twist")
-    t_end = 100.0 * s0 / min(dissipation, k)  # far beyond the stop: the event ends the integration
+    t_end = 100.0 * s0 / min(dissipation(y0, f0), k)  # far beyond the stop: ``stop`` ends the integration
     L = s0**2 / k
     atol = rtol * np.array([L, L, L / rho, s0, s0, s0 / rho])
     try:
-        sol = solve_ivp(rate, (0.0, t_end), y0, method="DOP853", rtol=rtol, atol=atol, dense_output=True,
-                        events=slow)
+        run = dop853(rate, 0.0, y0, t_end, rtol, atol, stop=lambda t, y: speed(y) <= stop_fraction * s0,
+                     max_step=half_the_stop)
     except _OutOfBudget as e:
-        speed = math.sqrt(e.y[3] ** 2 + e.y[4] ** 2 + (rho * e.y[5]) ** 2)
         raise SolveError(f"the time-domain slide did not come to rest within {max_evaluations} evaluations: it "
-                         f"had slowed to {speed / s0:.3g} of its initial speed norm at t = {e.u:.3g} s and turned "
+                         f"had slowed to {speed(e.y) / s0:.3g} of its initial speed norm at t = {e.u:.3g} s and turned "
                          f"{abs(e.y[2] - pose0[2]):.3g} rad") from None
-    if sol.status != 1:
-        raise SolveError(f"time-domain slide did not slow down to rest: {sol.message}")
-    t_h, h = float(sol.t_events[0][0]), sol.y_events[0][0]
-    s_h = math.sqrt(h[3] ** 2 + h[4] ** 2 + (rho * h[5]) ** 2)
+    if not run.stopped:
+        raise SolveError(f"time-domain slide did not slow down to rest by t = {t_end:.3g} s")
+    t_h, h = run.t, run.y
+    s_h = speed(h)
     n = np.array([h[3], h[4], rho * h[5]]) / s_h
     y_tail = np.array([h[0], h[1], h[2], n[0], n[1], n[2], t_h])
     final_com, stop_time = add_tail(slider, y_tail, s_h)
     final_pose = footprint_pose(slider.body, final_com[None, :])[0]
     decel = s_h / (stop_time - t_h)
-    return TimedSlide(slider, pose0, twist0, final_pose, stop_time, sol.sol, s0, handover_time=t_h,
-                      _handover=h, _deceleration=decel)
+    return TimedSlide(slider, pose0, twist0, final_pose, stop_time, run.solution, s0, handover_time=t_h,
+                      _handover=h, _deceleration=decel, evaluations=rate.calls)
 
 
 @dataclass(frozen=True)
@@ -569,6 +578,7 @@ def slide_batch(slider: Slider, twist0, pose0, times=None, rtol: float = 1e-7, u
     L = s0**2 / (slider.mu * slider.g)
     atol = rtol * np.concatenate([L, L, L / rho, np.ones(m), np.ones(m), np.ones(m), s0 / (slider.mu * slider.g)])
     try:
+        from scipy.integrate import solve_ivp  # imported here: a table-driven plan needs no scipy
         sol = solve_ivp(rate, (0.0, u_end), y0.ravel(), method=method, rtol=rtol, atol=atol,
                         dense_output=times is not None)
     except _OutOfBudget as e:

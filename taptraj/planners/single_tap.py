@@ -21,7 +21,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import minimize_scalar
 
 from taptraj.errors import InfeasibleError
 from taptraj.inverse.command import command_for_twist
@@ -298,6 +297,8 @@ class TapPlanner:
         if not math.isfinite(costs[i]):
             return None
         step = math.pi / (directions - 1)
+        from scipy.optimize import minimize_scalar  # imported here: only this fallback uses it
+
         best = minimize_scalar(lambda p: along(p, exact=False)[0], bounds=(grid[i] - step, grid[i] + step),
                                method="bounded", options={"xatol": 1e-6})
         psi = float(best.x) if math.isfinite(best.fun) else float(grid[i])

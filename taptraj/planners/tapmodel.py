@@ -32,9 +32,11 @@ from __future__ import annotations
 
 import itertools
 import math
+from dataclasses import fields
 
 import numpy as np
 
+from taptraj.cache import cached, code_digest
 from taptraj.errors import InfeasibleError
 from taptraj.geometry import wrap_heading
 from taptraj.inverse.command import command_for_twist
@@ -42,7 +44,7 @@ from taptraj.inverse.cone import ReachableCone, reachable_cone
 from taptraj.inverse.impact import InverseImpact, inverse_impact
 from taptraj.inverse.sliding import inverse_solver
 from taptraj.model.device import Command, TapOutcome, round_command, simulate_command
-from taptraj.model.slider import ValueCache
+from taptraj.model.slider import ValueCache, value_key
 from taptraj.model.sliding import Rest, Slide, slide
 from taptraj.planners.cspace import Fan
 from taptraj.problem import Problem
@@ -103,7 +105,12 @@ class TapModel:
         cone = self.cone(pose, direction)
         if self.axisymmetric:
             if self._fan is None:
-                self._fan = self._axisymmetric_fan(cone)
+                # one fan per value of the models and settings, kept on disk (taptraj.cache)
+                key = (self.slider.key, value_key(self.device), self.rays, self.inset,
+                       code_digest("model", "inverse", "planners/tapmodel.py", "planners/cspace.py"))
+                names = tuple(f.name for f in fields(Fan))
+                arrays = cached("tap-fan", key, names, lambda: vars(self._axisymmetric_fan(cone)))
+                self._fan = Fan(**{n: arrays[n] for n in names})
             return self._fan, cone
         return self._fan_at(cone, np.asarray(pose, float), float(direction)), cone
 
