@@ -14,7 +14,7 @@ median of ``--repeats`` runs. Rows:
   disk cache, ``TAPTRAJ_CACHE_DIR``) and warm (the cache the cold run filled);
 * every other shipped feasible problem with the exact planner, warm;
 * the slide table of the paper's disk (torque scale 2.17, a near-degenerate attractor): built
-  (cache off), and read back from the disk cache;
+  (cache off; after a first table has paid the imports), and read back from the disk cache;
 * the shooting verifier on the paper's two-tap plan (per plan).
 
 The machine is shared: compare ratios, and CPU rather than wall times, between runs.
@@ -39,17 +39,23 @@ BASELINE = "9f41480"
 PROBLEMS = ["paper_positioning.yaml", "long_positioning.yaml", "precision_positioning.yaml",
             "square_positioning.yaml"]
 
-TABLE = """
+#: run first in every process: this tree's editable install must not shadow the code at sys.argv[1]
+BOOT = ("import sys\n"
+        "sys.meta_path[:] = [f for f in sys.meta_path if '__editable__' not in getattr(f, '__module__', '')]\n"
+        "sys.path.insert(0, sys.argv.pop(1))\n")
+
+TABLE = BOOT + """
 import json, time
-from taptraj.config import load_slider
+from taptraj.config import load_slider, slider_from_blocks
 from taptraj.inverse.sliding import SlideTable
+SlideTable(slider_from_blocks({"shape": "disk", "radius": 0.04, "mass": 0.1}, {"mu": 0.2}), samples=0)  # imports
 s = load_slider("problems/paper_positioning.yaml")
 t = time.process_time(); SlideTable(s, samples=0); built = time.process_time() - t
 t = time.process_time(); SlideTable(s, samples=0); again = time.process_time() - t
 print(json.dumps({"cpu": built, "again": again}))
 """
 
-VERIFY = """
+VERIFY = BOOT + """
 import json, time
 from taptraj.problem import load_problem
 from taptraj.solving import solve
@@ -70,8 +76,8 @@ def process(argv: list[str], code_root: Path, env: dict) -> tuple[float, float, 
     """CPU (user + system) and wall seconds of one process running ``argv`` on the code at ``code_root``."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t = time.perf_counter()
-    out = subprocess.run(argv, cwd=ROOT, env=dict(env, PYTHONPATH=str(code_root)), capture_output=True, text=True,
-                         timeout=600)
+    argv = [argv[0], argv[1], argv[2], str(code_root), *argv[3:]]  # python -c CODE ROOT ARGS...
+    out = subprocess.run(argv, cwd=ROOT, env=env, capture_output=True, text=True, timeout=900)
     wall = time.perf_counter() - t
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if out.returncode != 0:
@@ -81,7 +87,7 @@ def process(argv: list[str], code_root: Path, env: dict) -> tuple[float, float, 
 
 
 def command(code_root: Path, *args: str) -> list[str]:
-    return [sys.executable, "-c", "import sys; from taptraj.cli import main; sys.exit(main(sys.argv[1:]))", *args]
+    return [sys.executable, "-c", BOOT + "from taptraj.cli import main\nsys.exit(main(sys.argv[1:]))", *args]
 
 
 def median(rows):

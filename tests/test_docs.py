@@ -14,7 +14,10 @@ def test_the_readme_is_a_front_page():
     assert len(text.splitlines()) <= 80
     first = text.split("```bash\n", 1)[1].split("```", 1)[0].splitlines()
     assert first[0].startswith("pip install -e . && taptraj ")
-    assert first[1] == "pip install -e '.[test]' && pytest -q"
+    assert first[1] == "pip install -e '.[test]' && pytest -q -n auto"
+    # .ci/run runs exactly that test command (and times it)
+    ci = (ROOT / ".ci" / "run").read_text()
+    assert "pip install -e '.[test]' && " in ci and "time pytest -q -n auto\n" in ci
 
 
 def test_the_site_builds_strictly(tmp_path):
