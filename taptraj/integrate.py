@@ -218,8 +218,8 @@ D[3, 15] = -0.14972683625798562581422125276e+3
 # --------------------------------------------------------------------------- the method
 SAFETY = 0.9  # of the step size the error estimate asks for
 MIN_FACTOR, MAX_FACTOR = 0.2, 10.0  # the step shrinks or grows by at most these factors
-ORDER = 8
-_ERROR_EXPONENT = -1 / 8  # -1 / (error estimator order 7 + 1)
+ERROR_ORDER = 7  # of the error estimator: the error it controls grows like h^(7 + 1)
+_ERROR_EXPONENT = -1 / (ERROR_ORDER + 1)
 _A, _B, _C = A[:N_STAGES, :N_STAGES], B, C[:N_STAGES]
 _A_EXTRA, _C_EXTRA = A[N_STAGES + 1:], C[N_STAGES + 1:]
 
@@ -256,7 +256,7 @@ def _initial_step(fun, t0, y0, f0, t_end, max_step, rtol, atol) -> float:
     h0 = min(h0, t_end - t0, max_step)
     f1 = fun(t0 + h0, y0 + h0 * f0)
     d2 = _rms((f1 - f0) / scale) / h0
-    h1 = max(1e-6, h0 * 1e-3) if d1 <= 1e-15 and d2 <= 1e-15 else (0.01 / max(d1, d2)) ** (1 / (ORDER + 1))
+    h1 = max(1e-6, h0 * 1e-3) if d1 <= 1e-15 and d2 <= 1e-15 else (0.01 / max(d1, d2)) ** (1 / (ERROR_ORDER + 1))
     return min(100 * h0, h1, t_end - t0, max_step)
 
 

@@ -86,7 +86,7 @@ class Slide:
     twist0: np.ndarray
     final_pose: np.ndarray
     stop_time: float
-    _solution: object = None  # scipy OdeSolution in u, or None for a slide from rest
+    _solution: object = None  # the dense solution in u (taptraj.integrate or scipy), None for a slide from rest
     _s0: float = 0.0
     _u_end: float = U_END  # where the solution in u ends (earlier if a pivot took over)
     _pivot: PivotSegment | None = None  # a support point that stuck (taptraj.model.pivot)
@@ -210,25 +210,30 @@ def _slide(slider: Slider, v0, omega0: float, pose0, rtol: float, pivots: int, b
         if event.pivot(y0, 0.0, tol=max(100 * rtol, 1e-12)) is not None:  # it starts on one
             return _pivot_on(slider, pose0, twist0, 0.0, y0, None, event, s0, rtol, pivots, budget, 0)
     try:
-        from scipy.integrate import solve_ivp  # imported here: a table-driven plan needs no scipy
-        sol = solve_ivp(rate, (0.0, U_END), y0, method="DOP853", rtol=rtol, atol=atol, dense_output=True,
-                        events=event)
+        if event is None:  # DOP853 without scipy (taptraj.integrate: the same method and steps)
+            run = dop853(rate, 0.0, y0, U_END, rtol, atol)
+            yU, dense, stuck = run.y, run.solution, False
+        else:  # a support point may stick: scipy's event location finds where
+            from scipy.integrate import solve_ivp  # imported here: only point supports need it
+
+            sol = solve_ivp(rate, (0.0, U_END), y0, method="DOP853", rtol=rtol, atol=atol, dense_output=True,
+                            events=event)
+            if not sol.success:
+                raise SolveError(f"slide integration failed: {' '.join(str(sol.message).split())}")
+            yU, dense, stuck = sol.y[:, -1], sol.sol, sol.status == 1
     except _OutOfBudget as e:
         raise SolveError(f"the slide did not come to rest within {budget} evaluations: it had slowed to "
                          f"{math.exp(-e.u):.3g} of its initial speed norm and turned {abs(e.y[2] - pose0[2]):.3g} rad "
                          "(every turn of a nonaxisymmetric object costs integration steps: ask for fewer turns)"
                          ) from None
-    if not sol.success:
-        raise SolveError(f"slide integration failed: {' '.join(str(sol.message).split())}")
-    yU = sol.y[:, -1]
-    if sol.status == 1:  # a support point stuck: pivot about it (closed form), maybe break away later
-        return _pivot_on(slider, pose0, twist0, float(sol.t[-1]), yU, sol.sol, event, s0, rtol, pivots,
+    if stuck:  # a support point stuck: pivot about it (closed form), maybe break away later
+        return _pivot_on(slider, pose0, twist0, float(sol.t[-1]), yU, dense, event, s0, rtol, pivots,
                          budget - rate.calls, rate.calls)
     final_com, stop_time = add_tail(slider, yU, s0 * np.exp(-U_END))
     final_pose = footprint_pose(slider.body, final_com[None, :])[0]
     if not (np.all(np.isfinite(final_pose)) and np.isfinite(stop_time)):
         raise SolveError("the slide does not come to rest: the friction law dissipates no energy for this twist")
-    return Slide(slider, pose0, twist0, final_pose, stop_time, sol.sol, s0, evaluations=rate.calls)
+    return Slide(slider, pose0, twist0, final_pose, stop_time, dense, s0, evaluations=rate.calls)
 
 
 class _OutOfBudget(Exception):
