@@ -9,6 +9,7 @@ nav:
   - Planning: planning.md
   - The optimisation planner: nlp.md
   - Diagnosis: diagnosis.md
+  - Diagnosis benchmark: diagnosis-benchmark.md
   - Experiments: experiments.md
   - Rerun: rerun.md
   - Benchmarks: benchmarks.md

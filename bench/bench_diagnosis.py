@@ -2,6 +2,7 @@
 
     python bench/bench_diagnosis.py OUT [--profile quick|full|heldout] [--workers 2] [--only TEXT]
     python bench/bench_diagnosis.py OUT --rescore      # the tables again from OUT/results.json
+    python bench/bench_diagnosis.py OUT --profile P --resume   # go on with an interrupted run
 
 Writes every case of the profile (bench/diagnosis_corpus.py: regimes, truths, seeds) into
 ``OUT/<case id>/`` (the folder must not hold results yet), runs ``taptraj diagnose <folder> --json``
@@ -32,6 +33,7 @@ import argparse
 import json
 import os
 import resource
+import shutil
 import subprocess
 import sys
 import time
@@ -278,11 +280,12 @@ def _params(p: dict) -> str:
     return " ".join(f"{k}={v:.4g}" for k, v in p.items())
 
 
-def report(rows: list[dict], profile: str) -> str:
-    load = os.getloadavg()
+def report(rows: list[dict], profile: str, load: tuple = (), wall: float | None = None, commit: str = "") -> str:
     cpu = sum(r["cpu_s"] + r["gen_cpu_s"] for r in rows)
-    lines = [f"## profile {profile}: {len(rows)} cases (load average {load[0]:.1f}, {cpu / 60:.1f} min of CPU "
-             "generating and diagnosing)", ""]
+    lines = [f"## profile {profile}: {len(rows)} cases, {cpu / 60:.1f} min of CPU generating and diagnosing"
+             + (f", {wall / 60:.1f} min wall" if wall else "")
+             + (f", load average {' -> '.join(f'{x:.1f}' for x in load)}" if load else "")
+             + (f", taptraj at {commit}" if commit else ""), ""]
     lines += table(rows, lambda r: r["regime"] + (f" ({r['engine']})" if r["engine"] != "synth" else ""),
                    "regime (shape/camera/length)")
     lines += [""] + table(rows, lambda r: r["kind"] if r["kind"] not in ("catalogue",) else
@@ -299,34 +302,54 @@ def main(argv=None) -> int:
     ap.add_argument("--workers", type=int, default=1, help="cases diagnosed at once (processes)")
     ap.add_argument("--only", default=None, metavar="TEXT", help="only the cases whose id contains TEXT")
     ap.add_argument("--rescore", action="store_true", help="print the tables of OUT/results.json again")
+    ap.add_argument("--resume", action="store_true", help="go on with the interrupted run in OUT (OUT/rows.jsonl)")
     args = ap.parse_args(argv)
-    results = args.out / "results.json"
+    results, partial = args.out / "results.json", args.out / "rows.jsonl"
     if args.rescore:
+        if not results.exists() and partial.exists():  # an interrupted run: the rows it finished
+            rows = [json.loads(line) for line in partial.read_text().splitlines() if line.strip()]
+            print(report(sorted(rows, key=lambda r: r["id"]), f"{args.profile} (interrupted: {len(rows)} cases)"))
+            return 0
         doc = json.loads(results.read_text())
-        print(report(doc["rows"], doc["profile"]))
+        print(report(doc["rows"], doc["profile"], tuple(doc.get("load", ())), doc.get("wall_s"), doc.get("commit", "")))
         return 0
     if args.workers < 1:
         ap.error("--workers: must be >= 1")
     if results.exists():
         ap.error(f"{results} exists: choose another folder (or --rescore)")
-    cases = [c for c in dc.corpus(args.profile) if args.only is None or args.only in c.id]
+    if partial.exists() and not args.resume:
+        ap.error(f"{partial} holds an interrupted run: pass --resume to go on with it, or choose another folder")
+    done = [json.loads(line) for line in partial.read_text().splitlines() if line.strip()] if partial.exists() else []
+    cases = [c for c in dc.corpus(args.profile) if (args.only is None or args.only in c.id)
+             and c.id not in {r["id"] for r in done}]
+    stride = next(k for k in range(29, 10**4) if np.gcd(k, max(len(cases), 1)) == 1)
+    cases = [cases[(i * stride) % len(cases)] for i in range(len(cases))]  # interleaved: a partial run spans the regimes
     args.out.mkdir(parents=True, exist_ok=True)
+    for c in cases:  # a case the interrupted run left half-written starts again
+        if (args.out / c.id).exists():
+            shutil.rmtree(args.out / c.id)
     from tqdm import tqdm
 
-    rows = []
+    rows, load0, w0 = list(done), os.getloadavg()[0], time.perf_counter()
     with ProcessPoolExecutor(args.workers) as pool, tqdm(total=len(cases), desc=f"bench {args.profile}",
-                                                          file=sys.stderr) as bar:
+                                                          file=sys.stderr) as bar, partial.open("a") as log:
         futures = {pool.submit(run_case, c, args.out): c for c in cases}
         for f in as_completed(futures):
             c = futures[f]
             row = f.result()
             rows.append(row)
+            log.write(json.dumps(row, default=float) + "\n")
+            log.flush()
             bar.update()
             bar.write(f"  {c.id}: {row['status']} {row.get('effect', '')} stage {row.get('stage', '-')} "
                       f"shrink {row.get('shrink')} cpu {row['cpu_s']:.1f} s", file=sys.stderr)
     rows.sort(key=lambda r: r["id"])
-    results.write_text(json.dumps({"profile": args.profile, "rows": rows}, indent=1, default=float) + "\n")
-    print(report(rows, args.profile))
+    load, wall = (load0, os.getloadavg()[0]), time.perf_counter() - w0
+    commit = subprocess.run(["git", "-C", str(ROOT), "describe", "--always", "--dirty"], capture_output=True,
+                            text=True).stdout.strip()
+    results.write_text(json.dumps({"profile": args.profile, "load": load, "wall_s": wall, "commit": commit,
+                                   "rows": rows}, indent=1, default=float) + "\n")
+    print(report(rows, args.profile, load, wall, commit))
     return 0
 
 
