@@ -97,3 +97,28 @@ def test_synth_cli_writes_two_effects_and_names_bad_parameters(tmp_path, capsys)
                  "--effect", "friction_patch", "--param", "mu_ratio=9"]) == 2
     err = capsys.readouterr().err
     assert "friction_patch.mu_ratio: 9 outside" in err and "\n" not in err.strip() and not (tmp_path / "x").exists()
+
+
+def test_mujoco_strikes_a_box_as_well_as_a_cylinder(tmp_path):
+    """A square block in MuJoCo (a box: its table contacts at the corners, not a uniform pressure)
+    slides the way the striker pushes it, about as far as the nominal model says."""
+    pytest.importorskip("mujoco")
+    from taptraj.config import slider_from_blocks
+    from taptraj.diagnosis.mujoco_engine import synthesize_mujoco
+    from taptraj.geometry import rotation
+    from taptraj.model.impact import Striker, planar_impact
+    from taptraj.model.sliding import slide
+
+    blocks = {**BLOCKS, "object": {"shape": "square", "side": 0.06, "mass": 0.2, "height": 0.02}}
+    synthesize_mujoco(tmp_path / "box", blocks, SynthSettings(**{**CLEAN.to_dict(), "trials": 2}), seed=3)
+    s = slider_from_blocks(blocks["object"], blocks["surface"])
+    st = BLOCKS["striker"]
+    for tap, rows in _trials(tmp_path / "box"):
+        rest = rows[0, 1:]
+        R = rotation(rest[2])
+        imp = planar_impact(s.body.mass, s.body.inertia, R @ tap["point"], R @ tap["normal"],
+                            np.asarray(tap["striker_velocity"]), Striker(st["mass"], st["mu"], st["restitution"]))
+        ref = slide(s, imp.object_velocity, imp.object_omega, rest).final_pose
+        moved, want = rows[-1, 1:3] - rest[:2], ref[:2] - rest[:2]
+        assert moved @ want > 0.9 * np.linalg.norm(moved) * np.linalg.norm(want)  # the same way, within 25 deg
+        assert 0.5 < np.linalg.norm(moved) / np.linalg.norm(want) < 2.0

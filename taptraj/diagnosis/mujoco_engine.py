@@ -1,8 +1,9 @@
-"""Trials that no part of taptraj's model wrote: a cylinder on a plane struck by a sphere in MuJoCo.
+"""Trials that no part of taptraj's model wrote: a cylinder or a box on a plane struck by a sphere in MuJoCo.
 
 Needs the optional extra ``mujoco`` (``pip install -e '.[mujoco]'``). The scene (MJCF, built
 here): a plane with friction ``surface.mu`` (scattered per trial by ``mu_scatter``), a cylinder
-(the ``object`` block's disk: radius, mass, height, with a free joint) resting on it, and a
+(the ``object`` block's disk: radius, mass, height, with a free joint) or a box (a square or
+rectangle block) resting on it, and a
 small sphere of the ``striker`` block's mass and friction, flying at the cylinder's mid-height
 with gravity compensated and no contact with the plane. It is fired at a random point of the
 rim at a random incidence, as in :mod:`taptraj.diagnosis.synth`; once the impact is over the
@@ -14,8 +15,8 @@ MuJoCo's contact model is not taptraj's: contacts are soft (a spring-damper of t
 ``TIMECONST`` s) rather than rigid, friction cones are pyramids of ``CONE_EDGES``, the impact
 lasts a few milliseconds with table friction acting during it, restitution comes from the
 contact damping (``STRIKER_SOLREF``) rather than Poisson's coefficient, and a cylinder on a plane
-touches at a few points of its rim rather than over a uniform disk. The nominal blocks are what a
-user would write for this scene; what the diagnosis finds is the MuJoCo-vs-taptraj gap.
+touches at a few points of its rim (a box at its corners) rather than over a uniform footprint. The
+nominal blocks are what a user would write for this scene; what the diagnosis finds is the MuJoCo-vs-taptraj gap.
 """
 
 from __future__ import annotations
@@ -36,7 +37,19 @@ STRIKER_SOLREF = (0.002, 0.3)
 STRIKER_RADIUS = 0.005
 
 
-def _scene(R, half, M, ms, mu, mu_s) -> str:
+def _object_geom(obj: dict, half: float) -> str:
+    """The object's MJCF geom: a cylinder for a disk, a box for a square or a rectangle."""
+    shape = obj.get("shape")
+    if shape == "disk":
+        return f'type="cylinder" size="{float(obj["radius"])} {half}"'
+    if shape in ("square", "rectangle"):
+        a, b = (float(obj["side"]),) * 2 if shape == "square" else (float(obj["length"]), float(obj["width"]))
+        return f'type="box" size="{a / 2} {b / 2} {half}"'
+    raise ConfigError("the mujoco engine simulates a cylinder or a box: the object block must be a disk, a square "
+                      "or a rectangle")
+
+
+def _scene(geom, half, M, ms, mu, mu_s) -> str:
     return f"""
 <mujoco model="tap">
   <option timestep="{TIMESTEP}" gravity="0 0 -9.81" cone="elliptic" integrator="implicitfast"/>
@@ -46,7 +59,7 @@ def _scene(R, half, M, ms, mu, mu_s) -> str:
           priority="1"/>
     <body name="object" pos="0 0 {half}">
       <freejoint/>
-      <geom name="cyl" type="cylinder" size="{R} {half}" mass="{M}" friction="{mu} 0 0" contype="1"
+      <geom name="obj" {geom} mass="{M}" friction="{mu} 0 0" contype="1"
             conaffinity="3" condim="3"/>
     </body>
     <body name="striker" pos="1 1 {half}" gravcomp="1">
@@ -63,35 +76,35 @@ def _yaw(q) -> float:
     return math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
 
 
-def simulate_tap(blocks: dict, mu: float, point_angle: float, incidence: float, speed: float,
+def simulate_tap(blocks: dict, mu: float, point, normal, incidence: float, speed: float,
                  rest=(0.0, 0.0, 0.0), rate_hz: float = 500.0, before: float = 0.02, tail: float = 0.05):
-    """One MuJoCo trial: times (n,), poses (n, 3) of the cylinder, and the tap (object frame)."""
+    """One MuJoCo trial: times (n,), poses (n, 3) of the object (cylinder or box), and the tap.
+
+    ``point`` (m) and ``normal`` (unit, into the object) are the contact in the object frame
+    (from the footprint centre); the sphere flies at ``incidence`` (rad) from the normal.
+    """
     import mujoco
 
     obj, st = blocks["object"], blocks["striker"]
-    if obj.get("shape") != "disk":
-        raise ConfigError("the mujoco engine simulates a cylinder: the object block must be a disk")
-    R, M = float(obj["radius"]), float(obj["mass"])
+    M = float(obj["mass"])
     half = max(float(obj.get("height", 0.02)) / 2, 0.002)
-    model = mujoco.MjModel.from_xml_string(_scene(R, half, M, float(st["mass"]), mu, float(st["mu"])))
+    model = mujoco.MjModel.from_xml_string(_scene(_object_geom(obj, half), half, M, float(st["mass"]), mu,
+                                                  float(st["mu"])))
     data = mujoco.MjData(model)
-    # settle the cylinder at the rest pose
+    # settle the object at the rest pose
     data.qpos[:7] = [rest[0], rest[1], half, math.cos(rest[2] / 2), 0, 0, math.sin(rest[2] / 2)]
     data.qpos[7:14] = [5, 5, half, 1, 0, 0, 0]
     mujoco.mj_forward(model, data)
     for _ in range(int(0.05 / TIMESTEP)):
         mujoco.mj_step(model, data)
     data.qvel[:6] = 0.0
-    # the sphere aimed at the rim point, at the incidence, from 3 mm away
+    # the sphere aimed at the boundary point, at the incidence, from 3 mm away
     c, s = math.cos(rest[2]), math.sin(rest[2])
     Rm = np.array([[c, -s], [s, c]])
-    p_body = R * np.array([math.cos(point_angle), math.sin(point_angle)])
-    n_body = -p_body / R
+    p_body, n_body = np.asarray(point, float), np.asarray(normal, float)
     n_world = Rm @ n_body
     h = np.array([[math.cos(incidence), -math.sin(incidence)], [math.sin(incidence), math.cos(incidence)]]) @ n_world
-    centre = np.array(data.qpos[:2])
-    contact = centre + Rm @ p_body
-    start = contact - (STRIKER_RADIUS + 0.003) * h + STRIKER_RADIUS * (n_world - h) * 0.0
+    contact = np.array(data.qpos[:2]) + Rm @ p_body
     # the sphere's centre sits one radius out along the normal from the contact when they touch
     start = contact - STRIKER_RADIUS * n_world - 0.003 * h
     dt = 1.0 / rate_hz
@@ -145,9 +158,11 @@ def synthesize_mujoco(folder: Path, blocks: dict, settings: SynthSettings, seed:
         raise ConfigError("--engine mujoco simulates taps (drop --no-tap)")
     from taptraj.config import device_from_block, slider_from_blocks
     from taptraj.model.impact import planar_impact
+    from taptraj.model.shapes import Disk
 
     rng = np.random.default_rng(seed)
     nominal = slider_from_blocks(blocks["object"], blocks["surface"], where)  # validated before anything is written
+    _object_geom(blocks["object"], 0.01)  # a shape MuJoCo is given here
     striker = device_from_block(blocks["striker"], where).striker
     mu0 = nominal.mu
     folder.mkdir(parents=True, exist_ok=True)
@@ -157,14 +172,18 @@ def synthesize_mujoco(folder: Path, blocks: dict, settings: SynthSettings, seed:
         tid = f"trial_{k:03d}"
         mu = mu0 * math.exp(settings.mu_scatter * rng.standard_normal())
         rest = (rng.uniform(-0.05, 0.05), rng.uniform(-0.05, 0.05), rng.uniform(-math.pi, math.pi))
-        angle = rng.uniform(0, 2 * math.pi)
+        fp = b.footprint
+        if isinstance(fp, Disk):
+            point, out_n = fp.boundary_point(rng.uniform(0, 2 * math.pi))
+        else:  # away from the corners, as synth strikes
+            point, out_n = fp.boundary_point((rng.integers(len(fp.vertices)) + rng.uniform(0.1, 0.9)) / len(fp.vertices))
+        n = -out_n
         beta = rng.uniform(-settings.max_incidence, settings.max_incidence)
         # the striker speed that gives the aimed initial speed under the nominal (taptraj) impact
-        n = -np.array([math.cos(angle), math.sin(angle)])
         h = np.array([[math.cos(beta), -math.sin(beta)], [math.sin(beta), math.cos(beta)]]) @ n
-        unit = planar_impact(b.mass, b.inertia, -b.footprint.size * n, n, h, striker)
+        unit = planar_impact(b.mass, b.inertia, point - b.com, n, h, striker)
         speed = rng.uniform(*settings.speed) / float(np.hypot(*unit.object_velocity))
-        t, pose, tap = simulate_tap(blocks, mu, angle, beta, speed, rest, settings.rate_hz, settings.before,
+        t, pose, tap = simulate_tap(blocks, mu, point, n, beta, speed, rest, settings.rate_hz, settings.before,
                                     settings.tail)
         pose = pose + rng.standard_normal(pose.shape) * [settings.noise_position, settings.noise_position,
                                                           settings.noise_theta]
@@ -172,8 +191,8 @@ def synthesize_mujoco(folder: Path, blocks: dict, settings: SynthSettings, seed:
         trials.append({"id": tid, "file": f"{tid}.csv", "tap": tap})
         if progress is not None:
             progress()
-    doc = {"name": folder.name, "description": "MuJoCo: a cylinder on a plane struck by a sphere (taptraj synth "
-           "--engine mujoco)", "object": blocks["object"], "surface": blocks["surface"],
+    doc = {"name": folder.name, "description": "MuJoCo: a cylinder or box on a plane struck by a sphere "
+           "(taptraj synth --engine mujoco)", "object": blocks["object"], "surface": blocks["surface"],
            "striker": blocks["striker"], "rate_hz": settings.rate_hz, "trials": trials}
     (folder / "experiment.yaml").write_text(yaml.safe_dump(doc, sort_keys=False, default_flow_style=None))
     truth = {"engine": "mujoco", "effects": [], "settings": settings.to_dict(), "seed": seed,
