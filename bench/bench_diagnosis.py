@@ -65,7 +65,8 @@ def run_case(case: dc.Case, out: Path) -> dict:
     r0, w0 = resource.getrusage(resource.RUSAGE_CHILDREN), time.perf_counter()
     try:
         proc = subprocess.run([sys.executable, "-m", "taptraj", "diagnose", str(folder), "--json"],
-                              capture_output=True, text=True, timeout=TIMEOUT_S, env={**os.environ, "TQDM_DISABLE": "1"})
+                              capture_output=True, text=True, timeout=TIMEOUT_S,
+                              env={**os.environ, "TQDM_DISABLE": "1"})
         status = {0: "ok", 2: "refused"}.get(proc.returncode, "crashed")
         stdout, message = proc.stdout, proc.stderr.strip().splitlines()[-1:] if proc.stderr.strip() else []
     except subprocess.TimeoutExpired:
@@ -323,7 +324,8 @@ def main(argv=None) -> int:
     cases = [c for c in dc.corpus(args.profile) if (args.only is None or args.only in c.id)
              and c.id not in {r["id"] for r in done}]
     stride = next(k for k in range(29, 10**4) if np.gcd(k, max(len(cases), 1)) == 1)
-    cases = [cases[(i * stride) % len(cases)] for i in range(len(cases))]  # interleaved: a partial run spans the regimes
+    # interleaved, so that a partial run spans the regimes
+    cases = [cases[(i * stride) % len(cases)] for i in range(len(cases))]
     args.out.mkdir(parents=True, exist_ok=True)
     for c in cases:  # a case the interrupted run left half-written starts again
         if (args.out / c.id).exists():

@@ -201,7 +201,8 @@ def _inside_half(fp: Footprint, p: np.ndarray) -> np.ndarray:
         return np.hypot(*p.T) < fp.radius / 2
     v = fp.vertices / 2
     e = np.roll(v, -1, axis=0) - v
-    cross = e[:, 0][:, None] * (p[:, 1][None] - v[:, 1][:, None]) - e[:, 1][:, None] * (p[:, 0][None] - v[:, 0][:, None])
+    dx, dy = p[:, 0][None] - v[:, 0][:, None], p[:, 1][None] - v[:, 1][:, None]
+    cross = e[:, 0][:, None] * dy - e[:, 1][:, None] * dx
     return np.all(cross > 0, axis=0)
 
 
@@ -372,19 +373,22 @@ def write_experiment(folder: Path, blocks: dict, truths: list[tuple[str, dict]],
     returns the truth (also in ``truth.json``)."""
     truths = [(n, truth_params(n, v)) for n, v in truths]
     tv = {n: v for n, v in truths}
+
+    def get(name, param, absent):  # the truth's parameter, or the value that leaves the world nominal
+        return tv.get(name, {}).get(param, absent)
+
     obj, surf, stk = blocks["object"], blocks["surface"], blocks["striker"]
     if stk.get("shape", "point") != "point":
         raise ValueError("striker.shape: the independent generator strikes with a point")
     mu0 = float(surf["mu"])
-    body = body_of(obj, (tv.get("com_offset", {}).get("dx", 0.0), tv.get("com_offset", {}).get("dy", 0.0)),
-                   tv.get("pressure_distribution", {}).get("rim", 0.0))
+    body = body_of(obj, (get("com_offset", "dx", 0.0), get("com_offset", "dy", 0.0)),
+                   get("pressure_distribution", "rim", 0.0))
     nominal = body_of(obj)
     m_file = float(stk["mass"])
-    m_true = m_file * tv.get("striker_mass", {}).get("ratio", 1.0)
-    mu_s = tv.get("impact_friction", {}).get("mu", float(stk.get("mu", 0.0)))
-    e_true = tv.get("impact_restitution", {}).get("restitution", float(stk.get("restitution", 0.0)))
-    latency = tv.get("camera_latency", {}).get("latency", 0.0)
-    scale = tv.get("camera_scale", {}).get("scale", 0.0)
+    m_true = m_file * get("striker_mass", "ratio", 1.0)
+    mu_s = get("impact_friction", "mu", float(stk.get("mu", 0.0)))
+    e_true = get("impact_restitution", "restitution", float(stk.get("restitution", 0.0)))
+    latency, scale = get("camera_latency", "latency", 0.0), get("camera_scale", "scale", 0.0)
     rng = np.random.default_rng(seed)
     if folder.exists() and any(folder.iterdir()):
         raise ValueError(f"{folder}: not empty")
@@ -392,12 +396,11 @@ def write_experiment(folder: Path, blocks: dict, truths: list[tuple[str, dict]],
     rows = []
     dt = 1.0 / settings.rate_hz
     for k in range(settings.trials):
-        mu = mu0 * tv.get("support_friction", {}).get("mu_ratio", 1.0) * math.exp(settings.mu_scatter * rng.standard_normal())
-        table = Table(mu, tv.get("torque_scale", {}).get("scale", 1.0), tv.get("velocity_friction", {}).get("beta", 0.0),
-                      tv.get("anisotropic_friction", {}).get("eps_c", 0.0),
-                      tv.get("anisotropic_friction", {}).get("eps_s", 0.0),
-                      tv.get("table_tilt", {}).get("slope_x", 0.0), tv.get("table_tilt", {}).get("slope_y", 0.0),
-                      tv.get("friction_patch", {}).get("mu_ratio", 1.0), tv.get("friction_patch", {}).get("edge_x", 0.0))
+        mu = mu0 * get("support_friction", "mu_ratio", 1.0) * math.exp(settings.mu_scatter * rng.standard_normal())
+        table = Table(mu, get("torque_scale", "scale", 1.0), get("velocity_friction", "beta", 0.0),
+                      get("anisotropic_friction", "eps_c", 0.0), get("anisotropic_friction", "eps_s", 0.0),
+                      get("table_tilt", "slope_x", 0.0), get("table_tilt", "slope_y", 0.0),
+                      get("friction_patch", "mu_ratio", 1.0), get("friction_patch", "edge_x", 0.0))
         rest = np.array([rng.uniform(-0.05, 0.05), rng.uniform(-0.05, 0.05), rng.uniform(-math.pi, math.pi)])
         point, n_body = body.footprint.boundary(rng.uniform(0.0, 1.0) if body.footprint.is_disk else
                                                 (rng.integers(len(body.footprint.vertices)) + rng.uniform(0.1, 0.9))
@@ -422,7 +425,8 @@ def write_experiment(folder: Path, blocks: dict, truths: list[tuple[str, dict]],
         after = true_t >= t_tap
         pose[after] = sl.poses(true_t[after] - t_tap)
         pose[:, :2] *= 1.0 + scale
-        pose += rng.standard_normal(pose.shape) * [settings.noise_position, settings.noise_position, settings.noise_theta]
+        noise = [settings.noise_position, settings.noise_position, settings.noise_theta]
+        pose += rng.standard_normal(pose.shape) * noise
         tid = f"trial_{k:03d}"
         lines = ["t,x,y,theta"] + [f"{a:.6f},{p[0]:.7f},{p[1]:.7f},{p[2]:.7f}" for a, p in zip(t, pose)]
         (folder / f"{tid}.csv").write_text("\n".join(lines) + "\n")

@@ -176,7 +176,8 @@ def synthesize_mujoco(folder: Path, blocks: dict, settings: SynthSettings, seed:
         if isinstance(fp, Disk):
             point, out_n = fp.boundary_point(rng.uniform(0, 2 * math.pi))
         else:  # away from the corners, as synth strikes
-            point, out_n = fp.boundary_point((rng.integers(len(fp.vertices)) + rng.uniform(0.1, 0.9)) / len(fp.vertices))
+            k = len(fp.vertices)
+            point, out_n = fp.boundary_point((rng.integers(k) + rng.uniform(0.1, 0.9)) / k)
         n = -out_n
         beta = rng.uniform(-settings.max_incidence, settings.max_incidence)
         # the striker speed that gives the aimed initial speed under the nominal (taptraj) impact
