@@ -34,6 +34,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from taptraj.errors import TaptrajError
 from taptraj.geometry import rotation
 from taptraj.model.effects import CATALOGUE, Model, apply_all, effect
 from taptraj.model.impact import planar_impact
@@ -220,12 +221,15 @@ def synthesize(folder: Path, blocks: dict, effects: list[tuple[str, dict]], sett
 
         world = world_at(mu)
         truth = _Truth(world, world_at(mu * patch["mu_ratio"]) if patch else None, patch["edge_x"] if patch else 0.0)
-        if settings.taps:
-            t, pose, tap = _tapped_trial(truth, nominal, settings, cam, rng)
-            trials.append({"id": tid, "file": f"{tid}.csv", "tap": tap})
-        else:
-            t, pose = _untapped_trial(truth, settings, cam, rng)
-            trials.append({"id": tid, "file": f"{tid}.csv", "tap": None, "slide_start": 0.0})
+        try:
+            if settings.taps:
+                t, pose, tap = _tapped_trial(truth, nominal, settings, cam, rng)
+                trials.append({"id": tid, "file": f"{tid}.csv", "tap": tap})
+            else:
+                t, pose = _untapped_trial(truth, settings, cam, rng)
+                trials.append({"id": tid, "file": f"{tid}.csv", "tap": None, "slide_start": 0.0})
+        except TaptrajError as e:  # name the file and the trial (the truth's mu is scattered per trial)
+            raise type(e)(f"{where}: {tid} (truth mu {mu:.4g}): {e}") from None
         _write_csv(folder / f"{tid}.csv", t, cam.measure(pose, rng))
         if progress is not None:
             progress()
