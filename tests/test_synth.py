@@ -82,7 +82,7 @@ def test_a_friction_patch_takes_the_energy_at_its_own_mu(tmp_path):
 
 def test_synth_cli_writes_two_effects_and_names_bad_parameters(tmp_path, capsys):
     out = tmp_path / "two"
-    argv = ["synth", str(out), "--problem", str(ROOT / "problems" / "disk_tap.yaml"), "--trials", "3",
+    argv = ["synth", str(out), "--problem", str(ROOT / "problems" / "disk_tap.yaml"), "--trials", "6",
             "--effect", "torque_scale", "--effect", "camera_scale", "--param", "scale=2", "--speed", "0.1", "0.2"]
     assert main(argv) == 2  # 'scale' is a parameter of both: ambiguous
     assert "ambiguous" in capsys.readouterr().err and not out.exists()
