@@ -14,7 +14,7 @@ A *regime* is (shape, camera, slide length):
 
 A *case* is a regime, a trial count (8-40), an engine (``synth``: taptraj's own forward model;
 ``independent``: bench/independent_experiments.py, no taptraj code; ``mujoco``: MuJoCo's
-physics, disks only) and a truth: none (a control), one catalogue effect at a ``small``,
+physics, a cylinder or a box) and a truth: none (a control), one catalogue effect at a ``small``,
 ``medium`` or ``large`` size (:data:`SIZES`), two at once (:data:`PAIRS`), or a truth outside
 the catalogue (:data:`OUTSIDE`: friction patch, striker mass, camera latency and scale, a
 tilted table). Seeds: the ``quick`` and ``full`` profiles use the *tuning* seeds
@@ -199,7 +199,7 @@ def corpus(profile: str) -> list[Case]:
     """The cases of ``profile``: ``quick`` (12 cases, 3 regimes, <= ~5 min of CPU), ``full``
     (every regime: 2 controls, each catalogue effect at a size that rotates with the regime, one
     pair, one outside truth) or ``heldout`` (16 regimes with the independent engine on held-out
-    seeds: a control, two catalogue effects, one outside truth each; and two MuJoCo disks)."""
+    seeds: a control, two catalogue effects, one outside truth each; two MuJoCo disks and two boxes)."""
     plan: list[tuple] = []  # (engine, shape, camera, length, trials, [(name, size)])
     if profile == "quick":
         for (shape, cam, length), truths in (
@@ -227,7 +227,8 @@ def corpus(profile: str) -> list[Case]:
             cases = [[], [(cat[(2 * k + i // 4) % len(cat)], sizes[k % 3])],
                      [(cat[(2 * k + i // 4 + 1) % len(cat)], sizes[(k + 1) % 3])], [(outs[i % len(outs)], "outside")]]
             plan += [("independent", shape, cam, length, trials, t) for t in cases]
-        plan += [("mujoco", "disk", "fine", "long", 30, []), ("mujoco", "disk", "coarse", "short", 20, [])]
+        plan += [("mujoco", "disk", "fine", "long", 30, []), ("mujoco", "disk", "coarse", "short", 20, []),
+                 ("mujoco", "square", "fine", "long", 20, []), ("mujoco", "rectangle", "lab", "long", 20, [])]
     else:
         raise ValueError(f"unknown profile {profile!r}: quick, full or heldout")
     base, split = (HELDOUT_SEED, "heldout") if profile == "heldout" else (TUNING_SEED, "tuning")
