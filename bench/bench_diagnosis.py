@@ -84,22 +84,26 @@ def run_case(case: dc.Case, out: Path) -> dict:
 
 
 def outcome(d: dict) -> dict:
-    """What a diagnosis JSON says, in the benchmark's terms (robust to added keys)."""
+    """What a diagnosis JSON says, in the benchmark's terms (robust to added keys; a pair may come as
+    the effect ``a+b`` with parameters ``a.p``, or as ``combination``)."""
     loc = d.get("location") or {}
     effect = d.get("effect")
     named = set(str(effect).split("+")) if effect not in (None, "none", "unexplained") else set()
     combo = d.get("combination") or None
-    combo_shrink = (combo or {}).get("shrink")
+    combo_shrink = (combo or {}).get("shrink", (combo or {}).get("excess_shrink"))
     if combo and (combo_shrink is None or combo_shrink > 0):
         named |= set(combo.get("effects", []))
-    ranking = d.get("ranking") or []
-    fitted = {r.get("effect"): (r.get("params") or {}, r.get("sigma") or {}) for r in ranking}
-    if combo:
-        for key, v in (combo.get("params") or {}).items():
-            name, _, p = key.rpartition(".")
-            if name:
-                fitted.setdefault(f"combo:{name}", ({}, {}))[0][p] = v
-                fitted[f"combo:{name}"][1][p] = (combo.get("sigma") or {}).get(key)
+    fitted = {}
+    entries = list(d.get("ranking") or []) + ([combo] if combo else [])
+    for r in entries:
+        names = r.get("effects") or str(r.get("effect", "")).split("+")
+        if len(names) == 1:
+            fitted.setdefault(names[0], (r.get("params") or {}, r.get("sigma") or {}))
+        elif set(names) == named:  # the pair that was named: its parameters per effect
+            for key, v in (r.get("params") or {}).items():
+                name, _, p = key.rpartition(".")
+                params, sigma = fitted.setdefault(f"combo:{name}", ({}, {}))
+                params[p], sigma[p] = v, (r.get("sigma") or {}).get(key)
     gap = d.get("gap") or {}
     return {"effect": effect, "verdict": d.get("verdict"), "stage": loc.get("stage"), "channel": loc.get("channel"),
             "named": sorted(named), "combination": (combo or {}).get("effects"), "combination_shrink": combo_shrink,

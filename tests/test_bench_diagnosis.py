@@ -98,3 +98,26 @@ def test_a_corpus_case_writes_an_experiment_the_diagnosis_loads(tmp_path, engine
     assert len(exp.trials) == 6
     truth = (tmp_path / "x" / "truth.json").read_text()
     assert all(t.name in truth for t in case.truths)
+
+
+def test_a_diagnosis_json_is_read_in_either_form_of_a_pair():
+    base = {"location": {"stage": "both", "channel": "rotation"}, "gap": {"shrink": 0.7}, "verdict": "named"}
+    old = bench.outcome({**base, "effect": "unexplained", "ranking": [
+        {"effect": "torque_scale", "params": {"scale": 1.7}, "sigma": {"scale": 0.1}}],
+        "combination": {"effects": ["impact_restitution", "torque_scale"], "shrink": 0.6,
+                        "params": {"impact_restitution.restitution": 0.69, "torque_scale.scale": 1.79},
+                        "sigma": {"impact_restitution.restitution": 0.01, "torque_scale.scale": 0.02}}})
+    new = bench.outcome({**base, "effect": "impact_restitution+torque_scale", "combination": None, "ranking": [
+        {"effect": "impact_restitution+torque_scale", "effects": ["impact_restitution", "torque_scale"],
+         "params": {"impact_restitution.restitution": 0.69, "torque_scale.scale": 1.79},
+         "sigma": {"impact_restitution.restitution": 0.01, "torque_scale.scale": 0.02}},
+        {"effect": "torque_scale", "effects": ["torque_scale"], "params": {"scale": 1.7}, "sigma": {"scale": 0.1}}]})
+    truths = [{"name": "torque_scale", "params": {"scale": 1.8}, "stage": "sliding"},
+              {"name": "impact_restitution", "params": {"restitution": 0.7}, "stage": "impact"}]
+    for o in (old, new):
+        assert o["named"] == ["impact_restitution", "torque_scale"]
+        row = {**o, "kind": "pair", "truths": truths, "status": "ok"}
+        assert bench.judge(row)["effect"] and bench.judge(row)["stage"] and bench.covered(row)
+    negative = bench.outcome({**base, "effect": "unexplained", "ranking": [],
+                              "combination": {"effects": ["a", "b"], "shrink": -2.97}})
+    assert negative["named"] == []  # a combination with negative shrink explains nothing
