@@ -165,16 +165,22 @@ def test_expected_taps(problems):
     assert [t.extras["cone"] for t in multi.taps][1:] == list(range(len(multi.taps) - 1, 0, -1))
 
 
-def test_the_square_drifts_sideways_and_the_next_tap_corrects_it(problems):
+def test_the_square_drift_is_re_aimed_away(problems):
+    from taptraj.planners.tapmodel import TapModel
+
     p = problems("square_positioning.yaml")
     plan = solve(p, "exact")
     first = plan.taps[0]
-    miss = first.predicted_pose[:2] - first.target[:2]
-    # the paper's ignore-normal inverse (§2.1.1) leaves a small sideways drift ...
-    assert 1e-6 < np.hypot(*miss) < 1e-3
-    # ... which the next tap, planned from where the square really is, takes out
+    miss = float(np.hypot(*(first.predicted_pose[:2] - first.target[:2])))
+    move = first.target - first.pose_before
+    d = math.hypot(move[0], move[1])
+    # the paper's ignore-normal inverse (§2.1.1) leaves a sideways drift ...
+    plain = TapModel.for_problem(p).solver.solve(d, float(move[2]), math.atan2(move[1], move[0]), first.pose_before,
+                                                 method="ignore-normal", rtol=1e-8)
+    assert abs(plain.lateral_error) > 1e-5
+    # ... which the re-aimed tap (its direction turned against the drift) takes out to second order
+    assert miss < 0.1 * abs(plain.lateral_error)
     assert plan.verified and len(plan.taps) == 2
-    assert np.hypot(*(plan.taps[1].pose_before[:2] - first.predicted_pose[:2])) == 0.0
 
 
 def test_multitap_needs_an_axisymmetric_object(problems, capsys):

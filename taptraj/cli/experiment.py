@@ -44,6 +44,8 @@ def register(sub) -> None:
             q.add_argument("--calibration-taps", type=count(0, MAX_TRIALS, "the number of calibration taps"),
                            default=400, metavar="N",
                            help="single taps of the world's calibration (default 400; 0: none)")
+            q.add_argument("--planners", metavar="KIND[,KIND...]", default=None,
+                           help="only these planner kinds (default: every kind that applies to the problem)")
         q.set_defaults(run=run_closed_loop, time_limit=None)
     q = add_command(kinds, "sensitivity", shared=("json", "rrd", "spawn", "force"), help="the Jacobian of the final pose with respect to the device pose (§3.4.1)",
                          description="The Jacobian of the object's final pose with respect to the device pose "
@@ -93,6 +95,22 @@ class _Bar:
         self.bar.close()
 
 
+def _kinds(text: str | None):
+    """The planner kinds of ``--planners`` (None: all); a one-line error naming an unknown one."""
+    if text is None:
+        return None
+    from taptraj.problem import PlannerKind
+
+    kinds = []
+    for word in text.split(","):
+        try:
+            kinds.append(PlannerKind(word.strip()))
+        except ValueError:
+            raise TaptrajError(f"--planners: unknown planner kind {word.strip()!r} (one of "
+                               f"{', '.join(k.value for k in PlannerKind)})") from None
+    return kinds
+
+
 def run_closed_loop(args: argparse.Namespace) -> int:
     from taptraj.experiments.positioning import run_positioning
     from taptraj.experiments.precision import run_precision
@@ -118,7 +136,8 @@ def run_closed_loop(args: argparse.Namespace) -> int:
         bar = _Bar(args.experiment)
         try:
             if args.experiment == "positioning":
-                result = run_positioning(setup, args.trials, args.seed, progress=bar, calibration_taps=cal, **kw)
+                result = run_positioning(setup, args.trials, args.seed, progress=bar, calibration_taps=cal,
+                                         kinds=_kinds(args.planners), **kw)
             elif args.experiment == "precision":
                 result = run_precision(setup, args.trials, args.seed, progress=bar, **kw)
             else:

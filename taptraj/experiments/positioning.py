@@ -36,14 +36,16 @@ PAPER: dict[str, str] = {
 }
 
 
-def planner_variants(setup: Setup) -> tuple[list[Variant], dict[str, str]]:
-    """The rows for ``setup``'s problem, and the kinds left out with why."""
+def planner_variants(setup: Setup, kinds=None) -> tuple[list[Variant], dict[str, str]]:
+    """The rows for ``setup``'s problem (only ``kinds``, if given), and the kinds left out with why."""
     from taptraj.planners.registry import PLANNERS, planner_class
 
     rows, skipped = [], {}
     for kind in PLANNERS:
         cls = planner_class(kind)
         why = cls.applies(setup.problem)
+        if why is None and kinds is not None and kind not in kinds:
+            why = "not asked for (--planners)"
         if why is None and not hasattr(cls, "step"):
             why = "not a feedback policy (no step(pose))"
         if why is not None:
@@ -145,8 +147,10 @@ def run_variants(name: str, setup: Setup, variants: list[Variant], trials: int, 
 
 
 def run_positioning(setup: Setup, trials: int = 100, seed: int = 0, *, workers: int = 1, dask=None,
-                    budget: int | None = None, progress=None, calibration_taps: int = 400) -> ExperimentResult:
-    """The positioning experiment on ``setup`` with every applicable planner of the registry."""
-    variants, skipped = planner_variants(setup)
+                    budget: int | None = None, progress=None, calibration_taps: int = 400,
+                    kinds=None) -> ExperimentResult:
+    """The positioning experiment on ``setup`` with every applicable planner of the registry (or
+    those of ``kinds``)."""
+    variants, skipped = planner_variants(setup, kinds)
     return run_variants("positioning", setup, variants, trials, seed, workers=workers, dask=dask, budget=budget,
                         progress=progress, calibration_taps=calibration_taps, skipped=skipped, paper=PAPER)

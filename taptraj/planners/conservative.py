@@ -81,17 +81,22 @@ class ConservativePolicy(ExactPolicy):
         em = self.problem.error_model
         errors = (em.confidence * em.translation, em.confidence * em.rotation, em.confidence * em.lateral)
         search = self.model.two_taps
-        goal = self.problem.goal
-        sub = search.subgoal(pose, goal, errors, self.options.closest_to is SubgoalChoice.GOAL)
+        subs = self.polygon_subgoals(pose, errors)
         extras = {}
-        if sub is None:
-            sub = search.with_scale(pose, self.polygon_subgoal(pose), goal, errors)
-            extras["fallback"] = "exact"
-        if sub.expected == 1:
-            return self.polygon_tap(index, pose, sub, None, **extras)
-        axes = np.array(errors) * np.array([sub.length, abs(sub.pose[2] - pose[2]) * self.rho, sub.length])
-        smallest = float(np.min(axes[axes > 0])) if np.any(axes > 0) else 0.0
-        return self.polygon_tap(index, pose, sub, (sub.scale - 1.0) * smallest, **extras)
+        if not any(s.expected == 2 for s in subs):  # no ellipse fits: the exact subgoals, with their scales
+            if not subs:
+                extras["fallback"] = "exact"
+            subs += [search.with_scale(pose, s, self.problem.goal, errors)
+                     for s in self.polygon_subgoals(pose, None) if s.expected == 2]
+
+        def margin(sub):
+            if sub.expected == 1:
+                return None
+            axes = np.array(errors) * np.array([sub.length, abs(sub.pose[2] - pose[2]) * self.rho, sub.length])
+            smallest = float(np.min(axes[axes > 0])) if np.any(axes > 0) else 0.0
+            return (sub.scale - 1.0) * smallest
+
+        return self.first_feasible(index, pose, subs, margin, **extras)
 
     def margin(self, region: Region, point) -> float:
         """The clearance of the tap's error ellipse in the best piece of ``region`` (m)."""

@@ -94,17 +94,29 @@ class ExactPolicy(FeedbackPolicy):
     def polygon_step(self, pose, index: int) -> PlannedTap:
         """The tap of a polygon (:mod:`taptraj.planners.polygon`): straight to the goal, or to
         the closest subgoal of a two-tap plan in (x, y, theta)."""
-        sub = self.polygon_subgoal(pose)
-        return self.polygon_tap(index, pose, sub, None)
+        return self.first_feasible(index, pose, self.polygon_subgoals(pose, None))
 
-    def polygon_subgoal(self, pose) -> Subgoal:
-        sub = self.model.two_taps.subgoal(pose, self.problem.goal, None, self.options.closest_to is SubgoalChoice.GOAL)
-        if sub is None:
+    def polygon_subgoals(self, pose, errors) -> list[Subgoal]:
+        """The search's targets from ``pose``, best first; InfeasibleError if there is none."""
+        found = self.model.two_taps.subgoals(pose, self.problem.goal, errors,
+                                             self.options.closest_to is SubgoalChoice.GOAL)
+        if not found and errors is None:
             e = self.problem.tolerance.error(pose, self.problem.goal)
             raise InfeasibleError(f"no two-tap plan reaches the goal ({e.position * 1e3:.4g} mm, "
                                   f"{math.degrees(e.heading):.4g} deg) with taps on the polygon's edges within the "
                                   f"device's speed range")
-        return sub
+        return found
+
+    def first_feasible(self, index, pose, subs, margin=lambda sub: None, **extras) -> PlannedTap:
+        """The tap to the first of ``subs`` whose command the device can fire (InfeasibleError, the
+        last one's, if none)."""
+        error = None
+        for sub in subs:
+            try:
+                return self.polygon_tap(index, pose, sub, margin(sub), **extras)
+            except InfeasibleError as e:
+                error = e
+        raise error
 
     def polygon_tap(self, index, pose, sub: Subgoal, margin: float | None, **extras) -> PlannedTap:
         """The tap aiming at ``sub`` (its plane: x along the footprint centre's move)."""

@@ -39,6 +39,8 @@ LENGTHS = 64
 #: subgoal at the edge of the goal's backprojection is reached by a first tap so small that its
 #: execution error (the device's placement alone) undoes it
 DEPTH = 0.25
+#: targets the planner tries in turn (:meth:`TwoTapSearch.subgoals`)
+CANDIDATES = 6
 #: points on an error ellipse's boundary that must stay in the goal's backprojection
 ELLIPSE_POINTS = 8
 
@@ -94,20 +96,28 @@ class TwoTapSearch:
 
     # ------------------------------------------------------------------ the plan
     def subgoal(self, pose, goal, errors=None, toward_goal: bool = False) -> Subgoal | None:
-        """The target of the next tap from footprint pose ``pose`` to footprint pose ``goal``.
+        """The best of :meth:`subgoals` (None if there is none)."""
+        found = self.subgoals(pose, goal, errors, toward_goal, 1)
+        return found[0] if found else None
 
-        Straight to the goal if one tap reaches it; else the subgoal of a two-tap plan whose second
-        tap keeps the slack ``DEPTH`` (at least the ``inset``), nearest the start (``toward_goal``: nearest the goal) in the (x, y, rho theta)
-        metric. ``errors`` = (along, rotation, lateral): the tap's error ellipse's semi-axes
-        per unit length along its travel, per unit rotation, and sideways per unit length;
-        every sampled point of its boundary must reach the goal in one tap too. None if no
-        subgoal is found.
+    def subgoals(self, pose, goal, errors=None, toward_goal: bool = False, count: int = CANDIDATES) -> list[Subgoal]:
+        """Targets for the next tap from footprint pose ``pose`` to footprint pose ``goal``, best first.
+
+        The goal itself if one tap reaches it; then subgoals of two-tap plans whose second tap
+        keeps the slack ``DEPTH`` (at least the ``inset``), nearest the start (``toward_goal``:
+        nearest the goal) in the (x, y, rho theta) metric, one per first-tap ray, up to ``count``
+        in all (the planner tries them in turn: a tap the model says is feasible can still miss
+        its edge by the turn map's approximation). ``errors`` = (along, rotation, lateral): the
+        tap's error ellipse's semi-axes per unit length along its travel, per unit rotation, and
+        sideways per unit length; every sampled point of its boundary must reach the goal in one
+        tap too.
         """
         c = com_pose(self.body, np.asarray(pose, float))
         g = com_pose(self.body, np.asarray(goal, float))
+        out = []
         if self.tap_slack(c, g)[0] >= 0.0:
             d = g[:2] - c[:2]
-            return Subgoal(np.asarray(goal, float).copy(), 1, float(np.hypot(*d)), float(math.atan2(d[1], d[0])))
+            out.append(Subgoal(np.asarray(goal, float).copy(), 1, float(np.hypot(*d)), float(math.atan2(d[1], d[0]))))
         lam = self._lengths(c, g)
         psi = (self.rel + c[2])[:, None]  # (m, 1) world push angles
         L = lam[None, :]
@@ -120,16 +130,21 @@ class TwoTapSearch:
                                       np.tile(lam, len(psi))[idx], np.repeat(self.turn, len(lam))[idx], g,
                                       errors, 1.0)
             ok[idx[~fits]] = False
-        if not np.any(ok):
-            return None
         ref = g if toward_goal else c
         off = s - ref
-        dist = np.sqrt(off[:, 0] ** 2 + off[:, 1] ** 2 + (self.rho * wrap_angle(off[:, 2])) ** 2)
-        j = int(np.argmin(np.where(ok, dist, np.inf)))
-        i, k = divmod(j, len(lam))
-        sub = Subgoal(footprint_pose(self.body, s[j]), 2, float(lam[k]), float(psi[i, 0]),
-                      float(self.tap_slack(s[j], g)[0]))
-        return sub if errors is None else self.with_scale(pose, sub, goal, errors)
+        dist = np.where(ok, np.sqrt(off[:, 0] ** 2 + off[:, 1] ** 2 + (self.rho * wrap_angle(off[:, 2])) ** 2), np.inf)
+        per_ray = dist.reshape(len(psi), len(lam))
+        best = np.argmin(per_ray, axis=1)
+        order = np.argsort(per_ray[np.arange(len(psi)), best])
+        for i in order[: max(count - len(out), 0)]:
+            k = int(best[i])
+            if not np.isfinite(per_ray[i, k]):
+                break
+            j = i * len(lam) + k
+            sub = Subgoal(footprint_pose(self.body, s[j]), 2, float(lam[k]), float(psi[i, 0]),
+                          float(self.tap_slack(s[j], g)[0]))
+            out.append(sub if errors is None else self.with_scale(pose, sub, goal, errors))
+        return out
 
     def with_scale(self, pose, sub: Subgoal, goal, errors, top: float = 4.0) -> Subgoal:
         """``sub`` with ``scale``: the largest factor (up to ``top``) on the error ellipse of the tap

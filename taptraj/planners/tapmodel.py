@@ -9,8 +9,10 @@ microseconds), the log-speed slide (:func:`~taptraj.model.sliding.slide`) otherw
 
 Inverse (:meth:`TapModel.command`): the inverse sliding problem, by the table for axisymmetric
 sliders and by the paper's ignore-normal inverse for the others (§2.1.1: v0 along the move,
-match the along-track distance and the rotation, leave the small sideways drift to the next
-tap's re-oriented plane), then the inverse impact and the device's placement
+match the along-track distance and the rotation), re-aimed once: the sideways drift ``delta``
+the first solve leaves is taken out by a second one along the move turned by
+``-atan(delta / d)`` (what drift remains, second order in the drift's change with the direction,
+is left to the next tap), then the inverse impact and the device's placement
 (:func:`~taptraj.inverse.command.command_for_twist`), with the speed range checked.
 
 Fans (:meth:`TapModel.fan`): the tap directions of a configuration plane
@@ -195,7 +197,12 @@ class TapModel:
             guess = float(np.interp(om / v, ratios, incidences)) if v > 0 else None
             return command_for_twist(self.slider, self.device, v0, om, pose, incidence_guess=guess)
         inv = self.solver.solve(distance, float(move[2]), direction, pose, method="ignore-normal",
-                                        rtol=SLIDE_RTOL * 10)
+                                rtol=SLIDE_RTOL * 10)
+        drift = inv.lateral_error  # m, to the left of the move
+        if abs(drift) < distance:  # re-aimed once so that the drift carries the object onto the move
+            along = math.sqrt(distance**2 - drift**2)
+            inv = self.solver.solve(along, float(move[2]), direction - math.atan2(drift, along), pose,
+                                    method="ignore-normal", rtol=SLIDE_RTOL * 10)
         return command_for_twist(self.slider, self.device, inv.v0, inv.omega0, pose)
 
     def predict(self, command: Command, pose) -> TapOutcome:
