@@ -25,6 +25,7 @@ from taptraj.model.device import Command, first_contact, simulate_command
 from taptraj.model.impact import impact_on_body
 from taptraj.model.tap_sensitivity import disk_point_twist_jacobian, forward_jacobian, tap_jacobian
 from taptraj.planners.registry import PLANNERS
+from taptraj.problem import PlannerKind
 from taptraj.planners.tapmodel import TapModel
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -237,6 +238,16 @@ def test_variants_come_from_the_registry():
     assert {r.kind for r in rows} | set(skipped) == {k.value for k in PLANNERS}
     rows, skipped = planner_variants(load_setup(ROOT / "problems" / "square_positioning.yaml"))
     assert "multitap" in skipped and "axisymmetric" in skipped["multitap"]
+    rows, skipped = planner_variants(load_setup(PAPER_TASK), [PlannerKind.EXACT, PlannerKind.CONSERVATIVE])
+    assert [r.kind for r in rows] == ["exact", "conservative"] and "--planners" in skipped["nlp"]
+
+
+def test_planners_option_names_an_unknown_kind(tmp_path, capsys):
+    assert main(["experiment", "positioning", str(PAPER_TASK), "--planners", "exact,nope", "--trials", "1",
+                 "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--planners: unknown planner kind 'nope'" in err
+    assert not (tmp_path / "out").exists()
 
 
 # --------------------------------------------------------------------------- calibration

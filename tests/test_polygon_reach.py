@@ -154,3 +154,38 @@ def test_conservative_ellipse_holds_sampled_errors():
     pts[:, :2] += (errors[0] * sub.length * a * np.cos(phi))[:, None] * e
     pts[:, 2] += errors[1] * abs(s[2] - c[2]) * a * np.sin(phi)
     assert np.all(search.tap_slack(pts, g) >= 0.0)
+
+
+def _random_polygon_problem(rng) -> dict:
+    """A convex polygon nobody has seen (5 to 7 vertices, an offset centre of mass), a goal
+    10-20 mm away turned 30-70 degrees."""
+    n = int(rng.integers(5, 8))
+    angles = np.sort(rng.uniform(0, 2 * math.pi, n))
+    radii = rng.uniform(0.025, 0.04, n)
+    verts = [[float(r * math.cos(a)), float(r * math.sin(a))] for r, a in zip(radii, angles)]
+    d, side, turn = rng.uniform(0.01, 0.02), rng.uniform(-0.005, 0.005), math.radians(rng.uniform(30, 70))
+    return {"object": {"shape": "polygon", "vertices": verts, "mass": 0.2, "com": [0.003, -0.002],
+                       "support": {"kind": "uniform", "resolution": 6}},
+            "surface": {"mu": float(rng.uniform(0.25, 0.4))},
+            "striker": {"mass": ".inf", "mu": 0.4, "restitution": 0.3, "shape": "flat", "face_width": 0.02,
+                        "speed": {"min": 0.01, "max": 3.0}, "standoff": 0.02},
+            "goal": [d, side, float(rng.choice([-1, 1]) * turn)],
+            "tolerance": {"position": 0.001, "heading": "1deg"}, "max_taps": 6}
+
+
+def test_an_unseen_polygon_is_planned_and_verified():
+    from scipy.spatial import ConvexHull
+
+    from taptraj.problem import problem_from_dict
+    from taptraj.solving import solve
+
+    rng = np.random.default_rng(18)
+    doc = _random_polygon_problem(rng)
+    pts = np.array(doc["object"]["vertices"])
+    doc["object"]["vertices"] = pts[ConvexHull(pts).vertices].tolist()  # convex, counter-clockwise
+    doc["striker"]["mass"] = float("inf")
+    p = problem_from_dict(doc, "unseen")
+    for kind in ("exact", "conservative"):
+        plan = solve(p, kind)
+        assert plan.verified, (kind, plan.message)
+        assert p.tolerance.holds(plan.taps[-1].verified_pose, p.goal)
