@@ -19,6 +19,7 @@ LAYERS: list[tuple[str, ...]] = [
     ("taptraj.__main__",),
     ("taptraj.cli",),
     ("taptraj.viz",),
+    ("taptraj.adaptation",),
     ("taptraj.experiments", "taptraj.diagnosis"),
     ("taptraj.solving",),
     ("taptraj.planners",),

@@ -51,6 +51,9 @@ def register(sub) -> None:
                                      "10 mm, 3 degree example, and its norm over the space of taps (Fig. 11).")
     _common(q, "sensitivity")
     q.set_defaults(run=run_sensitivity, time_limit=None)
+    from taptraj.cli import adapt
+
+    adapt.register(kinds, _common, MAX_TRIALS, MAX_BUDGET, _Bar)
 
 
 def _common(q, kind: str) -> None:

@@ -30,7 +30,7 @@ footprint-centre poses ``(x, y, theta)`` (m, m, rad), world frame.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from pydantic import Field, field_validator
@@ -104,7 +104,9 @@ class Execution:
     ``command`` as placed (the commanded pose plus the placement error); ``pose0`` (3,) where
     the object rested; ``missed`` True if the striker missed the object (then nothing moved);
     ``contact`` (2,) world contact point (m); ``impulse`` (2,) N s; ``twist`` (3,) the initial
-    twist (m/s, m/s, rad/s, world); ``final_pose`` (3,); ``stop_time`` (s); ``perturbation``.
+    twist (m/s, m/s, rad/s, world); ``final_pose`` (3,); ``stop_time`` (s); ``perturbation``;
+    ``slide`` the world's slide to rest (:class:`~taptraj.model.sliding.Slide`, for a camera that
+    films it; None after a miss).
     """
 
     command: Command
@@ -117,6 +119,7 @@ class Execution:
     final_pose: np.ndarray | None = None
     stop_time: float = 0.0
     message: str = ""
+    slide: object = field(default=None, repr=False)
 
     def to_dict(self) -> dict:
         def lst(a):
@@ -182,8 +185,9 @@ class Plant:
                                       ("impact_friction", {"mu": p.striker_mu}),
                                       ("impact_restitution", {"restitution": p.restitution})])
 
-    def execute(self, command: Command, pose, rng: np.random.Generator) -> Execution:
-        """Fire ``command`` at the object resting at ``pose`` (3,) in a freshly drawn world."""
+    def execute(self, command: Command, pose, rng: np.random.Generator, keep_slide: bool = False) -> Execution:
+        """Fire ``command`` at the object resting at ``pose`` (3,) in a freshly drawn world
+        (``keep_slide``: the execution keeps the world's slide, for filming it)."""
         pose = np.asarray(pose, float).copy()
         p = self.draw(rng)
         world = self.world(p)
@@ -194,4 +198,5 @@ class Plant:
         except InfeasibleError as e:  # the striker missed (or grazed) the object: nothing moves
             return Execution(placed, pose, p, missed=True, final_pose=pose.copy(), message=str(e))
         return Execution(placed, pose, p, False, out.contact_point.copy(), out.impulse.copy(), out.twist,
-                         out.final_pose.copy(), float(out.slide.stop_time))
+                         out.final_pose.copy(), float(out.slide.stop_time),
+                         slide=out.slide if keep_slide else None)
