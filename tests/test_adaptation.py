@@ -99,7 +99,7 @@ def test_the_learner_plans_on_what_the_diagnosis_found(setup, monkeypatch, verdi
 def test_the_command_writes_its_report(tmp_path, capsys):
     out = tmp_path / "out"
     code = main(["experiment", "adapt", str(TORQUE), "--trials", "1", "--goals", "1", "--min-taps", "1000",
-                 "--out", str(out), "--json"])
+                 "--out", str(out), "--rrd", str(tmp_path / "adapt.rrd"), "--json"])
     assert code == 0
     r = json.loads(capsys.readouterr().out)
     assert set(r["adaptation"]) == {"nominal", "adapted", "oracle"}
@@ -108,6 +108,7 @@ def test_the_command_writes_its_report(tmp_path, capsys):
         assert all({"taps_observed", "position", "rotation"} <= set(q) for q in arm["prediction_error"])
     assert r["identified"] == [] and json.loads((out / "results.json").read_text())["targets"]
     assert (out / "prediction_error.png").stat().st_size > 0 and "| adapted |" in (out / "report.md").read_text()
+    assert (tmp_path / "adapt.rrd").stat().st_size > 0
 
 
 def test_a_world_without_effects_is_refused(tmp_path, capsys):

@@ -170,10 +170,11 @@ def prediction_figure(result: AdaptResult, path: Path) -> None:
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.4))
     for ax, key, title in zip(axes, ("position", "rotation"), ("position error (% of translation)",
                                                                 "rotation error (% of rotation)")):
-        for arm, style in zip(ARMS, ("-o", "-s", "--")):
-            c = s[arm].prediction_error
-            ax.plot([q["taps_observed"] for q in c], [q[key] for q in c], style, ms=3, label=arm)
-        ax.axvline(result.settings.min_taps, color="0.7", lw=0.8)
+        for arm, style in zip(ARMS, ("-o", "-s", "--^")):
+            c = [q for q in s[arm].prediction_error if math.isfinite(q[key])]  # (taps that moved or turned)
+            line, = ax.plot([q["taps_observed"] for q in c], [q[key] for q in c], style, ms=3, label=arm)
+        ax.axhline(s["oracle"].overall[key], color=line.get_color(), lw=0.8, ls=":")  # the oracle's level, all taps
+        ax.axvline(result.settings.min_taps, color="0.7", lw=0.8)  # the first diagnosis
         ax.set_xlabel("taps observed")
         ax.set_title(title, fontsize=10)
         ax.set_ylim(bottom=0)
