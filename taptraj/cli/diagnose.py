@@ -8,8 +8,8 @@ import math
 import sys
 from pathlib import Path
 
-from taptraj.cli.common import (MAX_RATE, add_command, atomic_output, count, emit_json, new_file, open_recording,
-                                output_file, real, recording_note, refuse_overwrite)
+from taptraj.cli.common import (MAX_RATE, add_command, atomic_output, claim_folder, count, emit_json, new_file,
+                                open_recording, output_file, real, recording_note, refuse_overwrite)
 from taptraj.errors import ConfigError, TaptrajError
 
 
@@ -32,6 +32,8 @@ def register(sub) -> None:
                    help="write the calibrated model: the experiment's nominal blocks plus the identified effect(s) "
                         "with their fitted values (refused when the verdict is unexplained)")
     p.add_argument("--skip-bad", action="store_true", help="skip bad trials with a warning instead of stopping")
+    p.add_argument("--allow-outside", action="store_true",
+                   help="read trial files outside the folder (absolute paths, '..', links leaving it)")
     p.add_argument("--folds", type=count(2, MAX_FOLDS, "the number of folds"), default=5,
                    help=f"cross-validation folds, 2 to {MAX_FOLDS} (default 5)")
     p.set_defaults(run=run_diagnose, time_limit=None)
@@ -45,12 +47,15 @@ def register(sub) -> None:
     q.add_argument("out", type=Path, help="folder to write (must not exist, or be empty, unless --force)")
     q.add_argument("--problem", required=True, metavar="FILE",
                    help="YAML file with object:, surface: and (for taps) striker: blocks: the nominal model")
-    q.add_argument("--effect", default="none", metavar="NAME",
-                   help="the hidden effect: a catalogue name, table_tilt, or none (default)")
+    q.add_argument("--effect", action="append", default=[], metavar="NAME",
+                   help="a hidden effect (repeat for two at once): a catalogue name, table_tilt, friction_patch, "
+                        "striker_mass, camera_latency, camera_scale, or none (the default)")
     q.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
-                   help="a truth parameter of the effect (default: a typical magnitude)")
+                   help="a truth parameter of the effect that has it, or EFFECT.NAME=VALUE (default: a typical "
+                        "magnitude)")
     q.add_argument("--trials", type=count(1, MAX_SYNTH_TRIALS, "the number of trials"), default=30,
-                   help=f"number of trials, 1 to {MAX_SYNTH_TRIALS} (default 30)")
+                   help=f"number of trials, at most {MAX_SYNTH_TRIALS} and at least what diagnose needs (6) "
+                        "(default 30)")
     q.add_argument("--no-tap", action="store_true", help="slides from random twists instead of taps")
     q.add_argument("--rate", type=real(0.0, MAX_RATE, "Hz", lo_open=True), default=500.0, metavar="HZ",
                    help=f"sampling rate, at most {MAX_RATE:g} Hz (default 500)")
@@ -60,6 +65,9 @@ def register(sub) -> None:
                    help="heading noise, 0 to 1 rad (default 0.1 degree)")
     q.add_argument("--scatter", type=real(0.0, 1.0), default=0.03,
                    help="relative trial-to-trial scatter of mu, 0 to 1 (default 0.03)")
+    q.add_argument("--speed", nargs=2, type=real(0.0, 10.0, "m/s", lo_open=True), default=(0.2, 0.45),
+                   metavar=("MIN", "MAX"), help="range of the centre-of-mass speeds the taps aim for, m/s "
+                   "(default 0.2 0.45; v^2 / (2 mu g) is the tap's length in translation)")
     q.add_argument("--engine", choices=["taptraj", "mujoco"], default="taptraj",
                    help="the truth simulator (mujoco: an independent physics engine, needs the mujoco extra)")
     q.set_defaults(run=run_synth, time_limit=None)
@@ -98,7 +106,7 @@ def run_diagnose(args: argparse.Namespace) -> int:
             refuse_overwrite(f, args.force)
         if not args.report.parent.is_dir():
             raise TaptrajError(f"--report {args.report}: directory {args.report.parent} does not exist")
-    exp = load_experiment(args.folder, skip_bad=args.skip_bad)
+    exp = load_experiment(args.folder, skip_bad=args.skip_bad, allow_outside=args.allow_outside)
     settings = DiagnoseSettings(folds=args.folds, seed=args.seed, workers=args.workers, skip_bad=args.skip_bad)
     with open_recording(args, "diagnose") as rec:
         bar = _Progress("diagnose")
@@ -159,16 +167,48 @@ def _params(items: list[str]) -> dict[str, float]:
     return out
 
 
+def _effects(names: list[str], params: dict[str, float]) -> list[tuple[str, dict]]:
+    """``--effect`` names with their ``--param`` values (``NAME`` goes to the one effect that has it)."""
+    from taptraj.config import slider_from_blocks
+    from taptraj.diagnosis.synth import OUT_OF_CATALOGUE
+    from taptraj.model.effects import Model, effect
+    from taptraj.model.impact import Striker
+
+    probe = Model(slider_from_blocks({"shape": "disk", "radius": 0.05, "mass": 0.2}, {"mu": 0.3}), Striker())
+    names = [n for n in names if n != "none"]
+    if len(set(names)) != len(names):
+        raise TaptrajError(f"--effect: each effect at most once (got {', '.join(names)})")
+    known = {}
+    for n in names:
+        if n in OUT_OF_CATALOGUE:
+            known[n] = set(OUT_OF_CATALOGUE[n].defaults)
+            continue
+        try:
+            e = effect(n)
+        except ValueError as err:
+            raise TaptrajError(f"--effect: {err}; or one of {', '.join(OUT_OF_CATALOGUE)}") from None
+        known[n] = {p.name for p in e.parameters(probe)}
+    values: dict[str, dict] = {n: {} for n in names}
+    for key, v in params.items():
+        owner, dot, pname = key.rpartition(".")
+        owners = [owner] if dot else [n for n in names if pname in known[n]]
+        if not names:
+            raise TaptrajError("--param needs --effect")
+        if len(owners) != 1 or owners[0] not in known or pname not in known[owners[0]]:
+            raise TaptrajError(f"--param {key}: not a parameter of {' or '.join(names)}" if len(owners) < 2 else
+                               f"--param {key}: ambiguous, write EFFECT.{pname}=VALUE")
+        values[owners[0]][pname] = v
+    return [(n, values[n]) for n in names]
+
+
 def run_synth(args: argparse.Namespace) -> int:
     from taptraj.config import read_problem
+    from taptraj.diagnosis.experiment import MIN_TRIALS, load_experiment
     from taptraj.diagnosis.synth import SynthSettings, synthesize
-    from taptraj.model.effects import effect
 
-    if args.out.exists() and (not args.out.is_dir() or any(args.out.iterdir())) and not args.force:
-        raise TaptrajError(f"{args.out}: exists and is not empty; refusing to overwrite (pass --force or choose "
-                           "another folder)")
-    if args.trials < 1:
-        raise TaptrajError(f"--trials: must be >= 1 (got {args.trials})")
+    claim_folder(args.out, "OUT", args.force)
+    if args.trials < MIN_TRIALS:
+        raise TaptrajError(f"--trials: must be >= {MIN_TRIALS}, the fewest diagnose works with (got {args.trials})")
     for flag, v in (("--rate", args.rate), ("--noise-position", args.noise_position + 1e-300),
                     ("--noise-theta", args.noise_theta + 1e-300), ("--scatter", args.scatter + 1e-300)):
         if not (math.isfinite(v) and v > 0):
@@ -178,18 +218,14 @@ def run_synth(args: argparse.Namespace) -> int:
     for k in ("object", "surface") + (() if args.no_tap else ("striker",)):
         if blocks[k] is None:
             raise ConfigError(f"{args.problem}: {k}: missing" + (" (or pass --no-tap)" if k == "striker" else ""))
-    params = _params(args.param)
-    effects = []
-    if args.effect != "none":
-        try:
-            effect(args.effect)
-        except ValueError as e:
-            raise TaptrajError(f"--effect: {e}") from None
-        effects = [(args.effect, params)]
-    elif params:
-        raise TaptrajError("--param needs --effect")
+    effects = _effects(args.effect, _params(args.param))
+    if args.speed[0] > args.speed[1]:
+        raise TaptrajError(f"--speed: MIN {args.speed[0]:g} is above MAX {args.speed[1]:g}")
     settings = SynthSettings(trials=args.trials, rate_hz=args.rate, noise_position=args.noise_position,
-                             noise_theta=args.noise_theta, mu_scatter=args.scatter, taps=not args.no_tap)
+                             noise_theta=args.noise_theta, mu_scatter=args.scatter, taps=not args.no_tap,
+                             speed=tuple(args.speed))
+    if args.engine == "mujoco" and effects:
+        raise TaptrajError("--engine mujoco: the truth is MuJoCo's physics; drop --effect")
     try:
         if args.engine == "mujoco":
             from taptraj.diagnosis.mujoco_engine import synthesize_mujoco
@@ -199,6 +235,11 @@ def run_synth(args: argparse.Namespace) -> int:
             case = synthesize(args.out, blocks, effects, settings, seed=args.seed, where=str(args.problem))
     except ValueError as e:
         raise TaptrajError(str(e)) from None
+    try:  # write only what diagnose can read (e.g. enough samples per trial at this --rate)
+        load_experiment(case.folder)
+    except ConfigError as e:
+        raise TaptrajError(f"the synthetic experiment is not one diagnose can use at --rate {args.rate:g} Hz "
+                           f"({e}); nothing written") from None
     out = {"folder": str(case.folder), "trials": settings.trials, "effects": [
         {"name": n, "params": v} for n, v in case.effects], "seed": args.seed, "engine": args.engine}
     if args.json:

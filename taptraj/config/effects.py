@@ -20,7 +20,7 @@ from dataclasses import replace
 
 from pydantic import Field
 
-from taptraj.config.blocks import Block
+from taptraj.config.blocks import Block, Real
 from taptraj.errors import ConfigError
 from taptraj.model.effects import Model, Stage, apply_all, effect
 from taptraj.model.slider import Slider
@@ -30,7 +30,7 @@ class EffectSpec(Block):
     """One effect: a catalogue name and its parameter values (SI units; the others nominal)."""
 
     name: str = Field(description="a catalogue effect (taptraj.model.effects.CATALOGUE)")
-    values: dict[str, float] = Field(default_factory=dict, description="parameter values; others nominal")
+    values: dict[str, Real()] = Field(default_factory=dict, description="parameter values; others nominal")
 
 
 def effect_pairs(specs, where: str = "effects") -> list[tuple[str, dict]]:
