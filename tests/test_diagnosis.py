@@ -13,7 +13,7 @@ from cases import G
 from taptraj.cli import main
 from taptraj.diagnosis.diagnose import DiagnoseSettings, diagnose
 from taptraj.diagnosis.experiment import Trial, load_experiment
-from taptraj.diagnosis.measure import measure, noise_scale
+from taptraj.diagnosis.measure import measure, noise_scale, pose_noise
 from taptraj.diagnosis.synth import SynthSettings, synthesize
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -72,11 +72,9 @@ def test_load_a_good_experiment(small):
      "trial_002.csv: row 7: time t = 0.006 s does not increase"),
     (lambda f: _edit_csv(f, "trial_002.csv", lambda ls: ls[:1] + ls[10:]),
      "sample(s) before the impact"),
-    (lambda f: _edit_csv(f, "trial_002.csv", lambda ls: ls[:16]),
+    (lambda f: _edit_csv(f, "trial_002.csv", lambda ls: ls[:13]),
      "sample(s) after the impact"),
     (lambda f: (f / "trial_002.csv").unlink(), "trials[2].file: trial_002.csv: no such file"),
-    (lambda f: _edit_csv(f, "trial_002.csv", lambda ls: ls[:1] + [f"{0.002 * i:.3f},0,0,0" for i in range(60)]),
-     "trial_002.csv: the object does not slide"),
     (lambda f: _edit_yaml(f, lambda d: d["trials"][2]["tap"].update(
         striker_velocity=[-v for v in d["trials"][2]["tap"]["striker_velocity"]])),
      "trials[2].tap.striker_velocity: the striker is not approaching"),
@@ -94,10 +92,22 @@ def test_bad_data_is_one_line_naming_file_and_row(small, tmp_path, capsys, corru
     assert message in err.replace("trials[1]", "trials.[1]") or message in err, err
 
 
+def test_a_trial_that_does_not_move_is_used_not_refused(small, tmp_path, capsys):
+    """A tap that barely moved the object is information (the fit uses it), never a refusal."""
+    f = _copy(small, tmp_path)
+    _edit_csv(f, "trial_002.csv", lambda ls: ls[:1] + [f"{0.002 * i:.3f},0,0,0" for i in range(60)])
+    _edit_yaml(f, lambda d: d["trials"][2]["tap"].update(time=0.02))
+    code, out, err = run(capsys, "diagnose", f, "--json", "--replicates", "4")
+    assert code == 0, err
+    r = json.loads(out)
+    assert r["trials"] == 8 and not r["skipped"]
+    assert any("trial_002" in n for n in r["notes"])  # left out of the gap scalar, with a note
+
+
 def test_skip_bad_warns_and_goes_on(small, tmp_path, capsys):
     f = _copy(small, tmp_path)
     _edit_csv(f, "trial_003.csv", lambda ls: ls[:4] + ["0.1,nan,0,0"] + ls[5:])
-    code, out, err = run(capsys, "diagnose", f, "--skip-bad", "--json")
+    code, out, err = run(capsys, "diagnose", f, "--skip-bad", "--json", "--replicates", "4")
     assert code == 0
     assert "warning: skipping trial trial_003:" in err and "row 5" in err
     r = json.loads(out)
@@ -225,7 +235,7 @@ def test_real_cube_tosses(tmp_path):
     d = diagnose(exp, DiagnoseSettings(skip_bad=True, folds=3, screen=2))
     # the tosses slide decimetres and come to rest; the nominal model misses them by far more than noise
     assert d.location.stage.value == "sliding" and d.location.chi2["sliding"] > 10
-    assert all(0.01 < np.hypot(*m.displacement[:2]) < 0.3 for m in d.measurements)
+    assert all(0.01 < np.hypot(*r.m.displacement[:2]) < 0.3 for r in d.records)
     assert d.gap.before > 0.05 and d.ranking
 
 
@@ -242,10 +252,14 @@ def test_mujoco_trials_in_the_experiment_format(tmp_path, capsys):
         before = tr.pose[tr.t < tr.start]
         assert np.ptp(before[:, :2], axis=0).max() < 1e-3
         assert np.hypot(*(tr.pose[-1, :2] - tr.rest_pose[:2])) > 2e-3
-    from taptraj.diagnosis.diagnose import robust_chi2
-    from taptraj.diagnosis.residuals import prepare
-    from taptraj.model.effects import Stage
+    from taptraj.diagnosis.fit import Priors, Setup, fit, record
+    from taptraj.diagnosis.statistics import stage_statistics
 
     sl = exp.model.slider
-    data = prepare([measure(tr, sl.rho) for tr in exp.trials], exp.model)
-    assert robust_chi2(exp.model, data, Stage.IMPACT) > 2  # MuJoCo's soft impact is not Routh's
+    sigma = pose_noise(exp.trials, sl.rho)
+    recs = [record(measure(tr, sl.rho, sigma=sigma), sl.rho) for tr in exp.trials]
+    setup = Setup(recs, exp.model, sigma, sl.rho, Priors())
+    stats = stage_statistics(fit(setup), setup)
+    # MuJoCo's soft impact is not Routh's: the fitted twists are far outside the impact's
+    # predictions (about 3 per trial if they agreed)
+    assert stats.impact > 10 * 3 * len(recs)

@@ -13,8 +13,9 @@ from taptraj.cli.common import (MAX_RATE, add_command, count, emit_json, new_fil
 from taptraj.errors import ConfigError, TaptrajError
 
 
-#: command-line ranges: cross-validation folds, synthetic trials
+#: command-line ranges: cross-validation folds, bootstrap replicates, synthetic trials
 MAX_FOLDS = 100
+MAX_REPLICATES = 1000
 MAX_SYNTH_TRIALS = 10_000
 
 
@@ -31,6 +32,8 @@ def register(sub) -> None:
     p.add_argument("--skip-bad", action="store_true", help="skip bad trials with a warning instead of stopping")
     p.add_argument("--folds", type=count(2, MAX_FOLDS, "the number of folds"), default=5,
                    help=f"cross-validation folds, 2 to {MAX_FOLDS} (default 5)")
+    p.add_argument("--replicates", type=count(4, MAX_REPLICATES, "the number of replicates"), default=16,
+                   help=f"bootstrap experiments for the null distributions, 4 to {MAX_REPLICATES} (default 16)")
     p.set_defaults(run=run_diagnose, time_limit=None)
 
     q = add_command(
@@ -96,7 +99,8 @@ def run_diagnose(args: argparse.Namespace) -> int:
         if not args.report.parent.is_dir():
             raise TaptrajError(f"--report {args.report}: directory {args.report.parent} does not exist")
     exp = load_experiment(args.folder, skip_bad=args.skip_bad)
-    settings = DiagnoseSettings(folds=args.folds, seed=args.seed, workers=args.workers, skip_bad=args.skip_bad)
+    settings = DiagnoseSettings(folds=args.folds, seed=args.seed, workers=args.workers, replicates=args.replicates,
+                                skip_bad=args.skip_bad)
     with open_recording(args, "diagnose") as rec:
         bar = _Progress("diagnose")
         try:

@@ -51,7 +51,7 @@ from taptraj.model.slider import Slider
 
 #: samples needed before the impact (the rest pose and the object frame) and in the slide
 MIN_BEFORE = 3
-MIN_SLIDE = 8
+MIN_SLIDE = 4
 #: fewest good trials a diagnosis works with (cross-validation needs a few per fold)
 MIN_TRIALS = 6
 

@@ -26,7 +26,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from taptraj.diagnosis.experiment import Trial
-from taptraj.errors import ConfigError
 from taptraj.model.shapes import rotation
 
 #: fraction of the measured slide duration used to fit the initial twist, and the fewest samples
@@ -41,7 +40,9 @@ class Measurement:
     initial COM twist (m/s, m/s, rad/s) and ``twist_cov`` (3, 3) its covariance; ``pose0_cov``
     (3, 3); ``final_pose`` (3,) rest pose and ``final_sigma`` (3,) its standard errors;
     ``stop_time`` s (absolute, on the trial's clock); ``sigma`` (3,) pose noise (m, m, rad);
-    ``profile_t``, ``profile_speed`` (m/s), ``profile_omega`` (rad/s): velocity profiles."""
+    ``profile_t``, ``profile_speed`` (m/s), ``profile_omega`` (rad/s): velocity profiles;
+    ``moved`` False when the poses stay within noise of the rest pose (the tap barely moved it),
+    ``at_rest`` False when the object is still moving at the last sample."""
 
     trial: Trial
     start: float
@@ -56,6 +57,8 @@ class Measurement:
     profile_t: np.ndarray
     profile_speed: np.ndarray
     profile_omega: np.ndarray
+    moved: bool = True
+    at_rest: bool = True
 
     @property
     def displacement(self) -> np.ndarray:
@@ -80,27 +83,64 @@ def noise_scale(q: np.ndarray) -> float:
     return float(1.4826 * np.median(np.abs(d2 - np.median(d2))) / np.sqrt(6.0))
 
 
-def measure(trial: Trial, rho: float, com=(0.0, 0.0), floor=(2e-6, 2e-6, 2e-5)) -> Measurement:
+#: the smallest pose noise assumed (m, m, rad): exactly noiseless data would otherwise have
+#: infinite weight
+NOISE_FLOOR = (2e-6, 2e-6, 2e-5)
+
+
+def pose_noise(trials: list[Trial], rho: float, floor=NOISE_FLOOR) -> np.ndarray:
+    """(3,) the camera's pose noise (m, m, rad), pooled over the trials: the robust scale of the
+    second differences of the samples at rest (before the tap, and from the last sample farther
+    than 5 first-guess sigmas from the final pose on), where the motion adds nothing; all
+    samples when fewer than 12 such differences exist (the motion's ``a dt^2`` then inflates it a
+    little, which errs on the side of no gap)."""
+    rest, every = [], []
+    for tr in trials:
+        p = tr.pose
+        every.append(p)
+        guess = np.maximum([noise_scale(p[:, k]) for k in range(3)], floor)
+        last = np.median(p[-3:], axis=0)
+        d = np.max(np.abs(p - last) / guess, axis=1)
+        far = np.nonzero(d > 5.0)[0]
+        tail = p[int(far[-1]) + 1:] if len(far) else p
+        segs = [tail] + ([p[tr.t < tr.start]] if tr.tap is not None else [])
+        rest.extend(s for s in segs if len(s) >= 3)
+
+    def pooled(segs):
+        d2 = [s[2:] - 2 * s[1:-1] + s[:-2] for s in segs]
+        return np.concatenate(d2) if d2 else np.zeros((0, 3))
+
+    d2 = pooled(rest)
+    if len(d2) < 12:
+        d2 = pooled(every)
+    sd = [1.4826 * np.median(np.abs(d2[:, k] - np.median(d2[:, k]))) / np.sqrt(6.0) for k in range(3)]
+    out = np.maximum(sd, floor)
+    out[:2] = max(out[0], out[1])  # one camera: x and y alike
+    return out
+
+
+def measure(trial: Trial, rho: float, com=(0.0, 0.0), floor=NOISE_FLOOR, sigma=None) -> Measurement:
     """Estimate the initial twist, rest pose, noise and profiles of ``trial`` from its poses.
 
     ``rho`` is the gyration radius (m) used by the speed-norm metric; ``com`` (2,) the nominal
-    centre of mass in the body frame (m); ``floor`` the smallest noise assumed (m, m, rad):
-    exactly noiseless data would otherwise have infinite weight.
+    centre of mass in the body frame (m); ``floor`` the smallest noise assumed (m, m, rad);
+    ``sigma`` (3,) the pose noise when known (e.g. :func:`pose_noise`), else estimated from this
+    trial. Never refuses a trial: one that barely moved or is still moving is flagged
+    (``moved``, ``at_rest``).
     """
     m = trial.slide_mask
     t, p = trial.t[m], trial.pose[m]
-    sigma = np.maximum([noise_scale(p[:, k]) for k in range(3)], floor)
+    if sigma is None:
+        sigma = np.maximum([noise_scale(p[:, k]) for k in range(3)], floor)
+    sigma = np.asarray(sigma, float)
     # rest: counted back from the end while within 4 sigma of the last sample
     last = np.median(p[-3:], axis=0)
     d = np.hypot(np.hypot(p[:, 0] - last[0], p[:, 1] - last[1]), rho * (p[:, 2] - last[2]))
     tol = 4 * np.hypot(np.hypot(sigma[0], sigma[1]), rho * sigma[2])
     moving = np.nonzero(d > tol)[0]
-    if len(moving) < 3:
-        raise ConfigError(f"{trial.file}: the object does not slide (its poses stay within noise of the rest pose)")
-    i_stop = int(moving[-1]) + 1
-    if i_stop >= len(t):
-        raise ConfigError(f"{trial.file}: the object is still moving at the last sample (t = {t[-1]:g} s): "
-                          "record until after rest")
+    moved = len(moving) >= 3
+    i_stop = min(int(moving[-1]) + 1 if len(moving) else 1, len(t) - 1)
+    at_rest = not (len(moving) and int(moving[-1]) + 1 >= len(t))
     rest = p[i_stop:]
     final = np.median(rest, axis=0)
     final_sigma = sigma * np.sqrt(np.pi / 2 / len(rest))  # standard error of a median
@@ -141,7 +181,7 @@ def measure(trial: Trial, rho: float, com=(0.0, 0.0), floor=(2e-6, 2e-6, 2e-5)) 
         if slope < 0:
             stop = float(min(max(stop, -icpt / slope), t[-1]))
     return Measurement(trial, start, pose0, pose0_cov, twist0, twist_cov, final, final_sigma, stop, sigma,
-                       pt, ps, po)
+                       pt, ps, po, moved, at_rest)
 
 
 def velocity_profiles(t: np.ndarray, p: np.ndarray, n: int = PROFILE_SAMPLES):

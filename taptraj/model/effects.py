@@ -60,11 +60,14 @@ from taptraj.model.slider import Slider
 
 
 class Stage(str, Enum):
-    """Where an effect acts: the impact, the slide, or the body (both)."""
+    """Where an effect acts: the impact, the slide, or the body (both); and where a diagnosis
+    locates a gap: the impact, the slide, both or none."""
 
     IMPACT = "impact"
     SLIDING = "sliding"
     BODY = "body"
+    BOTH = "both"
+    NONE = "none"
 
 
 class Change(str, Enum):

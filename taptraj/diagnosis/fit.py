@@ -1,0 +1,518 @@
+"""The whole-trial fit: each trial's motion from all of its poses, effect parameters jointly with
+the per-trial nuisance (errors in variables).
+
+**Nuisance per trial** ``phi_j`` (the slide's own unknowns):
+
+* tapped: the footprint-centre twist after the impact ``(vx, vy, rho omega)`` (m/s, world
+  frame, ``rho`` the nominal gyration radius), the log friction factor ``l`` (the trial's table
+  mu is ``mu e^l``) and the onset delay ``delta`` (s): the pose at sample time t is the slide's
+  pose at ``t - t_tap - delta``, and the rest pose before it;
+* untapped: the twist, ``l`` and the start pose ``(x0, y0, theta0)`` at ``slide_start``.
+
+**Residuals** of trial j (the ``whitened`` vector ``r_j``, unit variance when the model is
+right): measured minus predicted poses over the camera's noise ``sigma`` (per channel, from the
+data: :func:`taptraj.diagnosis.measure.pose_noise`) at every sample from the start on (the rest
+tail included); ``l / mu_scatter``; ``delta / onset_sd``; and, with the **impact prior** on,
+``(twist - I_j(psi)) / (impact_scatter * s_j)``: the twist the model's impact predicts from the
+tap (``s_j`` its speed norm), a prior with its own uncertainty. Without the prior the twists
+are free: what remains is the sliding stage.
+
+A trial's mu scatter is exact for homogeneous laws by the scaling of time: the slide with table
+mu ``mu e^l`` from twist ``V`` is at time ``tau`` where the nominal slide from ``V e^(-l/2)`` is
+at ``tau e^(l/2)`` (same path length ``s0^2 / (mu g)``, times scaled by ``s0 / (mu g)``).
+
+**Solver.** Levenberg-Marquardt on all trials at once with the block structure of the problem
+(the effect parameters ``psi`` shared, each ``phi_j`` in its own trial's residuals only): the
+``phi`` blocks are eliminated (Schur complement), so a step costs a few 3x3..7x7 solves per trial
+and one k x k solve. Sensitivities: every trial's ``phi`` columns are forward differences
+inside *one* batch integration with the unperturbed slides (same steps, so the differences are
+smooth); each ``psi`` component is one more batch.
+
+The profiled per-trial objective ``Q_j(psi) = min_phi |r_j|^2`` has at the optimum the gradient
+``2 B_j^T r_j`` and Gauss-Newton Hessian ``2 B_j^T (I - P_j) B_j`` (``B_j = dr_j/dpsi``, ``P_j``
+the projection on ``dr_j/dphi_j``'s columns): :class:`Fit` keeps them per trial for the
+cross-validation and the uncertainty (:mod:`taptraj.diagnosis.statistics`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from taptraj.diagnosis.experiment import Trial
+from taptraj.diagnosis.measure import Measurement
+from taptraj.errors import TaptrajError
+from taptraj.geometry import wrap_angle
+from taptraj.model.effects import CATALOGUE, Model, Stage, apply_all
+from taptraj.model.impact import planar_impact
+from taptraj.model.shapes import rotation
+from taptraj.model.sliding import slide_batch
+
+#: integration tolerance and end of the integrated range (u = ln(s0/s)) of the fit's slides
+RTOL = 1e-5
+U_END = 10.0
+#: Levenberg-Marquardt: most iterations; a decrease of the chi-square below ``TOLERANCE`` (plus
+#: 1e-6 of it) ends it (per trial for the nominal fit: converged trials leave the batch)
+MAX_ITERATIONS = 20
+TOLERANCE = 1e-2
+#: residual of a trial whose slide cannot be integrated (pushes the step back)
+FAILED = 1e3
+
+
+@dataclass(frozen=True)
+class Priors:
+    """The nuisance priors (standard deviations): ``mu_scatter`` of ``l`` (relative mu scatter
+    between trials), ``onset_sd`` (s) of the onset delay, ``impact_scatter`` of the impact's
+    twist relative to its speed norm (the tap's own uncertainty)."""
+
+    mu_scatter: float = 0.03
+    onset_sd: float = 0.01
+    impact_scatter: float = 0.03
+
+
+@dataclass(frozen=True, eq=False)
+class TrialRecord:
+    """A trial prepared for the fit: ``tau`` (n,) s from the start (impact or ``slide_start``) and
+    ``poses`` (n, 3) measured there; ``pose0`` (3,) the rest pose before the tap (tapped) or the
+    first sample (untapped); ``guess`` (p,) a data-driven start of ``phi``; ``m`` the model-free
+    measurement (rest pose, profiles)."""
+
+    m: Measurement
+    tau: np.ndarray
+    poses: np.ndarray
+    pose0: np.ndarray
+    guess: np.ndarray
+
+    @property
+    def trial(self) -> Trial:
+        return self.m.trial
+
+    @property
+    def tapped(self) -> bool:
+        return self.m.trial.tap is not None
+
+    @property
+    def n_phi(self) -> int:
+        return 5 if self.tapped else 7
+
+
+def record(m: Measurement, rho: float) -> TrialRecord:
+    """The fit's view of a measured trial (samples from two before the impact on, when tapped)."""
+    tr = m.trial
+    if tr.tap is not None:
+        first = max(int(np.searchsorted(tr.t, tr.start)) - 2, 0)
+        pose0 = tr.rest_pose
+    else:
+        first = int(np.searchsorted(tr.t, tr.start))
+        pose0 = tr.pose[first]
+    tau, poses = tr.t[first:] - tr.start, tr.pose[first:]
+    v = m.twist0 if m.moved else np.array([1e-3, 0.0, 0.0])
+    centre = com_to_centre(v, pose0[2], (0.0, 0.0))  # m.twist0 is measured with com = 0 here
+    tw = np.array([centre[0], centre[1], rho * centre[2]])
+    guess = np.concatenate([tw, [0.0, 0.0]]) if tr.tap is not None else np.concatenate([tw, [0.0], pose0])
+    return TrialRecord(m, tau, poses, np.asarray(pose0, float), guess)
+
+
+def centre_to_com(twist, theta: float, com) -> np.ndarray:
+    """Footprint-centre twist (vx, vy, omega) -> centre-of-mass twist (world frame)."""
+    rc = rotation(theta) @ np.asarray(com, float)
+    return np.array([twist[0] - twist[2] * rc[1], twist[1] + twist[2] * rc[0], twist[2]])
+
+
+def com_to_centre(twist, theta: float, com) -> np.ndarray:
+    rc = rotation(theta) @ np.asarray(com, float)
+    return np.array([twist[0] + twist[2] * rc[1], twist[1] - twist[2] * rc[0], twist[2]])
+
+
+def impact_twists(model: Model, recs: list[TrialRecord], rho: float) -> np.ndarray:
+    """(m, 3) the twist ``(vx, vy, rho omega)`` of the footprint centre that the model's impact
+    predicts from each tap (rows of untapped trials are NaN)."""
+    b = model.slider.body
+    out = np.full((len(recs), 3), np.nan)
+    for j, r in enumerate(recs):
+        if not r.tapped:
+            continue
+        tap, th = r.trial.tap, r.pose0[2]
+        R = rotation(th)
+        imp = planar_impact(b.mass, b.inertia, R @ (tap.point - b.com), R @ tap.normal, tap.striker_velocity,
+                            model.striker)
+        c = com_to_centre([*imp.object_velocity, imp.object_omega], th, b.com)
+        out[j] = [c[0], c[1], rho * c[2]]
+    return out
+
+
+# --------------------------------------------------------------------------- forward model
+def _slides(model: Model, cols: list[tuple[np.ndarray, np.ndarray, float, np.ndarray]], rho: float):
+    """Poses (list of (n, 3)) of slides given as (centre twist (vx, vy, rho omega), start pose,
+    log friction factor l, times from the start (s; <= 0: the start pose)); None if any fails."""
+    if not cols:
+        return []
+    com = model.slider.body.com
+    tw, p0, tt = [], [], []
+    for v, pose0, ell, times in cols:
+        c = centre_to_com([v[0], v[1], v[2] / rho], pose0[2], com)
+        k = np.exp(0.5 * ell)
+        if not np.all(np.isfinite(c)) or np.hypot(np.hypot(c[0], c[1]), rho * c[2]) < 1e-9:
+            c = np.array([1e-9, 0.0, 0.0])
+        tw.append(c / k)
+        p0.append(pose0)
+        tt.append(np.maximum(times, 0.0) * k)
+    try:
+        b = slide_batch(model.slider, np.array(tw), np.array(p0), tt, rtol=RTOL, u_end=U_END, method="RK45")
+    except (TaptrajError, ValueError, FloatingPointError):
+        return None
+    return b.poses
+
+
+def _columns(rec: TrialRecord, phi: np.ndarray):
+    """(twist, pose0, l, times) of trial ``rec`` at nuisance ``phi``."""
+    if rec.tapped:
+        return phi[:3], rec.pose0, phi[3], rec.tau - phi[4]
+    return phi[:3], phi[4:7], phi[3], rec.tau
+
+
+def _pose_residual(rec: TrialRecord, pred: np.ndarray, sigma: np.ndarray) -> np.ndarray:
+    d = rec.poses - pred
+    d[:, 2] = wrap_angle(d[:, 2])
+    return (d / sigma).ravel()
+
+
+def _prior_residual(rec: TrialRecord, phi: np.ndarray, priors: Priors, impact: np.ndarray | None):
+    out = [phi[3] / priors.mu_scatter]
+    if rec.tapped:
+        out.append(phi[4] / priors.onset_sd)
+        if impact is not None:
+            s = max(float(np.linalg.norm(impact)), 1e-6)
+            out.extend((phi[:3] - impact) / (priors.impact_scatter * s))
+    return np.array(out)
+
+
+@dataclass(frozen=True, eq=False)
+class Setup:
+    """What every fit of one experiment shares: the records, the nominal model, the camera noise
+    ``sigma`` (3,) (m, m, rad), the gyration radius ``rho`` (m) of the twist metric, the priors."""
+
+    recs: list
+    nominal: Model
+    sigma: np.ndarray
+    rho: float
+    priors: Priors
+
+    def subset(self, idx) -> "Setup":
+        return replace(self, recs=[self.recs[j] for j in idx])
+
+
+def residuals(setup: Setup, model: Model, phis: list[np.ndarray], prior: bool) -> list[np.ndarray] | None:
+    """Each trial's whitened residuals ``r_j`` (see the module notes); None if a slide fails."""
+    preds = _slides(model, [_columns(r, p) for r, p in zip(setup.recs, phis)], setup.rho)
+    if preds is None:
+        return None
+    imp = impact_twists(model, setup.recs, setup.rho) if prior else None
+    return [np.concatenate([_pose_residual(r, q, setup.sigma),
+                            _prior_residual(r, p, setup.priors, imp[j] if prior and r.tapped else None)])
+            for j, (r, p, q) in enumerate(zip(setup.recs, phis, preds))]
+
+
+def _phi_steps(rec: TrialRecord, phi: np.ndarray) -> np.ndarray:
+    s = float(np.linalg.norm(phi[:3]))
+    h = np.full(rec.n_phi, 1e-3 * s + 1e-6)
+    h[3] = 1e-3
+    if rec.tapped:
+        h[4] = 2e-5
+    else:
+        h[4:] = [1e-6, 1e-6, 1e-5]
+    return h
+
+
+def _phi_jacobians(setup: Setup, model: Model, phis: list[np.ndarray], prior: bool, base: list[np.ndarray]):
+    """Each trial's dr_j/dphi_j (forward differences in one batch; the start pose's x, y exactly)."""
+    cols, index = [], []
+    for j, (r, p) in enumerate(zip(setup.recs, phis)):
+        h = _phi_steps(r, p)
+        for k in range(r.n_phi):
+            if not r.tapped and k in (4, 5):
+                continue  # a start-pose shift moves every pose by itself
+            q = p.copy()
+            q[k] += h[k]
+            cols.append(_columns(r, q))
+            index.append((j, k, h[k]))
+    preds = _slides(model, cols, setup.rho)
+    if preds is None:
+        return None
+    imp = impact_twists(model, setup.recs, setup.rho) if prior else None
+    jac = [np.zeros((len(b), r.n_phi)) for b, r in zip(base, setup.recs)]
+    for (j, k, h), q in zip(index, preds):
+        r, p = setup.recs[j], phis[j].copy()
+        p[k] += h
+        rj = np.concatenate([_pose_residual(r, q, setup.sigma),
+                             _prior_residual(r, p, setup.priors, imp[j] if prior and r.tapped else None)])
+        jac[j][:, k] = (rj - base[j]) / h
+    for j, r in enumerate(setup.recs):
+        if not r.tapped:
+            n = len(r.tau)
+            for k, c in ((4, 0), (5, 1)):
+                col = np.zeros(len(base[j]))
+                col[c: 3 * n: 3] = -1.0 / setup.sigma[c]
+                jac[j][:, k] = col
+    return jac
+
+
+# --------------------------------------------------------------------------- the effect parameters
+def effect_parameters(names: tuple[str, ...], nominal: Model):
+    """(lower, upper, nominal) of the concatenated parameters of effects ``names``."""
+    lo, hi, nom = [], [], []
+    for n in names:
+        e = CATALOGUE[n]
+        a, b = e.bounds(nominal)
+        lo.append(a)
+        hi.append(b)
+        nom.append(e.nominal(nominal))
+    cat = (lambda v: np.concatenate(v) if v else np.zeros(0))
+    return cat(lo), cat(hi), cat(nom)
+
+
+def with_effects(nominal: Model, names: tuple[str, ...], psi) -> Model:
+    """``nominal`` with effects ``names`` at the concatenated parameters ``psi``."""
+    out, i = [], 0
+    for n in names:
+        k = len(CATALOGUE[n].parameters(nominal))
+        out.append((n, list(psi[i:i + k])))
+        i += k
+    return apply_all(nominal, out)
+
+
+def _changes_slides(names) -> bool:
+    return any(CATALOGUE[n].stage is not Stage.IMPACT for n in names)
+
+
+@dataclass(frozen=True, eq=False)
+class Fit:
+    """A converged fit. ``names`` the effects fitted (``()`` the nominal model), ``psi`` (k,) their
+    parameters, ``phis`` each trial's nuisance, ``r`` each trial's whitened residuals, ``cost``
+    ``sum |r_j|^2`` (the chi-square), ``prior`` whether the impact prior was on; per trial the
+    profiled gradients ``g`` (m, k) and Hessians ``H`` (m, k, k) in psi (see the module notes);
+    ``phi_cov`` each trial's nuisance covariance (unit noise scale)."""
+
+    names: tuple
+    psi: np.ndarray
+    model: Model
+    phis: list
+    r: list
+    prior: bool
+    g: np.ndarray
+    H: np.ndarray
+    phi_cov: list
+    iterations: int
+
+    @property
+    def chi2_trials(self) -> np.ndarray:
+        return np.array([float(r @ r) for r in self.r])
+
+    @property
+    def cost(self) -> float:
+        return float(np.sum(self.chi2_trials))
+
+    @property
+    def dof(self) -> int:
+        return int(sum(len(r) for r in self.r)) - int(sum(len(p) for p in self.phis)) - len(self.psi)
+
+
+def fit(setup: Setup, names: tuple[str, ...] = (), prior: bool = False, psi0=None, phis0=None,
+        max_iterations: int = MAX_ITERATIONS) -> Fit:
+    """Fit the nuisance of every trial and the parameters of effects ``names`` (none: the nominal
+    model) by Levenberg-Marquardt (see the module notes); ``prior`` turns the impact prior on."""
+    lo, hi, nom = effect_parameters(names, setup.nominal)
+    k = len(nom)
+    psi = np.clip(np.asarray(nom if psi0 is None else psi0, float), lo, hi)
+    model = with_effects(setup.nominal, names, psi) if k else setup.nominal
+    if phis0 is None:
+        phis, r = _start(setup, model, prior)
+    else:
+        phis = [np.array(p, float) for p in phis0]
+        r = residuals(setup, model, phis, prior)
+    if r is None:
+        raise TaptrajError("the fit's first slides cannot be integrated")
+    it = 0
+    if k == 0:
+        phis, r, it = _fit_trials(setup, model, phis, r, prior, max_iterations)
+    else:
+        psi, model, phis, r, it = _fit_joint(setup, names, psi, model, phis, r, prior, lo, hi, max_iterations)
+    A = _phi_jacobians(setup, model, phis, prior, r)
+    if A is None:
+        A = [np.zeros((len(x), len(p))) for x, p in zip(r, phis)]
+    B = _psi_jacobian(setup, names, psi, model, phis, prior, r, lo, hi) if k else None
+    g, H, cov = _profiled(A, B, r, k)
+    return Fit(tuple(names), psi, model, phis, r, prior, g, H, cov, it)
+
+
+def _start(setup: Setup, model: Model, prior: bool):
+    """Each trial's start: the data-driven guess or, for a tapped trial, the twist its impact
+    predicts, whichever fits its poses better."""
+    first = [r.guess.copy() for r in setup.recs]
+    imp = impact_twists(model, setup.recs, setup.rho)
+    second = [np.concatenate([imp[j], g[3:]]) if rec.tapped else g
+              for j, (rec, g) in enumerate(zip(setup.recs, first))]
+    r1, r2 = residuals(setup, model, first, prior), residuals(setup, model, second, prior)
+    if r1 is None or r2 is None:
+        return (second, r2) if r1 is None else (first, r1)
+    pick = _cost(r2) < _cost(r1)
+    return ([b if p else a for a, b, p in zip(first, second, pick)],
+            [b if p else a for a, b, p in zip(r1, r2, pick)])
+
+
+def _cost(r) -> np.ndarray:
+    return np.array([float(x @ x) for x in r])
+
+
+def _fit_trials(setup, model, phis, r, prior, max_iterations):
+    """The nominal fit: independent trials, each with its own damping; converged ones leave."""
+    phis, r = list(phis), list(r)
+    lam = np.full(len(phis), 1e-3)
+    moved = np.zeros(len(phis), bool)
+    active = list(range(len(phis)))
+    it = 0
+    for it in range(1, max_iterations + 1):
+        sub = setup.subset(active)
+        A = _phi_jacobians(sub, model, [phis[j] for j in active], prior, [r[j] for j in active])
+        if A is None:
+            break
+        old = _cost([r[j] for j in active])
+        for _ in range(6):
+            _, steps = _step(A, None, [r[j] for j in active], np.zeros(0), [phis[j] for j in active],
+                             lam[active], 0.0, None, None, None)
+            new_r = residuals(sub, model, steps, prior)
+            if new_r is not None:
+                break
+            lam[active] *= 10
+        if new_r is None:
+            break
+        new = _cost(new_r)
+        still = []
+        for i, j in enumerate(active):
+            if new[i] < old[i]:
+                phis[j], r[j] = steps[i], new_r[i]
+                lam[j] /= 3
+                moved[j] = True
+                if old[i] - new[i] > TOLERANCE + 1e-6 * old[i]:
+                    still.append(j)
+            else:
+                lam[j] *= 10
+                if lam[j] < (1.0 if moved[j] else 1e6):  # after a few rejected steps: at the cost's floor
+                    still.append(j)
+        active = still
+        if not active:
+            break
+    return phis, r, it
+
+
+def _fit_joint(setup, names, psi, model, phis, r, prior, lo, hi, max_iterations):
+    """Effect parameters with every trial's nuisance: one damping, steps accepted as a whole."""
+    k = len(psi)
+    span = hi - lo
+    cost = float(np.sum(_cost(r)))
+    lam = np.full(len(phis), 1e-3)
+    lam_psi = 1e-3
+    it = 0
+    for it in range(1, max_iterations + 1):
+        A = _phi_jacobians(setup, model, phis, prior, r)
+        B = _psi_jacobian(setup, names, psi, model, phis, prior, r, lo, hi)
+        if A is None or B is None:
+            break
+        improved = False
+        for _ in range(6):
+            new_psi, new_phis = _step(A, B, r, psi, phis, lam, lam_psi, lo, hi, span)
+            new_model = with_effects(setup.nominal, names, new_psi) if k else setup.nominal
+            new_r = residuals(setup, new_model, new_phis, prior)
+            if new_r is not None and float(np.sum(_cost(new_r))) <= cost:
+                improved = True
+                break
+            lam, lam_psi = lam * 10, lam_psi * 10
+        if not improved:
+            break
+        psi, phis, r, model = new_psi, new_phis, new_r, new_model
+        lam, lam_psi = lam / 3, lam_psi / 3
+        new_cost = float(np.sum(_cost(r)))
+        done = cost - new_cost <= TOLERANCE + 1e-6 * cost
+        cost = new_cost
+        if done:
+            break
+    return psi, model, phis, r, it
+
+
+def _psi_jacobian(setup, names, psi, model, phis, prior, r, lo, hi):
+    """dr/dpsi (per trial (n_j, k)) by forward (or, at the upper bound, backward) differences."""
+    k = len(psi)
+    cols = [np.zeros((len(x), k)) for x in r]
+    for i in range(k):
+        h = 3e-3 * (hi[i] - lo[i])
+        if psi[i] + h > hi[i]:
+            h = -h
+        q = psi.copy()
+        q[i] += h
+        m = with_effects(setup.nominal, names, q)
+        if _changes_slides(names):
+            new = residuals(setup, m, phis, prior)
+            if new is None:
+                return None
+        else:  # an impact effect changes the prior only
+            imp = impact_twists(m, setup.recs, setup.rho) if prior else None
+            new = []
+            for j, (rec, p, x) in enumerate(zip(setup.recs, phis, r)):
+                n = 3 * len(rec.tau)
+                new.append(np.concatenate([x[:n], _prior_residual(rec, p, setup.priors,
+                                                                  imp[j] if prior and rec.tapped else None)]))
+        for j in range(len(r)):
+            cols[j][:, i] = (new[j] - r[j]) / h
+    return cols
+
+
+def _step(A, B, r, psi, phis, lam, lam_psi, lo, hi, span):
+    """One damped Gauss-Newton step with the phi blocks eliminated (Schur complement)."""
+    k = len(psi)
+    S = np.zeros((k, k))
+    rhs = np.zeros(k)
+    parts = []
+    for j, (a, x) in enumerate(zip(A, r)):
+        N = a.T @ a
+        N = N + lam[j] * np.diag(np.maximum(np.diag(N), 1e-12))
+        Ni = np.linalg.pinv(N)
+        ga = a.T @ x
+        if k:
+            b = B[j]
+            M = a.T @ b
+            S += b.T @ b - M.T @ Ni @ M
+            rhs += b.T @ x - M.T @ Ni @ ga
+            parts.append((Ni, ga, M))
+        else:
+            parts.append((Ni, ga, None))
+    dpsi = np.zeros(k)
+    if k:
+        S = S + lam_psi * np.diag(np.maximum(np.diag(S), 1e-12 / span**2))
+        dpsi = -np.linalg.lstsq(S, rhs, rcond=None)[0]
+        new_psi = np.clip(psi + dpsi, lo, hi)
+        dpsi = new_psi - psi
+    else:
+        new_psi = psi
+    new_phis = []
+    for p, (Ni, ga, M) in zip(phis, parts):
+        d = -Ni @ (ga + (M @ dpsi if M is not None else 0.0))
+        new_phis.append(p + d)
+    return new_psi, new_phis
+
+
+def _profiled(A, B, r, k):
+    """Per-trial profiled gradient (m, k) and Gauss-Newton Hessian (m, k, k) in psi, and each
+    trial's nuisance covariance (A^T A)^-1."""
+    m = len(r)
+    g, H = np.zeros((m, k)), np.zeros((m, k, k))
+    cov = []
+    for j, (a, x) in enumerate(zip(A, r)):
+        Ni = np.linalg.pinv(a.T @ a)
+        cov.append(Ni)
+        if k:
+            b = B[j]
+            Pb = b - a @ (Ni @ (a.T @ b))
+            g[j] = 2 * b.T @ x
+            H[j] = 2 * b.T @ Pb
+    return g, H, cov
