@@ -225,9 +225,10 @@ def test_iteration_cap_is_a_status_not_a_plan(paper):
 
 def test_ipopt_options_and_statistics_of_a_built_nlp(planner, paper):
     """set_ipopt_options re-creates the solvers (a cap of 2 stops the next solve), solver_stats
-    reports the last solve, and a solution carries IPOPT's CPU time."""
+    reports the last solve, and a solution carries IPOPT's CPU time (Newton's re-solve off)."""
     nlp = planner.nlp(2)
     base = planner.plan()
+    nlp.newton = False
     sol = nlp.solve(paper.values(goal=paper.goal + [2e-4, 0, 0.002]), base.warm)
     stats = nlp.solver_stats(warm=True)
     assert sol.solved and stats["iter_count"] == sol.iterations and stats["t_proc_nlp_hess_l"] > 0
@@ -238,6 +239,7 @@ def test_ipopt_options_and_statistics_of_a_built_nlp(planner, paper):
         assert capped.status is NlpStatus.ITERATION_LIMIT and capped.iterations == 2
     finally:
         nlp.set_ipopt_options({"max_iter": planner.max_iter})
+        nlp.newton = True
     assert nlp.solve(paper.values(), base.warm).solved
 
 
@@ -325,3 +327,68 @@ def test_bad_requests_are_one_line_errors(paper):
         TapSequenceProblem.of(paper.slider, paper.device, [0, 0, 0], [0.01, 0, 0], (0.0, 0.01))
     with pytest.raises(TypeError, match="unknown parameter"):
         paper.values(friction=0.3)
+
+
+def test_newtons_re_solve_is_the_kkt_point_ipopt_finds(planner, paper):
+    """Re-solved from a moved start, Newton on the KKT system (with the old solution's active set)
+    and IPOPT, each from the same warm start, reach the same point; both shoot true."""
+    base = planner.plan()
+    nlp = planner.nlp(2)
+    values = paper.values(start=paper.start + [3e-4, -2e-4, 0.004])
+    fast = nlp.solve(values, base.warm)
+    nlp.newton = False
+    try:
+        ref = nlp.solve(values, base.warm)
+    finally:
+        nlp.newton = True
+    assert fast.solved and fast.solver == "newton" and fast.ipopt_status == "not_run" and 1 <= fast.iterations <= 6
+    assert ref.solved and ref.solver == "ipopt"
+    assert np.allclose(fast.warm.x, ref.warm.x, atol=1e-7) and fast.objective == pytest.approx(ref.objective, abs=1e-9)
+    assert np.allclose(fast.warm.lam_g, ref.warm.lam_g, atol=1e-6)
+    _agrees(fast, paper.slider, paper.device)
+    again = nlp.solve(paper.values(start=paper.start + [1e-4, 1e-4, -0.002]), fast.warm)  # a chain of re-solves
+    assert again.solved and again.solver == "newton"
+
+
+def test_newton_hands_a_changed_active_set_to_ipopt(planner, paper):
+    """A goal moved so far that other constraints bind: Newton cannot certify a KKT point, IPOPT
+    answers (and an infeasible move stays infeasible)."""
+    base = planner.plan()
+    nlp = planner.nlp(2)
+    far = nlp.solve(paper.values(goal=paper.goal + [0.01, 0.004, 0.1]), base.warm)
+    assert far.solver == "ipopt"
+    bad = nlp.solve(paper.values(goal=paper.goal + [0.0, 0.0, 1.5]), base.warm)
+    assert not bad.solved and bad.solver == "ipopt"
+
+
+def test_the_collocated_clock_gives_the_shot_stop_time(planner, paper):
+    sol = planner.plan()
+    shot = shoot(sol, paper.slider, paper.device)
+    for tap, s in zip(sol.taps, shot.taps):
+        assert tap.stop_time == pytest.approx(s.outcome.stop_time, rel=1e-5)
+
+
+def test_only_the_next_command_is_recovered(planner, paper):
+    sol = planner.plan()
+    assert "command" in sol.taps[0].__dict__ and all("command" not in t.__dict__ for t in sol.taps[1:])
+    cmd = sol.taps[1].command  # on first use, the inverse impact's
+    assert "command" in sol.taps[1].__dict__ and cmd.speed > 0
+
+
+def test_a_guess_out_of_its_budget_is_a_frozen_direction(monkeypatch, paper):
+    """The warm start's slide integration is bounded; past its budget the guess holds the twist's
+    direction frozen (the rest pose of a constant friction force) and IPOPT still solves."""
+    import taptraj.nlp.warmstart as ws
+
+    monkeypatch.setattr(ws, "GUESS_EVALUATIONS", 5)
+    warm = split_guess(paper, 2)
+    assert all(np.allclose(t["Z"][3:], t["Z"][3:, :1]) for t in warm.taps)
+    sol = NlpPlanner(paper).solve(2, warm=warm)
+    assert sol.solved, sol.message
+
+
+def test_an_iteration_cap_ends_the_fewest_taps_search(paper):
+    """A cap is not infeasibility: the search does not go on to more taps, and says max_iter."""
+    sol = NlpPlanner(paper, max_iter=3).plan()
+    assert sol.status is NlpStatus.ITERATION_LIMIT and sol.n_taps == 1
+    assert "max_iter (now 3)" in sol.message and "not proven infeasible" in sol.message

@@ -287,8 +287,9 @@ def test_cli_recording_holds_ipopt_the_collocated_and_the_shot_taps(kind, tmp_pa
     logged = {e for e in rows if not e.startswith("__")}
     assert not [e for e in logged if schema.entity_for(e) is None]
     solves = r["solver_info"]["solves"]
-    # IPOPT's progress per iteration, every solve of the plan on one iteration timeline
-    assert rows[schema.plan_ipopt(kind, "objective")].temporal == sum(s["iterations"] + 1 for s in solves)
+    # IPOPT's progress per iteration, every IPOPT solve of the plan on one iteration timeline
+    assert rows[schema.plan_ipopt(kind, "objective")].temporal == sum(s["iterations"] + 1 for s in solves
+                                                                      if s["solver"] == "ipopt"), solves
     assert "iteration" in rows[schema.plan_ipopt(kind, "inf_du")].timelines
     for k in range(len(r["taps"])):  # collocated next to shot, with the ellipse and its margin
         assert rows[schema.plan_tap_part(kind, k, "path")].temporal == 1

@@ -235,6 +235,10 @@ class _OutOfBudget(Exception):
         self.u, self.y = u, y
 
 
+#: what :class:`Budgeted` raises past its budget (for callers with a fallback of their own)
+OutOfBudget = _OutOfBudget
+
+
 class Budgeted:
     """A rate function ``f(x, y)`` for scipy's ``solve_ivp``, bounded: past ``budget`` calls it
     raises ``_OutOfBudget(x, y)`` (callers turn it into a SolveError that says how far they got),

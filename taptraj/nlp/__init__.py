@@ -3,8 +3,9 @@ impulses in the friction cone, error-ellipse margins), checked by shooting.
 
 Modules: :mod:`~taptraj.nlp.problem` (what is asked), :mod:`~taptraj.nlp.mesh` (the collocation
 mesh in log-speed time), :mod:`~taptraj.nlp.transcription` (the Opti problem),
-:mod:`~taptraj.nlp.warmstart` (initial guesses), :mod:`~taptraj.nlp.shooting` (the commands fired
-through the forward model), :mod:`~taptraj.nlp.planner` (fewest taps, closed loop),
+:mod:`~taptraj.nlp.warmstart` (initial guesses), :mod:`~taptraj.nlp.newton` (the warm re-solve:
+Newton's method on the KKT system), :mod:`~taptraj.nlp.bounds` (a cheap proof that no robust plan of
+N taps exists), :mod:`~taptraj.nlp.shooting` (the commands fired through the forward model), :mod:`~taptraj.nlp.planner` (fewest taps, closed loop),
 :mod:`~taptraj.nlp.result` (typed results), :mod:`~taptraj.nlp.record` (into an optional logger).
 """
 

@@ -93,6 +93,19 @@ class LogSpeedMesh:
             C[r] = [dbasis(p) for p in pts]
         return C
 
+    @cached_property
+    def quadrature_weights(self) -> np.ndarray:
+        """Weights (nodes - 1,) of Radau quadrature on the mesh: ``int_0^U phi du`` is about
+        ``sum_k w_k phi(nodes[1 + k])`` (exact for polynomials of degree ``2 degree - 2`` per interval)."""
+        b = np.zeros(self.degree)
+        for j in range(self.degree):
+            basis = np.poly1d([1.0])
+            for m, t in enumerate(self.tau):
+                if m != j:
+                    basis *= np.poly1d([1.0, -t]) / (self.tau[j] - t)
+            b[j] = np.polyint(basis)(1.0)
+        return (self.widths[:, None] * b[None, :]).ravel()
+
     def interval_nodes(self, i: int) -> range:
         """Indices into :attr:`nodes` of interval i: its start and its Radau points."""
         first = i * self.degree

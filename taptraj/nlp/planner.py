@@ -5,7 +5,10 @@
 parameter values afterwards. ``plan()`` tries N = 1, 2, ... up to the problem's ``max_taps``
 (from ``first`` on), each warm-started from the caller's guess for that N or
 :func:`~taptraj.nlp.warmstart.split_guess`, and returns the first solved N (every objective is
-minimised among the plans with the fewest feasible taps); ``n_taps`` fixes N instead.
+minimised among the plans with the fewest feasible taps); ``n_taps`` fixes N instead. A solve
+that stops at IPOPT's cap (iterations or CPU time) ends the search there, with that status and
+a message that names ``max_iter``: a cap is not a proof that N taps are infeasible, so N + 1
+is tried only after IPOPT found N infeasible (or failed otherwise).
 ``resume(values, previous, k)`` is the closed-loop step: after the first ``k`` taps of
 ``previous`` were executed and the object was measured (``values.start``), the remaining taps
 are re-solved warm-started from ``previous`` shifted by k taps, multipliers included
@@ -15,14 +18,18 @@ that for k = 1 and makes a fresh fewest-taps plan when it fails.
 
 from __future__ import annotations
 
+import math
+import time
 from dataclasses import replace
 
 import numpy as np
 
+from taptraj.nlp.bounds import robust_taps_possible
+
 from taptraj.nlp.mesh import LogSpeedMesh
-from taptraj.nlp.problem import ParameterValues, TapSequenceProblem
-from taptraj.nlp.result import NlpSolution
-from taptraj.nlp.transcription import TapSequenceNLP, WarmStart
+from taptraj.nlp.problem import ParameterValues, TapSequenceProblem, move_of, numeric_models
+from taptraj.nlp.result import NlpSolution, NlpStatus
+from taptraj.nlp.transcription import TapSequenceNLP, WarmStart, cone_half_width
 from taptraj.nlp.warmstart import split_guess
 
 
@@ -39,6 +46,9 @@ class NlpPlanner:
         ``exact`` or ``limited-memory``.
     max_iter : int
         IPOPT's iteration cap per solve.
+    newton : bool, optional
+        Warm re-solves by Newton's method on the KKT system first (:mod:`taptraj.nlp.newton`;
+        default: plain NLPs only, see :class:`~taptraj.nlp.transcription.TapSequenceNLP`).
 
     Examples
     --------
@@ -51,12 +61,13 @@ class NlpPlanner:
     """
 
     def __init__(self, problem: TapSequenceProblem, mesh: LogSpeedMesh | None = None, robust: bool = False,
-                 hessian: str = "exact", max_iter: int = 200):
+                 hessian: str = "exact", max_iter: int = 200, newton: bool | None = None):
         self.problem = problem
         self.mesh = mesh or LogSpeedMesh()
         self.robust = robust
         self.hessian = getattr(hessian, "value", hessian)
         self.max_iter = max_iter
+        self.newton = newton
         self._nlps: dict[tuple, TapSequenceNLP] = {}
 
     def nlp(self, n_taps: int, edges: tuple[int, ...] | None = None) -> TapSequenceNLP:
@@ -64,12 +75,25 @@ class NlpPlanner:
         key = (n_taps, edges)
         if key not in self._nlps:
             self._nlps[key] = TapSequenceNLP(self.problem.slider, self.problem.device, n_taps, self.mesh, edges,
-                                             self.problem.objective, self.robust, self.hessian, max_iter=self.max_iter)
+                                             self.problem.objective, self.robust, self.hessian, max_iter=self.max_iter,
+                                             newton=self.newton)
         return self._nlps[key]
 
     def solve(self, n_taps: int, values: ParameterValues | None = None, warm: WarmStart | None = None) -> NlpSolution:
-        """One solve with ``n_taps`` taps (own initialiser unless ``warm`` is given)."""
+        """One solve with ``n_taps`` taps (own initialiser unless ``warm`` is given). A robust
+        planner first checks the necessary conditions of :mod:`taptraj.nlp.bounds`: when they
+        fail, the answer is INFEASIBLE without running IPOPT (``solver`` ``bound``)."""
         values = values or self.problem.values()
+        if self.robust:
+            t0, c0 = time.perf_counter(), time.process_time()
+            dist, _, rot = move_of(values.start, values.goal)
+            slope = cone_half_width(*numeric_models(self.problem.slider, self.problem.device, values))
+            if not robust_taps_possible(n_taps, dist, rot, values.tolerance, values.errors, slope):
+                dt = time.perf_counter() - t0
+                return NlpSolution(NlpStatus.INFEASIBLE, "not_run", f"no robust {n_taps}-tap plan: its necessary "
+                                   "conditions (reachable cones, margins, the last ellipse in the tolerance) are "
+                                   "infeasible", n_taps, (), None, None, math.nan, 0, dt, dt, 0.0, True, values,
+                                   ipopt_cpu_time=time.process_time() - c0, solver="bound")
         if warm is None:
             warm = split_guess(replace(self.problem, start=values.start, goal=values.goal), n_taps, self.mesh)
         return self.nlp(n_taps, warm.edges[:n_taps] if warm.edges else None).solve(values, warm)
@@ -90,8 +114,8 @@ class NlpPlanner:
         sol = None
         for n in range(max(first, 1), last_n + 1):
             sol = self.solve(n, values, guesses.get(n))
-            if sol.solved:
-                return sol
+            if sol.solved or sol.status is NlpStatus.ITERATION_LIMIT:
+                return capped(sol, self.max_iter)
         if sol is None:
             raise ValueError(f"no tap count to try: {first} to {last_n}")
         span = f"{first} to {last_n}" if first < last_n else f"{last_n}"
@@ -114,3 +138,11 @@ class NlpPlanner:
             if sol.solved:
                 return sol
         return self.plan(values)
+
+
+def capped(sol: NlpSolution, max_iter: int) -> NlpSolution:
+    """``sol``, its message saying how to go on if IPOPT stopped at its cap (else unchanged)."""
+    if sol.status is not NlpStatus.ITERATION_LIMIT:
+        return sol
+    return replace(sol, message=f"{sol.message}: {sol.n_taps} taps are not proven infeasible; raise the planner's "
+                                f"max_iter (now {max_iter}) to let IPOPT go on")

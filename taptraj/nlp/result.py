@@ -8,8 +8,10 @@ just after the impact.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from enum import Enum
+from functools import cached_property
 
 import numpy as np
 
@@ -87,17 +89,20 @@ class NlpTap:
     """One tap of a solved NLP.
 
     ``pose0`` (3,) the collocated pose before the tap; ``command`` the device command (pose,
-    speed) recovered by the inverse impact; ``twist`` (3,) the object's twist just after the
+    speed) recovered by the inverse impact (on first use: a closed loop fires only the next tap,
+    so only its command is recovered; ``recover`` does it and raises
+    :class:`~taptraj.errors.TaptrajError` if the twist cannot be commanded); ``twist`` (3,) the object's twist just after the
     impact; ``contact`` (2,) and ``normal`` (2,) the contact point and inward normal; ``impulse``
     (2,) on the object; ``edge`` the struck polygon edge (None for a disk); ``speed`` (m/s) the
     striker speed the NLP's impulse relation asked for (``command.speed`` is the inverse impact's,
     the one fired); ``rest_pose`` (3,) the collocated rest pose; ``margin`` its
     :class:`TapMargin`; ``path`` (m, 3) the collocated footprint poses: ``pose0``, every
-    collocation node, the rest pose. World frame, SI.
+    collocation node, the rest pose; ``stop_time`` (s) the slide's duration by quadrature of the
+    collocated clock rate. World frame, SI.
     """
 
     pose0: np.ndarray
-    command: Command
+    recover: Callable[[], Command] = field(repr=False)
     twist: np.ndarray
     contact: np.ndarray
     normal: np.ndarray
@@ -107,6 +112,12 @@ class NlpTap:
     rest_pose: np.ndarray
     margin: TapMargin
     path: np.ndarray = field(default=None, repr=False)
+    stop_time: float = float("nan")
+
+    @cached_property
+    def command(self) -> Command:
+        """The device command (recovered on first use)."""
+        return self.recover()
 
     def to_dict(self) -> dict:
         return {
@@ -127,11 +138,13 @@ class NlpTap:
 class NlpSolution:
     """The outcome of one NLP solve.
 
-    ``status`` (:class:`NlpStatus`) and ``ipopt_status`` (IPOPT's own return status, verbatim);
+    ``status`` (:class:`NlpStatus`) and ``ipopt_status`` (IPOPT's own return status, verbatim;
+    ``not_run`` when a warm re-solve was answered by Newton's method, :mod:`taptraj.nlp.newton`);
+    ``solver`` which one answered (``ipopt`` or ``newton``);
     ``message`` one line for a user; ``taps`` (empty unless solved); ``final_pose`` (3,) the
     collocated final pose (solved) and ``goal_error`` its miss (position m, heading rad);
-    ``objective`` the objective's value; ``iterations``; ``solve_time`` (s, the whole call:
-    parameters, IPOPT, the commands' inverse impacts); ``ipopt_time`` (s, IPOPT alone);
+    ``objective`` the objective's value; ``iterations`` (IPOPT's, or Newton's steps); ``solve_time`` (s, the whole call:
+    parameters, IPOPT, the commands' inverse impacts); ``ipopt_time`` (s, IPOPT or Newton alone; ``ipopt_cpu_time`` its CPU time);
     ``build_time`` (s, building the transcription, 0 when reused); ``n_taps``; ``robust``
     whether margins were constraints; ``values`` the
     :class:`~taptraj.nlp.problem.ParameterValues` solved for; ``progress`` IPOPT's record per
@@ -156,6 +169,7 @@ class NlpSolution:
     progress: tuple = field(default=(), repr=False)
     warm: object = field(default=None, repr=False)
     ipopt_cpu_time: float = 0.0
+    solver: str = "ipopt"
 
     @property
     def solved(self) -> bool:
@@ -173,6 +187,7 @@ class NlpSolution:
         return {
             "status": self.status.value,
             "ipopt_status": self.ipopt_status,
+            "solver": self.solver,
             "message": self.message,
             "n_taps": self.n_taps,
             "robust": self.robust,

@@ -102,13 +102,17 @@ from taptraj.model.shapes import Disk
 from taptraj.model.slider import Slider, ValueCache
 from taptraj.model.sliding import frozen_tail, rate_in_u
 from taptraj.nlp.mesh import LogSpeedMesh
+from taptraj.nlp.newton import KktNewton
 from taptraj.nlp.problem import Objective, ParameterValues, numeric_models
 from taptraj.nlp.result import IPOPT_STATUS, NlpSolution, NlpStatus, NlpTap, TapMargin
 from taptraj.problem import GoalError
 
-#: wall-time cap (s) of one IPOPT solve (warm solves take well under a second): with the clock
-#: checked before each solve, a command ends within its time limit plus one capped solve
-IPOPT_WALL_SECONDS = deadline.COMMAND_SECONDS / 4
+#: CPU-time cap (s) of one IPOPT solve (with the iteration cap, what bounds it: CPU time barely
+#: depends on the machine's load; warm solves take well under a second)
+IPOPT_CPU_SECONDS = 10.0
+#: wall-time backstop (s) of one IPOPT solve, for a machine so loaded that the CPU cap comes late;
+#: with the clock checked before each solve, a command ends within its time limit plus one solve
+IPOPT_WALL_SECONDS = deadline.COMMAND_SECONDS
 
 #: fraction of a polygon edge kept clear of its vertices
 EDGE_INSET = 0.02
@@ -173,6 +177,12 @@ class TapSequenceNLP:
         Compile the collocated rates (one-time cost of seconds; needs gcc).
     max_iter : int
         IPOPT's iteration cap.
+    newton : bool, optional
+        Answer warm re-solves by Newton's method on the KKT system first (:mod:`taptraj.nlp.newton`);
+        default: for the plain NLP, not the robust one. (Newton keeps the old solution's active set
+        and checks first-order conditions only: on the robust NLP, whose margins change their
+        active set as the start moves, it stayed on a KKT point where IPOPT, in 53 iterations, went
+        on to one from which the next re-solve is feasible; ``bench/bench_nlp.py`` measures both.)
 
     Examples
     --------
@@ -188,7 +198,8 @@ class TapSequenceNLP:
 
     def __init__(self, slider: Slider, device: TappingDevice, n_taps: int, mesh: LogSpeedMesh | None = None,
                  edges: tuple[int, ...] | None = None, objective: Objective | str = Objective.FEWEST_TAPS,
-                 robust: bool = False, hessian: str = "exact", jit: bool = False, max_iter: int = 200):
+                 robust: bool = False, hessian: str = "exact", jit: bool = False, max_iter: int = 200,
+                 newton: bool | None = None):
         t0 = time.perf_counter()
         if n_taps < 1:
             raise ValueError("n_taps must be >= 1")
@@ -210,6 +221,8 @@ class TapSequenceNLP:
         if self.robust and not self.axisymmetric:
             raise ValueError("robust margins use the reachable cone of an axisymmetric object (this one is not)")
         self._jit = bool(jit)
+        self.newton = (not self.robust) if newton is None else bool(newton)
+        self._newton: KktNewton | None = None
         deadline.check("building the NLP")  # (building a long one costs seconds; the command's clock counts)
         self._functions()
         self._build(hessian, jit, max_iter)
@@ -228,10 +241,14 @@ class TapSequenceNLP:
             sym = Slider(body, mu, self.slider.torque_scale, self.slider.g, self.slider.law)
         z, u, th0, s2 = ca.SX.sym("z", 6), ca.SX.sym("u"), ca.SX.sym("theta0"), ca.SX.sym("s0sq")
         y = ca.vertcat(0, 0, th0 + s2 * z[2], z[3], z[4], z[5])  # (rate_in_u reads y[2:6] only)
-        rate = rate_in_u(u, y, sym, 1.0)[:6]  # per unit s0^2: the law is homogeneous
+        full = rate_in_u(u, y, sym, 1.0)
+        rate = full[:6]  # per unit s0^2: the law is homogeneous
         self.rate = ca.Function("rate_in_u", [u, z, th0, s2, mu, ts], [rate])
-        (dx, dy, dth), _ = frozen_tail(sym, y, math.exp(-self.mesh.horizon))
+        (dx, dy, dth), dt = frozen_tail(sym, y, math.exp(-self.mesh.horizon))
         self.tail = ca.Function("frozen_tail", [z, th0, s2, mu, ts], [ca.vertcat(dx, dy, dth)])
+        # the clock per unit s0 (dt/du at s0 = 1, and the tail's duration): a slide's stop time by quadrature
+        self._clock = ca.Function("clock", [u, z, th0, s2, mu, ts], [full[6]]).map(self.mesh.n_nodes - 1)
+        self._tail_time = ca.Function("tail_time", [z, th0, s2, mu, ts], [dt])
         if self._jit:  # compile the rates (and, on demand, their derivatives): seconds, once
             self.rate = ca.Function("rate_in_u_jit", self.rate.sx_in(), [self.rate(*self.rate.sx_in())],
                                     {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O2"], "verbose": False}})
@@ -351,7 +368,7 @@ class TapSequenceNLP:
             pose_end = ca.vertcat(com_end - _rot(theta_end) @ ca.DM(com_b), theta_end)
             self._constrain((k, "chain"), (v.q_next - pose_end) / size == 0)
             self.expr.append(dict(pose0=q, point=point, normal=normal, twist=ca.vertcat(vx, vy, w), V2=V2,
-                                  P=v.P, rest=v.q_next))
+                                  P=v.P, rest=v.q_next, approach=ca.vertcat(un, ut)))
             q = v.q_next
         self.final = q
         self._goal_and_margins()
@@ -369,7 +386,7 @@ class TapSequenceNLP:
                           "hessian_approximation": hessian,
                           # IPOPT does not look at the command's clock (taptraj.deadline): each solve
                           # is capped instead, and solve() checks the clock before it starts one
-                          "max_wall_time": IPOPT_WALL_SECONDS}}
+                          "max_cpu_time": IPOPT_CPU_SECONDS, "max_wall_time": IPOPT_WALL_SECONDS}}
         self._opts = opts
         self._solvers: dict[tuple, ca.Function] = {}
         self._warm_ipopt = dict(WARM_IPOPT)
@@ -544,10 +561,14 @@ class TapSequenceNLP:
     def solve(self, values: ParameterValues, warm: WarmStart, callback=None) -> NlpSolution:
         """Solve for ``values`` from ``warm``; never raises for a failed solve (see the status).
 
-        A warm start produced by this same NLP (``solution.warm``) also restores the multipliers
-        and starts IPOPT with a small barrier. ``callback(iteration, objective, inf_pr)`` is called
-        at every IPOPT iteration (for live progress); IPOPT's own per-iteration record
-        (objective, primal and dual infeasibility) is in ``solution.progress``.
+        A warm start produced by this same NLP (``solution.warm``, or :meth:`shifted`) also
+        restores the multipliers: the re-solve is first Newton's method on the KKT system with
+        that solution's active set (:mod:`taptraj.nlp.newton`; ``newton=False`` skips it), and
+        IPOPT, started with a small barrier, only if that does not reach a KKT point.
+        ``callback(iteration, objective, inf_pr)`` is called at every IPOPT iteration (for live
+        progress; it always runs IPOPT); IPOPT's own per-iteration record (objective, primal and
+        dual infeasibility) is in ``solution.progress``. Only the first tap's command is
+        recovered here; the others on first use (:attr:`~taptraj.nlp.result.NlpTap.command`).
         """
         deadline.check("the NLP")
         t0 = time.perf_counter()
@@ -555,6 +576,18 @@ class TapSequenceNLP:
         lbg, ubg = (np.array(b).ravel() for b in self._bounds(pvec))
         x0 = self.initial_vector(warm)
         same = warm.owner is self and warm.lam_g is not None
+        build = self.build_time if self._fresh else 0.0
+        self._fresh = False
+        base = dict(n_taps=self.n_taps, build_time=build, robust=self.robust, values=values)
+        if same and self.newton and callback is None:
+            t1, c1 = time.perf_counter(), time.process_time()
+            kkt = self._kkt()
+            res = kkt.solve(x0, warm.lam_g, pvec, lbg, ubg)
+            if res is not None:
+                return self._solution(res.x, res.lam_g, np.zeros(len(res.x)), res.f, pvec, values, t0,
+                                      dict(base, iterations=res.steps, ipopt_time=time.perf_counter() - t1,
+                                           ipopt_cpu_time=time.process_time() - c1, progress=(), solver="newton"),
+                                      "not_run", f"re-solved with {self.n_taps} tap(s) in {res.steps} Newton steps")
         args = dict(x0=x0, p=pvec, lbg=lbg, ubg=ubg)
         if same:
             args.update(lam_g0=warm.lam_g, lam_x0=warm.lam_x)
@@ -566,32 +599,40 @@ class TapSequenceNLP:
         ipopt_status = str(stats.get("return_status", "unknown"))
         status = IPOPT_STATUS.get(ipopt_status, NlpStatus.FAILED)
         iters = int(stats.get("iter_count", -1))
-        build = self.build_time if self._fresh else 0.0
-        self._fresh = False
         hist = stats.get("iterations", {})
         progress = tuple(zip(*(hist.get(k, []) for k in ("obj", "inf_pr", "inf_du")))) if hist else ()
-        base = dict(n_taps=self.n_taps, iterations=iters, ipopt_time=ipopt_time, ipopt_cpu_time=ipopt_cpu, build_time=build,
-                    robust=self.robust, values=values, progress=progress)
+        base.update(iterations=iters, ipopt_time=ipopt_time, ipopt_cpu_time=ipopt_cpu, progress=progress)
         if status is not NlpStatus.SOLVED:
             return NlpSolution(status, ipopt_status, self._failure(status, ipopt_status, iters), taps=(),
                                final_pose=None, goal_error=None, objective=math.nan,
                                solve_time=time.perf_counter() - t0, **base)
-        x = np.array(res["x"]).ravel()
+        return self._solution(np.array(res["x"]).ravel(), np.array(res["lam_g"]).ravel(),
+                              np.array(res["lam_x"]).ravel(), float(res["f"]), pvec, values, t0, base, ipopt_status,
+                              f"solved with {self.n_taps} tap(s) in {iters} IPOPT iterations")
+
+    def _solution(self, x, lam_g, lam_x, f, pvec, values, t0, base: dict, ipopt_status: str,
+                  message: str) -> NlpSolution:
+        """The solved NLP at ``x`` (its first tap's command recovered: failing that, FAILED)."""
         val = dict(zip(self._names, (np.array(o).ravel() for o in self._extract(x, pvec))))
+        taps = self._taps(val, values, x, pvec)
         try:
-            taps = self._taps(val, values, x)
+            taps[0].command
         except TaptrajError as e:
             return NlpSolution(NlpStatus.FAILED, ipopt_status, f"the NLP's {self.n_taps}-tap solution cannot be "
                                f"commanded: {e}", taps=(), final_pose=None, goal_error=None, objective=math.nan,
                                solve_time=time.perf_counter() - t0, **base)
-        warm_out = WarmStart([self._raw(x, k) for k in range(self.n_taps)], self.edges,
-                             x=x, lam_g=np.array(res["lam_g"]).ravel(),
-                             lam_x=np.array(res["lam_x"]).ravel(), owner=self)
+        warm_out = WarmStart([self._raw(x, k) for k in range(self.n_taps)], self.edges, x=x, lam_g=lam_g,
+                             lam_x=lam_x, owner=self)
         final = val["final"]
-        return NlpSolution(NlpStatus.SOLVED, ipopt_status, f"solved with {self.n_taps} tap(s) in {iters} IPOPT "
-                           "iterations", taps=taps, final_pose=final,
-                           goal_error=GoalError.between(final, values.goal).to_dict(),
-                           objective=float(res["f"]), warm=warm_out, solve_time=time.perf_counter() - t0, **base)
+        return NlpSolution(NlpStatus.SOLVED, ipopt_status, message, taps=taps, final_pose=final,
+                           goal_error=GoalError.between(final, values.goal).to_dict(), objective=f, warm=warm_out,
+                           solve_time=time.perf_counter() - t0, **base)
+
+    def _kkt(self) -> KktNewton:
+        """Newton's method on this NLP's KKT system (built on first use)."""
+        if self._newton is None:
+            self._newton = KktNewton(self._nlp)
+        return self._newton
 
     def _live_solver(self, callback, lbg, ubg):
         """A solver whose IPOPT iterations call ``callback(iteration, objective, inf_pr)``."""
@@ -630,16 +671,23 @@ class TapSequenceNLP:
         y = cy - (np.sin(th) * c[0] + np.cos(th) * c[1])
         return np.vstack([pose0, np.column_stack([x, y, th]), rest])
 
-    def _taps(self, val: dict, values: ParameterValues, x: np.ndarray) -> tuple[NlpTap, ...]:
+    def _taps(self, val: dict, values: ParameterValues, x: np.ndarray, pvec: np.ndarray) -> tuple[NlpTap, ...]:
         slider, device = numeric_models(self.slider, self.device, values)
+        mu, ts = float(values.mu), float(values.torque_scale)
         out = []
         for k in range(self.n_taps):
             pose0, twist = val[f"pose0{k}"], val[f"twist{k}"]
-            cmd, _ = command_for_twist(slider, device, twist[:2], float(twist[2]), pose0)
-            out.append(NlpTap(pose0, cmd, twist, val[f"point{k}"], val[f"normal{k}"], val[f"P{k}"],
-                              None if self.edges is None else self.edges[k], float(np.sqrt(val[f"V2{k}"][0])),
-                              val[f"rest{k}"], self._margin(val, k, values),
-                              self._path(pose0, self._raw(x, k), val[f"rest{k}"])))
+            raw = self._raw(x, k)
+            th0, s2 = (0.0, 0.0) if self.axisymmetric else (float(pose0[2]), raw["s0"] ** 2)
+            clock = np.asarray(self._clock(self.mesh.nodes[1:][None, :], raw["Z"], th0, s2, mu, ts)).ravel()
+            tail = float(self._tail_time(raw["Z"][:, -1], th0, s2, mu, ts))
+            stop = raw["s0"] * (float(self.mesh.quadrature_weights @ clock) + tail)
+            un, ut = val[f"approach{k}"]
+            recover = _Recovery(slider, device, twist, pose0, math.atan2(ut, un))
+            out.append(NlpTap(pose0, recover, twist, val[f"point{k}"], val[f"normal{k}"],
+                              val[f"P{k}"], None if self.edges is None else self.edges[k],
+                              float(np.sqrt(val[f"V2{k}"][0])), val[f"rest{k}"], self._margin(val, k, values),
+                              self._path(pose0, raw, val[f"rest{k}"]), stop))
         return tuple(out)
 
     def _margin(self, val: dict, k: int, values: ParameterValues) -> TapMargin:
@@ -666,6 +714,18 @@ class TapSequenceNLP:
             scaled += [entries["position"] / tol_p, entries["heading"] / tol_h]
             lengths += [entries["position"], rho * entries["heading"]]
         return TapMargin(float(min(scaled)), clearance=float(min(lengths)), **entries)
+
+
+class _Recovery:
+    """The command of one solved tap, by the inverse impact (:func:`command_for_twist`), its root
+    search started at the NLP's approach angle ``incidence`` (rad from the normal; exact for disks)."""
+
+    def __init__(self, slider: Slider, device: TappingDevice, twist: np.ndarray, pose0: np.ndarray, incidence: float):
+        self.slider, self.device, self.twist, self.pose0, self.incidence = slider, device, twist, pose0, incidence
+
+    def __call__(self):
+        return command_for_twist(self.slider, self.device, self.twist[:2], float(self.twist[2]), self.pose0,
+                                 incidence_guess=self.incidence)[0]
 
 
 class _Progress(ca.Callback):

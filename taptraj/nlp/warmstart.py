@@ -4,8 +4,11 @@ Three sources, each a :class:`~taptraj.nlp.transcription.WarmStart`:
 
 * :func:`from_guesses` — per tap an initial twist (and optionally the pose before it and the
   contact point): the form the geometric planners' plans take. Each tap's slide is integrated
-  with the landed rates (:func:`~taptraj.model.sliding.rate_in_u`, scipy) at the mesh's nodes,
-  so the collocation starts on a true trajectory; the contact is where the impulse's line of
+  with the forward model's rates (:func:`~taptraj.model.sliding.rate_in_u`, scipy, rtol
+  :data:`GUESS_RTOL`: a guess) at the mesh's nodes and closed by the frozen-direction tail, as
+  the NLP collocates it, so the collocation starts on a true trajectory. The integration is
+  bounded (:data:`GUESS_EVALUATIONS` rate evaluations, and the command's clock): past that the
+  tap's guess is its twist's direction held frozen for the whole slide; the contact is where the impulse's line of
   action enters the footprint (:func:`~taptraj.model.contact.line_entry`), which also fixes a
   polygon's struck edge.
 * :func:`split_guess` — our own: the move is split into N sub-moves in the paper's
@@ -27,16 +30,21 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from taptraj.model.contact import line_entry
-from taptraj.model.shapes import com_world
+from taptraj.model.shapes import com_world, footprint_pose
 from taptraj.inverse.sliding import InverseSolver, inverse_solver
 from taptraj.model.shapes import Disk, perp, to_body
 from taptraj.model.slider import Slider
-from taptraj.model.sliding import slide, rate_in_u
+from taptraj.model.sliding import Budgeted, OutOfBudget, add_tail, rate_in_u
 from taptraj.nlp.mesh import LogSpeedMesh
 from taptraj.nlp.problem import TapSequenceProblem, move_of, numeric_models
 from taptraj.nlp.result import NlpSolution
 from taptraj.nlp.transcription import EDGE_INSET, WarmStart
 from taptraj.inverse.cone import reachable_cone
+
+#: relative tolerance of a guess's slide (an initial point for IPOPT, not a prediction)
+GUESS_RTOL = 1e-6
+#: rate evaluations one guessed slide may take before it falls back to a frozen direction
+GUESS_EVALUATIONS = 20_000
 
 
 def tap_guess(slider: Slider, mesh: LogSpeedMesh, pose0, twist, contact=None) -> tuple[dict, int | None]:
@@ -74,13 +82,20 @@ def tap_guess(slider: Slider, mesh: LogSpeedMesh, pose0, twist, contact=None) ->
     s0 = math.sqrt(speed**2 + (rho * w) ** 2)
     y0 = np.array([com[0], com[1], pose0[2], vx / s0, vy / s0, rho * w / s0, 0.0])
     u = mesh.nodes[1:]
-    sol = solve_ivp(rate_in_u, (0.0, float(u[-1])), y0, method="DOP853", rtol=1e-8, atol=1e-12,
-                    t_eval=u, args=(slider, s0))
-    Z = np.array(sol.y[:6])
-    if Z.shape[1] != len(u):  # (the integration failed: fall back to a straight frozen guess)
-        Z = np.tile(y0[:6, None], (1, len(u)))
+    rate = Budgeted(lambda x, y: rate_in_u(x, y, slider, s0), GUESS_EVALUATIONS, "the NLP's warm start")
+    try:
+        sol = solve_ivp(rate, (0.0, float(u[-1])), y0, method="DOP853", rtol=GUESS_RTOL, atol=1e-12, t_eval=u)
+        Y = np.array(sol.y) if sol.success and sol.y.shape[1] == len(u) else None
+    except OutOfBudget:
+        Y = None
+    if Y is None:  # (out of budget or failed: the twist's direction frozen for the whole slide)
+        Y, s_end = np.tile(y0[:, None], (1, len(u))), s0
+    else:
+        s_end = s0 * math.exp(-float(u[-1]))
+    com, _ = add_tail(slider, Y[:, -1], s_end)
+    rest = footprint_pose(body, com[None, :])[0]
+    Z = Y[:6].copy()
     Z[:3] = (Z[:3] - y0[:3, None]) / s0**2
-    rest = slide(slider, [vx, vy], w, pose0, rtol=1e-8).final_pose
     return {"c": c, "P": P, "s0": s0, "Z": Z, "q_next": rest}, edge
 
 

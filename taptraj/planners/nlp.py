@@ -20,7 +20,8 @@ Receding horizon. :meth:`NlpPolicy.step` answers "which tap now?" from any pose:
    than the failed re-solve had) up to ``max_taps`` (after a failed re-solve, at most two more
    than it had), each N warm-started from the geometric planner's plan from the same pose when
    that plan has N taps (``warm_start: exact`` or ``multitap``), else from the NLP's own split of
-   the move;
+   the move; a solve stopped at IPOPT's cap (iterations or CPU time) ends the search (its
+   message names ``max_iter``): only a tap count IPOPT found infeasible moves the search on;
 5. a robust policy with no robust plan takes the plain NLP's tap (``extras: fallback: nlp``; its
    negative margin says the ellipse does not fit), as the paper's conservative planners fall back
    to the exact tap.
@@ -97,7 +98,8 @@ class NlpPolicy(FeedbackPolicy):
 
         self.nlp = planner(self.robust)
         self.plain = planner(False) if self.robust else self.nlp
-        #: every solve this policy made: n_taps, ipopt_status, iterations, time_s, start, robust
+        #: every solve this policy made: n_taps, solver (ipopt, newton or bound), ipopt_status,
+        #: iterations, time_s, start, robust
         self.solves: list[dict] = []
         self._sol = None  # the solution in effect
         self._nominal = None  # (the first solution of the last plan(), whether it is a fallback)
@@ -183,19 +185,25 @@ class NlpPolicy(FeedbackPolicy):
 
     def _search(self, index: int, planner, values, guesses, first: int, last: int):
         """Fewest taps from ``first`` to ``last`` (each solve recorded)."""
+        from taptraj.nlp import NlpStatus
+
         sol = None
         for n in range(first, last + 1):
             sol = self._record(index, planner.plan(values, n_taps=n, guesses=guesses),
                                "geometric" if n in guesses else "split")
             if sol.solved:
                 return sol
+            if sol.status is NlpStatus.ITERATION_LIMIT:  # (a cap proves nothing: N + 1 is not tried)
+                from taptraj.nlp.planner import capped
+
+                return capped(sol, planner.max_iter)
         span = f"{first} to {last}" if first < last else f"{last}"
         return replace(sol, message=f"no plan of {span} taps reaches the goal (last try: {sol.message})")
 
     def _record(self, index: int, sol, start: str):
         """Keep a solve's summary and log its IPOPT progress."""
         self.solves.append({"tap": index, "n_taps": sol.n_taps, "robust": sol.robust, "start": start,
-                            "ipopt_status": sol.ipopt_status, "status": sol.status.value,
+                            "solver": sol.solver, "ipopt_status": sol.ipopt_status, "status": sol.status.value,
                             "iterations": sol.iterations, "time_s": sol.solve_time})
         self.record.ipopt(sol.progress)
         return sol
@@ -248,9 +256,8 @@ class NlpPolicy(FeedbackPolicy):
                              pred.final_pose, t.rest_pose.copy(), t.margin.clearance, sol.n_taps - k,
                              pred.stop_time, extras=extras)
         else:
-            stop = self.model.predict(t.command, pose).stop_time  # (the collocation has no clock)
             out = PlannedTap(index, pose.copy(), t.command, t.twist.copy(), t.contact.copy(), t.impulse.copy(),
-                             t.rest_pose.copy(), t.rest_pose.copy(), t.margin.clearance, sol.n_taps - k, stop,
+                             t.rest_pose.copy(), t.rest_pose.copy(), t.margin.clearance, sol.n_taps - k, t.stop_time,
                              extras=extras)
         self.record.nlp_tap(index, t, self.problem.error_model, self.record.clock)
         return out
