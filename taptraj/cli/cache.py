@@ -37,9 +37,11 @@ def run_info(args: argparse.Namespace) -> int:
 def run_clear(args: argparse.Namespace) -> int:
     from taptraj import cache
 
-    removed = cache.clear()
+    removed, folder = cache.clear(), cache.cache_dir()
     if args.json:
-        emit_json({"folder": None if cache.cache_dir() is None else str(cache.cache_dir()), "removed": removed})
+        emit_json({"folder": None if folder is None else str(folder), "removed": removed})
+    elif folder is None:
+        print("cache        off (TAPTRAJ_CACHE_DIR=off): nothing to remove")
     else:
-        print(f"cache        removed {removed} entries from {cache.cache_dir()}")
+        print(f"cache        removed {removed} entries from {folder}")
     return 0

@@ -110,7 +110,7 @@ class SlideTable:
         self.rho = slider.rho
         # built once per law and kept on disk (taptraj.cache): keyed by the slider's value, the
         # nodes and the code that builds it
-        key = (slider.key, int(nodes), code_digest("model", "inverse/sliding.py"))
+        key = (slider.key, int(nodes), code_digest("model", "inverse/sliding.py", "roots.py"))
         a = cached("slide-table", key, _TABLE_ARRAYS, lambda: _table_arrays(slider, int(nodes)))
         self.phi, self.X, self.THETA, self.T = a["phi"], a["X"], a["THETA"], a["T"]
         self._X, self._TH, self._T = (_Cubic(self.phi, a[c]) for c in ("c_X", "c_THETA", "c_T"))

@@ -15,7 +15,8 @@ tap's re-oriented plane), then the inverse impact and the device's placement
 
 Fans (:meth:`TapModel.fan`): the tap directions of a configuration plane
 (:class:`~taptraj.planners.cspace.Fan`). For an axisymmetric slider the cone is the same at every
-pose and in every direction, so one fan is built per problem: for each ray the table gives the
+pose and in every direction, so one fan is built per object and striker (and kept on disk,
+:mod:`taptraj.cache`): for each ray the table gives the
 twist of a 1 m tap and the inverse impact the striker speed ``q`` it needs, which fixes the ray's
 length bounds; the rays' approach angles then warm-start every later inverse impact (a bracket
 around the guess instead of a grid). For other objects the cone is computed at
@@ -107,7 +108,7 @@ class TapModel:
             if self._fan is None:
                 # one fan per value of the models and settings, kept on disk (taptraj.cache)
                 key = (self.slider.key, value_key(self.device), self.rays, self.inset,
-                       code_digest("model", "inverse", "planners/tapmodel.py", "planners/cspace.py"))
+                       code_digest("model", "inverse", "roots.py", "planners/tapmodel.py", "planners/cspace.py"))
                 names = tuple(f.name for f in fields(Fan))
                 arrays = cached("tap-fan", key, names, lambda: vars(self._axisymmetric_fan(cone)))
                 self._fan = Fan(**{n: arrays[n] for n in names})
