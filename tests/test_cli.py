@@ -451,3 +451,20 @@ def test_claimed_outputs_are_undone_after_a_failure(tmp_path):
     assert new.is_dir()
     with pytest.raises(Exception, match="exists; refusing to overwrite"):
         files.claim_files([old / "notes.txt"])
+
+
+def test_a_full_disk_is_one_line_and_leaves_no_file(tmp_path, monkeypatch, capsys):
+    """stdout on a full device (`> /dev/full`): one line, exit 2, and the --csv the run wrote is gone."""
+    import errno
+    import io
+
+    class Full(io.StringIO):
+        def write(self, text):
+            raise OSError(errno.ENOSPC, "No space left on device")
+
+    csv = tmp_path / "traj.csv"
+    monkeypatch.setattr(sys, "stdout", Full())
+    code = main(["slide", DISK, "--v0", "0.3", "0", "--omega0", "1", "--rate", "100", "--csv", str(csv)])
+    err = capsys.readouterr().err
+    assert code == 2 and err == "taptraj slide: error: cannot write the output (No space left on device); nothing written\n"
+    assert not any(tmp_path.iterdir())

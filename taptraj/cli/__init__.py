@@ -21,6 +21,7 @@ if interrupts.is_command():
     interrupts.startup()  # before anything heavy: Ctrl-C while the command starts is one line too
 
 import argparse  # noqa: E402
+import errno  # noqa: E402
 import os  # noqa: E402
 import re  # noqa: E402
 import sys  # noqa: E402
@@ -96,7 +97,10 @@ def _main(argv: list[str] | None) -> int:
                 # batch commands (many bounded computations, with a progress bar) set time_limit=None
                 seconds = getattr(args, "time_limit", COMMAND_SECONDS)
                 with output_transaction(), time_limit(seconds):
-                    return int(args.run(args) or 0)
+                    code = int(args.run(args) or 0)
+                    if sys.stdout is not None:
+                        sys.stdout.flush()  # a result that cannot be printed fails the run (its files too)
+                    return code
             except BaseException:
                 with interrupts.quietly():
                     outputs.discard_fresh()
@@ -112,15 +116,29 @@ def _main(argv: list[str] | None) -> int:
     except BrokenPipeError:  # e.g. `taptraj ... --json | head`: the reader left, nothing to report
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
+    except OSError as e:
+        if e.errno not in _WRITE_FAILURES:
+            return _internal(name, e)
+        print(f"{name}: error: cannot write the output ({e.strerror}); nothing written", file=sys.stderr)
+        return 2
     except (MemoryError, RecursionError) as e:
         print(f"{name}: error: out of resources ({type(e).__name__})", file=sys.stderr)
         return 2
     except Exception as e:  # a bug in taptraj: still one line, but not exit code 2
-        if os.environ.get("TAPTRAJ_DEBUG"):
-            raise
-        print(f"{name}: internal error: {type(e).__name__}: {one_line(e)} (please report it; "
-              "TAPTRAJ_DEBUG=1 shows the traceback)", file=sys.stderr)
-        return 1
+        return _internal(name, e)
+
+
+#: errors of a write that the machine, not taptraj, causes (a full disk or quota, a device error):
+#: one line, exit code 2
+_WRITE_FAILURES = {errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EIO, errno.EROFS}
+
+
+def _internal(name: str, e: Exception) -> int:
+    if os.environ.get("TAPTRAJ_DEBUG"):
+        raise e
+    print(f"{name}: internal error: {type(e).__name__}: {one_line(e)} (please report it; "
+          "TAPTRAJ_DEBUG=1 shows the traceback)", file=sys.stderr)
+    return 1
 
 
 if __name__ == "__main__":  # pragma: no cover
