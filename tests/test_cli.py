@@ -473,3 +473,20 @@ def test_the_library_solve_takes_a_time_limit():
     assert plan.status.value == "solve_failed" and "time limit (raise it with time_limit=SECONDS)" in plan.message
     with pytest.raises(SolveError, match=r"time limit \(raise it with time_limit=SECONDS\)"):  # in the verifier
         solve(load_problem(ROOT / "problems" / "paper_positioning.yaml"), time_limit=1e-9)
+
+
+def test_a_full_disk_is_one_line_and_leaves_no_file(tmp_path, monkeypatch, capsys):
+    """stdout on a full device (`> /dev/full`): one line, exit 2, and the --csv the run wrote is gone."""
+    import errno
+    import io
+
+    class Full(io.StringIO):
+        def write(self, text):
+            raise OSError(errno.ENOSPC, "No space left on device")
+
+    csv = tmp_path / "traj.csv"
+    monkeypatch.setattr(sys, "stdout", Full())
+    code = main(["slide", DISK, "--v0", "0.3", "0", "--omega0", "1", "--rate", "100", "--csv", str(csv)])
+    err = capsys.readouterr().err
+    assert code == 2 and err == "taptraj slide: error: cannot write the output (No space left on device); nothing written\n"
+    assert not any(tmp_path.iterdir())
