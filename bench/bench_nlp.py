@@ -1,5 +1,7 @@
-"""Benchmark of the tap-sequence NLP (issue 9): speed of builds, cold and warm solves, and the
-collocation's accuracy against shooting.
+"""Benchmark of the tap-sequence NLP (issue 9): speed of builds, cold and warm solves by IPOPT, and
+the collocation's accuracy against shooting. (Every NLP here is built with ``newton=False``: these
+are IPOPT's times; ``bench/bench_nlp_versus.py`` measures the re-solves users get, old code
+against new.)
 
 Run:  python bench/bench_nlp.py [--quick] [--no-jit] [--no-variants] [--accuracy-only]
 
@@ -56,14 +58,14 @@ def progress(text: str) -> None:
 
 def speed_rows(task, name: str, n: int, robust: bool, jit: bool, repeats: int, baseline: float) -> dict:
     problem = task()
-    planner = NlpPlanner(problem, robust=robust, max_iter=300)
+    planner = NlpPlanner(problem, robust=robust, max_iter=300, newton=False)  # (IPOPT's re-solves)
     t0 = time.perf_counter()
     nlp = planner.nlp(n) if not jit else None
     if jit:
         from taptraj.nlp import TapSequenceNLP
 
         nlp = TapSequenceNLP(problem.slider, problem.device, n, planner.mesh, None, problem.objective, robust,
-                             jit=True, max_iter=300)
+                             jit=True, max_iter=300, newton=False)
     build = time.perf_counter() - t0
     warm0 = split_guess(problem, n, nlp.mesh)
     cold = nlp.solve(problem.values(), warm0)
@@ -117,7 +119,7 @@ def variant_rows(repeats: int, jit: bool) -> list[dict]:
             continue
         progress(f"variant: {label}")
         nlp = TapSequenceNLP(problem.slider, problem.device, 5, mesh, None, problem.objective, True, hessian,
-                             jit=use_jit, max_iter=300)
+                             jit=use_jit, max_iter=300, newton=False)
         nlp.set_ipopt_options(cold_opts, warm_opts)
         cold = nlp.solve(problem.values(), split_guess(problem, 5, mesh))
         if not cold.solved:
@@ -156,7 +158,7 @@ def accuracy_rows(meshes, goals, task=paper_task) -> list[dict]:
     rows = []
     problem = task()
     for mesh in meshes:
-        planner = NlpPlanner(problem, mesh=mesh)
+        planner = NlpPlanner(problem, mesh=mesh, newton=False)
         worst = [0.0, 0.0]
         t_warm = []
         for g in goals:

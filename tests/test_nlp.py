@@ -392,3 +392,35 @@ def test_an_iteration_cap_ends_the_fewest_taps_search(paper):
     sol = NlpPlanner(paper, max_iter=3).plan()
     assert sol.status is NlpStatus.ITERATION_LIMIT and sol.n_taps == 1
     assert "max_iter (now 3)" in sol.message and "not proven infeasible" in sol.message
+
+
+def test_the_robust_bound_refutes_what_no_robust_plan_can_do(paper):
+    """The bound's conditions are necessary: a robust plan IPOPT finds satisfies them (checked
+    here tap by tap), its tap count passes; one tap fails as the last ellipse alone shows
+    (c sigma_d D > tol_p), and two are refuted without IPOPT."""
+    from taptraj.nlp.bounds import robust_taps_possible
+    from taptraj.nlp.problem import move_of, numeric_models
+
+    values = paper.values()
+    S = cone_half_width(*numeric_models(paper.slider, paper.device, values))
+    D, _, rot = move_of(paper.start, paper.goal)
+    e = paper.error_model
+    c, sd, sr = e.confidence, math.hypot(e.translation, e.lateral), e.rotation
+    tol_p, tol_h = paper.tolerance
+    assert c * sd * D > tol_p and not robust_taps_possible(1, D, rot, paper.tolerance, e, S)
+    planner = NlpPlanner(paper, robust=True)
+    two = planner.solve(2)
+    assert two.status is NlpStatus.INFEASIBLE and two.solver == "bound" and two.iterations == 0
+    three = planner.solve(3)
+    assert three.solved and robust_taps_possible(3, D, rot, paper.tolerance, e, S)
+    d = [float(np.hypot(*(t.rest_pose - t.pose0)[:2])) for t in three.taps]
+    a = [float(t.rest_pose[2] - t.pose0[2]) for t in three.taps]
+    slack = 1e-6
+    for k in range(3):
+        assert abs(a[k]) <= S * d[k] * (1 + slack) + 1e-9
+        if k + 1 < 3:
+            assert S * d[k + 1] - abs(a[k + 1]) >= c * max(S * sd * d[k], sr * abs(a[k])) - 1e-6
+    miss = three.final_pose - paper.goal
+    assert np.hypot(*miss[:2]) + c * sd * d[-1] <= tol_p * (1 + slack)
+    assert abs(miss[2]) + c * sr * abs(a[-1]) <= tol_h * (1 + slack)
+    assert sum(d) >= D - np.hypot(*miss[:2]) - 1e-9

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections import OrderedDict
 from dataclasses import replace
 
 import numpy as np
@@ -31,6 +32,10 @@ from taptraj.nlp.problem import ParameterValues, TapSequenceProblem, move_of, nu
 from taptraj.nlp.result import NlpSolution, NlpStatus
 from taptraj.nlp.transcription import TapSequenceNLP, WarmStart, cone_half_width
 from taptraj.nlp.warmstart import split_guess
+
+
+#: transcriptions one planner keeps (a closed loop on an N-tap plan uses N of them, N, N - 1, ..., 1)
+KEPT_NLPS = 8
 
 
 class NlpPlanner:
@@ -68,12 +73,17 @@ class NlpPlanner:
         self.hessian = getattr(hessian, "value", hessian)
         self.max_iter = max_iter
         self.newton = newton
-        self._nlps: dict[tuple, TapSequenceNLP] = {}
+        self._nlps: OrderedDict[tuple, TapSequenceNLP] = OrderedDict()
 
     def nlp(self, n_taps: int, edges: tuple[int, ...] | None = None) -> TapSequenceNLP:
-        """The (cached) transcription for ``n_taps`` taps (and polygon ``edges``)."""
+        """The transcription for ``n_taps`` taps (and polygon ``edges``), kept for re-solves: the
+        :data:`KEPT_NLPS` used last (each holds IPOPT's solvers and its derivatives: tens of MB)."""
         key = (n_taps, edges)
-        if key not in self._nlps:
+        if key in self._nlps:
+            self._nlps.move_to_end(key)
+        else:
+            while len(self._nlps) >= KEPT_NLPS:
+                self._nlps.popitem(last=False)
             self._nlps[key] = TapSequenceNLP(self.problem.slider, self.problem.device, n_taps, self.mesh, edges,
                                              self.problem.objective, self.robust, self.hessian, max_iter=self.max_iter,
                                              newton=self.newton)

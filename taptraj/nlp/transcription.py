@@ -33,36 +33,8 @@ inertia about the centre of mass):
   ``n(0) = (v0, rho omega0) / s0``. Displacements are then O(1 / (mu g)) whatever the tap's size,
   and the full planar motion (x, y, theta) is collocated, so a square's sideways drift is in
   the model.
-* **Goal.** ``|q_N,xy - goal_xy|^2 <= tol_p^2`` and ``|theta_N - theta_goal| <= tol_h`` (no
-  angle wrapping: headings are continuous; both shrunk by 1e-5 so that a final pose on the
-  boundary passes :meth:`taptraj.problem.Tolerance.holds`). The objective is one of
-  :class:`~taptraj.nlp.problem.Objective`, in units of the tolerance.
-* **Margins** (axisymmetric objects). Tap k's error ellipse at its rest pose has semi-axes
-  ``c sigma_t d_k`` along its motion, ``c sigma_l d_k`` across it and ``c sigma_r |alpha_k|`` in
-  heading (``d_k``, ``alpha_k`` its distance and rotation, ``c`` the confidence). For a tap followed by
-  another, the next tap's reachable-cone constraint ``|alpha'| <= S d'`` (S the cone's half-width,
-  rad/m: the same constraint as the next impulse in its friction cone, for an axisymmetric
-  object) and its speed range (``V^2`` scaling like the distance) are linearised in the pose
-  error ``delta`` (the next tap re-aimed from where the object really is: ``d' = d - e'.delta``,
-  ``alpha' = alpha - delta_theta``), and their worst case over the ellipse is ``slack - W`` with
-  ``W = c sqrt((S sd_k)^2 + (sigma_r alpha_k)^2)``. The distance error ``sd_k`` is taken in its
-  worst direction, ``sqrt(sigma_t^2 + sigma_l^2) d_k``, not projected on the next tap's direction:
-  the projection rewards taps at right angles to the previous one (its distance error then only
-  turns the next tap, which an axisymmetric object does not mind), which made the robust NLP
-  nonconvex around the start-goal line where every warm start lies: on the shipped paper task
-  the five-tap cold solve hit 300 iterations instead of 29, and warm re-solves took a median of
-  235 iterations instead of 7 (``bench/bench_nlp.py``'s setup). For the last tap the whole
-  ellipse must fit in the tolerance (``|miss| + c sqrt(sigma_t^2 + sigma_l^2) d_N <= tol_p`` and
-  likewise in heading). ``robust=True`` makes these constraints (then the friction cones of
-  taps 1 .. N-1 are left out: the previous tap's margin holds each inside its cone with room to
-  spare, and the duplicate active constraints slowed IPOPT); either way each tap's margin is
-  reported. S is a parameter set per solve from the landed reachable cone
-  (:func:`cone_half_width`; a collocated slide at the friction cone's edge, tried first, coupled
-  every margin to 96 more variables and doubled the cold iterations). The margins' smooth
-  ``|.|`` is ``sqrt(x^2 + e^2)`` with e 1e-4 of the object's size (lengths) or 1e-3 of the
-  heading tolerance (angles): IPOPT diverged with e near 0, and the exact alternatives
-  (``|miss| <= tol - w`` squared, four linear heading constraints, ``h^2 >= W^2``) took 2.5 times
-  the cold iterations.
+* **Goal, margins, objective**: the problem's side, stated on these expressions by
+  :class:`~taptraj.nlp.statement.TapSequenceStatement` (see there).
 * **Scaling.** Every constraint is written in units where IPOPT's absolute tolerances are
   relative ones: impulses over a one-object-size tap's impulse, the twist's norm over ``s0^2``,
   speeds over the device's, the goal over the tolerance, poses over the object's size.
@@ -104,6 +76,7 @@ from taptraj.model.sliding import frozen_tail, rate_in_u
 from taptraj.nlp.mesh import LogSpeedMesh
 from taptraj.nlp.newton import KktNewton
 from taptraj.nlp.problem import Objective, ParameterValues, numeric_models
+from taptraj.nlp.statement import INSET, TapSequenceStatement
 from taptraj.nlp.result import IPOPT_STATUS, NlpSolution, NlpStatus, NlpTap, TapMargin
 from taptraj.problem import GoalError
 
@@ -116,8 +89,6 @@ IPOPT_WALL_SECONDS = deadline.COMMAND_SECONDS
 
 #: fraction of a polygon edge kept clear of its vertices
 EDGE_INSET = 0.02
-#: the friction cone and speed range are shrunk by this fraction (commands stay strictly inside)
-INSET = 1e-5
 #: IPOPT's options for a start from a solution's primal and dual values: keep the barrier small
 #: and the iterate where it is
 WARM_IPOPT = {"warm_start_init_point": "yes", "mu_init": 1e-6, "mu_strategy": "adaptive", "mu_oracle": "probing",
@@ -209,6 +180,7 @@ class TapSequenceNLP:
         self.mesh = mesh or LogSpeedMesh()
         self.objective = Objective(objective)
         self.robust = bool(robust)
+        self.statement = TapSequenceStatement(self.objective, self.robust)
         fp = slider.body.footprint
         self.disk = isinstance(fp, Disk)
         if not self.disk:
@@ -268,7 +240,7 @@ class TapSequenceNLP:
             theta0, s2 = 0.0, 0.0
         Zall = ca.horzcat(z0, Z)
         rates = self._rate_map(ca.DM(m.nodes[1:]).T, Z, theta0, s2, mu, ts)
-        self._constrain((k, "collocation"), rates @ self._H == Zall @ self._D)
+        self.constrain((k, "collocation"), rates @ self._H == Zall @ self._D)
         end = Zall[:, -1]
         return end[:3] + self.tail(end, theta0, s2, mu, ts)
 
@@ -294,7 +266,7 @@ class TapSequenceNLP:
         self._xvars.append(v)
         return v
 
-    def _constrain(self, key: tuple, expr) -> None:
+    def constrain(self, key: tuple, expr) -> None:
         """``opti.subject_to(expr)``, its rows recorded under ``key`` = (tap index or None, name)."""
         n0 = self.opti.ng
         self.opti.subject_to(expr)
@@ -315,10 +287,10 @@ class TapSequenceNLP:
             "speed": opti.parameter(2), "errors": opti.parameter(4),
         }
         size = body.footprint.size
-        self._len = size  # length scale of the scaled pose equalities (set before _impulse_scale)
-        pscale = self._impulse_scale()
+        self.length_scale = size  # length scale of the scaled pose equalities (set before impulse_scale)
+        pscale = self.impulse_scale()
         vscale = dev.speed_min if dev.speed_min > 0 else min(dev.speed_max, 1.0)  # (of the speed constraints)
-        self._vscale = vscale
+        self.speed_scale = vscale
         n_nodes = self.mesh.n_nodes
         self.vars: list[_TapVars] = []
         self.expr: list[dict] = []
@@ -340,17 +312,17 @@ class TapSequenceNLP:
                 n_in = np.array([-e[1], e[0]]) / np.hypot(*e)
                 point = q[:2] + R @ ca.DM(va) + (R @ ca.DM(e)) * v.c
                 normal = R @ ca.DM(n_in)
-                self._constrain((k, "edge"), opti.bounded(EDGE_INSET, v.c, 1 - EDGE_INSET))
+                self.constrain((k, "edge"), opti.bounded(EDGE_INSET, v.c, 1 - EDGE_INSET))
             com = q[:2] + R @ ca.DM(com_b)
             r = point - com
             # impact: impulse in the friction cone, twist from the impulse
             if k == 0 or not self.robust:  # (a robust NLP's margin of tap k-1 holds tap k in its cone)
                 for j, slack in enumerate(friction_cone_slacks(v.P, normal, mus)):
-                    self._constrain((k, f"cone{j}"), slack / pscale >= 0)
+                    self.constrain((k, f"cone{j}"), slack / pscale >= 0)
             pn, pt = impulse_contact_components(v.P, normal)
             vx, vy, w = impulse_twist(M, I, r, v.P)
-            self._constrain((k, "s0"), v.s0 >= 1e-4)
-            self._constrain((k, "s0sq"), (vx**2 + vy**2 + (rho * w) ** 2) / v.s0**2 == 1)  # (relative: any size)
+            self.constrain((k, "s0"), v.s0 >= 1e-4)
+            self.constrain((k, "s0sq"), (vx**2 + vy**2 + (rho * w) ** 2) / v.s0**2 == 1)  # (relative: any size)
             z0 = ca.vertcat(0, 0, 0, vx / v.s0, vy / v.s0, rho * w / v.s0)
             # the device's speed range
             K = contact_inverse_mass_nt(M, I, r, normal, dev.striker.mass)
@@ -358,21 +330,23 @@ class TapSequenceNLP:
             V2 = un**2 + ut**2
             lo, hi = p["speed"][0], p["speed"][1]
             V = ca.sqrt(V2)
-            self._constrain((k, "speed_max"), V / hi <= 1 - INSET)
-            self._constrain((k, "speed_min"), (V - lo * (1 + INSET)) / vscale >= 0)
+            self.constrain((k, "speed_max"), V / hi <= 1 - INSET)
+            self.constrain((k, "speed_min"), (V - lo * (1 + INSET)) / vscale >= 0)
             # the slide, chained
             s2 = v.s0**2
             disp = s2 * self._slide(k, z0, v.Z, q[2], s2)
             theta_end = q[2] + disp[2]
             com_end = com + disp[:2]
             pose_end = ca.vertcat(com_end - _rot(theta_end) @ ca.DM(com_b), theta_end)
-            self._constrain((k, "chain"), (v.q_next - pose_end) / size == 0)
+            self.constrain((k, "chain"), (v.q_next - pose_end) / size == 0)
             self.expr.append(dict(pose0=q, point=point, normal=normal, twist=ca.vertcat(vx, vy, w), V2=V2,
                                   P=v.P, rest=v.q_next, approach=ca.vertcat(un, ut)))
             q = v.q_next
         self.final = q
-        self._goal_and_margins()
-        opti.minimize(self._objective())
+        stated = self.statement.state(self)
+        self.miss, self.steps, self.margin_expr, self.cone_slope = (stated.miss, stated.steps, stated.margins,
+                                                                    stated.cone_slope)
+        opti.minimize(stated.objective)
         # solved through nlpsol on our own stacking of the variables and parameters (every one of
         # them, used or not: opti.x and opti.p hold only those the problem mentions)
         self._x = ca.vertcat(*[ca.vec(v) for v in self._xvars])
@@ -400,89 +374,10 @@ class TapSequenceNLP:
         self._names = list(outs)
         self._extract = ca.Function("extract", [self._x, self._p], list(outs.values()))
 
-    def _steps(self):
-        """Per tap: distance d_k (smooth) and rotation alpha_k (expressions)."""
-        out = []
-        for ex, v in zip(self.expr, self.vars):
-            D = v.q_next - ex["pose0"]
-            out.append((ca.sqrt(D[0] ** 2 + D[1] ** 2 + (1e-4 * self._len) ** 2), D[2]))
-        return out
-
-    def _goal_and_margins(self):
-        p = self.p
-        tol_p, tol_h = p["tolerance"][0], p["tolerance"][1]
-        sig_t, sig_r, sig_l, conf = (p["errors"][i] for i in range(4))
-        miss = self.final - p["goal"]
-        self.miss = miss
-        miss_p = ca.sqrt(miss[0] ** 2 + miss[1] ** 2 + (1e-3 * tol_p) ** 2)
-        steps = self._steps()
-        self.steps = steps
-        dN, aN = steps[-1]
-        abs_aN = ca.sqrt(aN**2 + (1e-3 * tol_h) ** 2)
-        sig_d = ca.sqrt(sig_t**2 + sig_l**2 + 1e-12)  # a tap's distance error per unit length, worst direction
-        # the last tap: its ellipse inside the tolerance (margins) or the nominal pose inside it
-        wp = conf * sig_d * dN
-        wh = conf * sig_r * abs_aN
-        self.margin_expr: list[dict] = []
-        # the reachable cone's half-width (rad/m), set per solve from the landed cone
-        cone_slope = None
-        if self.axisymmetric:
-            cone_slope = self.p["cone_slope"] = self.opti.parameter()
-        self.cone_slope = cone_slope
-        lo, hi = p["speed"][0], p["speed"][1]
-        for k in range(self.n_taps - 1):
-            d, a = steps[k]
-            d1, a1 = steps[k + 1]
-            sd = ca.sqrt((sig_d * d) ** 2 + (1e-4 * self._len) ** 2)  # the next tap's distance error
-            mk: dict = {"d_next": d1}
-            if cone_slope is not None:
-                W = conf * ca.sqrt((cone_slope * sd) ** 2 + (sig_r * a) ** 2 + (1e-3 * tol_h) ** 2)
-                h_plus, h_minus = cone_slope * d1 - a1 - W, cone_slope * d1 + a1 - W
-                mk.update(cone=ca.fmin(h_plus, h_minus), cone_ref=cone_slope * d1)
-                if self.robust:  # (in units of the tolerance's heading)
-                    self._constrain((k, "margin_cone+"), h_plus / tol_h >= 0)
-                    self._constrain((k, "margin_cone-"), h_minus / tol_h >= 0)
-            V2 = self.expr[k + 1]["V2"]
-            wsp = conf * sd / d1
-            mk.update(speed_up=1 - V2 * (1 + wsp) / hi**2, speed_down=V2 * (1 - wsp) - lo**2)
-            if self.robust:
-                self._constrain((k, "margin_speed_max"), V2 * (1 + wsp) / hi**2 <= (1 - INSET) ** 2)
-                self._constrain((k, "margin_speed_min"), (V2 * (1 - wsp) - (lo * (1 + INSET)) ** 2) / self._vscale**2 >= 0)
-            self.margin_expr.append(mk)
-        self.margin_expr.append({"position": tol_p - ca.norm_2(miss[:2]) - wp, "heading": tol_h - ca.fabs(miss[2]) - wh})
-        if self.robust:  # |miss| + w <= tol, |miss| smoothed (over-estimated) by 1e-3 tol
-            self._constrain((None, "goal_position"), (miss_p + wp) / tol_p <= 1 - INSET)
-            self._constrain((None, "goal_heading+"), (miss[2] + wh) / tol_h <= 1 - INSET)
-            self._constrain((None, "goal_heading-"), (-miss[2] + wh) / tol_h <= 1 - INSET)
-        else:  # (shrunk by INSET: a final pose on the boundary must still pass Tolerance.holds)
-            self._constrain((None, "goal_position"), (miss[0] ** 2 + miss[1] ** 2) / tol_p**2 <= (1 - INSET) ** 2)
-            self._constrain((None, "goal_heading"), self.opti.bounded(-(1 - INSET), miss[2] / tol_h, 1 - INSET))
-
-    def _objective(self):
-        p = self.p
-        tol_p, tol_h = p["tolerance"][0], p["tolerance"][1]
-        sig_t, sig_r, sig_l = p["errors"][0], p["errors"][1], p["errors"][2]
-        miss = self.miss
-        nominal = (miss[0] ** 2 + miss[1] ** 2) / tol_p**2 + miss[2] ** 2 / tol_h**2
-        scale = self._impulse_scale()
-        reg = 1e-3 * sum(ca.sumsqr(v.P) / scale**2 for v in self.vars)
-        if self.objective is Objective.TOTAL_IMPULSE:
-            return sum(ca.sqrt(ca.sumsqr(v.P) + (1e-9 * scale) ** 2) / scale for v in self.vars)
-        rho = self.slider.rho
-        excursion = sum((v.q_next[0] - ex["pose0"][0]) ** 2 + (v.q_next[1] - ex["pose0"][1]) ** 2
-                        + (rho * (v.q_next[2] - ex["pose0"][2])) ** 2 for v, ex in zip(self.vars, self.expr))
-        if self.objective is Objective.EXCURSION:
-            return excursion / self._len**2
-        if self.objective is Objective.FINAL_ERROR:
-            dN, aN = self.steps[-1]
-            return nominal + (sig_t**2 + sig_l**2) * dN**2 / tol_p**2 + (sig_r * aN) ** 2 / tol_h**2
-        # fewest taps: within one N, the shortest excursion (regularised) that aims at the goal
-        return excursion / self._len**2 + nominal + reg
-
-    def _impulse_scale(self) -> float:
+    def impulse_scale(self) -> float:
         """An impulse (N s) of the size of a tap that slides the object one footprint size."""
         sl = self.slider
-        return sl.body.mass * math.sqrt(2 * sl.mu * sl.g * self._len)
+        return sl.body.mass * math.sqrt(2 * sl.mu * sl.g * self.length_scale)
 
     # ----------------------------------------------------------------- solving
     @property
