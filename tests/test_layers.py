@@ -19,6 +19,7 @@ LAYERS: list[tuple[str, ...]] = [
     ("taptraj.__main__",),
     ("taptraj.cli",),
     ("taptraj.viz",),
+    ("taptraj.adaptation",),
     ("taptraj.experiments", "taptraj.diagnosis"),
     ("taptraj.solving",),
     ("taptraj.planners",),
@@ -29,7 +30,8 @@ LAYERS: list[tuple[str, ...]] = [
     ("taptraj.config",),
     ("taptraj.inverse",),
     ("taptraj.model",),
-    ("taptraj.geometry", "taptraj.plotting", "taptraj.units", "taptraj.deadline"),
+    ("taptraj.geometry", "taptraj.plotting", "taptraj.units", "taptraj.deadline", "taptraj.cache", "taptraj.roots",
+     "taptraj.integrate"),
     ("taptraj.errors",),
 ]
 

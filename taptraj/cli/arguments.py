@@ -16,12 +16,15 @@ from __future__ import annotations
 import argparse
 import math
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
-import numpy as np
-
+from taptraj.deadline import COMMAND_SECONDS
 from taptraj.errors import TaptrajError
 from taptraj.cli.files import output_file
 from taptraj.units import parse_angle, parse_angular_rate
+
+if TYPE_CHECKING:
+    import numpy as np
 
 #: command-line ranges (SI): positions and distances, angles, speeds, spins, sample rates
 MAX_LENGTH = 100.0  # m: poses, moves, distances, goals
@@ -72,6 +75,8 @@ speed = real(-MAX_SPEED, MAX_SPEED, "m/s")
 
 def triple(values, what: str) -> np.ndarray:
     """Two lengths (m) and an angle (rad or with a unit), e.g. a pose or a move; TaptrajError naming ``what``."""
+    import numpy as np  # here, not at the top: `taptraj --help` imports no numpy
+
     try:
         return np.array([length(values[0]), length(values[1]), angle(values[2])])
     except argparse.ArgumentTypeError as e:
@@ -107,7 +112,7 @@ def _force(p: argparse.ArgumentParser) -> None:
 
 
 def _pose(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--pose", nargs=3, action=PoseAction, default=np.zeros(3), metavar=("X", "Y", "THETA"),
+    p.add_argument("--pose", nargs=3, action=PoseAction, default=(0.0, 0.0, 0.0), metavar=("X", "Y", "THETA"),
                    help="the object's footprint-centre pose at the start: m, m, angle (rad, or e.g. 10deg); "
                         "default 0 0 0")
 
@@ -140,6 +145,15 @@ def _workers(p: argparse.ArgumentParser) -> None:
                    help="processes to run in parallel (default 1; the result does not depend on it)")
 
 
+#: the longest --time-limit (s): a day
+MAX_TIME_LIMIT = 86400.0
+
+
+def _time_limit(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--time-limit", type=real(0.0, MAX_TIME_LIMIT, "s", lo_open=True), default=COMMAND_SECONDS,
+                   metavar="SECONDS", help=f"give up after this much wall-clock time (default {COMMAND_SECONDS:g} s)")
+
+
 #: every option shared by several commands: name -> the function that adds it to a parser
 SHARED_OPTIONS: dict[str, Callable[[argparse.ArgumentParser], None]] = {
     "json": _json,
@@ -149,6 +163,7 @@ SHARED_OPTIONS: dict[str, Callable[[argparse.ArgumentParser], None]] = {
     "pose": _pose,
     "seed": _seed,
     "workers": _workers,
+    "time-limit": _time_limit,
 }
 
 
@@ -160,10 +175,12 @@ def shared_parser(*names: str) -> argparse.ArgumentParser:
     return parent
 
 
-def add_command(sub, name: str, *, shared: tuple[str, ...] = ("json", "rrd", "spawn", "force"),
+def add_command(sub, name: str, *, shared: tuple[str, ...] = ("json", "rrd", "spawn", "force"), timed: bool = True,
                 **kwargs) -> argparse.ArgumentParser:
-    """``sub.add_parser(name, **kwargs)`` with the shared options ``shared`` from one parent parser."""
-    return sub.add_parser(name, parents=[shared_parser(*shared)], **kwargs)
+    """``sub.add_parser(name, **kwargs)`` with the shared options ``shared`` from one parent parser,
+    and ``--time-limit`` if ``timed`` (batch commands, whose every computation is bounded on its
+    own and which show a progress bar, are not)."""
+    return sub.add_parser(name, parents=[shared_parser(*shared, *(("time-limit",) if timed else ()))], **kwargs)
 
 
 def add_recording_flags(parser: argparse.ArgumentParser, *, force: bool = True) -> None:

@@ -27,12 +27,15 @@ DOCUMENT_KEYS: dict[str, str] = {
     "object": "the slider's body: ObjectSpec (taptraj.config)",
     "surface": "the support surface: SurfaceSpec (taptraj.config)",
     "striker": "the tapping device: StrikerSpec (taptraj.config)",
+    "effects": "catalogue effects on top of the nominal model: EffectSpec (taptraj.config.effects)",
     "start": "planning: the object's start pose (taptraj.problem)",
     "goal": "planning: the goal pose (taptraj.problem)",
     "tolerance": "planning: how close to the goal is done (taptraj.problem)",
     "max_taps": "planning: the tap budget (taptraj.problem)",
     "error_model": "planning: the model of a tap's error (taptraj.problem)",
     "planner": "planning: which planner and its settings (taptraj.problem)",
+    "plant": "experiments: the simulated world that executes taps (taptraj.experiments.plant)",
+    "camera": "experiments: the simulated camera that observes poses (taptraj.experiments.camera)",
 }
 
 #: input files larger than this (bytes) are refused: problem files are a few hundred bytes

@@ -9,8 +9,10 @@ microseconds), the log-speed slide (:func:`~taptraj.model.sliding.slide`) otherw
 
 Inverse (:meth:`TapModel.command`): the inverse sliding problem, by the table for axisymmetric
 sliders and by the paper's ignore-normal inverse for the others (§2.1.1: v0 along the move,
-match the along-track distance and the rotation, leave the small sideways drift to the next
-tap's re-oriented plane), then the inverse impact and the device's placement
+match the along-track distance and the rotation), re-aimed once: the sideways drift ``delta``
+the first solve leaves is taken out by a second one along the move turned by
+``-atan(delta / d)`` (what drift remains, second order in the drift's change with the direction,
+is left to the next tap), then the inverse impact and the device's placement
 (:func:`~taptraj.inverse.command.command_for_twist`), with the speed range checked.
 
 Fans (:meth:`TapModel.fan`): the tap directions of a configuration plane
@@ -32,19 +34,24 @@ from __future__ import annotations
 
 import itertools
 import math
+from dataclasses import fields
+from functools import cached_property
 
 import numpy as np
 
+from taptraj.cache import cached, code_digest
 from taptraj.errors import InfeasibleError
 from taptraj.geometry import wrap_heading
 from taptraj.inverse.command import command_for_twist
 from taptraj.inverse.cone import ReachableCone, reachable_cone
 from taptraj.inverse.impact import InverseImpact, inverse_impact
+from taptraj.inverse.polygon_reach import polygon_reach
 from taptraj.inverse.sliding import inverse_solver
 from taptraj.model.device import Command, TapOutcome, round_command, simulate_command
-from taptraj.model.slider import ValueCache
+from taptraj.model.slider import ValueCache, value_key
 from taptraj.model.sliding import Rest, Slide, slide
 from taptraj.planners.cspace import Fan
+from taptraj.planners.polygon import TwoTapSearch
 from taptraj.problem import Problem
 
 #: rtol of the planners' slides of non-axisymmetric objects (the verifier uses 1e-10)
@@ -82,6 +89,11 @@ class TapModel:
         key = (problem.slider.key, problem.device, int(rays), float(inset))
         return _MODELS.get(key, lambda: cls(problem, rays, inset))
 
+    @cached_property
+    def two_taps(self) -> TwoTapSearch:
+        """The two-tap search of a polygon (:mod:`taptraj.planners.polygon`), built on first use."""
+        return TwoTapSearch(polygon_reach(self.slider, self.device), self.slider.body, self.inset)
+
     @property
     def table(self):
         """The slide table: the slider's own if axisymmetric, else its equivalent disk's."""
@@ -103,7 +115,12 @@ class TapModel:
         cone = self.cone(pose, direction)
         if self.axisymmetric:
             if self._fan is None:
-                self._fan = self._axisymmetric_fan(cone)
+                # one fan per value of the models and settings, kept on disk (taptraj.cache)
+                key = (self.slider.key, value_key(self.device), self.rays, self.inset,
+                       code_digest("model", "inverse", "planners/tapmodel.py", "planners/cspace.py"))
+                names = tuple(f.name for f in fields(Fan))
+                arrays = cached("tap-fan", key, names, lambda: vars(self._axisymmetric_fan(cone)))
+                self._fan = Fan(**{n: arrays[n] for n in names})
             return self._fan, cone
         return self._fan_at(cone, np.asarray(pose, float), float(direction)), cone
 
@@ -187,7 +204,12 @@ class TapModel:
             guess = float(np.interp(om / v, ratios, incidences)) if v > 0 else None
             return command_for_twist(self.slider, self.device, v0, om, pose, incidence_guess=guess)
         inv = self.solver.solve(distance, float(move[2]), direction, pose, method="ignore-normal",
-                                        rtol=SLIDE_RTOL * 10)
+                                rtol=SLIDE_RTOL * 10)
+        drift = inv.lateral_error  # m, to the left of the move
+        if abs(drift) < distance:  # re-aimed once so that the drift carries the object onto the move
+            along = math.sqrt(distance**2 - drift**2)
+            inv = self.solver.solve(along, float(move[2]), direction - math.atan2(drift, along), pose,
+                                    method="ignore-normal", rtol=SLIDE_RTOL * 10)
         return command_for_twist(self.slider, self.device, inv.v0, inv.omega0, pose)
 
     def predict(self, command: Command, pose) -> TapOutcome:
