@@ -12,6 +12,7 @@ import re
 import subprocess
 import sys
 from collections import defaultdict
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -22,7 +23,7 @@ from rerun.chunk import RrdReader
 from taptraj.cli import main
 from taptraj.config import load_slider
 from taptraj.model.sliding import slide
-from taptraj.viz import Recording, schema
+from taptraj.viz import BLUEPRINTS, Recording, schema
 
 ROOT = Path(__file__).resolve().parents[1]
 DISK = ROOT / "problems" / "aluminium_disk.yaml"
@@ -62,16 +63,89 @@ def time_values(path: Path, entity: str) -> np.ndarray:
     return np.sort(ns) / 1e9
 
 
-def column(path: Path, entity: str, name: str) -> list:
-    """An entity's values of one component, temporal rows in time order."""
+def column(path: Path, entity: str, name: str, timeline: str = schema.TIME) -> list:
+    """An entity's values of one component, temporal rows in ``timeline`` order."""
     rows = []
     for chunk in RrdReader(path).stream():
         if chunk.entity_path.lstrip("/") == entity and not chunk.is_static:
             batch = chunk.to_record_batch()
-            rows.extend(
-                zip(batch.column(schema.TIME).cast("int64").to_pylist(), batch.column(name).to_pylist())
-            )
+            rows.extend(zip(batch.column(timeline).cast("int64").to_pylist(), batch.column(name).to_pylist()))
     return [value for _, value in sorted(rows, key=lambda r: r[0])]
+
+
+def column_static(path: Path, entity: str, name: str) -> list:
+    """An entity's static values of one component, in the order written (the last one is shown)."""
+    return [v for chunk in RrdReader(path).stream() if chunk.entity_path.lstrip("/") == entity and chunk.is_static
+            for v in chunk.to_record_batch().column(name).to_pylist()]
+
+
+@dataclass
+class View:
+    """One view of a recording's blueprint, read back from the file."""
+
+    kind: str = ""
+    name: str = ""
+    origin: str = ""
+    queries: tuple[str, ...] = ("$origin/**",)
+
+
+def layout(path: Path) -> tuple[str | None, list[View]]:
+    """The blueprint a recording carries: its time panel's timeline and its views."""
+    reader = RrdReader(path)
+    (store,) = reader.blueprints()
+    views: dict[str, View] = defaultdict(View)
+    timeline = None
+    for chunk in reader.stream(store=store):
+        batch = chunk.to_record_batch()
+        parts = chunk.entity_path.strip("/").split("/")
+
+        def last(column):
+            return batch.column(column).to_pylist()[-1] if column in batch.schema.names else None
+
+        if parts == ["time_panel"]:
+            timeline = (last("TimePanelBlueprint:timeline") or [None])[0]
+        elif parts[0] == "view" and len(parts) == 2:
+            v = views[parts[1]]
+            v.kind, v.name, v.origin = (last(f"ViewBlueprint:{c}")[0]
+                                        for c in ("class_identifier", "display_name", "space_origin"))
+        elif parts[0] == "view" and parts[2:] == ["ViewContents"]:
+            views[parts[1]].queries = tuple(last("ViewContents:query"))
+    return timeline, list(views.values())
+
+
+#: what each kind of view draws, by the archetype of a component
+DRAWS = {"3D": ("LineStrips3D", "Points3D", "Boxes3D", "Arrows3D"), "TimeSeries": ("Scalars",),
+         "BarChart": ("BarChart",), "TextDocument": ("TextDocument",)}
+#: entities every spatial view would show: a view with only these holds no data of the run
+BACKDROP = ("world/object/outline", "world/object/com", "cspace/object/marker")
+
+
+def shown(view: View, entity: str) -> bool:
+    """Whether ``view``'s queries (``+``/``-`` rules, a trailing ``/**``) take ``entity``."""
+    taken = False
+    for rule in view.queries:
+        sign, _, pattern = rule.partition(" ") if rule[0] in "+-" else ("+", "", rule)
+        pattern = pattern.replace("$origin", view.origin.strip("/")).strip("/")
+        hit = entity == pattern or (pattern.endswith("/**") and (entity + "/").startswith(pattern[:-2]))
+        if hit:
+            taken = sign == "+"
+    return taken
+
+
+def assert_every_view_holds_data(path: Path, timeline: str, kinds: dict[str, int]) -> None:
+    """The recording opens on ``timeline`` with views of ``kinds`` (kind -> count), and each view
+    takes an entity it draws that is static or on that timeline (beyond the object's outline)."""
+    opens_on, views = layout(path)
+    assert opens_on == timeline
+    assert {k: sum(v.kind == k for v in views) for k in kinds} == kinds and len(views) == sum(kinds.values())
+    visible = defaultdict(set)  # entity -> archetypes it has static or on the timeline
+    for chunk in RrdReader(path).stream():
+        if chunk.is_static or timeline in chunk.timeline_names:
+            names = chunk.to_record_batch().schema.names
+            visible[chunk.entity_path.strip("/")] |= {n.split(":")[0] for n in names if ":" in n}
+    for v in views:
+        held = [e for e, arch in visible.items() if e not in BACKDROP and shown(v, e) and arch & set(DRAWS[v.kind])]
+        assert held, f"view {v.name!r} ({v.kind}, origin {v.origin}) opens empty on {timeline}"
 
 
 def verify(path: Path) -> None:
@@ -189,9 +263,10 @@ def test_cones_sets_goal_and_results(tmp_path, disk):
         schema.CSPACE_GOAL,
         schema.result("speed"),
         schema.result("omega0"),
-        schema.RESULTS_SUMMARY,
     ):
         assert rows[entity].temporal == 1, entity
+    # the run's summary is static: shown whatever the time cursor
+    assert rows[schema.RESULTS_SUMMARY].static == 1 and rows[schema.RESULTS_SUMMARY].temporal == 0
     assert "LineStrips3D:strips" in rows[schema.cone("start")].components
     # the cone's ring: apex, the two ray ends at x = apex + extent, back to the apex
     ring = np.array(column(path, schema.cone("goal-back"), "LineStrips3D:strips")[0][0])
@@ -280,7 +355,8 @@ def test_cli_slide_rrd(tmp_path, capsys):
     assert rows[schema.OBJECT].temporal == n
     assert rows[schema.SERIES_V].temporal == n and rows[schema.SERIES_OMEGA].temporal == n
     assert rows[schema.OBJECT_OUTLINE].static == 1
-    assert rows[schema.result("stop_time")].temporal == 1 and rows[schema.RESULTS_SUMMARY].temporal == 1
+    assert rows[schema.result("stop_time")].temporal == 1 and rows[schema.RESULTS_SUMMARY].static == 1
+    assert_every_view_holds_data(path, schema.TIME, {"3D": 2, "TimeSeries": 2, "TextDocument": 1})
 
 
 def test_cli_inverse_rrd_logs_the_verified_slide_and_goal(tmp_path, capsys):
@@ -374,6 +450,7 @@ def test_cli_tap_rrd_holds_device_contact_impulse_and_slide(tmp_path, capsys):
     assert rows[schema.OBJECT].temporal > 5 and rows[schema.SERIES_V].temporal == rows[schema.OBJECT].temporal
     assert rows[schema.OBJECT_OUTLINE].static == 1 and rows[schema.GOAL].temporal == 1
     assert rows[schema.result("rounded_error_translation")].temporal == 1
+    assert_every_view_holds_data(path, schema.TIME, {"3D": 2, "TimeSeries": 2, "TextDocument": 1})
 
 
 def test_cli_cone_rrd_holds_cones_and_subgoal_sets(tmp_path, capsys):
@@ -386,3 +463,79 @@ def test_cli_cone_rrd_holds_cones_and_subgoal_sets(tmp_path, capsys):
         assert rows[schema.cone(name)].temporal == 1, name
     assert any(e.startswith("cspace/sets/subgoals_") for e in rows)
     assert rows[schema.result("half_width")].temporal == 1
+    # no slide: no velocity plots; the configuration plane first
+    assert_every_view_holds_data(path, schema.TAP, {"3D": 1, "TextDocument": 1})
+
+
+# --------------------------------------------------------------------------- layouts per command
+def test_cli_solve_opens_on_time_with_the_plan_and_its_taps(tmp_path, capsys, monkeypatch):
+    path = tmp_path / "plan.rrd"
+    monkeypatch.setattr("taptraj.cli.COMMAND_SECONDS", 600.0)  # a loaded machine; the recording is the point
+    assert main(["solve", str(ROOT / "problems" / "paper_positioning.yaml"), "--rrd", str(path)]) == 0
+    assert_every_view_holds_data(path, schema.TIME, {"3D": 2, "TimeSeries": 2, "TextDocument": 1})
+    rows = read(path)
+    assert rows[schema.RESULTS_SUMMARY].static == 1 and rows[schema.plan_summary("exact")].static == 1
+
+
+def test_an_nlp_plan_adds_ipopts_progress_and_the_margins(tmp_path, square):
+    path = tmp_path / "nlp.rrd"
+    s = slide(square, [0.3, 0.1], 4.0)
+    progress = [(10.0, 1e-1, 1.0), (5.0, 1e-4, 1e-2), (4.9, 1e-9, 1e-7)]
+    with Recording("solve", save=path) as rec:
+        rec.log_plan("nlp", [np.vstack([np.zeros(3), s.final_pose])], margins=[0.002])
+        rec.log_ipopt("nlp", progress[:2])
+        rec.log_ipopt("nlp", progress[2:], start=2)  # a second solve continues the bars
+        rec.log_tap(0, [-0.03, 0.0, 0.0], [-0.03, 0.0], [0.05, 0.01], 0.5, slide=s)
+        rec.log_results({"taps": 1}, text="nlp: solved")
+    assert_every_view_holds_data(path, schema.TIME,
+                                 {"3D": 2, "TimeSeries": 3, "TextDocument": 1, "BarChart": 2})
+    bars = column_static(path, schema.plan_ipopt_bars("nlp", "log10_inf_pr"), "BarChart:values")
+    assert np.asarray(bars[-1][0]["buffer"]) == pytest.approx([-1, -4, -9])  # all three iterations, log10
+
+
+def test_experiment_opens_on_tap_with_a_view_and_a_colour_per_variant(tmp_path, disk):
+    path = tmp_path / "exp.rrd"
+    start, goal = np.zeros(3), np.array([0.01, 0.0, 0.17])
+    with Recording("experiment positioning", save=path) as rec:
+        rec.log_object(disk.body)
+        rec.log_experiment_goal("positioning", goal, 0.001, 0.017)
+        for variant in ("exact", "conservative"):
+            for trial in ("t000", "t001"):
+                rec.log_experiment_trial("positioning", variant, trial, [start, goal], [start, goal],
+                                         [[start, goal]], {"position_error": [0.01, 0.0], "heading_error": [0.17, 0.0]})
+        rec.log_experiment_results("positioning", {"exact": {"taps_mean": 1.0}}, "report")
+    assert_every_view_holds_data(path, schema.TAP, {"3D": 3, "TimeSeries": 2, "TextDocument": 1})
+    rows = read(path)
+    executed = schema.experiment_trial("positioning", "exact", "t000", "executed")
+    assert rows[executed].timelines - {"log_time"} == {schema.TAP}  # no time 0 on the time timeline
+    colours = {v: column(path, schema.experiment_trial("positioning", v, "t001", "executed"), "LineStrips3D:colors",
+                         timeline=schema.TAP)[0] for v in ("exact", "conservative")}
+    assert colours["exact"] != colours["conservative"]
+    assert colours["exact"] == column(path, schema.experiment_trial("positioning", "exact", "t000", "executed"),
+                                      "LineStrips3D:colors", timeline=schema.TAP)[0]
+
+
+def test_diagnose_opens_on_time_with_profiles_residual_bars_and_the_report(tmp_path, disk):
+    path = tmp_path / "diag.rrd"
+    t = np.linspace(0.0, 0.1, 5)
+    with Recording("diagnose", save=path) as rec:
+        rec.log_object(disk.body)
+        for k, trial in enumerate(("a", "b")):
+            rec.log_diagnosis_trial("run", k, trial, {w: [[0, 0], [0.01, 0.001 * k]] for w in schema.DIAGNOSIS_PATHS},
+                                    {f"{w}_{q}": (t, 0.3 - t) for w in schema.DIAGNOSIS_PATHS for q in ("speed", "omega")},
+                                    {f"{w}_{c}": 0.1 * (k + 1) / (2 if w == "fitted" else 1) for w in ("nominal", "fitted")
+                                     for c in ("translation", "lateral", "rotation")})
+        rec.log_diagnosis_summary("run", {"scale": 2.0, "scale_sigma": 0.1}, "the report")
+    assert_every_view_holds_data(path, schema.TIME, {"3D": 1, "TimeSeries": 2, "BarChart": 3, "TextDocument": 1})
+    bars = column_static(path, schema.diagnosis_residual("run", "fitted_rotation"), "BarChart:values")
+    assert np.asarray(bars[-1][0]["buffer"]) == pytest.approx([0.05, 0.1])  # one bar per trial, in order
+    rows = read(path)
+    assert rows[schema.diagnosis_path("run", "a", "measured")].static == 1
+    assert rows[schema.diagnosis_report("run")].static == 1
+
+
+def test_every_recording_command_has_its_layout():
+    names = {m.split()[0] for f in (ROOT / "taptraj" / "cli").glob("*.py")
+             for m in re.findall(r'open_recording\(args, f?"([^"]+)"', f.read_text())}
+    assert names >= {"slide", "tap", "cone", "solve", "experiment", "diagnose"}
+    assert names <= set(BLUEPRINTS), names - set(BLUEPRINTS)

@@ -3,8 +3,8 @@
 The physics never imports this package; the CLI hands results to a :class:`Recording`.
 """
 
-from taptraj.viz.blueprint import default_blueprint
+from taptraj.viz.blueprint import BLUEPRINTS, blueprint_for
 from taptraj.viz.log import Logger
 from taptraj.viz.recording import Recording
 
-__all__ = ["Logger", "Recording", "default_blueprint"]
+__all__ = ["BLUEPRINTS", "Logger", "Recording", "blueprint_for"]

@@ -1,8 +1,23 @@
-"""The default layout (Rerun blueprint) of a taptraj recording.
+"""The layouts (Rerun blueprints) of taptraj's recordings: one per command.
 
-Left: the world view (the table from above, ``world/``) over the configuration-space view
-(``cspace/``, x to the right, theta up). Right: the time series v(t) and omega(t) over the text
-summary. The time panel opens on the ``time`` timeline.
+Each command's recording opens onto the views its data need (docs/rerun.md draws them):
+
+* ``slide``, ``inverse``, ``tap``: the world view over the configuration-space view; v(t),
+  omega(t) and the summary beside them; the ``time`` timeline (the slide plays).
+* ``cone``: the configuration-space view (the cones and the two-tap subgoal regions) beside the
+  summary; the ``tap`` timeline.
+* ``solve``: as ``slide``, with the plan drawn in both planes; an optimisation planner adds a
+  column with IPOPT's progress (objective, log10 infeasibilities per iteration) and each tap's
+  margin. The ``time`` timeline.
+* ``experiment``: one world view per planner variant (its trials in its colour), the trials in
+  the configuration plane, the errors after each tap and the report; the ``tap`` timeline.
+* ``diagnose``: the measured and predicted paths, the velocity profiles of every trial, the
+  rest-pose residuals per trial (bars, nominal against fitted) and the report; ``time``.
+
+What a view shows is chosen from :class:`Contents`, the record a :class:`~taptraj.viz.log.Logger`
+keeps of what it logged, so that no view opens empty. Every view shows the whole of the default
+timeline (the viewer may open a file with its time cursor at the start); the object is drawn at
+the cursor.
 
 Both spatial views are Rerun 3D views looking straight down on the plane z = 0: Rerun's 2D
 views ignore view coordinates and draw +y downwards, which would mirror the table and turn
@@ -12,6 +27,7 @@ counter-clockwise rotations clockwise. The eye is placed from the extent of what
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -45,43 +61,219 @@ class Extent:
             self.hi = np.maximum(self.hi, p.max(axis=0) + pad)
 
 
-def default_blueprint(
-    world: Extent | None = None, cspace: Extent | None = None, cspace_scale: float = 1.0
-) -> rrb.Blueprint:
-    """The layout of docs/rerun.md; spatial views frame ``world`` and ``cspace`` when given.
+@dataclass
+class Contents:
+    """What a recording holds, as far as its layout needs to know (kept by the logger).
 
-    Parameters
-    ----------
-    world, cspace : Extent, optional
-        What was logged under ``world/`` (m) and ``cspace/`` (m, rad); the eye of each view
-        looks straight down on its centre from a height that shows it all.
-    cspace_scale : float
-        The drawing scale of theta in the cspace view (m/rad), as logged on ``cspace``.
+    ``world`` (m) and ``cspace`` (m, rad) the logged extents; ``cspace_scale`` the drawing scale
+    of theta (m/rad); ``slides`` how many slides were logged; ``plans`` the plans (in order),
+    ``ipopt`` those with IPOPT progress, ``margins`` those with per-tap margins; ``experiments``
+    experiment -> planner variant -> its trials (in order); ``diagnoses`` run -> its trials.
     """
-    if cspace is not None and not cspace.empty:
-        k = np.array([1.0, cspace_scale])
-        cspace = Extent(cspace.lo * k, cspace.hi * k)
-    world_view = rrb.Spatial3DView(origin=schema.WORLD, name="world (table, from above)", **_top_down(world))
-    # origin at the root so that the drawing scale logged on ``cspace`` applies
-    cspace_view = rrb.Spatial3DView(
-        origin=schema.ROOT,
-        contents=f"+ /{schema.CSPACE}/**",
-        name="configuration space (x right, theta up, drawn as rho*theta)",
-        **_top_down(cspace, grid=False),
-    )
-    series = rrb.Vertical(
-        rrb.TimeSeriesView(origin=schema.SERIES_V, name="speed |v| (m/s)"),
-        rrb.TimeSeriesView(origin=schema.SERIES_OMEGA, name="angular velocity omega (rad/s)"),
-        rrb.TextDocumentView(origin=schema.RESULTS_SUMMARY, name="summary"),
-        row_shares=[2, 2, 1],
-    )
-    return rrb.Blueprint(
+
+    world: Extent = field(default_factory=Extent)
+    cspace: Extent = field(default_factory=Extent)
+    cspace_scale: float = 1.0
+    slides: int = 0
+    plans: list[str] = field(default_factory=list)
+    ipopt: list[str] = field(default_factory=list)
+    margins: list[str] = field(default_factory=list)
+    experiments: dict[str, dict[str, list[str]]] = field(default_factory=dict)
+    diagnoses: dict[str, list[str]] = field(default_factory=dict)
+
+    @staticmethod
+    def note(names: list[str], name: str) -> None:
+        """Append ``name`` to ``names`` unless it is there."""
+        if name not in names:
+            names.append(name)
+
+
+# --------------------------------------------------------------------------- the layouts
+def slide_blueprint(c: Contents) -> rrb.Blueprint:
+    """``slide``, ``inverse``, ``tap``: the slide in both planes, v(t), omega(t), the summary."""
+    return _layout(
         rrb.Horizontal(
-            rrb.Vertical(world_view, cspace_view, row_shares=[3, 2]), series, column_shares=[3, 2]
+            rrb.Vertical(_world(c, schema.TIME), _cspace(c, schema.TIME), row_shares=[3, 2]),
+            rrb.Vertical(*_velocities(), _summary(), row_shares=[2, 2, 1]),
+            column_shares=[3, 2],
         ),
-        rrb.TimePanel(timeline=schema.TIME),
-        collapse_panels=False,
+        schema.TIME,
     )
+
+
+def cone_blueprint(c: Contents) -> rrb.Blueprint:
+    """``cone``: what one tap can reach, in the configuration plane, and the summary."""
+    return _layout(
+        rrb.Horizontal(
+            _cspace(c, schema.TAP, name="reachable cones and two-tap subgoals (x right, theta up)"),
+            _summary(),
+            column_shares=[3, 2],
+        ),
+        schema.TAP,
+    )
+
+
+def solve_blueprint(c: Contents) -> rrb.Blueprint:
+    """``solve``: the plan and its verified taps; IPOPT's progress and the margins of NLP plans."""
+    columns = [
+        rrb.Vertical(_world(c, schema.TIME), _cspace(c, schema.TIME), row_shares=[3, 2]),
+        rrb.Vertical(*_velocities(), _summary(), row_shares=[2, 2, 2]),
+    ]
+    nlp = [p for p in c.plans if p in c.ipopt or p in c.margins]
+    if nlp:
+        plan = nlp[0]
+        views = []
+        if plan in c.ipopt:
+            views += [
+                rrb.BarChartView(origin=schema.plan_ipopt_bars(plan, "objective"), name="IPOPT objective per iteration"),
+                rrb.BarChartView(
+                    origin=f"{schema.PLAN}/{plan}/ipopt_bars",
+                    contents=[f"+ $origin/{q}" for q in ("log10_inf_pr", "log10_inf_du")],
+                    name="IPOPT log10 infeasibility per iteration (primal, dual)",
+                ),
+            ]
+        if plan in c.margins:
+            views.append(_plot(schema.TIME, schema.plan_margin(plan), f"{plan} margin of each tap (m, at the tap's time)"))
+        columns.append(rrb.Vertical(*views))
+    return _layout(rrb.Horizontal(*columns, column_shares=[3, 2, 2][: len(columns)]), schema.TIME)
+
+
+def experiment_blueprint(c: Contents) -> rrb.Blueprint:
+    """``experiment``: one world view per planner variant, the trials in (x, theta), the errors, the report."""
+    if not c.experiments:  # ``experiment sensitivity`` logs one tap
+        return slide_blueprint(c)
+    name, variants = next(iter(c.experiments.items()))
+    root = f"{schema.EXPERIMENT}/{name}"
+    region = f"+ /{schema.experiment_goal_region(name)}"
+    per_variant = [
+        _world(c, schema.TAP, f"{v}: trials on the table", contents=[f"+ /{schema.WORLD}/{root}/{v}/**", region])
+        for v in variants
+    ]
+    def errors(metric: str, title: str) -> rrb.TimeSeriesView:
+        return _plot(schema.TAP, root, title,
+                     contents=[f"+ $origin/{v}/trials/{t}/{metric}" for v, trials in variants.items() for t in trials])
+
+    return _layout(
+        rrb.Horizontal(
+            rrb.Grid(*per_variant, grid_columns=2 if len(per_variant) > 1 else 1),
+            rrb.Vertical(
+                _cspace(c, schema.TAP, name="trials in (x along start-goal, theta up)"),
+                errors("position_error", "position error after each tap (m)"),
+                errors("heading_error", "heading error after each tap (rad)"),
+                rrb.TextDocumentView(origin=schema.experiment_summary(name), name="report"),
+                row_shares=[2, 1, 1, 2],
+            ),
+            column_shares=[3, 2],
+        ),
+        schema.TAP,
+    )
+
+
+def diagnose_blueprint(c: Contents) -> rrb.Blueprint:
+    """``diagnose``: paths, velocity profiles, residual bars per trial and the report."""
+    if not c.diagnoses:
+        return slide_blueprint(c)
+    run, trials = next(iter(c.diagnoses.items()))
+    profiles = f"{schema.DIAGNOSIS}/{run}/profiles"
+
+    def profile(quantity: str, title: str) -> rrb.TimeSeriesView:
+        return _plot(schema.TIME, profiles, title,
+                     contents=[f"+ $origin/{t}/{w}_{quantity}" for t in trials for w in schema.DIAGNOSIS_PATHS])
+
+    residuals = f"{schema.DIAGNOSIS}/{run}/residuals"
+    bars = [
+        rrb.BarChartView(
+            origin=residuals,
+            contents=[f"+ $origin/{w}_{part}" for w in ("nominal", "fitted")],
+            name=f"{part} residual per trial",
+        )
+        for part in ("translation", "lateral", "rotation")
+    ]
+    paths = _world(c, schema.TIME, name="measured (white), nominal (blue), fitted (red) paths",
+                   contents=f"+ /{schema.WORLD}/{schema.DIAGNOSIS}/**")
+    return _layout(
+        rrb.Horizontal(
+            rrb.Vertical(paths, rrb.TextDocumentView(origin=schema.diagnosis_report(run), name="report"),
+                         row_shares=[3, 2]),
+            rrb.Vertical(*bars),
+            rrb.Vertical(profile("speed", "speed |v| (m/s), every trial"),
+                         profile("omega", "angular velocity omega (rad/s), every trial")),
+            column_shares=[2, 1.3, 2],
+        ),
+        schema.TIME,
+    )
+
+
+#: each command's layout (the recording's name, first word)
+BLUEPRINTS: dict[str, Callable[[Contents], rrb.Blueprint]] = {
+    "slide": slide_blueprint,
+    "inverse": slide_blueprint,
+    "tap": slide_blueprint,
+    "cone": cone_blueprint,
+    "solve": solve_blueprint,
+    "experiment": experiment_blueprint,
+    "diagnose": diagnose_blueprint,
+}
+
+
+def blueprint_for(command: str, contents: Contents) -> rrb.Blueprint:
+    """The layout of ``command``'s recording (its name, e.g. ``"experiment positioning"``).
+
+    A name that is not a command (a script's own recording) gets the ``slide`` layout, or the
+    ``solve`` one if a plan was logged.
+    """
+    word = command.split()[0] if command.split() else ""
+    default = solve_blueprint if contents.plans else slide_blueprint
+    return BLUEPRINTS.get(word, default)(contents)
+
+
+# --------------------------------------------------------------------------- the pieces
+def _layout(root, timeline: str) -> rrb.Blueprint:
+    """``root`` with the side panels folded away and the time panel on ``timeline``."""
+    return rrb.Blueprint(
+        root,
+        rrb.BlueprintPanel(state="collapsed"),
+        rrb.SelectionPanel(state="collapsed"),
+        rrb.TimePanel(timeline=timeline, state="collapsed"),
+    )
+
+
+def _whole(timeline: str) -> rrb.VisibleTimeRange:
+    """The whole of ``timeline``: a view shows all of the run, wherever the time cursor stands (the
+    viewer may open a file with the cursor at its start)."""
+    return rrb.VisibleTimeRange(timeline, start=rrb.TimeRangeBoundary.infinite(), end=rrb.TimeRangeBoundary.infinite())
+
+
+def _world(c: Contents, timeline: str, name: str = "world (table, from above)", **view) -> rrb.Spatial3DView:
+    return rrb.Spatial3DView(origin=schema.WORLD, name=name, time_ranges=_whole(timeline), **_top_down(c.world),
+                             **view)
+
+
+def _cspace(c: Contents, timeline: str, name: str = "configuration space (x right, theta up)") -> rrb.Spatial3DView:
+    """The (x, theta) plane; the origin at the root so that the drawing scale on ``cspace`` applies."""
+    extent = None
+    if not c.cspace.empty:
+        k = np.array([1.0, c.cspace_scale])
+        extent = Extent(c.cspace.lo * k, c.cspace.hi * k)
+    return rrb.Spatial3DView(
+        origin=schema.ROOT, contents=f"+ /{schema.CSPACE}/**", name=name, time_ranges=_whole(timeline),
+        **_top_down(extent, grid=False),
+    )
+
+
+def _plot(timeline: str, origin: str, name: str, **view) -> rrb.TimeSeriesView:
+    return rrb.TimeSeriesView(origin=origin, name=name, time_ranges=_whole(timeline), **view)
+
+
+def _velocities() -> list[rrb.TimeSeriesView]:
+    return [
+        _plot(schema.TIME, schema.SERIES_V, "speed |v| (m/s)"),
+        _plot(schema.TIME, schema.SERIES_OMEGA, "angular velocity omega (rad/s)"),
+    ]
+
+
+def _summary() -> rrb.TextDocumentView:
+    return rrb.TextDocumentView(origin=schema.RESULTS_SUMMARY, name="summary")
 
 
 def _top_down(extent: Extent | None, grid: bool = True) -> dict:

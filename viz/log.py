@@ -23,7 +23,7 @@ import numpy as np
 import rerun as rr
 
 from taptraj.viz import schema
-from taptraj.viz.blueprint import Extent
+from taptraj.viz.blueprint import Contents
 
 OBJECT_COLOR = (80, 170, 255)
 REST_COLOR = (150, 150, 150)
@@ -35,10 +35,14 @@ IMPULSE_COLOR = (255, 80, 60)
 NORMAL_COLOR = (180, 180, 180)
 CONE_COLOR = (120, 200, 255)
 SET_COLOR = (200, 160, 255)
-PLAN_COLOR = (255, 120, 200)
 V_COLOR = (255, 160, 40)
 OMEGA_COLOR = (80, 200, 255)
 PLAN_COLOR = (120, 255, 200)
+#: a diagnosed trial's paths and profiles: measured, and the two models' predictions
+DIAGNOSIS_COLORS = {"measured": (240, 240, 240), "nominal": (80, 170, 255), "fitted": (255, 90, 70)}
+#: an experiment's planner variants, in the order they are first logged
+VARIANT_COLORS = ((255, 170, 50), (90, 200, 255), (120, 230, 120), (240, 110, 200), (250, 240, 110),
+                  (180, 140, 255), (255, 110, 90), (120, 240, 220))
 
 #: rate (Hz) at which slides are sampled unless told
 DEFAULT_RATE_HZ = 100.0
@@ -86,8 +90,12 @@ class Logger:
         self.impulse_scale = impulse_scale
         self.clock = 0.0
         self.tap = 0
-        self.world = Extent()
-        self.cspace = Extent()
+        #: what was logged, for the layout (``world`` and ``cspace`` are its extents)
+        self.contents = Contents()
+        self.world = self.contents.world
+        self.cspace = self.contents.cspace
+        self._ipopt: dict[str, list[np.ndarray]] = {}
+        self._residuals: dict[str, dict[str, list[float]]] = {}
         self._body = None
         self._outline = None
         self.cspace_scale = 1.0  # m/rad: theta is drawn as cspace_scale * theta
@@ -127,7 +135,7 @@ class Logger:
         strips = [np.vstack([outline, outline[:1]]), np.array([[0.0, 0.0], [0.5 * fp.size, 0.0]])]
         self._body, self._outline = body, strips
         # configuration space is drawn with theta scaled by the gyration radius: both axes in m
-        self.cspace_scale = body.gyration_radius
+        self.cspace_scale = self.contents.cspace_scale = body.gyration_radius
         self.stream.log(schema.CSPACE, rr.Transform3D(scale=[1.0, self.cspace_scale, 1.0]), static=True)
         self.stream.log(
             schema.OBJECT_OUTLINE,
@@ -136,7 +144,7 @@ class Logger:
         )
         self.stream.log(
             schema.OBJECT_COM,
-            rr.Points3D([_z0(body.com)], colors=OBJECT_COLOR, radii=_DOT, labels=["COM"]),
+            rr.Points3D([_z0(body.com)], colors=OBJECT_COLOR, radii=_DOT, labels=["COM"], show_labels=False),
             static=True,
         )
 
@@ -217,11 +225,13 @@ class Logger:
                 colors=REST_COLOR,
                 radii=_THIN,
                 labels=[f"rest {k}"],
+                show_labels=False,
             ),
         )
 
         size = slide.slider.body.footprint.size
         self.world.include(traj.pose[:, :2], pad=size)
+        self.contents.slides += 1
         self.cspace.include(np.column_stack([cx, theta]))
         self.clock = t0 + slide.stop_time
         return traj
@@ -285,7 +295,7 @@ class Logger:
                 rotation_axis_angles=[rr.RotationAxisAngle(axis=[0, 0, 1], radians=pose[2])],
                 colors=DEVICE_COLOR,
                 radii=_THIN,
-                labels=[f"tap {k}: {speed:.3g} m/s"],
+                labels=[f"tap {k}"],
             ),
             rr.AnyValues(striker_speed=float(speed), heading=float(pose[2])),
         )
@@ -304,6 +314,7 @@ class Logger:
                 colors=IMPULSE_COLOR,
                 radii=_LINE,
                 labels=[f"P = {magnitude:.3g} N s"],
+                show_labels=False,
             ),
             rr.AnyValues(impulse=p.tolist(), impulse_scale=scale),
         )
@@ -377,7 +388,7 @@ class Logger:
         self._polygon(
             schema.cone(name),
             corners,
-            CONE_COLOR,
+            GOAL_COLOR if name.startswith("goal") else CONE_COLOR,
             name,
             tap,
             t,
@@ -392,12 +403,13 @@ class Logger:
         v = np.asarray(vertices, dtype=float)
         if v.ndim != 2 or v.shape[1] != 2 or len(v) < 3 or not np.all(np.isfinite(v)):
             raise ValueError("vertices: need at least 3 finite (x, theta) rows")
-        self._polygon(schema.cspace_set(name), list(v), SET_COLOR, name, tap, t)
+        self._polygon(schema.cspace_set(name), list(v), GOAL_COLOR if name == "tolerance" else SET_COLOR, name, tap, t)
 
     def _polygon(self, path, corners, color, label, tap, t, *extra) -> None:
         self._at(self._set_tap(tap), t)
         ring = np.vstack([*corners, corners[0]])
-        self.stream.log(path, rr.LineStrips3D([_z0(ring)], colors=color, radii=_LINE, labels=[label]), *extra)
+        self.stream.log(path, rr.LineStrips3D([_z0(ring)], colors=color, radii=_LINE, labels=[label], show_labels=False),
+                        *extra)
         self.cspace.include(ring)
 
     # ------------------------------------------------------------------ plans
@@ -411,10 +423,11 @@ class Logger:
             raise ValueError("poses: need at least 2 finite (x, y, theta) rows")
         self._at(self._set_tap(tap), t)
         self.stream.log(schema.plan_path(plan), rr.LineStrips3D([_z0(p[:, :2])], colors=PLAN_COLOR, radii=_LINE,
-                                                                 labels=[f"{plan} plan"]))
+                                                                 labels=[f"{plan} plan"], show_labels=False))
         cs = np.column_stack([self._along(p[:, :2]), p[:, 2]])
         self.stream.log(schema.plan_cspace_path(plan), rr.LineStrips3D([_z0(cs)], colors=PLAN_COLOR, radii=_LINE))
         self.world.include(p[:, :2], pad=self._display_length())
+        Contents.note(self.contents.plans, plan)
         self.cspace.include(cs)
 
     def log_plan_subgoals(self, plan: str, poses, *, tap: int | None = None, t: float | None = None) -> None:
@@ -424,7 +437,8 @@ class Logger:
             raise ValueError("poses: need finite (x, y, theta) rows")
         self._at(self._set_tap(tap), t)
         self.stream.log(schema.plan_subgoals(plan), rr.Points3D(_z0(p[:, :2]), colors=PLAN_COLOR, radii=_DOT,
-                                                                labels=[f"aim {k}" for k in range(len(p))]))
+                                                                labels=[f"aim {k}" for k in range(len(p))],
+                                                                show_labels=False))
         self.world.include(p[:, :2])
 
     def log_plan_cone(self, plan: str, i: int, vertices, *, tap: int | None = None, t: float | None = None) -> None:
@@ -433,6 +447,7 @@ class Logger:
         if v.ndim != 2 or v.shape[1] != 2 or len(v) < 3 or not np.all(np.isfinite(v)):
             raise ValueError("vertices: need at least 3 finite (x, theta) rows")
         self._polygon(schema.plan_cone(plan, i), list(v), CONE_COLOR, f"cone {i}", tap, t)
+        Contents.note(self.contents.plans, plan)
 
     def log_plan_results(self, plan: str, values: Mapping[str, float], text: str | None = None, *,
                          tap: int | None = None, t: float | None = None) -> None:
@@ -441,7 +456,9 @@ class Logger:
         for key, value in values.items():
             self.stream.log(schema.plan_result(plan, key), rr.Scalars(float(value)))
         if text is not None:
-            self.stream.log(schema.plan_summary(plan), rr.TextDocument(text, media_type=rr.MediaType.MARKDOWN))
+            self.stream.log(schema.plan_summary(plan), rr.TextDocument(text, media_type=rr.MediaType.MARKDOWN),
+                            static=True)
+        Contents.note(self.contents.plans, plan)
 
     # ------------------------------------------------------------------ goals and results
     def log_goal(self, pose, *, tap: int | None = None, t: float | None = None) -> None:
@@ -453,12 +470,13 @@ class Logger:
         self.stream.log(
             schema.GOAL,
             rr.LineStrips3D(
-                [_z0(s) for s in self._placed(g)], colors=GOAL_COLOR, radii=_LINE, labels=["goal"]
+                [_z0(s) for s in self._placed(g)], colors=GOAL_COLOR, radii=_LINE, labels=["goal"], show_labels=False
             ),
         )
         gx = float(self._along(g[:2])[0])
         self.stream.log(
-            schema.CSPACE_GOAL, rr.Points3D([[gx, g[2], 0.0]], colors=GOAL_COLOR, radii=_DOT, labels=["goal"])
+            schema.CSPACE_GOAL,
+            rr.Points3D([[gx, g[2], 0.0]], colors=GOAL_COLOR, radii=_DOT, labels=["goal"], show_labels=False),
         )
         self.world.include(g[:2], pad=self._body.footprint.size)
         self.cspace.include([gx, g[2]])
@@ -471,52 +489,70 @@ class Logger:
         tap: int | None = None,
         t: float | None = None,
     ) -> None:
-        """Log scalar results (``results/{name}``, SI units) and an optional markdown summary."""
+        """Log scalar results (``results/{name}``, SI units) and an optional markdown summary (static:
+        the run's summary, shown whatever the time; a later one replaces it)."""
         self._at(self._set_tap(tap), t)
         for key, value in values.items():
             self.stream.log(schema.result(key), rr.Scalars(float(value)))
         if text is not None:
-            self.stream.log(schema.RESULTS_SUMMARY, rr.TextDocument(text, media_type=rr.MediaType.MARKDOWN))
+            self.stream.log(schema.RESULTS_SUMMARY, rr.TextDocument(text, media_type=rr.MediaType.MARKDOWN),
+                            static=True)
 
     # ------------------------------------------------------------------ diagnosis
     def log_diagnosis_trial(self, run: str, k: int, trial: str, paths: Mapping[str, np.ndarray],
                             profiles: Mapping[str, tuple], residuals: Mapping[str, float]) -> None:
-        """Log one diagnosed trial on ``tap`` = ``k``.
+        """Log one diagnosed trial, the ``k``-th of the run.
 
         Parameters
         ----------
         run, trial : str
             Path segments naming the diagnosis and the trial.
         paths : mapping
-            ``measured`` / ``nominal`` / ``fitted`` -> (n, 2) world footprint-centre paths (m).
+            ``measured`` / ``nominal`` / ``fitted`` -> (n, 2) world footprint-centre paths (m),
+            static.
         profiles : mapping
-            quantity (e.g. ``measured_speed``) -> ``(t, values)``: times (s from the trial's
-            start, put on the ``time`` timeline) and values (m/s or rad/s).
+            quantity (``{measured,nominal,fitted}_{speed,omega}``) -> ``(t, values)``: times (s
+            from the trial's start, on the ``time`` timeline, with ``tap`` = k) and values (m/s
+            or rad/s).
         residuals : mapping
-            quantity -> one number for this trial (relative, see docs/rerun.md).
+            quantity -> one number for this trial (relative, see docs/rerun.md); the bars of all
+            trials are written with :meth:`log_diagnosis_summary`.
         """
-        colors = {"measured": (240, 240, 240), "nominal": (80, 170, 255), "fitted": (255, 90, 70)}
-        self._at(self._set_tap(k), 0.0)
         for which, p in paths.items():
             xy = np.asarray(p, dtype=float).reshape(-1, 2)
             self.stream.log(schema.diagnosis_path(run, trial, which),
-                            rr.LineStrips3D([_z0(xy)], colors=colors[which], radii=_THIN, labels=[f"{trial} {which}"]))
+                            rr.LineStrips3D([_z0(xy)], colors=DIAGNOSIS_COLORS[which], radii=_THIN,
+                                            labels=[f"{trial} {which}"], show_labels=False), static=True)
             self.world.include(xy, pad=self._display_length() / 2)
+        bars = self._residuals.setdefault(run, {})
         for key, value in residuals.items():
-            self.stream.log(schema.diagnosis_residual(run, key), rr.Scalars(float(value)))
+            bars.setdefault(key, []).append(float(value))
         for key, (t, values) in profiles.items():
             path = schema.diagnosis_profile(run, trial, key)
+            which = key.split("_")[0]
+            self.stream.log(path, rr.SeriesLines(names=which, colors=DIAGNOSIS_COLORS.get(which, REST_COLOR)),
+                            static=True)
             t = np.asarray(t, dtype=float)
             self.stream.send_columns(path, indexes=[rr.TimeColumn(schema.TIME, duration=t),
                                                     rr.TimeColumn(schema.TAP, sequence=np.full(len(t), k))],
                                      columns=rr.Scalars.columns(scalars=np.asarray(values, dtype=float)))
+        Contents.note(self.contents.diagnoses.setdefault(run, []), trial)
 
     def log_diagnosis_summary(self, run: str, estimates: Mapping[str, float], text: str) -> None:
-        """Log the fitted parameters (``diagnosis/{run}/estimates/{parameter}``) and the report text."""
-        self._at(self._set_tap(0), 0.0)
+        """Log the residual bars of the trials logged so far (one per trial, the nominal model's
+        left of the fitted one's), the fitted parameters
+        (``diagnosis/{run}/estimates/{parameter}``) and the report text, all static."""
+        for key, values in self._residuals.get(run, {}).items():
+            which = key.split("_")[0]
+            x = np.arange(len(values)) + (-0.2 if which == "nominal" else 0.2)
+            self.stream.log(schema.diagnosis_residual(run, key),
+                            rr.BarChart(np.asarray(values), abscissa=x, widths=np.full(len(values), 0.4),
+                                        color=DIAGNOSIS_COLORS.get(which, REST_COLOR)), static=True)
         for key, value in estimates.items():
-            self.stream.log(schema.diagnosis_estimate(run, key), rr.Scalars(float(value)))
-        self.stream.log(schema.diagnosis_report(run), rr.TextDocument(text, media_type=rr.MediaType.MARKDOWN))
+            self.stream.log(schema.diagnosis_estimate(run, key), rr.Scalars(float(value)), static=True)
+        self.stream.log(schema.diagnosis_report(run), rr.TextDocument(text, media_type=rr.MediaType.MARKDOWN),
+                        static=True)
+        self.contents.diagnoses.setdefault(run, [])
 
     # ------------------------------------------------------------------ experiments
     def log_experiment_goal(self, experiment: str, goal, position: float, heading: float) -> None:
@@ -530,22 +566,25 @@ class Logger:
         circle = g[:2] + position * np.column_stack([np.cos(a), np.sin(a)])
         self.stream.log(schema.experiment_goal_region(experiment),
                         rr.LineStrips3D([_z0(circle)] + [_z0(q) for q in self._placed(g)], colors=GOAL_COLOR,
-                                        radii=_THIN, labels=["goal region"] * 3), static=True)
+                                        radii=_THIN, labels=["goal region"] * 3, show_labels=False), static=True)
         gx = float(self._along(g[:2])[0])
         box = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1], [-1, -1]]) * [position, heading] + [gx, g[2]]
         self.stream.log(schema.experiment_goal_region(experiment, schema.CSPACE),
-                        rr.LineStrips3D([_z0(box)], colors=GOAL_COLOR, radii=_THIN, labels=["tolerance"]), static=True)
+                        rr.LineStrips3D([_z0(box)], colors=GOAL_COLOR, radii=_THIN, labels=["tolerance"],
+                                        show_labels=False), static=True)
         self.world.include(circle, pad=self._body.footprint.size)
         self.cspace.include(box[:, :2])
+        self.contents.experiments.setdefault(experiment, {})
 
     def log_experiment_trial(self, experiment: str, plan: str, trial: str, executed, observed, planned,
                              errors: Mapping[str, np.ndarray] | None = None) -> None:
-        """Log one closed-loop trial tap by tap (``tap`` = tap index k, 0 the start).
+        """Log one closed-loop trial tap by tap, on the ``tap`` timeline only (tap k = after k taps).
 
         Parameters
         ----------
         experiment, plan, trial : str
-            Path segments: the experiment, the planner variant, the trial (e.g. ``t007``).
+            Path segments: the experiment, the planner variant, the trial (e.g. ``t007``). Each
+            variant has its colour (:data:`VARIANT_COLORS`, in the order variants are first logged).
         executed : array_like, shape (n + 1, 3)
             True poses: the start, then the rest pose after each of the n taps (m, m, rad).
         observed : array_like, shape (n + 1, 3)
@@ -560,20 +599,28 @@ class Logger:
         pl = np.asarray(planned, dtype=float).reshape(-1, 2, 3)
         if len(ob) != len(ex) or len(pl) != len(ex) - 1:
             raise ValueError("executed and observed need n + 1 poses, planned n (from, to) pairs")
+        variants = self.contents.experiments.setdefault(experiment, {})
+        color = np.array(VARIANT_COLORS[list(variants).index(plan) % len(VARIANT_COLORS)] if plan in variants
+                         else VARIANT_COLORS[len(variants) % len(VARIANT_COLORS)])
+        light = tuple(int(v) for v in color + (255 - color) * 0.5)
+        Contents.note(variants.setdefault(plan, []), trial)
 
         def cs(p):
             return np.column_stack([self._along(p[:, :2]), p[:, 2]])
 
+        for metric in errors or {}:
+            self.stream.log(schema.experiment_metric(experiment, plan, trial, metric),
+                            rr.SeriesLines(names=plan, colors=tuple(color)), static=True)
         for k in range(len(ex)):
-            self._at(k, 0.0)
+            self._at_tap(k)
             for space, f in ((schema.WORLD, lambda p: p[:, :2]), (schema.CSPACE, cs)):
                 self.stream.log(schema.experiment_trial(experiment, plan, trial, "executed", space),
-                                rr.LineStrips3D([_z0(f(ex[:k + 1]))], colors=PATH_COLOR, radii=_THIN))
+                                rr.LineStrips3D([_z0(f(ex[:k + 1]))], colors=tuple(color), radii=_LINE))
                 self.stream.log(schema.experiment_trial(experiment, plan, trial, "observed", space),
-                                rr.Points3D(_z0(f(ob[:k + 1])), colors=OBJECT_COLOR, radii=_THIN))
+                                rr.Points3D(_z0(f(ob[:k + 1])), colors=light, radii=_THIN))
                 if k:
                     self.stream.log(schema.experiment_trial(experiment, plan, trial, "planned", space),
-                                    rr.LineStrips3D([_z0(f(q)) for q in pl[:k]], colors=PLAN_COLOR, radii=_THIN))
+                                    rr.LineStrips3D([_z0(f(q)) for q in pl[:k]], colors=light, radii=_THIN))
             for metric, values in (errors or {}).items():
                 self.stream.log(schema.experiment_metric(experiment, plan, trial, metric),
                                 rr.Scalars(float(np.asarray(values, dtype=float)[k])))
@@ -581,17 +628,22 @@ class Logger:
         self.cspace.include(cs(ex))
 
     def log_experiment_results(self, experiment: str, values: Mapping[str, Mapping[str, float]], text: str) -> None:
-        """Log each planner variant's summary numbers (``values[plan][quantity]``) and the report text."""
-        self._at(0, 0.0)
+        """Log each planner variant's summary numbers (``values[plan][quantity]``, at tap 0) and
+        the report text (static)."""
+        self._at_tap(0)
         for plan, numbers in values.items():
             for key, value in numbers.items():
                 self.stream.log(schema.experiment_result(experiment, plan, key), rr.Scalars(float(value)))
-        self.stream.log(schema.experiment_summary(experiment), rr.TextDocument(text, media_type=rr.MediaType.MARKDOWN))
+        self.stream.log(schema.experiment_summary(experiment), rr.TextDocument(text, media_type=rr.MediaType.MARKDOWN),
+                        static=True)
+        self.contents.experiments.setdefault(experiment, {})
+
     # ------------------------------------------------------------------ plans
     def log_ipopt(self, plan: str, progress, *, start: int = 0) -> None:
         """Log an optimiser's progress: ``progress`` rows ``(objective, inf_pr, inf_du)``, one per
         IPOPT iteration, at ``plan/{plan}/ipopt/...`` on the ``iteration`` timeline from ``start``
-        (successive solves of one plan continue the count)."""
+        (successive solves of one plan continue the count), and all of the plan's rows so far as
+        static bars (``plan/{plan}/ipopt_bars/...``: objective, log10 of the infeasibilities)."""
         rows = np.asarray(list(progress), dtype=float).reshape(-1, 3)
         if not len(rows):
             return
@@ -599,6 +651,15 @@ class Logger:
         for j, quantity in enumerate(("objective", "inf_pr", "inf_du")):
             self.stream.send_columns(schema.plan_ipopt(plan, quantity), indexes=index,
                                      columns=rr.Scalars.columns(scalars=rows[:, j]))
+        self._ipopt.setdefault(plan, []).append(rows)
+        every = np.vstack(self._ipopt[plan])
+        with np.errstate(divide="ignore"):
+            logs = np.log10(np.maximum(np.abs(every[:, 1:]), 1e-300))
+        for quantity, values, color in (("objective", every[:, 0], V_COLOR), ("log10_inf_pr", logs[:, 0], IMPULSE_COLOR),
+                                        ("log10_inf_du", logs[:, 1], OMEGA_COLOR)):
+            self.stream.log(schema.plan_ipopt_bars(plan, quantity), rr.BarChart(values, color=color), static=True)
+        Contents.note(self.contents.ipopt, plan)
+        Contents.note(self.contents.plans, plan)
 
     def log_plan(self, plan: str, paths, *, margins=None, ellipses=None) -> None:
         """Log a plan's predicted taps next to the executed (or shot) ones.
@@ -628,7 +689,7 @@ class Logger:
             c = np.vstack(all_cspace)
             self._at(self._set_tap(0), None)
             self.stream.log(schema.plan_cspace_path(plan),
-                            rr.LineStrips3D([_z0(c)], colors=PLAN_COLOR, radii=_THIN, labels=[plan]))
+                            rr.LineStrips3D([_z0(c)], colors=PLAN_COLOR, radii=_THIN, labels=[plan], show_labels=False))
             self.cspace.include(c)
 
     def log_plan_tap(self, plan: str, k: int, poses, *, margin: float | None = None, ellipse=None,
@@ -642,12 +703,18 @@ class Logger:
             raise ValueError("poses: need at least 2 finite (x, y, theta) rows")
         self._at(self._set_tap(k), t)
         self.stream.log(schema.plan_tap_part(plan, k, "path"),
-                        rr.LineStrips3D([_z0(poses[:, :2])], colors=PLAN_COLOR, radii=_THIN, labels=[f"{plan} {k}"]))
+                        rr.LineStrips3D([_z0(poses[:, :2])], colors=PLAN_COLOR, radii=_THIN, labels=[f"{plan} {k}"],
+                                        show_labels=False))
         if self._outline is not None:
             self.stream.log(schema.plan_tap_part(plan, k, "rest"),
                             rr.LineStrips3D([_z0(q) for q in self._placed(poses[-1])], colors=PLAN_COLOR, radii=_THIN))
         self.world.include(poses[:, :2], pad=self._display_length())
+        Contents.note(self.contents.plans, plan)
         if margin is not None:
+            if plan not in self.contents.margins:
+                self.stream.log(schema.plan_margin(plan), rr.SeriesPoints(names="margin", colors=PLAN_COLOR,
+                                                                           marker_sizes=6.0), static=True)
+                self.contents.margins.append(plan)
             self.stream.log(schema.plan_margin(plan), rr.Scalars(float(margin)))
         if ellipse is not None:
             ring = np.asarray(ellipse, dtype=float)
@@ -664,6 +731,11 @@ class Logger:
     def _at(self, k: int, t: float | None) -> None:
         self.stream.set_time(schema.TAP, sequence=k)
         self.stream.set_time(schema.TIME, duration=self.clock if t is None else float(t))
+
+    def _at_tap(self, k: int) -> None:
+        """Stamp what follows with tap ``k`` alone (no ``time``: data that have no time of their own)."""
+        self.stream.reset_time()
+        self.stream.set_time(schema.TAP, sequence=k)
 
     def _display_length(self) -> float:
         return self._body.footprint.size if self._body is not None else DEFAULT_LENGTH

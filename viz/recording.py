@@ -2,9 +2,9 @@
 
 Each :class:`Recording` owns its own ``rerun.RecordingStream`` (never the global one), so a
 process, or a test, can hold several. It is a :class:`~taptraj.viz.log.Logger`: log with its
-methods, then :meth:`Recording.close` (or leave the ``with`` block), which writes the default
-layout (:func:`~taptraj.viz.blueprint.default_blueprint`) framed on what was logged and
-finishes the file. Open a saved file with ``rerun PATH``.
+methods, then :meth:`Recording.close` (or leave the ``with`` block), which writes the layout of
+the command it records (:func:`~taptraj.viz.blueprint.blueprint_for`), framed on what was logged,
+and finishes the file. Open a saved file with ``rerun PATH``.
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ from typing import Self
 
 import rerun as rr
 
-from taptraj.viz.blueprint import default_blueprint
+from taptraj.viz.blueprint import blueprint_for
 from taptraj.viz.log import DEFAULT_RATE_HZ, Logger
 
 APPLICATION_ID = "taptraj"
@@ -50,7 +50,8 @@ class Recording(Logger):
     Parameters
     ----------
     name : str
-        Recording name shown in the viewer, e.g. ``"slide"`` (shown as ``taptraj slide``).
+        Recording name shown in the viewer, e.g. ``"slide"`` (shown as ``taptraj slide``); its
+        first word picks the layout (:data:`~taptraj.viz.blueprint.BLUEPRINTS`).
     save : str or Path, optional
         .rrd file to write (created or replaced; callers check for overwrites).
     spawn : bool
@@ -116,12 +117,12 @@ class Recording(Logger):
         return False
 
     def close(self) -> None:
-        """Write the default layout, flush, and finish the file (idempotent)."""
+        """Write the command's layout, flush, and finish the file (idempotent)."""
         if self._closed:
             return
         self._closed = True
         try:
-            layout = default_blueprint(self.world, self.cspace, self.cspace_scale)
+            layout = blueprint_for(self.name, self.contents)
             self.stream.send_blueprint(layout, make_active=True, make_default=True)
             self.stream.flush(timeout_sec=FLUSH_TIMEOUT if self.viewer else 1e38)
         except RuntimeError as e:

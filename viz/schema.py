@@ -151,6 +151,17 @@ def plan_ipopt(plan: str, quantity: str) -> str:
     return f"plan/{name(plan)}/ipopt/{quantity}"
 
 
+#: IPOPT's progress as bars, one per iteration (a plot against the iteration on any timeline)
+IPOPT_BARS = ("objective", "log10_inf_pr", "log10_inf_du")
+
+
+def plan_ipopt_bars(plan: str, quantity: str) -> str:
+    """``plan/{plan}/ipopt_bars/{quantity}``: IPOPT's progress so far, one bar per iteration (static)."""
+    if quantity not in IPOPT_BARS:
+        raise ValueError(f"IPOPT bar quantity {quantity!r}: one of {', '.join(IPOPT_BARS)}")
+    return f"plan/{name(plan)}/ipopt_bars/{quantity}"
+
+
 def plan_margin(plan: str) -> str:
     """``plan/{plan}/margin``: each planned tap's robustness margin, on the ``tap`` timeline."""
     return plan_result(plan, "margin")
@@ -295,47 +306,47 @@ ENTITIES: tuple[Entity, ...] = (
         "cone i of a multi-tap chain (§3.2.3): the states whose tap to the centre of cone i - 1 lands "
         "with its whole error ellipse inside it (cone 0 is the goal tolerance)",
     ),
-    Entity(PLAN + "/{plan}/summary", "TextDocument", _T, False, "the plan as text (markdown)"),
+    Entity(PLAN + "/{plan}/summary", "TextDocument", "-", True, "the plan as text (markdown)"),
     Entity(PLAN + "/{plan}/{quantity}", "Scalars", _T, False, "one scalar of the plan (taps, margins, times)"),
-    Entity(RESULTS_SUMMARY, "TextDocument", _T, False, "text summary of the run (markdown)"),
+    Entity(RESULTS_SUMMARY, "TextDocument", "-", True, "text summary of the run (markdown; the last one logged)"),
     Entity("results/{name}", "Scalars", _T, False, "one scalar result, SI units (named in the summary)"),
-    Entity("world/diagnosis/{run}/trials/{trial}/measured", "LineStrips3D", _T, False,
-           "measured footprint-centre path of a diagnosed trial (tap = trial index)"),
-    Entity("world/diagnosis/{run}/trials/{trial}/nominal", "LineStrips3D", _T, False,
-           "path the nominal model predicts from the measured initial twist"),
-    Entity("world/diagnosis/{run}/trials/{trial}/fitted", "LineStrips3D", _T, False,
-           "path the model with the diagnosed effect predicts"),
-    Entity("diagnosis/{run}/profiles/{trial}/{quantity}", "Scalars", _T, False,
-           "velocity profile on the time timeline: measured_speed, nominal_speed, fitted_speed (m/s), "
-           "measured_omega, nominal_omega, fitted_omega (rad/s)"),
-    Entity("diagnosis/{run}/residuals/{quantity}", "Scalars", _T, False,
-           "per trial (tap = trial index): rest-pose residual over displacement size, nominal_ and fitted_ "
-           "translation, lateral, rotation"),
-    Entity("diagnosis/{run}/estimates/{parameter}", "Scalars", _T, False,
+    Entity("world/diagnosis/{run}/trials/{trial}/measured", "LineStrips3D", "-", True,
+           "measured footprint-centre path of a diagnosed trial (white)"),
+    Entity("world/diagnosis/{run}/trials/{trial}/nominal", "LineStrips3D", "-", True,
+           "path the nominal model predicts from the measured initial twist (blue)"),
+    Entity("world/diagnosis/{run}/trials/{trial}/fitted", "LineStrips3D", "-", True,
+           "path the model with the diagnosed effect predicts (red)"),
+    Entity("diagnosis/{run}/profiles/{trial}/{quantity}", "Scalars (+ static SeriesLines)", _T, False,
+           "velocity profile, time = s from the trial's start, tap = trial index: measured_speed, nominal_speed, "
+           "fitted_speed (m/s), measured_omega, nominal_omega, fitted_omega (rad/s)"),
+    Entity("diagnosis/{run}/residuals/{quantity}", "BarChart", "-", True,
+           "one bar per trial (in trial order): rest-pose residual over displacement size, nominal_ and fitted_ "
+           "translation, lateral, rotation (nominal bars left of fitted)"),
+    Entity("diagnosis/{run}/estimates/{parameter}", "Scalars", "-", True,
            "fitted parameter of the diagnosed effect (SI units), and its standard error ({parameter}_sigma)"),
-    Entity("diagnosis/{run}/report", "TextDocument", _T, False, "the diagnosis in sentences (markdown)"),
+    Entity("diagnosis/{run}/report", "TextDocument", "-", True, "the diagnosis in sentences (markdown)"),
     Entity("world/experiment/{name}/goal_region", "LineStrips3D", "-", True,
            "the goal's tolerance: a circle of the position tolerance about the goal, and the outline at the goal"),
     Entity("cspace/experiment/{name}/goal_region", "LineStrips3D", "-", True,
            "the tolerance box about the goal in (x, theta), x along the start-goal line"),
-    Entity("world/experiment/{name}/{plan}/trials/{trial}/executed", "LineStrips3D", _T, False,
-           "true rest poses of a closed-loop trial joined, grown tap by tap (tap = tap index)"),
-    Entity("world/experiment/{name}/{plan}/trials/{trial}/planned", "LineStrips3D", _T, False,
-           "each tap as planned: from the observed pose to the planner's predicted rest pose"),
-    Entity("world/experiment/{name}/{plan}/trials/{trial}/observed", "Points3D", _T, False,
+    Entity("world/experiment/{name}/{plan}/trials/{trial}/executed", "LineStrips3D", TAP, False,
+           "true rest poses of a closed-loop trial joined, grown tap by tap, solid, in the variant's colour"),
+    Entity("world/experiment/{name}/{plan}/trials/{trial}/planned", "LineStrips3D", TAP, False,
+           "each tap as planned: from the observed pose to the planner's predicted rest pose (thin, lighter)"),
+    Entity("world/experiment/{name}/{plan}/trials/{trial}/observed", "Points3D", TAP, False,
            "the camera's observations so far (what the planner was given)"),
-    Entity("cspace/experiment/{name}/{plan}/trials/{trial}/executed", "LineStrips3D", _T, False,
+    Entity("cspace/experiment/{name}/{plan}/trials/{trial}/executed", "LineStrips3D", TAP, False,
            "the executed trial in (x, theta)"),
-    Entity("cspace/experiment/{name}/{plan}/trials/{trial}/planned", "LineStrips3D", _T, False,
+    Entity("cspace/experiment/{name}/{plan}/trials/{trial}/planned", "LineStrips3D", TAP, False,
            "the planned taps in (x, theta)"),
-    Entity("cspace/experiment/{name}/{plan}/trials/{trial}/observed", "Points3D", _T, False,
+    Entity("cspace/experiment/{name}/{plan}/trials/{trial}/observed", "Points3D", TAP, False,
            "the observations in (x, theta)"),
-    Entity("experiment/{name}/{plan}/trials/{trial}/{metric}", "Scalars", _T, False,
-           "after each tap (tap = tap index): the true position_error (m) and heading_error (rad) to the goal"),
-    Entity("experiment/{name}/{plan}/{quantity}", "Scalars", _T, False,
+    Entity("experiment/{name}/{plan}/trials/{trial}/{metric}", "Scalars (+ static SeriesLines)", TAP, False,
+           "after each tap k: the true position_error (m) and heading_error (rad) to the goal, in the variant's colour"),
+    Entity("experiment/{name}/{plan}/{quantity}", "Scalars", TAP, False,
            "one number of a planner variant's summary (success_rate, taps_mean, taps_std, taps_max, "
            "plan_time_s_per_tap, ...), at tap 0"),
-    Entity("experiment/{name}/summary", "TextDocument", _T, False, "the experiment's report (markdown)"),
+    Entity("experiment/{name}/summary", "TextDocument", "-", True, "the experiment's report (markdown)"),
     Entity(
         "world/plan/{plan}/taps/{k}/path",
         "LineStrips3D",
@@ -363,6 +374,14 @@ ENTITIES: tuple[Entity, ...] = (
         ITERATION,
         False,
         "IPOPT's progress per iteration: objective, inf_pr (primal), inf_du (dual infeasibility)",
+    ),
+    Entity(
+        "plan/{plan}/ipopt_bars/{quantity}",
+        "BarChart",
+        "-",
+        True,
+        "IPOPT's progress as one bar per iteration (all solves of the plan in order): objective, "
+        "log10_inf_pr, log10_inf_du; what the default layout plots, whatever the timeline",
     ),
 )
 

@@ -23,7 +23,7 @@ import numpy as np
 from taptraj.experiments.positioning import ExperimentResult
 from taptraj.experiments.sensitivity import PAPER_UNITS, SensitivityResult
 from taptraj.experiments.summary import pct
-from taptraj.plotting import tight_layout
+from taptraj.plotting import legend_below, tight_layout
 
 FIGURES = {"positioning": ("taps.png", "trials.png"), "precision": ("taps.png", "trials.png", "conjecture.png"),
            "tradeoff": ("tradeoff.png",), "sensitivity": ("heat_map.png",)}
@@ -59,16 +59,21 @@ def write_report(result, out: Path, command: str = "") -> list[Path]:
     """Write the report of ``result`` into the folder ``out`` (created); the paths written."""
     out.mkdir(parents=True, exist_ok=True)
     if isinstance(result, SensitivityResult):
-        text, figures = sensitivity_text(result, command), {"heat_map.png": lambda p: heat_map_figure(result, p)}
+        text, figures = sensitivity_text(result, command), {"heat_map.png": heat_map_figure}
     else:
-        text, figures = experiment_text(result, command), _experiment_figures(result)
+        text, figures = experiment_text(result, command), experiment_figures(result)
     written = []
     for name, draw in figures.items():
-        draw(out / name)
+        _save(draw(result), out / name)
         written.append(out / name)
     (out / "report.md").write_text(text)
     (out / "results.json").write_text(_json(result.to_dict()))
     return [out / "report.md", out / "results.json", *written]
+
+
+def _save(fig, path: Path) -> None:
+    fig.savefig(path)
+    _plt().close(fig)
 
 
 # --------------------------------------------------------------------------- closed-loop experiments
@@ -218,34 +223,35 @@ def experiment_text(result: ExperimentResult, command: str = "") -> str:
     return "\n".join(lines)
 
 
-def _experiment_figures(result: ExperimentResult) -> dict:
+def experiment_figures(result: ExperimentResult) -> dict:
+    """The figures of a closed-loop experiment: file name -> function of the result returning the Figure."""
     if result.name == "tradeoff":
-        return {"tradeoff.png": lambda p: tradeoff_figure(result, p)}
-    figs = {"taps.png": lambda p: taps_figure(result, p), "trials.png": lambda p: trials_figure(result, p)}
+        return {"tradeoff.png": tradeoff_figure}
+    figs = {"taps.png": taps_figure, "trials.png": trials_figure}
     if result.name == "precision":
-        figs["conjecture.png"] = lambda p: conjecture_figure(result, p)
+        figs["conjecture.png"] = conjecture_figure
     return figs
 
 
-def taps_figure(result: ExperimentResult, path: Path) -> None:
-    """How many taps the trials took, per planner (bars side by side)."""
+def taps_figure(result: ExperimentResult):
+    """How many taps the trials took, per planner (bars side by side, integer ticks)."""
     plt = _plt()
-    fig, ax = plt.subplots(figsize=(6.4, 3.2), dpi=100)
+    fig, ax = plt.subplots(figsize=(6.4, 3.4), dpi=100)
     labels = [s.label for s in result.summaries]
     top = max(s.taps_max for s in result.summaries)
     width = 0.8 / max(len(labels), 1)
     for j, s in enumerate(result.summaries):
         n = np.arange(0, top + 1)
         counts = [s.histogram.get(int(k), 0) / s.trials for k in n]
-        ax.bar(n + (j - (len(labels) - 1) / 2) * width, counts, width, label=f"{s.label} ({s.taps_mean:.2f} ± {s.taps_std:.2f})")
-    ax.set_xlabel("taps to reach the goal")
+        ax.bar(n + (j - (len(labels) - 1) / 2) * width, counts, width,
+               label=f"{s.label} (mean {s.taps_mean:.2f} ± {s.taps_std:.2f})")
+    ax.set_xlabel("taps to reach the goal (count)")
     ax.set_ylabel("fraction of trials")
     ax.set_xticks(range(0, top + 1))
-    ax.legend(fontsize=8, frameon=False)
-    ax.set_title(f"{result.name}: {result.setup.source}", fontsize=9)
+    ax.legend(fontsize=8, frameon=False, title="planner (taps: mean ± std)", title_fontsize=8)
+    ax.set_title(f"{result.name}: {result.trials} trials per planner, {result.setup.source}", fontsize=9)
     tight_layout(fig)
-    fig.savefig(path)
-    plt.close(fig)
+    return fig
 
 
 def typical(trials) -> object:
@@ -254,12 +260,22 @@ def typical(trials) -> object:
     return next((t for t in trials if t.n_taps == med), trials[0])
 
 
-def trials_figure(result: ExperimentResult, path: Path) -> None:
+#: at most this many planners side by side in a row of trials.png
+TRIALS_COLUMNS = 3
+
+
+def trials_figure(result: ExperimentResult):
     """A typical trial of each planner in the configuration plane (x along the start-goal line, mm;
-    heading, deg): planned taps dotted from the observed pose, executed taps solid."""
+    heading, deg): planned taps dotted from the observed pose, executed taps solid, the goal
+    tolerance shaded; the legend under the panels."""
     plt = _plt()
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
     n = len(result.summaries)
-    fig, axes = plt.subplots(1, n, figsize=(3.0 * n, 3.0), dpi=100, squeeze=False, sharey=True)
+    cols = min(n, TRIALS_COLUMNS)
+    rows = math.ceil(n / cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(3.3 * cols, 2.9 * rows + 0.5), dpi=100, squeeze=False)
     p = result.setup.problem
     start, goal = p.start, p.goal
     axis = goal[:2] - start[:2]
@@ -270,7 +286,7 @@ def trials_figure(result: ExperimentResult, path: Path) -> None:
         return np.column_stack([(q[:, :2] - start[:2]) @ axis * 1e3, np.degrees(q[:, 2])])
 
     tol = p.tolerance
-    for ax, s in zip(axes[0], result.summaries):
+    for ax, s in zip(axes.flat, result.summaries):
         t = typical(result.runs[s.label])
         ex = cs(np.array([t.start] + [tap.execution.final_pose for tap in t.taps]))
         gx = cs(goal)[0]
@@ -278,45 +294,56 @@ def trials_figure(result: ExperimentResult, path: Path) -> None:
                                    2 * tol.position * 1e3, 2 * math.degrees(tol.heading), color="tab:green", alpha=0.3))
         for tap in t.taps:
             seg = cs(np.array([tap.observed_pose, tap.planned.predicted_pose]))
-            ax.plot(seg[:, 0], seg[:, 1], ":", color="grey")
-            ax.plot(seg[1, 0], seg[1, 1], "o", color="lightgrey", ms=4)
-        ax.plot(ex[:, 0], ex[:, 1], "-o", color="black", ms=3)
-        ax.set_title(f"{s.label}: trial {t.index}, {t.n_taps} taps", fontsize=8)
+            ax.plot(seg[:, 0], seg[:, 1], ":", color="tab:blue", lw=1.2)
+            ax.plot(seg[1, 0], seg[1, 1], "o", mfc="none", mec="tab:blue", ms=5)
+        ax.plot(ex[:, 0], ex[:, 1], "-o", color="black", ms=3, lw=1.2)
+        ax.set_title(f"{s.label}: trial {t.index}, {t.n_taps} taps", fontsize=9)
         ax.set_xlabel("x along the start-goal line (mm)", fontsize=8)
-    axes[0][0].set_ylabel("heading (deg)", fontsize=8)
-    tight_layout(fig)
-    fig.savefig(path)
-    plt.close(fig)
+        ax.set_ylabel("heading (deg)", fontsize=8)
+        ax.tick_params(labelsize=8)
+    for ax in list(axes.flat)[n:]:
+        ax.set_visible(False)
+    legend_below(fig, [Line2D([], [], ls=":", color="tab:blue", label="planned tap (from the observed pose)"),
+                       Line2D([], [], ls="", marker="o", mfc="none", mec="tab:blue", label="planned rest pose"),
+                       Line2D([], [], ls="-", marker="o", ms=3, color="black", label="executed (true rest poses)"),
+                       Patch(color="tab:green", alpha=0.3, label="goal tolerance")], ncol=2,
+                 height=0.55 / (2.9 * rows + 0.5))
+    return fig
 
 
-def conjecture_figure(result: ExperimentResult, path: Path) -> None:
-    """Device errors (per tap, lines) against final object errors (per trial, filled): position and heading."""
+def conjecture_figure(result: ExperimentResult):
+    """Small multiples, one row per planner: device errors (per tap, outline) against final object
+    errors (per trial, filled), position (mm) and heading (deg); the legend under the panels."""
     plt = _plt()
-    fig, (a, b) = plt.subplots(1, 2, figsize=(7.0, 3.0), dpi=100)
+    from matplotlib.patches import Patch
+
     conj = result.extra["conjecture"]
+    rows = max(len(conj), 1)
+    fig, axes = plt.subplots(rows, 2, figsize=(7.0, 1.45 * rows + 0.6), dpi=100, squeeze=False, sharex="col")
     top_p = max(max(c.device_position.max(initial=0), c.object_position.max(initial=0)) for c in conj.values()) * 1e3
     top_h = max(max(c.device_heading.max(initial=0), c.object_heading.max(initial=0)) for c in conj.values())
-    bins_p, bins_h = np.linspace(0, max(top_p, 1e-6), 40), np.linspace(0, max(math.degrees(top_h), 1e-6), 40)
-    for j, (label, c) in enumerate(conj.items()):
-        color = f"C{j}"
-        a.hist(c.device_position * 1e3, bins=bins_p, histtype="step", color=color, density=True, label=f"{label}: device")
-        a.hist(c.object_position * 1e3, bins=bins_p, alpha=0.4, color=color, density=True, label=f"{label}: object")
-        b.hist(np.degrees(c.device_heading), bins=bins_h, histtype="step", color=color, density=True)
-        b.hist(np.degrees(c.object_heading), bins=bins_h, alpha=0.4, color=color, density=True)
-    a.set_xlabel("position error (mm)")
-    a.set_ylabel("density")
-    b.set_xlabel("heading error (deg)")
-    a.legend(fontsize=6, frameon=False)
-    fig.suptitle("device error per tap (lines) against final object error per trial (filled)", fontsize=8)
-    tight_layout(fig)
-    fig.savefig(path)
-    plt.close(fig)
+    bins_p, bins_h = np.linspace(0, max(top_p, 1e-6), 30), np.linspace(0, max(math.degrees(top_h), 1e-6), 30)
+    for (a, b), (label, c) in zip(axes, conj.items()):
+        for ax, device, obj, bins in ((a, c.device_position * 1e3, c.object_position * 1e3, bins_p),
+                                      (b, np.degrees(c.device_heading), np.degrees(c.object_heading), bins_h)):
+            ax.hist(device, bins=bins, histtype="step", color="black", density=True)
+            ax.hist(obj, bins=bins, alpha=0.6, color="tab:orange", density=True)
+            ax.tick_params(labelsize=7)
+        a.set_ylabel(f"{label}\ndensity (1/mm)", fontsize=8)
+        b.set_ylabel("density (1/deg)", fontsize=8)
+    axes[-1][0].set_xlabel("position error (mm)", fontsize=8)
+    axes[-1][1].set_xlabel("heading error (deg)", fontsize=8)
+    legend_below(fig, [Patch(fill=False, edgecolor="black", label="device error, per tap"),
+                       Patch(color="tab:orange", alpha=0.6, label="object error at the end, per trial")], ncol=2,
+                 height=0.45 / (1.45 * rows + 0.6))
+    return fig
 
 
-def tradeoff_figure(result: ExperimentResult, path: Path) -> None:
-    """Mean against standard deviation of taps, one point per variant, the frontier joined."""
+def tradeoff_figure(result: ExperimentResult):
+    """Mean against standard deviation of taps, one point per variant, the frontier joined and
+    labelled inside the axes."""
     plt = _plt()
-    fig, ax = plt.subplots(figsize=(6.4, 4.0), dpi=100)
+    fig, ax = plt.subplots(figsize=(6.4, 4.2), dpi=100)
     pts = result.extra["frontier"]
     kinds = sorted({p.kind for p in pts})
     for kind in kinds:
@@ -324,22 +351,22 @@ def tradeoff_figure(result: ExperimentResult, path: Path) -> None:
         ax.scatter([p.taps_mean for p in mine], [p.taps_std for p in mine], label=kind, s=18)
     front = sorted((p for p in pts if p.frontier), key=lambda p: p.taps_mean)
     ax.plot([p.taps_mean for p in front], [p.taps_std for p in front], "-", color="black", lw=0.8, label="frontier")
+    ax.margins(x=0.25, y=0.2)  # room for the labels inside the axes
+    (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
     at: dict = {}  # label the frontier only (the rest are in the report's table), one label per point
     for p in front:
         at.setdefault((p.taps_mean, p.taps_std), []).append(p.label)
-    right = max(p.taps_mean for p in pts)
     for (x, y), labels in at.items():
-        edge = x > right - 0.1 * (right - min(p.taps_mean for p in pts) + 1e-9)
-        ax.annotate(", ".join(labels), (x, y), fontsize=7, xytext=(-3 if edge else 3, 4), textcoords="offset points",
-                    ha="right" if edge else "left")
-    ax.set_xlabel("mean taps")
-    ax.set_ylabel("standard deviation of taps")
-    ax.legend(fontsize=8, frameon=False)
-    ax.set_title(f"{result.trials} trials per point: {result.setup.source} (c: confidence, s: error-model scale)",
-                 fontsize=8)
+        right, top = x > (x0 + x1) / 2, y > (y0 + y1) / 2  # write towards the middle of the axes
+        ax.annotate(", ".join(labels), (x, y), fontsize=7, xytext=(-4 if right else 4, -8 if top else 4),
+                    textcoords="offset points", ha="right" if right else "left", va="top" if top else "bottom")
+    ax.set_xlabel("mean of the taps a trial took (taps)")
+    ax.set_ylabel("standard deviation of the taps (taps)")
+    ax.legend(fontsize=8, frameon=False, loc="best", title="planner kind", title_fontsize=8)
+    ax.set_title(f"{result.trials} trials per point: {result.setup.source}\n"
+                 "labels: c the confidence, s the error-model scale", fontsize=8)
     tight_layout(fig)
-    fig.savefig(path)
-    plt.close(fig)
+    return fig
 
 
 # --------------------------------------------------------------------------- sensitivity
@@ -376,7 +403,7 @@ def sensitivity_text(result: SensitivityResult, command: str = "") -> str:
     return "\n".join(lines)
 
 
-def heat_map_figure(result: SensitivityResult, path: Path) -> None:
+def heat_map_figure(result: SensitivityResult):
     """Fig. 11: the Jacobian's norm (mm, deg) over displacements, the norm-one contour."""
     plt = _plt()
     hm = result.heat_map
@@ -394,5 +421,4 @@ def heat_map_figure(result: SensitivityResult, path: Path) -> None:
     ax.legend(fontsize=8, frameon=False, loc="lower left")
     ax.set_title(result.source, fontsize=9)
     tight_layout(fig)
-    fig.savefig(path)
-    plt.close(fig)
+    return fig
