@@ -71,7 +71,7 @@ def test_defaults_and_shorthands(tmp_path):
 
 
 @pytest.mark.parametrize("edit, expected", [
-    (lambda d: d.update(tolerence=d.pop("tolerance")), "tolerence: unknown key"),
+    (lambda d: d.update(tolerence=d.pop("tolerance")), "tolerence: unknown top-level key (did you mean 'tolerance'?)"),
     (lambda d: d.pop("goal"), "goal: missing"),
     (lambda d: d["tolerance"].pop("heading"), "tolerance.heading: missing"),
     (lambda d: d.update(goal=[0.01, 0.0, "10dgr"]), "goal: "),

@@ -60,9 +60,8 @@ def _failure(plan, file) -> str:
 
     text = f"{file}: {plan.status.value.replace('_', ' ')} ({plan.planner} planner): {plan.message}"
     if plan.status is PlanStatus.INFEASIBLE and plan.best_pose is not None:
-        b = plan.best_pose
-        text += (f"; best reachable pose found: x = {b[0]:+.6f} m, y = {b[1]:+.6f} m, "
-                 f"theta = {math.degrees(b[2]):+.3f} deg")
+        x, y, theta = (round(v, 6) + 0.0 for v in (*plan.best_pose[:2], math.degrees(plan.best_pose[2])))  # no -0
+        text += f"; best reachable pose found: x = {x:+.6f} m, y = {y:+.6f} m, theta = {theta:+.3f} deg"
     return text
 
 

@@ -211,7 +211,10 @@ def _slide(slider: Slider, v0, omega0: float, pose0, rtol: float, pivots: int, b
             return _pivot_on(slider, pose0, twist0, 0.0, y0, None, event, s0, rtol, pivots, budget, 0)
     try:
         if event is None:  # DOP853 without scipy (taptraj.integrate: the same method and steps)
-            run = dop853(rate, 0.0, y0, U_END, rtol, atol)
+            try:
+                run = dop853(rate, 0.0, y0, U_END, rtol, atol)
+            except SolveError as e:  # the step size fell below rounding
+                raise SolveError(f"slide integration failed: {e}") from None
             yU, dense, stuck = run.y, run.solution, False
         else:  # a support point may stick: scipy's event location finds where
             from scipy.integrate import solve_ivp  # imported here: only point supports need it
@@ -514,6 +517,8 @@ def slide_in_time(slider: Slider, v0, omega0: float, pose0=(0.0, 0.0, 0.0), rtol
     try:
         run = dop853(rate, 0.0, y0, t_end, rtol, atol, stop=lambda t, y: speed(y) <= stop_fraction * s0,
                      max_step=half_the_stop)
+    except SolveError as e:  # the step size fell below rounding
+        raise SolveError(f"slide integration failed: {e}") from None
     except _OutOfBudget as e:
         raise SolveError(f"the time-domain slide did not come to rest within {max_evaluations} evaluations: it "
                          f"had slowed to {speed(e.y) / s0:.3g} of its initial speed norm at t = {e.u:.3g} s and turned "
