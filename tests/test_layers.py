@@ -3,6 +3,8 @@
 Each module's imports are read from its source (module level and inside functions alike), so a
 new import that runs up a layer, or between two independent packages of one layer, fails here
 with the file, line and the two layers named. The table below is the one ARCHITECTURE.md draws.
+``from taptraj import solve`` counts as an import of the module the root exports it from, and no
+two modules may import each other (directly or round a loop) when they are imported.
 """
 
 from __future__ import annotations
@@ -54,11 +56,25 @@ def known_modules() -> set[str]:
     return {module_name(p) for p in source_files()}
 
 
-def imports(source: str, module: str, is_package: bool, known: set[str]) -> list[tuple[int, str]]:
-    """(line, imported taptraj module) for every import in ``source`` (of ``module``)."""
+def root_exports() -> dict[str, str]:
+    """The names ``taptraj/__init__.py`` exports lazily (``from taptraj import solve``) and the module
+    each comes from (its ``_EXPORTS`` table): such an import is an import of that module."""
+    tree = ast.parse((ROOT / "taptraj" / "__init__.py").read_text())
+    for node in tree.body:
+        if isinstance(node, ast.Assign) and any(getattr(t, "id", None) == "_EXPORTS" for t in node.targets):
+            return ast.literal_eval(node.value)
+    raise AssertionError("taptraj/__init__.py has no _EXPORTS table")
+
+
+def imports(source: str, module: str, is_package: bool, known: set[str], top_level: bool = False
+            ) -> list[tuple[int, str]]:
+    """(line, imported taptraj module) for every import in ``source`` (of ``module``); with
+    ``top_level`` only those run when the module is imported (not those inside functions)."""
     package = module if is_package else module.rpartition(".")[0]
+    exports = root_exports()
+    tree = ast.parse(source)
     out = []
-    for node in ast.walk(ast.parse(source)):
+    for node in (_run_on_import(tree) if top_level else ast.walk(tree)):
         if isinstance(node, ast.Import):
             out += [(node.lineno, a.name) for a in node.names if a.name.split(".")[0] == "taptraj"]
         elif isinstance(node, ast.ImportFrom):
@@ -71,8 +87,18 @@ def imports(source: str, module: str, is_package: bool, known: set[str]) -> list
                 continue
             for a in node.names:  # ``from taptraj import deadline`` imports the module taptraj.deadline
                 sub = f"{target}.{a.name}"
+                if sub not in known and target == "taptraj" and a.name in exports:
+                    sub = exports[a.name]  # ``from taptraj import solve`` imports taptraj.solving
                 out.append((node.lineno, sub if sub in known else target))
     return out
+
+
+def _run_on_import(node: ast.AST):
+    """The nodes below ``node`` that run when the module is imported: all but function bodies."""
+    for child in ast.iter_child_nodes(node):
+        if not isinstance(child, (ast.FunctionDef, ast.AsyncFunctionDef, ast.Lambda)):
+            yield child
+            yield from _run_on_import(child)
 
 
 def layer_of(module: str) -> tuple[int, str] | None:
@@ -109,6 +135,50 @@ def all_violations() -> list[str]:
     return bad
 
 
+def import_graph() -> dict[str, list[str]]:
+    """Each module -> the taptraj modules it imports when it is imported (module level)."""
+    known = known_modules()
+    graph = {}
+    for path in source_files():
+        module = module_name(path)
+        found = imports(path.read_text(), module, path.name == "__init__.py", known, top_level=True)
+        graph[module] = sorted({t for _, t in found if t in known and t != module})
+    return graph
+
+
+def import_cycles(graph: dict[str, list[str]]) -> list[list[str]]:
+    """The cycles of ``graph`` (module -> modules it imports) as sorted lists of module names:
+    Tarjan's strongly connected components of more than one module."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    cycles = []
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        for w in graph.get(v, ()):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            component = []
+            while True:
+                w = stack.pop()
+                component.append(w)
+                if w == v:
+                    break
+            if len(component) > 1:
+                cycles.append(sorted(component))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return cycles
+
+
 def test_every_module_has_a_layer():
     missing = sorted(m for m in known_modules() if m != "taptraj" and layer_of(m) is None)
     assert not missing, f"modules outside every layer (add them to LAYERS and ARCHITECTURE.md): {missing}"
@@ -117,6 +187,33 @@ def test_every_module_has_a_layer():
 def test_imports_only_point_down():
     bad = all_violations()
     assert not bad, "imports against the layers of ARCHITECTURE.md:\n" + "\n".join(bad)
+
+
+def test_no_import_cycles():
+    cycles = import_cycles(import_graph())
+    assert not cycles, "modules that import each other when imported: " + "; ".join(" <-> ".join(c) for c in cycles)
+
+
+def test_a_cycle_is_found():
+    graph = {"a": ["b"], "b": ["c"], "c": ["a", "d"], "d": [], "e": ["e"]}
+    assert import_cycles(graph) == [["a", "b", "c"]]
+    assert import_cycles({"a": ["b"], "b": ["c"], "c": []}) == []
+
+
+def test_a_lazy_root_export_is_its_module():
+    """``from taptraj import solve`` in the model is an upward import of taptraj.solving."""
+    found = imports("from taptraj import solve, deadline\n", "taptraj.model.sliding", False, known_modules())
+    assert [t for _, t in found] == ["taptraj.solving", "taptraj.deadline"]
+    assert "taptraj.solving is above taptraj.model" in violations("taptraj.model.sliding", found)[0]
+
+
+def test_top_level_imports_leave_out_functions():
+    source = ("import numpy\nfrom taptraj.model import sliding\ndef f():\n    from taptraj.inverse import cone\n"
+              "try:\n    from taptraj.model import shapes\nexcept ImportError:\n    pass\n")
+    known = known_modules()
+    assert [t for _, t in imports(source, "taptraj.planners.exact", False, known, top_level=True)] == \
+        ["taptraj.model.sliding", "taptraj.model.shapes"]
+    assert len(imports(source, "taptraj.planners.exact", False, known)) == 3
 
 
 @pytest.mark.parametrize("module, source, expected", [
