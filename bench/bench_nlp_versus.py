@@ -77,9 +77,9 @@ def replan(repeats: int) -> dict:
     rng = np.random.default_rng(3)
     cpu, wall, ok = [], [], 0
     for _ in range(repeats):
-        landed = plan.taps[0].rest_pose + rng.normal(size=3) * [2e-4, 2e-4, 0.003]
+        observed = plan.taps[0].rest_pose + rng.normal(size=3) * [2e-4, 2e-4, 0.003]
         c0, t0 = time.process_time(), time.perf_counter()
-        sol = planner.replan(landed, plan)
+        sol = planner.replan(observed, plan)
         sol.taps[0].command  # (the command about to be fired)
         cpu.append(time.process_time() - c0)
         wall.append(time.perf_counter() - t0)

@@ -19,7 +19,7 @@ distance sideways). Every planner runs as the feedback policy ``taptraj.policy(p
 * **rest feasible**: after the first tap's draw, can N - 1 taps (the plan's remaining number)
   still reach the goal from the executed pose, in the planners' nominal model? One test for
   every planner (:class:`RestOracle`: the exact planner's cones, or the plain NLP from two warm
-  starts); for a one-tap plan, the executed tap landed within the tolerance. The robust planners
+  starts); for a one-tap plan, the executed tap came to rest within the tolerance. The robust planners
   promise this for errors inside their ellipses.
 * **taps to goal**: the closed loop goes on, each later tap executed with fresh errors from the
   same draw's stream, the policy asked for the next tap from where the object really is, until

@@ -180,10 +180,10 @@ def test_warm_starts_from_a_geometric_plan_and_shifted(planner, paper):
     _agrees(sol, paper.slider, paper.device)
     cold = planner.plan()
     # closed loop: the first tap lands off by a little; re-plan the rest from the shifted solution
-    landed = cold.taps[0].rest_pose + np.array([2e-4, -1e-4, 0.004])
-    again = planner.replan(landed, cold)
+    observed = cold.taps[0].rest_pose + np.array([2e-4, -1e-4, 0.004])
+    again = planner.replan(observed, cold)
     assert again.solved and again.n_taps == 1
-    assert np.allclose(again.values.start, landed)
+    assert np.allclose(again.values.start, observed)
     warm = shifted(cold)
     assert len(warm.taps) == 1 and warm.owner is None
     _agrees(again, paper.slider, paper.device)
@@ -291,7 +291,7 @@ def test_docstring_examples(monkeypatch):
 
 def test_one_tap_is_the_single_tap_planners_inverse(paper):
     """Inside the cone, one tap hitting the goal exactly is unique: the NLP finds the twist of the
-    landed inverse sliding + inverse impact (table, Newton, root search) to collocation accuracy."""
+    inverse sliding + inverse impact (table, Newton, root search) to collocation accuracy."""
     move = np.array([0.008, -0.003, 0.03])
     problem = TapSequenceProblem.of(paper.slider, paper.device, [0, 0, 0.2], np.array([0, 0, 0.2]) + move,
                                     (1e-3, 0.01), ErrorValues(0, 0, 0, 0), objective=Objective.FINAL_ERROR)

@@ -3,7 +3,7 @@ policy, against the paper's planners and their cones, the shooting verifier, and
 nobody has seen.
 
 Agreement is checked with independent means: the exact two-tap planner's answer (ray casting
-through the landed cones) on unseen problems, the landed reachable cone (forward slides of the
+through its cones) on unseen problems, the model's reachable cone (forward slides of the
 scaling-law table) for what one tap can do, and the time-domain verifier for every plan.
 """
 
@@ -106,7 +106,7 @@ def _unseen(rng) -> dict:
 def test_unseen_problems_the_nlp_plans_whenever_the_exact_planner_does_and_one_tap_is_the_cone(tmp_path):
     """Problems written to the schema that nobody has seen: whenever the exact planner (§3.2.1)
     solves one, the NLP does too (verified), with no more taps; and the NLP's one-tap feasibility
-    is the landed reachable cone's (§3.1): a goal at 0.8 of the cone's slope is one NLP tap, one
+    is the model's reachable cone's (§3.1): a goal at 0.8 of the cone's slope is one NLP tap, one
     at 1.3 of it (beyond the tolerance's slack) is refused by IPOPT."""
     rng = np.random.default_rng(909)
     outcomes = []
@@ -122,7 +122,7 @@ def test_unseen_problems_the_nlp_plans_whenever_the_exact_planner_does_and_one_t
             assert len(nlp.taps) <= len(exact.taps)
         for t in nlp.taps:
             assert np.hypot(*t.mismatch[:2]) < POS and abs(t.mismatch[2]) < HEAD
-        # one tap: the NLP against the landed cone, in a random direction from the start
+        # one tap: the NLP against the model's reachable cone, in a random direction from the start
         S = TapModel.for_problem(p).cone(p.start, 0.0).half_width
         task = TapSequenceProblem.from_problem(p)
         planner = NlpPlanner(task)

@@ -16,7 +16,7 @@ policies. ``success_rate``
 is the truth (the true final pose within the tolerance), ``observed_success_rate`` the camera's
 verdict, the paper's measure. ``setbacks`` counts, per trial, the taps after which the planner
 expected at least as many taps as before that tap (its own tally did not go down by one: the
-tap landed where the plan needed re-planning, e.g. outside the goal's backprojection).
+tap left the object where the plan needed re-planning, e.g. outside the goal's backprojection).
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Shooting check of an NLP solution: its commands fired through the landed forward model.
+"""Shooting check of an NLP solution: its commands fired through the forward model.
 
 Every tap's device command is simulated by :func:`taptraj.model.device.simulate_command`
 (first contact, Routh impact, then the slide integrated by scipy in log-speed time with the exact

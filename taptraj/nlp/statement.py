@@ -32,7 +32,7 @@ Notation as in :mod:`taptraj.nlp.transcription` (k = 0 .. N-1 the tap index; wor
   likewise in heading). ``robust=True`` makes these constraints (then the friction cones of
   taps 1 .. N-1 are left out: the previous tap's margin holds each inside its cone with room to
   spare, and the duplicate active constraints slowed IPOPT); either way each tap's margin is
-  reported. S is a parameter set per solve from the landed reachable cone
+  reported. S is a parameter set per solve from the model's reachable cone
   (:func:`cone_half_width`; a collocated slide at the friction cone's edge, tried first, coupled
   every margin to 96 more variables and doubled the cold iterations). The margins' smooth
   ``|.|`` is ``sqrt(x^2 + e^2)`` with e 1e-4 of the object's size (lengths) or 1e-3 of the
@@ -105,7 +105,7 @@ class TapSequenceStatement:
         wp = conf * sig_d * dN
         wh = conf * sig_r * abs_aN
         margins: list[dict] = []
-        # the reachable cone's half-width (rad/m), set per solve from the landed cone
+        # the reachable cone's half-width (rad/m), set per solve from the model's reachable cone
         cone_slope = None
         if tx.axisymmetric:
             cone_slope = tx.p["cone_slope"] = tx.opti.parameter()

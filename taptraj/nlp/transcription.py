@@ -21,12 +21,12 @@ inertia about the centre of mass):
   striker velocity that produces ``P`` is :func:`~taptraj.model.impact.striker_velocity_for_impulse`
   (Poisson restitution, contact stuck from the end of compression: exact for disks), and its
   squared speed lies in the device's range. The command itself (device pose and speed) is
-  recovered after the solve by the landed inverse impact
+  recovered after the solve by the inverse impact
   (:func:`~taptraj.inverse.command.command_for_twist`).
-* **Slides.** Each slide is collocated in u = ln(s0/s) (:mod:`taptraj.nlp.mesh`) with the landed
-  rates :func:`~taptraj.model.sliding.rate_in_u` and closed by the landed
+* **Slides.** Each slide is collocated in u = ln(s0/s) (:mod:`taptraj.nlp.mesh`) with the forward
+  model's rates :func:`~taptraj.model.sliding.rate_in_u` and closed by its
   :func:`~taptraj.model.sliding.frozen_tail` — the same functions the simulator integrates, on
-  CasADi symbols. Since every landed law is homogeneous, the state is collocated *per unit
+  CasADi symbols. Since every law the NLP takes is homogeneous, the state is collocated *per unit
   s0^2*: ``z = (xi, eta, Theta, n)`` with the centre-of-mass displacement ``s0^2 (xi, eta)``, the
   heading ``theta_k + s0^2 Theta`` and ``n`` the unit twist direction; ``s0`` (speed norm
   ``sqrt(|v0|^2 + (rho omega0)^2)``) is a variable with ``s0^2`` equal to the twist's, and
@@ -204,7 +204,7 @@ class TapSequenceNLP:
 
     # ----------------------------------------------------------------- the physics, as Functions
     def _functions(self):
-        """The landed rates and tail on SX symbols, wrapped once as CasADi Functions."""
+        """The forward model's rates and tail on SX symbols, wrapped once as CasADi Functions."""
         body = self.slider.body
         mu, ts = ca.SX.sym("mu"), ca.SX.sym("torque_scale")
         if self.slider.law is None:
