@@ -24,21 +24,19 @@ Notation as in :mod:`taptraj.nlp.transcription` (k = 0 .. N-1 the tap index; wor
   ``W = c sqrt((S sd_k)^2 + (sigma_r alpha_k)^2)``. The distance error ``sd_k`` is taken in its
   worst direction, ``sqrt(sigma_t^2 + sigma_l^2) d_k``, not projected on the next tap's direction:
   the projection rewards taps at right angles to the previous one (its distance error then only
-  turns the next tap, which an axisymmetric object does not mind), which made the robust NLP
-  nonconvex around the start-goal line where every warm start lies: on the shipped paper task
-  the five-tap cold solve hit 300 iterations instead of 29, and warm re-solves took a median of
-  235 iterations instead of 7 (``bench/bench_nlp.py``'s setup). For the last tap the whole
+  turns the next tap, which an axisymmetric object does not mind), which makes the robust NLP
+  nonconvex around the start-goal line where every warm start lies (measured in
+  ``docs/benchmarks.md``, the NLP's formulation). For the last tap the whole
   ellipse must fit in the tolerance (``|miss| + c sqrt(sigma_t^2 + sigma_l^2) d_N <= tol_p`` and
   likewise in heading). ``robust=True`` makes these constraints (then the friction cones of
   taps 1 .. N-1 are left out: the previous tap's margin holds each inside its cone with room to
-  spare, and the duplicate active constraints slowed IPOPT); either way each tap's margin is
+  spare, and duplicate active constraints slow IPOPT); either way each tap's margin is
   reported. S is a parameter set per solve from the model's reachable cone
-  (:func:`cone_half_width`; a collocated slide at the friction cone's edge, tried first, coupled
-  every margin to 96 more variables and doubled the cold iterations). The margins' smooth
-  ``|.|`` is ``sqrt(x^2 + e^2)`` with e 1e-4 of the object's size (lengths) or 1e-3 of the
-  heading tolerance (angles): IPOPT diverged with e near 0, and the exact alternatives
-  (``|miss| <= tol - w`` squared, four linear heading constraints, ``h^2 >= W^2``) took 2.5 times
-  the cold iterations.
+  (:func:`cone_half_width`; not a collocated slide at the friction cone's edge, which couples
+  every margin to more variables). The margins' smooth ``|.|`` is ``sqrt(x^2 + e^2)`` with e 1e-4
+  of the object's size (lengths) or 1e-3 of the heading tolerance (angles): IPOPT diverges with e
+  near 0, and the exact alternatives (``|miss| <= tol - w`` squared, four linear heading
+  constraints, ``h^2 >= W^2``) take more iterations (both measured in ``docs/benchmarks.md``).
 """
 
 from __future__ import annotations

@@ -49,8 +49,8 @@ inertia about the centre of mass):
 
 IPOPT: exact Hessian by default (``hessian="limited-memory"`` is the quasi-Newton option), the
 MX graph expanded to SX (``expand``). ``jit=True`` instead compiles the collocated rates (one
-C function and its derivatives, a few seconds once; needs gcc) and keeps the rest as MX: compiling
-the whole expanded NLP took minutes, for no gain. Each slide is one mapped call of the rates and
+C function and its derivatives, a few seconds once; needs gcc) and keeps the rest as MX (compiling
+the whole expanded NLP costs minutes and gains nothing). Each slide is one mapped call of the rates and
 one matrix equality ``rates diag(h) = [z0, Z] D`` (a small graph either way).
 """
 
