@@ -28,6 +28,7 @@ from math import comb
 
 import numpy as np
 
+from taptraj.geometry import signed_area
 from taptraj.model.shapes import Body, Disk, Polygon, Support
 
 
@@ -341,7 +342,7 @@ class PolygonFriction(FrictionLaw):
         w = np.roll(v, -1, axis=0)
         e = w - v
         length = np.hypot(e[:, 0], e[:, 1])
-        area = np.sum(v[:, 0] * w[:, 1] - w[:, 0] * v[:, 1]) / 2
+        area = signed_area(v)
         size = float(np.max(np.hypot(v[:, 0], v[:, 1])))
         pts, wts = _fan_gauss_rule(v, self.gauss_order)
         far = PointSupportFriction(pts, wts)

@@ -29,6 +29,11 @@ from taptraj.model.shapes import Body, com_world
 ANGLE_TOL = 1e-10
 
 
+def cone_half_angle(mu: float) -> float:
+    """Half-angle (rad) of the friction cone of coefficient ``mu``: ``atan(mu)``."""
+    return math.atan(mu)
+
+
 def in_cone(direction: float, normal_angle: float, half_angle: float, tol: float = ANGLE_TOL) -> bool:
     """Whether world angle ``direction`` (rad) lies within ``half_angle`` (+ ``tol``) of ``normal_angle``."""
     return abs(wrap_angle(direction - normal_angle)) <= half_angle + tol
@@ -65,7 +70,7 @@ class FrictionCone:
 
     @property
     def half_angle(self) -> float:
-        return math.atan(self.mu)
+        return cone_half_angle(self.mu)
 
     @property
     def normal_angle(self) -> float:

@@ -33,6 +33,7 @@ import numpy as np
 
 from taptraj.errors import InfeasibleError, SolveError
 from taptraj.geometry import cross, perp
+from taptraj.model.friction_cone import cone_half_angle
 from taptraj.model.impulse import contact_inverse_mass_nt, contact_matrix, impulse_twist
 from taptraj.model.shapes import Body, com_world
 
@@ -88,7 +89,7 @@ class Striker:
     @property
     def half_angle(self) -> float:
         """Half-angle of the friction cone, atan(mu) (rad)."""
-        return math.atan(self.mu)
+        return cone_half_angle(self.mu)
 
     @property
     def width(self) -> float:

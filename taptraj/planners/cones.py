@@ -17,6 +17,7 @@ from taptraj.errors import InfeasibleError
 from taptraj.geometry import clip_convex, polygon_area
 from taptraj.inverse.cone import ReachableCone, reachable_cone
 from taptraj.model.device import TappingDevice
+from taptraj.model.friction_cone import disk_ratio_limit
 from taptraj.model.shapes import Disk
 from taptraj.model.slider import Slider
 
@@ -78,7 +79,7 @@ def study_cone(slider: Slider, device: TappingDevice, direction: float = 0.0, he
     fp = slider.body.footprint
     if isinstance(fp, Disk) and slider.axisymmetric:
         mu = device.striker.mu
-        check = (cone.ratio_limit * fp.radius, 2 * mu / math.sqrt(1 + mu * mu))
+        check = (cone.ratio_limit * fp.radius, disk_ratio_limit(1.0, 0.5, mu))  # the uniform disk's: rho^2 = R^2 / 2
     if goal is None:
         return ConeStudy(cone, uniform_disk_limit=check)
     goal = np.asarray(goal, dtype=float)
