@@ -35,7 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from taptraj.model.friction import PointSupportFriction, TorqueScaled
-from taptraj.geometry import rotate, rotation, unrotate
+from taptraj.geometry import perp, rotate, rotation, unrotate
 from taptraj.model.slider import Slider
 
 
@@ -115,7 +115,7 @@ def pivot_about(slider: Slider, support: PointSupport, j: int, sign: float) -> P
     c = support.torque_scale
     rho2 = slider.body.inertia / slider.body.mass
     alpha = c * k * (t_o - (rj[0] * f_o[1] - rj[1] * f_o[0])) / (rho2 + c * float(rj @ rj))
-    A = -alpha * np.array([-rj[1], rj[0]]) / k - f_o
+    A = -alpha * perp(rj) / k - f_o
     return Pivot(j, rj.copy(), float(sign), float(alpha), A, rj / k, float(w[j]))
 
 

@@ -39,6 +39,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from taptraj.errors import InfeasibleError
+from taptraj.geometry import perp, unit
 from taptraj.model.device import Command, TappingDevice, simulate_command
 from taptraj.model.impact import routh_impulse_decoupled
 from taptraj.model.impulse import contact_inverse_mass_nt, impulse_twist
@@ -87,8 +88,8 @@ def disk_point_twist_jacobian(slider: Slider, device: TappingDevice, command: Co
     st = device.striker
     V = float(command.speed)
     px, py, psi = (float(q) for q in command.pose)
-    h = np.array([math.cos(psi), math.sin(psi)])
-    hp = np.array([-h[1], h[0]])
+    h = unit(psi)
+    hp = perp(h)
     p = np.array([px, py]) - np.asarray(pose0, float)[:2]
     b = float(p @ hp)
     s = b / R
