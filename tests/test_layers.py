@@ -189,6 +189,44 @@ def test_imports_only_point_down():
     assert not bad, "imports against the layers of ARCHITECTURE.md:\n" + "\n".join(bad)
 
 
+def third_party(source: str, name: str) -> list[int]:
+    """Lines of ``source`` that import the package ``name`` (module level or inside functions)."""
+    lines = []
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.Import):
+            lines += [node.lineno for a in node.names if a.name.split(".")[0] == name]
+        elif isinstance(node, ast.ImportFrom) and not node.level and (node.module or "").split(".")[0] == name:
+            lines.append(node.lineno)
+    return lines
+
+
+def test_only_viz_imports_rerun():
+    """Core code takes an optional logger and never imports rerun itself (ARCHITECTURE.md)."""
+    bad = [f"{module_name(p)}:{line}" for p in source_files() if not module_name(p).startswith("taptraj.viz")
+           for line in third_party(p.read_text(), "rerun")]
+    assert not bad, "rerun imported outside viz/: " + ", ".join(bad)
+
+
+@pytest.mark.parametrize("package", ["taptraj.viz", "taptraj.cli.interrupts"])
+def test_imports_nothing_of_taptraj(package):
+    """viz/ (the Rerun layer) and the Ctrl-C handler, installed before anything heavy, import
+    nothing of taptraj but themselves."""
+    known = known_modules()
+    bad = []
+    for path in source_files():
+        module = module_name(path)
+        if module == package or module.startswith(package + "."):
+            bad += [f"{module}:{line} imports {target}" for line, target in
+                    imports(path.read_text(), module, path.name == "__init__.py", known)
+                    if not (target == package or target.startswith(package + "."))]
+    assert not bad, "\n".join(bad)
+
+
+def test_third_party_imports_are_found():
+    source = "import rerun as rr\ndef f():\n    from rerun.blueprint import Blueprint\nimport numpy\nfrom . import rerun\n"
+    assert third_party(source, "rerun") == [1, 3]
+
+
 def test_no_import_cycles():
     cycles = import_cycles(import_graph())
     assert not cycles, "modules that import each other when imported: " + "; ".join(" <-> ".join(c) for c in cycles)
