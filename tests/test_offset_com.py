@@ -124,3 +124,20 @@ def test_planned_tap_on_an_offset_com_disk_lands_in_the_independent_simulator():
     v, w = imp.object_velocity, imp.object_omega
     L = s.body.inertia * w + s.body.mass * ((c - p)[0] * v[1] - (c - p)[1] * v[0])
     assert abs(L) < 1e-13
+
+
+@settings(max_examples=30, deadline=None)
+@given(com=coms, theta=st.floats(-math.pi, math.pi), vx=st.floats(-1, 1), vy=st.floats(-1, 1), omega=st.floats(-20, 20))
+def test_the_com_twist_is_the_rate_of_the_com_pose(com, theta, vx, vy, omega):
+    """A body moving with the footprint centre's twist (vx, vy, omega): its centre of mass (by
+    com_pose, which knows no twists) moves at com_twist's velocity (central differences), and
+    footprint_twist undoes it."""
+    from taptraj.model.shapes import com_pose, com_twist, footprint_twist
+
+    body = body_with_com("disk", com).body
+    h = 1e-6
+    pose = lambda t: np.array([0.1 + vx * t, -0.2 + vy * t, theta + omega * t])  # noqa: E731
+    rate = (com_pose(body, pose(h)) - com_pose(body, pose(-h))) / (2 * h)
+    tw = com_twist([vx, vy, omega], theta, body.com)
+    assert np.allclose(tw, rate, atol=1e-7)
+    assert np.allclose(footprint_twist(tw, theta, body.com), [vx, vy, omega], atol=1e-15)

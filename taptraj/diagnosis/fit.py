@@ -46,7 +46,7 @@ from taptraj.errors import TaptrajError
 from taptraj.geometry import wrap_angle
 from taptraj.model.effects import CATALOGUE, Model, Stage, apply_all
 from taptraj.model.impact import planar_impact
-from taptraj.model.shapes import rotation
+from taptraj.model.shapes import com_twist, footprint_twist, rotation
 from taptraj.model.sliding import slide_batch
 
 #: integration tolerance and end of the integrated range (u = ln(s0/s)) of the fit's slides
@@ -108,21 +108,10 @@ def record(m: Measurement, rho: float) -> TrialRecord:
         pose0 = tr.pose[first]
     tau, poses = tr.t[first:] - tr.start, tr.pose[first:]
     v = m.twist0 if m.moved else np.array([1e-3, 0.0, 0.0])
-    centre = com_to_centre(v, pose0[2], (0.0, 0.0))  # m.twist0 is measured with com = 0 here
+    centre = footprint_twist(v, pose0[2], (0.0, 0.0))  # m.twist0 is measured with com = 0 here
     tw = np.array([centre[0], centre[1], rho * centre[2]])
     guess = np.concatenate([tw, [0.0, 0.0]]) if tr.tap is not None else np.concatenate([tw, [0.0], pose0])
     return TrialRecord(m, tau, poses, np.asarray(pose0, float), guess)
-
-
-def centre_to_com(twist, theta: float, com) -> np.ndarray:
-    """Footprint-centre twist (vx, vy, omega) -> centre-of-mass twist (world frame)."""
-    rc = rotation(theta) @ np.asarray(com, float)
-    return np.array([twist[0] - twist[2] * rc[1], twist[1] + twist[2] * rc[0], twist[2]])
-
-
-def com_to_centre(twist, theta: float, com) -> np.ndarray:
-    rc = rotation(theta) @ np.asarray(com, float)
-    return np.array([twist[0] + twist[2] * rc[1], twist[1] - twist[2] * rc[0], twist[2]])
 
 
 def impact_twists(model: Model, recs: list[TrialRecord], rho: float) -> np.ndarray:
@@ -137,7 +126,7 @@ def impact_twists(model: Model, recs: list[TrialRecord], rho: float) -> np.ndarr
         R = rotation(th)
         imp = planar_impact(b.mass, b.inertia, R @ (tap.point - b.com), R @ tap.normal, tap.striker_velocity,
                             model.striker)
-        c = com_to_centre([*imp.object_velocity, imp.object_omega], th, b.com)
+        c = footprint_twist([*imp.object_velocity, imp.object_omega], th, b.com)
         out[j] = [c[0], c[1], rho * c[2]]
     return out
 
@@ -151,7 +140,7 @@ def _slides(model: Model, cols: list[tuple[np.ndarray, np.ndarray, float, np.nda
     com = model.slider.body.com
     tw, p0, tt = [], [], []
     for v, pose0, ell, times in cols:
-        c = centre_to_com([v[0], v[1], v[2] / rho], pose0[2], com)
+        c = com_twist([v[0], v[1], v[2] / rho], pose0[2], com)
         k = np.exp(0.5 * ell)
         if not np.all(np.isfinite(c)) or np.hypot(np.hypot(c[0], c[1]), rho * c[2]) < 1e-9:
             c = np.array([1e-9, 0.0, 0.0])

@@ -22,8 +22,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from taptraj.diagnosis.fit import TrialRecord, centre_to_com, impact_twists
+from taptraj.diagnosis.fit import TrialRecord, impact_twists
 from taptraj.model.effects import Model
+from taptraj.model.shapes import com_twist
 from taptraj.model.sliding import slide_batch
 
 #: trials whose measured rotation is below this (rad) are left out of the rotation error in %
@@ -64,7 +65,7 @@ def end_to_end(model: Model, recs: list[TrialRecord], e: np.ndarray, rho: float)
         else:
             v = rec.guess[:3]
             pose0 = rec.guess[4:7]
-        c = centre_to_com([v[0], v[1], v[2] / rho], pose0[2], com)
+        c = com_twist([v[0], v[1], v[2] / rho], pose0[2], com)
         if np.hypot(np.hypot(c[0], c[1]), rho * c[2]) < 1e-9:
             c = np.array([1e-9, 0.0, 0.0])
         tw.append(c)

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from taptraj.diagnosis.experiment import Trial
-from taptraj.model.shapes import rotation
+from taptraj.model.shapes import com_twist
 
 #: fraction of the measured slide duration used to fit the initial twist, and the fewest samples
 WINDOW = 0.3
@@ -167,9 +167,7 @@ def measure(trial: Trial, rho: float, com=(0.0, 0.0), floor=NOISE_FLOOR, sigma=N
         cinv = np.linalg.pinv(A.T @ A)
         var = cinv[1, 1]
         pose0_cov = np.diag(sigma**2 * cinv[0, 0])
-    # centre-of-mass velocity: v_com = v_centre + omega z x R(theta) com
-    rc = rotation(pose0[2]) @ np.asarray(com, float)
-    twist0 = np.array([v[0] - v[2] * rc[1], v[1] + v[2] * rc[0], v[2]])
+    twist0 = com_twist(v, pose0[2], com)  # the centre of mass's
     twist_cov = np.diag(sigma**2 * var)
     pt, ps, po = velocity_profiles(t[: i_stop + 1], p[: i_stop + 1])
     # the last few samples of motion hide under the noise: extrapolate the (nearly linear) speed

@@ -8,8 +8,9 @@ from pathlib import Path
 import numpy as np
 
 from taptraj.diagnosis.diagnose import NONE, UNEXPLAINED, Diagnosis
-from taptraj.diagnosis.fit import centre_to_com, impact_twists
+from taptraj.diagnosis.fit import impact_twists
 from taptraj.diagnosis.gap import CHANNELS
+from taptraj.model.shapes import com_twist
 from taptraj.model.sliding import slide_batch
 from taptraj.plotting import tight_layout
 
@@ -127,7 +128,7 @@ def predicted_profiles(model, recs, rho: float, times: list[np.ndarray]):
     tw, p0, tt = [], [], []
     for j, r in enumerate(recs):
         v, pose0 = (imp[j], r.pose0) if r.tapped else (r.guess[:3], r.guess[4:7])
-        tw.append(centre_to_com([v[0], v[1], v[2] / rho], pose0[2], model.slider.body.com))
+        tw.append(com_twist([v[0], v[1], v[2] / rho], pose0[2], model.slider.body.com))
         p0.append(pose0)
         t = np.asarray(times[j], float)
         tt.append(np.concatenate([t, np.maximum(t - dt, 0.0), t + dt]))

@@ -325,6 +325,20 @@ def footprint_pose(body: Body, com: np.ndarray) -> np.ndarray:
     return np.stack([q[..., 0] - dx, q[..., 1] - dy, th], axis=-1)
 
 
+def com_twist(twist, theta: float, com) -> np.ndarray:
+    """Centre-of-mass twist (3,) from the footprint centre's twist ``(vx, vy, omega)`` (m/s, m/s,
+    rad/s, world frame) of a body at heading ``theta`` whose centre of mass sits at the body-frame
+    offset ``com`` (2,) (m): ``v_com = v_centre + omega z x R(theta) com``."""
+    rc = rotation(theta) @ np.asarray(com, float)
+    return np.array([twist[0] - twist[2] * rc[1], twist[1] + twist[2] * rc[0], twist[2]])
+
+
+def footprint_twist(twist, theta: float, com) -> np.ndarray:
+    """The footprint centre's twist (3,) from the centre-of-mass twist: :func:`com_twist` undone."""
+    rc = rotation(theta) @ np.asarray(com, float)
+    return np.array([twist[0] + twist[2] * rc[1], twist[1] - twist[2] * rc[0], twist[2]])
+
+
 def default_inertia(footprint: Footprint, mass: float, com=(0.0, 0.0)) -> float:
     """The uniform lamina's moment of inertia moved to the centre of mass (kg m^2).
 
