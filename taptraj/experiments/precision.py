@@ -26,6 +26,7 @@ from taptraj.experiments.positioning import ExperimentResult, planner_variants, 
 from taptraj.experiments.setup import Setup
 from taptraj.geometry import wrap_angle
 from taptraj.planners.tapmodel import TapModel
+from taptraj.problem import GoalError
 
 PAPER: dict[str, str] = {
     "exact": "every trial succeeded; a typical trial took 5-6 taps",
@@ -89,8 +90,9 @@ def conjecture(setup: Setup, label: str, trials) -> Conjecture:
             except TaptrajError:  # the aim needs a speed outside the device's range unrounded: no reference
                 continue
             placed = tap.execution.command.pose
-            dpos.append(math.hypot(placed[0] - ideal.pose[0], placed[1] - ideal.pose[1]))
-            dhead.append(abs(wrap_angle(float(placed[2] - ideal.pose[2]))))
+            miss = GoalError.between(ideal.pose, placed)  # the rounded placement against the ideal one
+            dpos.append(miss.position)
+            dhead.append(miss.heading)
     return Conjecture(label, np.array(dpos), np.array(dhead), np.array([t.error.position for t in trials]),
                       np.array([t.error.heading for t in trials]))
 
