@@ -64,7 +64,7 @@ def verify(problem: Problem, plan: Plan, logger=None, rtol: float = RTOL) -> Pla
         pose = s.final_pose
     tol = problem.tolerance
     err = tol.error(pose, problem.goal)
-    ok = broken is None and err.position <= tol.position and err.heading <= tol.heading
+    ok = broken is None and err.within(tol)
     if ok:
         status = PlanStatus.SOLVED
         message = (f"verified: {len(taps)} tap(s) re-simulated, final pose {err.position * 1e3:.3g} mm and "
