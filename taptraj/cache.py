@@ -15,13 +15,16 @@ go to a temporary file in the folder, then ``os.replace``: atomic, so concurrent
 entry each leave a whole file and readers never see half of one. A cache that cannot be written
 (read-only, full disk) is skipped silently: it only saves time.
 
-``taptraj cache info`` and ``taptraj cache clear`` show and empty it (:func:`info`, :func:`clear`).
+``taptraj cache info`` and ``taptraj cache clear`` show and empty it (:func:`info`, :func:`clear`); both
+touch only files named as taptraj names its entries, so a cache folder pointed at a folder of the
+user's never loses the user's files.
 """
 
 from __future__ import annotations
 
 import hashlib
 import os
+import re
 import sys
 import tempfile
 from collections.abc import Callable
@@ -31,6 +34,9 @@ from pathlib import Path
 #: bump when the layout of entries changes (old entries are then misses)
 FORMAT = 1
 _SUFFIX = ".npz"
+#: the names taptraj gives its entries (KIND-<40 hex>.npz) and its temporary files (.tmp-*.npz): the only
+#: files ``info`` counts and ``clear`` deletes, whatever else the folder holds (a user's own .npz files)
+_ENTRY = re.compile(r"[a-z][a-z-]*-[0-9a-f]{40}\.npz|\.tmp-[a-z0-9_]{8}\.npz")
 _ROOT = Path(__file__).resolve().parent
 
 
@@ -83,9 +89,9 @@ def load(kind: str, key, names: tuple[str, ...]):
 
     text = _key_text(kind, key)
     path = _entry(kind, text)
-    if path is None or not path.is_file():
-        return None
     try:
+        if path is None or not path.is_file():
+            return None
         with np.load(path, allow_pickle=False) as z:
             if str(z["_key"]) != text:
                 return None
@@ -140,10 +146,14 @@ class CacheInfo:
 
 
 def _files() -> list[Path]:
+    """taptraj's entries and temporary files in the cache folder (none if it is off or unusable)."""
     folder = cache_dir()
-    if folder is None or not folder.is_dir():
+    try:
+        if folder is None or not folder.is_dir():
+            return []
+        return [f for f in folder.iterdir() if _ENTRY.fullmatch(f.name) and f.is_file()]
+    except OSError:  # a name too long, a folder that cannot be listed: nothing of taptraj's is there
         return []
-    return [f for f in folder.iterdir() if f.suffix == _SUFFIX and f.is_file()]
 
 
 def info() -> CacheInfo:
@@ -153,9 +163,12 @@ def info() -> CacheInfo:
     for f in _files():
         if f.name.startswith(".tmp-"):
             continue
+        try:
+            size += f.stat().st_size
+        except FileNotFoundError:  # another process removed it meanwhile
+            continue
         kind = f.name.rsplit("-", 1)[0]
         entries[kind] = entries.get(kind, 0) + 1
-        size += f.stat().st_size
     return CacheInfo(cache_dir(), dict(sorted(entries.items())), size)
 
 

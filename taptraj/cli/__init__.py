@@ -117,6 +117,9 @@ def _main(argv: list[str] | None) -> int:
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
     except OSError as e:
+        if e.errno in _PATH_FAILURES and e.filename is not None:  # a path checked nowhere else: still one line
+            print(f"{name}: error: {e.filename}: {e.strerror}; choose another path", file=sys.stderr)
+            return 2
         if e.errno not in _WRITE_FAILURES:
             return _internal(name, e)
         print(f"{name}: error: cannot write the output ({e.strerror}); nothing written", file=sys.stderr)
@@ -133,6 +136,9 @@ def _main(argv: list[str] | None) -> int:
 #: errors of a write that the machine, not taptraj, causes (a full disk or quota, a device error):
 #: one line, exit code 2
 _WRITE_FAILURES = {errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EIO, errno.EROFS}
+#: errors of a path the user gave that the system refuses to look up or open (a name too long, a loop of
+#: links, no permission): one line naming the path, exit code 2
+_PATH_FAILURES = {errno.ENAMETOOLONG, errno.ELOOP, errno.EACCES, errno.EPERM}
 
 
 def _internal(name: str, e: Exception) -> int:

@@ -91,6 +91,11 @@ def _probe(folder: Path, flag: str, shown: Path) -> None:
         raise TaptrajError(f"{flag} {shown}: cannot create files in {folder} ({e.strerror or e})") from None
 
 
+def _path_error(flag: str, path, e: OSError) -> TaptrajError:
+    """The one-line error for a path the system cannot even look up (a name too long, a loop of links)."""
+    return TaptrajError(f"{flag} {path}: unusable path ({e.strerror or e}); choose another path")
+
+
 def claim_folder(path: Path, flag: str, force: bool = False) -> Path:
     """Check an output folder before any work and claim it: new (its parent a directory that takes
     new files), or an empty directory (any directory with ``force``) that takes new files. If the
@@ -102,7 +107,13 @@ def claim_folder(path: Path, flag: str, force: bool = False) -> Path:
     TaptrajError
         One line naming ``flag`` and the path.
     """
-    path = Path(path)
+    try:
+        return _claim_folder(Path(path), flag, force)
+    except OSError as e:
+        raise _path_error(flag, path, e) from None
+
+
+def _claim_folder(path: Path, flag: str, force: bool) -> Path:
     if os.path.lexists(path) and not path.is_dir():
         raise TaptrajError(f"{flag} {path}: exists and is not a folder; choose another path")
     if path.is_dir():
@@ -191,26 +202,34 @@ def check_outputs(args: argparse.Namespace) -> Outputs:
     existed = {}
     for dest, p in paths.items():
         flag = _flag(dest)
-        real_path = os.path.realpath(p)
-        if real_path in seen:
-            raise TaptrajError(f"{flag} {p}: the same file as {seen[real_path]}; give each output its own file")
-        if real_path in inputs:
-            raise TaptrajError(f"{flag} {p}: the same file as the input {inputs[real_path]!r}; choose another path")
-        seen[real_path] = f"{flag} {p}"
-        parent = p.parent
-        if not parent.is_dir():
-            why = "does not exist" if not parent.exists() else "is not a directory"
-            raise TaptrajError(f"{flag} {p}: directory {parent} {why}")
-        if p.is_dir():
-            raise TaptrajError(f"{flag} {p}: is a directory; give a file name")
-        exists = os.path.lexists(p)
-        if exists and not p.is_file():
-            raise TaptrajError(f"{flag} {p}: exists and is not a regular file; choose another path")
-        if exists and not force:
-            raise TaptrajError(f"{p}: exists; refusing to overwrite (pass --force or choose another path)")
-        _probe(parent, flag, p)  # can we create files there? (a read-only directory, /proc, a full disk)
-        existed[dest] = exists
+        try:
+            existed[dest] = _check_output(p, flag, force, seen, inputs)
+        except OSError as e:
+            raise _path_error(flag, p, e) from None
     return Outputs(paths, existed)
+
+
+def _check_output(p: OutputPath, flag: str, force: bool, seen: dict[str, str], inputs: dict[str, str]) -> bool:
+    """Check one output path (see :func:`check_outputs`); whether it exists already."""
+    real_path = os.path.realpath(p)
+    if real_path in seen:
+        raise TaptrajError(f"{flag} {p}: the same file as {seen[real_path]}; give each output its own file")
+    if real_path in inputs:
+        raise TaptrajError(f"{flag} {p}: the same file as the input {inputs[real_path]!r}; choose another path")
+    seen[real_path] = f"{flag} {p}"
+    parent = p.parent
+    if not parent.is_dir():
+        why = "does not exist" if not parent.exists() else "is not a directory"
+        raise TaptrajError(f"{flag} {p}: directory {parent} {why}")
+    if p.is_dir():
+        raise TaptrajError(f"{flag} {p}: is a directory; give a file name")
+    exists = os.path.lexists(p)
+    if exists and not p.is_file():
+        raise TaptrajError(f"{flag} {p}: exists and is not a regular file; choose another path")
+    if exists and not force:
+        raise TaptrajError(f"{p}: exists; refusing to overwrite (pass --force or choose another path)")
+    _probe(parent, flag, p)  # can we create files there? (a read-only directory, /proc, a full disk)
+    return exists
 
 
 def _is_file(v) -> bool:

@@ -180,10 +180,14 @@ def load_experiment(folder: str | Path, skip_bad: bool = False, allow_outside: b
     must lie inside the folder (:func:`trial_path`) unless ``allow_outside``.
     """
     folder = Path(folder)
-    if not folder.is_dir():
+    try:
+        is_folder, has_yaml = folder.is_dir(), (folder / "experiment.yaml").is_file()
+    except (OSError, ValueError) as e:  # a name too long, a NUL
+        raise ConfigError(f"{folder}: not an experiment folder ({getattr(e, 'strerror', None) or e})") from None
+    if not is_folder:
         raise ConfigError(f"{folder}: not an experiment folder (no such directory)")
     yml = folder / "experiment.yaml"
-    if not yml.is_file():
+    if not has_yaml:
         raise ConfigError(f"{folder}: no experiment.yaml")
     spec = validate(ExperimentSpec, read_yaml(yml), str(yml))
     body = build_body(spec.object, str(yml))
@@ -208,41 +212,64 @@ def load_experiment(folder: str | Path, skip_bad: bool = False, allow_outside: b
 def read_poses(path: Path) -> tuple[np.ndarray, np.ndarray]:
     """``t`` (N,) and poses (N, 3) from a ``t,x,y,theta`` CSV; ConfigError naming the row."""
     try:
-        fh = open(path, newline="")
+        fh = open(path, newline="", encoding="utf-8-sig")  # a spreadsheet's byte-order mark is not in the header
     except FileNotFoundError:
         raise ConfigError(f"{path}: no such file") from None
     except OSError as e:
         raise ConfigError(f"{path}: cannot read ({e.__class__.__name__})") from None
-    with fh:
-        rows = csv.reader(fh)
-        header = next(rows, None)
-        if header is None:
-            raise ConfigError(f"{path}: empty file (expected the header t,x,y,theta)")
-        names = [h.strip() for h in header]
-        cols = []
-        for key in ("t", "x", "y", "theta"):
-            if key not in names:
-                raise ConfigError(f"{path}: row 1: missing column {key!r} (the header must hold t,x,y,theta)")
-            cols.append(names.index(key))
-        data = []
-        for r, row in enumerate(rows, start=2):
-            if not row or all(not c.strip() for c in row):
-                continue
-            vals = []
-            for key, c in zip(("t", "x", "y", "theta"), cols):
-                if c >= len(row):
-                    raise ConfigError(f"{path}: row {r}: missing value for {key}")
-                try:
-                    v = float(row[c])
-                except ValueError:
-                    raise ConfigError(f"{path}: row {r}: {key} = {row[c]!r} is not a number") from None
-                if not math.isfinite(v):
-                    raise ConfigError(f"{path}: row {r}: {key} = {row[c]!r} is not a finite number")
-                vals.append(v)
-            if data and vals[0] <= data[-1][0]:
-                raise ConfigError(f"{path}: row {r}: time t = {vals[0]:g} s does not increase "
-                                  f"(previous {data[-1][0]:g} s)")
-            data.append(vals)
+    rows = csv.reader(fh)
+    try:
+        with fh:
+            return _poses(path, rows)
+    except UnicodeDecodeError:
+        raise ConfigError(f"{path}: {_bad_byte(path)}: not UTF-8 text") from None
+    except csv.Error as e:  # a field longer than the csv module takes
+        raise ConfigError(f"{path}: row {rows.line_num}: not a t,x,y,theta row ({e})") from None
+
+
+NEWLINE = b"\n"
+
+
+def _bad_byte(path: Path) -> str:
+    """Where the first byte that is not UTF-8 lies: ``row N`` (1-based, the header is row 1)."""
+    data = path.read_bytes()
+    try:
+        data.decode("utf-8-sig")
+    except UnicodeDecodeError as e:
+        return f"row {data[:e.start].count(NEWLINE) + 1}"
+    return "a row"
+
+
+def _poses(path: Path, rows) -> tuple[np.ndarray, np.ndarray]:
+    """The rows of :func:`read_poses`' CSV reader, checked: ``(t, poses)``."""
+    header = next(rows, None)
+    if header is None:
+        raise ConfigError(f"{path}: empty file (expected the header t,x,y,theta)")
+    names = [h.strip() for h in header]
+    cols = []
+    for key in ("t", "x", "y", "theta"):
+        if key not in names:
+            raise ConfigError(f"{path}: row 1: missing column {key!r} (the header must hold t,x,y,theta)")
+        cols.append(names.index(key))
+    data = []
+    for r, row in enumerate(rows, start=2):
+        if not row or all(not c.strip() for c in row):
+            continue
+        vals = []
+        for key, c in zip(("t", "x", "y", "theta"), cols):
+            if c >= len(row):
+                raise ConfigError(f"{path}: row {r}: missing value for {key}")
+            try:
+                v = float(row[c])
+            except ValueError:
+                raise ConfigError(f"{path}: row {r}: {key} = {row[c]!r} is not a number") from None
+            if not math.isfinite(v):
+                raise ConfigError(f"{path}: row {r}: {key} = {row[c]!r} is not a finite number")
+            vals.append(v)
+        if data and vals[0] <= data[-1][0]:
+            raise ConfigError(f"{path}: row {r}: time t = {vals[0]:g} s does not increase "
+                              f"(previous {data[-1][0]:g} s)")
+        data.append(vals)
     a = np.array(data, dtype=float).reshape(-1, 4)
     return a[:, 0], a[:, 1:]
 
@@ -258,7 +285,11 @@ def trial_path(folder: Path, name: str, where: str, allow_outside: bool = False)
         why = "an absolute path" if Path(name).is_absolute() else "a path with '..'"
         raise ConfigError(f"{where}: {name}: {why}; trial files must lie inside the experiment folder "
                           "(--allow-outside reads it anyway)")
-    if path.exists() and not path.resolve().is_relative_to(folder.resolve()):
+    try:
+        exists = path.exists()
+    except (OSError, ValueError) as e:  # a name too long, a NUL
+        raise ConfigError(f"{where}: {name}: unusable file name ({getattr(e, 'strerror', None) or e})") from None
+    if exists and not path.resolve().is_relative_to(folder.resolve()):
         raise ConfigError(f"{where}: {name}: a link to {path.resolve()}, outside the experiment folder "
                           "(--allow-outside reads it anyway)")
     return path
@@ -267,7 +298,11 @@ def trial_path(folder: Path, name: str, where: str, allow_outside: bool = False)
 def _load_trial(folder: Path, yml: Path, i: int, ts: TrialSpec, model: Model, allow_outside: bool = False) -> Trial:
     where = f"{yml}: trials[{i}]"
     path = trial_path(folder, ts.file, f"{where}.file", allow_outside)
-    if not path.is_file():
+    try:
+        is_file = path.is_file()
+    except (OSError, ValueError) as e:  # with --allow-outside: a name too long, a NUL
+        raise ConfigError(f"{where}.file: {ts.file}: unusable file name ({getattr(e, 'strerror', None) or e})") from None
+    if not is_file:
         raise ConfigError(f"{where}.file: {ts.file}: no such file")
     t, pose = read_poses(path)
     if ts.tap is None:

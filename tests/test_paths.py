@@ -1,0 +1,110 @@
+"""Paths the system refuses and files in the encodings spreadsheets write, on every command that
+takes them: a name too long for the file system, a trial CSV with a byte-order mark, bytes that
+are not UTF-8 or a field longer than the csv module reads, and a cache folder pointed at the
+user's own files. Each is answered, or refused on one line with exit code 2, naming the option or
+file and writing nothing."""
+
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from taptraj import cache
+from taptraj.cli import main
+from taptraj.diagnosis.experiment import load_experiment, read_poses
+from taptraj.errors import ConfigError
+
+ROOT = Path(__file__).resolve().parents[1]
+PROBLEM = str(ROOT / "problems" / "disk_tap.yaml")
+POSITIONING = str(ROOT / "problems" / "paper_positioning.yaml")
+EXPERIMENT = ROOT / "problems" / "experiments" / "clean_disk"
+LONG = "a" * 300  # one path component longer than any file system's 255 bytes
+
+
+@pytest.mark.parametrize("argv,names", [
+    (["slide", PROBLEM, "--v0", "0.1", "0", "--omega0", "0", "--rate", "10", "--csv", "{L}.csv"], "--csv {L}.csv"),
+    (["solve", POSITIONING, "--rrd", "{L}.rrd"], "--rrd {L}.rrd"),
+    (["synth", "{L}", "--problem", PROBLEM, "--trials", "6"], "OUT {L}"),
+    (["diagnose", "{L}"], "{L}: not an experiment folder"),
+    (["diagnose", str(EXPERIMENT), "--report", "{L}.md"], "--report {L}.md"),
+    (["diagnose", str(EXPERIMENT), "--write-model", "{L}.yaml"], "--write-model {L}.yaml"),
+    (["experiment", "sensitivity", POSITIONING, "--out", "{L}"], "--out {L}"),
+    (["slide", "{L}.yaml", "--v0", "0.1", "0", "--omega0", "0"], "{L}.yaml: cannot read (File name too long)"),
+], ids=["slide --csv", "solve --rrd", "synth OUT", "diagnose FOLDER", "diagnose --report", "diagnose --write-model",
+        "experiment --out", "the input"])
+def test_a_name_too_long_is_refused_on_one_line_before_any_work(argv, names, tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    argv = [a.replace("{L}", str(tmp_path / LONG)) for a in argv]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and ": error: " in err, err
+    assert names.replace("{L}", str(tmp_path / LONG)) in err, err
+    assert list(tmp_path.iterdir()) == []
+
+
+def _experiment_copy(tmp_path: Path) -> Path:
+    folder = tmp_path / "experiment"
+    shutil.copytree(EXPERIMENT, folder)
+    return folder
+
+
+def test_a_trial_file_name_too_long_names_its_key(tmp_path):
+    folder = _experiment_copy(tmp_path)
+    yml = folder / "experiment.yaml"
+    yml.write_text(yml.read_text().replace("file: trial_000.csv", f"file: {LONG}.csv", 1))
+    for allow_outside in (False, True):
+        with pytest.raises(ConfigError) as e:
+            load_experiment(folder, allow_outside=allow_outside)
+        assert f"experiment.yaml: trials[0].file: {LONG}.csv: unusable file name (File name too long)" in str(e.value)
+
+
+ROWS = "t,x,y,theta\n0.0,0.001,0.002,0.1\n0.002,0.0015,0.0025,0.12\n0.004,0.002,0.003,0.13\n"
+
+
+def test_a_csv_with_a_byte_order_mark_reads_as_without(tmp_path):
+    plain, marked = tmp_path / "plain.csv", tmp_path / "marked.csv"
+    plain.write_text(ROWS)
+    marked.write_bytes(b"\xef\xbb\xbf" + ROWS.encode())  # what a spreadsheet's "CSV UTF-8" export starts with
+    t, pose = read_poses(marked)
+    assert t.tolist() == [0.0, 0.002, 0.004]
+    assert pose.tolist() == [[0.001, 0.002, 0.1], [0.0015, 0.0025, 0.12], [0.002, 0.003, 0.13]]
+    assert np.array_equal(read_poses(plain)[1], pose)
+
+
+@pytest.mark.parametrize("content,needle", [
+    (ROWS.encode() + b"0.006,\xff\xfe,0,0\n", "row 5: not UTF-8 text"),  # latin-1 or UTF-16 bytes, line 5
+    ((ROWS + "1" * 200_000 + ",0,0,0\n").encode(), "row 5: not a t,x,y,theta row (field larger than field limit"),
+], ids=["not UTF-8", "a huge field"])
+def test_a_csv_that_is_not_text_or_rows_is_one_line_naming_the_row(tmp_path, content, needle):
+    p = tmp_path / "trial.csv"
+    p.write_bytes(content)
+    with pytest.raises(ConfigError) as e:
+        read_poses(p)
+    assert str(e.value).startswith(f"{p}: {needle}") and "\n" not in str(e.value), str(e.value)
+
+
+def test_the_cache_counts_and_clears_only_its_own_entries(tmp_path, monkeypatch, capsys):
+    folder = tmp_path / "data"  # TAPTRAJ_CACHE_DIR pointed at a folder of the user's
+    folder.mkdir()
+    mine = {"measurements.npz": b"user", "notes.txt": b"user", "slide-table-old.npz": b"user",
+            ".tmp-notmine.npz": b"user"}
+    for name, data in mine.items():
+        (folder / name).write_bytes(data)
+    monkeypatch.setenv("TAPTRAJ_CACHE_DIR", str(folder))
+    cache.store("slide-table", ("a key",), {"X": np.arange(3.0)})
+    assert cache.load("slide-table", ("a key",), ("X",))["X"].tolist() == [0.0, 1.0, 2.0]
+    assert cache.info().entries == {"slide-table": 1}
+    assert main(["cache", "clear"]) == 0
+    assert "removed 1 entries" in capsys.readouterr().out
+    assert sorted(p.name for p in folder.iterdir()) == sorted(mine)
+    assert all((folder / n).read_bytes() == b"user" for n in mine)
+
+
+def test_a_cache_folder_name_too_long_is_no_cache(tmp_path, monkeypatch, capsys):
+    monkeypatch.setenv("TAPTRAJ_CACHE_DIR", str(tmp_path / LONG))
+    cache.store("tap-fan", ("k",), {"X": np.zeros(2)})  # skipped, like a read-only cache
+    assert cache.load("tap-fan", ("k",), ("X",)) is None
+    assert cache.info().entries == {} and cache.clear() == 0
+    assert main(["cache", "info"]) == 0 and "0 entries" in capsys.readouterr().out
+    assert list(tmp_path.iterdir()) == []
