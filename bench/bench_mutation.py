@@ -40,8 +40,9 @@ PACKAGES: dict[str, tuple[str, list[str]]] = {
     "nlp": ("taptraj/nlp/*", ["tests/test_nlp.py", "tests/test_nlp_planner.py"]),
     "planners": ("taptraj/planners/*", ["tests/test_planning.py", "tests/test_single_tap.py",
                                         "tests/test_polygon_reach.py"]),
-    "verify": ("taptraj/verify.py", ["tests/test_planning.py", "tests/test_timed_slide.py"]),
-    "diagnosis": ("taptraj/diagnosis/*", ["tests/test_diagnosis.py", "tests/test_synth.py"]),
+    "verify": ("taptraj/verify.py", ["tests/test_verify.py", "tests/test_planning.py", "tests/test_timed_slide.py"]),
+    "diagnosis": ("taptraj/diagnosis/*", ["tests/test_diagnosis.py", "tests/test_synth.py", "tests/test_model_file.py",
+                                          "tests/test_paths.py"]),
     "experiments": ("taptraj/experiments/*", ["tests/test_experiments.py", "tests/test_independent_experiments.py"]),
 }
 

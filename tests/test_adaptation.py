@@ -118,3 +118,24 @@ def test_a_world_without_effects_is_refused(tmp_path, capsys):
     p.write_text(yaml.safe_dump(doc))
     assert main(["experiment", "adapt", str(p), "--out", str(tmp_path / "o")]) == 2
     assert "plant.effects: empty" in capsys.readouterr().err and not (tmp_path / "o").exists()
+
+
+def test_too_few_taps_for_the_late_errors_read_n_a_not_nan(tmp_path, capsys):
+    """One goal of at most 2 taps: no arm observes AFTER taps, so the late errors have no tap to
+    average; the table and the report say n/a (no 'nan', no 'n/a%'), the other cells are
+    results.json's numbers."""
+    out = tmp_path / "out"
+    assert main(["experiment", "adapt", str(TORQUE), "--trials", "1", "--goals", "1", "--budget", "2",
+                 "--min-taps", "1000", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    report = (out / "report.md").read_text()
+    assert "nan" not in text.lower() and "nan" not in report.lower()
+    assert "n/a%" not in report and "xn/a" not in report
+    saved = json.loads((out / "results.json").read_text())["adaptation"]
+    for arm in ("nominal", "adapted", "oracle"):
+        row = next(line for line in text.splitlines() if line.startswith(arm + " "))
+        cells = row.split()
+        overall = saved[arm]["prediction_error_overall"]
+        assert saved[arm]["prediction_error_after_10"]["taps"] == 0
+        assert cells[4] == f"{overall['position']:.1f}%" and cells[6] == f"{overall['rotation']:.1f}%", row
+        assert cells[5] == cells[7] == "n/a", row

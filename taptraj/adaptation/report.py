@@ -112,8 +112,14 @@ def to_dict(result: AdaptResult) -> dict:
             "world": {"effects": [{"name": e.name, "values": dict(e.values)} for e in result.setup.plant.effects]}})
 
 
-def _f(x: float, fmt: str = ".1f") -> str:
-    return "n/a" if not math.isfinite(x) else format(x, fmt)
+def percent(x: float, fmt: str = ".1f") -> str:
+    """``x`` (a percentage) as text with its % sign, or ``n/a`` where there is none (no tap to average)."""
+    return "n/a" if not math.isfinite(x) else format(x, fmt) + "%"
+
+
+def times(x: float) -> str:
+    """A ratio as ``x1.23``, or ``n/a`` where there is none."""
+    return "n/a" if not math.isfinite(x) else f"x{x:.2f}"
 
 
 def report_text(result: AdaptResult, command: str = "") -> str:
@@ -132,12 +138,12 @@ def report_text(result: AdaptResult, command: str = "") -> str:
     for arm in ARMS:
         a = s[arm]
         lines.append(f"| {arm} | {100 * a.success_rate:.0f}% of {a.goals} | {a.taps_mean:.2f} | "
-                     f"{' / '.join(f'{x:.2f}' for x in a.taps_by_goal)} | {_f(a.overall['position'])}%, "
-                     f"{_f(a.after['position'])}% | {_f(a.overall['rotation'])}%, {_f(a.after['rotation'])}% |")
+                     f"{' / '.join(f'{x:.2f}' for x in a.taps_by_goal)} | {percent(a.overall['position'])}, "
+                     f"{percent(a.after['position'])} | {percent(a.overall['rotation'])}, {percent(a.after['rotation'])} |")
     t = targets(s)
     lines += ["", f"Adapted (after {AFTER} observed taps) against oracle (all taps): position error "
-              f"x{_f(t['position_error_ratio'], '.2f')}, rotation error x{_f(t['rotation_error_ratio'], '.2f')}; taps "
-              f"on the last goal x{_f(t['taps_ratio_last_goal'], '.2f')}.", ""]
+              f"{times(t['position_error_ratio'])}, rotation error {times(t['rotation_error_ratio'])}; taps "
+              f"on the last goal {times(t['taps_ratio_last_goal'])}.", ""]
     if ids:
         lines += ["## What the diagnoses found", "", "| after taps | diagnoses | verdicts | mean fitted values |",
                   "|---|---|---|---|"]

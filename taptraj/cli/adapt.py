@@ -38,7 +38,8 @@ def register(kinds, common, trials_cap: int, budget_cap: int, bar) -> None:
 
 def run(args: argparse.Namespace, bar) -> int:
     from taptraj.adaptation.loop import ARMS, AdaptSettings, run_adapt
-    from taptraj.adaptation.report import AFTER, log_adaptation, report_text, summaries, targets, to_dict, write_report
+    from taptraj.adaptation.report import (AFTER, log_adaptation, percent, report_text, summaries, targets, to_dict,
+                                          write_report)
     from taptraj.cli.experiment import _command, _out_dir
     from taptraj.config import read_yaml
     from taptraj.experiments.setup import setup_from_dict
@@ -70,9 +71,9 @@ def run(args: argparse.Namespace, bar) -> int:
           f"{'rot err':>8s} {f'>={AFTER}':>6s}")
     for arm in ARMS:
         a = s[arm]
-        print(f"{arm:9s} {100 * a.success_rate:7.0f}% {a.taps_mean:10.2f} {a.taps_by_goal[-1]:10.2f} "
-              f"{a.overall['position']:7.1f}% {a.after['position']:5.1f}% {a.overall['rotation']:7.1f}% "
-              f"{a.after['rotation']:5.1f}%")
+        print(f"{arm:9s} {100 * a.success_rate:7.0f}% {a.taps_mean:10.2f} {a.taps_by_goal[-1]:10.2f} "  # n/a: no tap
+              f"{percent(a.overall['position']):>8s} {percent(a.after['position']):>6s} "
+              f"{percent(a.overall['rotation']):>8s} {percent(a.after['rotation']):>6s}")
     t = targets(s)
     print("adapted/oracle  " + ", ".join(f"{k} {v:.2f}" for k, v in t.items() if math.isfinite(v)))
     print(f"wrote        {', '.join(str(p) for p in written)}")
