@@ -490,3 +490,14 @@ def test_a_full_disk_is_one_line_and_leaves_no_file(tmp_path, monkeypatch, capsy
     err = capsys.readouterr().err
     assert code == 2 and err == "taptraj slide: error: cannot write the output (No space left on device); nothing written\n"
     assert not any(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize("fmt", [[], ["--json"]], ids=["text", "json"])
+def test_a_closed_stdout_prints_nothing_and_keeps_the_files(fmt, tmp_path, monkeypatch, capsys):
+    """stdout closed (`>&-`, sys.stdout None): the run asked for no printed result; the files it was
+    asked for are written, whether the result is text or JSON (JSON was an internal error)."""
+    csv = tmp_path / "traj.csv"
+    monkeypatch.setattr(sys, "stdout", None)
+    code = main(["slide", DISK, "--v0", "0.3", "0", "--omega0", "1", "--rate", "100", "--csv", str(csv), *fmt])
+    assert code == 0 and capsys.readouterr().err == ""
+    assert csv.read_text().splitlines()[0].split(",")[:4] == ["t", "x", "y", "theta"]

@@ -114,3 +114,26 @@ def test_the_plant_acts_on_the_nominal_blocks_not_the_planners_effects(tmp_path)
     assert setup.problem.slider.law is not None and plant.model.slider.law is None
     assert plant.model.slider.torque_scale == 2.17
     assert math.isclose(setup.problem.slider.torque_scale, 2.17)
+
+
+@pytest.mark.parametrize("copies", [2, 1000])
+def test_an_effect_given_twice_is_refused_naming_the_second(tmp_path, copies):
+    """Which values would hold? (1000 copies ran out of recursion, naming no key.) The plant of an
+    experiment file reads effects the same way."""
+    doc = _paper(effects=[{"name": "torque_scale", "values": {"scale": 2.0}}] * copies)
+    with pytest.raises(ConfigError, match=r"a\.yaml: effects\[1\]\.name: torque_scale is given twice; each effect at most once$"):
+        load_problem(_write(tmp_path, "a.yaml", doc))
+    world = _paper(plant={"effects": [{"name": "support_friction"}, {"name": "support_friction"}]})
+    from taptraj.experiments.setup import setup_from_dict
+
+    with pytest.raises(ConfigError, match=r"plant\.effects\[1\]\.name: support_friction is given twice"):
+        setup_from_dict(world, str(tmp_path / "w.yaml")).make_plant()
+
+
+def test_a_dimensionless_bound_names_no_unit_and_a_dimensioned_one_does(tmp_path):
+    doc = _paper(effects=[{"name": "torque_scale", "values": {"scale": 50}}])
+    with pytest.raises(ConfigError, match=r"torque_scale\.scale: 50 outside \[0\.2, 5\]$"):
+        load_problem(_write(tmp_path, "a.yaml", doc))
+    doc = _paper(effects=[{"name": "velocity_friction", "values": {"beta": -5}}])
+    with pytest.raises(ConfigError, match=r"velocity_friction\.beta: -5 outside \[-1\.5, 5\] s/m$"):
+        load_problem(_write(tmp_path, "b.yaml", doc))

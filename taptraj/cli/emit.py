@@ -68,7 +68,7 @@ def emit_json(obj: dict) -> None:
         text = json.dumps(_plain(obj), indent=2, allow_nan=False)
     except ValueError:
         raise TaptrajError(f"the result holds a non-finite number, not printed: {_first_nonfinite(obj)}") from None
-    sys.stdout.write(text + "\n")
+    print(text)  # nothing when stdout is closed (`>&-`), like a text result
 
 
 def _plain(x):

@@ -34,13 +34,16 @@ class EffectSpec(Block):
 
 
 def effect_pairs(specs, where: str = "effects") -> list[tuple[str, dict]]:
-    """``(name, values)`` of each spec; ConfigError ``where[i].name: ...`` for an unknown name."""
+    """``(name, values)`` of each spec; ConfigError ``where[i].name: ...`` for an unknown name or one
+    given twice (which of its values would hold?)."""
     pairs = []
     for i, e in enumerate(specs or ()):
         try:
             effect(e.name)
         except ValueError as err:
             raise ConfigError(f"{where}[{i}].name: {err}") from None
+        if any(n == e.name for n, _ in pairs):
+            raise ConfigError(f"{where}[{i}].name: {e.name} is given twice; each effect at most once")
         pairs.append((e.name, dict(e.values)))
     return pairs
 

@@ -180,7 +180,8 @@ class Effect:
         for p in ps:
             v = vals[p.name]
             if not (math.isfinite(v) and p.lower - 1e-12 <= v <= p.upper + 1e-12):
-                raise ValueError(f"{self.name}.{p.name}: {v:g} outside [{p.lower:g}, {p.upper:g}] {p.unit}")
+                unit = "" if p.unit in ("", "1") else f" {p.unit}"  # "1": dimensionless
+                raise ValueError(f"{self.name}.{p.name}: {v:g} outside [{p.lower:g}, {p.upper:g}]{unit}")
         return vals
 
     def apply(self, model: Model, values) -> Model:
