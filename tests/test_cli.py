@@ -336,7 +336,7 @@ def test_a_failed_synth_names_file_and_trial_and_leaves_nothing(capsys, tmp_path
     out = tmp_path / "out"
     err = refused_line(capsys, "synth", str(out), "--problem", str(p), "--trials", "6", "--effect", "table_tilt",
                        "--param", "slope_x=0.1")
-    assert f"{p}: trial_000" in err and "slide integration failed" in err
+    assert f"{p}: trial_000" in err and "the integration's step fell below rounding" in err  # taptraj/integrate.py
     assert sorted(x.name for x in tmp_path.iterdir()) == ["lowmu.yaml"]
     # an existing empty folder stays, empty
     out.mkdir()

@@ -108,3 +108,40 @@ def test_a_cache_folder_name_too_long_is_no_cache(tmp_path, monkeypatch, capsys)
     assert cache.info().entries == {} and cache.clear() == 0
     assert main(["cache", "info"]) == 0 and "0 entries" in capsys.readouterr().out
     assert list(tmp_path.iterdir()) == []
+
+
+def _digests(folder: Path) -> dict:
+    return {p.name: p.read_bytes() for p in sorted(folder.iterdir())}
+
+
+@pytest.mark.parametrize("flag,name", [("--write-model", "experiment.yaml"), ("--report", "trial_003.csv"),
+                                       ("--rrd", "experiment.yaml")])
+def test_diagnose_never_replaces_its_experiment_even_with_force(flag, name, tmp_path, capsys):
+    """--force allows replacing files, not the experiment's own experiment.yaml or trial CSVs
+    (found once experiment.yaml is read, before the diagnosis runs)."""
+    folder = _experiment_copy(tmp_path)
+    before = _digests(folder)
+    target = folder / name
+    if flag == "--rrd":  # the recording's extension: a link named .rrd to the experiment's file
+        (tmp_path / "link.rrd").symlink_to(target)
+        target = tmp_path / "link.rrd"
+    assert main(["diagnose", str(folder), flag, str(target), "--force"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"{flag} {target}: the same file as the input" in err, err
+    assert _digests(folder) == before
+
+
+def test_synth_and_experiment_never_write_over_their_problem_file_even_with_force(tmp_path, capsys):
+    folder = tmp_path / "out"
+    folder.mkdir()
+    problem = folder / "experiment.yaml"  # the name synth writes
+    problem.write_text(Path(PROBLEM).read_text())
+    before = _digests(folder)
+    assert main(["synth", str(folder), "--problem", str(problem), "--trials", "6", "--force"]) == 2
+    assert f"OUT {folder}: holds the input {problem}" in capsys.readouterr().err
+    positioning = folder / "report.md"  # the name an experiment's report has
+    positioning.write_text(Path(POSITIONING).read_text())
+    before = _digests(folder)
+    assert main(["experiment", "sensitivity", str(positioning), "--out", str(folder), "--force"]) == 2
+    assert f"--out {folder}: holds the input {positioning}" in capsys.readouterr().err
+    assert _digests(folder) == before

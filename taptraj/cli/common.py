@@ -14,4 +14,5 @@ from taptraj.cli.arguments import (MAX_ANGLE, MAX_LENGTH, MAX_RATE, MAX_SAMPLES,
                                    angle, angular_rate, count, length, real, shared_parser, speed, triple)
 from taptraj.cli.emit import emit_json, fmt_pose, open_recording, recording_note  # noqa: F401
 from taptraj.cli.files import (OutputPath, Outputs, atomic_output, check_outputs, claim_files,  # noqa: F401
-                               claim_folder, new_file, output_file, output_transaction, refuse_overwrite)
+                               claim_folder, new_file, output_file, output_transaction, refuse_overwrite,
+                               refuse_replacing)

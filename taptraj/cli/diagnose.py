@@ -9,7 +9,7 @@ import sys
 from pathlib import Path
 
 from taptraj.cli.common import (MAX_RATE, add_command, atomic_output, claim_files, claim_folder, count, emit_json,
-                                new_file, open_recording, output_file, real, recording_note)
+                                new_file, open_recording, output_file, real, recording_note, refuse_replacing)
 from taptraj.errors import ConfigError, TaptrajError
 
 
@@ -107,6 +107,10 @@ def run_diagnose(args: argparse.Namespace) -> int:
     if args.report is not None:  # the report itself is checked before the run; its figures beside it here
         claim_files(list(figure_paths(args.report).values()), args.force)
     exp = load_experiment(args.folder, skip_bad=args.skip_bad, allow_outside=args.allow_outside)
+    outputs = {"--report": args.report, "--write-model": args.write_model, "--rrd": args.rrd}
+    if args.report is not None:
+        outputs.update({"--report's figure": p for p in figure_paths(args.report).values()})
+    refuse_replacing(outputs, [Path(args.folder) / "experiment.yaml"] + [t.file for t in exp.trials])
     settings = DiagnoseSettings(folds=args.folds, seed=args.seed, workers=args.workers, replicates=args.replicates,
                                 skip_bad=args.skip_bad)
     with open_recording(args, "diagnose") as rec:
@@ -207,7 +211,7 @@ def run_synth(args: argparse.Namespace) -> int:
     from taptraj.diagnosis.experiment import MIN_TRIALS, load_experiment
     from taptraj.diagnosis.synth import SynthSettings, synthesize
 
-    claim_folder(args.out, "OUT", args.force)
+    claim_folder(args.out, "OUT", args.force, inputs=(args.problem,))
     if args.trials < MIN_TRIALS:
         raise TaptrajError(f"--trials: must be >= {MIN_TRIALS}, the fewest diagnose works with (got {args.trials})")
     for flag, v in (("--rate", args.rate), ("--noise-position", args.noise_position + 1e-300),

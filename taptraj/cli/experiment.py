@@ -68,7 +68,7 @@ def _common(q, kind: str) -> None:
 def _out_dir(args) -> Path:
     """The report folder, checked (new or empty, in a directory that takes new files) before any work."""
     out = args.out if args.out is not None else Path(f"{args.experiment}_{Path(args.file).stem}")
-    return claim_folder(out, "--out", args.force)
+    return claim_folder(out, "--out", args.force, inputs=(args.file,))
 
 
 def _command(args) -> str:

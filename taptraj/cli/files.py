@@ -96,11 +96,12 @@ def _path_error(flag: str, path, e: OSError) -> TaptrajError:
     return TaptrajError(f"{flag} {path}: unusable path ({e.strerror or e}); choose another path")
 
 
-def claim_folder(path: Path, flag: str, force: bool = False) -> Path:
+def claim_folder(path: Path, flag: str, force: bool = False, inputs: tuple = ()) -> Path:
     """Check an output folder before any work and claim it: new (its parent a directory that takes
     new files), or an empty directory (any directory with ``force``) that takes new files. If the
     command then fails or is interrupted, ``main`` removes the folder again (if it was new) or
-    what the command added to it (:meth:`Outputs.discard_fresh`).
+    what the command added to it (:meth:`Outputs.discard_fresh`). A folder that holds one of the
+    command's ``inputs`` (files) is refused even with ``force``: the run could replace its input.
 
     Raises
     ------
@@ -108,9 +109,22 @@ def claim_folder(path: Path, flag: str, force: bool = False) -> Path:
         One line naming ``flag`` and the path.
     """
     try:
+        for inp in inputs:
+            if _is_file(inp) and Path(os.path.realpath(inp)).is_relative_to(os.path.realpath(path)):
+                raise TaptrajError(f"{flag} {path}: holds the input {inp}, which the run could replace; choose "
+                                   "another folder")
         return _claim_folder(Path(path), flag, force)
     except OSError as e:
         raise _path_error(flag, path, e) from None
+
+
+def refuse_replacing(outputs: dict[str, Path | None], inputs) -> None:
+    """TaptrajError if an output (option -> path) is one of ``inputs``, files known only once the input
+    is read (an experiment folder's experiment.yaml and trial files); ``--force`` does not allow it."""
+    real = {os.path.realpath(p): p for p in inputs}
+    for flag, p in outputs.items():
+        if p is not None and os.path.realpath(p) in real:
+            raise TaptrajError(f"{flag} {p}: the same file as the input {real[os.path.realpath(p)]}; choose another path")
 
 
 def _claim_folder(path: Path, flag: str, force: bool) -> Path:
