@@ -31,7 +31,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 COPY = ["pyproject.toml", "setup.py", "README.md", "taptraj", "viz", "tests", "problems", "docs", "mkdocs.yml"]
 
-#: package -> (the files mutated, the test files run against them)
+#: package -> (the files mutated: globs separated by spaces, the test files run against them)
 PACKAGES: dict[str, tuple[str, list[str]]] = {
     "model": ("taptraj/model/*", ["tests/test_sliding.py", "tests/test_friction.py", "tests/test_impact.py",
                                   "tests/test_pivot.py", "tests/test_effects.py", "tests/test_independent.py",
@@ -44,6 +44,10 @@ PACKAGES: dict[str, tuple[str, list[str]]] = {
     "diagnosis": ("taptraj/diagnosis/*", ["tests/test_diagnosis.py", "tests/test_synth.py", "tests/test_model_file.py",
                                           "tests/test_paths.py"]),
     "experiments": ("taptraj/experiments/*", ["tests/test_experiments.py", "tests/test_independent_experiments.py"]),
+    # the parts a loaded machine can afford (each package's own tests take minutes of CPU before the first
+    # mutant): the experiment folder's reader and the model file (diagnosis), and the world's plant
+    "diagnosis-input": ("taptraj/diagnosis/experiment.py taptraj/diagnosis/model_file.py",
+                        ["tests/test_paths.py", "tests/test_model_file.py"]),
 }
 
 
@@ -69,7 +73,8 @@ def narrowed(pyproject: str, only: str, tests: list[str]) -> str:
     head, _, rest = pyproject.partition("[tool.mutmut]")
     tail = rest[rest.find("\n[") + 1:] if "\n[" in rest else ""
     quoted = ", ".join(f'"{t}"' for t in tests)
-    return (f'{head}[tool.mutmut]\nsource_paths = ["taptraj/"]\nonly_mutate = ["{only}"]\n'
+    globs = ", ".join(f'"{g}"' for g in only.split())
+    return (f'{head}[tool.mutmut]\nsource_paths = ["taptraj/"]\nonly_mutate = [{globs}]\n'
             'also_copy = ["problems/", "viz/", "setup.py", "README.md", "docs/", "mkdocs.yml"]\n'
             'pytest_add_cli_args = ["-p", "no:cacheprovider", "-q", "-x"]\n'
             f"pytest_add_cli_args_test_selection = [{quoted}]\n"

@@ -10,7 +10,7 @@ classifies what happened (:class:`Outcome`):
 * ``refused``: exit 2 with exactly one line on stderr and no traceback;
 * anything else is a failure: ``internal`` (exit 1, a bug reported on one line), ``escaped``
   (an exception or a traceback got out), ``lines`` (exit 2 with other than one line),
-  ``hang`` (over the time limit), ``nonfinite`` (exit 0 with inf/nan in the output),
+  ``hang`` (over the time limit in CPU time, or blocked for :data:`WALL_FACTOR` times it), ``nonfinite`` (exit 0 with inf/nan in the output),
   ``wrong`` (exit 0 with an answer that fails the command's own check, e.g. a ``solve`` plan
   whose verified final pose is not within the tolerance),
   ``touched`` (a file the user had changed without ``--force``, or the input changed),
@@ -22,7 +22,10 @@ classifies what happened (:class:`Outcome`):
 
 Experiment folders may hold trial files outside the folder (an absolute path, ``..``, a link
 leaving it): an answer to those is ``wrong``. Report folders (``synth``, ``experiment --out``)
-may be unusable (:data:`BAD_FOLDERS`: /proc, under a file, a file), refused before any work.
+may be unusable (:data:`BAD_FOLDERS`: /proc, under a file, a file, a name longer than a file
+system takes), refused before any work; so is an output file of such a name (:func:`bad_outputs`)
+and a trial file named so. Trial CSVs may start with a spreadsheet's byte-order mark (read as
+without) or hold a field longer than the csv module reads.
 
 The registry. :data:`COMMANDS` maps a command name to a :class:`FuzzCommand`: a strategy for
 its document and one for its arguments after the file. Argument lists may hold
@@ -190,6 +193,8 @@ class Result:
 
 
 # --------------------------------------------------------------------------- values
+#: a file name longer than a file system takes (255 bytes): refused before any work, wherever a path goes
+LONG_NAME = "a" * 300
 EXTREMES = [0.0, -0.0, -1.0, 1e-300, 5e-324, 1e-12, 1e12, 1e300, 1.7e308, math.inf, -math.inf, math.nan,
             True, False, None, "abc", "1e-3", [1.0], {"a": 1}]
 
@@ -471,12 +476,14 @@ CSV_FAULTS = {
     "binary": lambda rows: b"\x00\x01\x02\x03" * 64,
     "extra columns": lambda rows: "\n".join([rows[0] + ",vx,note"] + [r + ",0.0,ok" for r in rows[1:]]),
     "semicolons": lambda rows: "\n".join(r.replace(",", ";") for r in rows),
+    "byte-order mark": lambda rows: "\ufeff" + "\n".join(rows),  # a spreadsheet's "CSV UTF-8": read as without
+    "huge field": lambda rows: "\n".join(rows[:4] + ["1" * 200_000 + ",0,0,0"] + rows[4:]),
 }
 
 #: one thing wrong with the trials list of experiment.yaml
 TRIAL_FAULTS = ["missing file", "duplicate id", "no tap, no slide_start", "normal not unit", "point inside",
                 "striker receding", "time NaN", "few trials", "file is a folder", "rate zero",
-                "absolute path", "path with ..", "link leaving", "rate true", "time true"]
+                "absolute path", "path with ..", "link leaving", "rate true", "time true", "name too long"]
 
 
 @st.composite
@@ -540,6 +547,9 @@ def _data_fault(draw, doc: Folder) -> Folder:
         exp["rate_hz"] = True
     elif kind == "time true":
         t["tap"]["time"] = True
+    elif kind == "name too long":  # longer than a file system takes (255 bytes a name)
+        files.pop(t["file"])
+        t["file"] = LONG_NAME + ".csv"
     else:
         exp["rate_hz"] = 0
     return doc
@@ -646,12 +656,14 @@ def bad_outputs(option: str, suffix: str) -> st.SearchStrategy[list]:
     kind = OutKind.FAMILY if option in REPORTS else OutKind.FILE
     return st.sampled_from([[option, Out("out.txt", kind=kind)], [option, Out("sub/out" + suffix, kind=kind)],
                             [option, INPUT], [option, Out("", kind=kind)], [option, Out("dir" + suffix, kind=kind)],
-                            [option, "/proc/out" + suffix], [option, Out("out" + suffix.upper(), kind=kind)]])
+                            [option, "/proc/out" + suffix], [option, Out("out" + suffix.upper(), kind=kind)],
+                            [option, Out(LONG_NAME + suffix, kind=kind)]])
 
 
 #: output folders that must be refused before any work: where no one can create files, under a
 #: file, a file itself, in no directory (a synth or experiment report folder)
-BAD_FOLDERS = ["/proc/taptraj_out", "/proc/self/taptraj_out", "problem.yaml/out", "problem.yaml", "no/such/out"]
+BAD_FOLDERS = ["/proc/taptraj_out", "/proc/self/taptraj_out", "problem.yaml/out", "problem.yaml", "no/such/out",
+               LONG_NAME]
 
 
 def bad_folder(kind: str = "report") -> st.SearchStrategy:
@@ -818,7 +830,7 @@ def synth_arguments(draw) -> list:
     return argv + draw(_flags("--json", "--force"))
 
 
-EXPERIMENT_KINDS = ["positioning", "precision", "tradeoff", "sensitivity"]
+EXPERIMENT_KINDS = ["positioning", "precision", "tradeoff", "sensitivity", "adapt"]
 
 
 @st.composite
@@ -830,7 +842,15 @@ def experiment_arguments(draw) -> list:
         argv.append(Out(out.name, out.existing, OutKind.FOLDER, implicit=True))  # the default: ./KIND_<file name>
     else:
         argv += ["--out", draw(bad_folder())]
-    if kind != "sensitivity":
+    if kind == "adapt":  # one world, a goal or two of a few taps each: a bounded example
+        argv += ["--trials", "1", "--goals", draw(_count(1, 2)), "--budget", draw(_count(1, 3))]
+        if draw(st.booleans()):
+            argv += ["--every", draw(_count(1, 5)), "--min-taps", draw(_count(6, 8))]
+        if draw(st.integers(0, 3)) == 0:
+            argv += ["--rate", draw(cli_number(10.0, 2000.0, signed=False))]
+        if draw(st.integers(0, 3)) == 0:
+            argv += ["--seed", draw(_count(0, 1000))]
+    elif kind != "sensitivity":
         argv += ["--trials", draw(_count(1, 2))]
         if draw(st.booleans()):
             argv += ["--budget", draw(_count(1, 3))]
@@ -916,6 +936,10 @@ def _write_input(document, scratch: Path) -> tuple[Path, str]:
     return src, src.read_bytes().decode("utf-8", "replace")
 
 
+#: a case blocked this many times its time limit in wall-clock time is a hang too (its CPU time may not grow)
+WALL_FACTOR = 6.0
+
+
 def run_case(command: str, document, arguments: list, scratch: Path, time_limit: float = 30.0) -> Result:
     """Run one generated case in the empty directory ``scratch`` (also the working directory,
     so that default output paths land there) and classify it."""
@@ -958,11 +982,15 @@ def run_case(command: str, document, arguments: list, scratch: Path, time_limit:
             os.kill(os.getpid(), signal.SIGINT)
 
     old = signal.signal(signal.SIGALRM, alarm)
+    old_prof = signal.signal(signal.SIGPROF, alarm)
     old_vt = signal.signal(signal.SIGVTALRM, ctrl_c)
     old_int = signal.getsignal(signal.SIGINT)
     cwd = os.getcwd()
     os.chdir(scratch)
-    signal.setitimer(signal.ITIMER_REAL, time_limit)
+    # a hang: over the limit in CPU time (the harness's process: on a loaded machine wall time is not the
+    # command's), or blocked for WALL_FACTOR times the limit in wall-clock time (a read that never returns)
+    signal.setitimer(signal.ITIMER_PROF, time_limit)
+    signal.setitimer(signal.ITIMER_REAL, WALL_FACTOR * time_limit)
     if interrupt is not None:
         argv.append(f"# Ctrl-C after {interrupt.after:.3f} s of CPU time")
         signal.setitimer(signal.ITIMER_VIRTUAL, max(interrupt.after, 1e-6))
@@ -978,16 +1006,19 @@ def run_case(command: str, document, arguments: list, scratch: Path, time_limit:
                 in_main = False
     except _Hang:
         signal.setitimer(signal.ITIMER_REAL, 0)
-        return Result(Outcome.HANG, None, time.perf_counter() - t0, err.getvalue(), f"over {time_limit:g} s", argv,
-                      text)
+        signal.setitimer(signal.ITIMER_PROF, 0)
+        return Result(Outcome.HANG, None, time.perf_counter() - t0, err.getvalue(),
+                      f"over {time_limit:g} s of CPU time or {WALL_FACTOR * time_limit:g} s of wall time", argv, text)
     except KeyboardInterrupt:  # Ctrl-C that got out of main
         escaped = "KeyboardInterrupt"
     except Exception as e:  # noqa: BLE001 - an exception that got out of main is the finding
         escaped = f"{type(e).__name__}: {e}"
     finally:
         signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.setitimer(signal.ITIMER_PROF, 0)
         signal.setitimer(signal.ITIMER_VIRTUAL, 0)
         signal.signal(signal.SIGALRM, old)
+        signal.signal(signal.SIGPROF, old_prof)
         signal.signal(signal.SIGVTALRM, old_vt)
         if signal.getsignal(signal.SIGINT) is not old_int:
             escaped = escaped or f"the SIGINT handler was left changed ({signal.getsignal(signal.SIGINT)})"

@@ -145,3 +145,15 @@ def test_synth_and_experiment_never_write_over_their_problem_file_even_with_forc
     assert main(["experiment", "sensitivity", str(positioning), "--out", str(folder), "--force"]) == 2
     assert f"--out {folder}: holds the input {positioning}" in capsys.readouterr().err
     assert _digests(folder) == before
+
+
+def test_an_experiment_yaml_linking_outside_the_folder_is_not_read(tmp_path):
+    """The folder's own experiment.yaml, a link to a file elsewhere, is refused like a trial file
+    leaving the folder (a shared folder never makes taptraj read files outside it)."""
+    folder = _experiment_copy(tmp_path)
+    outside = tmp_path / "elsewhere.yaml"
+    (folder / "experiment.yaml").rename(outside)
+    (folder / "experiment.yaml").symlink_to(outside)
+    with pytest.raises(ConfigError, match=r"experiment\.yaml: a link to .*elsewhere\.yaml, outside the experiment folder"):
+        load_experiment(folder)
+    assert len(load_experiment(folder, allow_outside=True).trials) == outside.read_text().count("\n- id: ")

@@ -176,8 +176,9 @@ def load_experiment(folder: str | Path, skip_bad: bool = False, allow_outside: b
     """Load and check an experiment folder; ConfigError (one line) for bad data.
 
     With ``skip_bad`` a trial whose CSV or tap is bad is skipped and listed in
-    ``Experiment.skipped``; errors in ``experiment.yaml``'s blocks are always fatal. Trial files
-    must lie inside the folder (:func:`trial_path`) unless ``allow_outside``.
+    ``Experiment.skipped``; errors in ``experiment.yaml``'s blocks are always fatal. Trial files,
+    and experiment.yaml itself, must lie inside the folder (:func:`trial_path`; a link leaving it
+    is refused) unless ``allow_outside``.
     """
     folder = Path(folder)
     try:
@@ -189,6 +190,9 @@ def load_experiment(folder: str | Path, skip_bad: bool = False, allow_outside: b
     yml = folder / "experiment.yaml"
     if not has_yaml:
         raise ConfigError(f"{folder}: no experiment.yaml")
+    if not allow_outside and not yml.resolve().is_relative_to(folder.resolve()):
+        raise ConfigError(f"{yml}: a link to {yml.resolve()}, outside the experiment folder "
+                          "(--allow-outside reads it anyway)")
     spec = validate(ExperimentSpec, read_yaml(yml), str(yml))
     body = build_body(spec.object, str(yml))
     s = spec.surface
