@@ -336,7 +336,7 @@ def test_a_failed_synth_names_file_and_trial_and_leaves_nothing(capsys, tmp_path
     out = tmp_path / "out"
     err = refused_line(capsys, "synth", str(out), "--problem", str(p), "--trials", "6", "--effect", "table_tilt",
                        "--param", "slope_x=0.1")
-    assert f"{p}: trial_000" in err and "slide integration failed" in err
+    assert f"{p}: trial_000" in err and "the integration's step fell below rounding" in err  # taptraj/integrate.py
     assert sorted(x.name for x in tmp_path.iterdir()) == ["lowmu.yaml"]
     # an existing empty folder stays, empty
     out.mkdir()
@@ -490,3 +490,14 @@ def test_a_full_disk_is_one_line_and_leaves_no_file(tmp_path, monkeypatch, capsy
     err = capsys.readouterr().err
     assert code == 2 and err == "taptraj slide: error: cannot write the output (No space left on device); nothing written\n"
     assert not any(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize("fmt", [[], ["--json"]], ids=["text", "json"])
+def test_a_closed_stdout_prints_nothing_and_keeps_the_files(fmt, tmp_path, monkeypatch, capsys):
+    """stdout closed (`>&-`, sys.stdout None): the run asked for no printed result; the files it was
+    asked for are written, whether the result is text or JSON (JSON was an internal error)."""
+    csv = tmp_path / "traj.csv"
+    monkeypatch.setattr(sys, "stdout", None)
+    code = main(["slide", DISK, "--v0", "0.3", "0", "--omega0", "1", "--rate", "100", "--csv", str(csv), *fmt])
+    assert code == 0 and capsys.readouterr().err == ""
+    assert csv.read_text().splitlines()[0].split(",")[:4] == ["t", "x", "y", "theta"]

@@ -91,18 +91,43 @@ def _probe(folder: Path, flag: str, shown: Path) -> None:
         raise TaptrajError(f"{flag} {shown}: cannot create files in {folder} ({e.strerror or e})") from None
 
 
-def claim_folder(path: Path, flag: str, force: bool = False) -> Path:
+def _path_error(flag: str, path, e: OSError) -> TaptrajError:
+    """The one-line error for a path the system cannot even look up (a name too long, a loop of links)."""
+    return TaptrajError(f"{flag} {path}: unusable path ({e.strerror or e}); choose another path")
+
+
+def claim_folder(path: Path, flag: str, force: bool = False, inputs: tuple = ()) -> Path:
     """Check an output folder before any work and claim it: new (its parent a directory that takes
     new files), or an empty directory (any directory with ``force``) that takes new files. If the
     command then fails or is interrupted, ``main`` removes the folder again (if it was new) or
-    what the command added to it (:meth:`Outputs.discard_fresh`).
+    what the command added to it (:meth:`Outputs.discard_fresh`). A folder that holds one of the
+    command's ``inputs`` (files) is refused even with ``force``: the run could replace its input.
 
     Raises
     ------
     TaptrajError
         One line naming ``flag`` and the path.
     """
-    path = Path(path)
+    try:
+        for inp in inputs:
+            if _is_file(inp) and Path(os.path.realpath(inp)).is_relative_to(os.path.realpath(path)):
+                raise TaptrajError(f"{flag} {path}: holds the input {inp}, which the run could replace; choose "
+                                   "another folder")
+        return _claim_folder(Path(path), flag, force)
+    except OSError as e:
+        raise _path_error(flag, path, e) from None
+
+
+def refuse_replacing(outputs: dict[str, Path | None], inputs) -> None:
+    """TaptrajError if an output (option -> path) is one of ``inputs``, files known only once the input
+    is read (an experiment folder's experiment.yaml and trial files); ``--force`` does not allow it."""
+    real = {os.path.realpath(p): p for p in inputs}
+    for flag, p in outputs.items():
+        if p is not None and os.path.realpath(p) in real:
+            raise TaptrajError(f"{flag} {p}: the same file as the input {real[os.path.realpath(p)]}; choose another path")
+
+
+def _claim_folder(path: Path, flag: str, force: bool) -> Path:
     if os.path.lexists(path) and not path.is_dir():
         raise TaptrajError(f"{flag} {path}: exists and is not a folder; choose another path")
     if path.is_dir():
@@ -191,26 +216,34 @@ def check_outputs(args: argparse.Namespace) -> Outputs:
     existed = {}
     for dest, p in paths.items():
         flag = _flag(dest)
-        real_path = os.path.realpath(p)
-        if real_path in seen:
-            raise TaptrajError(f"{flag} {p}: the same file as {seen[real_path]}; give each output its own file")
-        if real_path in inputs:
-            raise TaptrajError(f"{flag} {p}: the same file as the input {inputs[real_path]!r}; choose another path")
-        seen[real_path] = f"{flag} {p}"
-        parent = p.parent
-        if not parent.is_dir():
-            why = "does not exist" if not parent.exists() else "is not a directory"
-            raise TaptrajError(f"{flag} {p}: directory {parent} {why}")
-        if p.is_dir():
-            raise TaptrajError(f"{flag} {p}: is a directory; give a file name")
-        exists = os.path.lexists(p)
-        if exists and not p.is_file():
-            raise TaptrajError(f"{flag} {p}: exists and is not a regular file; choose another path")
-        if exists and not force:
-            raise TaptrajError(f"{p}: exists; refusing to overwrite (pass --force or choose another path)")
-        _probe(parent, flag, p)  # can we create files there? (a read-only directory, /proc, a full disk)
-        existed[dest] = exists
+        try:
+            existed[dest] = _check_output(p, flag, force, seen, inputs)
+        except OSError as e:
+            raise _path_error(flag, p, e) from None
     return Outputs(paths, existed)
+
+
+def _check_output(p: OutputPath, flag: str, force: bool, seen: dict[str, str], inputs: dict[str, str]) -> bool:
+    """Check one output path (see :func:`check_outputs`); whether it exists already."""
+    real_path = os.path.realpath(p)
+    if real_path in seen:
+        raise TaptrajError(f"{flag} {p}: the same file as {seen[real_path]}; give each output its own file")
+    if real_path in inputs:
+        raise TaptrajError(f"{flag} {p}: the same file as the input {inputs[real_path]!r}; choose another path")
+    seen[real_path] = f"{flag} {p}"
+    parent = p.parent
+    if not parent.is_dir():
+        why = "does not exist" if not parent.exists() else "is not a directory"
+        raise TaptrajError(f"{flag} {p}: directory {parent} {why}")
+    if p.is_dir():
+        raise TaptrajError(f"{flag} {p}: is a directory; give a file name")
+    exists = os.path.lexists(p)
+    if exists and not p.is_file():
+        raise TaptrajError(f"{flag} {p}: exists and is not a regular file; choose another path")
+    if exists and not force:
+        raise TaptrajError(f"{p}: exists; refusing to overwrite (pass --force or choose another path)")
+    _probe(parent, flag, p)  # can we create files there? (a read-only directory, /proc, a full disk)
+    return exists
 
 
 def _is_file(v) -> bool:
