@@ -127,13 +127,19 @@ def test_cache_info_and_clear_commands(folder, capsys):
 def test_a_warm_solve_reads_the_table_and_fan_from_disk(folder):
     paper = str(ROOT / "problems" / "paper_positioning.yaml")
     env = dict(os.environ, TAPTRAJ_CACHE_DIR=str(folder))
-    probe = ("import sys, taptraj.cli\nassert taptraj.cli.main(['solve', sys.argv[1], '--json']) == 0\n"
-             "print('MODULES', ' '.join(m for m in sys.modules if m.startswith('scipy.interpolate')))")
+    probe = ("import sys, taptraj.cli, taptraj.inverse.sliding as s, taptraj.planners.tapmodel as t\n"
+             "built = []\n"
+             "def spy(owner, name):\n"
+             "    f = getattr(owner, name)\n"
+             "    setattr(owner, name, lambda *a, **k: built.append(name) or f(*a, **k))\n"
+             "spy(s, '_table_arrays'); spy(t.TapModel, '_axisymmetric_fan')\n"
+             "assert taptraj.cli.main(['solve', sys.argv[1], '--json']) == 0\n"
+             "print('BUILT', ' '.join(built))")
     runs = [subprocess.run([sys.executable, "-c", probe, paper], capture_output=True, text=True, env=env, timeout=300)
             for _ in range(2)]
     assert all(r.returncode == 0 for r in runs), runs[0].stderr
     assert {p.name.split("-")[0] + "-" + p.name.split("-")[1] for p in folder.glob("*.npz")} == {"slide-table", "tap-fan"}
-    cold, warm = (r.stdout.split("MODULES")[1].split() for r in runs)
-    assert cold and not warm  # the warm run built no spline
-    plan = [json.loads(r.stdout.split("MODULES")[0])["taps"] for r in runs]
+    cold, warm = (r.stdout.split("BUILT")[1].split() for r in runs)
+    assert cold == ["_table_arrays", "_axisymmetric_fan"] and not warm  # the warm run built neither
+    plan = [json.loads(r.stdout.split("BUILT")[0])["taps"] for r in runs]
     assert plan[0] == plan[1]  # and planned the same taps

@@ -446,3 +446,25 @@ def test_the_warm_started_inverse_impact_is_the_grid_search(paper_problem):
         b = inverse_impact(p.slider.body, p.start, p.device.striker, v0, 0.3 * ratio, incidence_guess=guess)
         assert b.incidence == pytest.approx(a.incidence, abs=1e-12) and b.speed == pytest.approx(a.speed, rel=1e-12)
         assert b.impulse == pytest.approx(a.impulse, rel=1e-12, abs=1e-15)
+
+
+@pytest.mark.parametrize("name", ["paper_positioning.yaml", "precision_positioning.yaml"])
+def test_the_fan_started_from_its_neighbours_is_the_grid_search(name, monkeypatch):
+    """Each ray's root search starts where its two neighbours' approach angles point: the fan is
+    the one a grid search per ray gives."""
+    import taptraj.planners.tapmodel as tapmodel
+    from taptraj.planners.tapmodel import TapModel
+
+    p = load_problem(PROBLEMS / name)
+    model = TapModel(p)
+    cone = model.cone(p.start, 0.0)
+    fast = model._axisymmetric_fan(cone)
+    grid_search = tapmodel.inverse_impact
+    monkeypatch.setattr(tapmodel, "inverse_impact",
+                        lambda *a, incidence_guess=None: grid_search(*a))
+    slow = model._axisymmetric_fan(cone)
+    for field in ("sign", "slope", "ratio"):
+        np.testing.assert_array_equal(getattr(fast, field), getattr(slow, field))
+    np.testing.assert_allclose(fast.incidence, slow.incidence, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(fast.length_min, slow.length_min, rtol=1e-12)
+    np.testing.assert_allclose(fast.length_max, slow.length_max, rtol=1e-12)

@@ -272,3 +272,21 @@ def test_sample_times_are_the_requested_ones_and_end_at_rest():
     np.testing.assert_array_equal(got.t, times)
     np.testing.assert_allclose(got.pose[0], r.pose0) and np.testing.assert_allclose(got.twist[0], [0.5, 0.0, 10.0])
     np.testing.assert_allclose(got.pose[-1], r.final_pose)
+
+
+def test_table_splines_are_scipys_not_a_knot_splines(disk_table):
+    """The table's own spline coefficients against scipy's CubicSpline (an independent code), on
+    the table's nodes and on random ones; a cubic is reproduced exactly (not-a-knot's property)."""
+    from scipy.interpolate import CubicSpline
+
+    from taptraj.inverse.sliding import not_a_knot_coefficients
+
+    rng = np.random.default_rng(7)
+    x = np.sort(rng.uniform(-1.0, 2.0, 40))
+    for xs, ys in ((disk_table.phi, disk_table.X), (disk_table.phi, disk_table.T), (x, np.exp(x)),
+                   (x[:4], x[:4] ** 2), (x, 2 * x**3 - x + 1)):
+        ref = CubicSpline(xs, ys).c
+        np.testing.assert_allclose(not_a_knot_coefficients(xs, ys), ref, rtol=0, atol=1e-9 * np.abs(ref).max())
+    np.testing.assert_allclose(not_a_knot_coefficients(x, 2 * x**3 - x + 1)[0], 2.0, rtol=1e-9)
+    with pytest.raises(ValueError, match="4 or more nodes"):
+        not_a_knot_coefficients(x[:3], x[:3])

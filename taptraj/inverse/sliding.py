@@ -57,7 +57,7 @@ def pure_rotation_spin(slider: Slider, angle: float) -> float:
 # --------------------------------------------------------------------------- the fast table
 class _Cubic:
     """Piecewise cubic (breakpoints ``x`` (n,), coefficients ``c`` (4, n - 1) highest power first,
-    as scipy's CubicSpline has them), evaluated in plain Python (a few microseconds)."""
+    as :func:`not_a_knot_coefficients` gives them), evaluated in plain Python (a few microseconds)."""
 
     def __init__(self, x, c):
         self.x = np.asarray(x).tolist()
@@ -74,6 +74,42 @@ class _Cubic:
         a, b, c, _ = self.c[i]
         h = x - self.x[i]
         return (3 * a * h + 2 * b) * h + c
+
+
+def not_a_knot_coefficients(x, y) -> np.ndarray:
+    """Coefficients (4, n - 1), highest power first, of the not-a-knot cubic spline through
+    ``(x, y)`` (x (n,) strictly increasing, n >= 4): scipy's ``CubicSpline(x, y).c``, computed
+    here (the slopes from the same tridiagonal system, by elimination) so that building a slide
+    table does not import scipy.interpolate (half a second, more than the build)."""
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    dx = np.diff(x)
+    m = np.diff(y) / dx  # the chords' slopes
+    n = len(x)
+    if n < 4:
+        raise ValueError(f"a not-a-knot spline here needs 4 or more nodes, got {n}")
+    # the slopes s at the nodes: row i is lower[i] s[i-1] + diag[i] s[i] + upper[i] s[i+1] = b[i]
+    lower, diag, upper, b = np.zeros(n), np.empty(n), np.zeros(n), np.empty(n)
+    diag[1:-1] = 2 * (dx[:-1] + dx[1:])
+    lower[1:-1], upper[1:-1] = dx[1:], dx[:-1]
+    b[1:-1] = 3 * (dx[1:] * m[:-1] + dx[:-1] * m[1:])
+    d0, d1 = x[2] - x[0], x[-1] - x[-3]  # not-a-knot: the third derivative continuous at x[1], x[-2]
+    diag[0], upper[0] = dx[1], d0
+    b[0] = ((dx[0] + 2 * d0) * dx[1] * m[0] + dx[0] ** 2 * m[1]) / d0
+    diag[-1], lower[-1] = dx[-2], d1
+    b[-1] = (dx[-1] ** 2 * m[-2] + (2 * d1 + dx[-1]) * dx[-2] * m[-1]) / d1
+    lo, di, up, rhs = lower.tolist(), diag.tolist(), upper.tolist(), b.tolist()
+    for i in range(1, n):  # forward elimination (the matrix is diagonally dominant past row 0)
+        w = lo[i] / di[i - 1]
+        di[i] -= w * up[i - 1]
+        rhs[i] -= w * rhs[i - 1]
+    s = [0.0] * n
+    s[-1] = rhs[-1] / di[-1]
+    for i in range(n - 2, -1, -1):
+        s[i] = (rhs[i] - up[i] * s[i + 1]) / di[i]
+    s = np.array(s)
+    t = (s[:-1] + s[1:] - 2 * m) / dx  # Hermite cubics with those slopes
+    return np.stack([t / dx, (m - s[:-1]) / dx - t, s[:-1], y[:-1]])
 
 
 @dataclass(frozen=True)
@@ -185,15 +221,14 @@ _TABLE_ARRAYS = ("phi", "X", "THETA", "T", "c_X", "c_THETA", "c_T", "psi", "c_ph
 def _table_arrays(slider: Slider, nodes: int) -> dict:
     """The table of ``slider`` as arrays (:data:`_TABLE_ARRAYS`): X, Theta, T on the directions
     phi, their cubic splines, and the spline of phi in the displacement direction psi."""
-    from scipy.interpolate import CubicSpline  # imported here: a table read from the cache needs none
-
     phi, X, TH, T = _direction_table(slider, nodes)
     # displacement direction psi(phi) = atan2(rho Theta, X), strictly increasing 0 -> pi/2
     psi = np.arctan2(slider.rho * TH, X)
     if np.any(np.diff(psi) <= 0):
         raise SolveError("displacement ratio is not monotone in the velocity ratio (Property 4 fails)")
-    return {"phi": phi, "X": X, "THETA": TH, "T": T, "c_X": CubicSpline(phi, X).c, "c_THETA": CubicSpline(phi, TH).c,
-            "c_T": CubicSpline(phi, T).c, "psi": psi, "c_phi_of_psi": CubicSpline(psi, phi).c}
+    spline = not_a_knot_coefficients
+    return {"phi": phi, "X": X, "THETA": TH, "T": T, "c_X": spline(phi, X), "c_THETA": spline(phi, TH),
+            "c_T": spline(phi, T), "psi": psi, "c_phi_of_psi": spline(psi, phi)}
 
 
 def slide_table(model) -> "SlideTable":

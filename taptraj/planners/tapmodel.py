@@ -134,15 +134,20 @@ class TapModel:
         body, striker = self.slider.body, self.device.striker
         cols = {k: [] for k in ("sign", "slope", "q", "ratio", "incidence")}
         # the physics of a ray depends on its turn (rotation per length) only: solve each turn once
+        # the rays of a wedge in order, each root search started where the approach angles of
+        # the two rays before it point (a grid search for the first two, or if that misses)
         solved: dict[float, tuple[float, float, float]] = {}
         for w in cone.wedges:
+            guess, last = None, []
             for s in self._slopes(w):
                 turn = float(w.sign * s)
                 key = round(turn, 12)
                 if key not in solved:
                     v, om = self.table.inverse(1.0, turn)
-                    sol = inverse_impact(body, np.zeros(3), striker, [v, 0.0], om)
+                    sol = inverse_impact(body, np.zeros(3), striker, [v, 0.0], om, incidence_guess=guess)
                     solved[key] = (sol.speed, om / v, sol.incidence)  # speed of a 1 m tap = q
+                last = [*last[-1:], solved[key][2]]
+                guess = 2 * last[1] - last[0] if len(last) == 2 else None
                 q, ratio, beta = solved[key]
                 for k, val in zip(cols, (w.sign, s, q, ratio, beta)):
                     cols[k].append(val)
