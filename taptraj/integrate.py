@@ -20,6 +20,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from taptraj.errors import SolveError
+from taptraj.roots import brentq
+
+_EPS = float(np.finfo(float).eps)
 
 # --------------------------------------------------------------------------- scipy's coefficients
 N_STAGES = 12
@@ -301,8 +304,8 @@ class DenseSolution:
 
 @dataclass(frozen=True)
 class Integration:
-    """Where an integration ended: ``t``, ``y`` (n,), whether ``stop`` ended it (else it reached
-    ``t_end``), the accepted ``steps`` and the ``solution`` over them."""
+    """Where an integration ended: ``t``, ``y`` (n,), whether ``stop`` or ``event`` ended it (else it
+    reached ``t_end``), the accepted ``steps`` and the ``solution`` over them."""
 
     t: float
     y: np.ndarray
@@ -311,8 +314,15 @@ class Integration:
     solution: DenseSolution
 
 
+def _crossed(g: float, g_new: float, direction: float) -> bool:
+    """Whether an event went from ``g`` to ``g_new`` through zero the way ``direction`` asks
+    (> 0 rising, < 0 falling, 0 either): scipy's ``find_active_events``."""
+    up, down = g <= 0 <= g_new, g >= 0 >= g_new
+    return (up and direction > 0) or (down and direction < 0) or ((up or down) and direction == 0)
+
+
 def dop853(fun: Callable, t0: float, y0, t_end: float, rtol: float, atol, stop: Callable | None = None,
-           max_step: Callable | None = None) -> Integration:
+           max_step: Callable | None = None, event: Callable | None = None) -> Integration:
     """Integrate ``dy/dt = fun(t, y)`` from ``(t0, y0)`` towards ``t_end`` (> t0) by DOP853.
 
     Parameters
@@ -325,6 +335,11 @@ def dop853(fun: Callable, t0: float, y0, t_end: float, rtol: float, atol, stop: 
         ``stop(t, y) -> bool``: end after the first accepted step where it holds.
     max_step : callable, optional
         ``max_step(t, y, f) -> float``: the longest next step from ``(t, y)`` with rate ``f``.
+    event : callable, optional
+        A terminal event ``event(t, y) -> float`` with an optional ``direction`` attribute, as
+        scipy's ``solve_ivp`` takes it: after each accepted step where it crossed zero (rising if
+        ``direction > 0``, falling if ``< 0``, either if 0), its root on the step's interpolant
+        (Brent's method, scipy's tolerances ``4 eps``) ends the integration there (``stopped``).
 
     Raises
     ------
@@ -338,6 +353,9 @@ def dop853(fun: Callable, t0: float, y0, t_end: float, rtol: float, atol, stop: 
     h_abs = _initial_step(fun, t, y, f, t_end, bound(t, y, f), rtol, atol)
     solution = DenseSolution(fun)
     K = np.empty((N_STAGES + 1, len(y)))
+    if event is not None:
+        direction = float(getattr(event, "direction", 0.0))
+        g = float(event(t, y))
     while t < t_end:
         h_abs = min(h_abs, bound(t, y, f))
         min_step = 10 * abs(np.nextafter(t, math.inf) - t)
@@ -357,6 +375,12 @@ def dop853(fun: Callable, t0: float, y0, t_end: float, rtol: float, atol, stop: 
             rejected = True
         solution.starts.append(t)
         solution.steps.append((h, y, K.copy(), y_new))
+        if event is not None:
+            g_new = float(event(t_new, y_new))
+            if _crossed(g, g_new, direction):
+                root = brentq(lambda x: float(event(x, solution(x))), t, t_new, xtol=4 * _EPS, rtol=4 * _EPS)
+                return Integration(root, solution(root), True, len(solution.steps), solution)
+            g = g_new
         t, y, f = t_new, y_new, np.array(f_new)
         if stop is not None and stop(t, y):
             return Integration(t, y, True, len(solution.steps), solution)

@@ -30,8 +30,8 @@ LAYERS: list[tuple[str, ...]] = [
     ("taptraj.config",),
     ("taptraj.inverse",),
     ("taptraj.model",),
-    ("taptraj.geometry", "taptraj.plotting", "taptraj.units", "taptraj.deadline", "taptraj.cache", "taptraj.roots",
-     "taptraj.integrate"),
+    ("taptraj.integrate",),
+    ("taptraj.geometry", "taptraj.plotting", "taptraj.units", "taptraj.deadline", "taptraj.cache", "taptraj.roots"),
     ("taptraj.errors",),
 ]
 

@@ -124,3 +124,37 @@ def test_a_pivot_that_breaks_away_then_slides_on():
     np.testing.assert_allclose(tr.pose[-1], ours.final_pose, atol=1e-12)
     after = tr.t > ours._pivot.t_end
     np.testing.assert_allclose(tr.pose[after], ours._then.sample(times=tr.t[after] - ours._pivot.t_end).pose)
+
+
+@pytest.mark.parametrize("obj", [README_LEGS, TWO_LEGS], ids=["four-legs-offset-com", "two-legs"])
+def test_the_pivot_starts_where_scipys_event_location_puts_it(obj):
+    """taptraj.integrate's DOP853 ends the slide at the pivot event where scipy's solve_ivp (an
+    independent code: its own step control, event search and interpolant) does. The step sizes
+    agree to rounding (1e-11), which near the kink moves the event by 1e-9 relative."""
+    from scipy.integrate import solve_ivp
+
+    from taptraj.integrate import dop853
+    from taptraj.model.pivot import pivot_event
+    from taptraj.model.shapes import com_pose
+    from taptraj.model.sliding import U_END, rate_in_u
+
+    s = slider_from_blocks(obj, {"mu": 0.3})
+    v0, omega0, rtol = np.array([0.5, 0.0]), 10.0, 1e-10
+    s0 = math.hypot(0.5, s.rho * omega0)
+    com0 = com_pose(s.body, np.zeros(3))
+    y0 = np.array([com0[0], com0[1], 0.0, v0[0] / s0, v0[1] / s0, s.rho * omega0 / s0, 0.0])
+    L = s0**2 / (s.mu * s.g)
+    atol = rtol * np.array([L, L, L / s.rho, 1, 1, 1, s0 / (s.mu * s.g)])
+    event = pivot_event(s, s0, eps=100 * rtol)
+    event.direction = -1.0
+
+    def rate(u, y):
+        return rate_in_u(u, y, s, s0)
+
+    ref = solve_ivp(rate, (0.0, U_END), y0, method="DOP853", rtol=rtol, atol=atol, events=event, dense_output=True)
+    ours = dop853(rate, 0.0, y0, U_END, rtol, atol, event=event)
+    assert ref.status == 1 and ours.stopped  # both stopped at the pivot
+    assert ours.t == pytest.approx(ref.t[-1], rel=1e-8) and abs(ours.steps - (len(ref.t) - 1)) <= 1
+    np.testing.assert_allclose(ours.y, ref.y[:, -1], rtol=1e-8, atol=1e-8)  # m and unit-vector components
+    u = np.linspace(0.0, ours.t, 7)
+    np.testing.assert_allclose(ours.solution(u), ref.sol(u), rtol=1e-8, atol=1e-8)

@@ -505,6 +505,7 @@ class InverseSolver:
                                   "or 'full'")
         evals = 0
         ign_err = None
+        check = None  # the slide of the answer, if the root search already ran it
         if method is Method.TABLE:
             v, w = self.table.inverse(distance, rotation)
             v0 = v * e
@@ -512,13 +513,15 @@ class InverseSolver:
             r = inverse_subdivision(self.slider, distance, rotation)
             v0, w, evals = r.speed * e, r.omega0, r.evaluations
         else:
-            v0, w, evals = self._ignore_normal(distance, rotation, e, pose0, rtol)
+            v0, w, evals, check = self._ignore_normal(distance, rotation, e, pose0, rtol)
             if method is Method.FULL:
-                ign = slide(self.slider, v0, w, pose0, rtol).final_pose
+                ign = (check or slide(self.slider, v0, w, pose0, rtol)).final_pose
                 ign_err = _lateral(ign - goal, e)
                 v0, w, n = self._full(goal, v0, w, pose0, rtol)
                 evals += n + 1
-        check = slide(self.slider, v0, w, pose0, rtol)
+                check = None
+        if check is None:
+            check = slide(self.slider, v0, w, pose0, rtol)
         lat = _lateral(check.final_pose - goal, e)
         if method is Method.IGNORE_NORMAL:
             ign_err = lat
@@ -540,18 +543,21 @@ class InverseSolver:
                              f"{tol_th:.2g} rad)")
 
     def _ignore_normal(self, distance, rotation, e, pose0, rtol):
-        """Paper §2.1.1: v0 along the goal direction; match along-track distance and rotation."""
+        """Paper §2.1.1: v0 along the goal direction; match along-track distance and rotation.
+        Returns v0, omega0, the trial slides run and the answer's own slide (None if not run)."""
         v_guess, w_guess = self.table.inverse(distance, rotation)
         if self.slider.friction.axisymmetric:
-            return v_guess * e, w_guess, 0
+            return v_guess * e, w_guess, 0, None
         scale = np.array([max(v_guess, 1e-3), max(abs(w_guess), 1e-3 / self.slider.rho)])
         count = [0]
         run = self._budgeted_slide(pose0, rtol, "ignore-normal")
+        last = [None]  # the latest trial slide
 
         def resid(z):
             count[0] += 1
             v, w = z * scale
-            p = run(v * e, w).final_pose - pose0
+            last[0] = run(v * e, w)
+            p = last[0].final_pose - pose0
             return [(p[:2] @ e - distance) / max(distance, self.slider.body.footprint.size),
                     (p[2] - rotation) / max(abs(rotation), 1e-2)]
 
@@ -564,7 +570,7 @@ class InverseSolver:
         for _ in range(20):
             if np.max(np.abs(r)) <= max(10 * rtol, 1e-12):
                 v, w = z * scale
-                return v * e, float(w), count[0]
+                return v * e, float(w), count[0], last[0]  # r is the residual of that slide
             dz = -np.linalg.solve(J, r)
             r_new = np.asarray(resid(z + dz))
             J = J + np.outer(r_new - r - J @ dz, dz) / (dz @ dz)
@@ -574,7 +580,7 @@ class InverseSolver:
         if not sol.success and np.max(np.abs(sol.fun)) > 1e-8:
             raise SolveError(f"ignore-normal inverse did not converge: {' '.join(sol.message.split())}")
         v, w = sol.x * scale
-        return v * e, float(w), count[0]
+        return v * e, float(w), count[0], None
 
     def _table_jacobian(self, vw) -> np.ndarray:
         """d(distance, rotation) / d(|v0|, omega0) of the equivalent disk's table, central differences."""

@@ -140,11 +140,15 @@ class _CasadiOps:
         return self.ca.if_else(cond, then(), otherwise())
 
 
+_NUMERIC = (int, float, np.ndarray, np.generic)
+
+
 def ops_for(*xs):
     """The array backend for the arguments: numpy if all are numbers or arrays, else CasADi."""
-    if all(isinstance(x, (int, float, np.ndarray, np.generic)) for x in xs):
-        return _NumpyOps
-    return _casadi_ops()
+    for x in xs:  # a loop, not all(...): this runs on every rate evaluation of a slide
+        if not isinstance(x, _NUMERIC):
+            return _casadi_ops()
+    return _NumpyOps
 
 
 @cache

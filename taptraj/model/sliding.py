@@ -210,24 +210,17 @@ def _slide(slider: Slider, v0, omega0: float, pose0, rtol: float, pivots: int, b
         if event.pivot(y0, 0.0, tol=max(100 * rtol, 1e-12)) is not None:  # it starts on one
             return _pivot_on(slider, pose0, twist0, 0.0, y0, None, event, s0, rtol, pivots, budget, 0)
     try:
-        if event is None:  # DOP853 without scipy (taptraj.integrate: the same method and steps)
-            run = dop853(rate, 0.0, y0, U_END, rtol, atol)
-            yU, dense, stuck = run.y, run.solution, False
-        else:  # a support point may stick: scipy's event location finds where
-            from scipy.integrate import solve_ivp  # imported here: only point supports need it
-
-            sol = solve_ivp(rate, (0.0, U_END), y0, method="DOP853", rtol=rtol, atol=atol, dense_output=True,
-                            events=event)
-            if not sol.success:
-                raise SolveError(f"slide integration failed: {' '.join(str(sol.message).split())}")
-            yU, dense, stuck = sol.y[:, -1], sol.sol, sol.status == 1
+        # DOP853 without scipy (taptraj.integrate: the same method, steps and event location); a
+        # support point that may stick is an event: the slide ends there and the pivot takes over
+        run = dop853(rate, 0.0, y0, U_END, rtol, atol, event=event)
+        yU, dense, stuck = run.y, run.solution, run.stopped
     except _OutOfBudget as e:
         raise SolveError(f"the slide did not come to rest within {budget} evaluations: it had slowed to "
                          f"{math.exp(-e.u):.3g} of its initial speed norm and turned {abs(e.y[2] - pose0[2]):.3g} rad "
                          "(every turn of a nonaxisymmetric object costs integration steps: ask for fewer turns)"
                          ) from None
     if stuck:  # a support point stuck: pivot about it (closed form), maybe break away later
-        return _pivot_on(slider, pose0, twist0, float(sol.t[-1]), yU, dense, event, s0, rtol, pivots,
+        return _pivot_on(slider, pose0, twist0, run.t, yU, dense, event, s0, rtol, pivots,
                          budget - rate.calls, rate.calls)
     final_com, stop_time = add_tail(slider, yU, s0 * np.exp(-U_END))
     final_pose = footprint_pose(slider.body, final_com[None, :])[0]
