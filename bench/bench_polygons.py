@@ -4,13 +4,14 @@ Run:  python bench/bench_polygons.py
 
 Per problem and planner: the verified plan's taps and the CPU (and wall) time of one cold
 ``taptraj.solve`` (plan and verify, every cache emptied first: the polygon's reachable set, the
-slide table, the tap model). The baseline, timed in the same run, is the paper's disk task
+slide table, the tap model; the disk cache is off). The baseline, timed in the same run, is the paper's disk task
 (``paper_positioning.yaml``) with the exact planner, also cold. The machine is shared: compare
 CPU times and ratios, not wall times, between runs.
 """
 
 from __future__ import annotations
 
+import os
 import time
 from pathlib import Path
 
@@ -35,6 +36,7 @@ def cold(problem, kind) -> tuple[object, float, float]:
 
 
 def main() -> None:
+    os.environ["TAPTRAJ_CACHE_DIR"] = "off"  # cold: no table or fan read from disk (taptraj.cache)
     _, base, base_wall = cold(load_problem(ROOT / "problems" / "paper_positioning.yaml"), PlannerKind.EXACT)
     print(f"baseline: paper disk task, exact, cold: {base:.2f} s CPU ({base_wall:.2f} s wall)")
     print(f"{'problem':28s} {'planner':13s} {'status':10s} {'taps':>4s} {'CPU s':>7s} {'wall s':>7s} {'CPU / base':>10s}")

@@ -9,10 +9,11 @@ timed by the CPU time their children used (``resource.getrusage(RUSAGE_CHILDREN)
 system) next to their wall time; in-process parts by ``time.process_time``. Each row is the
 median of ``--repeats`` runs. Rows:
 
-* ``taptraj --version``;
+* ``taptraj --version`` and ``taptraj --help``;
 * ``taptraj solve problems/paper_positioning.yaml`` (the README's first command): cold (an empty
   disk cache, ``TAPTRAJ_CACHE_DIR``) and warm (the cache the cold run filled);
-* every other shipped feasible problem with the exact planner, warm;
+* every other shipped feasible problem with the exact planner, cold and warm (a problem the
+  baseline does not have, e.g. the polygons, shows "-" as old);
 * the slide table of the paper's disk (torque scale 2.17, a near-degenerate attractor): built
   (cache off; after a first table has paid the imports), and read back from the disk cache;
 * the shooting verifier on the paper's two-tap plan (per plan).
@@ -37,7 +38,7 @@ ROOT = Path(__file__).resolve().parent.parent
 #: the commit before the speed work (issue 16): imports of everything, the Radau table, scipy's verifier
 BASELINE = "9f41480"
 PROBLEMS = ["paper_positioning.yaml", "long_positioning.yaml", "precision_positioning.yaml",
-            "square_positioning.yaml"]
+            "square_positioning.yaml", "rectangle_positioning.yaml", "polygon_positioning.yaml"]
 
 #: run first in every process: this tree's editable install must not shadow the code at sys.argv[1]
 BOOT = ("import sys\n"
@@ -112,13 +113,14 @@ def main() -> None:
         rows = []
 
         def row(what, old_times, new_times, note=""):
-            (oc, ow), (nc, nw) = old_times, new_times
+            (oc, ow), (nc, nw) = old_times or (None, None), new_times
             rows.append((what, oc, nc, ow, nw, note))
-            print(f"  {what}: old {oc:.3f} s CPU ({ow:.3f} s wall), new {nc:.3f} s CPU ({nw:.3f} s wall), "
-                  f"x{oc / nc:.1f} {note}", file=sys.stderr)
+            print(f"  {what}: old {oc} s CPU ({ow} s wall), new {nc:.3f} s CPU ({nw:.3f} s wall) {note}",
+                  file=sys.stderr)
 
-        version = [process(command(r, "--version"), r, env)[:2] for r in (old, new) for _ in range(n)]
-        row("`taptraj --version`, whole process", median(version[:n]), median(version[n:]))
+        for flag in ("--version", "--help"):
+            times = [process(command(r, flag), r, env)[:2] for r in (old, new) for _ in range(n)]
+            row(f"`taptraj {flag}`, whole process", median(times[:n]), median(times[n:]))
 
         paper = "problems/paper_positioning.yaml"
         olds, colds, warms = [], [], []
@@ -131,14 +133,16 @@ def main() -> None:
         row("the same, warm cache", median(olds), median(warms))
 
         for name in PROBLEMS[1:]:
-            cache = Path(tmp) / f"cache-{name}"
-            env_c = dict(env, TAPTRAJ_CACHE_DIR=str(cache))
-            process(command(new, "solve", f"problems/{name}", "--planner", "exact"), new, env_c)  # fill the cache
-            o = [process(command(old, "solve", f"problems/{name}", "--planner", "exact"), old, env)[:2]
-                 for _ in range(n)]
-            w = [process(command(new, "solve", f"problems/{name}", "--planner", "exact"), new, env_c)[:2]
-                 for _ in range(n)]
-            row(f"`taptraj solve problems/{name} --planner exact`, warm cache", median(o), median(w))
+            argv = ("solve", f"problems/{name}", "--planner", "exact")
+            o = ([process(command(old, *argv), old, env)[:2] for _ in range(n)]
+                 if (old / "problems" / name).exists() else None)
+            c, w = [], []
+            for i in range(n):
+                env_c = dict(env, TAPTRAJ_CACHE_DIR=str(Path(tmp) / f"cache-{name}-{i}"))
+                c.append(process(command(new, *argv), new, env_c)[:2])  # fills the cache
+                w.append(process(command(new, *argv), new, env_c)[:2])
+            row(f"`taptraj solve problems/{name} --planner exact`, cold cache", o and median(o), median(c))
+            row("the same, warm cache", o and median(o), median(w))
 
         def inner(code_root, snippet, env_x):
             out = [json.loads(process([sys.executable, "-c", snippet], code_root, env_x)[2].splitlines()[-1])
@@ -166,8 +170,9 @@ def main() -> None:
     print("| what | old CPU | new CPU | speed-up (CPU) | old wall | new wall |")
     print("| --- | --- | --- | --- | --- | --- |")
     for what, oc, nc, ow, nw, _ in rows:
-        walls = ("-", "-") if ow is None else (_fmt(ow), _fmt(nw))
-        print(f"| {what} | {_fmt(oc)} | {_fmt(nc)} | {oc / nc:.1f}x | {walls[0]} | {walls[1]} |")
+        walls = ("-" if ow is None else _fmt(ow), "-" if nw is None else _fmt(nw))
+        ratio = "-" if oc is None else f"{oc / nc:.1f}x"
+        print(f"| {what} | {'-' if oc is None else _fmt(oc)} | {_fmt(nc)} | {ratio} | {walls[0]} | {walls[1]} |")
 
 
 def _fmt(seconds: float) -> str:
