@@ -2,8 +2,8 @@
 
 For each example it writes a generated YAML problem file (or raw bytes) into a scratch
 directory, with some files already there (a user's files, which must survive), runs
-``taptraj.cli.main`` in-process with stdout and stderr captured and a wall-clock limit, and
-classifies what happened (:class:`Outcome`):
+``taptraj.cli.main`` in-process with stdout and stderr captured and a time limit (CPU, with a
+wall-clock backstop), and classifies what happened (:class:`Outcome`):
 
 * ``ok``: exit 0, and the output is finite (every number of a ``--json`` result; no ``nan`` or
   ``inf`` in text);
@@ -39,7 +39,10 @@ tolerance); ``diagnose`` reads a folder (its documents are :class:`Folder` s: a 
 experiment, with bad trial data among the faults); ``synth`` and ``experiment`` place
 :data:`INPUT` themselves (``input_first=False``: ``synth OUT --problem FILE``, ``experiment
 KIND FILE``); the batch commands have no per-command time limit, so they give the harness
-its own (``time_limit``). Every case runs in its scratch directory as the working directory,
+its own (``time_limit``). The harness's limit is CPU seconds of the process (``ITIMER_PROF``),
+with a wall-clock backstop :data:`WALL_FACTOR` times longer for work the process waits on
+(worker processes): on a loaded machine wall time is 10-20x the CPU time, and a slow answer
+there is not a hang. Every case runs in its scratch directory as the working directory,
 so a default output path (``./positioning_problem``) lands there and is checked too. The short
 profile (``tests/test_fuzz.py``) runs in CI; ``python bench/bench_fuzz.py`` is the long one and
 prints the counts by outcome.
@@ -916,6 +919,10 @@ def _write_input(document, scratch: Path) -> tuple[Path, str]:
     return src, src.read_bytes().decode("utf-8", "replace")
 
 
+#: the wall-clock backstop of a case, in multiples of its CPU-time limit
+WALL_FACTOR = 5.0
+
+
 def run_case(command: str, document, arguments: list, scratch: Path, time_limit: float = 30.0) -> Result:
     """Run one generated case in the empty directory ``scratch`` (also the working directory,
     so that default output paths land there) and classify it."""
@@ -958,11 +965,13 @@ def run_case(command: str, document, arguments: list, scratch: Path, time_limit:
             os.kill(os.getpid(), signal.SIGINT)
 
     old = signal.signal(signal.SIGALRM, alarm)
+    old_prof = signal.signal(signal.SIGPROF, alarm)
     old_vt = signal.signal(signal.SIGVTALRM, ctrl_c)
     old_int = signal.getsignal(signal.SIGINT)
     cwd = os.getcwd()
     os.chdir(scratch)
-    signal.setitimer(signal.ITIMER_REAL, time_limit)
+    signal.setitimer(signal.ITIMER_PROF, time_limit)  # CPU seconds of this process
+    signal.setitimer(signal.ITIMER_REAL, WALL_FACTOR * time_limit)
     if interrupt is not None:
         argv.append(f"# Ctrl-C after {interrupt.after:.3f} s of CPU time")
         signal.setitimer(signal.ITIMER_VIRTUAL, max(interrupt.after, 1e-6))
@@ -978,7 +987,9 @@ def run_case(command: str, document, arguments: list, scratch: Path, time_limit:
                 in_main = False
     except _Hang:
         signal.setitimer(signal.ITIMER_REAL, 0)
-        return Result(Outcome.HANG, None, time.perf_counter() - t0, err.getvalue(), f"over {time_limit:g} s", argv,
+        signal.setitimer(signal.ITIMER_PROF, 0)
+        return Result(Outcome.HANG, None, time.perf_counter() - t0, err.getvalue(),
+                      f"over {time_limit:g} s of CPU or {WALL_FACTOR * time_limit:g} s wall", argv,
                       text)
     except KeyboardInterrupt:  # Ctrl-C that got out of main
         escaped = "KeyboardInterrupt"
@@ -986,8 +997,10 @@ def run_case(command: str, document, arguments: list, scratch: Path, time_limit:
         escaped = f"{type(e).__name__}: {e}"
     finally:
         signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.setitimer(signal.ITIMER_PROF, 0)
         signal.setitimer(signal.ITIMER_VIRTUAL, 0)
         signal.signal(signal.SIGALRM, old)
+        signal.signal(signal.SIGPROF, old_prof)
         signal.signal(signal.SIGVTALRM, old_vt)
         if signal.getsignal(signal.SIGINT) is not old_int:
             escaped = escaped or f"the SIGINT handler was left changed ({signal.getsignal(signal.SIGINT)})"
