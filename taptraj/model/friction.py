@@ -86,6 +86,7 @@ class _MathOps:
     numeric = True
     sqrt = staticmethod(math.sqrt)
     fabs = staticmethod(abs)
+    asinh = staticmethod(math.asinh)
 
     @staticmethod
     def fmax(a, b):
@@ -350,38 +351,54 @@ class PolygonFriction(FrictionLaw):
         pts, wts = _fan_gauss_rule(v, self.gauss_order)
         far = PointSupportFriction(pts, wts)
         object.__setattr__(self, "_geometry", dict(a=v, b=w, t=e / length[:, None], area=area, size=size, far=far))
+        # the edges as tuples of floats (a, b, t): the scalar path's loop
+        object.__setattr__(self, "_edges", [tuple(float(q) for q in (*v[i], *w[i], *e[i] / length[i]))
+                                            for i in range(len(v))])
 
     def wrench(self, vx, vy, omega):
         ops = ops_for(vx)
         g = self._geometry
         A, L = g["area"], g["size"]
+        is_far = (vx * vx + vy * vy) >= (10 * L * omega) ** 2  # includes pure translation
+        if ops is _NumpyOps and np.ndim(is_far) == 0 and np.ndim(vy) == 0 and np.ndim(omega) == 0:
+            if is_far:  # the integrator's hot path: floats, the edges one by one
+                return g["far"].wrench(vx, vy, omega)
+            om = float(omega)
+            cx, cy = -float(vy) / om, float(vx) / om
+            phi = gx = gy = 0.0
+            for edge in self._edges:
+                p, x, y = _polygon_edge_terms(_MathOps, *edge, cx, cy, L)
+                phi, gx, gy = phi + p, gx + x, gy + y
+            sgn = math.copysign(1.0, om)
+            return sgn * gy / A, -sgn * gx / A, -sgn * (phi + cx * gx + cy * gy) / A
+        far = g["far"].wrench(vx, vy, omega)
         ax, ay, bx, by = (ops.const(q) for q in (g["a"][:, 0], g["a"][:, 1], g["b"][:, 0], g["b"][:, 1]))
         tx, ty = ops.const(g["t"][:, 0]), ops.const(g["t"][:, 1])
-        nx, ny = ty, -tx  # outward normals of a counter-clockwise polygon
-        is_far = (vx * vx + vy * vy) >= (10 * L * omega) ** 2  # includes pure translation
-        scalar = ops is _NumpyOps and np.ndim(is_far) == 0
-        if scalar and is_far:
-            return g["far"].wrench(vx, vy, omega)
-        far = None if scalar else g["far"].wrench(vx, vy, omega)
         vx, vy, om = ops.lift(vx), ops.lift(vy), ops.lift(omega)
         om_ = ops.where(ops.lift(is_far), 1.0, om)
         cx, cy = -vy / om_, vx / om_  # instantaneous centre of rotation
-        # edge ends relative to c, and their coordinates along the edge's normal and direction
-        pax, pay, pbx, pby = ax - cx, ay - cy, bx - cx, by - cy
-        h = pax * nx + pay * ny
-        sa, sb = pax * tx + pay * ty, pbx * tx + pby * ty
-        ra, rb = ops.sqrt(pax * pax + pay * pay), ops.sqrt(pbx * pbx + pby * pby)
-        hs = ops.fmax(ops.fabs(h), 1e-30 * L)
-        dA = ops.asinh(sb / hs) - ops.asinh(sa / hs)
-        phi = ops.total(h * (rb * sb - ra * sa) + h**3 * dA) / 6
-        gx = ops.total(h * h * nx * dA + h * tx * (rb - ra)) / 2
-        gy = ops.total(h * h * ny * dA + h * ty * (rb - ra)) / 2
+        p, x, y = _polygon_edge_terms(ops, ax, ay, bx, by, tx, ty, cx, cy, L)
+        phi, gx, gy = ops.total(p), ops.total(x), ops.total(y)
         sgn = ops.sign(ops.drop(om_))
         fx, fy = sgn * gy / A, -sgn * gx / A
         t = -sgn * (phi + ops.drop(cx) * gx + ops.drop(cy) * gy) / A
-        if scalar:
-            return fx[()], fy[()], t[()]
         return tuple(ops.where(is_far, fa, ex) for fa, ex in zip(far, (fx, fy, t)))
+
+
+def _polygon_edge_terms(ops, ax, ay, bx, by, tx, ty, cx, cy, L):
+    """Each edge's ``(Phi_e, G_e)`` of :class:`PolygonFriction` about the instantaneous centre
+    ``(cx, cy)``: edges ``a -> b`` with unit direction ``t`` (one edge as floats with
+    :class:`_MathOps`, or every edge at once as arrays or CasADi expressions)."""
+    nx, ny = ty, -tx  # outward normals of a counter-clockwise polygon
+    # edge ends relative to c, and their coordinates along the edge's normal and direction
+    pax, pay, pbx, pby = ax - cx, ay - cy, bx - cx, by - cy
+    h = pax * nx + pay * ny
+    sa, sb = pax * tx + pay * ty, pbx * tx + pby * ty
+    ra, rb = ops.sqrt(pax * pax + pay * pay), ops.sqrt(pbx * pbx + pby * pby)
+    hs = ops.fmax(ops.fabs(h), 1e-30 * L)
+    dA = ops.asinh(sb / hs) - ops.asinh(sa / hs)
+    return ((h * (rb * sb - ra * sa) + h**3 * dA) / 6, (h * h * nx * dA + h * tx * (rb - ra)) / 2,
+            (h * h * ny * dA + h * ty * (rb - ra)) / 2)
 
 
 def _fan_gauss_rule(v: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
