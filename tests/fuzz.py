@@ -2,8 +2,8 @@
 
 For each example it writes a generated YAML problem file (or raw bytes) into a scratch
 directory, with some files already there (a user's files, which must survive), runs
-``taptraj.cli.main`` in-process with stdout and stderr captured and a wall-clock limit, and
-classifies what happened (:class:`Outcome`):
+``taptraj.cli.main`` in-process with stdout and stderr captured and a time limit (CPU, with a
+wall-clock backstop), and classifies what happened (:class:`Outcome`):
 
 * ``ok``: exit 0, and the output is finite (every number of a ``--json`` result; no ``nan`` or
   ``inf`` in text);
@@ -42,7 +42,10 @@ tolerance); ``diagnose`` reads a folder (its documents are :class:`Folder` s: a 
 experiment, with bad trial data among the faults); ``synth`` and ``experiment`` place
 :data:`INPUT` themselves (``input_first=False``: ``synth OUT --problem FILE``, ``experiment
 KIND FILE``); the batch commands have no per-command time limit, so they give the harness
-its own (``time_limit``). Every case runs in its scratch directory as the working directory,
+its own (``time_limit``). The harness's limit is CPU seconds of the process (``ITIMER_PROF``),
+with a wall-clock backstop :data:`WALL_FACTOR` times longer for work the process waits on
+(worker processes): on a loaded machine wall time is 10-20x the CPU time, and a slow answer
+there is not a hang. Every case runs in its scratch directory as the working directory,
 so a default output path (``./positioning_problem``) lands there and is checked too. The short
 profile (``tests/test_fuzz.py``) runs in CI; ``python bench/bench_fuzz.py`` is the long one and
 prints the counts by outcome.
