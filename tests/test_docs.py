@@ -18,6 +18,9 @@ def test_the_readme_is_a_front_page():
     # .ci/run runs exactly that test command (and times it)
     ci = (ROOT / ".ci" / "run").read_text()
     assert "pip install -e '.[test]' && " in ci and "time pytest -q -n auto\n" in ci
+    # ... and then builds the site strictly, with the docs extra
+    tail = ci.split("time pytest -q -n auto\n", 1)[1]
+    assert "pip install -e '.[docs]' && " in tail and "mkdocs build --strict" in tail
 
 
 def test_the_site_builds_strictly(tmp_path):

@@ -82,3 +82,23 @@ def test_tradeoff_labels_stay_inside_the_axes(result):
         e = a.get_window_extent()
         assert box.x0 <= e.x0 and e.x1 <= box.x1 and box.y0 <= e.y0 and e.y1 <= box.y1, a.get_text()
     assert np.isfinite(ax.get_xlim()).all()
+
+
+def test_prediction_error_has_its_legend_units_and_integer_ticks():
+    from taptraj.adaptation.loop import ARMS
+    from taptraj.adaptation.report import ArmSummary, prediction_error_figure
+
+    def arm(name, level):
+        curve = [{"taps_observed": j, "position": level + j % 3, "rotation": level / 2 + j % 2, "taps": 2}
+                 for j in range(13)]
+        return ArmSummary(name, 1.0, 3.0, [3.0], 3, curve, {"position": level, "rotation": level / 2, "taps": 26},
+                          {"position": level, "rotation": level / 2, "taps": 6})
+
+    fig = prediction_error_figure({a: arm(a, 10.0 * (k + 1)) for k, a in enumerate(ARMS)}, min_taps=6)
+    (legend,) = fig.legends
+    assert texts(legend)[:len(ARMS)] == list(ARMS) and "first diagnosis (after 6 taps)" in texts(legend)
+    fig.canvas.draw()
+    for ax in fig.axes:
+        assert ax.get_legend() is None and legend.get_window_extent().y1 <= ax.get_window_extent().y0
+        assert "(% of the tap's" in ax.get_ylabel() and ax.get_xlabel().endswith("(taps)")
+        assert all(float(t).is_integer() for t in ax.get_xticks())

@@ -25,7 +25,7 @@ import numpy as np
 
 from taptraj.adaptation.loop import ARMS, AdaptResult
 from taptraj.experiments.record import log_trial
-from taptraj.plotting import tight_layout
+from taptraj.plotting import legend_below
 
 #: the targets' window: taps made after at least this many observed taps
 AFTER = 10
@@ -160,26 +160,43 @@ def report_text(result: AdaptResult, command: str = "") -> str:
     return "\n".join(lines)
 
 
-def prediction_figure(result: AdaptResult, path: Path) -> None:
+def prediction_error_figure(arms: dict[str, ArmSummary], min_taps: int):
+    """The one-tap prediction error (% of the tap's translation, of its rotation) against the taps
+    observed before the tap, one line per arm, the oracle's level over all taps dotted, the first
+    diagnosis a grey line; integer tap ticks, the legend under the panels. Returns the Figure."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.lines import Line2D
+    from matplotlib.ticker import MaxNLocator
 
-    s = summaries(result)
-    fig, axes = plt.subplots(1, 2, figsize=(9, 3.4))
-    for ax, key, title in zip(axes, ("position", "rotation"), ("position error (% of translation)",
-                                                                "rotation error (% of rotation)")):
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.8))
+    handles = []
+    for ax, key in zip(axes, ("position", "rotation")):
         for arm, style in zip(ARMS, ("-o", "-s", "--^")):
-            c = [q for q in s[arm].prediction_error if math.isfinite(q[key])]  # (taps that moved or turned)
+            c = [q for q in arms[arm].prediction_error if math.isfinite(q[key])]  # (taps that moved or turned)
             line, = ax.plot([q["taps_observed"] for q in c], [q[key] for q in c], style, ms=3, label=arm)
-        ax.axhline(s["oracle"].overall[key], color=line.get_color(), lw=0.8, ls=":")  # the oracle's level, all taps
-        ax.axvline(result.settings.min_taps, color="0.7", lw=0.8)  # the first diagnosis
-        ax.set_xlabel("taps observed")
-        ax.set_title(title, fontsize=10)
+            if ax is axes[0]:
+                handles.append(line)
+        ax.axhline(arms["oracle"].overall[key], color=line.get_color(), lw=0.8, ls=":")  # the oracle's level
+        ax.axvline(min_taps, color="0.7", lw=0.8)  # the first diagnosis
+        ax.set_xlabel("taps observed before the tap (taps)")
+        ax.set_ylabel(f"{key} error (% of the tap's {'translation' if key == 'position' else 'rotation'})")
+        ax.set_title(f"one-tap {key} prediction error", fontsize=10)
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
         ax.set_ylim(bottom=0)
-    axes[0].legend(fontsize=8)
-    tight_layout(fig)
+    handles += [Line2D([], [], ls=":", lw=0.8, color=handles[-1].get_color(), label="oracle, over all taps"),
+                Line2D([], [], lw=0.8, color="0.7", label=f"first diagnosis (after {min_taps} taps)")]
+    legend_below(fig, handles, ncol=5, height=0.1)
+    return fig
+
+
+def prediction_figure(result: AdaptResult, path: Path) -> None:
+    """:func:`prediction_error_figure` of ``result`` saved to ``path`` (PNG)."""
+    import matplotlib.pyplot as plt
+
+    fig = prediction_error_figure(summaries(result), result.settings.min_taps)
     fig.savefig(path, dpi=110)
     plt.close(fig)
 

@@ -186,8 +186,9 @@ def _residuals_figure(d: Diagnosis, path: Path, plt):
         if after is not None:
             ax.bar(idx + 0.2, 100 * after[:, k] / D, 0.4, label="with the effect (held out)", color="tab:red")
         ax.axhline(0, color="k", lw=0.5)
-        ax.set_title(f"{name} (% of the displacement)", fontsize=9)
-        ax.set_xlabel("trial")
+        ax.set_title(f"{name} residual of the rest pose", fontsize=9)
+        ax.set_xlabel("trial (index)")
+        ax.set_ylabel("residual (% of the displacement)")
         step = max(1, int(math.ceil(len(D) / 10)))
         ax.set_xticks(idx[::step])
     handles, labels = axes[0].get_legend_handles_labels()
