@@ -147,7 +147,10 @@ def regions(blueprint, width: float = WIDTH, height: float = HEIGHT) -> list[Reg
 def data_share(image: np.ndarray, region: Region) -> float:
     """The share of data pixels inside ``region`` (its title bar and a border left out)."""
     x0, y0, x1, y1 = region.box
-    mx, my = 0.06 * (x1 - x0), 0.06 * (y1 - y0)
+    if "Text" in region.kind:  # text starts at the top left, under the title bar
+        mx, my = 8.0, 4.0
+    else:
+        mx, my = 0.06 * (x1 - x0), 0.06 * (y1 - y0)
     crop = image[int(y0 + 24 + my):int(y1 - my), int(x0 + mx):int(x1 - mx), :3].astype(float) / 255
     if crop.size == 0:
         return 0.0

@@ -66,7 +66,8 @@ class Contents:
     """What a recording holds, as far as its layout needs to know (kept by the logger).
 
     ``world`` (m) and ``cspace`` (m, rad) the logged extents; ``cspace_scale`` the drawing scale
-    of theta (m/rad); ``slides`` how many slides were logged; ``plans`` the plans (in order),
+    of theta (m/rad; the plane is drawn in mm, :data:`~taptraj.viz.schema.CSPACE_DRAWING_SCALE`);
+    ``slides`` how many slides were logged; ``plans`` the plans (in order),
     ``ipopt`` those with IPOPT progress, ``margins`` those with per-tap margins; ``experiments``
     experiment -> planner variant -> its trials (in order); ``diagnoses`` run -> its trials.
     """
@@ -102,12 +103,12 @@ def slide_blueprint(c: Contents) -> rrb.Blueprint:
 
 
 def cone_blueprint(c: Contents) -> rrb.Blueprint:
-    """``cone``: what one tap can reach, in the configuration plane, and the summary."""
+    """``cone``: what one tap can reach, in the configuration plane, over the summary (a line or two)."""
     return _layout(
-        rrb.Horizontal(
+        rrb.Vertical(
             _cspace(c, schema.TAP, name="reachable cones and two-tap subgoals (x right, theta up)"),
             _summary(),
-            column_shares=[3, 2],
+            row_shares=[6, 1],
         ),
         schema.TAP,
     )
@@ -253,7 +254,7 @@ def _cspace(c: Contents, timeline: str, name: str = "configuration space (x righ
     """The (x, theta) plane; the origin at the root so that the drawing scale on ``cspace`` applies."""
     extent = None
     if not c.cspace.empty:
-        k = np.array([1.0, c.cspace_scale])
+        k = schema.CSPACE_DRAWING_SCALE * np.array([1.0, c.cspace_scale])
         extent = Extent(c.cspace.lo * k, c.cspace.hi * k)
     return rrb.Spatial3DView(
         origin=schema.ROOT, contents=f"+ /{schema.CSPACE}/**", name=name, time_ranges=_whole(timeline),

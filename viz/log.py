@@ -134,9 +134,10 @@ class Logger:
         # the outline closed, and a tick from the centre along body x so rotation shows on a disk
         strips = [np.vstack([outline, outline[:1]]), np.array([[0.0, 0.0], [0.5 * fp.size, 0.0]])]
         self._body, self._outline = body, strips
-        # configuration space is drawn with theta scaled by the gyration radius: both axes in m
+        # configuration space is drawn with theta scaled by the gyration radius: both axes lengths, in mm
         self.cspace_scale = self.contents.cspace_scale = body.gyration_radius
-        self.stream.log(schema.CSPACE, rr.Transform3D(scale=[1.0, self.cspace_scale, 1.0]), static=True)
+        k = schema.CSPACE_DRAWING_SCALE
+        self.stream.log(schema.CSPACE, rr.Transform3D(scale=[k, k * self.cspace_scale, 1.0]), static=True)
         self.stream.log(
             schema.OBJECT_OUTLINE,
             rr.LineStrips3D([_z0(s) for s in strips], colors=OBJECT_COLOR, radii=_LINE),

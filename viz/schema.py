@@ -8,7 +8,7 @@ Frames and units. Two spatial roots, each a right-handed plane drawn top-down:
   axis rad), drawn as the plane z = 0 with ``theta`` along the second axis; x is the distance
   along a world line (default the world x axis, see ``Logger.set_cspace_axis``). Data are logged in
   (x, theta); a static scale on ``cspace`` draws theta as ``rho * theta`` (rho the gyration
-  radius) so that the view is not a sliver.
+  radius) so that the view is not a sliver, both axes in mm (:data:`CSPACE_DRAWING_SCALE`).
 
 Everything else is non-spatial and sits under its own root: ``series/`` (time series),
 ``results/`` (scalar results and a text summary), and, for later capabilities, ``plan/``,
@@ -40,6 +40,10 @@ ITERATION = "iteration"
 ROOT = "/"
 WORLD = "world"
 CSPACE = "cspace"
+#: drawn units per metre of the configuration plane: it is drawn in mm, since a 3D view's near
+#: clipping plane (in scene units) cuts a plane only millimetres across from the eye height that
+#: frames it (a 10 mm tap's plane opened blank in the web viewer)
+CSPACE_DRAWING_SCALE = 1e3
 SERIES = "series"
 RESULTS = "results"
 #: roots kept for later capabilities (see docs/rerun.md for their layout)
@@ -260,8 +264,8 @@ ENTITIES: tuple[Entity, ...] = (
         "Transform3D",
         "-",
         True,
-        "drawing scale (1, rho, 1), logged with the object: theta is drawn as rho * theta (rho the "
-        "gyration radius, m) so both axes are lengths; the data below stay (x m, theta rad)",
+        "drawing scale (1000, 1000 rho, 1), logged with the object: theta is drawn as rho * theta (rho the "
+        "gyration radius, m) so both axes are lengths, in mm; the data below stay (x m, theta rad)",
     ),
     Entity(CSPACE_OBJECT, "Transform3D", _T, False, "object configuration (x, theta) over time"),
     Entity(CSPACE_OBJECT_MARKER, "Points3D", "-", True, "marker drawn at the object configuration"),
