@@ -34,4 +34,4 @@ plugins:
           options:
             docstring_style: numpy
             show_source: false
-            heading_level: 2
+            heading_level: 3

@@ -45,7 +45,8 @@ COMMANDS: dict[str, list[str]] = {
     "tap": ["tap", f"{P}/disk_tap.yaml", "--move", "0.01", "0.002", "3deg"],
     "cone": ["cone", f"{P}/disk_tap.yaml", "--goal", "0.01", "10deg"],
     "solve": ["solve", f"{P}/paper_positioning.yaml"],
-    "solve_nlp": ["solve", f"{P}/paper_positioning.yaml", "--planner", "robust_nlp"],
+    # the NLP's 60 s default bound lifted too: building it takes longer than that on a loaded machine
+    "solve_nlp": ["solve", f"{P}/paper_positioning.yaml", "--planner", "robust_nlp", "--time-limit", "1800"],
     "experiment": ["experiment", "positioning", f"{P}/paper_positioning.yaml", "--trials", "2",
                    "--calibration-taps", "40", "--out", "{out}"],
     "diagnose": ["diagnose", f"{P}/experiments/torque_disk"],
