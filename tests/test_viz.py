@@ -453,6 +453,35 @@ def test_cli_tap_rrd_holds_device_contact_impulse_and_slide(tmp_path, capsys):
     assert_every_view_holds_data(path, schema.TIME, {"3D": 2, "TimeSeries": 2, "TextDocument": 1})
 
 
+def eyes(path: Path) -> dict[str, np.ndarray]:
+    """Each spatial view's eye position, by the view's name, from a recording's blueprint."""
+    reader = RrdReader(path)
+    (store,) = reader.blueprints()
+    names, at = {}, {}
+    for chunk in reader.stream(store=store):
+        batch, parts = chunk.to_record_batch(), chunk.entity_path.strip("/").split("/")
+        if parts[0] == "view" and len(parts) == 2 and "ViewBlueprint:display_name" in batch.schema.names:
+            names[parts[1]] = batch.column("ViewBlueprint:display_name").to_pylist()[-1][0]
+        elif parts[0] == "view" and parts[2:] == ["EyeControls3D"]:
+            at[parts[1]] = np.array(batch.column("EyeControls3D:position").to_pylist()[-1][0])
+    return {names[k]: v for k, v in at.items()}
+
+
+def test_the_configuration_plane_is_drawn_in_mm_under_an_eye_over_it(tmp_path, capsys):
+    """A 10 mm tap's plane, drawn in m, sat inside the 3D view's near clipping plane (blank in the
+    web viewer): it is drawn in mm, theta as rho theta (a uniform disk: rho = R / sqrt 2), and the
+    view's eye stands over the centre of the drawn path, higher than the path is long."""
+    path = tmp_path / "tap.rrd"
+    assert main(["tap", str(TAP), "--move", "0.01", "0.002", "3deg", "--rrd", str(path)]) == 0
+    scale = np.array(column_static(path, schema.CSPACE, "Transform3D:scale")[0][0])
+    assert scale == pytest.approx([1000.0, 1000.0 * 0.05 / math.sqrt(2), 1.0])
+    drawn = np.array(column(path, "cspace/taps/0/path", "LineStrips3D:strips")[0][0])[:, :2] * scale[:2]
+    assert drawn[-1] == pytest.approx([10.0, 1000.0 * 0.05 / math.sqrt(2) * math.radians(3)], rel=1e-6)
+    eye = eyes(path)["configuration space (x right, theta up)"]
+    assert eye[:2] == pytest.approx((drawn.min(axis=0) + drawn.max(axis=0)) / 2, abs=1e-6)
+    assert eye[2] > np.ptp(drawn, axis=0).max() * 0.9
+
+
 def test_cli_cone_rrd_holds_cones_and_subgoal_sets(tmp_path, capsys):
     path = tmp_path / "cone.rrd"
     code = main(["cone", str(TAP), "--goal", "0.01", "10deg", "--rrd", str(path)])
