@@ -517,7 +517,7 @@ def test_an_nlp_plan_adds_ipopts_progress_and_the_margins(tmp_path, square):
         rec.log_tap(0, [-0.03, 0.0, 0.0], [-0.03, 0.0], [0.05, 0.01], 0.5, slide=s)
         rec.log_results({"taps": 1}, text="nlp: solved")
     assert_every_view_holds_data(path, schema.TIME,
-                                 {"3D": 2, "TimeSeries": 3, "TextDocument": 1, "BarChart": 2})
+                                 {"3D": 2, "TimeSeries": 3, "TextDocument": 1, "BarChart": 3})
     bars = column_static(path, schema.plan_ipopt_bars("nlp", "log10_inf_pr"), "BarChart:values")
     assert np.asarray(bars[-1][0]["buffer"]) == pytest.approx([-1, -4, -9])  # all three iterations, log10
 

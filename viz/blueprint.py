@@ -124,17 +124,16 @@ def solve_blueprint(c: Contents) -> rrb.Blueprint:
     if nlp:
         plan = nlp[0]
         views = []
-        if plan in c.ipopt:
+        if plan in c.ipopt:  # one series a chart, named by its title (a legend would print the entity path)
             views += [
-                rrb.BarChartView(origin=schema.plan_ipopt_bars(plan, "objective"), name="IPOPT objective per iteration"),
-                rrb.BarChartView(
-                    origin=f"{schema.PLAN}/{plan}/ipopt_bars",
-                    contents=[f"+ $origin/{q}" for q in ("log10_inf_pr", "log10_inf_du")],
-                    name="IPOPT log10 infeasibility per iteration (primal, dual)",
-                ),
+                rrb.BarChartView(origin=schema.plan_ipopt_bars(plan, q), name=f"IPOPT {title} per iteration",
+                                 plot_legend=rrb.PlotLegend(visible=False))
+                for q, title in (("objective", "objective"), ("log10_inf_pr", "log10 primal infeasibility"),
+                                 ("log10_inf_du", "log10 dual infeasibility"))
             ]
         if plan in c.margins:
-            views.append(_plot(schema.TIME, schema.plan_margin(plan), f"{plan} margin of each tap (m, at the tap's time)"))
+            views.append(_plot(schema.TIME, schema.plan_margin(plan), f"{plan}: margin of each tap (m)",
+                               plot_legend=rrb.PlotLegend(visible=False)))
         columns.append(rrb.Vertical(*views))
     return _layout(rrb.Horizontal(*columns, column_shares=[3, 2, 2][: len(columns)]), schema.TIME)
 
