@@ -149,19 +149,23 @@ def experiment_blueprint(c: Contents) -> rrb.Blueprint:
         _world(c, schema.TAP, f"{v}: trials on the table", contents=[f"+ /{schema.WORLD}/{root}/{v}/**", region])
         for v in variants
     ]
-    def errors(metric: str, title: str) -> rrb.TimeSeriesView:
-        return _plot(schema.TAP, root, title,
+    def errors(metric: str, title: str) -> rrb.TimeSeriesView:  # the legend where the errors have fallen
+        return _plot(schema.TAP, root, title, plot_legend=rrb.PlotLegend(corner=rrb.Corner2D.RightTop),
                      contents=[f"+ $origin/{v}/trials/{t}/{metric}" for v, trials in variants.items() for t in trials])
 
+    trials = _cspace(c, schema.TAP, name="trials in (x along start-goal, theta up)")
+    report = rrb.TextDocumentView(origin=schema.experiment_summary(name), name="report")
+    # the grid holds the variants two by two, and the configuration plane when it fills the last cell
+    grid, column = (per_variant + [trials], []) if len(per_variant) % 2 else (per_variant, [trials])
     return _layout(
         rrb.Horizontal(
-            rrb.Grid(*per_variant, grid_columns=2 if len(per_variant) > 1 else 1),
+            rrb.Grid(*grid, grid_columns=2 if len(grid) > 1 else 1),
             rrb.Vertical(
-                _cspace(c, schema.TAP, name="trials in (x along start-goal, theta up)"),
+                *column,
                 errors("position_error", "position error after each tap (m)"),
                 errors("heading_error", "heading error after each tap (rad)"),
-                rrb.TextDocumentView(origin=schema.experiment_summary(name), name="report"),
-                row_shares=[2, 1, 1, 2],
+                report,
+                row_shares=([2] if column else []) + [1.5, 1.5, 2],
             ),
             column_shares=[3, 2],
         ),

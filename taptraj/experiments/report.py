@@ -350,19 +350,24 @@ def tradeoff_figure(result: ExperimentResult):
     fig, ax = plt.subplots(figsize=(6.4, 4.2), dpi=100)
     pts = result.extra["frontier"]
     kinds = sorted({p.kind for p in pts})
-    for kind in kinds:
+    # hollow markers, a shape and a size per kind (larger first): variants at the same point stay visible
+    for j, kind in enumerate(kinds):
         mine = [p for p in pts if p.kind == kind]
-        ax.scatter([p.taps_mean for p in mine], [p.taps_std for p in mine], label=kind, s=18)
+        size = 110 - 80 * j / max(len(kinds) - 1, 1)
+        ax.scatter([p.taps_mean for p in mine], [p.taps_std for p in mine], label=kind, s=size,
+                   marker="osD^v<>"[j % 7], facecolors="none", edgecolors=f"C{j}", linewidths=1.2)
     front = sorted((p for p in pts if p.frontier), key=lambda p: p.taps_mean)
     ax.plot([p.taps_mean for p in front], [p.taps_std for p in front], "-", color="black", lw=0.8, label="frontier")
     ax.margins(x=0.25, y=0.2)  # room for the labels inside the axes
     (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
     at: dict = {}  # label the frontier only (the rest are in the report's table), one label per point
     for p in front:
-        at.setdefault((p.taps_mean, p.taps_std), []).append(p.label)
-    for (x, y), labels in at.items():
+        at.setdefault((p.taps_mean, p.taps_std), {}).setdefault(p.kind, []).append(p.label)
+    for (x, y), by_kind in at.items():
         right, top = x > (x0 + x1) / 2, y > (y0 + y1) / 2  # write towards the middle of the axes
-        ax.annotate(", ".join(labels), (x, y), fontsize=7, xytext=(-4 if right else 4, -8 if top else 4),
+        text = "\n".join(k if labels == [k] else f"{k}: " + ", ".join(q.removeprefix(f"{k}-") for q in labels)
+                         for k, labels in by_kind.items())
+        ax.annotate(text, (x, y), fontsize=7, xytext=(-6 if right else 6, -8 if top else 6),
                     textcoords="offset points", ha="right" if right else "left", va="top" if top else "bottom")
     ax.set_xlabel("mean of the taps a trial took (taps)")
     ax.set_ylabel("standard deviation of the taps (taps)")
