@@ -9,13 +9,15 @@ download; software GL through SwiftShader), waits for the viewer to load and sav
 Then it checks each view of the command's layout (:func:`taptraj.viz.blueprint_for`, laid out on
 the page from the blueprint's shares) for data: in a plot or spatial view the share of coloured
 pixels (saturation > 0.35, value > 0.35; the viewer's chrome and grids are grey), in a text view
-the share of dark pixels (the text; an empty document shows a grey placeholder). A view under its threshold is reported BLANK and the
-script exits with 1.
+the share of dark pixels (the text; an empty document shows a grey placeholder). A view under
+its threshold is reported BLANK, and the script exits with 1.
 
 Needs ``pip install playwright`` and a Chromium: Debian's ``chromium-headless-shell`` (or
 ``chromium``). The viewer streams the file in and draws it in software: on a 2-core machine
-shared with other work a shot takes minutes, so the script shoots again (``--tries``) while a
-view is blank.
+shared with other work a shot takes minutes, and a shot taken while the file still streams in
+shows part of the run, so the script shoots again (``--tries``, every ``--wait`` seconds) until
+no view is blank and the views look as in the shot before; a command whose shots never settle
+also makes it exit with 1.
 """
 
 from __future__ import annotations
@@ -176,11 +178,12 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
-def screenshot(rrd: Path, png: Path, browser: str, wait_s: float, passes, tries: int = 3) -> float:
+def screenshot(rrd: Path, png: Path, browser: str, wait_s: float, passes, tries: int = 8) -> tuple[float, bool]:
     """Serve ``rrd`` in the web viewer, open it in headless Chromium and save ``png`` once
-    ``passes(png)`` holds (a loaded machine can take minutes to stream a file into the viewer):
-    after ``wait_s`` seconds, then again after each further ``wait_s``, ``tries`` shots at most.
-    Returns the wall seconds it took."""
+    ``passes(png)`` holds and the views look as they did in the shot before (a loaded machine can
+    take minutes to stream a file into the viewer, and a shot taken meanwhile shows part of it):
+    a shot after ``wait_s`` seconds, then after each further ``wait_s``, ``tries`` shots at most.
+    Returns the wall seconds it took and whether the last two shots agreed."""
     from playwright.sync_api import sync_playwright
 
     grpc, web = _free_port(), _free_port()
@@ -208,20 +211,39 @@ def screenshot(rrd: Path, png: Path, browser: str, wait_s: float, passes, tries:
                     page = b.new_page(viewport={"width": WIDTH, "height": HEIGHT})
                     page.goto(url, timeout=300_000)
                     cdp = page.context.new_cdp_session(page)  # the page as drawn, without Playwright's waits
+                    before, settled = None, False
                     for attempt in range(tries):
                         page.wait_for_timeout(wait_s * 1000)
-                        shot = cdp.send("Page.captureScreenshot", {"format": "png"})
-                        png.write_bytes(base64.b64decode(shot["data"]))
-                        if passes(png):
+                        shot = base64.b64decode(cdp.send("Page.captureScreenshot", {"format": "png"})["data"])
+                        png.write_bytes(shot)
+                        now = _views(shot)
+                        if passes(png) and before is not None and _settled(before, now):
+                            settled = True
                             break
-                        print(f"  ({png.name}: shot {attempt + 1} at {time.perf_counter() - t0:.0f} s has a blank "
-                              "view; waiting longer)", flush=True)
+                        why = "has a blank view" if not passes(png) else "still changes (the file streams in)"
+                        print(f"  ({png.name}: shot {attempt + 1} at {time.perf_counter() - t0:.0f} s {why}; "
+                              "waiting longer)", flush=True)
+                        before = now
                 finally:
                     b.close()
         finally:
             server.terminate()
             server.wait(timeout=30)
-    return time.perf_counter() - t0
+    return time.perf_counter() - t0, settled
+
+
+def _views(png_bytes: bytes) -> np.ndarray:
+    """The views' part of a screenshot (the top bar, whose latency counter ticks, and the time panel left out)."""
+    import io
+
+    import matplotlib.image
+
+    return matplotlib.image.imread(io.BytesIO(png_bytes))[TOP:HEIGHT - BOTTOM, :, :3]
+
+
+def _settled(before: np.ndarray, now: np.ndarray) -> bool:
+    """Whether two shots of the views agree (all but 0.1% of the pixels): the recording has streamed in."""
+    return before.shape == now.shape and float(np.mean(np.any(np.abs(before - now) > 0.02, axis=2))) < 1e-3
 
 
 def check(command: str, rrd: Path, png: Path) -> list[tuple[Region, float, bool]]:
@@ -246,7 +268,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--browser", help="Chromium executable (default: found on PATH)")
     parser.add_argument("--wait", type=float, default=30.0,
                         help="seconds to let the viewer load before a shot (default 30)")
-    parser.add_argument("--tries", type=int, default=3, help="shots at most while a view is blank (default 3)")
+    parser.add_argument("--tries", type=int, default=8,
+                        help="shots at most while a view is blank or the views still change (default 8)")
     args = parser.parse_args(argv)
     commands = args.only.split(",") if args.only else list(COMMANDS)
     unknown = [c for c in commands if c not in COMMANDS]
@@ -266,14 +289,16 @@ def main(argv: list[str] | None = None) -> int:
             c0 = time.process_time()
             rrd = record(command, Path(tmp))
             png = args.out / f"{command}.png"
-            wall = screenshot(rrd, png, browser, args.wait,
-                              lambda shot: all(ok for _, _, ok in check(command, rrd, shot)), args.tries)
+            wall, settled = screenshot(rrd, png, browser, args.wait,
+                                       lambda shot: all(ok for _, _, ok in check(command, rrd, shot)), args.tries)
+            failed += not settled
             for r, share, ok in check(command, rrd, png):
                 failed += not ok
                 print(f"{command:<11} {r.name[:58]:<58} {r.kind:<13} {share:8.2%}  {'ok' if ok else 'BLANK'}")
             print(f"{command:<11} screenshot {png.relative_to(ROOT) if png.is_relative_to(ROOT) else png}: "
-                  f"{wall:.0f} s wall (viewer and browser), {time.process_time() - c0:.1f} s CPU here")
-    print("every view holds data" if not failed else f"{failed} view(s) BLANK")
+                  f"{wall:.0f} s wall (viewer and browser), {time.process_time() - c0:.1f} s CPU here"
+                  + ("" if settled else "; STILL STREAMING (the last two shots differ: --wait, --tries)"))
+    print("every view holds data, every shot settled" if not failed else f"{failed} view(s) BLANK or shot(s) unsettled")
     return 1 if failed else 0
 
 

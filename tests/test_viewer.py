@@ -6,6 +6,7 @@ command's screenshot is ``python bench/bench_viewer.py``.
 """
 
 import importlib.util
+import sys
 from pathlib import Path
 
 import pytest
@@ -13,6 +14,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 spec = importlib.util.spec_from_file_location("bench_viewer", ROOT / "bench" / "bench_viewer.py")
 bench = importlib.util.module_from_spec(spec)
+sys.modules["bench_viewer"] = bench  # its dataclass looks its module up while it is defined
 spec.loader.exec_module(bench)
 
 pytestmark = [
@@ -25,8 +27,9 @@ pytestmark = [
 def test_the_slide_recording_has_no_blank_view_in_the_web_viewer(tmp_path):
     rrd = bench.record("slide", tmp_path)
     png = tmp_path / "slide.png"
-    bench.screenshot(rrd, png, bench.find_browser(None), 30.0,
-                     lambda shot: all(ok for _, _, ok in bench.check("slide", rrd, shot)), tries=6)
+    _, settled = bench.screenshot(rrd, png, bench.find_browser(None), 30.0,
+                                  lambda shot: all(ok for _, _, ok in bench.check("slide", rrd, shot)), tries=8)
+    assert settled, "the last two shots differ: the recording had not streamed in"
     rows = bench.check("slide", rrd, png)
     assert [r.kind for r, _, _ in rows] == ["3D", "3D", "TimeSeries", "TimeSeries", "TextDocument"]
     blank = [f"{r.name} ({share:.2%})" for r, share, ok in rows if not ok]
