@@ -29,3 +29,14 @@ def test_the_site_builds_strictly(tmp_path):
                          cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert run.returncode == 0, run.stderr[-3000:]
     assert (tmp_path / "site" / "api" / "index.html").exists()
+
+
+def test_every_picture_a_page_shows_is_in_the_repository():
+    """MkDocs's strict build passes an image that is missing; this does not."""
+    import re
+
+    from documentation import PAGES
+
+    missing = [f"{p.name}: {src}" for p in PAGES for src in re.findall(r"!\[[^\]]*\]\(([^)\s]+)\)", p.read_text())
+               if not src.startswith("http") and not (p.parent / src).is_file()]
+    assert re.findall(r"!\[", "".join(p.read_text() for p in PAGES)) and not missing, missing

@@ -186,14 +186,15 @@ def diagnose_blueprint(c: Contents) -> rrb.Blueprint:
 
     residuals = f"{schema.DIAGNOSIS}/{run}/residuals"
     bars = [
-        rrb.BarChartView(
+        rrb.BarChartView(  # the title says the colours: a legend would print the entity paths over the bars
             origin=residuals,
             contents=[f"+ $origin/{w}_{part}" for w in ("nominal", "fitted")],
-            name=f"{part} residual per trial",
+            name=f"{part} residual per trial: nominal blue, fitted red",
+            plot_legend=rrb.PlotLegend(visible=False),
         )
         for part in ("translation", "lateral", "rotation")
     ]
-    paths = _world(c, schema.TIME, name="measured (white), nominal (blue), fitted (red) paths",
+    paths = _world(c, schema.TIME, name="measured (green), nominal (blue), fitted (red) paths",
                    contents=f"+ /{schema.WORLD}/{schema.DIAGNOSIS}/**")
     return _layout(
         rrb.Horizontal(

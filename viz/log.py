@@ -39,7 +39,8 @@ V_COLOR = (255, 160, 40)
 OMEGA_COLOR = (80, 200, 255)
 PLAN_COLOR = (120, 255, 200)
 #: a diagnosed trial's paths and profiles: measured, and the two models' predictions
-DIAGNOSIS_COLORS = {"measured": (240, 240, 240), "nominal": (80, 170, 255), "fitted": (255, 90, 70)}
+#: measured green, not white: the web viewer opens on a light theme, where white vanishes
+DIAGNOSIS_COLORS = {"measured": (40, 160, 60), "nominal": (80, 170, 255), "fitted": (255, 90, 70)}
 #: an experiment's planner variants, in the order they are first logged
 VARIANT_COLORS = ((255, 170, 50), (90, 200, 255), (120, 230, 120), (240, 110, 200), (250, 240, 110),
                   (180, 140, 255), (255, 110, 90), (120, 240, 220))
@@ -522,7 +523,7 @@ class Logger:
         for which, p in paths.items():
             xy = np.asarray(p, dtype=float).reshape(-1, 2)
             self.stream.log(schema.diagnosis_path(run, trial, which),
-                            rr.LineStrips3D([_z0(xy)], colors=DIAGNOSIS_COLORS[which], radii=_THIN,
+                            rr.LineStrips3D([_z0(xy)], colors=DIAGNOSIS_COLORS[which], radii=_LINE,
                                             labels=[f"{trial} {which}"], show_labels=False), static=True)
             self.world.include(xy, pad=self._display_length() / 2)
         bars = self._residuals.setdefault(run, {})

@@ -315,7 +315,7 @@ ENTITIES: tuple[Entity, ...] = (
     Entity(RESULTS_SUMMARY, "TextDocument", "-", True, "text summary of the run (markdown; the last one logged)"),
     Entity("results/{name}", "Scalars", _T, False, "one scalar result, SI units (named in the summary)"),
     Entity("world/diagnosis/{run}/trials/{trial}/measured", "LineStrips3D", "-", True,
-           "measured footprint-centre path of a diagnosed trial (white)"),
+           "measured footprint-centre path of a diagnosed trial (green)"),
     Entity("world/diagnosis/{run}/trials/{trial}/nominal", "LineStrips3D", "-", True,
            "path the nominal model predicts from the measured initial twist (blue)"),
     Entity("world/diagnosis/{run}/trials/{trial}/fitted", "LineStrips3D", "-", True,
