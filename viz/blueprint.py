@@ -66,7 +66,8 @@ class Contents:
     """What a recording holds, as far as its layout needs to know (kept by the logger).
 
     ``world`` (m) and ``cspace`` (m, rad) the logged extents; ``cspace_scale`` the drawing scale
-    of theta (m/rad); ``slides`` how many slides were logged; ``plans`` the plans (in order),
+    of theta (m/rad; the plane is drawn in mm, :data:`~taptraj.viz.schema.CSPACE_DRAWING_SCALE`);
+    ``slides`` how many slides were logged; ``plans`` the plans (in order),
     ``ipopt`` those with IPOPT progress, ``margins`` those with per-tap margins; ``experiments``
     experiment -> planner variant -> its trials (in order); ``diagnoses`` run -> its trials.
     """
@@ -102,12 +103,12 @@ def slide_blueprint(c: Contents) -> rrb.Blueprint:
 
 
 def cone_blueprint(c: Contents) -> rrb.Blueprint:
-    """``cone``: what one tap can reach, in the configuration plane, and the summary."""
+    """``cone``: what one tap can reach, in the configuration plane, over the summary (a line or two)."""
     return _layout(
-        rrb.Horizontal(
+        rrb.Vertical(
             _cspace(c, schema.TAP, name="reachable cones and two-tap subgoals (x right, theta up)"),
             _summary(),
-            column_shares=[3, 2],
+            row_shares=[6, 1],
         ),
         schema.TAP,
     )
@@ -123,17 +124,16 @@ def solve_blueprint(c: Contents) -> rrb.Blueprint:
     if nlp:
         plan = nlp[0]
         views = []
-        if plan in c.ipopt:
+        if plan in c.ipopt:  # one series a chart, named by its title (a legend would print the entity path)
             views += [
-                rrb.BarChartView(origin=schema.plan_ipopt_bars(plan, "objective"), name="IPOPT objective per iteration"),
-                rrb.BarChartView(
-                    origin=f"{schema.PLAN}/{plan}/ipopt_bars",
-                    contents=[f"+ $origin/{q}" for q in ("log10_inf_pr", "log10_inf_du")],
-                    name="IPOPT log10 infeasibility per iteration (primal, dual)",
-                ),
+                rrb.BarChartView(origin=schema.plan_ipopt_bars(plan, q), name=f"IPOPT {title} per iteration",
+                                 plot_legend=rrb.PlotLegend(visible=False))
+                for q, title in (("objective", "objective"), ("log10_inf_pr", "log10 primal infeasibility"),
+                                 ("log10_inf_du", "log10 dual infeasibility"))
             ]
         if plan in c.margins:
-            views.append(_plot(schema.TIME, schema.plan_margin(plan), f"{plan} margin of each tap (m, at the tap's time)"))
+            views.append(_plot(schema.TIME, schema.plan_margin(plan), f"{plan}: margin of each tap (m)",
+                               plot_legend=rrb.PlotLegend(visible=False)))
         columns.append(rrb.Vertical(*views))
     return _layout(rrb.Horizontal(*columns, column_shares=[3, 2, 2][: len(columns)]), schema.TIME)
 
@@ -149,19 +149,23 @@ def experiment_blueprint(c: Contents) -> rrb.Blueprint:
         _world(c, schema.TAP, f"{v}: trials on the table", contents=[f"+ /{schema.WORLD}/{root}/{v}/**", region])
         for v in variants
     ]
-    def errors(metric: str, title: str) -> rrb.TimeSeriesView:
-        return _plot(schema.TAP, root, title,
+    def errors(metric: str, title: str) -> rrb.TimeSeriesView:  # the legend where the errors have fallen
+        return _plot(schema.TAP, root, title, plot_legend=rrb.PlotLegend(corner=rrb.Corner2D.RightTop),
                      contents=[f"+ $origin/{v}/trials/{t}/{metric}" for v, trials in variants.items() for t in trials])
 
+    trials = _cspace(c, schema.TAP, name="trials in (x along start-goal, theta up)")
+    report = rrb.TextDocumentView(origin=schema.experiment_summary(name), name="report")
+    # the grid holds the variants two by two, and the configuration plane when it fills the last cell
+    grid, column = (per_variant + [trials], []) if len(per_variant) % 2 else (per_variant, [trials])
     return _layout(
         rrb.Horizontal(
-            rrb.Grid(*per_variant, grid_columns=2 if len(per_variant) > 1 else 1),
+            rrb.Grid(*grid, grid_columns=2 if len(grid) > 1 else 1),
             rrb.Vertical(
-                _cspace(c, schema.TAP, name="trials in (x along start-goal, theta up)"),
+                *column,
                 errors("position_error", "position error after each tap (m)"),
                 errors("heading_error", "heading error after each tap (rad)"),
-                rrb.TextDocumentView(origin=schema.experiment_summary(name), name="report"),
-                row_shares=[2, 1, 1, 2],
+                report,
+                row_shares=([2] if column else []) + [1.5, 1.5, 2],
             ),
             column_shares=[3, 2],
         ),
@@ -182,14 +186,15 @@ def diagnose_blueprint(c: Contents) -> rrb.Blueprint:
 
     residuals = f"{schema.DIAGNOSIS}/{run}/residuals"
     bars = [
-        rrb.BarChartView(
+        rrb.BarChartView(  # the title says the colours: a legend would print the entity paths over the bars
             origin=residuals,
             contents=[f"+ $origin/{w}_{part}" for w in ("nominal", "fitted")],
-            name=f"{part} residual per trial",
+            name=f"{part} residual per trial: nominal blue, fitted red",
+            plot_legend=rrb.PlotLegend(visible=False),
         )
         for part in ("translation", "lateral", "rotation")
     ]
-    paths = _world(c, schema.TIME, name="measured (white), nominal (blue), fitted (red) paths",
+    paths = _world(c, schema.TIME, name="measured (green), nominal (blue), fitted (red) paths",
                    contents=f"+ /{schema.WORLD}/{schema.DIAGNOSIS}/**")
     return _layout(
         rrb.Horizontal(
@@ -253,7 +258,7 @@ def _cspace(c: Contents, timeline: str, name: str = "configuration space (x righ
     """The (x, theta) plane; the origin at the root so that the drawing scale on ``cspace`` applies."""
     extent = None
     if not c.cspace.empty:
-        k = np.array([1.0, c.cspace_scale])
+        k = schema.CSPACE_DRAWING_SCALE * np.array([1.0, c.cspace_scale])
         extent = Extent(c.cspace.lo * k, c.cspace.hi * k)
     return rrb.Spatial3DView(
         origin=schema.ROOT, contents=f"+ /{schema.CSPACE}/**", name=name, time_ranges=_whole(timeline),
