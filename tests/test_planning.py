@@ -183,10 +183,11 @@ def test_the_square_drift_is_re_aimed_away(problems):
     assert plan.verified and len(plan.taps) == 2
 
 
-def test_multitap_needs_an_axisymmetric_object(problems, capsys):
+def test_robust_nlp_needs_an_axisymmetric_object(problems, capsys):
     p = problems("square_positioning.yaml")
-    assert "axisymmetric" in planner_class("multitap").applies(p)
-    assert main(["solve", str(PROBLEMS / "square_positioning.yaml"), "--planner", "multitap"]) == 2
+    assert "axisymmetric" in planner_class("robust_nlp").applies(p)
+    assert planner_class("multitap").applies(p) is None  # its chain lives in (x, y, theta) for a polygon
+    assert main(["solve", str(PROBLEMS / "square_positioning.yaml"), "--planner", "robust_nlp"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "needs an axisymmetric object" in err
 

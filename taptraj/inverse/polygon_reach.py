@@ -83,31 +83,38 @@ class PolygonReach:
     def edges(self) -> int:
         return len(self.normal)
 
-    def intervals(self, rel) -> tuple[np.ndarray, np.ndarray]:
+    def intervals(self, rel, masked: bool = True) -> tuple[np.ndarray, np.ndarray]:
         """Ratio intervals per push angle and edge: ``lo``, ``hi`` (n, k) (rad/m), NaN where the
-        edge's (inset) friction cone does not hold body angle ``rel`` (n,) (rad)."""
+        edge's (inset) friction cone does not hold body angle ``rel`` (n,) (rad) (every edge's
+        interval, cone or not, with ``masked=False``)."""
         rel = np.atleast_1d(np.asarray(rel, float))
         e = np.stack([np.cos(rel), np.sin(rel)], axis=-1)  # (n, 2)
         a, b = self.ends[:, 0], self.ends[:, 1]  # (k, 2)
         ra = (a[None, :, 0] * e[:, None, 1] - a[None, :, 1] * e[:, None, 0]) / self.rho2
         rb = (b[None, :, 0] * e[:, None, 1] - b[None, :, 1] * e[:, None, 0]) / self.rho2
-        inside = np.abs(wrap_angle(rel[:, None] - self.normal[None, :])) <= self.half_angle
+        inside = np.abs(wrap_angle(rel[:, None] - self.normal[None, :])) <= (self.half_angle if masked else np.inf)
         lo = np.where(inside, np.minimum(ra, rb), np.nan)
         hi = np.where(inside, np.maximum(ra, rb), np.nan)
         return lo, hi
 
-    def slack(self, rel, ratio) -> np.ndarray:
-        """How far inside the reachable set the tap (``rel``, ``ratio``) is: the largest, over the
-        edges, of the smaller of its ratio's distance to the interval's ends (as a fraction of the
-        interval's width) and its angle's distance to the cone's edges (as a fraction of the
-        inset half-angle); negative outside every edge. Broadcasts (n,)."""
+    def fractions(self, rel, ratio) -> np.ndarray:
+        """Per push angle and edge (n, k, 3): how far inside the edge's (inset) friction cone body
+        angle ``rel`` (n,) (rad) is, as a fraction of the half-angle, and how far ``ratio`` (n,)
+        (rad/m) is above the edge's interval's low end and below its high end, as fractions of its
+        width (each negative outside; the interval of every edge, its cone holding ``rel`` or not)."""
         rel = np.atleast_1d(np.asarray(rel, float))
         ratio = np.broadcast_to(np.asarray(ratio, float), rel.shape)
-        lo, hi = self.intervals(rel)
+        lo, hi = self.intervals(rel, masked=False)
         width = np.maximum(hi - lo, 1e-300)
-        in_ratio = np.minimum(ratio[:, None] - lo, hi - ratio[:, None]) / width
         in_angle = (self.half_angle - np.abs(wrap_angle(rel[:, None] - self.normal[None, :]))) / self.half_angle
-        s = np.where(np.isnan(lo), -np.inf, np.minimum(in_ratio, in_angle))
+        return np.stack([in_angle, (ratio[:, None] - lo) / width, (hi - ratio[:, None]) / width], axis=-1)
+
+    def slack(self, rel, ratio) -> np.ndarray:
+        """How far inside the reachable set the tap (``rel``, ``ratio``) is: the largest, over the
+        edges, of the smallest of its :meth:`fractions`; ``-inf`` outside every edge's cone.
+        Broadcasts (n,)."""
+        f = self.fractions(rel, ratio)
+        s = np.where(f[..., 0] < 0, -np.inf, f.min(axis=-1))
         return s.max(axis=1)
 
     def turn(self, ratio) -> np.ndarray:

@@ -251,6 +251,15 @@ class FeedbackPolicy(Planner):
             return self.model.rounded(command, pose, plane.pose(aim))
         return self.model.predict(command, pose)
 
+    def tap_to(self, index: int, pose, target, expected: int, margin: float | None = None, **extras) -> PlannedTap:
+        """The :class:`PlannedTap` aiming at footprint pose ``target`` (3,) (its plane: x along the
+        footprint centre's move)."""
+        pose = np.asarray(pose, float)
+        move = np.asarray(target, float) - pose
+        plane = Plane(pose[:2].copy(), math.atan2(move[1], move[0]), float(pose[2]))
+        return self.make_tap(index, pose, plane, (math.hypot(move[0], move[1]), float(move[2])), expected, margin,
+                             **extras)
+
     def make_tap(self, index: int, pose, plane: Plane, aim, expected: int, margin: float | None = None,
                  **extras) -> PlannedTap:
         """The :class:`PlannedTap` aiming at plane point ``aim``."""

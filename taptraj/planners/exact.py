@@ -120,12 +120,7 @@ class ExactPolicy(FeedbackPolicy):
 
     def polygon_tap(self, index, pose, sub: Subgoal, margin: float | None, **extras) -> PlannedTap:
         """The tap aiming at ``sub`` (its plane: x along the footprint centre's move)."""
-        pose = np.asarray(pose, float)
-        move = sub.pose - pose
-        plane = Plane(pose[:2].copy(), math.atan2(move[1], move[0]), float(pose[2]))
-        aim = (math.hypot(move[0], move[1]), float(move[2]))
-        return self.make_tap(index, pose, plane, aim, sub.expected, margin, two_tap=sub.expected == 2,
-                             **extras)
+        return self.tap_to(index, pose, sub.pose, sub.expected, margin, two_tap=sub.expected == 2, **extras)
 
     # ------------------------------------------------------------------ two taps
     def two_tap(self, index, pose, plane: Plane, fan: Fan, cone, goal) -> PlannedTap:

@@ -30,8 +30,11 @@ i and 1 + i when entering cone i. A tap's ``margin`` is its ellipse's clearance 
 short for the rotation still to be done), the policy takes the exact planner's tap
 (``extras: fallback: exact``).
 
-Multitap needs an axisymmetric object: for others, whose cone depends on the heading relative
-to the push, one chain would not describe every state (:meth:`MultitapPolicy.applies`).
+Polygons. A polygon's cone depends on its heading relative to the push, so one chain of cones in
+one plane would not describe every state: for a polygon the chain lives in (x, y, theta), its
+cones are where the tap to the previous centre is feasible and lands its error ellipse in the
+previous cone, with the next tap's feasibility linearised in the pose error
+(:mod:`taptraj.planners.polygon_chain`); the policy is the same.
 """
 
 from __future__ import annotations
@@ -46,6 +49,7 @@ from taptraj.planners.base import FeedbackPolicy
 from taptraj.geometry import polygon_centroid
 from taptraj.planners.cspace import cast, ellipse_margin, fit_lengths, nearest, Region
 from taptraj.planners.exact import ExactPolicy
+from taptraj.planners.polygon_chain import PolygonChain
 from taptraj.problem import PlannerKind, Problem
 
 
@@ -69,12 +73,13 @@ class MultitapPolicy(FeedbackPolicy):
 
     kind = PlannerKind.MULTITAP
 
-    axisymmetric_only = ("its one chain of cones assumes the same reachable cone at every state",
-                         "exact or conservative")
-
     def __init__(self, problem: Problem, logger=None):
         super().__init__(problem, logger)
         self._exact = None
+        if not self.model.axisymmetric:
+            self.polygon = self._polygon_chain()
+            return
+        self.polygon = None
         self.cones, self.centres, self.regions = self._chain()
         chain = self.regions[1:]  # cones 1..n, then their mirror images beyond the goal
         self.targets = Region.of([(r.A[0], r.b[0]) for r in chain] + [(r.mirrored().A[0], r.mirrored().b[0])
@@ -84,6 +89,18 @@ class MultitapPolicy(FeedbackPolicy):
         self.record.chain(start, [goal + c for c in self.cones])
 
     # ------------------------------------------------------------------ the chain
+    def _polygon_chain(self) -> PolygonChain:
+        p = self.problem
+        em = p.error_model
+        errors = (em.confidence * em.translation, em.confidence * em.rotation, em.confidence * em.lateral)
+        chain = PolygonChain(self.model.two_taps.reach, p.slider.body, p.start, p.goal, p.tolerance, errors,
+                             self.options.cones or max(p.max_taps - 1, 1), self.options.inset)
+        if not chain.cones:
+            raise InfeasibleError("the tolerance cannot hold: no tap on the polygon's edges lands its whole error "
+                                  "ellipse in it (the device's slowest strike is too long, or the error model too "
+                                  "wide)")
+        return chain
+
     def _chain(self):
         p = self.problem
         fan, _ = self.model.fan(p.goal, 0.0)
@@ -123,6 +140,8 @@ class MultitapPolicy(FeedbackPolicy):
     def step(self, pose, index: int = 0) -> PlannedTap | None:
         if self.done(pose):
             return None
+        if self.polygon is not None:
+            return self.polygon_step(pose, index)
         plane = self.plane(pose)
         goal = plane.point(self.problem.goal)
         zeta = -goal
@@ -149,6 +168,18 @@ class MultitapPolicy(FeedbackPolicy):
         self.record.ellipse(index, plane, goal + choice.point, axes)
         return self.make_tap(index, pose, plane, goal + choice.point, 1 + i, margin, cone=i, entry=True,
                              beyond_goal=bool(choice.piece >= n))
+
+    def polygon_step(self, pose, index: int) -> PlannedTap:
+        """The polygon chain's tap (:meth:`~taptraj.planners.polygon_chain.PolygonChain.step`), or
+        the exact planner's if no cone can be entered (or its command cannot be fired)."""
+        tap = self.polygon.step(pose)
+        if tap is None:
+            return self._fallback(index, pose)
+        try:
+            return self.tap_to(index, pose, tap.target, tap.expected, tap.margin, cone=tap.cone,
+                               entry=tap.entry)
+        except InfeasibleError:
+            return self._fallback(index, pose)
 
     def _fallback(self, index, pose) -> PlannedTap:
         if self._exact is None:
