@@ -98,23 +98,24 @@ class PolygonReach:
         return lo, hi
 
     def fractions(self, rel, ratio) -> np.ndarray:
-        """Per push angle and edge (n, k, 3): how far inside the edge's (inset) friction cone body
-        angle ``rel`` (n,) (rad) is, as a fraction of the half-angle, and how far ``ratio`` (n,)
-        (rad/m) is above the edge's interval's low end and below its high end, as fractions of its
-        width (each negative outside; the interval of every edge, its cone holding ``rel`` or not)."""
+        """Per push angle and edge (n, k, 4): how far body angle ``rel`` (n,) (rad) is inside the
+        edge's (inset) friction cone from its one side and from its other, as fractions of the
+        half-angle, and how far ``ratio`` (n,) (rad/m) is above the low end of the edge's interval
+        and below its high end, as fractions of its width (each negative outside; the interval of
+        every edge, its cone holding ``rel`` or not). Each is linear in ``rel`` near the cone."""
         rel = np.atleast_1d(np.asarray(rel, float))
         ratio = np.broadcast_to(np.asarray(ratio, float), rel.shape)
         lo, hi = self.intervals(rel, masked=False)
         width = np.maximum(hi - lo, 1e-300)
-        in_angle = (self.half_angle - np.abs(wrap_angle(rel[:, None] - self.normal[None, :]))) / self.half_angle
-        return np.stack([in_angle, (ratio[:, None] - lo) / width, (hi - ratio[:, None]) / width], axis=-1)
+        off = wrap_angle(rel[:, None] - self.normal[None, :]) / self.half_angle
+        return np.stack([1 + off, 1 - off, (ratio[:, None] - lo) / width, (hi - ratio[:, None]) / width], axis=-1)
 
     def slack(self, rel, ratio) -> np.ndarray:
         """How far inside the reachable set the tap (``rel``, ``ratio``) is: the largest, over the
         edges, of the smallest of its :meth:`fractions`; ``-inf`` outside every edge's cone.
         Broadcasts (n,)."""
         f = self.fractions(rel, ratio)
-        s = np.where(f[..., 0] < 0, -np.inf, f.min(axis=-1))
+        s = np.where(f[..., :2].min(axis=-1) < 0, -np.inf, f.min(axis=-1))
         return s.max(axis=1)
 
     def turn(self, ratio) -> np.ndarray:

@@ -55,14 +55,20 @@ from taptraj.model.shapes import Body, com_pose, footprint_pose
 DEPTH = 0.25
 #: lengths per ray of the fan (chain building and entry)
 LENGTHS = 40
+#: the shortest tap the chain asks for, a fraction of the position tolerance (a shorter one does
+#: nothing the tolerance would notice, and below about 30 um the inverse slide cannot verify it)
+SHORTEST = 0.1
+#: constraints per tap (:func:`tap_constraints`)
+G = 6
 #: central-difference steps of the linearisation: position (fraction of the object's size), heading (rad)
 STEP_POSITION, STEP_HEADING = 1e-6, 1e-6
 
 
 def tap_constraints(reach: PolygonReach, start, target, edge=None) -> tuple[np.ndarray, np.ndarray]:
     """The feasibility of the taps from centre-of-mass poses ``start`` (n, 3) to ``target`` ((3,) or
-    (n, 3)), each nonnegative when it holds: ``g`` (n, 5) = the push angle in the edge's cone, the
-    ratio above and below the ends of its interval (fractions, :meth:`PolygonReach.fractions`),
+    (n, 3)), each nonnegative when it holds: ``g`` (n, G) = the push angle inside the edge's cone
+    from either side, the ratio above and below the ends of its interval (fractions,
+    :meth:`PolygonReach.fractions`),
     the length above the device's shortest and below its longest (fractions of the length); and
     the edge (n,) each tap strikes (``edge``, or the edge of most slack when None). A rotation
     beyond the turn map's range counts as -1 on both ratio constraints."""
@@ -73,23 +79,23 @@ def tap_constraints(reach: PolygonReach, start, target, edge=None) -> tuple[np.n
     rel = wrap_angle(np.arctan2(d[:, 1], d[:, 0]) - start[:, 2])
     ratio = reach.ratio_for(wrap_angle(target[:, 2] - start[:, 2]) / dist)
     beyond = ~np.isfinite(ratio)
-    f = reach.fractions(rel, np.nan_to_num(ratio, nan=0.0))  # (n, k, 3)
+    f = reach.fractions(rel, np.nan_to_num(ratio, nan=0.0))  # (n, k, 4)
     if edge is None:
-        edge = np.argmax(np.where(f[..., 0] < 0, -np.inf, f.min(axis=-1)), axis=1)
+        edge = np.argmax(np.where(f[..., :2].min(axis=-1) < 0, -np.inf, f.min(axis=-1)), axis=1)
     edge = np.broadcast_to(np.asarray(edge, int), (len(start),))
-    g = np.empty((len(start), 5))
-    g[:, :3] = f[np.arange(len(start)), edge]
-    g[beyond, 1:3] = -1.0
-    g[:, 3] = 1.0 - reach.length_min / dist
-    g[:, 4] = 1.0 - dist / reach.length_max
+    g = np.empty((len(start), G))
+    g[:, :4] = f[np.arange(len(start)), edge]
+    g[beyond, 2:4] = -1.0
+    g[:, 4] = 1.0 - reach.length_min / dist
+    g[:, 5] = 1.0 - dist / reach.length_max
     return g, edge
 
 
 def jacobian(reach: PolygonReach, start, target, edge, size: float) -> np.ndarray:
-    """d g / d start (n, 5, 3) of :func:`tap_constraints` (the edge held), by central differences."""
+    """d g / d start (n, G, 3) of :func:`tap_constraints` (the edge held), by central differences."""
     start = np.atleast_2d(np.asarray(start, float))
     steps = (STEP_POSITION * size, STEP_POSITION * size, STEP_HEADING)
-    out = np.empty((len(start), 5, 3))
+    out = np.empty((len(start), G, 3))
     for k, h in enumerate(steps):
         e = np.zeros(3)
         e[k] = h
@@ -118,9 +124,9 @@ def semi_axes(start, target, errors) -> np.ndarray:
 
 
 def worst_case(g, jac, axes) -> np.ndarray:
-    """The linearised worst case (n, 5) over an ellipse of semi-axis vectors ``axes`` (n, 3, 3) of
-    constraints ``g`` (n, 5) with Jacobians ``jac`` (n, 5, 3): ``g - |J a|`` summed in quadrature."""
-    ja = np.einsum("nij,njk->nik", jac, axes)  # (n, 5, axis)
+    """The linearised worst case (n, G) over an ellipse of semi-axis vectors ``axes`` (n, 3, 3) of
+    constraints ``g`` (n, G) with Jacobians ``jac`` (n, G, 3): ``g - |J a|`` summed in quadrature."""
+    ja = np.einsum("nij,njk->nik", jac, axes)  # (n, G, axis)
     return g - np.sqrt(np.sum(ja**2, axis=-1))
 
 
@@ -160,14 +166,15 @@ class PolygonChain:
         self.reach, self.body, self.tolerance = reach, body, tolerance
         self.errors = tuple(float(e) for e in errors)
         self.rho = math.sqrt(reach.rho2)
+        self.shortest = max(reach.length_min, SHORTEST * tolerance.position)
         self.size = float(body.footprint.size)
         self.offset = float(np.hypot(*np.asarray(body.com, float)))  # centre of mass from the footprint centre
         self.rel, self.ratio = reach.rays(inset=inset)
         self.turn = reach.turn(self.ratio)
         self.centres = [com_pose(body, np.asarray(goal, float))]
         self.edges: list[int] = [-1]
-        self.values: list[np.ndarray] = [np.zeros(5)]
-        self.jacobians: list[np.ndarray] = [np.zeros((5, 3))]
+        self.values: list[np.ndarray] = [np.zeros(G)]
+        self.jacobians: list[np.ndarray] = [np.zeros((G, 3))]
         self._build(com_pose(body, np.asarray(start, float)), int(cones))
 
     @property
@@ -194,12 +201,12 @@ class PolygonChain:
             position = math.hypot(along, lat) * np.hypot(d[:, 0], d[:, 1]) + self.offset * heading
             return np.minimum(self.tolerance.position - position, self.rho * (self.tolerance.heading - heading))
         n = len(start)
-        g = np.broadcast_to(self.values[i], (n, 5))
-        jac = np.broadcast_to(self.jacobians[i], (n, 5, 3))
+        g = np.broadcast_to(self.values[i], (n, G))
+        jac = np.broadcast_to(self.jacobians[i], (n, G, 3))
         return self._metres(worst_case(g, jac, axes), jac)
 
     def _metres(self, worst, jac) -> np.ndarray:
-        """The smallest of each row's worst cases (n, 5) turned into metres by its gradient's norm."""
+        """The smallest of each row's worst cases (n, G) turned into metres by its gradient's norm."""
         norm = np.sqrt(jac[..., 0] ** 2 + jac[..., 1] ** 2 + (jac[..., 2] / self.rho) ** 2)
         return np.min(worst / np.maximum(norm, 1e-12), axis=-1)
 
@@ -208,7 +215,8 @@ class PolygonChain:
         ``c_{i-1}`` feasible (a) and its ellipse in cone ``i - 1`` (b)."""
         start = np.atleast_2d(np.asarray(start, float))
         g, _ = tap_constraints(self.reach, start, self.centres[i - 1])
-        return np.all(g >= 0, axis=1) & (self.lands(i - 1, start) >= 0)
+        long = self._distance(start, self.centres[i - 1], position=True) >= self.shortest
+        return np.all(g >= 0, axis=1) & long & (self.lands(i - 1, start) >= 0)
 
     # ------------------------------------------------------------------ the fan
     def _fan(self, pose, lengths, backwards: bool) -> np.ndarray:
@@ -226,12 +234,15 @@ class PolygonChain:
                                             pose[2] + lam * t), axis=-1)
 
     def _lengths(self, top: float) -> np.ndarray:
-        low = self.reach.length_min * (1 + 1e-6)
+        low = self.shortest * (1 + 1e-6)
         top = min(self.reach.length_max, top)
         return np.geomspace(low, max(top, 1.01 * low), LENGTHS)
 
-    def _distance(self, a, b) -> np.ndarray:
+    def _distance(self, a, b, position: bool = False) -> np.ndarray:
+        """Distances (n,) from poses ``a`` (n, 3) to ``b`` (3,) in (x, y, rho theta), or in (x, y)."""
         d = np.atleast_2d(a) - np.asarray(b, float)
+        if position:
+            return np.hypot(d[:, 0], d[:, 1])
         return np.sqrt(d[:, 0] ** 2 + d[:, 1] ** 2 + (self.rho * wrap_angle(d[:, 2])) ** 2)
 
     # ------------------------------------------------------------------ building
@@ -241,7 +252,7 @@ class PolygonChain:
             top = 2.0 * float(self._distance(start, prev)[0]) + self.size
             cand = self._fan(prev, self._lengths(top), backwards=True).reshape(-1, 3)
             g, edge = tap_constraints(self.reach, cand, prev)
-            ok = np.all(g[:, :3] >= DEPTH, axis=1) & np.all(g[:, 3:] >= 0, axis=1)
+            ok = np.all(g[:, :4] >= DEPTH, axis=1) & np.all(g[:, 4:] >= 0, axis=1)
             ok[ok] = self.lands(i - 1, cand[ok], prev) >= 0
             if not np.any(ok):
                 break
