@@ -263,7 +263,7 @@ def test_variants_come_from_the_registry():
     rows, skipped = planner_variants(load_setup(PAPER_TASK))
     assert {r.kind for r in rows} | set(skipped) == set(PLANNERS)
     rows, skipped = planner_variants(load_setup(ROOT / "problems" / "square_positioning.yaml"))
-    assert "multitap" in skipped and "axisymmetric" in skipped["multitap"]
+    assert "multitap" not in skipped and "robust_nlp" in skipped and "axisymmetric" in skipped["robust_nlp"]
     rows, skipped = planner_variants(load_setup(PAPER_TASK), [PlannerKind.EXACT, PlannerKind.CONSERVATIVE])
     assert [r.kind for r in rows] == ["exact", "conservative"] and "--planners" in skipped["nlp"]
 

@@ -513,17 +513,20 @@ class InverseSolver:
         count = [0]
         run = self._budgeted_slide(pose0, rtol, "ignore-normal")
 
+        # residuals in units of the move, as _check_residual measures them (a short tap's
+        # residual in units of the object's size converged short of what the check asks)
+        rho, floor = self.slider.rho, 1e-9 * self.slider.body.footprint.size
+        den = np.array([max(distance, rho * abs(rotation), floor), max(abs(rotation), distance / rho, floor / rho)])
+
         def resid(z):
             count[0] += 1
             v, w = z * scale
             p = run(v * e, w).final_pose - pose0
-            return [(p[:2] @ e - distance) / max(distance, self.slider.body.footprint.size),
-                    (p[2] - rotation) / max(abs(rotation), 1e-2)]
+            return [(p[:2] @ e - distance) / den[0], (p[2] - rotation) / den[1]]
 
         z = np.array([v_guess / scale[0], w_guess / scale[1]])
         # Newton with Broyden updates, started from the equivalent disk's Jacobian (the table, in
         # microseconds): one slide per step
-        den = np.array([max(distance, self.slider.body.footprint.size), max(abs(rotation), 1e-2)])
         J = self._table_jacobian(z * scale) * scale[None, :] / den[:, None]
         r = np.asarray(resid(z))
         for _ in range(20):
