@@ -40,7 +40,7 @@ from enum import Enum
 import numpy as np
 
 from taptraj.diagnosis.experiment import MIN_TRIALS, Experiment
-from taptraj.diagnosis.fit import Fit, Priors, Setup, effect_parameters, fit, record, with_effects
+from taptraj.diagnosis.fit import Fit, Priors, Setup, effect_parameters, fit, record, score, with_effects
 from taptraj.diagnosis.gap import CHANNELS, GapMeasure, counted, directions, end_to_end, measure_gap, path_frame
 from taptraj.diagnosis.measure import measure, pose_noise
 from taptraj.diagnosis.statistics import (
@@ -236,7 +236,9 @@ class Diagnosis:
 
     ``effect`` a catalogue name, two joined by ``+``, ``none`` or ``unexplained``; ``named`` the
     candidate behind it; ``residual_p`` the p-value of what the named (or best) candidate
-    leaves; ``notes`` what the reader should know (trials set aside from the gap, bounds)."""
+    leaves; ``notes`` what the reader should know (trials set aside from the gap, bounds);
+    ``resolution`` per effect and parameter the smallest shift from the nominal this experiment
+    resolves (a test at 1% finds it half the time: 2.576 standard errors at the null's scale)."""
 
     experiment: str
     trials: int
@@ -256,6 +258,7 @@ class Diagnosis:
     chosen: Candidate | None = field(default=None, repr=False)
     per_trial: dict = field(default_factory=dict, repr=False)
     calibration: Calibration | None = field(default=None, repr=False)
+    resolution: dict = field(default_factory=dict)
 
     @property
     def verdict(self) -> Verdict:
@@ -286,6 +289,7 @@ class Diagnosis:
             "location": self.location.to_dict(),
             "effect": self.effect,
             "residual_p": self.residual_p,
+            "resolution": self.resolution,
             "ranking": [c.to_dict() for c in self.ranking],
             "gap": self.gap.to_dict(),
             "combination": self.combination.to_dict() if self.combination is not None else None,
@@ -386,13 +390,21 @@ def _impact_excess(setup: Setup, f: Fit, e: np.ndarray) -> dict:
     return out
 
 
-def _screen(setup: Setup, prior_fit: Fit, names: list[str]) -> dict[str, float]:
-    """Each effect's chi-square decrease predicted by one Gauss-Newton step from the nominal."""
-    out = {}
+#: the resolution of an effect: the parameter shift that a test at alpha = 0.01 detects with
+#: 50% power, in standard errors (the normal quantile of 1 - 0.01 / 2)
+RESOLUTION_Z = 2.576
+
+
+def _screen(setup: Setup, prior_fit: Fit, names: list[str], scale: float):
+    """Each effect's chi-square decrease predicted by one Gauss-Newton step from the nominal,
+    and its resolution there (per parameter, in its unit)."""
+    out, res = {}, {}
     for n in names:
-        f = fit(setup, (n,), prior=True, phis0=prior_fit.phis, max_iterations=1)
-        out[n] = prior_fit.cost - f.cost
-    return out
+        sc = score(setup, prior_fit, (n,))
+        out[n] = sc.decrease
+        res[n] = {p.name: float(RESOLUTION_Z * sd * np.sqrt(scale))
+                  for p, sd in zip(CATALOGUE[n].parameters(setup.nominal), sc.sd)}
+    return out, res
 
 
 def _candidate(names, f: Fit, setup: Setup, nominal_heldout: np.ndarray, excess0: float, null_scale: float,
@@ -491,15 +503,17 @@ def diagnose(exp: Experiment, settings: DiagnoseSettings = DiagnoseSettings(), p
     common = dict(noise=sigma, notes=notes, setup=setup, nominal_fit=nominal_fit, per_trial=per_trial,
                   calibration=cal)
     if stage is Stage.NONE:
+        names = [k for k, ef in CATALOGUE.items() if not ef.needs_striker or nominal.striker is not None]
+    screened, resolution = _screen(setup, prior_fit, names, cal.total.scale)
+    common["resolution"] = resolution
+    if stage is Stage.NONE:
         gap = Gap(before.scalar, before.scalar, 0.0, before.channels, before.channels, before.paper(),
                   before.paper(), 0.0, int(np.sum(use)))
         return Diagnosis(exp.name, n, list(exp.skipped), location, NONE, [], gap, settings,
                          time.perf_counter() - t_start, **common)
     # ---------------------------------------------------------------- which
-    stages = ({Stage.IMPACT} if gap_imp else set()) | ({Stage.SLIDING} if gap_sl else set())
-    names = [k for k, ef in CATALOGUE.items()
-             if _acts_on(k) & stages and (not ef.needs_striker or nominal.striker is not None)]
-    screened = _screen(setup, prior_fit, names)
+    # every effect can make either gap (a sliding law fitted wrongly biases the twists: an
+    # impact gap; an impact effect is invisible with the twists free): all were screened
     top = sorted(names, key=lambda k: -screened[k])[: settings.screen]
     total = 1 + settings.replicates + len(top)
     fits = _run([("fit", ((k,), None)) for k in top], settings.workers, state, tick(total, "fitting"))
@@ -535,7 +549,7 @@ def diagnose(exp: Experiment, settings: DiagnoseSettings = DiagnoseSettings(), p
                              f"{100 * best.excess_shrink:.0f}% of the held-out chi-square's excess")
     elif ranking:
         residual_p = cal.total.p_value(ranking[0].fit.cost, len(ranking[0].fit.psi))
-    if chosen is not None and stage is Stage.BOTH and chosen.stage is Stage.SLIDING:
+    if chosen is not None and gap_imp and chosen.stage is Stage.SLIDING:
         # is the impact stage's gap the sliding effect's shadow (twists fitted under a wrong law)?
         under = replace(setup, nominal=chosen.fit.model)
         p_imp = min(1.0, 2 * cal.impact.p_value(stage_statistics(fit(under, phis0=chosen.fit.phis), under).impact))
@@ -543,6 +557,8 @@ def diagnose(exp: Experiment, settings: DiagnoseSettings = DiagnoseSettings(), p
             location.stage = Stage.SLIDING
             notes.append(f"the impact stage's gap goes with {chosen.effect} (the impact statistic under it: "
                          f"p = {p_imp:.2g})")
+    elif chosen is not None and chosen.stage is Stage.BOTH and location.stage is Stage.IMPACT:
+        location.stage = Stage.BOTH  # a body effect acts on both, though the slides alone did not show it
     shown = chosen if chosen is not None else (ranking[0] if ranking else None)
     if shown is not None and shown.at_bound:
         notes.append(f"{shown.effect}: {', '.join(shown.at_bound)} at a bound of its range")

@@ -304,6 +304,7 @@ class Fit:
     H: np.ndarray
     phi_cov: list
     iterations: int
+    A: list = None  # each trial's dr_j/dphi_j at (about) the optimum
 
     @property
     def chi2_trials(self) -> np.ndarray:
@@ -333,17 +334,21 @@ def fit(setup: Setup, names: tuple[str, ...] = (), prior: bool = False, psi0=Non
         r = residuals(setup, model, phis, prior)
     if r is None:
         raise TaptrajError("the fit's first slides cannot be integrated")
-    it = 0
+    # the Jacobians of the last iteration serve the covariances and the profiled gradients (the
+    # last accepted step is small at convergence)
     if k == 0:
-        phis, r, it = _fit_trials(setup, model, phis, r, prior, max_iterations)
+        phis, r, it, A = _fit_trials(setup, model, phis, r, prior, max_iterations)
+        B = None
     else:
-        psi, model, phis, r, it = _fit_joint(setup, names, psi, model, phis, r, prior, lo, hi, max_iterations)
-    A = _phi_jacobians(setup, model, phis, prior, r)
+        psi, model, phis, r, it, A, B = _fit_joint(setup, names, psi, model, phis, r, prior, lo, hi, max_iterations)
+    if A is None or any(a is None for a in A):
+        A = _phi_jacobians(setup, model, phis, prior, r)
     if A is None:
         A = [np.zeros((len(x), len(p))) for x, p in zip(r, phis)]
-    B = _psi_jacobian(setup, names, psi, model, phis, prior, r, lo, hi) if k else None
+    if k and B is None:
+        B = _psi_jacobian(setup, names, psi, model, phis, prior, r, lo, hi)
     g, H, cov = _profiled(A, B, r, k)
-    return Fit(tuple(names), psi, model, phis, r, prior, g, H, cov, it)
+    return Fit(tuple(names), psi, model, phis, r, prior, g, H, cov, it, A)
 
 
 def _start(setup: Setup, model: Model, prior: bool):
@@ -371,12 +376,15 @@ def _fit_trials(setup, model, phis, r, prior, max_iterations):
     lam = np.full(len(phis), 1e-3)
     moved = np.zeros(len(phis), bool)
     active = list(range(len(phis)))
+    jac = [None] * len(phis)
     it = 0
     for it in range(1, max_iterations + 1):
         sub = setup.subset(active)
         A = _phi_jacobians(sub, model, [phis[j] for j in active], prior, [r[j] for j in active])
         if A is None:
             break
+        for j, a in zip(active, A):
+            jac[j] = a
         old = _cost([r[j] for j in active])
         for _ in range(6):
             _, steps = _step(A, None, [r[j] for j in active], np.zeros(0), [phis[j] for j in active],
@@ -403,7 +411,7 @@ def _fit_trials(setup, model, phis, r, prior, max_iterations):
         active = still
         if not active:
             break
-    return phis, r, it
+    return phis, r, it, jac
 
 
 def _fit_joint(setup, names, psi, model, phis, r, prior, lo, hi, max_iterations):
@@ -414,10 +422,12 @@ def _fit_joint(setup, names, psi, model, phis, r, prior, lo, hi, max_iterations)
     lam = np.full(len(phis), 1e-3)
     lam_psi = 1e-3
     it = 0
+    A = B = None
     for it in range(1, max_iterations + 1):
         A = _phi_jacobians(setup, model, phis, prior, r)
         B = _psi_jacobian(setup, names, psi, model, phis, prior, r, lo, hi)
         if A is None or B is None:
+            A = B = None
             break
         improved = False
         for _ in range(6):
@@ -437,7 +447,31 @@ def _fit_joint(setup, names, psi, model, phis, r, prior, lo, hi, max_iterations)
         cost = new_cost
         if done:
             break
-    return psi, model, phis, r, it
+    return psi, model, phis, r, it, A, B
+
+
+@dataclass(frozen=True)
+class Score:
+    """What one Gauss-Newton step in an effect's parameters from the nominal fit would bring:
+    the chi-square ``decrease`` and the parameters' standard errors ``sd`` there (unit noise
+    scale; the resolution of the effect at the nominal)."""
+
+    decrease: float
+    sd: np.ndarray
+
+
+def score(setup: Setup, f: Fit, names: tuple[str, ...]) -> Score:
+    """The :class:`Score` of effects ``names`` at the nominal fit ``f`` (its nuisance profiled
+    out; the step clipped to the bounds): one batch of slides per parameter."""
+    lo, hi, nom = effect_parameters(names, setup.nominal)
+    B = _psi_jacobian(setup, names, nom, f.model, f.phis, f.prior, f.r, lo, hi)
+    if B is None:
+        return Score(0.0, np.full(len(nom), np.inf))
+    g, H, _ = _profiled(f.A, B, f.r, len(nom))
+    G, Hs = g.sum(axis=0), H.sum(axis=0)
+    d = np.clip(nom - np.linalg.lstsq(Hs, G, rcond=None)[0], lo, hi) - nom
+    sd = np.sqrt(np.maximum(np.diag(np.linalg.pinv(0.5 * Hs)), 0.0))
+    return Score(float(-(G @ d + 0.5 * d @ Hs @ d)), sd)
 
 
 def _psi_jacobian(setup, names, psi, model, phis, prior, r, lo, hi):

@@ -39,6 +39,9 @@ def summary_lines(d: Diagnosis) -> list[str]:
         out.append(f"No gap beyond what this experiment's noise and scatter explain (statistic over its "
                    f"bootstrap null: {tests}; false-alarm rate {d.settings.alpha:g}). "
                    f"End-to-end rest-pose error {100 * g.before:.1f}%.")
+        if d.resolution:
+            out.append("Smallest shifts from the nominal it resolves: " + ", ".join(
+                f"{e}.{k} {v:.2g}" for e, ps in d.resolution.items() for k, v in ps.items()) + ".")
         out += [f"Note: {n}." for n in d.notes]
         return out
     where = "both the impact and the sliding stage" if loc.stage.value == "both" else f"the {loc.stage.value} stage"

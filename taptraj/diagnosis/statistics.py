@@ -38,8 +38,10 @@ from taptraj.diagnosis.measure import pose_noise
 from taptraj.geometry import wrap_angle
 
 
+#: largest leave-fold-out step, in standard errors of the fit on all trials
+NEWTON_LIMIT = 3.0
 #: Levenberg-Marquardt iterations of a replicate's fit (it starts at its truth)
-BOOTSTRAP_ITERATIONS = 4
+BOOTSTRAP_ITERATIONS = 3
 
 
 @dataclass(frozen=True)
@@ -201,12 +203,16 @@ def heldout(f: Fit, parts: list[np.ndarray], lower, upper) -> HeldOut:
     """Leave-fold-out parameters by one Newton step and the held-out chi-square (module notes)."""
     m, k = f.g.shape
     q = f.chi2_trials.copy()
+    # the step is kept within NEWTON_LIMIT standard errors (unit scale) of the full fit: where the
+    # chi-square is flat or not quadratic (a friction cone's stick region) it would run off
+    sd = np.sqrt(np.maximum(np.diag(np.linalg.pinv(0.5 * f.H.sum(axis=0))), 0.0)) if k else np.zeros(0)
     psis = np.zeros((len(parts), k))
     fold_of = np.zeros(m, int)
     for i, idx in enumerate(parts):
         keep = np.setdiff1d(np.arange(m), idx)
         Hf, gf = f.H[keep].sum(axis=0), f.g[keep].sum(axis=0)
         step = -np.linalg.lstsq(Hf, gf, rcond=None)[0] if k else np.zeros(0)
+        step = np.clip(step, -NEWTON_LIMIT * sd, NEWTON_LIMIT * sd)
         psi = np.clip(f.psi + step, lower, upper)
         d = psi - f.psi
         psis[i] = psi

@@ -1,0 +1,72 @@
+"""The whole-trial fit against physics: analytic slides, the scaling of time, the leave-out step."""
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cases import G
+from taptraj.config import slider_from_blocks
+from taptraj.diagnosis.experiment import Tap, Trial
+from taptraj.diagnosis.fit import Priors, Setup, _slides, fit, record
+from taptraj.diagnosis.measure import measure, pose_noise
+from taptraj.diagnosis.statistics import Null, holm
+from taptraj.model.effects import Model
+from taptraj.model.impact import Striker
+from taptraj.model.slider import Slider
+from taptraj.model.sliding import slide
+
+
+def test_the_friction_factor_is_a_scaling_of_time():
+    """A square (not axisymmetric) with mu e^l: the fit's nominal slide from V e^(-l/2) at time
+    t e^(l/2) is the slide integrated with the larger mu itself."""
+    sl = slider_from_blocks({"shape": "square", "side": 0.06, "mass": 0.2}, {"mu": 0.3})
+    ell, v = math.log(1.2), np.array([0.25, 0.1, 0.035 * 6.0])  # (vx, vy, rho omega) with rho ~ 0.035
+    rho = 0.035
+    times = np.linspace(0.0, 0.12, 13)
+    pose0 = np.array([0.01, -0.02, 0.3])
+    got = _slides(Model(sl), [(v, pose0, ell, times)], rho)[0]
+    heavy = Slider(sl.body, sl.mu * 1.2, sl.torque_scale, sl.g, sl.friction)
+    ref = slide(heavy, v[:2], v[2] / rho, pose0, rtol=1e-10).sample(times=times).pose
+    assert got == pytest.approx(ref, abs=2e-6)
+
+
+def _translation_trial(v0, mu_true, rate=500.0, noise=1e-4, seed=0):
+    """A disk struck head-on, sliding at the constant deceleration mu g (no model involved)."""
+    t_tap = 0.02
+    t_stop = v0 / (mu_true * G)
+    t = np.arange(0, t_tap + t_stop + 0.05, 1 / rate)
+    tau = np.clip(t - t_tap, 0.0, t_stop)
+    x = v0 * tau - mu_true * G * tau**2 / 2
+    rng = np.random.default_rng(seed)
+    pose = np.column_stack([x, np.zeros_like(x), np.zeros_like(x)]) + rng.normal(0, noise, (len(t), 3)) * [1, 1, 0.1]
+    tap = Tap(np.array([-0.05, 0.0]), np.array([1.0, 0.0]), np.array([0.3, 0.0]), t_tap)
+    return Trial(f"t{seed}", Path(f"t{seed}.csv"), t, pose, tap, t_tap, np.zeros(3))
+
+
+def test_whole_trial_fit_recovers_an_analytic_slide():
+    """Twist and friction factor of constant-deceleration slides, long and a few millimetres short."""
+    sl = slider_from_blocks({"shape": "disk", "radius": 0.05, "mass": 0.2}, {"mu": 0.3})
+    model = Model(sl, Striker(mass=0.1, mu=0.3, restitution=0.5))
+    cases = [(0.4, 0.3 * 1.06), (0.3, 0.3 / 1.04), (0.08, 0.3), (0.05, 0.3 * 1.02)]
+    trials = [_translation_trial(v0, mu, seed=k) for k, (v0, mu) in enumerate(cases)]
+    sigma = pose_noise(trials, sl.rho)
+    assert sigma[0] == pytest.approx(1e-4, rel=0.25)
+    recs = [record(measure(tr, sl.rho, sigma=sigma), sl.rho) for tr in trials]
+    f = fit(Setup(recs, model, sigma, sl.rho, Priors(mu_scatter=0.2)))
+    for (v0, mu), phi, cov in zip(cases, f.phis, f.phi_cov):
+        sd = np.sqrt(np.diag(cov))
+        assert abs(phi[0] - v0) < 4 * sd[0] + 1e-4 and abs(phi[1]) < 4 * sd[1] + 1e-4
+        assert abs(phi[3] - math.log(mu / 0.3)) < 4 * sd[3] + 0.01
+    assert f.cost / f.dof == pytest.approx(1.0, abs=0.15)
+
+
+def test_null_and_holm():
+    """A scaled chi-square fitted by moments returns its own scale and dof; Holm's step-down."""
+    rng = np.random.default_rng(1)
+    x = 2.5 * rng.chisquare(40, 4000)
+    n = Null.from_samples(x)
+    assert n.scale == pytest.approx(2.5, rel=0.1) and n.dof == pytest.approx(40, rel=0.1)
+    assert 0.4 < n.p_value(n.mean) < 0.6 and n.p_value(3 * n.mean) < 1e-6
+    assert holm([0.01, 0.04, 0.03]) == pytest.approx([0.03, 0.06, 0.06])
