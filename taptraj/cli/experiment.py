@@ -9,7 +9,8 @@ import shlex
 import sys
 from pathlib import Path
 
-from taptraj.cli.common import add_command, count, emit_json, open_recording, recording_note, refuse_overwrite
+from taptraj.cli.common import (add_command, claim_folder, count, emit_json, open_recording, recording_note,
+                                refuse_overwrite)
 from taptraj.errors import TaptrajError
 
 CLOSED_LOOP = {
@@ -31,7 +32,7 @@ def register(sub) -> None:
                                    "re-plan. Each writes a report folder (--out).")
     kinds = p.add_subparsers(dest="experiment", required=True, metavar="KIND", parser_class=type(p))
     for kind, text in CLOSED_LOOP.items():
-        q = add_command(kinds, kind, shared=("json", "rrd", "spawn", "force", "seed", "workers"), help=text,
+        q = add_command(kinds, kind, shared=("json", "rrd", "spawn", "force", "seed", "workers"), timed=False, help=text,
                         description=text[0].upper() + text[1:] + ".")
         _common(q, kind)
         q.add_argument("--trials", type=count(1, MAX_TRIALS, "the number of trials"), default=100, metavar="N",
@@ -44,13 +45,18 @@ def register(sub) -> None:
             q.add_argument("--calibration-taps", type=count(0, MAX_TRIALS, "the number of calibration taps"),
                            default=400, metavar="N",
                            help="single taps of the world's calibration (default 400; 0: none)")
+            q.add_argument("--planners", metavar="KIND[,KIND...]", default=None,
+                           help="only these planner kinds (default: every kind that applies to the problem)")
         q.set_defaults(run=run_closed_loop, time_limit=None)
-    q = add_command(kinds, "sensitivity", shared=("json", "rrd", "spawn", "force"), help="the Jacobian of the final pose with respect to the device pose (§3.4.1)",
+    q = add_command(kinds, "sensitivity", shared=("json", "rrd", "spawn", "force"), timed=False, help="the Jacobian of the final pose with respect to the device pose (§3.4.1)",
                          description="The Jacobian of the object's final pose with respect to the device pose "
                                      "(analytic impact, numerical slide, checked by finite differences), the paper's "
                                      "10 mm, 3 degree example, and its norm over the space of taps (Fig. 11).")
     _common(q, "sensitivity")
     q.set_defaults(run=run_sensitivity, time_limit=None)
+    from taptraj.cli import adapt
+
+    adapt.register(kinds, _common, MAX_TRIALS, MAX_BUDGET, _Bar)
 
 
 def _common(q, kind: str) -> None:
@@ -60,15 +66,9 @@ def _common(q, kind: str) -> None:
 
 
 def _out_dir(args) -> Path:
+    """The report folder, checked (new or empty, in a directory that takes new files) before any work."""
     out = args.out if args.out is not None else Path(f"{args.experiment}_{Path(args.file).stem}")
-    if out.exists() and not out.is_dir():
-        raise TaptrajError(f"--out {out}: exists and is not a folder")
-    if out.exists() and any(out.iterdir()) and not args.force:
-        raise TaptrajError(f"--out {out}: exists and is not empty; refusing to overwrite (pass --force or choose "
-                           "another folder)")
-    if not out.parent.exists():
-        raise TaptrajError(f"--out {out}: directory {out.parent} does not exist")
-    return out
+    return claim_folder(out, "--out", args.force)
 
 
 def _command(args) -> str:
@@ -91,6 +91,22 @@ class _Bar:
 
     def close(self) -> None:
         self.bar.close()
+
+
+def _kinds(text: str | None):
+    """The planner kinds of ``--planners`` (None: all); a one-line error naming an unknown one."""
+    if text is None:
+        return None
+    from taptraj.problem import PlannerKind
+
+    kinds = []
+    for word in text.split(","):
+        try:
+            kinds.append(PlannerKind(word.strip()))
+        except ValueError:
+            raise TaptrajError(f"--planners: unknown planner kind {word.strip()!r} (one of "
+                               f"{', '.join(k.value for k in PlannerKind)})") from None
+    return kinds
 
 
 def run_closed_loop(args: argparse.Namespace) -> int:
@@ -118,7 +134,8 @@ def run_closed_loop(args: argparse.Namespace) -> int:
         bar = _Bar(args.experiment)
         try:
             if args.experiment == "positioning":
-                result = run_positioning(setup, args.trials, args.seed, progress=bar, calibration_taps=cal, **kw)
+                result = run_positioning(setup, args.trials, args.seed, progress=bar, calibration_taps=cal,
+                                         kinds=_kinds(args.planners), **kw)
             elif args.experiment == "precision":
                 result = run_precision(setup, args.trials, args.seed, progress=bar, **kw)
             else:

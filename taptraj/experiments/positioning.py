@@ -23,7 +23,6 @@ from dataclasses import dataclass, field
 from taptraj.errors import TaptrajError
 from taptraj.experiments.calibration import Calibration, calibrate
 from taptraj.experiments.closed_loop import Trial
-from taptraj.experiments.plant import Plant
 from taptraj.experiments.runner import Variant, jobs_for, run_jobs
 from taptraj.experiments.setup import Setup, setup_from_dict
 from taptraj.experiments.summary import Summary, summarize
@@ -36,30 +35,46 @@ PAPER: dict[str, str] = {
 }
 
 
-def planner_variants(setup: Setup) -> tuple[list[Variant], dict[str, str]]:
-    """The rows for ``setup``'s problem, and the kinds left out with why."""
+def planner_variants(setup: Setup, kinds=None) -> tuple[list[Variant], dict[str, str]]:
+    """The rows for ``setup``'s problem (only ``kinds``, if given), and the kinds left out with why."""
     from taptraj.planners.registry import PLANNERS, planner_class
 
     rows, skipped = [], {}
     for kind in PLANNERS:
         cls = planner_class(kind)
         why = cls.applies(setup.problem)
+        if why is None and kinds is not None and kind not in kinds:
+            why = "not asked for (--planners)"
         if why is None and not hasattr(cls, "step"):
             why = "not a feedback policy (no step(pose))"
         if why is not None:
-            skipped[kind.value] = why
+            skipped[kind] = why
             continue
-        rows.append(Variant(kind.value, kind.value))
+        rows.append(Variant(kind, kind))
     return rows, skipped
 
 
-def nominal_taps(setup: Setup, variant: Variant) -> int | None:
-    """Taps of the variant's verified nominal plan (None if it does not solve)."""
+def nominal_taps(setup: Setup, variant: Variant) -> tuple[int | None, str]:
+    """Taps of the variant's verified nominal plan (None if it does not solve), and why that many:
+    its first tap's own account (a multitap chain entered at cone i: 1 + i taps; a fallback to
+    another planner's tap when no tap of its own exists from the start), or ``""``."""
     from taptraj.solving import solve
 
     problem = setup_from_dict(setup.document, setup.source, variant.overrides).problem
     plan = solve(problem, variant.kind)
-    return len(plan.taps) if plan.verified else None
+    return (len(plan.taps) if plan.verified else None), (plan_reason(plan.taps[0].extras) if plan.taps else "")
+
+
+def plan_reason(extras: dict) -> str:
+    """Why a plan starting with a tap of these ``extras`` has its number of taps, or ``""``."""
+    if "fallback" in extras:
+        return (f"no tap of its own reaches its target region from the start with the whole error ellipse "
+                f"inside, so it takes the {extras['fallback']} planner's plan")
+    if extras.get("entry"):
+        return f"its first tap enters cone {extras['cone']} of the chain: 1 + {extras['cone']} taps expected"
+    if "cone" in extras:
+        return f"the start lies in cone {extras['cone']} of the chain: {extras['cone']} taps expected"
+    return ""
 
 
 @dataclass(frozen=True, eq=False)
@@ -134,19 +149,21 @@ def run_variants(name: str, setup: Setup, variants: list[Variant], trials: int, 
     budget = setup.problem.max_taps if budget is None else budget
     results = run_jobs(jobs_for(setup, variants, trials, seed, budget), workers, dask, progress)
     runs = {v.label: results[i * trials:(i + 1) * trials] for i, v in enumerate(variants)}
-    summaries = [summarize(v.label, v.kind, runs[v.label], nominal_taps(setup, v)) for v in variants]
+    summaries = [summarize(v.label, v.kind, runs[v.label], *nominal_taps(setup, v)) for v in variants]
     cal = None
     if calibration_taps:
         p = setup.problem
-        cal = calibrate(p, Plant(p.slider, p.device, setup.plant, f"{setup.source}: plant"), calibration_taps, seed)
+        cal = calibrate(p, setup.make_plant(), calibration_taps, seed)
     paper = {v.label: (paper or {}).get(v.kind) for v in variants if (paper or {}).get(v.kind)}
     return ExperimentResult(name, setup, seed, trials, budget, list(variants), summaries, runs, dict(skipped or {}),
                             cal, paper)
 
 
 def run_positioning(setup: Setup, trials: int = 100, seed: int = 0, *, workers: int = 1, dask=None,
-                    budget: int | None = None, progress=None, calibration_taps: int = 400) -> ExperimentResult:
-    """The positioning experiment on ``setup`` with every applicable planner of the registry."""
-    variants, skipped = planner_variants(setup)
+                    budget: int | None = None, progress=None, calibration_taps: int = 400,
+                    kinds=None) -> ExperimentResult:
+    """The positioning experiment on ``setup`` with every applicable planner of the registry (or
+    those of ``kinds``)."""
+    variants, skipped = planner_variants(setup, kinds)
     return run_variants("positioning", setup, variants, trials, seed, workers=workers, dask=dask, budget=budget,
                         progress=progress, calibration_taps=calibration_taps, skipped=skipped, paper=PAPER)
