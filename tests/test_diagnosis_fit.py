@@ -9,7 +9,7 @@ import pytest
 from cases import G
 from taptraj.config import slider_from_blocks
 from taptraj.diagnosis.experiment import Tap, Trial
-from taptraj.diagnosis.fit import Priors, Setup, _slides, fit, record
+from taptraj.diagnosis.fit import RTOL, Priors, Setup, _slides, fit, record
 from taptraj.diagnosis.measure import measure, pose_noise
 from taptraj.diagnosis.statistics import Null, holm
 from taptraj.model.effects import Model
@@ -29,7 +29,9 @@ def test_the_friction_factor_is_a_scaling_of_time():
     got = _slides(Model(sl), [(v, pose0, ell, times)], rho)[0]
     heavy = Slider(sl.body, sl.mu * 1.2, sl.torque_scale, sl.g, sl.friction)
     ref = slide(heavy, v[:2], v[2] / rho, pose0, rtol=1e-10).sample(times=times).pose
-    assert got == pytest.approx(ref, abs=2e-6)
+    # the fit integrates at RTOL (its error ~1e-5 m / rad here, far below any camera's noise); a
+    # wrong scaling (e^l instead of e^(l/2)) would be off by millimetres
+    assert got == pytest.approx(ref, abs=3 * RTOL)
 
 
 def _translation_trial(v0, mu_true, rate=500.0, noise=1e-4, seed=0):
@@ -59,7 +61,10 @@ def test_whole_trial_fit_recovers_an_analytic_slide():
         sd = np.sqrt(np.diag(cov))
         assert abs(phi[0] - v0) < 4 * sd[0] + 1e-4 and abs(phi[1]) < 4 * sd[1] + 1e-4
         assert abs(phi[3] - math.log(mu / 0.3)) < 4 * sd[3] + 0.01
-    assert f.cost / f.dof == pytest.approx(1.0, abs=0.15)
+    # the residuals are the camera's noise, no more: per coordinate (true sd / assumed sd)^2, the
+    # heading's true 1e-5 rad lying below the assumed floor
+    true = np.array([1e-4, 1e-4, 1e-5])
+    assert f.cost / f.dof == pytest.approx(np.mean((true / sigma) ** 2), rel=0.15)
 
 
 def test_null_and_holm():

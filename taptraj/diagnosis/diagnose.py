@@ -502,8 +502,7 @@ def diagnose(exp: Experiment, settings: DiagnoseSettings = DiagnoseSettings(), p
     per_trial = {"nominal_e2e": e2e0, "directions": e, "counted": use}
     common = dict(noise=sigma, notes=notes, setup=setup, nominal_fit=nominal_fit, per_trial=per_trial,
                   calibration=cal)
-    if stage is Stage.NONE:
-        names = [k for k, ef in CATALOGUE.items() if not ef.needs_striker or nominal.striker is not None]
+    names = [k for k, ef in CATALOGUE.items() if not ef.needs_striker or nominal.striker is not None]
     screened, resolution = _screen(setup, prior_fit, names, cal.total.scale)
     common["resolution"] = resolution
     if stage is Stage.NONE:
