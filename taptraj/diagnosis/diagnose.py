@@ -407,13 +407,13 @@ def _screen(setup: Setup, prior_fit: Fit, names: list[str], scale: float):
     return out, res
 
 
-def _candidate(names, f: Fit, setup: Setup, nominal_heldout: np.ndarray, excess0: float, null_scale: float,
-               parts, e, use, before: GapMeasure) -> Candidate:
+def _candidate(names, f: Fit, setup: Setup, nominal_heldout: np.ndarray, excess0: float, parts, e, use,
+               before: GapMeasure) -> Candidate:
     lo, hi, _ = effect_parameters(names, setup.nominal)
     ho = heldout(f, parts, lo, hi)
     pnames = [p.name if len(names) == 1 else f"{n}.{p.name}" for n in names
               for p in CATALOGUE[n].parameters(setup.nominal)]
-    sd = sigma_of(f, null_scale)
+    sd = sigma_of(f, f.cost / max(f.dof, 1))
     span = hi - lo
     bound = [pn for pn, v, a, b, s in zip(pnames, f.psi, lo, hi, span) if min(v - a, b - v) <= AT_BOUND * s]
     improvement = float(np.sum(nominal_heldout)) - ho.chi2
@@ -477,8 +477,27 @@ def diagnose(exp: Experiment, settings: DiagnoseSettings = DiagnoseSettings(), p
     tests = {"sliding": _test(observed.sliding, cal.sliding, p_adj["sliding"])}
     if tapped:
         tests = {"impact": _test(observed.impact, cal.impact, p_adj["impact"]), **tests}
-    gap_imp = tapped and p_adj["impact"] < settings.alpha
-    gap_sl = p_adj["sliding"] < settings.alpha
+    # the scale the fits' chi-square decreases are read at: the nominal's residual per degree of
+    # freedom (the F-test's denominator: a noise estimate off by a factor cancels; an effect
+    # inflates it, which errs towards no gap)
+    unit = max(prior_fit.cost / max(prior_fit.dof, 1), 1e-12)
+    names = [k for k, ef in CATALOGUE.items() if not ef.needs_striker or nominal.striker is not None]
+    screened, resolution = _screen(setup, prior_fit, names, unit)
+    # each effect's score test (its one-step decrease ~ unit chi2_k without a gap), Holm over
+    # the effects: a gap the stage statistics (sums over every pose) dilute shows here
+    k_of = {k: len(CATALOGUE[k].parameters(nominal)) for k in names}
+    p_score = dict(zip(names, holm([p_improvement(screened[k], k_of[k], unit) for k in names])))
+    hits = [k for k in names if p_score[k] < settings.alpha]
+    gap_imp = tapped and (p_adj["impact"] < settings.alpha or any(CATALOGUE[k].stage is Stage.IMPACT for k in hits))
+    # a sliding effect's score with the impact prior on may be an impact effect's shadow: the
+    # sliding stage is what it scores with the twists free
+    free = {k: p_improvement(score(setup, nominal_fit, (k,)).decrease, k_of[k], unit) * len(names)
+            for k in hits if CATALOGUE[k].stage is not Stage.IMPACT} if tapped else {}
+    gap_sl = p_adj["sliding"] < settings.alpha or any(
+        CATALOGUE[k].stage is not Stage.IMPACT and free.get(k, p_score[k]) < settings.alpha for k in hits)
+    if hits and not (p_adj["sliding"] < settings.alpha or (tapped and p_adj["impact"] < settings.alpha)):
+        notes.append("the gap shows in the score test of " + ", ".join(
+            f"{k} (p = {p_score[k]:.2g})" for k in sorted(hits, key=p_score.get)))
     stage = _located(gap_imp, gap_sl)
     e = directions(recs, nominal_fit.phis)
     use = counted(recs, e, rho, sigma)
@@ -502,8 +521,6 @@ def diagnose(exp: Experiment, settings: DiagnoseSettings = DiagnoseSettings(), p
     per_trial = {"nominal_e2e": e2e0, "directions": e, "counted": use}
     common = dict(noise=sigma, notes=notes, setup=setup, nominal_fit=nominal_fit, per_trial=per_trial,
                   calibration=cal)
-    names = [k for k, ef in CATALOGUE.items() if not ef.needs_striker or nominal.striker is not None]
-    screened, resolution = _screen(setup, prior_fit, names, cal.total.scale)
     common["resolution"] = resolution
     if stage is Stage.NONE:
         gap = Gap(before.scalar, before.scalar, 0.0, before.channels, before.channels, before.paper(),
@@ -521,9 +538,9 @@ def diagnose(exp: Experiment, settings: DiagnoseSettings = DiagnoseSettings(), p
     excess0 = float(np.sum(nominal_ho)) - cal.total.mean
     cands = []
     for k, f in zip(top, fits):
-        c = _candidate((k,), f, setup, nominal_ho, excess0, cal.total.scale, parts, e, use, before)
+        c = _candidate((k,), f, setup, nominal_ho, excess0, parts, e, use, before)
         c.improvement = prior_fit.cost - f.cost
-        c.p_value = p_improvement(c.improvement, len(f.psi), cal.total)
+        c.p_value = p_improvement(c.improvement, len(f.psi), unit)
         cands.append(c)
     for c, p in zip(cands, holm([c.p_value for c in cands])):
         c.p_holm = p
@@ -533,30 +550,34 @@ def diagnose(exp: Experiment, settings: DiagnoseSettings = DiagnoseSettings(), p
     if good:
         best = good[0]
         residual_p = cal.total.p_value(best.fit.cost, len(best.fit.psi))
-        if residual_p >= settings.alpha:
+        # a sliding effect with the impact stage's gap left: is that gap the effect's shadow
+        # (twists fitted under a wrong law) or a second effect?
+        p_imp = _impact_left(best, setup, cal) if gap_imp and best.stage is Stage.SLIDING else 1.0
+        if residual_p >= settings.alpha and p_imp >= settings.alpha:
             effect, chosen = best.effect, best
         else:
-            pair = _best_pair(best, good[1:] or ranking[1:], setup, prior_fit, state, settings, nominal_ho, excess0,
-                              cal, parts, e, use, before)
+            others = good[1:] or ranking[1:]
+            if p_imp < settings.alpha:
+                imp = [k for k in names if CATALOGUE[k].stage is Stage.IMPACT]
+                fitted = {c.effect: c for c in ranking}
+                others = [fitted[k] if k in fitted else k for k in sorted(imp, key=lambda k: -screened[k])]
+            pair = _best_pair(best, others, setup, prior_fit, state, settings, nominal_ho, excess0,
+                              unit, parts, e, use, before)
             if pair is not None:
                 combination = pair
                 residual_p = cal.total.p_value(pair.fit.cost, len(pair.fit.psi))
                 effect, chosen = pair.effect, pair
-            elif best.excess_shrink >= settings.min_shrink:
+            elif best.excess_shrink >= settings.min_shrink and p_imp >= settings.alpha:
                 effect, chosen = best.effect, best
                 notes.append(f"{best.effect} leaves a significant residual (p = {residual_p:.2g}) but removes "
                              f"{100 * best.excess_shrink:.0f}% of the held-out chi-square's excess")
+        if chosen is best and gap_imp and best.stage is Stage.SLIDING:
+            location.stage = Stage.SLIDING
+            notes.append(f"the impact stage's gap goes with {best.effect} (the impact statistic under it: "
+                         f"p = {p_imp:.2g})")
     elif ranking:
         residual_p = cal.total.p_value(ranking[0].fit.cost, len(ranking[0].fit.psi))
-    if chosen is not None and gap_imp and chosen.stage is Stage.SLIDING:
-        # is the impact stage's gap the sliding effect's shadow (twists fitted under a wrong law)?
-        under = replace(setup, nominal=chosen.fit.model)
-        p_imp = min(1.0, 2 * cal.impact.p_value(stage_statistics(fit(under, phis0=chosen.fit.phis), under).impact))
-        if p_imp >= settings.alpha:
-            location.stage = Stage.SLIDING
-            notes.append(f"the impact stage's gap goes with {chosen.effect} (the impact statistic under it: "
-                         f"p = {p_imp:.2g})")
-    elif chosen is not None and chosen.stage is Stage.BOTH and location.stage is Stage.IMPACT:
+    if chosen is not None and chosen.stage is Stage.BOTH and location.stage is Stage.IMPACT:
         location.stage = Stage.BOTH  # a body effect acts on both, though the slides alone did not show it
     shown = chosen if chosen is not None else (ranking[0] if ranking else None)
     if shown is not None and shown.at_bound:
@@ -576,23 +597,34 @@ def _test(stat: float, null, p: float) -> StageTest:
     return StageTest(float(stat), float(null.mean), float(null.scale), float(p))
 
 
-def _best_pair(best: Candidate, others: list, setup, prior_fit, state, settings, nominal_ho, excess0, cal, parts,
+def _impact_left(c: Candidate, setup: Setup, cal: Calibration) -> float:
+    """The impact statistic's p-value (x2: the twists refitted) under candidate ``c``'s model."""
+    under = replace(setup, nominal=c.fit.model)
+    return min(1.0, 2 * cal.impact.p_value(stage_statistics(fit(under, phis0=c.fit.phis), under).impact))
+
+
+def _best_pair(best: Candidate, others: list, setup, prior_fit, state, settings, nominal_ho, excess0, unit, parts,
                e, use, before) -> Candidate | None:
-    """The best single with each of the next candidates (up to two): fitted, cross-validated; a
-    pair counts when its decrease over the single is significant, it beats the single on
-    held-out trials and its excess shrink is positive."""
+    """The best single with each of the next candidates (up to two; a candidate or an effect's
+    name, started at its nominal): fitted, cross-validated; a pair counts when its decrease over
+    the single is significant, it beats the single on held-out trials and its excess shrink is
+    positive."""
     tasks = []
     for o in others[:2]:
-        names = best.effects + o.effects
-        tasks.append(("fit", (names, np.concatenate([best.fit.psi, o.fit.psi]))))
+        if isinstance(o, str):
+            _, _, nom = effect_parameters((o,), setup.nominal)
+            o_names, o_psi = (o,), nom
+        else:
+            o_names, o_psi = o.effects, o.fit.psi
+        tasks.append(("fit", (best.effects + o_names, np.concatenate([best.fit.psi, o_psi]))))
     if not tasks:
         return None
     fits = _run(tasks, settings.workers, state)
     out = None
     for (_, (names, _)), f in zip(tasks, fits):
-        c = _candidate(names, f, setup, nominal_ho, excess0, cal.total.scale, parts, e, use, before)
+        c = _candidate(names, f, setup, nominal_ho, excess0, parts, e, use, before)
         c.improvement = prior_fit.cost - f.cost
-        c.p_value = p_improvement(best.fit.cost - f.cost, len(f.psi) - len(best.fit.psi), cal.total)
+        c.p_value = p_improvement(best.fit.cost - f.cost, len(f.psi) - len(best.fit.psi), unit)
         c.p_holm = min(1.0, c.p_value * len(tasks))
         if (c.p_holm < settings.alpha and c.heldout_chi2 < best.heldout_chi2 and c.excess_shrink > 0
                 and (out is None or c.heldout_chi2 < out.heldout_chi2)):

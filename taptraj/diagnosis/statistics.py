@@ -236,19 +236,19 @@ def holm(p: list[float]) -> list[float]:
 
 def sigma_of(f: Fit, scale: float) -> np.ndarray:
     """Standard errors of the effect parameters: the profiled Gauss-Newton covariance times the
-    null's scale (``H = 2 J^T J``)."""
+    noise scale (the fit's residual per degree of freedom; ``H = 2 J^T J``)."""
     if not len(f.psi):
         return np.zeros(0)
     cov = np.linalg.pinv(0.5 * f.H.sum(axis=0)) * max(scale, 1e-12)
     return np.sqrt(np.maximum(np.diag(cov), 0.0))
 
 
-def p_improvement(delta: float, k: int, null: Null) -> float:
-    """P-value of a chi-square decrease ``delta`` by ``k`` fitted parameters under the null's
-    scale (``delta / a ~ chi2_k``)."""
+def p_improvement(delta: float, k: int, scale: float) -> float:
+    """P-value of a chi-square decrease ``delta`` by ``k`` fitted parameters at the noise scale
+    ``scale`` (``delta / scale ~ chi2_k``; the residual chi-square per degree of freedom)."""
     if delta <= 0:
         return 1.0
-    return float(stats.chi2.sf(delta / null.scale, k))
+    return float(stats.chi2.sf(delta / max(scale, 1e-12), k))
 
 
 __all__ = ["StageStatistics", "Null", "Calibration", "HeldOut", "stage_statistics", "impact_discrepancy",
