@@ -40,7 +40,7 @@ from enum import Enum
 import numpy as np
 
 from taptraj.diagnosis.experiment import MIN_TRIALS, Experiment
-from taptraj.diagnosis.fit import Fit, Priors, Setup, effect_parameters, fit, record, with_effects
+from taptraj.diagnosis.fit import Fit, Priors, Setup, effect_parameters, fit, record, score, with_effects
 from taptraj.diagnosis.gap import CHANNELS, GapMeasure, counted, directions, end_to_end, measure_gap, path_frame
 from taptraj.diagnosis.measure import measure, pose_noise
 from taptraj.diagnosis.statistics import (
@@ -236,7 +236,9 @@ class Diagnosis:
 
     ``effect`` a catalogue name, two joined by ``+``, ``none`` or ``unexplained``; ``named`` the
     candidate behind it; ``residual_p`` the p-value of what the named (or best) candidate
-    leaves; ``notes`` what the reader should know (trials set aside from the gap, bounds)."""
+    leaves; ``notes`` what the reader should know (trials set aside from the gap, bounds);
+    ``resolution`` per effect and parameter the smallest shift from the nominal this experiment
+    resolves (a test at 1% finds it half the time: 2.576 standard errors at the null's scale)."""
 
     experiment: str
     trials: int
@@ -256,6 +258,7 @@ class Diagnosis:
     chosen: Candidate | None = field(default=None, repr=False)
     per_trial: dict = field(default_factory=dict, repr=False)
     calibration: Calibration | None = field(default=None, repr=False)
+    resolution: dict = field(default_factory=dict)
 
     @property
     def verdict(self) -> Verdict:
@@ -286,6 +289,7 @@ class Diagnosis:
             "location": self.location.to_dict(),
             "effect": self.effect,
             "residual_p": self.residual_p,
+            "resolution": self.resolution,
             "ranking": [c.to_dict() for c in self.ranking],
             "gap": self.gap.to_dict(),
             "combination": self.combination.to_dict() if self.combination is not None else None,
@@ -386,22 +390,30 @@ def _impact_excess(setup: Setup, f: Fit, e: np.ndarray) -> dict:
     return out
 
 
-def _screen(setup: Setup, prior_fit: Fit, names: list[str]) -> dict[str, float]:
-    """Each effect's chi-square decrease predicted by one Gauss-Newton step from the nominal."""
-    out = {}
+#: the resolution of an effect: the parameter shift that a test at alpha = 0.01 detects with
+#: 50% power, in standard errors (the normal quantile of 1 - 0.01 / 2)
+RESOLUTION_Z = 2.576
+
+
+def _screen(setup: Setup, prior_fit: Fit, names: list[str], scale: float):
+    """Each effect's chi-square decrease predicted by one Gauss-Newton step from the nominal,
+    and its resolution there (per parameter, in its unit)."""
+    out, res = {}, {}
     for n in names:
-        f = fit(setup, (n,), prior=True, phis0=prior_fit.phis, max_iterations=1)
-        out[n] = prior_fit.cost - f.cost
-    return out
+        sc = score(setup, prior_fit, (n,))
+        out[n] = sc.decrease
+        res[n] = {p.name: float(RESOLUTION_Z * sd * np.sqrt(scale))
+                  for p, sd in zip(CATALOGUE[n].parameters(setup.nominal), sc.sd)}
+    return out, res
 
 
-def _candidate(names, f: Fit, setup: Setup, nominal_heldout: np.ndarray, excess0: float, null_scale: float,
-               parts, e, use, before: GapMeasure) -> Candidate:
+def _candidate(names, f: Fit, setup: Setup, nominal_heldout: np.ndarray, excess0: float, parts, e, use,
+               before: GapMeasure) -> Candidate:
     lo, hi, _ = effect_parameters(names, setup.nominal)
     ho = heldout(f, parts, lo, hi)
     pnames = [p.name if len(names) == 1 else f"{n}.{p.name}" for n in names
               for p in CATALOGUE[n].parameters(setup.nominal)]
-    sd = sigma_of(f, null_scale)
+    sd = sigma_of(f, f.cost / max(f.dof, 1))
     span = hi - lo
     bound = [pn for pn, v, a, b, s in zip(pnames, f.psi, lo, hi, span) if min(v - a, b - v) <= AT_BOUND * s]
     improvement = float(np.sum(nominal_heldout)) - ho.chi2
@@ -465,8 +477,27 @@ def diagnose(exp: Experiment, settings: DiagnoseSettings = DiagnoseSettings(), p
     tests = {"sliding": _test(observed.sliding, cal.sliding, p_adj["sliding"])}
     if tapped:
         tests = {"impact": _test(observed.impact, cal.impact, p_adj["impact"]), **tests}
-    gap_imp = tapped and p_adj["impact"] < settings.alpha
-    gap_sl = p_adj["sliding"] < settings.alpha
+    # the scale the fits' chi-square decreases are read at: the nominal's residual per degree of
+    # freedom (the F-test's denominator: a noise estimate off by a factor cancels; an effect
+    # inflates it, which errs towards no gap)
+    unit = max(prior_fit.cost / max(prior_fit.dof, 1), 1e-12)
+    names = [k for k, ef in CATALOGUE.items() if not ef.needs_striker or nominal.striker is not None]
+    screened, resolution = _screen(setup, prior_fit, names, unit)
+    # each effect's score test (its one-step decrease ~ unit chi2_k without a gap), Holm over
+    # the effects: a gap the stage statistics (sums over every pose) dilute shows here
+    k_of = {k: len(CATALOGUE[k].parameters(nominal)) for k in names}
+    p_score = dict(zip(names, holm([p_improvement(screened[k], k_of[k], unit) for k in names])))
+    hits = [k for k in names if p_score[k] < settings.alpha]
+    gap_imp = tapped and (p_adj["impact"] < settings.alpha or any(CATALOGUE[k].stage is Stage.IMPACT for k in hits))
+    # a sliding effect's score with the impact prior on may be an impact effect's shadow: the
+    # sliding stage is what it scores with the twists free
+    free = {k: p_improvement(score(setup, nominal_fit, (k,)).decrease, k_of[k], unit) * len(names)
+            for k in hits if CATALOGUE[k].stage is not Stage.IMPACT} if tapped else {}
+    gap_sl = p_adj["sliding"] < settings.alpha or any(
+        CATALOGUE[k].stage is not Stage.IMPACT and free.get(k, p_score[k]) < settings.alpha for k in hits)
+    if hits and not (p_adj["sliding"] < settings.alpha or (tapped and p_adj["impact"] < settings.alpha)):
+        notes.append("the gap shows in the score test of " + ", ".join(
+            f"{k} (p = {p_score[k]:.2g})" for k in sorted(hits, key=p_score.get)))
     stage = _located(gap_imp, gap_sl)
     e = directions(recs, nominal_fit.phis)
     use = counted(recs, e, rho, sigma)
@@ -490,16 +521,15 @@ def diagnose(exp: Experiment, settings: DiagnoseSettings = DiagnoseSettings(), p
     per_trial = {"nominal_e2e": e2e0, "directions": e, "counted": use}
     common = dict(noise=sigma, notes=notes, setup=setup, nominal_fit=nominal_fit, per_trial=per_trial,
                   calibration=cal)
+    common["resolution"] = resolution
     if stage is Stage.NONE:
         gap = Gap(before.scalar, before.scalar, 0.0, before.channels, before.channels, before.paper(),
                   before.paper(), 0.0, int(np.sum(use)))
         return Diagnosis(exp.name, n, list(exp.skipped), location, NONE, [], gap, settings,
                          time.perf_counter() - t_start, **common)
     # ---------------------------------------------------------------- which
-    stages = ({Stage.IMPACT} if gap_imp else set()) | ({Stage.SLIDING} if gap_sl else set())
-    names = [k for k, ef in CATALOGUE.items()
-             if _acts_on(k) & stages and (not ef.needs_striker or nominal.striker is not None)]
-    screened = _screen(setup, prior_fit, names)
+    # every effect can make either gap (a sliding law fitted wrongly biases the twists: an
+    # impact gap; an impact effect is invisible with the twists free): all were screened
     top = sorted(names, key=lambda k: -screened[k])[: settings.screen]
     total = 1 + settings.replicates + len(top)
     fits = _run([("fit", ((k,), None)) for k in top], settings.workers, state, tick(total, "fitting"))
@@ -508,9 +538,9 @@ def diagnose(exp: Experiment, settings: DiagnoseSettings = DiagnoseSettings(), p
     excess0 = float(np.sum(nominal_ho)) - cal.total.mean
     cands = []
     for k, f in zip(top, fits):
-        c = _candidate((k,), f, setup, nominal_ho, excess0, cal.total.scale, parts, e, use, before)
+        c = _candidate((k,), f, setup, nominal_ho, excess0, parts, e, use, before)
         c.improvement = prior_fit.cost - f.cost
-        c.p_value = p_improvement(c.improvement, len(f.psi), cal.total)
+        c.p_value = p_improvement(c.improvement, len(f.psi), unit)
         cands.append(c)
     for c, p in zip(cands, holm([c.p_value for c in cands])):
         c.p_holm = p
@@ -520,29 +550,35 @@ def diagnose(exp: Experiment, settings: DiagnoseSettings = DiagnoseSettings(), p
     if good:
         best = good[0]
         residual_p = cal.total.p_value(best.fit.cost, len(best.fit.psi))
-        if residual_p >= settings.alpha:
+        # a sliding effect with the impact stage's gap left: is that gap the effect's shadow
+        # (twists fitted under a wrong law) or a second effect?
+        p_imp = _impact_left(best, setup, cal) if gap_imp and best.stage is Stage.SLIDING else 1.0
+        if residual_p >= settings.alpha and p_imp >= settings.alpha:
             effect, chosen = best.effect, best
         else:
-            pair = _best_pair(best, good[1:] or ranking[1:], setup, prior_fit, state, settings, nominal_ho, excess0,
-                              cal, parts, e, use, before)
+            others = good[1:] or ranking[1:]
+            if p_imp < settings.alpha:
+                imp = [k for k in names if CATALOGUE[k].stage is Stage.IMPACT]
+                fitted = {c.effect: c for c in ranking}
+                others = [fitted[k] if k in fitted else k for k in sorted(imp, key=lambda k: -screened[k])]
+            pair = _best_pair(best, others, setup, prior_fit, state, settings, nominal_ho, excess0,
+                              unit, parts, e, use, before)
             if pair is not None:
                 combination = pair
                 residual_p = cal.total.p_value(pair.fit.cost, len(pair.fit.psi))
                 effect, chosen = pair.effect, pair
-            elif best.excess_shrink >= settings.min_shrink:
+            elif best.excess_shrink >= settings.min_shrink and p_imp >= settings.alpha:
                 effect, chosen = best.effect, best
                 notes.append(f"{best.effect} leaves a significant residual (p = {residual_p:.2g}) but removes "
                              f"{100 * best.excess_shrink:.0f}% of the held-out chi-square's excess")
+        if chosen is best and gap_imp and best.stage is Stage.SLIDING:
+            location.stage = Stage.SLIDING
+            notes.append(f"the impact stage's gap goes with {best.effect} (the impact statistic under it: "
+                         f"p = {p_imp:.2g})")
     elif ranking:
         residual_p = cal.total.p_value(ranking[0].fit.cost, len(ranking[0].fit.psi))
-    if chosen is not None and stage is Stage.BOTH and chosen.stage is Stage.SLIDING:
-        # is the impact stage's gap the sliding effect's shadow (twists fitted under a wrong law)?
-        under = replace(setup, nominal=chosen.fit.model)
-        p_imp = min(1.0, 2 * cal.impact.p_value(stage_statistics(fit(under, phis0=chosen.fit.phis), under).impact))
-        if p_imp >= settings.alpha:
-            location.stage = Stage.SLIDING
-            notes.append(f"the impact stage's gap goes with {chosen.effect} (the impact statistic under it: "
-                         f"p = {p_imp:.2g})")
+    if chosen is not None and chosen.stage is Stage.BOTH and location.stage is Stage.IMPACT:
+        location.stage = Stage.BOTH  # a body effect acts on both, though the slides alone did not show it
     shown = chosen if chosen is not None else (ranking[0] if ranking else None)
     if shown is not None and shown.at_bound:
         notes.append(f"{shown.effect}: {', '.join(shown.at_bound)} at a bound of its range")
@@ -561,23 +597,34 @@ def _test(stat: float, null, p: float) -> StageTest:
     return StageTest(float(stat), float(null.mean), float(null.scale), float(p))
 
 
-def _best_pair(best: Candidate, others: list, setup, prior_fit, state, settings, nominal_ho, excess0, cal, parts,
+def _impact_left(c: Candidate, setup: Setup, cal: Calibration) -> float:
+    """The impact statistic's p-value (x2: the twists refitted) under candidate ``c``'s model."""
+    under = replace(setup, nominal=c.fit.model)
+    return min(1.0, 2 * cal.impact.p_value(stage_statistics(fit(under, phis0=c.fit.phis), under).impact))
+
+
+def _best_pair(best: Candidate, others: list, setup, prior_fit, state, settings, nominal_ho, excess0, unit, parts,
                e, use, before) -> Candidate | None:
-    """The best single with each of the next candidates (up to two): fitted, cross-validated; a
-    pair counts when its decrease over the single is significant, it beats the single on
-    held-out trials and its excess shrink is positive."""
+    """The best single with each of the next candidates (up to two; a candidate or an effect's
+    name, started at its nominal): fitted, cross-validated; a pair counts when its decrease over
+    the single is significant, it beats the single on held-out trials and its excess shrink is
+    positive."""
     tasks = []
     for o in others[:2]:
-        names = best.effects + o.effects
-        tasks.append(("fit", (names, np.concatenate([best.fit.psi, o.fit.psi]))))
+        if isinstance(o, str):
+            _, _, nom = effect_parameters((o,), setup.nominal)
+            o_names, o_psi = (o,), nom
+        else:
+            o_names, o_psi = o.effects, o.fit.psi
+        tasks.append(("fit", (best.effects + o_names, np.concatenate([best.fit.psi, o_psi]))))
     if not tasks:
         return None
     fits = _run(tasks, settings.workers, state)
     out = None
     for (_, (names, _)), f in zip(tasks, fits):
-        c = _candidate(names, f, setup, nominal_ho, excess0, cal.total.scale, parts, e, use, before)
+        c = _candidate(names, f, setup, nominal_ho, excess0, parts, e, use, before)
         c.improvement = prior_fit.cost - f.cost
-        c.p_value = p_improvement(best.fit.cost - f.cost, len(f.psi) - len(best.fit.psi), cal.total)
+        c.p_value = p_improvement(best.fit.cost - f.cost, len(f.psi) - len(best.fit.psi), unit)
         c.p_holm = min(1.0, c.p_value * len(tasks))
         if (c.p_holm < settings.alpha and c.heldout_chi2 < best.heldout_chi2 and c.excess_shrink > 0
                 and (out is None or c.heldout_chi2 < out.heldout_chi2)):

@@ -38,8 +38,10 @@ from taptraj.diagnosis.measure import pose_noise
 from taptraj.geometry import wrap_angle
 
 
+#: largest leave-fold-out step, in standard errors of the fit on all trials
+NEWTON_LIMIT = 3.0
 #: Levenberg-Marquardt iterations of a replicate's fit (it starts at its truth)
-BOOTSTRAP_ITERATIONS = 4
+BOOTSTRAP_ITERATIONS = 3
 
 
 @dataclass(frozen=True)
@@ -201,12 +203,16 @@ def heldout(f: Fit, parts: list[np.ndarray], lower, upper) -> HeldOut:
     """Leave-fold-out parameters by one Newton step and the held-out chi-square (module notes)."""
     m, k = f.g.shape
     q = f.chi2_trials.copy()
+    # the step is kept within NEWTON_LIMIT standard errors (unit scale) of the full fit: where the
+    # chi-square is flat or not quadratic (a friction cone's stick region) it would run off
+    sd = np.sqrt(np.maximum(np.diag(np.linalg.pinv(0.5 * f.H.sum(axis=0))), 0.0)) if k else np.zeros(0)
     psis = np.zeros((len(parts), k))
     fold_of = np.zeros(m, int)
     for i, idx in enumerate(parts):
         keep = np.setdiff1d(np.arange(m), idx)
         Hf, gf = f.H[keep].sum(axis=0), f.g[keep].sum(axis=0)
         step = -np.linalg.lstsq(Hf, gf, rcond=None)[0] if k else np.zeros(0)
+        step = np.clip(step, -NEWTON_LIMIT * sd, NEWTON_LIMIT * sd)
         psi = np.clip(f.psi + step, lower, upper)
         d = psi - f.psi
         psis[i] = psi
@@ -230,19 +236,19 @@ def holm(p: list[float]) -> list[float]:
 
 def sigma_of(f: Fit, scale: float) -> np.ndarray:
     """Standard errors of the effect parameters: the profiled Gauss-Newton covariance times the
-    null's scale (``H = 2 J^T J``)."""
+    noise scale (the fit's residual per degree of freedom; ``H = 2 J^T J``)."""
     if not len(f.psi):
         return np.zeros(0)
     cov = np.linalg.pinv(0.5 * f.H.sum(axis=0)) * max(scale, 1e-12)
     return np.sqrt(np.maximum(np.diag(cov), 0.0))
 
 
-def p_improvement(delta: float, k: int, null: Null) -> float:
-    """P-value of a chi-square decrease ``delta`` by ``k`` fitted parameters under the null's
-    scale (``delta / a ~ chi2_k``)."""
+def p_improvement(delta: float, k: int, scale: float) -> float:
+    """P-value of a chi-square decrease ``delta`` by ``k`` fitted parameters at the noise scale
+    ``scale`` (``delta / scale ~ chi2_k``; the residual chi-square per degree of freedom)."""
     if delta <= 0:
         return 1.0
-    return float(stats.chi2.sf(delta / null.scale, k))
+    return float(stats.chi2.sf(delta / max(scale, 1e-12), k))
 
 
 __all__ = ["StageStatistics", "Null", "Calibration", "HeldOut", "stage_statistics", "impact_discrepancy",
