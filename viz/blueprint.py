@@ -189,7 +189,7 @@ def diagnose_blueprint(c: Contents) -> rrb.Blueprint:
         rrb.BarChartView(  # the title says the colours: a legend would print the entity paths over the bars
             origin=residuals,
             contents=[f"+ $origin/{w}_{part}" for w in ("nominal", "fitted")],
-            name=f"{part} residual per trial: nominal blue, fitted red",
+            name=f"{part}: nominal blue, fitted red",
             plot_legend=rrb.PlotLegend(visible=False),
         )
         for part in ("translation", "lateral", "rotation")
@@ -203,7 +203,7 @@ def diagnose_blueprint(c: Contents) -> rrb.Blueprint:
             rrb.Vertical(*bars),
             rrb.Vertical(profile("speed", "speed |v| (m/s), every trial"),
                          profile("omega", "angular velocity omega (rad/s), every trial")),
-            column_shares=[2, 1.3, 2],
+            column_shares=[2, 1.7, 2],
         ),
         schema.TIME,
     )
