@@ -287,6 +287,13 @@ class DenseSolution:
             self._F[i] = F
         return self._F[i]
 
+    def __getstate__(self) -> dict:
+        # pickled (a result sent from a worker process): every interpolant built, the rate (often
+        # a closure) left behind
+        for i in range(len(self.steps)):
+            self._interpolant(i)
+        return {**self.__dict__, "fun": None}
+
     def __call__(self, t):
         t = np.asarray(t, dtype=float)
         times = np.atleast_1d(t)

@@ -290,3 +290,17 @@ def test_table_splines_are_scipys_not_a_knot_splines(disk_table):
     np.testing.assert_allclose(not_a_knot_coefficients(x, 2 * x**3 - x + 1)[0], 2.0, rtol=1e-9)
     with pytest.raises(ValueError, match="4 or more nodes"):
         not_a_knot_coefficients(x[:3], x[:3])
+
+
+@pytest.mark.parametrize("timed", [False, True], ids=["log-speed", "time-domain"])
+def test_a_slide_survives_pickling_as_from_a_worker_process(timed):
+    """A slide sent back from a worker (``--workers``) samples as the one computed in place."""
+    import pickle
+
+    from taptraj.model.sliding import slide_in_time
+
+    r = (slide_in_time if timed else slide)(square(), (0.3, 0.05), 2.0)
+    times = np.linspace(0.0, r.stop_time, 7)
+    back = pickle.loads(pickle.dumps(r))
+    a, b = back.sample(times=times), r.sample(times=times)
+    assert np.array_equal(a.pose, b.pose) and np.array_equal(a.twist, b.twist)
