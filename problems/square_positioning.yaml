@@ -1,8 +1,8 @@
 # A nonaxisymmetric object: the square block of square_tap.yaml (flat-faced striker), moved 15 mm
 # along x and 5 mm along y while turning 60 degrees, to within 1 mm and 1 degree. SI units.
-# Its cones are approximate (forward slides) and it drifts sideways as it slides; the next tap's
-# plane, re-oriented towards the goal, takes the drift out. The multitap planner needs an
-# axisymmetric object, so this problem is for exact and conservative.
+# It drifts sideways as it slides; the next tap, re-aimed from where it really is, takes the drift
+# out. Every planner but robust_nlp plans it in (x, y, theta) (taptraj/planners/polygon.py,
+# polygon_chain.py).
 object:
   shape: square
   side: 0.06        # m
