@@ -414,10 +414,11 @@ def test_spawn_without_a_display_is_one_warning_line(capsys, monkeypatch):
 HEAVY = ("casadi", "rerun", "matplotlib", "mujoco")
 
 
-def _imported_after(code: str) -> set[str]:
+def _imported_after(code: str, env: dict | None = None) -> set[str]:
     """The top-level packages a fresh interpreter has imported after running ``code``."""
     probe = f"import sys\n{code}\nprint(' '.join(sorted({{m.split('.')[0] for m in sys.modules}})))"
-    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=120, cwd=ROOT)
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=120, cwd=ROOT,
+                         env=None if env is None else {**os.environ, **env})
     assert out.returncode == 0, out.stderr
     return set(out.stdout.split())
 
@@ -430,10 +431,13 @@ def test_version_and_help_import_nothing_heavy():
     assert not loaded & {*HEAVY, "numpy", "scipy", "pydantic"}, loaded
 
 
-def test_a_geometric_solve_imports_no_nlp_viewer_or_figures():
+@pytest.mark.parametrize("name", ["paper_positioning.yaml", "polygon_positioning.yaml"])
+def test_a_geometric_solve_imports_no_nlp_viewer_figures_or_scipy(name):
+    """Not even cold (the disk cache off: the table's splines, the fan and a polygon's pivoting
+    slides are built here), since importing scipy costs more than the whole solve."""
     loaded = _imported_after("import taptraj.cli\nassert taptraj.cli.main(['solve', "
-                             f"{str(ROOT / 'problems' / 'paper_positioning.yaml')!r}, '--json']) == 0")
-    assert "numpy" in loaded and not loaded & set(HEAVY), loaded
+                             f"{str(ROOT / 'problems' / name)!r}, '--json']) == 0", {"TAPTRAJ_CACHE_DIR": "off"})
+    assert "numpy" in loaded and not loaded & {*HEAVY, "scipy"}, loaded
 
 
 def test_claimed_outputs_are_undone_after_a_failure(tmp_path):
