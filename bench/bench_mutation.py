@@ -51,9 +51,11 @@ PACKAGES: dict[str, tuple[str, list[str]]] = {
 }
 
 
-#: a mutant's CPU-time limit in multiples of its tests' own time (mutmut's default, 15, lets one
-#: endless loop in a minute-long test run for half an hour on a shared machine)
-TIMEOUT_MULTIPLIER = 3.0
+#: a mutant's CPU-time limit in multiples of its tests' own time. mutmut times each test in its one
+#: coverage run, where module fixtures and caches built by earlier tests cost a later test nothing; a
+#: mutant's run pays them again, so at 3 the diagnosis' passing runs of a mutant were marked "timeout"
+#: (caught) though its tests passed: 7 of 20 (re-run at 30: see docs/benchmarks.md)
+TIMEOUT_MULTIPLIER = 30.0
 
 
 def mutmut(workdir: Path, *args: str, timeout: float | None = None) -> str:

@@ -93,3 +93,26 @@ def test_a_pair_is_written_with_both_effects(tmp_path):
     slider, device = load_tap_problem(p)
     assert device.striker.restitution == 0.7 and slider.friction.scale == pytest.approx(1.8)
     assert np.isfinite(slider.acceleration(0.0, 0.1, 0.0, 1.0)).all()
+
+
+def test_the_header_says_the_verdict_and_the_source(tmp_path):
+    """The model file's first lines (from mutation testing: their wording was not checked)."""
+    blocks = read_yaml(EXAMPLES / "clean_disk" / "experiment.yaml")
+    none = model_document(blocks, Calibration(Verdict.NONE), "exp").splitlines()
+    assert none[:2] == ["# Calibrated model written by taptraj diagnose --write-model from exp.",
+                        "# Verdict: none: the nominal model explains the trials."]
+    named = model_document(blocks, Calibration(Verdict.NAMED, ("torque_scale",), {"torque_scale": {"scale": 2.0}},
+                                               {"torque_scale": {"scale": 0.1}})).splitlines()
+    assert named[:2] == ["# Calibrated model written by taptraj diagnose --write-model.",
+                         "# Verdict: named (torque_scale)."]
+    assert "      scale: 2  # +- 0.1 (1 sigma)" in named
+
+
+def test_a_calibration_as_json_names_each_effect_with_its_values():
+    cal = Calibration(Verdict.NAMED, ("impact_restitution", "torque_scale"),
+                      {"impact_restitution": {"restitution": 0.7}, "torque_scale": {"scale": 1.8}},
+                      {"impact_restitution": {"restitution": 0.02}, "torque_scale": {"scale": 0.05}})
+    assert cal.to_dict() == {"verdict": "named", "effects": [
+        {"effect": "impact_restitution", "params": {"restitution": 0.7}, "sigma": {"restitution": 0.02}},
+        {"effect": "torque_scale", "params": {"scale": 1.8}, "sigma": {"scale": 0.05}}]}
+    assert Calibration(Verdict.NONE).to_dict() == {"verdict": "none", "effects": []}

@@ -157,3 +157,32 @@ def test_an_experiment_yaml_linking_outside_the_folder_is_not_read(tmp_path):
     with pytest.raises(ConfigError, match=r"experiment\.yaml: a link to .*elsewhere\.yaml, outside the experiment folder"):
         load_experiment(folder)
     assert len(load_experiment(folder, allow_outside=True).trials) == outside.read_text().count("\n- id: ")
+
+
+@pytest.mark.parametrize("name,why", [("/abs/trial.csv", "an absolute path"), ("../trial.csv", "a path with '..'"),
+                                      ("sub/../../trial.csv", "a path with '..'")])
+def test_a_trial_path_leaving_the_folder_is_refused_saying_why(name, why, tmp_path):
+    folder = _experiment_copy(tmp_path)
+    yml = folder / "experiment.yaml"
+    yml.write_text(yml.read_text().replace("file: trial_002.csv", f"file: {name}", 1))
+    with pytest.raises(ConfigError) as e:
+        load_experiment(folder)
+    assert str(e.value) == (f"{yml}: trials[2].file: {name}: {why}; trial files must lie inside the experiment "
+                            "folder (--allow-outside reads it anyway)")
+
+
+def test_a_link_leaving_the_folder_and_too_few_trials_are_refused_in_full(tmp_path):
+    folder = _experiment_copy(tmp_path)
+    (tmp_path / "outside.csv").write_bytes((folder / "trial_001.csv").read_bytes())
+    (folder / "trial_001.csv").unlink()
+    (folder / "trial_001.csv").symlink_to(tmp_path / "outside.csv")
+    yml = folder / "experiment.yaml"
+    with pytest.raises(ConfigError) as e:
+        load_experiment(folder)
+    assert str(e.value) == (f"{yml}: trials[1].file: trial_001.csv: a link to {tmp_path / 'outside.csv'}, outside "
+                            "the experiment folder (--allow-outside reads it anyway)")
+    doc = yml.read_text()
+    yml.write_text(doc[:doc.index("- id: trial_003")])  # trials 0, 1 (the link, read with --allow-outside), 2
+    with pytest.raises(ConfigError) as e:
+        load_experiment(folder, allow_outside=True)
+    assert str(e.value) == f"{yml}: 3 good trial(s), need at least 6"
