@@ -48,6 +48,8 @@ PACKAGES: dict[str, tuple[str, list[str]]] = {
     # mutant): the experiment folder's reader and the model file (diagnosis), and the world's plant
     "diagnosis-input": ("taptraj/diagnosis/experiment.py taptraj/diagnosis/model_file.py",
                         ["tests/test_paths.py", "tests/test_model_file.py"]),
+    "planners-single-tap": ("taptraj/planners/single_tap.py taptraj/planners/cones.py",
+                            ["tests/test_single_tap.py", "tests/test_cones.py"]),
 }
 
 
