@@ -139,3 +139,16 @@ def test_too_few_taps_for_the_late_errors_read_n_a_not_nan(tmp_path, capsys):
         assert saved[arm]["prediction_error_after_10"]["taps"] == 0
         assert cells[4] == f"{overall['position']:.1f}%" and cells[6] == f"{overall['rotation']:.1f}%", row
         assert cells[5] == cells[7] == "n/a", row
+
+
+def test_workers_give_the_serial_result(tmp_path, capsys):
+    """--workers 2 (its help: "the result does not depend on it") returned Slides whose dense solutions
+    held a lambda and failed to pickle: an internal error. Now the same JSON as one process."""
+    runs = []
+    for workers in ("1", "2"):
+        assert main(["experiment", "adapt", str(TORQUE), "--trials", "2", "--goals", "1", "--budget", "2",
+                     "--min-taps", "1000", "--workers", workers, "--out", str(tmp_path / workers), "--json"]) == 0
+        r = json.loads(capsys.readouterr().out)
+        r.pop("settings")  # the same settings: workers is not one of them
+        runs.append(r)
+    assert runs[0] == runs[1]

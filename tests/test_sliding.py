@@ -272,3 +272,17 @@ def test_sample_times_are_the_requested_ones_and_end_at_rest():
     np.testing.assert_array_equal(got.t, times)
     np.testing.assert_allclose(got.pose[0], r.pose0) and np.testing.assert_allclose(got.twist[0], [0.5, 0.0, 10.0])
     np.testing.assert_allclose(got.pose[-1], r.final_pose)
+
+
+def test_a_slide_pickles_with_its_dense_solution():
+    """Worker processes return slides: each must pickle, its dense solution (which keeps the rate
+    function) included, and the copy interpolate as the original."""
+    import pickle
+
+    from taptraj.config import slider_from_blocks
+    from taptraj.model.sliding import slide, slide_in_time
+
+    s = slider_from_blocks({"shape": "square", "side": 0.05, "mass": 0.2}, {"mu": 0.3})
+    for run in (slide(s, [0.3, 0.05], 4.0), slide_in_time(s, [0.3, 0.05], 4.0)):
+        copy = pickle.loads(pickle.dumps(run))
+        assert np.array_equal(copy.final_pose, run.final_pose) and copy.stop_time == run.stop_time

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import partial
 
 import numpy as np
 
@@ -202,7 +203,9 @@ def _slide(slider: Slider, v0, omega0: float, pose0, rtol: float, pivots: int, b
         return Slide(slider, pose0, twist0, footprint_pose(slider.body, final_com[None, :])[0], stop_time)
     L = s0**2 / (slider.mu * slider.g)
     atol = rtol * np.array([L, L, L / rho, 1, 1, 1, s0 / (slider.mu * slider.g)])
-    rate = Budgeted(lambda u, y: rate_in_u(u, y, slider, s0), budget, "the slide")
+    # a partial, not a lambda: the slide's dense solution keeps its rate function, and a Slide must pickle
+    # (the results of the experiments' worker processes hold slides)
+    rate = Budgeted(partial(rate_in_u, slider=slider, s0=s0), budget, "the slide")
 
     event = pivot_event(slider, s0, eps=max(100 * rtol, 1e-12))  # None: no support point can stick
     if event is not None:
@@ -323,6 +326,11 @@ def axisymmetric_rates(slider: Slider, v, omega):
     """Eq. (3)-(4) for an axisymmetric slider moving along +x: ``(dv/dt, domega/dt)``."""
     ax, _, alpha = slider.acceleration(0.0, v, 0.0, omega)
     return ax, alpha
+
+
+def _planar_rates_in_time(slider: Slider, t, y) -> np.ndarray:
+    """:func:`planar_rates` as an array, the rate function of :func:`slide_in_time` (t unused: autonomous)."""
+    return np.array(planar_rates(slider, y), dtype=float)
 
 
 def rate_in_u(u, y, slider: Slider, s0):
@@ -492,8 +500,7 @@ def slide_in_time(slider: Slider, v0, omega0: float, pose0=(0.0, 0.0, 0.0), rtol
     y0 = np.array([com0[0], com0[1], pose0[2], v0[0], v0[1], omega0])
     k = slider.mu * slider.g
 
-    rate = Budgeted(lambda t, y: np.array(planar_rates(slider, y), dtype=float), max_evaluations,
-                    "the time-domain slide")
+    rate = Budgeted(partial(_planar_rates_in_time, slider), max_evaluations, "the time-domain slide")  # pickles
 
     def speed(y) -> float:
         return math.sqrt(y[3] ** 2 + y[4] ** 2 + (rho * y[5]) ** 2)
