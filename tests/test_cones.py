@@ -129,3 +129,28 @@ def test_cli_cone(tmp_path, capsys):
     assert "refusing to overwrite" in capsys.readouterr().err
     assert main(["cone", DISK_TAP, "--png", str(png), "--force"]) == 0
     assert "half-width" in capsys.readouterr().out
+
+
+def test_the_cone_study_checks_a_uniform_disk_against_its_closed_form(disk):
+    """With or without a goal, a uniform disk's study carries the check: the cone's largest
+    R omega0 / |v0| next to 2 mu / sqrt(1 + mu^2) (paper §3.1; striker mu 0.3: 0.5747)."""
+    from taptraj.planners.cones import study_cone
+
+    device = TappingDevice(Striker(mass=0.1, mu=0.3, restitution=0.5))
+    for goal in (None, [0.01, 0.02]):
+        limit, closed_form = study_cone(disk.slider, device, goal=goal).uniform_disk_limit
+        assert closed_form == pytest.approx(0.6 / math.sqrt(1.09), rel=1e-12)
+        assert limit == pytest.approx(closed_form, rel=2e-3)
+
+
+def test_the_subgoal_window_frames_apex_and_goal_with_room_for_the_cones():
+    """Half the x span on each side, 0.6 of the theta span (at least the cone's width over the x
+    span) above and below: apex (0.02 m, 0.1 rad), goal (0.05 m, 0.3 rad), half-width 2 rad/m."""
+    from types import SimpleNamespace
+
+    from taptraj.planners.cones import subgoal_window
+
+    cone = SimpleNamespace(apex=np.array([0.02, 0.1]), half_width=2.0)
+    assert subgoal_window(cone, np.array([0.05, 0.3])) == pytest.approx((0.005, 0.065, -0.02, 0.42), abs=1e-12)
+    wide = SimpleNamespace(apex=np.array([0.02, 0.1]), half_width=10.0)  # the cones' width sets the theta span
+    assert subgoal_window(wide, np.array([0.05, 0.11])) == pytest.approx((0.005, 0.065, -0.08, 0.29), abs=1e-12)

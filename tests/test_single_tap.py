@@ -318,3 +318,19 @@ def test_flush_flat_face_lies_between_its_limits():
         t = [float(simulate_command(slider, device, Command(np.array([-0.06, lateral, dh]), 0.3)).final_pose[2])
              for dh in (-1e-9, 0.0, 1e-9)]
         assert min(t[0], t[2]) < t[1] < max(t[0], t[2])
+
+
+def test_outside_the_cone_without_nearest_says_what_one_tap_gives(disk_solvers):
+    """nearest=False: no nearest move, the needed ratio, and the ratios one tap gives along the push,
+    whose largest is the uniform disk's closed form 2 mu / (R sqrt(1 + mu^2)) (paper §3.1)."""
+    solver = disk_solvers[0]  # R = 0.05 m, uniform
+    device = TappingDevice(Striker(mass=0.1, mu=0.3, restitution=0.5))
+    planner = TapPlanner(solver.slider, device, solver=solver)
+    half = reachable_cone(solver.slider, device, table=solver.table).half_width
+    with pytest.raises(OutsideConeError) as info:
+        planner.plan([0.0, 0.01, 1.05 * half * 0.01], nearest=False)
+    e = info.value
+    assert e.nearest_move is None and not e.ratios.empty
+    top = max(hi for _, hi in e.ratios.intervals)
+    assert top == pytest.approx(0.6 / (0.05 * math.sqrt(1.09)), rel=1e-6)
+    assert e.needed_ratio > top
