@@ -50,6 +50,7 @@ PACKAGES: dict[str, tuple[str, list[str]]] = {
                         ["tests/test_paths.py", "tests/test_model_file.py"]),
     "planners-single-tap": ("taptraj/planners/single_tap.py taptraj/planners/cones.py",
                             ["tests/test_single_tap.py", "tests/test_cones.py"]),
+    "experiments-world": ("taptraj/experiments/plant.py taptraj/experiments/camera.py", ["tests/test_experiments.py"]),
 }
 
 
