@@ -450,3 +450,16 @@ def test_docstring_examples_run(module, monkeypatch):
     monkeypatch.chdir(ROOT)
     result = doctest.testmod(importlib.import_module(module))
     assert result.attempted > 0 and result.failed == 0
+
+
+def test_an_ideal_worlds_perturbation_is_the_nominal_striker_and_no_offset():
+    """No scatter: each tap's perturbation (as results.json writes it) is the identity, whatever the
+    draws (the striker's own mu 0.155 and restitution 0.5 of problems/paper_positioning.yaml)."""
+    from taptraj.problem import load_problem
+
+    p = load_problem(Path(taptraj.__file__).resolve().parents[1] / "problems" / "paper_positioning.yaml")
+    world = Plant(p.slider, p.device, PlantSpec.ideal())
+    for seed in (0, 1):
+        assert world.draw(np.random.default_rng(seed)).to_dict() == {
+            "mu_ratio": 1.0, "torque_factor": 1.0, "striker_mu": 0.155, "restitution": 0.5,
+            "device_offset": [0.0, 0.0, 0.0]}
