@@ -1,6 +1,7 @@
 """The NLP's speed and memory where users wait, old code against new in one run (issue 16).
 
-Run:  python bench/bench_nlp_versus.py [--baseline REV] [--quick]
+Run:  python bench/bench_nlp_versus.py [--baseline REV] [--quick] [--rows resolve,replan,policy,memory,cli]
+      [--no-baseline]   (this tree's column only)
 
 ``REV`` (default 9f41480, the code before the Newton re-solve) is extracted with ``git archive``
 into a temporary directory and every measurement below runs twice, in a fresh process each:
@@ -156,6 +157,9 @@ def main() -> None:
     ap.add_argument("--baseline", default="9f41480", help="the old code's git revision (default 9f41480)")
     ap.add_argument("--quick", action="store_true", help="fewer repeats, fewer problems, a 200-step loop")
     ap.add_argument("--steps", type=int, default=None, help="policy steps of the memory loop (default 1000)")
+    ap.add_argument("--rows", default="resolve,replan,policy,memory,cli",
+                    help="the groups of rows to run (default: all of resolve, replan, policy, memory, cli)")
+    ap.add_argument("--no-baseline", action="store_true", help="run this tree only (no old column)")
     ap.add_argument("--worker", help=argparse.SUPPRESS)
     ap.add_argument("args", nargs="?", help=argparse.SUPPRESS)
     a = ap.parse_args()
@@ -171,7 +175,11 @@ def main() -> None:
         git = subprocess.run(["git", "-C", str(ROOT), "archive", a.baseline, "taptraj", "viz"], capture_output=True,
                              check=True).stdout
         subprocess.run(["tar", "-x", "-C", tmp], input=git, check=True)
-        versions = {"old": Path(tmp), "new": ROOT}
+        versions = {"new": ROOT} if a.no_baseline else {"old": Path(tmp), "new": ROOT}
+        groups = {g.strip() for g in a.rows.split(",") if g.strip()}
+        unknown = groups - {"resolve", "replan", "policy", "memory", "cli"}
+        if unknown:
+            ap.error(f"--rows: unknown group(s) {', '.join(sorted(unknown))}")
         rows = []
 
         def both(label, worker, *args, fmt):
@@ -179,27 +187,28 @@ def main() -> None:
             for name, path in versions.items():
                 progress(f"{label} ({name})")
                 got[name] = run(path, worker, *args)
-            rows.append((label, *(fmt(got[v]) if "failed" not in got[v] else f"failed: {got[v]['failed']}"
-                                  for v in versions)))
+            rows.append((label, *([""] if a.no_baseline else []),
+                         *(fmt(got[v]) if "failed" not in got[v] else f"failed: {got[v]['failed']}" for v in versions)))
             return got
 
         ms = lambda r: f"{r['cpu'] * 1e3:.1f} ms CPU ({r['wall'] * 1e3:.0f} ms wall, {r['ok']} solved)"  # noqa: E731
-        for n, robust in ((2, False), (5, True)):
+        for n, robust in ((2, False), (5, True)) if "resolve" in groups else ():
             for moved in ("start", "goal"):
                 both(f"warm re-solve, paper, {n} {'robust ' if robust else ''}taps, {moved} moved", "resolve",
                      n, robust, moved, repeats, fmt=ms)
-        both("NlpPlanner.replan after the first tap, paper (its command included)", "replan", repeats, fmt=ms)
+        if "replan" in groups:
+            both("NlpPlanner.replan after the first tap, paper (its command included)", "replan", repeats, fmt=ms)
         step = lambda r: (f"{r['median'] * 1e3:.1f} ms median, {r['worst'] * 1e3:.0f} ms worst CPU "  # noqa: E731
                           f"({r['wall'] * 1e3:.0f} ms wall median{', %d refused' % r['errors'] if r['errors'] else ''})")
-        for task in ("paper", "long"):
+        for task in ("paper", "long") if "policy" in groups else ():
             for kind in ("nlp", "robust_nlp"):
                 both(f"policy step, {task}, {kind} ({repeats * 4} noisy steps)", "loop", task, kind, repeats * 4, fmt=step)
         mem = lambda r: f"{r['growth']:+.0f} MB over {r['steps']} steps (from {r['rss0']:.0f} MB)"  # noqa: E731
-        for kind in ("nlp", "robust_nlp"):
+        for kind in ("nlp", "robust_nlp") if "memory" in groups else ():
             progress(f"memory loop {kind} (new)")
             r = run(ROOT, "loop", "paper", kind, steps)
             rows.append((f"resident memory, closed loop, paper, {kind}", "", mem(r) if "failed" not in r else r["failed"]))
-        files = sorted(PROBLEMS.glob("*.yaml"))
+        files = sorted(PROBLEMS.glob("*.yaml")) if "cli" in groups else []
         if a.quick:
             files = [f for f in files if f.stem in ("paper_positioning", "square_positioning")]
         for f in files:
@@ -208,7 +217,7 @@ def main() -> None:
                 for name, path in versions.items():
                     progress(f"taptraj solve {f.name} --planner {kind} ({name})")
                     got[name] = cli_cpu(path, f, kind)
-                rows.append((f"`taptraj solve {f.name} --planner {kind}`",
+                rows.append((f"`taptraj solve {f.name} --planner {kind}`", *([""] if a.no_baseline else []),
                              *(f"{got[v]['cpu']:.1f} s CPU ({got[v]['wall']:.1f} s wall), {got[v]['status']}" for v in versions)))
     load = os.getloadavg()
     print(f"\nOld ({a.baseline}) against new, one run; load average {load[0]:.1f} / {load[1]:.1f} / {load[2]:.1f} "

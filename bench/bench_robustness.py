@@ -21,11 +21,17 @@ distance sideways). Every planner runs as the feedback policy ``taptraj.policy(p
   every planner (:class:`RestOracle`: the exact planner's cones, or the plain NLP from two warm
   starts); for a one-tap plan, the executed tap landed within the tolerance. The robust planners
   promise this for errors inside their ellipses.
+* **within planned**: the share of draws whose closed loop reaches the goal within the nominal
+  plan's N taps (what a robust plan promises for errors inside its ellipses);
+* **shifted re-solves failed**: of the NLP policies' re-solves of a plan's remaining taps from
+  where the object landed (warm from the plan shifted by the taps taken), the share that did not
+  solve (the robust margins are there to keep them feasible);
 * **taps to goal**: the closed loop goes on, each later tap executed with fresh errors from the
   same draw's stream, the policy asked for the next tap from where the object really is, until
   the pose is within tolerance (or 16 taps, or the policy finds no tap): the share of draws that
-  reach the goal and the taps they take (mean, sd). The NLP policies re-solve warm from their
-  previous solution shifted by one tap (``taptraj.planners.nlp``).
+  reach the goal and the taps they take (mean, sd), and each policy step's CPU time
+  (``time.process_time``: the load changes it far less than wall time). The NLP policies
+  re-solve warm from their previous solution shifted by one tap (``taptraj.planners.nlp``).
 
 The errors are those the margins are planned for (the planners' own error model), so this checks
 the margins' construction, not the model's fidelity to a real table. A margin at ``confidence``
@@ -34,7 +40,7 @@ dimensions, 74 % in three), but the margins are worst cases of linearised constr
 outside the ellipse mostly stay feasible too; ``--confidence`` re-plans with other margins.
 The test is weak for plans of three taps or more: in the README's run the exact planner's two
 taps reached the goal from every executed pose of every such plan. Times are per policy step
-(median), on a shared machine: compare within a run.
+(median CPU time), on a shared machine: compare within a run.
 """
 
 from __future__ import annotations
@@ -146,6 +152,7 @@ def run(task: str, kind: str, draws: int, seed: int, confidence: float | None = 
     oracle = RestOracle(problem)
     errors = problem.error_model
     feasible, reached, counts, step_times, failures, fallbacks = 0, 0, [], [], 0, 0
+    solves0 = len(getattr(pol, "solves", ()))
     bar = tqdm(range(draws), desc=f"{task} {kind}", unit="draw", file=sys.stderr, leave=False)
     for i in bar:
         rng = np.random.default_rng([seed, i])
@@ -158,13 +165,13 @@ def run(task: str, kind: str, draws: int, seed: int, confidence: float | None = 
         pol.step(problem.start, 0)  # (the plan's first tap, executed above: the policy now acts on its plan)
         n = 1
         while not problem.tolerance.holds(pose, problem.goal) and n < MAX_LOOP:
-            t1 = time.perf_counter()
+            t1 = time.process_time()
             try:
                 tap = pol.step(pose, n)
             except TaptrajError:
                 failures += 1
                 break
-            step_times.append(time.perf_counter() - t1)
+            step_times.append(time.process_time() - t1)
             if tap is None:
                 break
             fallbacks += tap.extras.get("fallback") is not None
@@ -175,7 +182,10 @@ def run(task: str, kind: str, draws: int, seed: int, confidence: float | None = 
             counts.append(n)
         bar.set_postfix_str(f"rest feasible {feasible / (i + 1) * 100:.1f} %, reached {reached / (i + 1) * 100:.1f} %")
     bar.close()
+    shifted = [s for s in getattr(pol, "solves", ())[solves0:] if s["start"] == "shifted"]
     return row | dict(feasible=feasible / draws, reached=reached / draws,
+                      within=sum(c <= len(nominal.taps) for c in counts) / draws,
+                      shifted=len(shifted), shifted_failed=sum(s["status"] != "solved" for s in shifted),
                       mean=statistics.mean(counts) if counts else math.nan,
                       sd=statistics.pstdev(counts) if counts else math.nan,
                       step=statistics.median(step_times) if step_times else math.nan,
@@ -190,15 +200,17 @@ def label(row: dict) -> str:
 
 def table(rows: list[dict]) -> str:
     lines = ["| task | planner | planned taps | smallest margin (mm) | rest feasible | reached goal | "
-             "taps to goal (mean +- sd) | one policy step (median) | plan |",
-             "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+             "within planned taps | shifted re-solves failed | taps to goal (mean +- sd) | one policy step (median CPU) "
+             "| plan |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for r in rows:
         if "feasible" not in r:
-            lines.append(f"| {r['task']} | {label(r)} | - | - | - | - | {r.get('message', r['status'])} | - | - |")
+            lines.append(f"| {r['task']} | {label(r)} | - | - | - | - | - | - | {r.get('message', r['status'])} | - | - |")
             continue
+        shifted = (f"{r['shifted_failed']} of {r['shifted']}" if r.get("shifted") else "-")
         margin = "-" if r.get("margin") is None else f"{round(r['margin'] * 1e3, 3) + 0.0:+.3f}"
         lines.append(f"| {r['task']} | {label(r)} | {r['planned']} | {margin} | {r['feasible'] * 100:.1f} % | "
-                     f"{r['reached'] * 100:.1f} % | {r['mean']:.2f} +- {r['sd']:.2f} | {r['step'] * 1e3:.1f} ms | "
+                     f"{r['reached'] * 100:.1f} % | {r.get('within', math.nan) * 100:.1f} % | {shifted} | {r['mean']:.2f} +- {r['sd']:.2f} | {r['step'] * 1e3:.1f} ms | "
                      f"{r['plan_time']:.2f} s |")
     return "\n".join(lines)
 

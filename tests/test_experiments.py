@@ -64,7 +64,7 @@ def test_zero_noise_the_nlp_reaches_the_goal_in_exactly_its_planned_taps(paper):
     from taptraj.verify import verify
 
     plant, camera = _ideal(paper)
-    for kind, planned in (("nlp", 2), ("robust_nlp", 3)):
+    for kind, planned in (("nlp", 2), ("robust_nlp", 4)):
         pol = taptraj.policy(paper, kind)
         plan = verify(paper, pol.plan())
         assert plan.verified and len(plan.taps) == planned

@@ -43,6 +43,15 @@ def planner(paper):
     return NlpPlanner(paper)
 
 
+@pytest.fixture(scope="module")
+def robust(paper):
+    """The robust planner of the paper task and its four-tap plan (the fewest robust taps)."""
+    planner = NlpPlanner(paper, robust=True)
+    plan = planner.solve(4)
+    assert plan.solved, plan.message
+    return planner, plan
+
+
 def _agrees(sol, slider, device):
     shot = shoot(sol, slider, device)
     assert shot.position < POS and shot.heading < HEAD, (shot.position, shot.heading)
@@ -196,25 +205,38 @@ def test_a_warm_re_solve_takes_few_iterations(planner, paper):
     assert sol.solved and sol.iterations <= 12
 
 
-def test_robust_margins_hold_and_the_last_ellipse_fits(paper):
-    errors = ErrorValues(0.07, 0.2, 0.0, 2.0)
-    problem = replace(paper, error_model=errors)
-    robust = NlpPlanner(problem, robust=True).solve(3)
-    assert robust.solved, robust.message
+def _reaimed_sizes(sol, c, sd, sr):
+    """Per tap (d, a, D, A): the planned distance and rotation, and the re-aimed tap's worst-case
+    size after the errors before it (``D_k = d_k + c sd D_{k-1}``, ``A_k = |a_k| + c sr A_{k-1}``)."""
+    out = []
+    for t in sol.taps:
+        d, a = float(np.hypot(*(t.rest_pose - t.pose0)[:2])), float(t.rest_pose[2] - t.pose0[2])
+        D, A = (d, abs(a)) if not out else (d + c * sd * out[-1][2], abs(a) + c * sr * out[-1][3])
+        out.append((d, a, D, A))
+    return out
+
+
+def test_robust_margins_hold_and_the_last_ellipse_fits(paper, planner, robust):
+    """Every ellipse is sized from the re-aimed tap: the last one's 2-sigma box (the worst
+    re-aimed last tap's errors) stays inside the tolerance less the clearance."""
+    from taptraj.nlp.statement import CLEARANCE
+
+    assert paper.error_model == ErrorValues(0.07, 0.2, 0.0, 2.0)
+    robust = robust[1]
     assert all(t.margin.value >= -2e-3 for t in robust.taps)
     _agrees(robust, paper.slider, paper.device)
-    plain = NlpPlanner(problem).solve(3)
+    plain = planner.solve(4)
     assert plain.solved and min(t.margin.value for t in plain.taps) < -0.05  # the nominal plan has none
-    # the last tap's 2-sigma ellipse (corners and axes) stays inside the tolerance
     last = robust.taps[-1]
-    d = float(np.hypot(*(last.rest_pose - last.pose0)[:2]))
-    a = float(last.rest_pose[2] - last.pose0[2])
+    d, a, D, A = _reaimed_sizes(robust, 2.0, 0.07, 0.2)[-1]
+    assert D > d and A > abs(a)  # (the previous taps' errors enlarge it)
     e = (last.rest_pose - last.pose0)[:2] / d
+    keep = 1 - CLEARANCE
     for s_t in (-1, 0, 1):
         for s_r in (-1, 0, 1):
-            p = last.rest_pose + np.array([*(2 * 0.07 * d * s_t * e), 2 * 0.2 * abs(a) * s_r])
-            assert np.hypot(*(p - paper.goal)[:2]) <= 1e-3 * (1 + 1e-6)
-            assert abs(p[2] - paper.goal[2]) <= math.radians(1) * (1 + 1e-6)
+            p = last.rest_pose + np.array([*(2 * 0.07 * D * s_t * e), 2 * 0.2 * A * s_r])
+            assert np.hypot(*(p - paper.goal)[:2]) <= keep * 1e-3 * (1 + 1e-6)
+            assert abs(p[2] - paper.goal[2]) <= keep * math.radians(1) * (1 + 1e-6)
 
 
 def test_iteration_cap_is_a_status_not_a_plan(paper):
@@ -387,19 +409,43 @@ def test_a_guess_out_of_its_budget_is_a_frozen_direction(monkeypatch, paper):
     assert sol.solved, sol.message
 
 
-def test_an_iteration_cap_ends_the_fewest_taps_search(paper):
-    """A cap is not infeasibility: the search does not go on to more taps, and says max_iter."""
-    sol = NlpPlanner(paper, max_iter=3).plan()
-    assert sol.status is NlpStatus.ITERATION_LIMIT and sol.n_taps == 1
-    assert "max_iter (now 3)" in sol.message and "not proven infeasible" in sol.message
+def test_an_iteration_cap_is_reported_never_read_as_infeasibility(planner, paper):
+    """A cap is not infeasibility: the fewest-taps search goes past a capped tap count but the
+    plan it finds says so (``unproven``, max_iter in the message); with every count capped the
+    answer is the cap itself, at the first capped count, naming max_iter."""
+    from taptraj.nlp.planner import fewest_taps
+
+    capped1 = NlpPlanner(paper, max_iter=3).solve(1)
+    assert capped1.status is NlpStatus.ITERATION_LIMIT and "feasibility phase stopped too" in capped1.message
+    solved2 = planner.solve(2)
+    sol = fewest_taps({1: capped1, 2: solved2}.get, 1, 2, 3)
+    assert sol.solved and sol.n_taps == 2 and sol.unproven == (1,)
+    assert "fewer taps (1) are not proven infeasible" in sol.message and "max_iter, now 3" in sol.message
+    none = fewest_taps({1: capped1, 2: replace(solved2, status=NlpStatus.ITERATION_LIMIT)}.get, 1, 2, 3)
+    assert none.status is NlpStatus.ITERATION_LIMIT and none.n_taps == 1
+    assert "max_iter (now 3)" in none.message and "not proven infeasible" in none.message
+    assert fewest_taps({1: solved2}.get, 1, 1, 3).unproven == ()
 
 
-def test_the_robust_bound_refutes_what_no_robust_plan_can_do(paper):
+def test_the_feasibility_phase_refutes_a_capped_infeasible_tap_count(planner, paper):
+    """A capped solve of one tap on the paper task (the goal lies outside the one-tap cone) goes
+    to the feasibility phase, whose IPOPT finds the constraints alone locally infeasible: the
+    answer is INFEASIBLE, by ``feasibility``, and the search may try two taps."""
+    nlp = planner.nlp(1)
+    warm = split_guess(paper, 1, nlp.mesh)
+    stopped = replace(nlp.solve(paper.values(), warm), status=NlpStatus.ITERATION_LIMIT)
+    sol = planner.feasibility_phase(nlp, paper.values(), warm, stopped)
+    assert sol.status is NlpStatus.INFEASIBLE and sol.solver == "feasibility"
+    assert "feasibility phase" in sol.message and sol.iterations > stopped.iterations
+
+
+def test_the_robust_bound_refutes_what_no_robust_plan_can_do(paper, robust):
     """The bound's conditions are necessary: a robust plan IPOPT finds satisfies them (checked
-    here tap by tap), its tap count passes; one tap fails as the last ellipse alone shows
-    (c sigma_d D > tol_p), and two are refuted without IPOPT."""
+    here tap by tap, with the re-aimed taps' sizes), its tap count passes; one tap fails as the
+    last ellipse alone shows (c sigma_d D > tol_p), and two and three are refuted without IPOPT."""
     from taptraj.nlp.bounds import robust_taps_possible
     from taptraj.nlp.problem import move_of, numeric_models
+    from taptraj.nlp.statement import CLEARANCE
 
     values = paper.values()
     S = cone_half_width(*numeric_models(paper.slider, paper.device, values))
@@ -407,20 +453,50 @@ def test_the_robust_bound_refutes_what_no_robust_plan_can_do(paper):
     e = paper.error_model
     c, sd, sr = e.confidence, math.hypot(e.translation, e.lateral), e.rotation
     tol_p, tol_h = paper.tolerance
+    keep = 1 - CLEARANCE
     assert c * sd * D > tol_p and not robust_taps_possible(1, D, rot, paper.tolerance, e, S)
-    planner = NlpPlanner(paper, robust=True)
-    two = planner.solve(2)
-    assert two.status is NlpStatus.INFEASIBLE and two.solver == "bound" and two.iterations == 0
-    three = planner.solve(3)
-    assert three.solved and robust_taps_possible(3, D, rot, paper.tolerance, e, S)
-    d = [float(np.hypot(*(t.rest_pose - t.pose0)[:2])) for t in three.taps]
-    a = [float(t.rest_pose[2] - t.pose0[2]) for t in three.taps]
+    planner, four = robust
+    for n in (2, 3):
+        refuted = planner.solve(n)
+        assert refuted.status is NlpStatus.INFEASIBLE and refuted.solver == "bound" and refuted.iterations == 0
+    assert robust_taps_possible(4, D, rot, paper.tolerance, e, S)
+    sizes = _reaimed_sizes(four, c, sd, sr)
     slack = 1e-6
-    for k in range(3):
-        assert abs(a[k]) <= S * d[k] * (1 + slack) + 1e-9
-        if k + 1 < 3:
-            assert S * d[k + 1] - abs(a[k + 1]) >= c * max(S * sd * d[k], sr * abs(a[k])) - 1e-6
-    miss = three.final_pose - paper.goal
-    assert np.hypot(*miss[:2]) + c * sd * d[-1] <= tol_p * (1 + slack)
-    assert abs(miss[2]) + c * sr * abs(a[-1]) <= tol_h * (1 + slack)
-    assert sum(d) >= D - np.hypot(*miss[:2]) - 1e-9
+    for k, (d, a, Dk, Ak) in enumerate(sizes):
+        assert abs(a) <= S * d * (1 + slack) + 1e-9
+        if k + 1 < len(sizes):
+            d1, a1 = sizes[k + 1][:2]
+            assert keep * S * d1 - abs(a1) >= c * math.hypot(S * sd * Dk, sr * Ak) - 1e-6
+    miss = four.final_pose - paper.goal
+    assert np.hypot(*miss[:2]) + c * sd * sizes[-1][2] <= keep * tol_p * (1 + slack)
+    assert abs(miss[2]) + c * sr * sizes[-1][3] <= keep * tol_h * (1 + slack)
+    assert sum(x[0] for x in sizes) >= D - np.hypot(*miss[:2]) - 1e-9
+
+
+def test_robust_margins_compose_over_sampled_errors(paper, robust):
+    """Margins that compose: after the first tap of a robust plan lands with an error drawn from
+    the problem's own error model (inside the 2-sigma ellipse, its extreme points included), the
+    remaining taps re-solve from where it landed (shifted warm start), and the re-solved plan's
+    last ellipse still fits the tolerance."""
+    planner, plan = robust
+    e = paper.error_model
+    t0 = plan.taps[0]
+    D = t0.rest_pose - t0.pose0
+    d = float(np.hypot(*D[:2]))
+    u = D[:2] / d
+    rng = np.random.default_rng(7)
+    draws = [np.array([2.0, 0, 2]), np.array([-2.0, 0, -2]), np.array([2.0, 0, -2]), rng.normal(size=3)]
+    for xi in draws:
+        xi = xi * min(1.0, 2.0 / np.linalg.norm(xi))  # (inside the c = 2 ellipse)
+        landed = t0.pose0 + np.array([*(d * (1 + e.translation * xi[0]) * u), D[2] * (1 + e.rotation * xi[2])])
+        rest = planner.resume(plan.values.replace(start=landed), plan, 1)
+        assert rest.solved and rest.n_taps == 3, (xi, rest.message)
+        assert rest.taps[-1].margin.position >= 0 and rest.taps[-1].margin.heading >= 0
+
+
+def test_a_robust_resume_the_bound_refutes_runs_no_ipopt(paper, robust):
+    """Resuming a robust plan from a pose its remaining taps cannot robustly reach (back at the
+    start, from which three taps are too few) is refuted by the bound, not by IPOPT's cap."""
+    planner, plan = robust
+    rest = planner.resume(plan.values, plan, 1)
+    assert rest.status is NlpStatus.INFEASIBLE and rest.solver == "bound" and rest.iterations == 0

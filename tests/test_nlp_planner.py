@@ -67,6 +67,10 @@ def test_every_shipped_problem_solves_and_verifies_with_the_nlp(problems, name, 
         assert min(t.margin for t in plan.taps) < 0  # the plain NLP's ellipses do not fit
     if name == "precision_positioning.yaml":
         assert any(t.extras.get("rounded") for t in plan.taps) and len(plan.taps) >= 3
+    if name == "square_positioning.yaml":  # a margin only for what was checked: no cone entry, no margin
+        assert all(t.margin is None and "value" not in t.extras["nlp_margin"] and "speed" in t.extras["nlp_margin"]
+                   for t in plan.taps[:-1])
+        assert plan.taps[-1].margin is not None and "position" in plan.taps[-1].extras["nlp_margin"]
 
 
 def test_the_robust_plan_is_longer_and_its_ellipses_fit(problems):

@@ -6,9 +6,11 @@ parameter values afterwards. ``plan()`` tries N = 1, 2, ... up to the problem's 
 (from ``first`` on), each warm-started from the caller's guess for that N or
 :func:`~taptraj.nlp.warmstart.split_guess`, and returns the first solved N (every objective is
 minimised among the plans with the fewest feasible taps); ``n_taps`` fixes N instead. A solve
-that stops at IPOPT's cap (iterations or CPU time) ends the search there, with that status and
-a message that names ``max_iter``: a cap is not a proof that N taps are infeasible, so N + 1
-is tried only after IPOPT found N infeasible (or failed otherwise).
+that stops at IPOPT's cap (iterations or CPU time) is not a proof that N taps are infeasible,
+and its status and message (naming ``max_iter``) say so. A capped
+solve first gets a feasibility phase (the constraints alone: locally infeasible, N is refuted;
+a feasible point, N is solved again from it); still capped, the search goes on to N + 1 but the
+plan it finds lists N in ``unproven`` and says so (and with no plan, the answer is the cap).
 ``resume(values, previous, k)`` is the closed-loop step: after the first ``k`` taps of
 ``previous`` were executed and the object was measured (``values.start``), the remaining taps
 are re-solved warm-started from ``previous`` shifted by k taps, multipliers included
@@ -94,19 +96,53 @@ class NlpPlanner:
         planner first checks the necessary conditions of :mod:`taptraj.nlp.bounds`: when they
         fail, the answer is INFEASIBLE without running IPOPT (``solver`` ``bound``)."""
         values = values or self.problem.values()
-        if self.robust:
-            t0, c0 = time.perf_counter(), time.process_time()
-            dist, _, rot = move_of(values.start, values.goal)
-            slope = cone_half_width(*numeric_models(self.problem.slider, self.problem.device, values))
-            if not robust_taps_possible(n_taps, dist, rot, values.tolerance, values.errors, slope):
-                dt = time.perf_counter() - t0
-                return NlpSolution(NlpStatus.INFEASIBLE, "not_run", f"no robust {n_taps}-tap plan: its necessary "
-                                   "conditions (reachable cones, margins, the last ellipse in the tolerance) are "
-                                   "infeasible", n_taps, (), None, None, math.nan, 0, dt, dt, 0.0, True, values,
-                                   ipopt_cpu_time=time.process_time() - c0, solver="bound")
+        refuted = self.refuted(n_taps, values)
+        if refuted is not None:
+            return refuted
         if warm is None:
             warm = split_guess(replace(self.problem, start=values.start, goal=values.goal), n_taps, self.mesh)
-        return self.nlp(n_taps, warm.edges[:n_taps] if warm.edges else None).solve(values, warm)
+        nlp = self.nlp(n_taps, warm.edges[:n_taps] if warm.edges else None)
+        return self.feasibility_phase(nlp, values, warm, nlp.solve(values, warm))
+
+    def feasibility_phase(self, nlp: TapSequenceNLP, values: ParameterValues, warm: WarmStart,
+                          sol: NlpSolution) -> NlpSolution:
+        """``sol`` unless IPOPT stopped it at its cap; then the constraints alone are solved from
+        ``warm`` (:meth:`~taptraj.nlp.transcription.TapSequenceNLP.feasibility`): locally
+        infeasible, the answer is INFEASIBLE (``solver`` ``feasibility``: the next tap count may
+        be tried); a feasible point, the NLP is solved again from it; stopped again, ``sol``
+        stays ITERATION_LIMIT and says so."""
+        if sol.status is not NlpStatus.ITERATION_LIMIT:
+            return sol
+        status, point, iters, cpu = nlp.feasibility(values, warm)
+        total = dict(iterations=sol.iterations + iters, ipopt_cpu_time=sol.ipopt_cpu_time + cpu)
+        if status is NlpStatus.INFEASIBLE:
+            return replace(sol, status=NlpStatus.INFEASIBLE, solver="feasibility", message=(
+                f"no {sol.n_taps}-tap plan: IPOPT stopped at its cap ({sol.ipopt_status}), then its feasibility "
+                f"phase (the constraints alone) found them locally infeasible in {iters} iterations"), **total)
+        if status is NlpStatus.SOLVED:
+            again = nlp.solve(values, point)
+            if again.status is not NlpStatus.ITERATION_LIMIT:
+                return replace(again, iterations=again.iterations + total["iterations"],
+                               ipopt_cpu_time=again.ipopt_cpu_time + total["ipopt_cpu_time"])
+            return replace(again, message=f"{again.message} (restarted from a feasible point its feasibility phase "
+                                          "found)", **{k: v + getattr(again, k) for k, v in total.items()})
+        return replace(sol, message=f"{sol.message}; its feasibility phase stopped too ({iters} iterations)", **total)
+
+    def refuted(self, n_taps: int, values: ParameterValues) -> NlpSolution | None:
+        """For a robust planner, an INFEASIBLE solution (``solver`` ``bound``, IPOPT not run) when
+        the necessary conditions of :mod:`taptraj.nlp.bounds` fail for ``n_taps``; else None."""
+        if not self.robust:
+            return None
+        t0, c0 = time.perf_counter(), time.process_time()
+        dist, _, rot = move_of(values.start, values.goal)
+        slope = cone_half_width(*numeric_models(self.problem.slider, self.problem.device, values))
+        if robust_taps_possible(n_taps, dist, rot, values.tolerance, values.errors, slope):
+            return None
+        dt = time.perf_counter() - t0
+        return NlpSolution(NlpStatus.INFEASIBLE, "not_run", f"no robust {n_taps}-tap plan: its necessary "
+                           "conditions (reachable cones, margins, the last ellipse in the tolerance) are "
+                           "infeasible", n_taps, (), None, None, math.nan, 0, dt, dt, 0.0, True, values,
+                           ipopt_cpu_time=time.process_time() - c0, solver="bound")
 
     def plan(self, values: ParameterValues | None = None, n_taps: int | None = None,
              guesses: dict[int, WarmStart] | None = None, first: int = 1, last: int | None = None) -> NlpSolution:
@@ -121,21 +157,19 @@ class NlpPlanner:
         if n_taps is not None:
             return self.solve(n_taps, values, guesses.get(n_taps))
         last_n = self.problem.max_taps if last is None else min(last, self.problem.max_taps)
-        sol = None
-        for n in range(max(first, 1), last_n + 1):
-            sol = self.solve(n, values, guesses.get(n))
-            if sol.solved or sol.status is NlpStatus.ITERATION_LIMIT:
-                return capped(sol, self.max_iter)
-        if sol is None:
+        if max(first, 1) > last_n:
             raise ValueError(f"no tap count to try: {first} to {last_n}")
-        span = f"{first} to {last_n}" if first < last_n else f"{last_n}"
-        return replace(sol, message=f"no plan of {span} taps reaches the goal (last try, {sol.message})")
+        return fewest_taps(lambda n: self.solve(n, values, guesses.get(n)), max(first, 1), last_n, self.max_iter)
 
     def resume(self, values: ParameterValues, previous: NlpSolution, k: int = 1) -> NlpSolution:
         """The taps of ``previous`` after its first ``k``, re-solved for ``values`` (the measured
-        start), warm from ``previous`` shifted by k taps with its multipliers."""
+        start), warm from ``previous`` shifted by k taps with its multipliers (a robust planner
+        first checks the bound, as :meth:`solve` does)."""
         if not previous.solved or previous.n_taps <= k:
             raise ValueError(f"cannot resume a {previous.n_taps}-tap {previous.status.value} solution after {k} tap(s)")
+        refuted = self.refuted(previous.n_taps - k, values)
+        if refuted is not None:
+            return refuted
         edges = None if previous.warm.edges is None else tuple(previous.warm.edges[k:])
         nlp = self.nlp(previous.n_taps - k, edges)
         return nlp.solve(values, nlp.shifted(previous.warm, k))
@@ -148,6 +182,29 @@ class NlpPlanner:
             if sol.solved:
                 return sol
         return self.plan(values)
+
+
+def fewest_taps(solve, first: int, last: int, max_iter: int) -> NlpSolution:
+    """The first of ``solve(n)``, n = ``first`` .. ``last``, that is solved. A tap count IPOPT
+    stopped at its cap (after the feasibility phase) is not proven infeasible: the search goes on,
+    and a plan found after it lists it in ``unproven`` and says so; if none is solved, the answer
+    is the first capped solve (status ITERATION_LIMIT, naming ``max_iter``), else the last."""
+    sol, first_capped, unproven = None, None, []
+    for n in range(first, last + 1):
+        sol = solve(n)
+        if sol.solved:
+            if not unproven:
+                return sol
+            counts = ", ".join(map(str, unproven))
+            return replace(sol, unproven=tuple(unproven), message=f"{sol.message}; fewer taps ({counts}) are not "
+                           f"proven infeasible: IPOPT stopped at its cap (raise max_iter, now {max_iter})")
+        if sol.status is NlpStatus.ITERATION_LIMIT:
+            unproven.append(n)
+            first_capped = first_capped or sol
+    if first_capped is not None:
+        return capped(first_capped, max_iter)
+    span = f"{first} to {last}" if first < last else f"{last}"
+    return replace(sol, message=f"no plan of {span} taps reaches the goal (last try, {sol.message})")
 
 
 def capped(sol: NlpSolution, max_iter: int) -> NlpSolution:

@@ -70,11 +70,14 @@ class TapMargin:
     plane's metric (x, rho theta), as the paper's planners report theirs: the cone slack's distance
     to the cone's edge ``rho cone / sqrt(1 + (rho S)^2)``, the speed slack times the next tap's
     length (a tap's length goes with its speed squared), the position entry, and rho times the
-    heading entry.
+    heading entry. A margin is reported only for what was checked: for a tap followed by another
+    on an object that is not axisymmetric (a polygon: its reachable cone depends on the pose and
+    the struck edge, and no cone entry is computed), ``value`` and ``clearance`` are None and
+    only the speed entry is kept.
     """
 
-    value: float
-    clearance: float = 0.0
+    value: float | None
+    clearance: float | None = 0.0
     cone: float | None = None
     speed: float | None = None
     position: float | None = None
@@ -149,7 +152,9 @@ class NlpSolution:
     whether margins were constraints; ``values`` the
     :class:`~taptraj.nlp.problem.ParameterValues` solved for; ``progress`` IPOPT's record per
     iteration, ``(objective, inf_pr, inf_du)``. ``warm`` holds the primal and dual values for warm starts
-    (:func:`taptraj.nlp.warmstart.shifted`).
+    (:func:`taptraj.nlp.warmstart.shifted`). ``unproven`` the fewer tap counts a fewest-taps
+    search passed over because IPOPT stopped at its cap (not proven infeasible: the plan may not
+    have the fewest taps), empty when every fewer count was refuted.
     """
 
     status: NlpStatus
@@ -170,6 +175,7 @@ class NlpSolution:
     warm: object = field(default=None, repr=False)
     ipopt_cpu_time: float = 0.0
     solver: str = "ipopt"
+    unproven: tuple = ()
 
     @property
     def solved(self) -> bool:

@@ -14,21 +14,31 @@ Notation as in :mod:`taptraj.nlp.transcription` (k = 0 .. N-1 the tap index; wor
   boundary passes :meth:`taptraj.problem.Tolerance.holds`). The objective is one of
   :class:`~taptraj.nlp.problem.Objective`, in units of the tolerance.
 * **Margins** (axisymmetric objects). Tap k's error ellipse at its rest pose has semi-axes
-  ``c sigma_t d_k`` along its motion, ``c sigma_l d_k`` across it and ``c sigma_r |alpha_k|`` in
-  heading (``d_k``, ``alpha_k`` its distance and rotation, ``c`` the confidence). For a tap followed by
+  ``c sigma_t D_k`` along its motion, ``c sigma_l D_k`` across it and ``c sigma_r A_k`` in
+  heading (``c`` the confidence), sized from the largest tap k it must allow for: tap k as it
+  is fired after the errors of the taps before it, re-aimed at its planned rest pose from
+  wherever the object landed. With ``d_k``, ``alpha_k`` the planned tap's distance and
+  rotation, ``D_0 = d_0``, ``A_0 = |alpha_0|`` and, propagated along the sequence (the worst
+  point of the previous ellipse, per axis), ``D_k = d_k + c sigma_d D_{k-1}``,
+  ``A_k = |alpha_k| + c sigma_r A_{k-1}`` (``sigma_d = sqrt(sigma_t^2 + sigma_l^2)``). Sized
+  from the planned tap instead, each margin held for one error but not for the next: on the
+  long task 7% of last re-aims at 2 sigma failed, 0.3% with the re-aimed tap (issue 18). Every
+  robust margin keeps a clearance of :data:`CLEARANCE` (of the tolerance, of the next tap's
+  cone slack, of the speed range) so that a re-solve after a real error starts inside its
+  constraints, not on them. For a tap followed by
   another, the next tap's reachable-cone constraint ``|alpha'| <= S d'`` (S the cone's half-width,
   rad/m: the same constraint as the next impulse in its friction cone, for an axisymmetric
   object) and its speed range (``V^2`` scaling like the distance) are linearised in the pose
   error ``delta`` (the next tap re-aimed from where the object really is: ``d' = d - e'.delta``,
   ``alpha' = alpha - delta_theta``), and their worst case over the ellipse is ``slack - W`` with
-  ``W = c sqrt((S sd_k)^2 + (sigma_r alpha_k)^2)``. The distance error ``sd_k`` is taken in its
-  worst direction, ``sqrt(sigma_t^2 + sigma_l^2) d_k``, not projected on the next tap's direction:
+  ``W = c sqrt((S sd_k)^2 + (sigma_r A_k)^2)``. The distance error ``sd_k`` is taken in its
+  worst direction, ``sigma_d D_k``, not projected on the next tap's direction:
   the projection rewards taps at right angles to the previous one (its distance error then only
   turns the next tap, which an axisymmetric object does not mind), which made the robust NLP
   nonconvex around the start-goal line where every warm start lies: on the shipped paper task
   the five-tap cold solve hit 300 iterations instead of 29, and warm re-solves took a median of
   235 iterations instead of 7 (``bench/bench_nlp.py``'s setup). For the last tap the whole
-  ellipse must fit in the tolerance (``|miss| + c sqrt(sigma_t^2 + sigma_l^2) d_N <= tol_p`` and
+  ellipse must fit in the tolerance (``|miss| + c sigma_d D_N <= (1 - CLEARANCE) tol_p`` and
   likewise in heading). ``robust=True`` makes these constraints (then the friction cones of
   taps 1 .. N-1 are left out: the previous tap's margin holds each inside its cone with room to
   spare, and the duplicate active constraints slowed IPOPT); either way each tap's margin is
@@ -51,6 +61,9 @@ from taptraj.nlp.problem import Objective
 
 #: the friction cone and speed range are shrunk by this fraction (commands stay strictly inside)
 INSET = 1e-5
+#: a robust margin's clearance: the fraction of the tolerance (last tap), of the next tap's cone
+#: slack ``S d'`` and of the speed range kept free beyond the worst case over the ellipse
+CLEARANCE = 0.05
 
 
 @dataclass(frozen=True)
@@ -91,6 +104,20 @@ class TapSequenceStatement:
             out.append((ca.sqrt(D[0] ** 2 + D[1] ** 2 + (1e-4 * tx.length_scale) ** 2), D[2]))
         return out
 
+    def _reaimed(self, tx, steps, sig_d, sig_r, conf):
+        """Per tap, ``(D_k, A_k)``: the distance and |rotation| of tap k re-aimed after the worst
+        errors of the taps before it (module docstring; smooth ``|alpha|`` as the margins')."""
+        tol_h = tx.p["tolerance"][1]
+        out = []
+        for k, (d, a) in enumerate(steps):
+            abs_a = ca.sqrt(a**2 + (1e-3 * tol_h) ** 2)
+            if k == 0:
+                out.append((d, abs_a))
+            else:
+                D, A = out[-1]
+                out.append((d + conf * sig_d * D, abs_a + conf * sig_r * A))
+        return out
+
     def _goal_and_margins(self, tx) -> tuple:
         p = tx.p
         tol_p, tol_h = p["tolerance"][0], p["tolerance"][1]
@@ -98,42 +125,44 @@ class TapSequenceStatement:
         miss = tx.final - p["goal"]
         miss_p = ca.sqrt(miss[0] ** 2 + miss[1] ** 2 + (1e-3 * tol_p) ** 2)
         steps = self._steps(tx)
-        dN, aN = steps[-1]
-        abs_aN = ca.sqrt(aN**2 + (1e-3 * tol_h) ** 2)
         sig_d = ca.sqrt(sig_t**2 + sig_l**2 + 1e-12)  # a tap's distance error per unit length, worst direction
+        reaimed = self._reaimed(tx, steps, sig_d, sig_r, conf)
+        DN, AN = reaimed[-1]
         # the last tap: its ellipse inside the tolerance (margins) or the nominal pose inside it
-        wp = conf * sig_d * dN
-        wh = conf * sig_r * abs_aN
+        wp = conf * sig_d * DN
+        wh = conf * sig_r * AN
         margins: list[dict] = []
         # the reachable cone's half-width (rad/m), set per solve from the landed cone
         cone_slope = None
         if tx.axisymmetric:
             cone_slope = tx.p["cone_slope"] = tx.opti.parameter()
         lo, hi = p["speed"][0], p["speed"][1]
+        keep = 1 - CLEARANCE
         for k in range(tx.n_taps - 1):
-            d, a = steps[k]
+            D, A = reaimed[k]
             d1, a1 = steps[k + 1]
-            sd = ca.sqrt((sig_d * d) ** 2 + (1e-4 * tx.length_scale) ** 2)  # the next tap's distance error
+            sd = ca.sqrt((sig_d * D) ** 2 + (1e-4 * tx.length_scale) ** 2)  # the next tap's distance error
             mk: dict = {"d_next": d1}
             if cone_slope is not None:
-                W = conf * ca.sqrt((cone_slope * sd) ** 2 + (sig_r * a) ** 2 + (1e-3 * tol_h) ** 2)
+                W = conf * ca.sqrt((cone_slope * sd) ** 2 + (sig_r * A) ** 2 + (1e-3 * tol_h) ** 2)
                 h_plus, h_minus = cone_slope * d1 - a1 - W, cone_slope * d1 + a1 - W
                 mk.update(cone=ca.fmin(h_plus, h_minus), cone_ref=cone_slope * d1)
-                if self.robust:  # (in units of the tolerance's heading)
-                    tx.constrain((k, "margin_cone+"), h_plus / tol_h >= 0)
-                    tx.constrain((k, "margin_cone-"), h_minus / tol_h >= 0)
+                if self.robust:  # (in units of the tolerance's heading; CLEARANCE of the slack S d' kept)
+                    tx.constrain((k, "margin_cone+"), (keep * cone_slope * d1 - a1 - W) / tol_h >= 0)
+                    tx.constrain((k, "margin_cone-"), (keep * cone_slope * d1 + a1 - W) / tol_h >= 0)
             V2 = tx.expr[k + 1]["V2"]
             wsp = conf * sd / d1
             mk.update(speed_up=1 - V2 * (1 + wsp) / hi**2, speed_down=V2 * (1 - wsp) - lo**2)
             if self.robust:
-                tx.constrain((k, "margin_speed_max"), V2 * (1 + wsp) / hi**2 <= (1 - INSET) ** 2)
-                tx.constrain((k, "margin_speed_min"), (V2 * (1 - wsp) - (lo * (1 + INSET)) ** 2) / tx.speed_scale**2 >= 0)
+                tx.constrain((k, "margin_speed_max"), V2 * (1 + wsp) / hi**2 <= keep * (1 - INSET) ** 2)
+                tx.constrain((k, "margin_speed_min"),
+                             (keep * V2 * (1 - wsp) - (lo * (1 + INSET)) ** 2) / tx.speed_scale**2 >= 0)
             margins.append(mk)
         margins.append({"position": tol_p - ca.norm_2(miss[:2]) - wp, "heading": tol_h - ca.fabs(miss[2]) - wh})
-        if self.robust:  # |miss| + w <= tol, |miss| smoothed (over-estimated) by 1e-3 tol
-            tx.constrain((None, "goal_position"), (miss_p + wp) / tol_p <= 1 - INSET)
-            tx.constrain((None, "goal_heading+"), (miss[2] + wh) / tol_h <= 1 - INSET)
-            tx.constrain((None, "goal_heading-"), (-miss[2] + wh) / tol_h <= 1 - INSET)
+        if self.robust:  # |miss| + w <= (1 - CLEARANCE) tol, |miss| smoothed (over-estimated) by 1e-3 tol
+            tx.constrain((None, "goal_position"), (miss_p + wp) / tol_p <= keep)
+            tx.constrain((None, "goal_heading+"), (miss[2] + wh) / tol_h <= keep)
+            tx.constrain((None, "goal_heading-"), (-miss[2] + wh) / tol_h <= keep)
         else:  # (shrunk by INSET: a final pose on the boundary must still pass Tolerance.holds)
             tx.constrain((None, "goal_position"), (miss[0] ** 2 + miss[1] ** 2) / tol_p**2 <= (1 - INSET) ** 2)
             tx.constrain((None, "goal_heading"), tx.opti.bounded(-(1 - INSET), miss[2] / tol_h, 1 - INSET))

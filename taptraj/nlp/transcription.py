@@ -94,6 +94,10 @@ EDGE_INSET = 0.02
 WARM_IPOPT = {"warm_start_init_point": "yes", "mu_init": 1e-6, "mu_strategy": "adaptive", "mu_oracle": "probing",
               "warm_start_bound_push": 1e-9, "warm_start_mult_bound_push": 1e-9,
               "warm_start_slack_bound_push": 1e-9}
+#: the robust NLP's warm starts: a monotone barrier from 1e-3 (its re-solves after a real error
+#: move off the margins' clearance; on the paper task's closed loop the adaptive 1e-6 took 27 and
+#: 35 iterations for 2 and 3 taps, 1 of 12 at the cap, this 26 and 30, none; bench/bench_robustness.py)
+ROBUST_WARM_IPOPT = {**WARM_IPOPT, "mu_strategy": "monotone", "mu_init": 1e-3}
 # |x| is smoothed as sqrt(x^2 + e^2) with e = 1e-4 of the object's size for lengths and 1e-3 of
 # the heading tolerance for angles: finite curvature (IPOPT diverges on e -> 0), negligible bias
 
@@ -363,7 +367,8 @@ class TapSequenceNLP:
                           "max_cpu_time": IPOPT_CPU_SECONDS, "max_wall_time": IPOPT_WALL_SECONDS}}
         self._opts = opts
         self._solvers: dict[tuple, ca.Function] = {}
-        self._warm_ipopt = dict(WARM_IPOPT)
+        self._feasibility_solver: ca.Function | None = None
+        self._warm_ipopt = dict(ROBUST_WARM_IPOPT if self.robust else WARM_IPOPT)
         outs = {"final": self.final}
         if self.cone_slope is not None:
             outs["cone_slope"] = self.cone_slope
@@ -393,6 +398,7 @@ class TapSequenceNLP:
         if warm is not None:
             self._warm_ipopt = dict(warm)
         self._solvers.clear()
+        self._feasibility_solver = None
 
     def solver_stats(self, warm: bool = False) -> dict:
         """CasADi's statistics of the last solve by the cold (or warm) solver: IPOPT's return
@@ -505,6 +511,28 @@ class TapSequenceNLP:
                               np.array(res["lam_x"]).ravel(), float(res["f"]), pvec, values, t0, base, ipopt_status,
                               f"solved with {self.n_taps} tap(s) in {iters} IPOPT iterations")
 
+    def feasibility(self, values: ParameterValues, warm: WarmStart) -> tuple[NlpStatus, WarmStart | None, int, float]:
+        """The feasibility phase: IPOPT on this NLP's constraints alone (objective 0), from
+        ``warm``'s primal values. Returns its status (INFEASIBLE: the constraints are locally
+        infeasible, IPOPT's certificate; SOLVED: a feasible point, returned as a primal warm start
+        for this NLP; else it stopped at its cap), its iterations and CPU time (s). For a solve
+        that stopped at its cap: the cap alone proves nothing about the tap count."""
+        deadline.check("the NLP's feasibility phase")
+        if self._feasibility_solver is None:
+            self._feasibility_solver = ca.nlpsol("taps_feasibility", "ipopt", {**self._nlp, "f": 0}, self._opts)
+        pvec = self.parameter_vector(values)
+        lbg, ubg = (np.array(b).ravel() for b in self._bounds(pvec))
+        c0 = time.process_time()
+        res = self._feasibility_solver(x0=self.initial_vector(warm), p=pvec, lbg=lbg, ubg=ubg)
+        cpu = time.process_time() - c0
+        stats = self._feasibility_solver.stats()
+        status = IPOPT_STATUS.get(str(stats.get("return_status", "unknown")), NlpStatus.FAILED)
+        iters = int(stats.get("iter_count", -1))
+        if status is not NlpStatus.SOLVED:
+            return status, None, iters, cpu
+        x = np.array(res["x"]).ravel()
+        return status, WarmStart([self._raw(x, k) for k in range(self.n_taps)], self.edges, x=x, owner=self), iters, cpu
+
     def _solution(self, x, lam_g, lam_x, f, pvec, values, t0, base: dict, ipopt_status: str,
                   message: str) -> NlpSolution:
         """The solved NLP at ``x`` (its first tap's command recovered: failing that, FAILED)."""
@@ -608,6 +636,8 @@ class TapSequenceNLP:
             entries["heading"] = float(val[f"margin_heading{k}"][0])
             scaled += [entries["position"] / tol_p, entries["heading"] / tol_h]
             lengths += [entries["position"], rho * entries["heading"]]
+        if k + 1 < self.n_taps and "cone" not in entries:  # (the next tap's cone was not checked: no margin)
+            return TapMargin(None, clearance=None, **entries)
         return TapMargin(float(min(scaled)), clearance=float(min(lengths)), **entries)
 
 

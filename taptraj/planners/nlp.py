@@ -20,8 +20,10 @@ Receding horizon. :meth:`NlpPolicy.step` answers "which tap now?" from any pose:
    than the failed re-solve had) up to ``max_taps`` (after a failed re-solve, at most two more
    than it had), each N warm-started from the geometric planner's plan from the same pose when
    that plan has N taps (``warm_start: exact`` or ``multitap``), else from the NLP's own split of
-   the move; a solve stopped at IPOPT's cap (iterations or CPU time) ends the search (its
-   message names ``max_iter``): only a tap count IPOPT found infeasible moves the search on;
+   the move; a solve stopped at IPOPT's cap (iterations or CPU time), after its feasibility
+   phase (:meth:`~taptraj.nlp.planner.NlpPlanner.feasibility_phase`), is not proven
+   infeasible: the search goes on, and the taps of the plan it finds say so
+   (``extras: unproven_taps``, the capped counts); with no plan the error names ``max_iter``;
 5. a robust policy with no robust plan takes the plain NLP's tap (``extras: fallback: nlp``; its
    negative margin says the ellipse does not fit), as the paper's conservative planners fall back
    to the exact tap.
@@ -185,20 +187,11 @@ class NlpPolicy(FeedbackPolicy):
 
     def _search(self, index: int, planner, values, guesses, first: int, last: int):
         """Fewest taps from ``first`` to ``last`` (each solve recorded)."""
-        from taptraj.nlp import NlpStatus
+        from taptraj.nlp.planner import fewest_taps
 
-        sol = None
-        for n in range(first, last + 1):
-            sol = self._record(index, planner.plan(values, n_taps=n, guesses=guesses),
-                               "geometric" if n in guesses else "split")
-            if sol.solved:
-                return sol
-            if sol.status is NlpStatus.ITERATION_LIMIT:  # (a cap proves nothing: N + 1 is not tried)
-                from taptraj.nlp.planner import capped
-
-                return capped(sol, planner.max_iter)
-        span = f"{first} to {last}" if first < last else f"{last}"
-        return replace(sol, message=f"no plan of {span} taps reaches the goal (last try: {sol.message})")
+        return fewest_taps(lambda n: self._record(index, planner.plan(values, n_taps=n, guesses=guesses),
+                                                  "geometric" if n in guesses else "split"),
+                           first, last, planner.max_iter)
 
     def _record(self, index: int, sol, start: str):
         """Keep a solve's summary and log its IPOPT progress."""
@@ -249,6 +242,8 @@ class NlpPolicy(FeedbackPolicy):
                   "ipopt_status": sol.ipopt_status, "iterations": sol.iterations if k == 0 else 0}
         if self._fallback:
             extras["fallback"] = "nlp"
+        if sol.unproven:  # (fewer taps stopped at IPOPT's cap: not proven infeasible)
+            extras["unproven_taps"] = list(sol.unproven)
         if self.problem.device.round_to_resolution:
             pred = self.model.rounded(t.command, pose, t.rest_pose)
             extras["rounded"] = True
@@ -272,7 +267,7 @@ class RobustNlpPolicy(NlpPolicy):
     >>> policy = RobustNlpPolicy(load_problem("problems/paper_positioning.yaml"))
     >>> tap = policy.step(policy.problem.start)
     >>> tap.expected_taps, tap.margin >= -1e-9
-    (3, True)
+    (4, True)
     """
 
     kind = PlannerKind.ROBUST_NLP
