@@ -94,10 +94,12 @@ EDGE_INSET = 0.02
 WARM_IPOPT = {"warm_start_init_point": "yes", "mu_init": 1e-6, "mu_strategy": "adaptive", "mu_oracle": "probing",
               "warm_start_bound_push": 1e-9, "warm_start_mult_bound_push": 1e-9,
               "warm_start_slack_bound_push": 1e-9}
-#: the robust NLP's warm starts: a monotone barrier from 1e-3 (its re-solves after a real error
-#: move off the margins' clearance; on the paper task's closed loop the adaptive 1e-6 took 27 and
-#: 35 iterations for 2 and 3 taps, 1 of 12 at the cap, this 26 and 30, none; bench/bench_robustness.py)
-ROBUST_WARM_IPOPT = {**WARM_IPOPT, "mu_strategy": "monotone", "mu_init": 1e-3}
+#: the robust NLP's starts from a longer solution shifted by the taps taken (closed loop): a
+#: monotone barrier from 1e-3 (the re-solve moves off the margins' clearance: on the paper task's
+#: closed loop the adaptive 1e-6 took a median 27 and 35 iterations for 2 and 3 taps, 1 of 12 at
+#: the cap, this 26 and 30, none); from its own solution the adaptive 1e-6 stays better (start
+#: moved: 5 iterations against 10; goal moved: 8 of 8 solved against 6 of 8)
+SHIFTED_ROBUST_IPOPT = {**WARM_IPOPT, "mu_strategy": "monotone", "mu_init": 1e-3}
 # |x| is smoothed as sqrt(x^2 + e^2) with e = 1e-4 of the object's size for lengths and 1e-3 of
 # the heading tolerance for angles: finite curvature (IPOPT diverges on e -> 0), negligible bias
 
@@ -128,6 +130,7 @@ class WarmStart:
     lam_g: np.ndarray | None = None
     lam_x: np.ndarray | None = None
     owner: object = None
+    shifted: bool = False
 
 
 class TapSequenceNLP:
@@ -368,7 +371,8 @@ class TapSequenceNLP:
         self._opts = opts
         self._solvers: dict[tuple, ca.Function] = {}
         self._feasibility_solver: ca.Function | None = None
-        self._warm_ipopt = dict(ROBUST_WARM_IPOPT if self.robust else WARM_IPOPT)
+        self._warm_ipopt = dict(WARM_IPOPT)
+        self._shifted_ipopt = dict(SHIFTED_ROBUST_IPOPT if self.robust else WARM_IPOPT)
         outs = {"final": self.final}
         if self.cone_slope is not None:
             outs["cone_slope"] = self.cone_slope
@@ -407,11 +411,14 @@ class TapSequenceNLP:
         solver = self._solvers.get(warm)
         return dict(solver.stats()) if solver is not None else {}
 
-    def _solver(self, warm: bool) -> ca.Function:
-        """IPOPT on the declared problem; a warm start keeps the barrier small and the iterate put."""
+    def _solver(self, warm) -> ca.Function:
+        """IPOPT on the declared problem; a warm start (``True``: from this NLP's own solution;
+        ``"shifted"``: from a longer one's, :meth:`shifted`) keeps the barrier small and the iterate put."""
         if warm not in self._solvers:
             opts = {**self._opts, "ipopt": dict(self._opts["ipopt"])}
-            if warm:
+            if warm == "shifted":
+                opts["ipopt"].update(self._shifted_ipopt)
+            elif warm:
                 opts["ipopt"].update(self._warm_ipopt)
             self._solvers[warm] = ca.nlpsol("taps", "ipopt", self._nlp, opts)
         return self._solvers[warm]
@@ -443,7 +450,7 @@ class TapSequenceNLP:
             if src is not None and len(src) == len(rows):
                 lam_g[rows] = warm.lam_g[src]
         return WarmStart([dict(t) for t in warm.taps[k:]], None if warm.edges is None else tuple(warm.edges[k:]),
-                         x=x, lam_g=lam_g, lam_x=np.zeros(len(x)), owner=self)
+                         x=x, lam_g=lam_g, lam_x=np.zeros(len(x)), owner=self, shifted=True)
 
     def initial_vector(self, warm: WarmStart) -> np.ndarray:
         """The primal start ``x0`` for opti.x from a warm start's per-tap values."""
@@ -492,7 +499,8 @@ class TapSequenceNLP:
         args = dict(x0=x0, p=pvec, lbg=lbg, ubg=ubg)
         if same:
             args.update(lam_g0=warm.lam_g, lam_x0=warm.lam_x)
-        solver = self._solver(same) if callback is None else self._live_solver(callback, lbg, ubg)
+        key = ("shifted" if warm.shifted else True) if same else False
+        solver = self._solver(key) if callback is None else self._live_solver(callback, lbg, ubg)
         t1, c1 = time.perf_counter(), time.process_time()
         res = solver(**args)
         ipopt_time, ipopt_cpu = time.perf_counter() - t1, time.process_time() - c1
