@@ -32,7 +32,7 @@ will land on it) and satisfies (b); the chain stops at ``n`` cones or as soon as
 the last one.
 
 The policy (§3.2.3, :meth:`PolygonChain.step`): in cone i (the lowest that holds the pose), tap to
-``c_{i-1}`` (expected i taps); else enter: the tap from the pose, on the same fan, that lands with
+``c_{i-1}`` (expected i taps), unless entering a cone below ``i - 1`` takes fewer; else enter: the tap from the pose, on the same fan, that lands with
 its whole (linearised) ellipse in the lowest cone it can reach, the shortest such tap (expected
 ``1 + i``). A tap's ``margin`` (m): how far, in the (x, y, rho theta) metric, its ellipse could
 still move before the linearised constraint nearest to failing fails (for the last tap, the
@@ -58,6 +58,12 @@ LENGTHS = 40
 #: the shortest tap the chain asks for, a fraction of the position tolerance (a shorter one does
 #: nothing the tolerance would notice, and below about 30 um the inverse slide cannot verify it)
 SHORTEST = 0.1
+#: where the linearised next tap is checked exactly: unit-ellipse points, in and out of the position plane
+BOUNDARY = np.array([[math.cos(a) * math.cos(b), math.sin(a) * math.cos(b), math.sin(b)]
+                     for a in np.linspace(0, 2 * math.pi, 12, endpoint=False) for b in (0.0, 0.8)]
+                    + [[0.0, 0.0, 1.0], [0.0, 0.0, -1.0]])
+#: the largest second-order part of the next tap's constraints over the ellipse, a fraction of the linear part
+NONLINEAR = 0.25
 #: constraints per tap (:func:`tap_constraints`)
 G = 6
 #: central-difference steps of the linearisation: position (fraction of the object's size), heading (rad)
@@ -254,18 +260,66 @@ class PolygonChain:
             g, edge = tap_constraints(self.reach, cand, prev)
             ok = np.all(g[:, :4] >= DEPTH, axis=1) & np.all(g[:, 4:] >= 0, axis=1)
             ok[ok] = self.lands(i - 1, cand[ok], prev) >= 0
+            if i >= 2:
+                ok[ok] = self._holds(i - 1, cand[ok])
             if not np.any(ok):
                 break
-            dist = np.where(ok, self._distance(cand, start), np.inf)
-            j = int(np.argmin(dist))
-            c = cand[j]
+            idx = np.nonzero(ok)[0]
+            val, _ = tap_constraints(self.reach, cand[idx], prev, edge[idx])
+            jac = jacobian(self.reach, cand[idx], prev, edge[idx], self.size)
+            reach = self._reaches(start, cand[idx], val, jac)
+            if np.any(reach >= 0):  # the start's tap lands in one of them: the chain ends here
+                j = int(np.argmax(reach))
+            else:  # none: the one the start's tap comes nearest to reaching
+                j = int(np.argmax(self._nearness(start, cand[idx])))
+            c = cand[idx[j]]
             self.centres.append(c)
-            self.edges.append(int(edge[j]))
-            val, _ = tap_constraints(self.reach, c[None], prev, edge[j:j + 1])
-            self.values.append(val[0])
-            self.jacobians.append(jacobian(self.reach, c[None], prev, edge[j:j + 1], self.size)[0])
+            self.edges.append(int(edge[idx[j]]))
+            self.values.append(val[j])
+            self.jacobians.append(jac[j])
             if self.member(i, start)[0]:
                 break
+
+    def _holds(self, i: int, start) -> np.ndarray:
+        """Whether (n,) the linearisation of cone i (i >= 1) can be trusted over the ellipses of the
+        taps from ``start`` (n, 3) to ``c_i``: at the ellipse's boundary points (:data:`BOUNDARY`)
+        the next tap, re-aimed on its edge, is feasible evaluated exactly, and its constraints
+        differ from their linearisation by at most :data:`NONLINEAR` of the linear term."""
+        start = np.atleast_2d(np.asarray(start, float))
+        d = np.einsum("nij,mj->nmi", semi_axes(start, self.centres[i], self.errors), BOUNDARY)
+        pts = (self.centres[i] + d).reshape(-1, 3)
+        g, _ = tap_constraints(self.reach, pts, self.centres[i - 1], np.full(len(pts), self.edges[i]))
+        g = g.reshape(len(start), len(BOUNDARY), G)
+        linear = d @ self.jacobians[i].T
+        resid = np.abs(g - self.values[i] - linear).max(axis=(1, 2))
+        return np.all(g >= 0, axis=(1, 2)) & (resid <= NONLINEAR * np.abs(linear).max(axis=(1, 2)) + 1e-9)
+
+    def _nearness(self, start, cand) -> np.ndarray:
+        """How near (n,) the tap from ``start`` (3,) to each of ``cand`` (n, 3) is to feasible: its
+        constraint of least slack (:func:`tap_constraints`, negative outside), a rotation beyond the
+        turn map's range graded by how far beyond (fractions of the map's range)."""
+        z = np.broadcast_to(start, cand.shape)
+        g, _ = tap_constraints(self.reach, z, cand)
+        d = np.maximum(np.hypot(*(cand[:, :2] - start[:2]).T), 1e-300)
+        turn = wrap_angle(cand[:, 2] - start[2]) / d
+        lo, hi = self.reach.turn_grid[0], self.reach.turn_grid[-1]
+        beyond = np.maximum(lo - turn, turn - hi) / (hi - lo)
+        g[:, 2:4] = np.where(beyond[:, None] > 0, -beyond[:, None], g[:, 2:4])
+        return g.min(axis=1)
+
+    def _reaches(self, start, cand, val, jac) -> np.ndarray:
+        """How well (n,) the tap from ``start`` (3,) to each candidate centre ``cand`` (n, 3) (its own
+        tap's constraints ``val`` (n, G), Jacobians ``jac`` (n, G, 3)) lands: its linearised
+        clearance (m) if the tap is feasible and long enough, else -inf."""
+        z = np.broadcast_to(start, cand.shape)
+        g, _ = tap_constraints(self.reach, z, cand)
+        long = np.hypot(*(cand[:, :2] - start[:2]).T) >= self.shortest
+        feasible = np.all(g >= 0, axis=1) & long
+        out = np.full(len(cand), -np.inf)
+        if np.any(feasible):
+            out[feasible] = self._metres(worst_case(val[feasible], jac[feasible],
+                                                    semi_axes(z[feasible], cand[feasible], self.errors)), jac[feasible])
+        return out
 
     # ------------------------------------------------------------------ the policy
     def step(self, pose) -> ChainTap | None:
@@ -273,16 +327,17 @@ class PolygonChain:
         z = com_pose(self.body, np.asarray(pose, float))
         for i in range(1, self.cones + 1):
             if self.member(i, z)[0]:
-                return ChainTap(self.centre(i - 1), i, i, False, float(self.lands(i - 1, z)[0]))
-        return self._enter(z)
+                inside = ChainTap(self.centre(i - 1), i, i, False, float(self.lands(i - 1, z)[0]))
+                return (self._enter(z, i - 2) if i >= 3 else None) or inside
+        return self._enter(z, self.cones)
 
-    def _enter(self, z) -> ChainTap | None:
-        """The shortest tap from ``z`` whose linearised ellipse lands in the lowest cone it can reach."""
+    def _enter(self, z, cones: int) -> ChainTap | None:
+        """The shortest tap from ``z`` whose linearised ellipse lands in the lowest of cones 1..``cones`` it can reach."""
         top = max(float(self._distance(c, z)[0]) for c in self.centres) + self.size
         cand = self._fan(z, self._lengths(top), backwards=False).reshape(-1, 3)
         ok0, _ = tap_constraints(self.reach, z[None].repeat(len(cand), 0), cand)
         feasible = np.all(ok0 >= 0, axis=1)
-        for i in range(1, self.cones + 1):
+        for i in range(1, cones + 1):
             idx = np.nonzero(feasible)[0]
             if not len(idx):
                 return None
