@@ -107,6 +107,26 @@ def test_nonaxisymmetric_ignore_normal_and_full(square_solver):
     assert full.ignore_normal_lateral_error == pytest.approx(ign.lateral_error, rel=1e-6)
 
 
+def test_ignore_normal_started_from_a_nearby_answer(square_solver):
+    """The re-aimed move (the tap model's second solve: shorter, turned by the drift) started from
+    the first answer reaches the same answer as a cold start, verified by its own slide, in fewer
+    trial slides."""
+    d, a, direction, pose0 = 0.03, -0.5, 0.7, (0.01, 0.0, 0.3)
+    first = square_solver.solve(d, a, direction, pose0, method="ignore-normal", rtol=1e-8)
+    drift = first.lateral_error
+    along = math.sqrt(d**2 - drift**2)
+    turned = direction - math.atan2(drift, along)
+    cold = square_solver.solve(along, a, turned, pose0, method="ignore-normal", rtol=1e-8)
+    warm = square_solver.solve(along, a, turned, pose0, method="ignore-normal", rtol=1e-8, guess=first)
+    assert first.jacobian is not None and first.jacobian.shape == (2, 2)
+    np.testing.assert_allclose(warm.v0, cold.v0, rtol=1e-5)
+    assert warm.omega0 == pytest.approx(cold.omega0, rel=1e-5)
+    e = np.array([math.cos(turned), math.sin(turned)])
+    assert (warm.verified_pose[:2] - pose0[:2]) @ e == pytest.approx(along, rel=1e-6)
+    assert warm.verified_pose[2] == pytest.approx(pose0[2] + a, abs=1e-6)
+    assert warm.evaluations < cold.evaluations
+
+
 def test_bad_requests(solver):
     with pytest.raises(InfeasibleError):
         solver.solve(-0.01, 0.1)

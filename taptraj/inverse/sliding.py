@@ -432,6 +432,9 @@ class InverseSlide:
     lateral_error: float
     ignore_normal_lateral_error: float | None = None
     evaluations: int = 0
+    #: d(along-track distance m, rotation rad) / d(speed m/s, omega0 rad/s) at the answer, the
+    #: ignore-normal root search's (Broyden) estimate; None for the other methods
+    jacobian: np.ndarray | None = None
 
     @property
     def residual(self) -> np.ndarray:
@@ -470,12 +473,14 @@ class InverseSolver:
         return SlideTable(s.with_law(equivalent_disk_law(s)), samples=0)
 
     def solve(self, distance: float, rotation: float, direction: float = 0.0, pose0=(0.0, 0.0, 0.0),
-              method: Method | str = Method.AUTO, rtol: float = 1e-10) -> InverseSlide:
+              method: Method | str = Method.AUTO, rtol: float = 1e-10, guess=None) -> InverseSlide:
         """Twist sliding from ``pose0`` by ``distance`` (m) along world angle ``direction`` (rad)
         while turning ``rotation`` (rad).
 
         ``method``: ``table`` or ``subdivision`` (axisymmetric), ``ignore-normal`` or ``full``
         (any object); ``auto`` picks ``table`` for axisymmetric sliders, else ``full``.
+        ``guess``: the ignore-normal :class:`InverseSlide` of a nearby move: the root search starts
+        from its speed and spin with its Jacobian; by default from the equivalent disk's table.
 
         Raises
         ------
@@ -504,6 +509,7 @@ class InverseSolver:
             raise InfeasibleError(f"method {method.value!r} needs an axisymmetric object; use 'ignore-normal' "
                                   "or 'full'")
         evals = 0
+        jac = None
         ign_err = None
         check = None  # the slide of the answer, if the root search already ran it
         if method is Method.TABLE:
@@ -513,7 +519,7 @@ class InverseSolver:
             r = inverse_subdivision(self.slider, distance, rotation)
             v0, w, evals = r.speed * e, r.omega0, r.evaluations
         else:
-            v0, w, evals, check = self._ignore_normal(distance, rotation, e, pose0, rtol)
+            v0, w, evals, check, jac = self._ignore_normal(distance, rotation, e, pose0, rtol, guess)
             if method is Method.FULL:
                 ign = (check or slide(self.slider, v0, w, pose0, rtol)).final_pose
                 ign_err = _lateral(ign - goal, e)
@@ -526,7 +532,7 @@ class InverseSolver:
         if method is Method.IGNORE_NORMAL:
             ign_err = lat
         out = InverseSlide(np.asarray(v0, float), float(w), method, goal, check.final_pose,
-                           check.stop_time, lat, ign_err, evals)
+                           check.stop_time, lat, ign_err, evals, jac)
         self._check_residual(out, distance, rotation, e)
         return out
 
@@ -542,12 +548,17 @@ class InverseSolver:
                              f"{abs(miss):.3g} m and {abs(r[2]):.3g} rad of the goal (tolerance {tol_x:.2g} m, "
                              f"{tol_th:.2g} rad)")
 
-    def _ignore_normal(self, distance, rotation, e, pose0, rtol):
-        """Paper §2.1.1: v0 along the goal direction; match along-track distance and rotation.
-        Returns v0, omega0, the trial slides run and the answer's own slide (None if not run)."""
-        v_guess, w_guess = self.table.inverse(distance, rotation)
+    def _ignore_normal(self, distance, rotation, e, pose0, rtol, guess=None):
+        """Paper §2.1.1: v0 along the goal direction; match along-track distance and rotation,
+        starting from ``guess`` (an :class:`InverseSlide`) or the equivalent disk's table.
+        Returns v0, omega0, the trial slides run, the answer's own slide (None if not run) and
+        the Jacobian d(distance, rotation) / d(speed, omega0) at it (None if not estimated)."""
+        if guess is None:
+            v_guess, w_guess = self.table.inverse(distance, rotation)
+        else:
+            v_guess, w_guess = float(np.hypot(*guess.v0)), float(guess.omega0)
         if self.slider.friction.axisymmetric:
-            return v_guess * e, w_guess, 0, None
+            return v_guess * e, w_guess, 0, None, None
         scale = np.array([max(v_guess, 1e-3), max(abs(w_guess), 1e-3 / self.slider.rho)])
         count = [0]
         run = self._budgeted_slide(pose0, rtol, "ignore-normal")
@@ -568,12 +579,14 @@ class InverseSolver:
         z = np.array([v_guess / scale[0], w_guess / scale[1]])
         # Newton with Broyden updates, started from the equivalent disk's Jacobian (the table, in
         # microseconds): one slide per step
-        J = self._table_jacobian(z * scale) * scale[None, :] / den[:, None]
+        known = guess.jacobian if guess is not None and guess.jacobian is not None else self._table_jacobian(z * scale)
+        J = known * scale[None, :] / den[:, None]
         r = np.asarray(resid(z))
         for _ in range(20):
             if np.max(np.abs(r)) <= max(10 * rtol, 1e-12):
                 v, w = z * scale
-                return v * e, float(w), count[0], last[0]  # r is the residual of that slide
+                # r is the residual of that slide
+                return v * e, float(w), count[0], last[0], J * den[:, None] / scale[None, :]
             dz = -np.linalg.solve(J, r)
             r_new = np.asarray(resid(z + dz))
             J = J + np.outer(r_new - r - J @ dz, dz) / (dz @ dz)
@@ -583,7 +596,7 @@ class InverseSolver:
         if not sol.success and np.max(np.abs(sol.fun)) > 1e-8:
             raise SolveError(f"ignore-normal inverse did not converge: {' '.join(sol.message.split())}")
         v, w = sol.x * scale
-        return v * e, float(w), count[0], None
+        return v * e, float(w), count[0], None, None
 
     def _table_jacobian(self, vw) -> np.ndarray:
         """d(distance, rotation) / d(|v0|, omega0) of the equivalent disk's table, central differences."""

@@ -12,7 +12,7 @@ sliders and by the paper's ignore-normal inverse for the others (§2.1.1: v0 alo
 match the along-track distance and the rotation), re-aimed once: the sideways drift ``delta``
 the first solve leaves is taken out by a second one along the move turned by
 ``-atan(delta / d)`` (what drift remains, second order in the drift's change with the direction,
-is left to the next tap), then the inverse impact and the device's placement
+is left to the next tap; the second root search starts from the first's answer), then the inverse impact and the device's placement
 (:func:`~taptraj.inverse.command.command_for_twist`), with the speed range checked.
 
 Fans (:meth:`TapModel.fan`): the tap directions of a configuration plane
@@ -215,7 +215,8 @@ class TapModel:
         if abs(drift) < distance:  # re-aimed once so that the drift carries the object onto the move
             along = math.sqrt(distance**2 - drift**2)
             inv = self.solver.solve(along, float(move[2]), direction - math.atan2(drift, along), pose,
-                                    method="ignore-normal", rtol=SLIDE_RTOL * 10)
+                                    method="ignore-normal", rtol=SLIDE_RTOL * 10,
+                                    guess=inv)
         return command_for_twist(self.slider, self.device, inv.v0, inv.omega0, pose)
 
     def predict(self, command: Command, pose) -> TapOutcome:
