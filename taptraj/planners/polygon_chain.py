@@ -24,17 +24,23 @@ semi-axes ``translation * lam`` along the tap's travel, ``lateral * lam`` across
 *re-aimed* tap that lands it (a tap from ``c_i + delta`` is a little longer or shorter than the
 nominal one); the closed loop's feedback takes the difference out.
 
-Building the chain (:class:`PolygonChain`): backwards from the goal, each ``c_i`` is the
-candidate closest to the start (in (x, y, rho theta)) among taps of the fan over every edge
-(:meth:`~taptraj.inverse.polygon_reach.PolygonReach.rays`) ending at ``c_{i-1}``, at lengths on a
-geometric grid, whose own tap keeps a slack ``DEPTH`` (room for the ellipse of the tap that
-will land on it) and satisfies (b); the chain stops at ``n`` cones or as soon as the start is in
-the last one.
+Building the chain (:class:`PolygonChain`): backwards from the goal, the candidates for ``c_i``
+are the taps of the fan over every edge (:meth:`~taptraj.inverse.polygon_reach.PolygonReach.rays`)
+ending at ``c_{i-1}``, at lengths on a geometric grid, whose own tap keeps a slack ``DEPTH`` (room
+for the ellipse of the tap that will land on it) and satisfies (b), the next tap also checked
+exactly at points of the ellipse's boundary (and its linearisation's second-order part at most
+``NONLINEAR`` of the first-order part there). If the start's own tap reaches one of them (cone
+``i + 1`` holds the start) the chain takes the one of most clearance and ends; else the one the
+start's tap comes nearest to reaching (its constraint of least slack, a rotation per distance
+beyond the turn map graded by how far). So each link is chosen to end the chain soonest: taking
+the candidate nearest the start in (x, y, rho theta) instead spends the translation first and
+leaves rotations no short tap can make (nominal plans of 6 to 7 taps on the shipped polygons,
+against 2 to 3 this way: ``bench/bench_polygons.py``).
 
 The policy (§3.2.3, :meth:`PolygonChain.step`): in cone i (the lowest that holds the pose), tap to
-``c_{i-1}`` (expected i taps), unless entering a cone below ``i - 1`` takes fewer; else enter: the tap from the pose, on the same fan, that lands with
-its whole (linearised) ellipse in the lowest cone it can reach, the shortest such tap (expected
-``1 + i``). A tap's ``margin`` (m): how far, in the (x, y, rho theta) metric, its ellipse could
+``c_{i-1}`` (expected i taps), unless entering a cone below ``i - 1`` takes fewer; else enter:
+the tap from the pose, on the same fan, that lands with its whole (linearised) ellipse in the
+lowest cone it can reach, the shortest such tap (expected ``1 + i``). A tap's ``margin`` (m): how far, in the (x, y, rho theta) metric, its ellipse could
 still move before the linearised constraint nearest to failing fails (for the last tap, the
 tolerance's clearance).
 """
