@@ -577,6 +577,18 @@ def diagnose(exp: Experiment, settings: DiagnoseSettings = DiagnoseSettings(), p
                          f"p = {p_imp:.2g})")
     elif ranking:
         residual_p = cal.total.p_value(ranking[0].fit.cost, len(ranking[0].fit.psi))
+    if chosen is not None and before.scalar > 0:
+        # named only if it closes the documented gap on held-out trials: a fit that makes it worse
+        # explains nothing, and one pinned at a bound of its range (the optimum lies outside the
+        # catalogue's range) only if it closes most of it
+        sh = 1 - chosen.heldout_gap / before.scalar
+        if sh <= 0 or (chosen.at_bound and sh < settings.min_shrink):
+            why = f"with {', '.join(chosen.at_bound)} at a bound" if sh > 0 else "which widens it"
+            notes.append(f"{chosen.effect} lowers the chi-square but is not named: held-out gap shrink "
+                         f"{sh:.2f}, {why}")
+            effect, chosen, combination = UNEXPLAINED, None, None
+            location.stage = _located(gap_imp, gap_sl)
+            notes[:] = [n for n in notes if not n.startswith("the impact stage's gap goes with")]
     if chosen is not None and chosen.stage is Stage.BOTH and location.stage is Stage.IMPACT:
         location.stage = Stage.BOTH  # a body effect acts on both, though the slides alone did not show it
     shown = chosen if chosen is not None else (ranking[0] if ranking else None)
