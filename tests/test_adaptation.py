@@ -3,6 +3,7 @@ prediction error, switching models on what the diagnosis says, the command's out
 
 import json
 import math
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -72,13 +73,78 @@ def test_oracle_predicts_the_torque_the_nominal_model_misses(setup):
     assert oracle.goals[0].success and oracle.goals[0].n_taps <= nominal.goals[0].n_taps
 
 
-@pytest.mark.parametrize("verdict, effects, calibrated", [
-    (Verdict.NAMED, ("torque_scale",), True), (Verdict.UNEXPLAINED, (), False), (Verdict.NONE, (), False)])
-def test_the_learner_plans_on_what_the_diagnosis_found(setup, monkeypatch, verdict, effects, calibrated):
-    cal = Calibration(verdict, effects, {e: {"scale": 2.1} for e in effects}, {e: {"scale": 0.1} for e in effects})
+def _outcomes(setup, n, seed, world_effects=None):
+    """``n`` taps of the plant (its scatter, and ``world_effects`` instead of its effects if given)
+    from a walk of rest poses, observed with a video camera's averaged noise."""
+    from taptraj.adaptation.outcomes import Outcome
+
+    if world_effects is not None:
+        setup = replace(setup, plant=setup.plant.model_copy(update={"effects": world_effects}))
+    plant, rng = setup.make_plant(), np.random.default_rng(seed)
+    pose, out = np.zeros(3), []
+    noise = np.array([3e-5, 3e-5, math.radians(0.03)])
+    while len(out) < n:
+        cmd = Command(np.array([pose[0] - 0.07, pose[1] + rng.uniform(-0.02, 0.02), 0.0]), rng.uniform(0.1, 0.4))
+        ex = plant.execute(cmd, pose, rng)
+        if not ex.missed:
+            out.append(Outcome(cmd, pose + rng.normal(0, noise), ex.final_pose + rng.normal(0, noise)))
+            pose = ex.final_pose.copy()
+    return out
+
+
+def test_outcome_residuals_vanish_for_the_world_itself(setup):
+    from taptraj.adaptation.outcomes import Outcome, residuals
+    from taptraj.model.device import simulate_command
+
+    oracle = loop.model_problem(setup, loop.oracle_pairs(setup))
+    cmd = Command(np.array([-0.07, 0.01, 0.0]), 0.3)
+    rest = simulate_command(oracle.slider, oracle.device, cmd, np.zeros(3)).final_pose
+    o = Outcome(cmd, np.zeros(3), rest)
+    assert np.max(np.abs(residuals(oracle.slider, oracle.device, [o]))) < 1e-6
+    # the nominal model (torque 1, not 2.17) over-turns this tap by tens of % of its turn, about as far
+    r = residuals(setup.problem.slider, setup.problem.device, [o])
+    assert abs(r[2]) > 0.2 and abs(r[0]) < 0.1
+
+
+def test_the_outcome_fit_finds_the_papers_torque_scale_from_eight_taps(setup):
+    from taptraj.adaptation.outcomes import fit_outcomes
+
+    best, fits = fit_outcomes(setup.problem, _outcomes(setup, 8, 3), [(("torque_scale",), None),
+                                                                    (("support_friction",), None)])
+    assert best is not None and best.names == ("torque_scale",)
+    scale, sd = best.pairs[0][1]["scale"], best.sigma["torque_scale"]["scale"]
+    assert abs(scale - 2.17) < max(3 * sd, 0.05) and sd < 0.2  # the world's 2.17, within its standard error
+    assert best.cost < 0.2 * best.nominal_cost
+
+
+def test_the_outcome_fit_keeps_the_nominal_model_on_a_world_without_effects(setup):
+    from taptraj.adaptation.outcomes import fit_outcomes
+
+    best, fits = fit_outcomes(setup.problem, _outcomes(setup, 10, 4, world_effects=[]),
+                              [(("torque_scale",), None), (("impact_restitution",), None)])
+    assert best is None and len(fits) == 2 and not any(f.accepted for f in fits)
+    for f in fits:  # the fitted values near the nominal ones
+        (name, values), = f.pairs
+        assert abs(next(iter(values.values())) - {"torque_scale": 1.0, "impact_restitution": 0.5}[name]) < 0.1
+
+
+@pytest.mark.parametrize("fitted", [True, False])
+def test_the_learner_plans_on_what_the_outcome_fit_accepts(setup, monkeypatch, fitted):
+    from taptraj.adaptation.outcomes import OutcomeFit
+
+    cal = Calibration(Verdict.UNEXPLAINED)
+    ranked = type("C", (), {"effects": ("torque_scale",), "params": {"scale": 1.9}})()
     monkeypatch.setattr(loop, "load_experiment", lambda *a, **k: None)
-    monkeypatch.setattr(loop, "diagnose", lambda *a, **k: type("D", (), {"trials": 6})())
+    monkeypatch.setattr(loop, "diagnose", lambda *a, **k: type("D", (), {"trials": 6, "ranking": [ranked]})())
     monkeypatch.setattr(loop, "calibration_of", lambda d: cal)
+    seen = []
+    fit = OutcomeFit((("torque_scale", {"scale": 2.1}),), {"torque_scale": {"scale": 0.1}}, 0.01, 0.1, 5.0)
+
+    def fake_fit(nominal, outcomes, candidates):
+        seen.append(candidates)
+        return (fit if fitted else None), [fit]
+
+    monkeypatch.setattr(loop, "fit_outcomes", fake_fit)
     learner = Learner(setup, AdaptSettings(min_taps=6, every=3), "adapted", 0)
     learner.films = [None] * 5
     assert not learner.due()
@@ -86,14 +152,18 @@ def test_the_learner_plans_on_what_the_diagnosis_found(setup, monkeypatch, verdi
     monkeypatch.setattr(loop, "write_experiment", lambda *a: None)
     assert learner.due()
     learner.calibrate()
+    # an unexplained diagnosis still hands its best-ranked effect to the outcome fit, from its values
+    assert seen == [[(("torque_scale",), {"torque_scale": {"scale": 1.9}})]]
     assert not learner.due() and learner.identified[-1].after_taps == 6
     learner.films = [None] * 9
     assert learner.due()
-    if calibrated:
+    d = learner.identified[-1].to_dict()
+    assert d["diagnosis"]["verdict"] == "unexplained"
+    if fitted:
         assert learner.problem.effects == (("torque_scale", {"scale": 2.1}),)
-        assert learner.problem.slider.friction.scale == 2.1
+        assert learner.problem.slider.friction.scale == 2.1 and d["effect"] == "torque_scale"
     else:
-        assert learner.problem is learner.nominal and learner.problem.effects == ()
+        assert learner.problem is learner.nominal and learner.problem.effects == () and d["effect"] == "nominal"
 
 
 def test_the_command_writes_its_report(tmp_path, capsys):

@@ -11,9 +11,11 @@ with ``budget`` taps per goal. Three **arms** tap the same worlds (common random
   once ``min_taps`` taps are filmed and then after every ``every`` more, the taps so far are
   written in the diagnosis's experiment format (the tap as commanded, its contact from the
   *observed* rest pose: the robot's knowledge, not the truth), diagnosed
-  (:func:`~taptraj.diagnosis.diagnose.diagnose`), and the planner re-plans from then on with the
-  nominal blocks plus the effect(s) identified (:func:`~taptraj.diagnosis.model_file.calibration_of`);
-  ``none`` and ``unexplained`` keep the nominal model;
+  (:func:`~taptraj.diagnosis.diagnose.diagnose`); the diagnosis's candidates (the effect or pair it
+  names, its best-ranked effects) are fitted to the taps' outcomes (:mod:`taptraj.adaptation.outcomes`:
+  each commanded tap through the impact model, its rest pose against the observed one), and the
+  planner re-plans from then on with the nominal blocks plus the best candidate that predicts
+  held-out taps significantly better than the nominal model; when none does, the nominal model;
 * ``oracle`` plans with the world's systematic effects (the ``plant.effects`` block) from the start.
 
 The **one-tap prediction error** of a tap is how far the arm's model in use, firing the tap's
@@ -33,6 +35,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from taptraj.adaptation.outcomes import OutcomeFit, fit_outcomes, outcome_of_film
 from taptraj.diagnosis.diagnose import DiagnoseSettings, Verdict, diagnose
 from taptraj.diagnosis.experiment import MIN_TRIALS, load_experiment
 from taptraj.diagnosis.model_file import MODEL_BLOCKS, Calibration, calibration_of
@@ -49,6 +52,8 @@ from taptraj.problem import Problem, problem_from_dict
 ARMS = ("nominal", "adapted", "oracle")
 #: taps that turned less than this (rad) are left out of the rotation error in %
 MIN_ROTATION = math.radians(0.5)
+#: the diagnosis's best-ranked effects fitted to the taps' outcomes (besides the one it names)
+CANDIDATES = 2
 
 
 @dataclass(frozen=True)
@@ -83,19 +88,34 @@ class AdaptSettings:
 
 @dataclass(frozen=True)
 class Identified:
-    """One diagnosis of an adapted trial: after ``after_taps`` filmed taps, its :class:`Calibration`
-    (``usable`` taps: those the diagnosis could measure)."""
+    """One calibration of an adapted trial: after ``after_taps`` filmed taps, the diagnosis's
+    :class:`Calibration` (``used`` taps: those the diagnosis could measure) and the
+    :class:`~taptraj.adaptation.outcomes.OutcomeFit` planned with from then on (None: the nominal
+    model; ``fits`` every candidate fitted to the taps' outcomes)."""
 
     trial: int
     after_taps: int
     calibration: Calibration
     used: int
+    model: OutcomeFit | None = None
+    fits: tuple = ()
+
+    @property
+    def effects(self) -> tuple[str, ...]:
+        """The effects planned with (empty: the nominal model)."""
+        return self.model.names if self.model is not None else ()
 
     def to_dict(self) -> dict:
-        c = self.calibration
-        return {"trial": self.trial, "after_taps": self.after_taps, "verdict": c.verdict.value,
-                "effect": "+".join(c.effects) if c.effects else c.verdict.value,
-                "params": {n: c.params[n] for n in c.effects}, "sigma": {n: c.sigmas[n] for n in c.effects},
+        c, m = self.calibration, self.model
+        return {"trial": self.trial, "after_taps": self.after_taps,
+                "effect": "+".join(m.names) if m is not None else "nominal",
+                "params": {n: v for n, v in m.pairs} if m is not None else {},
+                "sigma": m.sigma if m is not None else {},
+                "diagnosis": {"verdict": c.verdict.value, "effect": "+".join(c.effects) if c.effects else c.verdict.value,
+                              "params": {n: c.params[n] for n in c.effects}, "sigma": {n: c.sigmas[n] for n in c.effects}},
+                "outcome_fits": [{"effect": "+".join(f.names), "params": {n: v for n, v in f.pairs},
+                                  "heldout_error": f.cost, "nominal_heldout_error": f.nominal_cost, "z": f.z,
+                                  "accepted": f.accepted} for f in self.fits],
                 "taps_used": self.used}
 
 
@@ -196,6 +216,7 @@ class Learner:
         self.nominal = model_problem(setup, []) if setup.problem.effects else setup.problem
         self.problem = model_problem(setup, oracle_pairs(setup)) if arm == "oracle" else self.nominal
         self.films: list = []
+        self.outcomes: list = []
         # the video camera: the overhead camera's noise, tracked to sub-pixel (no rounding: a rounded
         # still scene has no frame-to-frame scatter, which the diagnosis's noise estimate reads as none)
         self.video = Camera(setup.camera.model_copy(update={"position_resolution": 0.0, "heading_resolution": 0.0}))
@@ -219,6 +240,7 @@ class Learner:
         except TaptrajError:  # the observed pose puts the command off the object: nothing to diagnose
             return
         self.films.append((t, poses, tap))
+        self.outcomes.append(outcome_of_film(command, t, poses, t_tap, self.settings.tail))
 
     def due(self) -> bool:
         s = self.settings
@@ -239,12 +261,22 @@ class Learner:
                 return
         self._last = n
         cal = calibration_of(d)
-        self.identified.append(Identified(self.index, n, cal, d.trials))
-        pairs = cal.pairs() if cal.verdict is Verdict.NAMED else []
+        best, fits = fit_outcomes(self.nominal, self.outcomes, candidates(d, cal))
+        self.identified.append(Identified(self.index, n, cal, d.trials, best, tuple(fits)))
         try:
-            self.problem = model_problem(self.setup, pairs) if pairs else self.nominal
+            self.problem = model_problem(self.setup, best.pairs) if best is not None else self.nominal
         except TaptrajError:  # a fitted value the model cannot take: keep the nominal model
             self.problem = self.nominal
+
+
+def candidates(d, cal: Calibration, ranked: int = CANDIDATES) -> list[tuple[tuple[str, ...], dict]]:
+    """The effects to fit to the taps' outcomes, each ``(names, start values)``: the diagnosis's
+    named effect or pair, then its ``ranked`` best-ranked single effects (whatever its verdict)."""
+    out = [(tuple(cal.effects), cal.params)] if cal.effects else []
+    for c in d.ranking[:ranked]:
+        if len(c.effects) == 1 and all(c.effects != names for names, _ in out):
+            out.append((tuple(c.effects), {c.effects[0]: dict(c.params)}))
+    return out
 
 
 class LearningPolicy:
