@@ -188,3 +188,39 @@ def test_a_world_without_effects_is_refused(tmp_path, capsys):
     p.write_text(yaml.safe_dump(doc))
     assert main(["experiment", "adapt", str(p), "--out", str(tmp_path / "o")]) == 2
     assert "plant.effects: empty" in capsys.readouterr().err and not (tmp_path / "o").exists()
+
+
+MUJOCO = ROOT / "problems" / "adapt_mujoco.yaml"
+
+
+def test_the_mujoco_world_slides_a_head_on_tap_straight_and_films_it():
+    pytest.importorskip("mujoco")
+    from taptraj.adaptation.mujoco_world import MujocoPlant
+
+    s = setup_from_dict(read_yaml(MUJOCO), str(MUJOCO))
+    s = replace(s, plant=s.plant.model_copy(update={"scatter": s.plant.scatter.model_copy(
+        update={"mu": 0.0, "device_position": 0.0, "device_heading": 0.0})}))
+    world = MujocoPlant(s)
+    slow, fast = (world.execute(Command(np.array([-0.07, 0.0, 0.0]), u), np.zeros(3), np.random.default_rng(0),
+                                keep_slide=True) for u in (0.2, 0.4))
+    for ex in (slow, fast):  # through the centre: straight along +x, no turn
+        assert ex.final_pose[0] > 1e-3 and abs(ex.final_pose[1]) < 1e-2 * ex.final_pose[0]
+        assert abs(ex.final_pose[2]) < math.radians(0.5)
+        assert 0 < ex.stop_time < 1 and np.allclose(ex.slide.sample([ex.stop_time + 1]).pose[0], ex.final_pose)
+    # a slide's length grows with the square of the speed (Coulomb friction; MuJoCo's impact about linear)
+    assert 2.5 < fast.final_pose[0] / slow.final_pose[0] < 5.5
+
+
+def test_the_mujoco_engine_takes_no_effects_and_only_adapt_runs_it(tmp_path, capsys):
+    doc = read_yaml(MUJOCO)
+    s = setup_from_dict(doc, str(MUJOCO))
+    assert s.plant.engine == "mujoco" and s.plant.effects == []
+    with pytest.raises(Exception, match="plant.engine: mujoco: only `taptraj experiment adapt`"):
+        s.make_plant()
+    doc["plant"]["effects"] = [{"name": "torque_scale", "values": {"scale": 2.0}}]
+    p = tmp_path / "bad.yaml"
+    p.write_text(yaml.safe_dump(doc))
+    assert main(["experiment", "adapt", str(p), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "the mujoco engine's world is MuJoCo's contact model" in err and len(err.strip().splitlines()) == 1
+    assert loop.arms_of(s) == ("nominal", "adapted")

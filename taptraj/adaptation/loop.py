@@ -35,6 +35,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from taptraj.adaptation.mujoco_world import make_world
 from taptraj.adaptation.outcomes import OutcomeFit, fit_outcomes, outcome_of_film
 from taptraj.diagnosis.diagnose import DiagnoseSettings, Verdict, diagnose
 from taptraj.diagnosis.experiment import MIN_TRIALS, load_experiment
@@ -54,6 +55,8 @@ ARMS = ("nominal", "adapted", "oracle")
 MIN_ROTATION = math.radians(0.5)
 #: the diagnosis's best-ranked effects fitted to the taps' outcomes (besides the one it names)
 CANDIDATES = 2
+#: the diagnosis's bootstrap replicates in the loop (it hands candidates over; the outcome fit decides)
+REPLICATES = 8
 
 
 @dataclass(frozen=True)
@@ -161,6 +164,11 @@ def model_problem(setup: Setup, pairs) -> Problem:
     return problem_from_dict(doc, setup.source)
 
 
+def arms_of(setup: Setup) -> tuple[str, ...]:
+    """The arms a world has: no oracle in MuJoCo's (no catalogue model is its truth)."""
+    return ARMS if setup.plant.engine == "taptraj" else ("nominal", "adapted")
+
+
 def oracle_pairs(setup: Setup) -> list[tuple[str, dict]]:
     """The world's systematic effects (``plant.effects``)."""
     return [(e.name, dict(e.values)) for e in setup.plant.effects]
@@ -256,6 +264,7 @@ class Learner:
             try:
                 exp = load_experiment(tmp, skip_bad=True)
                 d = diagnose(exp, DiagnoseSettings(folds=s.folds, seed=s.seed, workers=1, skip_bad=True, screen=2,
+                                                   replicates=REPLICATES,
                                                    mu_scatter=max(self.setup.plant.scatter.mu, 0.01)))
             except TaptrajError:  # too few measurable taps yet: keep the model in use, try after the next tap
                 return
@@ -271,11 +280,16 @@ class Learner:
 
 def candidates(d, cal: Calibration, ranked: int = CANDIDATES) -> list[tuple[tuple[str, ...], dict]]:
     """The effects to fit to the taps' outcomes, each ``(names, start values)``: the diagnosis's
-    named effect or pair, then its ``ranked`` best-ranked single effects (whatever its verdict)."""
+    named effect or pair, then its ``ranked`` best-ranked single effects (whatever its verdict) and,
+    when it names none, the best two of them as a pair."""
     out = [(tuple(cal.effects), cal.params)] if cal.effects else []
-    for c in d.ranking[:ranked]:
-        if len(c.effects) == 1 and all(c.effects != names for names, _ in out):
+    singles = [c for c in d.ranking[:ranked] if len(c.effects) == 1]
+    for c in singles:
+        if all(c.effects != names for names, _ in out):
             out.append((tuple(c.effects), {c.effects[0]: dict(c.params)}))
+    if not cal.effects and len(singles) >= 2:  # nothing named: the two best-ranked together, too
+        a, b = singles[:2]
+        out.append(((a.effects[0], b.effects[0]), {a.effects[0]: dict(a.params), b.effects[0]: dict(b.params)}))
     return out
 
 
@@ -343,7 +357,7 @@ def run_adaptive_trial(setup: Setup, settings: AdaptSettings, arm: str, index: i
     def film_rng(k):
         return np.random.default_rng(np.random.SeedSequence(settings.seed, spawn_key=(index, 1, k)))
 
-    plant = FilmedPlant(setup.make_plant(), learner, film_rng)
+    plant = FilmedPlant(make_world(setup), learner, film_rng)
     camera = ObservingCamera(Camera(setup.camera), plant)
     budget = settings.budget or setup.problem.max_taps
     pose = setup.problem.start.copy()
@@ -381,16 +395,21 @@ class AdaptResult:
     settings: AdaptSettings
     runs: dict = field(default_factory=dict)
 
+    @property
+    def arms(self) -> tuple[str, ...]:
+        return tuple(a for a in ARMS if a in self.runs)
+
 
 def run_adapt(setup: Setup, document: dict, settings: AdaptSettings, workers: int = 1, progress=None) -> AdaptResult:
     """Run every arm's trials (``document`` the experiment file's mapping, world blocks included)."""
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
-    if not setup.plant.effects:
+    if not setup.plant.effects and setup.plant.engine == "taptraj":
         raise TaptrajError(f"{setup.source}: plant.effects: empty; the adaptive experiment needs a world "
                            "with effects the planner does not know")
-    jobs = [AdaptJob(document, setup.source, settings, arm, i) for i in range(settings.trials) for arm in ARMS]
-    out: dict = {arm: [None] * settings.trials for arm in ARMS}
+    arms = arms_of(setup)
+    jobs = [AdaptJob(document, setup.source, settings, arm, i) for i in range(settings.trials) for arm in arms]
+    out: dict = {arm: [None] * settings.trials for arm in arms}
     if workers <= 1:
         for done, job in enumerate(jobs, 1):
             out[job.arm][job.index] = run_job(job)

@@ -24,11 +24,13 @@ from pathlib import Path
 import numpy as np
 
 from taptraj.adaptation.loop import ARMS, AdaptResult
+from taptraj.diagnosis.experiment import MIN_TRIALS
 from taptraj.experiments.record import log_trial
 from taptraj.plotting import tight_layout
 
-#: the targets' window: taps made after at least this many observed taps
-AFTER = 10
+#: the targets' window: taps made after at least this many observed taps (the first diagnosis's
+#: :data:`~taptraj.diagnosis.experiment.MIN_TRIALS`: "after at most 10 observed taps")
+AFTER = MIN_TRIALS
 FILES = ("report.md", "results.json", "prediction_error.png")
 
 
@@ -75,21 +77,25 @@ def summarize_arm(arm: str, trials) -> ArmSummary:
 
 
 def summaries(result: AdaptResult) -> dict[str, ArmSummary]:
-    return {arm: summarize_arm(arm, result.runs[arm]) for arm in ARMS}
+    return {arm: summarize_arm(arm, result.runs[arm]) for arm in result.arms}
 
 
 def targets(s: dict[str, ArmSummary]) -> dict:
     """The issue's targets, as measured: the adapted arm's errors after :data:`AFTER` observed taps
-    against the oracle's (whose model never changes: all its taps), and its taps on the last goal
-    against the oracle's."""
-    a, o = s["adapted"], s["oracle"]
+    against the oracle's (whose model never changes: all its taps) and against the nominal arm's
+    (after as many taps), and its taps on the last goal against the oracle's (NaN without an oracle)."""
+    a, n = s["adapted"], s["nominal"]
+    o = s.get("oracle")
 
     def ratio(x, y):
         return x / y if y and math.isfinite(y) and y > 0 and math.isfinite(x) else math.nan
 
-    return {"position_error_ratio": ratio(a.after["position"], o.overall["position"]),
-            "rotation_error_ratio": ratio(a.after["rotation"], o.overall["rotation"]),
-            "taps_ratio_last_goal": ratio(a.taps_by_goal[-1], o.taps_by_goal[-1])}
+    nan = math.nan
+    return {"position_error_ratio": ratio(a.after["position"], o.overall["position"]) if o else nan,
+            "rotation_error_ratio": ratio(a.after["rotation"], o.overall["rotation"]) if o else nan,
+            "taps_ratio_last_goal": ratio(a.taps_by_goal[-1], o.taps_by_goal[-1]) if o else nan,
+            "position_error_vs_nominal": ratio(a.after["position"], n.after["position"]),
+            "rotation_error_vs_nominal": ratio(a.after["rotation"], n.after["rotation"])}
 
 
 def _finite(obj):
@@ -106,10 +112,11 @@ def _finite(obj):
 def to_dict(result: AdaptResult) -> dict:
     """The ``results.json`` mapping (see the module docstring; no tap to average is null)."""
     s = summaries(result)
-    return _finite({"adaptation": {arm: s[arm].to_dict() for arm in ARMS},
+    return _finite({"adaptation": {arm: s[arm].to_dict() for arm in result.arms},
             "identified": [i.to_dict() for t in result.runs["adapted"] for i in t.identified],
             "settings": result.settings.to_dict(), "targets": targets(s),
-            "world": {"effects": [{"name": e.name, "values": dict(e.values)} for e in result.setup.plant.effects]}})
+            "world": {"engine": result.setup.plant.engine,
+                      "effects": [{"name": e.name, "values": dict(e.values)} for e in result.setup.plant.effects]}})
 
 
 def _f(x: float, fmt: str = ".1f") -> str:
@@ -119,7 +126,8 @@ def _f(x: float, fmt: str = ".1f") -> str:
 def report_text(result: AdaptResult, command: str = "") -> str:
     s = summaries(result)
     st = result.settings
-    world = ", ".join(f"{e.name} {dict(e.values)}" for e in result.setup.plant.effects)
+    world = ("MuJoCo's contact model" if result.setup.plant.engine == "mujoco"
+             else ", ".join(f"{e.name} {dict(e.values)}" for e in result.setup.plant.effects))
     ids = [i for t in result.runs["adapted"] for i in t.identified]
     lines = [f"# Adaptation: {result.setup.source}", "",
              f"{st.trials} trials per arm (seed {st.seed}), {st.goals} goals each (budget {st.budget or 'max_taps'} "
@@ -129,7 +137,7 @@ def report_text(result: AdaptResult, command: str = "") -> str:
              "true rest pose, against the world (% of the true translation and rotation).", "",
              f"| arm | success (goals) | taps per goal | taps, goal by goal | position error: all taps, after {AFTER} "
              f"| rotation error: all taps, after {AFTER} |", "|---|---|---|---|---|---|"]
-    for arm in ARMS:
+    for arm in result.arms:
         a = s[arm]
         lines.append(f"| {arm} | {100 * a.success_rate:.0f}% of {a.goals} | {a.taps_mean:.2f} | "
                      f"{' / '.join(f'{x:.2f}' for x in a.taps_by_goal)} | {_f(a.overall['position'])}%, "
@@ -137,22 +145,29 @@ def report_text(result: AdaptResult, command: str = "") -> str:
     t = targets(s)
     lines += ["", f"Adapted (after {AFTER} observed taps) against oracle (all taps): position error "
               f"x{_f(t['position_error_ratio'], '.2f')}, rotation error x{_f(t['rotation_error_ratio'], '.2f')}; taps "
-              f"on the last goal x{_f(t['taps_ratio_last_goal'], '.2f')}.", ""]
+              f"on the last goal x{_f(t['taps_ratio_last_goal'], '.2f')}. Against nominal (after {AFTER}): position "
+              f"error x{_f(t['position_error_vs_nominal'], '.2f')}, rotation error "
+              f"x{_f(t['rotation_error_vs_nominal'], '.2f')}.", ""]
     if ids:
-        lines += ["## What the diagnoses found", "", "| after taps | diagnoses | verdicts | mean fitted values |",
-                  "|---|---|---|---|"]
+        lines += ["## What the diagnoses found, and the model planned with", "",
+                  "| after taps | calibrations | diagnosis verdicts | planned with | mean fitted values |",
+                  "|---|---|---|---|---|"]
         for n in sorted({i.after_taps for i in ids}):
             at = [i for i in ids if i.after_taps == n]
-            verdicts = {}
+            verdicts: dict = {}
+            used: dict = {}
             values: dict = {}
             for i in at:
                 key = "+".join(i.calibration.effects) or i.calibration.verdict.value
                 verdicts[key] = verdicts.get(key, 0) + 1
-                for e in i.calibration.effects:
-                    for p, v in i.calibration.params[e].items():
-                        values.setdefault(f"{e}.{p}", []).append(v)
+                name = "+".join(i.effects) or "nominal"
+                used[name] = used.get(name, 0) + 1
+                for e, vals in (i.model.pairs if i.model is not None else ()):
+                    for q, v in vals.items():
+                        values.setdefault(f"{e}.{q}", []).append(v)
             vs = ", ".join(f"{k} {np.mean(v):.3g} (sd {np.std(v):.2g})" for k, v in values.items()) or "-"
-            lines.append(f"| {n} | {len(at)} | {', '.join(f'{k} {c}' for k, c in verdicts.items())} | {vs} |")
+            lines.append(f"| {n} | {len(at)} | {', '.join(f'{k} {c}' for k, c in verdicts.items())} | "
+                         f"{', '.join(f'{k} {c}' for k, c in used.items())} | {vs} |")
         lines.append("")
     lines += ["![prediction error against taps observed](prediction_error.png)", ""]
     if command:
@@ -170,10 +185,11 @@ def prediction_figure(result: AdaptResult, path: Path) -> None:
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.4))
     for ax, key, title in zip(axes, ("position", "rotation"), ("position error (% of translation)",
                                                                 "rotation error (% of rotation)")):
-        for arm, style in zip(ARMS, ("-o", "-s", "--^")):
+        for arm, style in zip(result.arms, ("-o", "-s", "--^")):
             c = [q for q in s[arm].prediction_error if math.isfinite(q[key])]  # (taps that moved or turned)
             line, = ax.plot([q["taps_observed"] for q in c], [q[key] for q in c], style, ms=3, label=arm)
-        ax.axhline(s["oracle"].overall[key], color=line.get_color(), lw=0.8, ls=":")  # the oracle's level, all taps
+        if "oracle" in s:  # the oracle's level, all taps
+            ax.axhline(s["oracle"].overall[key], color=line.get_color(), lw=0.8, ls=":")
         ax.axvline(result.settings.min_taps, color="0.7", lw=0.8)  # the first diagnosis
         ax.set_xlabel("taps observed")
         ax.set_title(title, fontsize=10)
@@ -199,7 +215,7 @@ def log_adaptation(rec, result: AdaptResult, text: str) -> None:
     p = result.setup.problem
     rec.log_object(p.slider.body)
     rec.set_cspace_axis(math.atan2(p.goal[1] - p.start[1], p.goal[0] - p.start[0]), p.start[:2])
-    for arm in ARMS:
+    for arm in result.arms:
         for t in result.runs[arm]:
             for g, goal_trial in enumerate(t.goals):
                 name = f"adapt_goal{g}"
@@ -209,5 +225,5 @@ def log_adaptation(rec, result: AdaptResult, text: str) -> None:
     s = summaries(result)
     values = {arm: {"success_rate": s[arm].success_rate, "taps_mean": s[arm].taps_mean,
                     "position_error_after": s[arm].after["position"], "rotation_error_after": s[arm].after["rotation"]}
-              for arm in ARMS}
+              for arm in result.arms}
     rec.log_experiment_results("adapt", values, text)

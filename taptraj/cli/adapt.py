@@ -37,7 +37,7 @@ def register(kinds, common, trials_cap: int, budget_cap: int, bar) -> None:
 
 
 def run(args: argparse.Namespace, bar) -> int:
-    from taptraj.adaptation.loop import ARMS, AdaptSettings, run_adapt
+    from taptraj.adaptation.loop import AdaptSettings, run_adapt
     from taptraj.adaptation.report import AFTER, log_adaptation, report_text, summaries, targets, to_dict, write_report
     from taptraj.cli.experiment import _command, _out_dir
     from taptraj.config import read_yaml
@@ -68,13 +68,13 @@ def run(args: argparse.Namespace, bar) -> int:
     s = summaries(result)
     print(f"{'arm':9s} {'success':>8s} {'taps/goal':>10s} {'last goal':>10s} {'pos err':>8s} {f'>={AFTER}':>6s} "
           f"{'rot err':>8s} {f'>={AFTER}':>6s}")
-    for arm in ARMS:
+    for arm in result.arms:
         a = s[arm]
         print(f"{arm:9s} {100 * a.success_rate:7.0f}% {a.taps_mean:10.2f} {a.taps_by_goal[-1]:10.2f} "
               f"{a.overall['position']:7.1f}% {a.after['position']:5.1f}% {a.overall['rotation']:7.1f}% "
               f"{a.after['rotation']:5.1f}%")
     t = targets(s)
-    print("adapted/oracle  " + ", ".join(f"{k} {v:.2f}" for k, v in t.items() if math.isfinite(v)))
+    print("targets  " + ", ".join(f"{k} {v:.2f}" for k, v in t.items() if math.isfinite(v)))
     print(f"wrote        {', '.join(str(p) for p in written)}")
     if recording_note(args):
         print(recording_note(args))

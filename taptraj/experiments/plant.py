@@ -31,9 +31,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
+from typing import Literal
 
 import numpy as np
-from pydantic import Field, field_validator
+from pydantic import Field, field_validator, model_validator
 
 from taptraj.config import Block, EffectSpec, Real, angle_field, effect_pairs
 from taptraj.errors import ConfigError, InfeasibleError
@@ -71,6 +72,18 @@ class PlantSpec(Block):
                                       description="systematic model error: catalogue effects with values")
     scatter: ScatterSpec = Field(default_factory=ScatterSpec)
     rtol: float = Field(1e-6, gt=0, le=1e-4, description="relative tolerance of the world's slides")
+    engine: Literal["taptraj", "mujoco"] = Field(
+        "taptraj", description="the world's physics: taptraj's forward model with the effects, or MuJoCo's contact "
+        "model (experiment adapt only; no effects: the gap is MuJoCo's own)")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _mujoco_has_no_effects(cls, data):
+        if isinstance(data, dict) and data.get("engine") == "mujoco":
+            if data.get("effects"):
+                raise ValueError("effects: the mujoco engine's world is MuJoCo's contact model: list no effects")
+            data = {**data, "effects": []}
+        return data
 
     @classmethod
     def ideal(cls) -> "PlantSpec":

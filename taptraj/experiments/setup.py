@@ -61,6 +61,9 @@ class Setup:
     def make_plant(self) -> Plant:
         """The world: the nominal blocks (the document without its ``effects:``) with the
         plant's effects and scatter."""
+        if self.plant.engine != "taptraj":
+            raise ConfigError(f"{self.source}: plant.engine: {self.plant.engine}: only `taptraj experiment adapt` "
+                              "runs this world")
         nominal = self.problem
         if nominal.effects:
             nominal = problem_from_dict({k: v for k, v in self.document.items() if k != "effects"}, self.source)
