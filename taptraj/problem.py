@@ -39,6 +39,7 @@ from taptraj.config import (Block, EffectSpec, ObjectSpec, StrikerSpec, SurfaceS
                             build_body, build_device, check_keys, dataclass_block, read_yaml, validate)
 from taptraj.errors import ConfigError
 from taptraj.model.device import TappingDevice
+from taptraj.model.shapes import Polygon
 from taptraj.geometry import wrap_angle
 from taptraj.model.slider import Slider
 
@@ -364,25 +365,46 @@ def _collocatable(law) -> bool:
     return True
 
 
+def _accepts(kind: PlannerKind, slider: Slider) -> bool:
+    """Whether planner ``kind`` can plan on ``slider`` (its friction law and body). The NLP kinds
+    collocate the law; the cone planners of a disk (``exact``, ``conservative``, ``multitap``) need
+    its slides straight and scaling with s0^2 (an axisymmetric, homogeneous law about the centre);
+    a polygon's ``exact`` and ``conservative`` integrate any law (``multitap``: disks only)."""
+    law = slider.friction
+    if kind in COLLOCATING:
+        return _collocatable(law)
+    if isinstance(slider.body.footprint, Polygon):
+        return kind is not PlannerKind.MULTITAP
+    return bool(law.axisymmetric and law.homogeneous)
+
+
 def check_planner(problem: Problem, kind: PlannerKind | str | None = None) -> None:
     """ConfigError (one line) if planner ``kind`` (default the problem's) cannot plan on the
-    problem's ``effects:``: the NLP kinds refuse an effect whose friction law they cannot collocate
-    (not homogeneous, heading-dependent, or without a CasADi form), naming it and the kinds that
-    accept it."""
+    problem's ``effects:`` (:func:`_accepts`, each effect alone on the nominal model), naming the
+    first such effect and the planner kinds that accept it on this object (or that none does:
+    then ``slide``, ``inverse``, ``tap`` and ``cone`` still take it)."""
     kind = problem.kind if kind is None else planner_kind(kind)
-    if kind not in COLLOCATING or not problem.effects:
+    if not problem.effects:
         return
     from taptraj.model.effects import Change, Model, effect
 
     s = problem.slider
-    base = Model(Slider(s.body, s.mu, s.torque_scale, s.g))  # (a com_offset's body, its nominal law)
+    base = Model(Slider(s.body, s.mu, s.torque_scale, s.g))  # the nominal law (a com_offset's body moves)
     for name, values in problem.effects:
         e = effect(name)
-        if e.change is Change.LAW and not _collocatable(e.apply(base, values).slider.friction):
-            others = ", ".join(k.value for k in PlannerKind if k not in COLLOCATING)
-            raise ConfigError(f"{problem.source}: effects: {name}: planner {kind.value!r} cannot collocate this "
-                              f"effect's friction law (not homogeneous, heading-dependent or numeric only); "
-                              f"the planner kinds that accept it: {others}")
+        if e.change not in (Change.LAW, Change.BODY):
+            continue
+        changed = e.apply(base, values).slider
+        if _accepts(kind, changed):
+            continue
+        others = [k.value for k in PlannerKind if _accepts(k, changed)]
+        what = (f"planner {kind.value!r} cannot collocate this effect's friction law (not homogeneous, "
+                "heading-dependent or numeric only)" if kind in COLLOCATING else
+                f"planner {kind.value!r} plans a {type(s.body.footprint).__name__.lower()} on straight slides "
+                "that scale with s0^2, which this effect breaks")
+        accept = (f"the planner kinds that accept it: {', '.join(others)}" if others else
+                  "no planner kind accepts it on this object (slide, inverse, tap and cone do)")
+        raise ConfigError(f"{problem.source}: effects: {name}: {what}; {accept}")
 
 
 def planner_kind(kind: PlannerKind | str) -> PlannerKind:

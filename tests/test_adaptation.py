@@ -140,9 +140,9 @@ def test_the_learner_plans_on_what_the_outcome_fit_accepts(setup, monkeypatch, f
     seen = []
     fit = OutcomeFit((("torque_scale", {"scale": 2.1}),), {"torque_scale": {"scale": 0.1}}, 0.01, 0.1, 5.0)
 
-    def fake_fit(nominal, outcomes, candidates):
+    def fake_fit(nominal, outcomes, candidates, usable):
         seen.append(candidates)
-        return (fit if fitted else None), [fit]
+        return (fit if fitted and usable(fit) else None), [fit]
 
     monkeypatch.setattr(loop, "fit_outcomes", fake_fit)
     learner = Learner(setup, AdaptSettings(min_taps=6, every=3), "adapted", 0)

@@ -1,6 +1,7 @@
 """The ``effects:`` block of problem files: every command's models carry it, the NLP refuses what it
 cannot collocate, the plant of an experiment acts on the nominal blocks."""
 
+import json
 import math
 from pathlib import Path
 
@@ -79,17 +80,35 @@ def test_bad_effects_are_one_line_errors_naming_the_key(tmp_path):
 
 
 def test_the_nlp_refuses_what_it_cannot_collocate_and_names_who_accepts_it(tmp_path):
+    square = yaml.safe_load((ROOT / "problems/square_positioning.yaml").read_text())
     for name, values in (("velocity_friction", {"beta": 1.0}), ("load_transfer", {"com_height": 0.02}),
                          ("anisotropic_friction", {"eps_c": 0.2})):
-        p = load_problem(_write(tmp_path, f"{name}.yaml", _paper(effects=[{"name": name, "values": values}])))
+        p = load_problem(_write(tmp_path, f"{name}.yaml", {**square, "effects": [{"name": name, "values": values}]}))
         check_planner(p, "exact")
-        with pytest.raises(ConfigError, match=rf"effects: {name}: planner 'nlp' .*accept it: exact, conservative, multitap"):
+        check_planner(p, "conservative")
+        with pytest.raises(ConfigError, match=rf"effects: {name}: planner 'nlp' .*accept it: exact, conservative$"):
             check_planner(p, "nlp")
     for name, values in (("torque_scale", {"scale": 2.0}), ("pressure_distribution", {"rim": 0.5}),
                          ("impact_restitution", {"restitution": 0.7}), ("com_offset", {"dx": 0.005})):
         p = load_problem(_write(tmp_path, f"{name}.yaml", _paper(effects=[{"name": name, "values": values}])))
         check_planner(p, "nlp")
         check_planner(p, "robust_nlp")
+
+
+@pytest.mark.parametrize("name, values, accepted", [
+    ("velocity_friction", {"beta": 1.0}, ()), ("load_transfer", {"com_height": 0.02}, ()),
+    ("anisotropic_friction", {"eps_c": 0.2}, ()), ("com_offset", {"dx": 0.005}, ("nlp", "robust_nlp"))])
+def test_a_disks_cone_planners_refuse_curved_or_unscaled_slides_in_one_line(tmp_path, name, values, accepted):
+    # a disk's exact, conservative and multitap planners read one reachable cone off straight slides
+    # that scale with s0^2: an effect that bends them (or breaks the scaling) is refused by name
+    p = load_problem(_write(tmp_path, f"{name}.yaml", _paper(effects=[{"name": name, "values": values}])))
+    tail = (f"the planner kinds that accept it: {', '.join(accepted)}$" if accepted
+            else r"no planner kind accepts it on this object \(slide, inverse, tap and cone do\)$")
+    for kind in ("exact", "conservative", "multitap", *(k for k in ("nlp", "robust_nlp") if k not in accepted)):
+        with pytest.raises(ConfigError, match=rf"effects: {name}: planner '{kind}' .*; {tail}"):
+            check_planner(p, kind)
+    for kind in accepted:
+        check_planner(p, kind)
 
 
 def test_pressure_distribution_law_has_the_same_casadi_form():
@@ -114,3 +133,61 @@ def test_the_plant_acts_on_the_nominal_blocks_not_the_planners_effects(tmp_path)
     assert setup.problem.slider.law is not None and plant.model.slider.law is None
     assert plant.model.slider.torque_scale == 2.17
     assert math.isclose(setup.problem.slider.torque_scale, 2.17)
+
+
+#: one value of each catalogue effect, away from its nominal one
+EFFECTS = {"support_friction": {"mu_ratio": 1.3}, "torque_scale": {"scale": 1.5}, "pressure_distribution": {"rim": 0.5},
+           "load_transfer": {"com_height": 0.02}, "velocity_friction": {"beta": 1.0},
+           "anisotropic_friction": {"eps_c": 0.2}, "com_offset": {"dx": 0.005}, "impact_friction": {"mu": 0.3},
+           "impact_restitution": {"restitution": 0.7}}
+
+
+def _run(capsys, *argv) -> tuple[int, dict | None, str]:
+    from taptraj.cli import main
+
+    code = main([*map(str, argv)])
+    out, err = capsys.readouterr()
+    return code, (json.loads(out) if code == 0 and out.strip().startswith("{") else None), err
+
+
+def test_the_catalogue_is_the_table_above():
+    from taptraj.model.effects import CATALOGUE
+
+    assert set(EFFECTS) == set(CATALOGUE)
+
+
+@pytest.mark.parametrize("name", sorted(EFFECTS))
+def test_every_command_takes_every_catalogue_effect(tmp_path, capsys, name):
+    """slide, inverse, tap, cone, solve and experiment on the paper's disk with one effect: each
+    either runs on the extended model or refuses in one line naming the effect (exit 2)."""
+    from taptraj.model.effects import CATALOGUE, Stage
+
+    doc = _paper(effects=[{"name": name, "values": EFFECTS[name]}])
+    f, nominal = _write(tmp_path, "e.yaml", doc), _write(tmp_path, "n.yaml", _paper())
+    slide = ("slide", "--v0", 0.3, 0.05, "--omega0", 3, "--json")
+    code, got, _ = _run(capsys, *slide, f)
+    _, ref, _ = _run(capsys, *slide, nominal)
+    assert code == 0
+    moved = not np.allclose(got["final_pose"], ref["final_pose"], rtol=1e-6, atol=1e-9)
+    assert moved == (CATALOGUE[name].stage is not Stage.IMPACT)  # the slide uses the effect, and only a slide's
+    code, got, err = _run(capsys, "inverse", f, "--distance", 0.01, "--rotation", "3deg", "--json")
+    assert code == 0, err
+    code, got, err = _run(capsys, "tap", f, "--move", 0.005, 0, "1deg", "--json")
+    assert code == 0, err
+    assert np.allclose(got["verified_pose"], [0.005, 0, math.radians(1)], atol=2e-4)  # the verifier agrees
+    code, _, err = _run(capsys, "cone", f, "--json")
+    assert code == 0, err
+    try:
+        check_planner(load_problem(f), "exact")
+        plannable = True
+    except ConfigError as e:
+        plannable, refusal = False, str(e)
+    out = tmp_path / "exp"
+    for argv in (("solve", f, "--json"), ("experiment", "positioning", f, "--planners", "exact", "--trials", 1,
+                                          "--calibration-taps", 0, "--budget", 2, "--out", out, "--json")):
+        code, got, err = _run(capsys, *argv)
+        if plannable:
+            assert code == 0, err
+        else:
+            assert code == 2 and len(err.strip().splitlines()) == 1 and f"effects: {name}:" in err
+            assert refusal.split(": effects: ")[1] in err and "Traceback" not in err

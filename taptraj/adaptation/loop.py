@@ -47,7 +47,7 @@ from taptraj.experiments.plant import Plant
 from taptraj.experiments.setup import Setup, setup_from_dict
 from taptraj.model.device import first_contact, simulate_command
 from taptraj.model.shapes import rotation
-from taptraj.problem import Problem, problem_from_dict
+from taptraj.problem import Problem, check_planner, problem_from_dict
 
 #: the arms, in table order
 ARMS = ("nominal", "adapted", "oracle")
@@ -270,12 +270,19 @@ class Learner:
                 return
         self._last = n
         cal = calibration_of(d)
-        best, fits = fit_outcomes(self.nominal, self.outcomes, candidates(d, cal))
+        models: dict = {}
+
+        def usable(f) -> bool:  # a model the planner can take (its kind may refuse an effect's law)
+            try:
+                models[f] = model_problem(self.setup, f.pairs)
+                check_planner(models[f], s.planner)
+            except TaptrajError:
+                return False
+            return True
+
+        best, fits = fit_outcomes(self.nominal, self.outcomes, candidates(d, cal), usable)
         self.identified.append(Identified(self.index, n, cal, d.trials, best, tuple(fits)))
-        try:
-            self.problem = model_problem(self.setup, best.pairs) if best is not None else self.nominal
-        except TaptrajError:  # a fitted value the model cannot take: keep the nominal model
-            self.problem = self.nominal
+        self.problem = models[best] if best is not None else self.nominal
 
 
 def candidates(d, cal: Calibration, ranked: int = CANDIDATES) -> list[tuple[tuple[str, ...], dict]]:

@@ -45,7 +45,7 @@ class Outcome:
     rest: np.ndarray
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class OutcomeFit:
     """One candidate fitted to the outcomes: ``pairs`` ``(name, values)`` with every parameter,
     ``sigma`` their standard errors (same keys), ``cost`` and ``nominal_cost`` the mean
@@ -165,14 +165,15 @@ def fit_candidate(nominal, outcomes, names, start=None) -> OutcomeFit:
     return OutcomeFit(pairs_of(sol.x), sig, float(c1.mean()), float(c0.mean()), z)
 
 
-def fit_outcomes(nominal, outcomes, candidates) -> tuple[OutcomeFit | None, list[OutcomeFit]]:
+def fit_outcomes(nominal, outcomes, candidates, usable=None) -> tuple[OutcomeFit | None, list[OutcomeFit]]:
     """Fit each candidate (``(names, start)``) to the outcomes; the best accepted one by held-out
-    cost (None: keep the nominal model), and every fit."""
+    cost for which ``usable(fit)`` holds (e.g. the planner can plan on it; None: keep the nominal
+    model), and every fit."""
     fits = []
     for names, start in candidates:
         try:
             fits.append(fit_candidate(nominal, outcomes, tuple(names), start))
         except (TaptrajError, ValueError, np.linalg.LinAlgError):  # a model the fit cannot take
             continue
-    ok = [f for f in fits if f.accepted]
-    return (min(ok, key=lambda f: f.cost) if ok else None), fits
+    ok = sorted((f for f in fits if f.accepted), key=lambda f: f.cost)
+    return next((f for f in ok if usable is None or usable(f)), None), fits
