@@ -224,3 +224,18 @@ def test_the_mujoco_engine_takes_no_effects_and_only_adapt_runs_it(tmp_path, cap
     err = capsys.readouterr().err
     assert "the mujoco engine's world is MuJoCo's contact model" in err and len(err.strip().splitlines()) == 1
     assert loop.arms_of(s) == ("nominal", "adapted")
+
+
+def test_the_command_runs_the_mujoco_world_without_an_oracle(tmp_path, capsys):
+    pytest.importorskip("mujoco")
+    out = tmp_path / "out"
+    code = main(["experiment", "adapt", str(MUJOCO), "--trials", "1", "--goals", "1", "--budget", "2",
+                 "--min-taps", "1000", "--out", str(out), "--json"])
+    assert code == 0
+    r = json.loads(capsys.readouterr().out)
+    assert set(r["adaptation"]) == {"nominal", "adapted"} and r["world"]["engine"] == "mujoco"
+    assert r["targets"]["position_error_ratio"] is None and "position_error_vs_nominal" in r["targets"]
+    # the same world and the same model before any calibration: the same taps, the same errors
+    a, n = r["adaptation"]["adapted"], r["adaptation"]["nominal"]
+    assert a["prediction_error"] == n["prediction_error"] and a["taps_mean"] == n["taps_mean"]
+    assert "| oracle |" not in (out / "report.md").read_text() and (out / "prediction_error.png").stat().st_size > 0
