@@ -239,3 +239,11 @@ def test_the_command_runs_the_mujoco_world_without_an_oracle(tmp_path, capsys):
     a, n = r["adaptation"]["adapted"], r["adaptation"]["nominal"]
     assert a["prediction_error"] == n["prediction_error"] and a["taps_mean"] == n["taps_mean"]
     assert "| oracle |" not in (out / "report.md").read_text() and (out / "prediction_error.png").stat().st_size > 0
+
+
+def test_an_adapted_trial_pickles_to_the_driver(setup):
+    import pickle
+
+    t = run_adaptive_trial(setup, AdaptSettings(trials=1, goals=1, min_taps=1000), "adapted", 0)
+    assert all(tap.execution.slide is None for g in t.goals for tap in g.taps)  # filmed, then dropped
+    assert len(pickle.loads(pickle.dumps(t)).taps) == len(t.taps)

@@ -334,7 +334,7 @@ class FilmedPlant:
         ex = self.plant.execute(command, pose, rng, keep_slide=self.learner.adaptive)
         self.learner.record(command, ex, self.observed if self.observed is not None else pose,
                             self.film_rng(len(self.learner.taps)))
-        return ex
+        return replace(ex, slide=None)  # filmed: the trial keeps no slide (it would not pickle to the driver)
 
 
 class ObservingCamera:
