@@ -11,9 +11,11 @@ with ``budget`` taps per goal. Three **arms** tap the same worlds (common random
   once ``min_taps`` taps are filmed and then after every ``every`` more, the taps so far are
   written in the diagnosis's experiment format (the tap as commanded, its contact from the
   *observed* rest pose: the robot's knowledge, not the truth), diagnosed
-  (:func:`~taptraj.diagnosis.diagnose.diagnose`), and the planner re-plans from then on with the
-  nominal blocks plus the effect(s) identified (:func:`~taptraj.diagnosis.model_file.calibration_of`);
-  ``none`` and ``unexplained`` keep the nominal model;
+  (:func:`~taptraj.diagnosis.diagnose.diagnose`); the diagnosis's candidates (the effect or pair it
+  names, its best-ranked effects) are fitted to the taps' outcomes (:mod:`taptraj.adaptation.outcomes`:
+  each commanded tap through the impact model, its rest pose against the observed one), and the
+  planner re-plans from then on with the nominal blocks plus the best candidate that predicts
+  held-out taps significantly better than the nominal model; when none does, the nominal model;
 * ``oracle`` plans with the world's systematic effects (the ``plant.effects`` block) from the start.
 
 The **one-tap prediction error** of a tap is how far the arm's model in use, firing the tap's
@@ -33,6 +35,8 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from taptraj.adaptation.mujoco_world import make_world
+from taptraj.adaptation.outcomes import OutcomeFit, fit_outcomes, outcome_of_film
 from taptraj.diagnosis.diagnose import DiagnoseSettings, Verdict, diagnose
 from taptraj.diagnosis.experiment import MIN_TRIALS, load_experiment
 from taptraj.diagnosis.model_file import MODEL_BLOCKS, Calibration, calibration_of
@@ -43,12 +47,16 @@ from taptraj.experiments.plant import Plant
 from taptraj.experiments.setup import Setup, setup_from_dict
 from taptraj.model.device import first_contact, simulate_command
 from taptraj.model.shapes import rotation
-from taptraj.problem import Problem, problem_from_dict
+from taptraj.problem import Problem, check_planner, problem_from_dict
 
 #: the arms, in table order
 ARMS = ("nominal", "adapted", "oracle")
 #: taps that turned less than this (rad) are left out of the rotation error in %
 MIN_ROTATION = math.radians(0.5)
+#: the diagnosis's best-ranked effects fitted to the taps' outcomes (besides the one it names)
+CANDIDATES = 2
+#: the diagnosis's bootstrap replicates in the loop (it hands candidates over; the outcome fit decides)
+REPLICATES = 8
 
 
 @dataclass(frozen=True)
@@ -83,19 +91,34 @@ class AdaptSettings:
 
 @dataclass(frozen=True)
 class Identified:
-    """One diagnosis of an adapted trial: after ``after_taps`` filmed taps, its :class:`Calibration`
-    (``usable`` taps: those the diagnosis could measure)."""
+    """One calibration of an adapted trial: after ``after_taps`` filmed taps, the diagnosis's
+    :class:`Calibration` (``used`` taps: those the diagnosis could measure) and the
+    :class:`~taptraj.adaptation.outcomes.OutcomeFit` planned with from then on (None: the nominal
+    model; ``fits`` every candidate fitted to the taps' outcomes)."""
 
     trial: int
     after_taps: int
     calibration: Calibration
     used: int
+    model: OutcomeFit | None = None
+    fits: tuple = ()
+
+    @property
+    def effects(self) -> tuple[str, ...]:
+        """The effects planned with (empty: the nominal model)."""
+        return self.model.names if self.model is not None else ()
 
     def to_dict(self) -> dict:
-        c = self.calibration
-        return {"trial": self.trial, "after_taps": self.after_taps, "verdict": c.verdict.value,
-                "effect": "+".join(c.effects) if c.effects else c.verdict.value,
-                "params": {n: c.params[n] for n in c.effects}, "sigma": {n: c.sigmas[n] for n in c.effects},
+        c, m = self.calibration, self.model
+        return {"trial": self.trial, "after_taps": self.after_taps,
+                "effect": "+".join(m.names) if m is not None else "nominal",
+                "params": {n: v for n, v in m.pairs} if m is not None else {},
+                "sigma": m.sigma if m is not None else {},
+                "diagnosis": {"verdict": c.verdict.value, "effect": "+".join(c.effects) if c.effects else c.verdict.value,
+                              "params": {n: c.params[n] for n in c.effects}, "sigma": {n: c.sigmas[n] for n in c.effects}},
+                "outcome_fits": [{"effect": "+".join(f.names), "params": {n: v for n, v in f.pairs},
+                                  "heldout_error": f.cost, "nominal_heldout_error": f.nominal_cost, "z": f.z,
+                                  "accepted": f.accepted} for f in self.fits],
                 "taps_used": self.used}
 
 
@@ -139,6 +162,11 @@ def model_problem(setup: Setup, pairs) -> Problem:
     doc = {k: v for k, v in setup.document.items() if k != "effects"}
     doc["effects"] = [{"name": n, "values": dict(v)} for n, v in pairs]
     return problem_from_dict(doc, setup.source)
+
+
+def arms_of(setup: Setup) -> tuple[str, ...]:
+    """The arms a world has: no oracle in MuJoCo's (no catalogue model is its truth)."""
+    return ARMS if setup.plant.engine == "taptraj" else ("nominal", "adapted")
 
 
 def oracle_pairs(setup: Setup) -> list[tuple[str, dict]]:
@@ -196,6 +224,7 @@ class Learner:
         self.nominal = model_problem(setup, []) if setup.problem.effects else setup.problem
         self.problem = model_problem(setup, oracle_pairs(setup)) if arm == "oracle" else self.nominal
         self.films: list = []
+        self.outcomes: list = []
         # the video camera: the overhead camera's noise, tracked to sub-pixel (no rounding: a rounded
         # still scene has no frame-to-frame scatter, which the diagnosis's noise estimate reads as none)
         self.video = Camera(setup.camera.model_copy(update={"position_resolution": 0.0, "heading_resolution": 0.0}))
@@ -219,6 +248,7 @@ class Learner:
         except TaptrajError:  # the observed pose puts the command off the object: nothing to diagnose
             return
         self.films.append((t, poses, tap))
+        self.outcomes.append(outcome_of_film(command, t, poses, t_tap, self.settings.tail))
 
     def due(self) -> bool:
         s = self.settings
@@ -234,17 +264,40 @@ class Learner:
             try:
                 exp = load_experiment(tmp, skip_bad=True)
                 d = diagnose(exp, DiagnoseSettings(folds=s.folds, seed=s.seed, workers=1, skip_bad=True, screen=2,
+                                                   replicates=REPLICATES,
                                                    mu_scatter=max(self.setup.plant.scatter.mu, 0.01)))
             except TaptrajError:  # too few measurable taps yet: keep the model in use, try after the next tap
                 return
         self._last = n
         cal = calibration_of(d)
-        self.identified.append(Identified(self.index, n, cal, d.trials))
-        pairs = cal.pairs() if cal.verdict is Verdict.NAMED else []
-        try:
-            self.problem = model_problem(self.setup, pairs) if pairs else self.nominal
-        except TaptrajError:  # a fitted value the model cannot take: keep the nominal model
-            self.problem = self.nominal
+        models: dict = {}
+
+        def usable(f) -> bool:  # a model the planner can take (its kind may refuse an effect's law)
+            try:
+                models[f] = model_problem(self.setup, f.pairs)
+                check_planner(models[f], s.planner)
+            except TaptrajError:
+                return False
+            return True
+
+        best, fits = fit_outcomes(self.nominal, self.outcomes, candidates(d, cal), usable)
+        self.identified.append(Identified(self.index, n, cal, d.trials, best, tuple(fits)))
+        self.problem = models[best] if best is not None else self.nominal
+
+
+def candidates(d, cal: Calibration, ranked: int = CANDIDATES) -> list[tuple[tuple[str, ...], dict]]:
+    """The effects to fit to the taps' outcomes, each ``(names, start values)``: the diagnosis's
+    named effect or pair, then its ``ranked`` best-ranked single effects (whatever its verdict) and,
+    when it names none, the best two of them as a pair."""
+    out = [(tuple(cal.effects), cal.params)] if cal.effects else []
+    singles = [c for c in d.ranking[:ranked] if len(c.effects) == 1]
+    for c in singles:
+        if all(c.effects != names for names, _ in out):
+            out.append((tuple(c.effects), {c.effects[0]: dict(c.params)}))
+    if not cal.effects and len(singles) >= 2:  # nothing named: the two best-ranked together, too
+        a, b = singles[:2]
+        out.append(((a.effects[0], b.effects[0]), {a.effects[0]: dict(a.params), b.effects[0]: dict(b.params)}))
+    return out
 
 
 class LearningPolicy:
@@ -281,7 +334,7 @@ class FilmedPlant:
         ex = self.plant.execute(command, pose, rng, keep_slide=self.learner.adaptive)
         self.learner.record(command, ex, self.observed if self.observed is not None else pose,
                             self.film_rng(len(self.learner.taps)))
-        return ex
+        return replace(ex, slide=None)  # filmed: the trial keeps no slide (it would not pickle to the driver)
 
 
 class ObservingCamera:
@@ -311,7 +364,7 @@ def run_adaptive_trial(setup: Setup, settings: AdaptSettings, arm: str, index: i
     def film_rng(k):
         return np.random.default_rng(np.random.SeedSequence(settings.seed, spawn_key=(index, 1, k)))
 
-    plant = FilmedPlant(setup.make_plant(), learner, film_rng)
+    plant = FilmedPlant(make_world(setup), learner, film_rng)
     camera = ObservingCamera(Camera(setup.camera), plant)
     budget = settings.budget or setup.problem.max_taps
     pose = setup.problem.start.copy()
@@ -349,16 +402,21 @@ class AdaptResult:
     settings: AdaptSettings
     runs: dict = field(default_factory=dict)
 
+    @property
+    def arms(self) -> tuple[str, ...]:
+        return tuple(a for a in ARMS if a in self.runs)
+
 
 def run_adapt(setup: Setup, document: dict, settings: AdaptSettings, workers: int = 1, progress=None) -> AdaptResult:
     """Run every arm's trials (``document`` the experiment file's mapping, world blocks included)."""
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
-    if not setup.plant.effects:
+    if not setup.plant.effects and setup.plant.engine == "taptraj":
         raise TaptrajError(f"{setup.source}: plant.effects: empty; the adaptive experiment needs a world "
                            "with effects the planner does not know")
-    jobs = [AdaptJob(document, setup.source, settings, arm, i) for i in range(settings.trials) for arm in ARMS]
-    out: dict = {arm: [None] * settings.trials for arm in ARMS}
+    arms = arms_of(setup)
+    jobs = [AdaptJob(document, setup.source, settings, arm, i) for i in range(settings.trials) for arm in arms]
+    out: dict = {arm: [None] * settings.trials for arm in arms}
     if workers <= 1:
         for done, job in enumerate(jobs, 1):
             out[job.arm][job.index] = run_job(job)
