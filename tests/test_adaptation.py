@@ -12,6 +12,7 @@ import yaml
 
 from taptraj.adaptation import loop
 from taptraj.adaptation.loop import AdaptSettings, Learner, TapRecord, run_adaptive_trial
+from taptraj.adaptation.report import AFTER
 from taptraj.cli import main
 from taptraj.config import read_yaml
 from taptraj.diagnosis.diagnose import Verdict
@@ -206,7 +207,7 @@ def test_too_few_taps_for_the_late_errors_read_n_a_not_nan(tmp_path, capsys):
         row = next(line for line in text.splitlines() if line.startswith(arm + " "))
         cells = row.split()
         overall = saved[arm]["prediction_error_overall"]
-        assert saved[arm]["prediction_error_after_10"]["taps"] == 0
+        assert saved[arm][f"prediction_error_after_{AFTER}"]["taps"] == 0
         assert cells[4] == f"{overall['position']:.1f}%" and cells[6] == f"{overall['rotation']:.1f}%", row
         assert cells[5] == cells[7] == "n/a", row
 

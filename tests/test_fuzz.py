@@ -40,5 +40,5 @@ def test_the_harness_calls_a_command_that_never_ends_a_hang(kind, tmp_path, monk
     monkeypatch.setattr(harness, "main", forever)
     monkeypatch.setattr(harness, "WALL_FACTOR", factor)
     r = harness.run_case("tap", "not: read", [], tmp_path, time_limit=0.3)
-    assert r.outcome is harness.Outcome.HANG and f"0.3 s of CPU or {0.3 * factor:g} s wall" in r.detail
+    assert r.outcome is harness.Outcome.HANG and f"0.3 s of CPU time or {0.3 * factor:g} s of wall time" in r.detail
     assert 0.9 <= r.seconds if kind == "waits" else 0.3 <= r.seconds < 60
