@@ -53,6 +53,8 @@ TARGETS = {"effect": 0.85, "stage": 0.90, "none": 0.95, "shrink": 0.6, "coverage
 #: a catalogue effect named with less held-out shrink than this explains an outside truth away
 EXPLAINED_AWAY = 0.3
 TIMEOUT_S = 1800
+#: the status of a case whose experiment could not be written: listed, not scored (the corpus's fault)
+UNWRITABLE = "unwritable"
 
 
 # --------------------------------------------------------------------------- running one case
@@ -60,7 +62,11 @@ def run_case(case: dc.Case, out: Path) -> dict:
     """Write ``case`` into ``out / case.id``, diagnose it in a fresh process; the result row."""
     folder = out / case.id
     t0 = time.process_time()
-    case.write(folder)
+    try:
+        case.write(folder)
+    except ValueError as e:  # a truth outside what its simulator models (e.g. a COM offset that needs lift-off)
+        return {**case.to_dict(), "status": UNWRITABLE, "message": str(e), "cpu_s": 0.0, "wall_s": 0.0,
+                "gen_cpu_s": time.process_time() - t0}
     gen_cpu = time.process_time() - t0
     r0, w0 = resource.getrusage(resource.RUSAGE_CHILDREN), time.perf_counter()
     try:
@@ -336,14 +342,15 @@ def main(argv=None) -> int:
             shutil.rmtree(args.out / c.id)
     from tqdm import tqdm
 
-    rows, load0, w0 = list(done), os.getloadavg()[0], time.perf_counter()
+    rows, load0, w0 = [r for r in done if r["status"] != UNWRITABLE], os.getloadavg()[0], time.perf_counter()
     with ProcessPoolExecutor(args.workers) as pool, tqdm(total=len(cases), desc=f"bench {args.profile}",
                                                           file=sys.stderr) as bar, partial.open("a") as log:
         futures = {pool.submit(run_case, c, args.out): c for c in cases}
         for f in as_completed(futures):
             c = futures[f]
             row = f.result()
-            rows.append(row)
+            if row["status"] != UNWRITABLE:
+                rows.append(row)
             log.write(json.dumps(row, default=float) + "\n")
             log.flush()
             bar.update()
@@ -356,6 +363,9 @@ def main(argv=None) -> int:
     results.write_text(json.dumps({"profile": args.profile, "load": load, "wall_s": wall, "commit": commit,
                                    "rows": rows}, indent=1, default=float) + "\n")
     print(report(rows, args.profile, load, wall, commit))
+    unwritable = [json.loads(line) for line in partial.read_text().splitlines() if line.strip()]
+    for r in (r for r in unwritable if r["status"] == UNWRITABLE):
+        print(f"not scored (its experiment could not be written): {r['id']}: {r['message']}")
     return 0
 
 
