@@ -24,7 +24,7 @@ distance sideways). Every planner runs as the feedback policy ``taptraj.policy(p
 * **within planned**: the share of draws whose closed loop reaches the goal within the nominal
   plan's N taps (what a robust plan promises for errors inside its ellipses);
 * **shifted re-solves failed**: of the NLP policies' re-solves of a plan's remaining taps from
-  where the object landed (warm from the plan shifted by the taps taken), the share that did not
+  where the object came to rest (warm from the plan shifted by the taps taken), the share that did not
   solve (the robust margins are there to keep them feasible);
 * **taps to goal**: the closed loop goes on, each later tap executed with fresh errors from the
   same draw's stream, the policy asked for the next tap from where the object really is, until

@@ -474,9 +474,9 @@ def test_the_robust_bound_refutes_what_no_robust_plan_can_do(paper, robust):
 
 
 def test_robust_margins_compose_over_sampled_errors(paper, robust):
-    """Margins that compose: after the first tap of a robust plan lands with an error drawn from
+    """Margins that compose: after the first tap of a robust plan ends with an error drawn from
     the problem's own error model (inside the 2-sigma ellipse, its extreme points included), the
-    remaining taps re-solve from where it landed (shifted warm start), and the re-solved plan's
+    remaining taps re-solve from where the object came to rest (shifted warm start), and the re-solved plan's
     last ellipse still fits the tolerance."""
     planner, plan = robust
     e = paper.error_model

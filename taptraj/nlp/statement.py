@@ -17,7 +17,7 @@ Notation as in :mod:`taptraj.nlp.transcription` (k = 0 .. N-1 the tap index; wor
   ``c sigma_t D_k`` along its motion, ``c sigma_l D_k`` across it and ``c sigma_r A_k`` in
   heading (``c`` the confidence), sized from the largest tap k it must allow for: tap k as it
   is fired after the errors of the taps before it, re-aimed at its planned rest pose from
-  wherever the object landed. With ``d_k``, ``alpha_k`` the planned tap's distance and
+  wherever the object came to rest. With ``d_k``, ``alpha_k`` the planned tap's distance and
   rotation, ``D_0 = d_0``, ``A_0 = |alpha_0|`` and, propagated along the sequence (the worst
   point of the previous ellipse, per axis), ``D_k = d_k + c sigma_d D_{k-1}``,
   ``A_k = |alpha_k| + c sigma_r A_{k-1}`` (``sigma_d = sqrt(sigma_t^2 + sigma_l^2)``). Sized
