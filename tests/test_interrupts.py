@@ -63,3 +63,17 @@ def test_ctrl_c_at_random_instants_is_one_line_and_leaves_nothing(name, tmp_path
             (delay, code, err[-2000:])
         assert code == INTERRUPTED
         assert left == [], (delay, left)
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
+def test_ctrl_c_after_the_command_finished_keeps_its_exit_code(tmp_path):
+    """A Ctrl-C that arrives once the command is done (Python shutting down) changes nothing:
+    exit code 0 and the outputs whole (CI once saw -2 here, the process killed by the signal)."""
+    late = ("import os, signal, sys, time; sys.argv = ['taptraj'] + sys.argv[1:]; "
+            "from taptraj.cli import main; code = main(); os.kill(os.getpid(), signal.SIGINT); "
+            "time.sleep(0.2); sys.exit(code)")
+    argv = ["synth", "out", "--problem", str(ROOT / "problems" / "disk_tap.yaml"), "--trials", "6"]
+    p = subprocess.run([sys.executable, "-c", late, *argv], cwd=tmp_path, capture_output=True, text=True,
+                       timeout=120)
+    assert (p.returncode, p.stderr) == (0, "")
+    assert (tmp_path / "out").is_dir()

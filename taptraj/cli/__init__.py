@@ -78,7 +78,10 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:  # main() called in-process, interrupted before the command ran: nothing written
         return interrupts.report()
     finally:
-        interrupts.restore(previous)  # main called in-process (tests): their handler again
+        if interrupts.is_command():
+            interrupts.ignore()  # the command is over (an error reported too): Python's shutdown is left
+        else:
+            interrupts.restore(previous)  # main called in-process (tests): their handler again
 
 
 def _main(argv: list[str] | None) -> int:
@@ -100,7 +103,9 @@ def _main(argv: list[str] | None) -> int:
                     code = int(args.run(args) or 0)
                     if sys.stdout is not None:
                         sys.stdout.flush()  # a result that cannot be printed fails the run (its files too)
-                    return code
+                if interrupts.is_command():  # done, outputs whole: a later Ctrl-C (while Python shuts
+                    interrupts.ignore()      # down) must not turn the exit code into -SIGINT
+                return code
             except BaseException:
                 with interrupts.quietly():
                     outputs.discard_fresh()

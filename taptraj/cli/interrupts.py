@@ -71,6 +71,14 @@ def restore(handler) -> None:
             pass
 
 
+def ignore() -> None:
+    """Ignore Ctrl-C from here on (the command has finished; only Python's shutdown is left)."""
+    try:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except ValueError:
+        pass
+
+
 def set_name(name: str) -> None:
     """The command's name in the startup line, once the arguments say which it is."""
     global _name
