@@ -392,3 +392,114 @@ def dop853(fun: Callable, t0: float, y0, t_end: float, rtol: float, atol, stop: 
         if stop is not None and stop(t, y):
             return Integration(t, y, True, len(solution.steps), solution)
     return Integration(t, y, False, len(solution.steps), solution)
+
+
+# --------------------------------------------------------------------------- the method, compiled
+#: step attempts (accepted or rejected) per call of a compiled DOP853 block
+ATTEMPTS = 8
+
+
+def dop853_block(fun: Callable, stop_norm: Callable, max_step: Callable, n: int, attempts: int = ATTEMPTS):
+    """:func:`dop853`'s steps and step-size control as one CasADi function of ``attempts`` attempts,
+    for an autonomous rate ``fun(y)`` (n,), a stop measure ``stop_norm(y)`` and a step bound
+    ``max_step(y, f)``, each taking CasADi SX symbols (the same physics the Python path
+    evaluates, on symbols).
+
+    Branch-free: the state ``w = (t, y, f, h_abs, rejected, stopped, failed, evaluations)``
+    (2 n + 6,) goes through each attempt as :func:`dop853`'s loop goes through it (the step bounded
+    by ``max_step``, cut at ``t_end``, accepted when the error norm is below 1, the factors of
+    :data:`SAFETY`, :data:`MIN_FACTOR`, :data:`MAX_FACTOR`, a step after a rejection not growing),
+    and stays where it is once ``stopped`` (the speed-like ``stop_norm(y)`` at most
+    ``stop_value``) or ``failed`` (the step fell below rounding). Parameters
+    ``p = (rtol, atol (n,), stop_value, t_end)``. Returns a ``casadi.Function`` ``(w, p) -> w``
+    (:func:`dop853_compiled` drives it).
+    """
+    import casadi as ca
+
+    return _Block(ca, (fun, stop_norm, max_step), n, attempts).function
+
+
+class _Block:
+    def __init__(self, ca, rate, n, attempts):
+        self.ca, self.n = ca, n
+        w, p = ca.SX.sym("w", 2 * n + 6), ca.SX.sym("p", n + 3)
+        self.rtol, self.atol, self.stop_value, self.t_end = p[0], p[1:n + 1], p[n + 1], p[n + 2]
+        state = w
+        for _ in range(attempts):
+            state = self.attempt(rate[0], rate[1], rate[2], state)
+        self.function = ca.Function("dop853_block", [w, p], [state])
+
+    def attempt(self, fun, stop_norm, max_step, w):
+        ca, n = self.ca, self.n
+        t, y, f, h_abs, rejected, stopped, failed, evals = (w[0], w[1:n + 1], w[n + 1:2 * n + 1], w[2 * n + 1],
+                                                            w[2 * n + 2], w[2 * n + 3], w[2 * n + 4], w[2 * n + 5])
+        idle = ca.logic_or(stopped > 0, failed > 0)
+        h_abs = ca.fmin(h_abs, max_step(y, f))
+        small = h_abs < 10 * _EPS * ca.fmax(ca.fabs(t), 1e-300)
+        t_new = ca.fmin(t + h_abs, self.t_end)
+        h = t_new - t
+        K = [f]
+        for s in range(1, N_STAGES):
+            K.append(fun(y + h * sum(float(_A[s, j]) * K[j] for j in range(s) if _A[s, j] != 0)))
+        y_new = y + h * sum(float(_B[j]) * K[j] for j in range(N_STAGES) if _B[j] != 0)
+        f_new = fun(y_new)
+        K.append(f_new)
+        scale = self.atol + ca.fmax(ca.fabs(y), ca.fabs(y_new)) * self.rtol
+        err5 = sum(float(E5[j]) * K[j] for j in range(N_STAGES + 1) if E5[j] != 0) / scale
+        err3 = sum(float(E3[j]) * K[j] for j in range(N_STAGES + 1) if E3[j] != 0) / scale
+        e5, e3 = ca.dot(err5, err5), ca.dot(err3, err3)
+        both = e5 + 0.01 * e3
+        error = ca.if_else(both > 0, ca.fabs(h) * e5 / ca.sqrt(ca.fmax(both, 1e-300) * n), 0.0)
+        grow = ca.if_else(error > 0, ca.fmin(MAX_FACTOR, SAFETY * ca.fmax(error, 1e-300) ** _ERROR_EXPONENT),
+                          MAX_FACTOR)
+        grow = ca.if_else(rejected > 0, ca.fmin(1.0, grow), grow)
+        shrink = ca.fmax(MIN_FACTOR, SAFETY * ca.fmax(error, 1e-300) ** _ERROR_EXPONENT)
+        accept = error < 1
+        go = ca.logic_and(ca.logic_not(idle), ca.logic_not(small))
+        take = ca.logic_and(go, accept)
+        out = ca.vertcat(
+            ca.if_else(take, t_new, t),
+            ca.if_else(take, y_new, y),
+            ca.if_else(take, f_new, f),
+            ca.if_else(go, h_abs * ca.if_else(accept, grow, shrink), h_abs),
+            ca.if_else(go, ca.if_else(accept, 0.0, 1.0), rejected),
+            ca.if_else(ca.logic_or(stopped > 0, ca.logic_and(take, stop_norm(y_new) <= self.stop_value)), 1.0, 0.0),
+            ca.if_else(ca.logic_or(failed > 0, ca.logic_and(ca.logic_not(idle), small)), 1.0, 0.0),
+            evals + ca.if_else(go, float(N_STAGES), 0.0),
+        )
+        return out
+
+
+def dop853_compiled(block, fun: Callable, y0, t_end: float, rtol: float, atol, stop_value: float,
+                    max_step: Callable, max_evaluations: int, check: Callable | None = None) -> tuple[float, np.ndarray, int]:
+    """Integrate an autonomous ``dy/dt = fun(y)`` from ``(0, y0)`` by a compiled block of
+    :func:`dop853_block` until its stop (``stop_value``) holds after an accepted step: scipy's
+    first step (:func:`dop853`'s, from ``fun`` in numpy), then blocks of attempts. ``max_step(y, f)``
+    (numpy) bounds the first step as the block bounds the others. Returns ``(t, y, evaluations)``.
+
+    Raises
+    ------
+    SolveError
+        If the step size falls below rounding, ``t_end`` is reached before the stop, or more than
+        ``max_evaluations`` rates were evaluated (the message says how far it got).
+    """
+    y = np.asarray(y0, dtype=float)
+    atol = np.broadcast_to(np.asarray(atol, dtype=float), y.shape)
+    f = np.asarray(fun(0.0, y), dtype=float)
+    h = _initial_step(fun, 0.0, y, f, t_end, max_step(y, f), rtol, atol)
+    n = len(y)
+    w = np.concatenate([[0.0], y, f, [h, 0.0, 0.0, 0.0, 2.0]])
+    p = np.concatenate([[rtol], atol, [stop_value, t_end]])
+    while True:
+        w = np.asarray(block(w, p), dtype=float).ravel()
+        t, evals = w[0], int(w[2 * n + 5])
+        if w[2 * n + 3] > 0:
+            return float(t), w[1:n + 1].copy(), evals
+        if w[2 * n + 4] > 0:
+            raise SolveError(f"the integration's step fell below rounding at t = {t:.6g}")
+        if t >= t_end:
+            raise SolveError(f"the integration reached t = {t_end:.3g} s before its stop")
+        if evals > max_evaluations:
+            raise SolveError(f"the integration did not stop within {max_evaluations} evaluations (at t = {t:.3g} s)")
+        if check is not None:
+            check()

@@ -3,9 +3,10 @@
 Each tap's device command is fired through the forward model from the pose the previous
 *verified* tap really reached (the start for the first): first contact of the striker with the
 object and Routh's impact (:func:`~taptraj.model.device.simulate_command`), then the slide
-integrated **in the time domain** by scipy (:func:`~taptraj.model.sliding.slide_in_time`; not the
+integrated **in the time domain** by DOP853 (:func:`~taptraj.model.sliding.slide_in_time`; not the
 scaling-law table and not a collocation, so a planner's model and the verifier share only the
-equations of motion). Each
+equations of motion; step by step in Python, or the same steps compiled as CasADi blocks when
+CasADi is loaded and no logger needs the slides' paths). Each
 tap records its verified pose and twist next to the planner's prediction (``mismatch`` = verified
 - predicted).
 
@@ -19,6 +20,7 @@ verified pose breaks the plan at that tap, and the taps after it stay unverified
 from __future__ import annotations
 
 import math
+import sys
 import time
 from dataclasses import replace
 from functools import partial
@@ -36,12 +38,16 @@ from taptraj.recording import begin_recording, log_summary
 RTOL = 1e-10
 
 
-def verify(problem: Problem, plan: Plan, logger=None, rtol: float = RTOL) -> Plan:
+def verify(problem: Problem, plan: Plan, logger=None, rtol: float = RTOL, compiled: bool | None = None) -> Plan:
     """Re-simulate ``plan`` tap by tap (see the module docstring) and return it with verified
     poses, ``final_pose``, ``goal_error``, ``verify_time_s`` and its status.
 
     ``logger`` (optional) receives each verified tap (device, contact, impulse, friction cone and
-    its slide, on the ``tap`` and ``time`` timelines) and the plan's summary.
+    its slide, on the ``tap`` and ``time`` timelines) and the plan's summary. ``compiled``: the
+    slides' DOP853 steps as one compiled CasADi block (``slide_in_time(compiled=True)``: the same
+    method, step control and rtol, several times faster, no dense output); by default when no
+    logger needs the slides' paths and CasADi is already imported (importing it costs more than
+    verifying a plan step by step in Python).
     """
     t0 = time.perf_counter()
     slider, device = problem.slider, problem.device
@@ -49,7 +55,9 @@ def verify(problem: Problem, plan: Plan, logger=None, rtol: float = RTOL) -> Pla
     pose = np.asarray(problem.start, float)
     taps = list(plan.taps)
     broken, why = None, ""
-    in_time = partial(slide_in_time, rtol=rtol)
+    if compiled is None:
+        compiled = logger is None and "casadi" in sys.modules
+    in_time = partial(slide_in_time, rtol=rtol, compiled=bool(compiled))
     for k, tap in enumerate(plan.taps):
         try:
             out = simulate_command(slider, device, tap.command, pose, rest=in_time)

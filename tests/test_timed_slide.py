@@ -6,6 +6,7 @@ import math
 import numpy as np
 import pytest
 
+import taptraj.errors
 import taptraj.model.sliding
 from taptraj.model.sliding import slide, slide_in_time
 
@@ -50,6 +51,33 @@ def test_agrees_with_the_log_speed_slide(slider):
         assert np.abs(pa.pose[:, 2] - pb.pose[:, 2]).max() < 1e-6 * scale / slider.rho
         assert np.abs(pa.twist[:, :2] - pb.twist[:, :2]).max() < 1e-6 * s0
         assert np.abs(pa.twist[:, 2] - pb.twist[:, 2]).max() < 1e-6 * s0 / slider.rho
+
+
+def test_the_compiled_steps_meet_the_analytic_cases_and_the_python_steps():
+    """The compiled DOP853 block (the verifier's fast path): the analytic translation and spin,
+    and the same rest as the step-by-step integration for spinning, sliding disks and rings."""
+    c, s = math.cos(0.7), math.sin(0.7)
+    r = slide_in_time(disk(), (0.6 * c, 0.6 * s), 0.0, pose0=(0.02, 0.01, 0.4), compiled=True)
+    d = translation_distance(0.6, 0.3)
+    assert r.displacement == pytest.approx([d * c, d * s, 0.0], rel=1e-9, abs=1e-12)
+    assert r.stop_time == pytest.approx(translation_time(0.6, 0.3), rel=1e-9)
+    spin = slide_in_time(disk(), (0.0, 0.0), -12.0, compiled=True)
+    assert spin.displacement[2] == pytest.approx(-disk_spin_angle(12.0, 0.05, 0.3), rel=1e-9)
+    rng = np.random.default_rng(3)
+    for slider in (disk(), ring()):
+        for _ in range(3):
+            v0, w0, pose0 = rng.uniform(-0.6, 0.6, 2), float(rng.uniform(-25, 25)), rng.uniform(-0.1, 0.1, 3)
+            a = slide_in_time(slider, v0, w0, pose0)
+            b = slide_in_time(slider, v0, w0, pose0, compiled=True)
+            scale = (v0 @ v0 + (slider.rho * w0) ** 2) / (slider.mu * G)
+            assert np.abs(b.final_pose - a.final_pose).max() < 1e-9 * scale
+            assert b.stop_time == pytest.approx(a.stop_time, rel=1e-9)
+            assert 0 < b.evaluations < 2 * a.evaluations
+
+
+def test_the_compiled_steps_keep_the_evaluation_budget():
+    with pytest.raises(taptraj.errors.SolveError, match="within 30 evaluations"):
+        slide_in_time(disk(), (0.5, 0.0), 3.0, max_evaluations=30, compiled=True)
 
 
 def test_the_tail_is_continuous_and_energy_only_falls():

@@ -27,11 +27,11 @@ import numpy as np
 
 from taptraj import deadline
 from taptraj.errors import InfeasibleError, SolveError
-from taptraj.integrate import dop853
+from taptraj.integrate import dop853, dop853_block, dop853_compiled
 from taptraj.model.friction import ops_for
 from taptraj.model.pivot import PivotSegment, pivot_event, start_pivot
 from taptraj.model.shapes import com_pose, footprint_pose
-from taptraj.model.slider import Slider
+from taptraj.model.slider import Slider, ValueCache
 
 U_END = 20.0  # e^{-2U} ~ 4e-18 of the displacement is left to the frozen-direction tail
 #: a slide evaluates its rates at most this often (DOP853: 12 per step) before it gives up with a
@@ -438,7 +438,8 @@ class TimedSlide(Slide):
 
 
 def slide_in_time(slider: Slider, v0, omega0: float, pose0=(0.0, 0.0, 0.0), rtol: float = 1e-10,
-                  stop_fraction: float = STOP_FRACTION, max_evaluations: int = MAX_EVALUATIONS) -> TimedSlide:
+                  stop_fraction: float = STOP_FRACTION, max_evaluations: int = MAX_EVALUATIONS,
+                  compiled: bool = False) -> TimedSlide:
     """Slide to rest integrating the equations of motion in time: an independent check of :func:`slide`.
 
     :func:`planar_rates` (eq. 3-4 in the plane) integrated in t by DOP853 (:mod:`taptraj.integrate`,
@@ -465,6 +466,14 @@ def slide_in_time(slider: Slider, v0, omega0: float, pose0=(0.0, 0.0, 0.0), rtol
     max_evaluations : int
         SolveError (one line, saying how far it got) after this many evaluations of the rates, as
         for :func:`slide`; inside a command's time limit (:mod:`taptraj.deadline`) also when that passes.
+    compiled : bool
+        Take the same DOP853 steps as one CasADi function of a block of attempts
+        (:func:`~taptraj.integrate.dop853_block`, built once per slider value, on
+        :func:`planar_rates` evaluated on symbols) instead of step by step in Python: several
+        times faster, but it needs CasADi and keeps no dense output (the slide knows its rest
+        pose and stop time; :meth:`TimedSlide.sample` gives the rest pose throughout). A law
+        that has no symbolic form, or a long one (:data:`COMPILED_RATE_INSTRUCTIONS`: polygons),
+        is integrated in Python.
 
     Returns
     -------
@@ -507,6 +516,20 @@ def slide_in_time(slider: Slider, v0, omega0: float, pose0=(0.0, 0.0, 0.0), rtol
     t_end = 100.0 * s0 / min(dissipation(y0, f0), k)  # far beyond the stop: ``stop`` ends the integration
     L = s0**2 / k
     atol = rtol * np.array([L, L, L / rho, s0, s0, s0 / rho])
+    block = _timed_block(slider) if compiled else None
+    if block is not None:
+        try:
+            t_h, h, calls = dop853_compiled(block, rate, y0, t_end, rtol, atol, stop_fraction * s0,
+                                            lambda y, f: half_the_stop(0.0, y, f), max_evaluations,
+                                            check=lambda: deadline.check("the time-domain slide"))
+        except SolveError as e:
+            raise SolveError(f"time-domain slide failed: {e}") from None
+        s_h = speed(h)
+        n = np.array([h[3], h[4], rho * h[5]]) / s_h
+        final_com, stop_time = add_tail(slider, np.array([h[0], h[1], h[2], n[0], n[1], n[2], t_h]), s_h)
+        return TimedSlide(slider, pose0, twist0, footprint_pose(slider.body, final_com[None, :])[0], stop_time,
+                          None, s0, handover_time=t_h, _handover=h, _deceleration=s_h / (stop_time - t_h),
+                          evaluations=calls)
     try:
         run = dop853(rate, 0.0, y0, t_end, rtol, atol, stop=lambda t, y: speed(y) <= stop_fraction * s0,
                      max_step=half_the_stop)
@@ -527,6 +550,45 @@ def slide_in_time(slider: Slider, v0, omega0: float, pose0=(0.0, 0.0, 0.0), rtol
     decel = s_h / (stop_time - t_h)
     return TimedSlide(slider, pose0, twist0, final_pose, stop_time, run.solution, s0, handover_time=t_h,
                       _handover=h, _deceleration=decel, evaluations=rate.calls)
+
+
+#: the compiled time-domain slide is used only for rates of at most this many CasADi instructions:
+#: the disk's closed form (about 290) integrates six times faster compiled than in Python, the
+#: square's (about 5600: its far-field quadrature is evaluated next to its closed form, branch-free)
+#: slower (``bench/bench_speed.py``)
+COMPILED_RATE_INSTRUCTIONS = 1500
+
+
+def _timed_block(slider: Slider):
+    """The compiled DOP853 block of :func:`slide_in_time` for ``slider`` (cached per slider value),
+    or None (integrate in Python) if its friction law has no symbolic form or a long one
+    (:data:`COMPILED_RATE_INSTRUCTIONS`)."""
+
+    def make():
+        import casadi as ca
+
+        rho = slider.rho
+
+        def speed(y):
+            return ca.sqrt(y[3] ** 2 + y[4] ** 2 + (rho * y[5]) ** 2)
+
+        def half_the_stop(y, f):  # as the Python path's max_step
+            d = -(y[3] * f[3] + y[4] * f[4] + rho**2 * y[5] * f[5]) / speed(y)
+            return ca.if_else(d > 0, 0.5 * speed(y) / ca.fmax(d, 1e-300), ca.inf)
+
+        y = ca.SX.sym("y", 6)
+        try:
+            rate = ca.Function("planar_rates", [y], [ca.vertcat(*planar_rates(slider, y))])
+        except (TypeError, AttributeError, NotImplementedError, RuntimeError):  # (no symbolic form)
+            return None
+        if rate.n_instructions() > COMPILED_RATE_INSTRUCTIONS:
+            return None
+        return dop853_block(rate, speed, half_the_stop, 6)
+
+    return _TIMED_BLOCKS.get(slider.key, make)
+
+
+_TIMED_BLOCKS = ValueCache(16)
 
 
 #: points of the u grid on which slide_batch samples its slides at requested times
