@@ -71,7 +71,7 @@ def speed_rows(task, name: str, n: int, robust: bool, jit: bool, repeats: int, b
     cold = nlp.solve(problem.values(), warm0)
     if not cold.solved:
         return dict(task=name, config=f"{n} {'robust ' if robust else ''}taps{' jit' if jit else ''}",
-                    build=build, cold=cold.solve_time, cold_iters=cold.iterations, warm=float("nan"),
+                    build=build, cold=cold.solve_time_s, cold_iters=cold.iterations, warm=float("nan"),
                     warm_iters=float("nan"), cpu=float("nan"), ok=f"cold: {cold.ipopt_status}", recover=float("nan"), ratio=float("nan"))
     nlp.solve(problem.values(), cold.warm)  # (creates the warm-start solver once)
     rng = np.random.default_rng(5)
@@ -80,14 +80,14 @@ def speed_rows(task, name: str, n: int, robust: bool, jit: bool, repeats: int, b
         dp = rng.normal(size=3) * [3e-4, 3e-4, np.radians(0.2)]
         values = problem.values(goal=problem.goal + dp) if i % 2 == 0 else problem.values(start=problem.start + dp)
         sol = nlp.solve(values, cold.warm)
-        times.append(sol.ipopt_time)
-        cpus.append(sol.ipopt_cpu_time)
+        times.append(sol.ipopt_time_s)
+        cpus.append(sol.ipopt_cpu_time_s)
         iters.append(sol.iterations)
-        rec.append(sol.solve_time - sol.ipopt_time)
+        rec.append(sol.solve_time_s - sol.ipopt_time_s)
         ok += sol.solved
     warm = statistics.median(times)
     return dict(task=name, config=f"{n} {'robust ' if robust else ''}taps{' jit' if jit else ''}", build=build,
-                cpu=statistics.median(cpus), cold=cold.ipopt_time, cold_iters=cold.iterations, warm=warm, warm_iters=statistics.median(iters),
+                cpu=statistics.median(cpus), cold=cold.ipopt_time_s, cold_iters=cold.iterations, warm=warm, warm_iters=statistics.median(iters),
                 ok=f"{ok}/{repeats}", recover=statistics.median(rec), ratio=warm / baseline)
 
 
@@ -132,9 +132,9 @@ def variant_rows(repeats: int, jit: bool) -> list[dict]:
             dp = rng.normal(size=3) * [3e-4, 3e-4, np.radians(0.2)]
             values = problem.values(goal=problem.goal + dp) if i % 2 == 0 else problem.values(start=problem.start + dp)
             sol = nlp.solve(values, cold.warm)
-            cpu.append(sol.ipopt_cpu_time)
-            wall.append(sol.ipopt_time)
-            recover.append(sol.solve_time - sol.ipopt_time)
+            cpu.append(sol.ipopt_cpu_time_s)
+            wall.append(sol.ipopt_time_s)
+            recover.append(sol.solve_time_s - sol.ipopt_time_s)
             iters.append(sol.iterations)
             ok += sol.solved
             stats = nlp.solver_stats(warm=True)
@@ -168,7 +168,7 @@ def accuracy_rows(meshes, goals, task=paper_task) -> list[dict]:
             shot = shoot(sol, problem.slider, problem.device)
             worst = [max(worst[0], shot.position), max(worst[1], shot.heading)]
             again = planner.nlp(sol.n_taps, sol.warm.edges).solve(problem.values(goal=g + [2e-4, 0, 0.002]), sol.warm)
-            t_warm.append(again.ipopt_time)
+            t_warm.append(again.ipopt_time_s)
         rows.append(dict(mesh=f"{mesh.intervals} x {mesh.degree}, U {mesh.horizon:g}, grading {mesh.grading:g}",
                          nodes=mesh.n_nodes, position=worst[0], heading=worst[1],
                          warm=statistics.median(t_warm) if t_warm else float("nan")))

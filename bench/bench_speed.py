@@ -1,6 +1,6 @@
 """Where users wait: the first command, --version, the slide table, the verifier; old against new.
 
-Run:  python bench/bench_speed.py [--baseline REV] [--repeats N]
+Run:  python bench/bench_speed.py [--baseline REV] [--repeats N] [--verifier-only]
 
 The baseline is the code of commit ``REV`` (default: the commit before the speed work), unpacked
 by ``git archive`` into a temporary folder and run from there, in the same run as this tree's
@@ -16,7 +16,8 @@ median of ``--repeats`` runs. Rows:
   baseline does not have, e.g. the polygons, shows "-" as old);
 * the slide table of the paper's disk (torque scale 2.17, a near-degenerate attractor): built
   (cache off; after a first table has paid the imports), and read back from the disk cache;
-* the shooting verifier on the paper's two-tap plan (per plan).
+* the shooting verifier on the paper's two-tap plan (per plan): step by step in Python, and as
+  compiled DOP853 blocks (``verify(compiled=True)``, the default once CasADi is loaded).
 
 The machine is shared: compare ratios, and CPU rather than wall times, between runs.
 """
@@ -63,11 +64,12 @@ from taptraj.solving import solve
 from taptraj.verify import verify
 p = load_problem("problems/paper_positioning.yaml")
 plan = solve(p)
-verify(p, plan)  # first call: imports
+kw = {kw}
+verify(p, plan, **kw)  # first call: imports (and, compiled, the DOP853 block's build)
 n = {n}
 t, w = time.process_time(), time.perf_counter()
 for _ in range(n):
-    out = verify(p, plan)
+    out = verify(p, plan, **kw)
 print(json.dumps({{"cpu": (time.process_time() - t) / n, "wall": (time.perf_counter() - w) / n,
                   "taps": len(plan.taps), "status": out.status.value}}))
 """
@@ -99,6 +101,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--baseline", default=BASELINE, help=f"the old code's commit (default {BASELINE})")
     ap.add_argument("--repeats", type=int, default=3, help="runs per row, median reported (default 3)")
+    ap.add_argument("--verifier-only", action="store_true", help="only the verifier's rows")
     args = ap.parse_args()
     n = max(1, args.repeats)
 
@@ -118,21 +121,22 @@ def main() -> None:
             print(f"  {what}: old {oc} s CPU ({ow} s wall), new {nc:.3f} s CPU ({nw:.3f} s wall) {note}",
                   file=sys.stderr)
 
-        for flag in ("--version", "--help"):
+        for flag in ("--version", "--help") if not args.verifier_only else ():
             times = [process(command(r, flag), r, env)[:2] for r in (old, new) for _ in range(n)]
             row(f"`taptraj {flag}`, whole process", median(times[:n]), median(times[n:]))
 
         paper = "problems/paper_positioning.yaml"
         olds, colds, warms = [], [], []
-        for i in range(n):
+        for i in range(n if not args.verifier_only else 0):
             cache = Path(tmp) / f"cache{i}"
             olds.append(process(command(old, "solve", paper), old, env)[:2])
             colds.append(process(command(new, "solve", paper), new, dict(env, TAPTRAJ_CACHE_DIR=str(cache)))[:2])
             warms.append(process(command(new, "solve", paper), new, dict(env, TAPTRAJ_CACHE_DIR=str(cache)))[:2])
-        row("`taptraj solve problems/paper_positioning.yaml`, whole process, cold cache", median(olds), median(colds))
-        row("the same, warm cache", median(olds), median(warms))
+        if not args.verifier_only:
+            row("`taptraj solve problems/paper_positioning.yaml`, whole process, cold cache", median(olds), median(colds))
+            row("the same, warm cache", median(olds), median(warms))
 
-        for name in PROBLEMS[1:]:
+        for name in PROBLEMS[1:] if not args.verifier_only else ():
             argv = ("solve", f"problems/{name}", "--planner", "exact")
             o = ([process(command(old, *argv), old, env)[:2] for _ in range(n)]
                  if (old / "problems" / name).exists() else None)
@@ -149,20 +153,24 @@ def main() -> None:
                    for _ in range(n)]
             return out
 
-        t_old = inner(old, TABLE, env)
-        t_new = inner(new, TABLE, dict(env, TAPTRAJ_CACHE_DIR="off"))
-        t_read = inner(new, TABLE, dict(env, TAPTRAJ_CACHE_DIR=str(Path(tmp) / "cache0")))
-        build_old = statistics.median(r["cpu"] for r in t_old)
-        build_new = statistics.median(r["cpu"] for r in t_new)
-        read = statistics.median(r["cpu"] for r in t_read)
-        rows.append(("slide table, paper disk (torque scale 2.17): built", build_old, build_new, None, None, ""))
-        rows.append(("the same, read from the disk cache", build_old, read, None, None, ""))
+        if not args.verifier_only:
+            t_old = inner(old, TABLE, env)
+            t_new = inner(new, TABLE, dict(env, TAPTRAJ_CACHE_DIR="off"))
+            t_read = inner(new, TABLE, dict(env, TAPTRAJ_CACHE_DIR=str(Path(tmp) / "cache0")))
+            build_old = statistics.median(r["cpu"] for r in t_old)
+            build_new = statistics.median(r["cpu"] for r in t_new)
+            read = statistics.median(r["cpu"] for r in t_read)
+            rows.append(("slide table, paper disk (torque scale 2.17): built", build_old, build_new, None, None, ""))
+            rows.append(("the same, read from the disk cache", build_old, read, None, None, ""))
 
-        v_old = inner(old, VERIFY.format(n=5), env)
-        v_new = inner(new, VERIFY.format(n=5), env)
-        rows.append(("shooting verifier, the paper's 2-tap plan, per plan", statistics.median(r["cpu"] for r in v_old),
-                     statistics.median(r["cpu"] for r in v_new), statistics.median(r["wall"] for r in v_old),
-                     statistics.median(r["wall"] for r in v_new), ""))
+        v_old = inner(old, VERIFY.format(n=5, kw={}), env)
+        v_new = inner(new, VERIFY.format(n=5, kw={}), env)
+        v_comp = inner(new, VERIFY.format(n=5, kw={"compiled": True}), env)
+        for what, got in (("step by step (a geometric solve: CasADi not loaded)", v_new),
+                          ("compiled DOP853 blocks (CasADi loaded: the NLP planners, closed loops)", v_comp)):
+            rows.append((f"shooting verifier, the paper's 2-tap plan, per plan, {what}",
+                         statistics.median(r["cpu"] for r in v_old), statistics.median(r["cpu"] for r in got),
+                         statistics.median(r["wall"] for r in v_old), statistics.median(r["wall"] for r in got), ""))
 
     load = os.getloadavg()
     print(f"\nbench_speed: old = {args.baseline}, new = this tree; median of {n}; load average "

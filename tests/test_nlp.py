@@ -16,12 +16,12 @@ from cases import G
 from taptraj.config import load_tap_problem
 from taptraj.model.device import simulate_command
 from taptraj.nlp import (
-    ErrorValues, LogSpeedMesh, NlpInfeasible, NlpPlanner, NlpStatus, Objective, TapSequenceNLP,
+    LogSpeedMesh, NlpInfeasible, NlpPlanner, NlpStatus, TapSequenceNLP,
     TapSequenceProblem, from_guesses, shifted, shoot, split_guess,
 )
 from taptraj.nlp.transcription import cone_half_width
 from taptraj.planners.single_tap import TapPlanner
-from taptraj.problem import load_problem
+from taptraj.problem import ErrorModel, NlpObjective, load_problem
 
 ROOT = Path(__file__).resolve().parents[1]
 POS, HEAD = 1e-6, 1e-5  # shooting agreement asked of the collocation (m, rad)
@@ -71,7 +71,7 @@ def test_pure_translation_with_least_impulse_stops_at_the_tolerance():
     slider, device = p.slider, p.device
     d, tol = 0.020, 0.001
     problem = TapSequenceProblem.of(slider, device, [0, 0, 0], [d, 0, 0], (tol, 0.01),
-                                    objective=Objective.TOTAL_IMPULSE)
+                                    objective=NlpObjective.TOTAL_IMPULSE)
     sol = NlpPlanner(problem).plan(n_taps=1).raise_for_status()
     tap = sol.taps[0]
     assert sol.final_pose[0] == pytest.approx(d - tol, abs=1e-7)
@@ -133,7 +133,7 @@ def test_square_drifts_sideways_and_the_nlp_models_it():
     nlp = TapSequenceNLP(slider, device, 1, edges=warm.edges)
     sol = nlp.solve(problem.values(), warm).raise_for_status()
     assert sol.taps[0].edge == warm.edges[0]
-    assert sol.goal_error["position"] < 2e-5  # aims at the goal's centre (in units of the tolerance)
+    assert sol.goal_error.position < 2e-5  # aims at the goal's centre (in units of the tolerance)
     _agrees(sol, slider, device)
 
 
@@ -143,7 +143,7 @@ def test_parameters_change_without_rebuilding(planner, paper):
     base = planner.plan()
     values = paper.values(mu=0.25, torque_scale=1.6, striker_mu=0.13)
     sol = nlp.solve(values, base.warm)
-    assert sol.solved and sol.build_time == 0.0
+    assert sol.solved and sol.build_time_s == 0.0
     _agrees(sol, paper.slider, paper.device)  # shot with mu 0.25, torque scale 1.6, striker mu 0.13
     # the same commands in the old physics miss: the parameters really entered
     old = shoot(replace(sol, values=paper.values()), paper.slider, paper.device)
@@ -221,7 +221,7 @@ def test_robust_margins_hold_and_the_last_ellipse_fits(paper, planner, robust):
     re-aimed last tap's errors) stays inside the tolerance less the clearance."""
     from taptraj.nlp.statement import CLEARANCE
 
-    assert paper.error_model == ErrorValues(0.07, 0.2, 0.0, 2.0)
+    assert paper.error_model == ErrorModel(0.07, 0.2, 0.0, 2.0)
     robust = robust[1]
     assert all(t.margin.value >= -2e-3 for t in robust.taps)
     _agrees(robust, paper.slider, paper.device)
@@ -254,7 +254,7 @@ def test_ipopt_options_and_statistics_of_a_built_nlp(planner, paper):
     sol = nlp.solve(paper.values(goal=paper.goal + [2e-4, 0, 0.002]), base.warm)
     stats = nlp.solver_stats(warm=True)
     assert sol.solved and stats["iter_count"] == sol.iterations and stats["t_proc_nlp_hess_l"] > 0
-    assert 0 < sol.ipopt_cpu_time and sol.to_dict()["ipopt_cpu_time_s"] == sol.ipopt_cpu_time
+    assert 0 < sol.ipopt_cpu_time_s and sol.to_dict()["ipopt_cpu_time_s"] == sol.ipopt_cpu_time_s
     try:
         nlp.set_ipopt_options({"max_iter": 2})
         capped = nlp.solve(paper.values(goal=paper.goal + [1e-3, 1e-3, 0.02]), split_guess(paper, 2, nlp.mesh))
@@ -316,7 +316,7 @@ def test_one_tap_is_the_single_tap_planners_inverse(paper):
     inverse sliding + inverse impact (table, Newton, root search) to collocation accuracy."""
     move = np.array([0.008, -0.003, 0.03])
     problem = TapSequenceProblem.of(paper.slider, paper.device, [0, 0, 0.2], np.array([0, 0, 0.2]) + move,
-                                    (1e-3, 0.01), ErrorValues(0, 0, 0, 0), objective=Objective.FINAL_ERROR)
+                                    (1e-3, 0.01), ErrorModel(0, 0, 0, 0), objective=NlpObjective.FINAL_ERROR)
     sol = NlpPlanner(problem).plan(n_taps=1).raise_for_status()
     ref = TapPlanner(paper.slider, paper.device).plan(move, [0, 0, 0.2])
     tap = sol.taps[0]

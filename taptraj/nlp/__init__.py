@@ -13,7 +13,7 @@ N taps exists), :mod:`~taptraj.nlp.shooting` (the commands fired through the for
 
 from taptraj.nlp.mesh import LogSpeedMesh
 from taptraj.nlp.planner import NlpPlanner
-from taptraj.nlp.problem import ErrorValues, Objective, ParameterValues, TapSequenceProblem
+from taptraj.nlp.problem import ParameterValues, TapSequenceProblem
 from taptraj.nlp.result import NlpFailed, NlpInfeasible, NlpSolution, NlpStatus, NlpTap, TapMargin
 from taptraj.nlp.record import log_solution
 from taptraj.nlp.shooting import ShotPlan, ShotTap, shoot
@@ -22,7 +22,7 @@ from taptraj.nlp.transcription import TapSequenceNLP, WarmStart
 from taptraj.nlp.warmstart import from_guesses, shifted, split_guess
 
 __all__ = [
-    "ErrorValues", "LogSpeedMesh", "NlpFailed", "NlpPlanner", "ShotPlan", "ShotTap", "log_solution", "shoot", "NlpInfeasible", "NlpSolution", "NlpStatus", "NlpTap", "Objective",
+    "LogSpeedMesh", "NlpFailed", "NlpPlanner", "ShotPlan", "ShotTap", "log_solution", "shoot", "NlpInfeasible", "NlpSolution", "NlpStatus", "NlpTap",
     "ParameterValues", "TapMargin", "TapSequenceNLP", "TapSequenceStatement", "TapSequenceProblem", "WarmStart", "from_guesses", "shifted",
     "split_guess",
 ]

@@ -114,7 +114,7 @@ class NlpPlanner:
         if sol.status is not NlpStatus.ITERATION_LIMIT:
             return sol
         status, point, iters, cpu = nlp.feasibility(values, warm)
-        total = dict(iterations=sol.iterations + iters, ipopt_cpu_time=sol.ipopt_cpu_time + cpu)
+        total = dict(iterations=sol.iterations + iters, ipopt_cpu_time_s=sol.ipopt_cpu_time_s + cpu)
         if status is NlpStatus.INFEASIBLE:
             return replace(sol, status=NlpStatus.INFEASIBLE, solver="feasibility", message=(
                 f"no {sol.n_taps}-tap plan: IPOPT stopped at its cap ({sol.ipopt_status}), then its feasibility "
@@ -123,7 +123,7 @@ class NlpPlanner:
             again = nlp.solve(values, point)
             if again.status is not NlpStatus.ITERATION_LIMIT:
                 return replace(again, iterations=again.iterations + total["iterations"],
-                               ipopt_cpu_time=again.ipopt_cpu_time + total["ipopt_cpu_time"])
+                               ipopt_cpu_time_s=again.ipopt_cpu_time_s + total["ipopt_cpu_time_s"])
             return replace(again, message=f"{again.message} (restarted from a feasible point its feasibility phase "
                                           "found)", **{k: v + getattr(again, k) for k, v in total.items()})
         return replace(sol, message=f"{sol.message}; its feasibility phase stopped too ({iters} iterations)", **total)
@@ -142,7 +142,7 @@ class NlpPlanner:
         return NlpSolution(NlpStatus.INFEASIBLE, "not_run", f"no robust {n_taps}-tap plan: its necessary "
                            "conditions (reachable cones, margins, the last ellipse in the tolerance) are "
                            "infeasible", n_taps, (), None, None, math.nan, 0, dt, dt, 0.0, True, values,
-                           ipopt_cpu_time=time.process_time() - c0, solver="bound")
+                           ipopt_cpu_time_s=time.process_time() - c0, solver="bound")
 
     def plan(self, values: ParameterValues | None = None, n_taps: int | None = None,
              guesses: dict[int, WarmStart] | None = None, first: int = 1, last: int | None = None) -> NlpSolution:

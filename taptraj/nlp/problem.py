@@ -25,14 +25,6 @@ from taptraj.model.slider import Slider
 from taptraj.problem import ErrorModel, NlpObjective
 
 
-#: what the NLP minimises (defined with the planner options, :class:`taptraj.problem.NlpObjective`)
-Objective = NlpObjective
-
-
-#: one tap's execution error, 1-sigma: the one error-model type (:class:`taptraj.problem.ErrorModel`)
-ErrorValues = ErrorModel
-
-
 def _pair(tolerance) -> tuple[float, float]:
     if hasattr(tolerance, "position"):
         return float(tolerance.position), float(tolerance.heading)
@@ -40,13 +32,13 @@ def _pair(tolerance) -> tuple[float, float]:
     return float(p), float(h)
 
 
-def _errors(error_model) -> ErrorValues:
+def _errors(error_model) -> ErrorModel:
     if error_model is None:
-        return ErrorValues()
+        return ErrorModel()
     if hasattr(error_model, "translation"):
-        return ErrorValues(float(error_model.translation), float(error_model.rotation),
+        return ErrorModel(float(error_model.translation), float(error_model.rotation),
                            float(error_model.lateral), float(error_model.confidence))
-    return ErrorValues(*(float(q) for q in error_model))
+    return ErrorModel(*(float(q) for q in error_model))
 
 
 @dataclass(frozen=True, eq=False)
@@ -65,7 +57,7 @@ class TapSequenceProblem:
     error_model : ErrorModel-like or (translation, rotation, lateral, confidence), optional
     max_taps : int
         The fewest-taps search stops here.
-    objective : Objective
+    objective : NlpObjective
     """
 
     slider: Slider
@@ -73,13 +65,13 @@ class TapSequenceProblem:
     start: np.ndarray
     goal: np.ndarray
     tolerance: tuple[float, float]
-    error_model: ErrorValues
+    error_model: ErrorModel
     max_taps: int = 8
-    objective: Objective = Objective.FEWEST_TAPS
+    objective: NlpObjective = NlpObjective.FEWEST_TAPS
 
     @classmethod
     def of(cls, slider: Slider, device: TappingDevice, start, goal, tolerance, error_model=None,
-           max_taps: int = 8, objective: Objective | str = Objective.FEWEST_TAPS) -> "TapSequenceProblem":
+           max_taps: int = 8, objective: NlpObjective | str = NlpObjective.FEWEST_TAPS) -> "TapSequenceProblem":
         """Build from any Tolerance-like / ErrorModel-like objects or tuples."""
         start, goal = np.asarray(start, float), np.asarray(goal, float)
         if start.shape != (3,) or goal.shape != (3,) or not (np.all(np.isfinite(start)) and np.all(np.isfinite(goal))):
@@ -87,10 +79,10 @@ class TapSequenceProblem:
         tol = _pair(tolerance)
         if not (tol[0] > 0 and tol[1] > 0):
             raise ValueError(f"tolerance must be positive (got position {tol[0]}, heading {tol[1]})")
-        return cls(slider, device, start, goal, tol, _errors(error_model), int(max_taps), Objective(objective))
+        return cls(slider, device, start, goal, tol, _errors(error_model), int(max_taps), NlpObjective(objective))
 
     @classmethod
-    def from_problem(cls, problem, objective: Objective | str | None = None) -> "TapSequenceProblem":
+    def from_problem(cls, problem, objective: NlpObjective | str | None = None) -> "TapSequenceProblem":
         """The NLP's view of a planning problem (:class:`taptraj.problem.Problem`): its slider,
         device, poses, tolerance, error model and ``max_taps``; ``objective`` (default: the
         problem's ``planner.objective`` if it is an NLP kind, else fewest taps).
@@ -103,7 +95,7 @@ class TapSequenceProblem:
         ((0.001, 0.017453292519943295), 'fewest-taps')
         """
         if objective is None:
-            objective = getattr(problem.planner, "objective", Objective.FEWEST_TAPS)
+            objective = getattr(problem.planner, "objective", NlpObjective.FEWEST_TAPS)
         return cls.of(problem.slider, problem.device, problem.start, problem.goal, problem.tolerance,
                       problem.error_model, problem.max_taps, objective)
 
@@ -123,7 +115,7 @@ class ParameterValues:
 
     ``start``, ``goal`` (3,) poses; ``tolerance`` (position m, heading rad); ``mu`` table
     friction; ``torque_scale`` the §2.3 factor; ``striker_mu`` striker friction; ``speed_range``
-    (min, max) m/s; ``errors`` the :class:`ErrorValues`.
+    (min, max) m/s; ``errors`` the :class:`ErrorModel`.
     """
 
     start: np.ndarray
@@ -133,7 +125,7 @@ class ParameterValues:
     torque_scale: float
     striker_mu: float
     speed_range: tuple[float, float]
-    errors: ErrorValues
+    errors: ErrorModel
 
     def replace(self, **changes) -> "ParameterValues":
         fields = dict(self.__dict__)
@@ -141,7 +133,7 @@ class ParameterValues:
             if k not in fields:
                 raise TypeError(f"unknown parameter {k!r}")
             fields[k] = v
-        if "errors" in changes and not isinstance(fields["errors"], ErrorValues):
+        if "errors" in changes and not isinstance(fields["errors"], ErrorModel):
             fields["errors"] = _errors(fields["errors"])
         if "tolerance" in changes:
             fields["tolerance"] = _pair(fields["tolerance"])

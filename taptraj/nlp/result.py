@@ -17,6 +17,7 @@ import numpy as np
 
 from taptraj.errors import InfeasibleError, SolveError
 from taptraj.model.device import Command
+from taptraj.problem import GoalError
 
 
 class NlpStatus(str, Enum):
@@ -146,9 +147,9 @@ class NlpSolution:
     ``solver`` which one answered (``ipopt`` or ``newton``);
     ``message`` one line for a user; ``taps`` (empty unless solved); ``final_pose`` (3,) the
     collocated final pose (solved) and ``goal_error`` its miss (position m, heading rad);
-    ``objective`` the objective's value; ``iterations`` (IPOPT's, or Newton's steps); ``solve_time`` (s, the whole call:
-    parameters, IPOPT, the commands' inverse impacts); ``ipopt_time`` (s, IPOPT or Newton alone; ``ipopt_cpu_time`` its CPU time);
-    ``build_time`` (s, building the transcription, 0 when reused); ``n_taps``; ``robust``
+    ``objective`` the objective's value; ``iterations`` (IPOPT's, or Newton's steps); ``solve_time_s`` (s, the whole call:
+    parameters, IPOPT, the commands' inverse impacts); ``ipopt_time_s`` (s, IPOPT or Newton alone; ``ipopt_cpu_time_s`` its CPU time);
+    ``build_time_s`` (s, building the transcription, 0 when reused); ``n_taps``; ``robust``
     whether margins were constraints; ``values`` the
     :class:`~taptraj.nlp.problem.ParameterValues` solved for; ``progress`` IPOPT's record per
     iteration, ``(objective, inf_pr, inf_du)``. ``warm`` holds the primal and dual values for warm starts
@@ -163,17 +164,17 @@ class NlpSolution:
     n_taps: int
     taps: tuple[NlpTap, ...]
     final_pose: np.ndarray | None
-    goal_error: dict | None
+    goal_error: GoalError | None
     objective: float
     iterations: int
-    solve_time: float
-    ipopt_time: float
-    build_time: float
+    solve_time_s: float
+    ipopt_time_s: float
+    build_time_s: float
     robust: bool
     values: object = field(default=None, repr=False)
     progress: tuple = field(default=(), repr=False)
     warm: object = field(default=None, repr=False)
-    ipopt_cpu_time: float = 0.0
+    ipopt_cpu_time_s: float = 0.0
     solver: str = "ipopt"
     unproven: tuple = ()
 
@@ -199,11 +200,11 @@ class NlpSolution:
             "robust": self.robust,
             "taps": [t.to_dict() for t in self.taps],
             "final_pose": None if self.final_pose is None else self.final_pose.tolist(),
-            "goal_error": self.goal_error,
+            "goal_error": None if self.goal_error is None else self.goal_error.to_dict(),
             "objective": self.objective,
             "iterations": self.iterations,
-            "solve_time_s": self.solve_time,
-            "ipopt_time_s": self.ipopt_time,
-            "ipopt_cpu_time_s": self.ipopt_cpu_time,
-            "build_time_s": self.build_time,
+            "solve_time_s": self.solve_time_s,
+            "ipopt_time_s": self.ipopt_time_s,
+            "ipopt_cpu_time_s": self.ipopt_cpu_time_s,
+            "build_time_s": self.build_time_s,
         }

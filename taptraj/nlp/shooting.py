@@ -51,13 +51,13 @@ class ShotPlan:
     final_pose: np.ndarray
     position: float
     heading: float
-    goal_error: dict
+    goal_error: GoalError
     within_tolerance: bool
 
     def to_dict(self) -> dict:
         return {"taps": [t.to_dict() for t in self.taps], "final_pose": self.final_pose.tolist(),
                 "mismatch": {"position": self.position, "heading": self.heading},
-                "goal_error": self.goal_error, "within_tolerance": self.within_tolerance}
+                "goal_error": self.goal_error.to_dict(), "within_tolerance": self.within_tolerance}
 
 
 def shoot(solution: NlpSolution, slider: Slider, device: TappingDevice, rtol: float = 1e-10) -> ShotPlan:
@@ -82,7 +82,7 @@ def shoot(solution: NlpSolution, slider: Slider, device: TappingDevice, rtol: fl
         d = out.final_pose - tap.rest_pose
         shots.append(ShotTap(pose, out, tap.rest_pose, float(np.hypot(d[0], d[1])), float(abs(d[2]))))
         pose = out.final_pose
-    err = GoalError.between(pose, values.goal).to_dict()
+    err = GoalError.between(pose, values.goal)
     tol_p, tol_h = values.tolerance
     return ShotPlan(tuple(shots), pose, max(s.position for s in shots), max(s.heading for s in shots), err,
-                    err["position"] <= tol_p and err["heading"] <= tol_h)
+                    err.position <= tol_p and err.heading <= tol_h)

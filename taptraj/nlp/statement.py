@@ -12,7 +12,7 @@ Notation as in :mod:`taptraj.nlp.transcription` (k = 0 .. N-1 the tap index; wor
 * **Goal.** ``|q_N,xy - goal_xy|^2 <= tol_p^2`` and ``|theta_N - theta_goal| <= tol_h`` (no
   angle wrapping: headings are continuous; both shrunk by 1e-5 so that a final pose on the
   boundary passes :meth:`taptraj.problem.Tolerance.holds`). The objective is one of
-  :class:`~taptraj.nlp.problem.Objective`, in units of the tolerance.
+  :class:`~taptraj.problem.NlpObjective`, in units of the tolerance.
 * **Margins** (axisymmetric objects). Tap k's error ellipse at its rest pose has semi-axes
   ``c sigma_t D_k`` along its motion, ``c sigma_l D_k`` across it and ``c sigma_r A_k`` in
   heading (``c`` the confidence), sized from the largest tap k it must allow for: tap k as it
@@ -55,7 +55,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from taptraj.nlp.problem import Objective
+from taptraj.problem import NlpObjective
 
 #: the friction cone and speed range are shrunk by this fraction (commands stay strictly inside)
 INSET = 1e-5
@@ -86,7 +86,7 @@ class TapSequenceStatement:
     margins are constraints (axisymmetric objects) or only reported.
     """
 
-    objective: Objective = Objective.FEWEST_TAPS
+    objective: NlpObjective = NlpObjective.FEWEST_TAPS
     robust: bool = False
 
     def state(self, tx) -> Stated:
@@ -173,14 +173,14 @@ class TapSequenceStatement:
         nominal = (miss[0] ** 2 + miss[1] ** 2) / tol_p**2 + miss[2] ** 2 / tol_h**2
         scale = tx.impulse_scale()
         reg = 1e-3 * sum(ca.sumsqr(v.P) / scale**2 for v in tx.vars)
-        if self.objective is Objective.TOTAL_IMPULSE:
+        if self.objective is NlpObjective.TOTAL_IMPULSE:
             return sum(ca.sqrt(ca.sumsqr(v.P) + (1e-9 * scale) ** 2) / scale for v in tx.vars)
         rho = tx.slider.rho
         excursion = sum((v.q_next[0] - ex["pose0"][0]) ** 2 + (v.q_next[1] - ex["pose0"][1]) ** 2
                         + (rho * (v.q_next[2] - ex["pose0"][2])) ** 2 for v, ex in zip(tx.vars, tx.expr))
-        if self.objective is Objective.EXCURSION:
+        if self.objective is NlpObjective.EXCURSION:
             return excursion / tx.length_scale**2
-        if self.objective is Objective.FINAL_ERROR:
+        if self.objective is NlpObjective.FINAL_ERROR:
             dN, aN = steps[-1]
             return nominal + (sig_t**2 + sig_l**2) * dN**2 / tol_p**2 + (sig_r * aN) ** 2 / tol_h**2
         # fewest taps: within one N, the shortest excursion (regularised) that aims at the goal

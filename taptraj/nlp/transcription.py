@@ -75,10 +75,10 @@ from taptraj.model.slider import Slider, ValueCache
 from taptraj.model.sliding import frozen_tail, rate_in_u
 from taptraj.nlp.mesh import LogSpeedMesh
 from taptraj.nlp.newton import KktNewton
-from taptraj.nlp.problem import Objective, ParameterValues, numeric_models
+from taptraj.nlp.problem import ParameterValues, numeric_models
 from taptraj.nlp.statement import INSET, TapSequenceStatement
 from taptraj.nlp.result import IPOPT_STATUS, NlpSolution, NlpStatus, NlpTap, TapMargin
-from taptraj.problem import GoalError
+from taptraj.problem import GoalError, NlpObjective
 
 #: CPU-time cap (s) of one IPOPT solve (with the iteration cap, what bounds it: CPU time barely
 #: depends on the machine's load; warm solves take well under a second)
@@ -146,7 +146,7 @@ class TapSequenceNLP:
     mesh : LogSpeedMesh
     edges : tuple of int, optional
         Polygons: the struck edge of each tap (from the warm start).
-    objective : Objective
+    objective : NlpObjective
     robust : bool
         Margins as constraints (axisymmetric objects only).
     hessian : str
@@ -175,7 +175,7 @@ class TapSequenceNLP:
     """
 
     def __init__(self, slider: Slider, device: TappingDevice, n_taps: int, mesh: LogSpeedMesh | None = None,
-                 edges: tuple[int, ...] | None = None, objective: Objective | str = Objective.FEWEST_TAPS,
+                 edges: tuple[int, ...] | None = None, objective: NlpObjective | str = NlpObjective.FEWEST_TAPS,
                  robust: bool = False, hessian: str = "exact", jit: bool = False, max_iter: int = 200,
                  newton: bool | None = None):
         t0 = time.perf_counter()
@@ -185,7 +185,7 @@ class TapSequenceNLP:
             raise ValueError("the NLP collocates slides per unit s0^2: it needs a homogeneous friction law")
         self.slider, self.device, self.n_taps = slider, device, int(n_taps)
         self.mesh = mesh or LogSpeedMesh()
-        self.objective = Objective(objective)
+        self.objective = NlpObjective(objective)
         self.robust = bool(robust)
         self.statement = TapSequenceStatement(self.objective, self.robust)
         fp = slider.body.footprint
@@ -206,7 +206,7 @@ class TapSequenceNLP:
         self._functions()
         self._build(hessian, jit, max_iter)
         self._solver(False)  # (creating IPOPT's solver is most of the build: count it here)
-        self.build_time = time.perf_counter() - t0
+        self.build_time_s = time.perf_counter() - t0
         self._fresh = True
 
     # ----------------------------------------------------------------- the physics, as Functions
@@ -484,17 +484,17 @@ class TapSequenceNLP:
         lbg, ubg = (np.array(b).ravel() for b in self._bounds(pvec))
         x0 = self.initial_vector(warm)
         same = warm.owner is self and warm.lam_g is not None
-        build = self.build_time if self._fresh else 0.0
+        build = self.build_time_s if self._fresh else 0.0
         self._fresh = False
-        base = dict(n_taps=self.n_taps, build_time=build, robust=self.robust, values=values)
+        base = dict(n_taps=self.n_taps, build_time_s=build, robust=self.robust, values=values)
         if same and self.newton and callback is None:
             t1, c1 = time.perf_counter(), time.process_time()
             kkt = self._kkt()
             res = kkt.solve(x0, warm.lam_g, pvec, lbg, ubg)
             if res is not None:
                 return self._solution(res.x, res.lam_g, np.zeros(len(res.x)), res.f, pvec, values, t0,
-                                      dict(base, iterations=res.steps, ipopt_time=time.perf_counter() - t1,
-                                           ipopt_cpu_time=time.process_time() - c1, progress=(), solver="newton"),
+                                      dict(base, iterations=res.steps, ipopt_time_s=time.perf_counter() - t1,
+                                           ipopt_cpu_time_s=time.process_time() - c1, progress=(), solver="newton"),
                                       "not_run", f"re-solved with {self.n_taps} tap(s) in {res.steps} Newton steps")
         args = dict(x0=x0, p=pvec, lbg=lbg, ubg=ubg)
         if same:
@@ -503,18 +503,18 @@ class TapSequenceNLP:
         solver = self._solver(key) if callback is None else self._live_solver(callback, lbg, ubg)
         t1, c1 = time.perf_counter(), time.process_time()
         res = solver(**args)
-        ipopt_time, ipopt_cpu = time.perf_counter() - t1, time.process_time() - c1
+        ipopt_time_s, ipopt_cpu = time.perf_counter() - t1, time.process_time() - c1
         stats = solver.stats()
         ipopt_status = str(stats.get("return_status", "unknown"))
         status = IPOPT_STATUS.get(ipopt_status, NlpStatus.FAILED)
         iters = int(stats.get("iter_count", -1))
         hist = stats.get("iterations", {})
         progress = tuple(zip(*(hist.get(k, []) for k in ("obj", "inf_pr", "inf_du")))) if hist else ()
-        base.update(iterations=iters, ipopt_time=ipopt_time, ipopt_cpu_time=ipopt_cpu, progress=progress)
+        base.update(iterations=iters, ipopt_time_s=ipopt_time_s, ipopt_cpu_time_s=ipopt_cpu, progress=progress)
         if status is not NlpStatus.SOLVED:
             return NlpSolution(status, ipopt_status, self._failure(status, ipopt_status, iters), taps=(),
                                final_pose=None, goal_error=None, objective=math.nan,
-                               solve_time=time.perf_counter() - t0, **base)
+                               solve_time_s=time.perf_counter() - t0, **base)
         return self._solution(np.array(res["x"]).ravel(), np.array(res["lam_g"]).ravel(),
                               np.array(res["lam_x"]).ravel(), float(res["f"]), pvec, values, t0, base, ipopt_status,
                               f"solved with {self.n_taps} tap(s) in {iters} IPOPT iterations")
@@ -551,13 +551,13 @@ class TapSequenceNLP:
         except TaptrajError as e:
             return NlpSolution(NlpStatus.FAILED, ipopt_status, f"the NLP's {self.n_taps}-tap solution cannot be "
                                f"commanded: {e}", taps=(), final_pose=None, goal_error=None, objective=math.nan,
-                               solve_time=time.perf_counter() - t0, **base)
+                               solve_time_s=time.perf_counter() - t0, **base)
         warm_out = WarmStart([self._raw(x, k) for k in range(self.n_taps)], self.edges, x=x, lam_g=lam_g,
                              lam_x=lam_x, owner=self)
         final = val["final"]
         return NlpSolution(NlpStatus.SOLVED, ipopt_status, message, taps=taps, final_pose=final,
-                           goal_error=GoalError.between(final, values.goal).to_dict(), objective=f, warm=warm_out,
-                           solve_time=time.perf_counter() - t0, **base)
+                           goal_error=GoalError.between(final, values.goal), objective=f, warm=warm_out,
+                           solve_time_s=time.perf_counter() - t0, **base)
 
     def _kkt(self) -> KktNewton:
         """Newton's method on this NLP's KKT system (built on first use)."""

@@ -197,7 +197,7 @@ class NlpPolicy(FeedbackPolicy):
         """Keep a solve's summary and log its IPOPT progress."""
         self.solves.append({"tap": index, "n_taps": sol.n_taps, "robust": sol.robust, "start": start,
                             "solver": sol.solver, "ipopt_status": sol.ipopt_status, "status": sol.status.value,
-                            "iterations": sol.iterations, "time_s": sol.solve_time})
+                            "iterations": sol.iterations, "time_s": sol.solve_time_s})
         self.record.ipopt(sol.progress)
         return sol
 
