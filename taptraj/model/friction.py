@@ -333,13 +333,15 @@ class PolygonFriction(FrictionLaw):
 
     taken between the edge's ends (n its outward normal, t its direction). These cancel more and
     more as c recedes; when |c| > 10 L (L the circumradius) the integrand is analytic over the
-    polygon and a collapsed Gauss rule of high degree (``gauss_order``^2 points per fan triangle)
-    is used instead: its error there is below 1e-11. ``vertices`` (K, 2): counter-clockwise
-    about the COM.
+    polygon and a collapsed Gauss rule (``gauss_order``^2 points per fan triangle) is used
+    instead: at order 5 it agrees with order 24 to 8e-16 on the square and 5e-15 on a 2:1
+    rectangle at |c| >= 10 L (order 4: 1e-12 and 3e-12), so higher orders only cost (order 8,
+    256 points on a square, made the NLP's symbolic rate 2.5 times longer). ``vertices`` (K, 2):
+    counter-clockwise about the COM.
     """
 
     vertices: np.ndarray
-    gauss_order: int = 8
+    gauss_order: int = 5
     axisymmetric: bool = False
 
     def __post_init__(self):

@@ -39,8 +39,10 @@ from scipy.sparse.linalg import splu
 TOLERANCE = 1e-9
 #: Newton steps per active set
 MAX_STEPS = 6
-#: a step that does not shrink the residual by this factor refreshes the KKT matrix
-CONTRACTION = 0.0
+#: the KKT matrix's factors are kept for the next step (a chord step) when the last step shrank
+#: the residual below this fraction of what it was, else refreshed (the paper task's 2-tap
+#: re-solves: 4 steps on 2 factorisations instead of 3 on 3, a fifth less CPU)
+CONTRACTION = 0.01
 #: times the active set may change before the re-solve is left to IPOPT
 ACTIVE_SET_CHANGES = 3
 

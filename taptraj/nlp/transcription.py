@@ -292,6 +292,7 @@ class TapSequenceNLP:
             "start": opti.parameter(3), "goal": opti.parameter(3), "tolerance": opti.parameter(2),
             "mu": opti.parameter(), "torque_scale": opti.parameter(), "striker_mu": opti.parameter(),
             "speed": opti.parameter(2), "errors": opti.parameter(4),
+            "objective_weight": opti.parameter(),  # (1; 0 for the feasibility phase: the same solver)
         }
         size = body.footprint.size
         self.length_scale = size  # length scale of the scaled pose equalities (set before impulse_scale)
@@ -353,7 +354,7 @@ class TapSequenceNLP:
         stated = self.statement.state(self)
         self.miss, self.steps, self.margin_expr, self.cone_slope = (stated.miss, stated.steps, stated.margins,
                                                                     stated.cone_slope)
-        opti.minimize(stated.objective)
+        opti.minimize(p["objective_weight"] * stated.objective)
         # solved through nlpsol on our own stacking of the variables and parameters (every one of
         # them, used or not: opti.x and opti.p hold only those the problem mentions)
         self._x = ca.vertcat(*[ca.vec(v) for v in self._xvars])
@@ -370,7 +371,6 @@ class TapSequenceNLP:
                           "max_cpu_time": IPOPT_CPU_SECONDS, "max_wall_time": IPOPT_WALL_SECONDS}}
         self._opts = opts
         self._solvers: dict[tuple, ca.Function] = {}
-        self._feasibility_solver: ca.Function | None = None
         self._warm_ipopt = dict(WARM_IPOPT)
         self._shifted_ipopt = dict(SHIFTED_ROBUST_IPOPT if self.robust else WARM_IPOPT)
         outs = {"final": self.final}
@@ -380,8 +380,10 @@ class TapSequenceNLP:
             outs.update({f"{name}{k}": val for name, val in ex.items()})
         for k, mk in enumerate(self.margin_expr):
             outs.update({f"margin_{name}{k}": val for name, val in mk.items()})
-        self._names = list(outs)
-        self._extract = ca.Function("extract", [self._x, self._p], list(outs.values()))
+        # (one output vector, sliced per name: one conversion instead of one per output)
+        cuts = np.cumsum([0] + [int(v.numel()) for v in outs.values()])
+        self._slices_out = {name: slice(int(a), int(b)) for name, a, b in zip(outs, cuts[:-1], cuts[1:])}
+        self._extract = ca.Function("extract", [self._x, self._p], [ca.vertcat(*[ca.vec(v) for v in outs.values()])])
 
     def impulse_scale(self) -> float:
         """An impulse (N s) of the size of a tap that slides the object one footprint size."""
@@ -402,7 +404,6 @@ class TapSequenceNLP:
         if warm is not None:
             self._warm_ipopt = dict(warm)
         self._solvers.clear()
-        self._feasibility_solver = None
 
     def solver_stats(self, warm: bool = False) -> dict:
         """CasADi's statistics of the last solve by the cold (or warm) solver: IPOPT's return
@@ -423,8 +424,11 @@ class TapSequenceNLP:
             self._solvers[warm] = ca.nlpsol("taps", "ipopt", self._nlp, opts)
         return self._solvers[warm]
 
-    def parameter_vector(self, values: ParameterValues) -> np.ndarray:
+    def parameter_vector(self, values: ParameterValues, objective_weight: float = 1.0) -> np.ndarray:
+        """The NLP's parameters for ``values`` (the objective weighted by ``objective_weight``: 0
+        leaves the constraints alone, the feasibility phase)."""
         vec = values.vector()
+        vec["objective_weight"] = float(objective_weight)
         if "cone_slope" in self.p:
             vec["cone_slope"] = cone_half_width(*numeric_models(self.slider, self.device, values))
         return np.concatenate([np.ravel(np.asarray(vec[name], float)) for name in self.p])
@@ -526,14 +530,13 @@ class TapSequenceNLP:
         for this NLP; else it stopped at its cap), its iterations and CPU time (s). For a solve
         that stopped at its cap: the cap alone proves nothing about the tap count."""
         deadline.check("the NLP's feasibility phase")
-        if self._feasibility_solver is None:
-            self._feasibility_solver = ca.nlpsol("taps_feasibility", "ipopt", {**self._nlp, "f": 0}, self._opts)
-        pvec = self.parameter_vector(values)
+        solver = self._solver(False)  # (the objective's weight 0: IPOPT's cold solver, not a second one)
+        pvec = self.parameter_vector(values, objective_weight=0.0)
         lbg, ubg = (np.array(b).ravel() for b in self._bounds(pvec))
         c0 = time.process_time()
-        res = self._feasibility_solver(x0=self.initial_vector(warm), p=pvec, lbg=lbg, ubg=ubg)
+        res = solver(x0=self.initial_vector(warm), p=pvec, lbg=lbg, ubg=ubg)
         cpu = time.process_time() - c0
-        stats = self._feasibility_solver.stats()
+        stats = solver.stats()
         status = IPOPT_STATUS.get(str(stats.get("return_status", "unknown")), NlpStatus.FAILED)
         iters = int(stats.get("iter_count", -1))
         if status is not NlpStatus.SOLVED:
@@ -544,7 +547,8 @@ class TapSequenceNLP:
     def _solution(self, x, lam_g, lam_x, f, pvec, values, t0, base: dict, ipopt_status: str,
                   message: str) -> NlpSolution:
         """The solved NLP at ``x`` (its first tap's command recovered: failing that, FAILED)."""
-        val = dict(zip(self._names, (np.array(o).ravel() for o in self._extract(x, pvec))))
+        flat = np.asarray(self._extract(x, pvec), float).ravel()
+        val = {name: flat[cut] for name, cut in self._slices_out.items()}
         taps = self._taps(val, values, x, pvec)
         try:
             taps[0].command
