@@ -55,7 +55,7 @@ def test_agrees_with_the_log_speed_slide(slider):
 
 def test_the_compiled_steps_meet_the_analytic_cases_and_the_python_steps():
     """The compiled DOP853 block (the verifier's fast path): the analytic translation and spin,
-    and the same rest as the step-by-step integration for spinning, sliding disks and rings."""
+    and the same rest as the step-by-step integration for spinning, sliding disks, rings and squares."""
     c, s = math.cos(0.7), math.sin(0.7)
     r = slide_in_time(disk(), (0.6 * c, 0.6 * s), 0.0, pose0=(0.02, 0.01, 0.4), compiled=True)
     d = translation_distance(0.6, 0.3)
@@ -64,7 +64,7 @@ def test_the_compiled_steps_meet_the_analytic_cases_and_the_python_steps():
     spin = slide_in_time(disk(), (0.0, 0.0), -12.0, compiled=True)
     assert spin.displacement[2] == pytest.approx(-disk_spin_angle(12.0, 0.05, 0.3), rel=1e-9)
     rng = np.random.default_rng(3)
-    for slider in (disk(), ring()):
+    for slider in (disk(), ring(), square()):
         for _ in range(3):
             v0, w0, pose0 = rng.uniform(-0.6, 0.6, 2), float(rng.uniform(-25, 25)), rng.uniform(-0.1, 0.1, 3)
             a = slide_in_time(slider, v0, w0, pose0)

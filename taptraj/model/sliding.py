@@ -554,9 +554,9 @@ def slide_in_time(slider: Slider, v0, omega0: float, pose0=(0.0, 0.0, 0.0), rtol
 
 #: the compiled time-domain slide is used only for rates of at most this many CasADi instructions:
 #: the disk's closed form (about 290) integrates six times faster compiled than in Python, the
-#: square's (about 5600: its far-field quadrature is evaluated next to its closed form, branch-free)
-#: slower (``bench/bench_speed.py``)
-COMPILED_RATE_INSTRUCTIONS = 1500
+#: square's (about 2300: its far-field quadrature is evaluated next to its closed form, branch-free)
+#: 1.8 times faster; a support of many points (the pentagon's 960) stays in Python
+COMPILED_RATE_INSTRUCTIONS = 4000
 
 
 def _timed_block(slider: Slider):
