@@ -143,7 +143,8 @@ def test_parameters_change_without_rebuilding(planner, paper):
     base = planner.plan()
     values = paper.values(mu=0.25, torque_scale=1.6, striker_mu=0.13)
     sol = nlp.solve(values, base.warm)
-    assert sol.solved and sol.build_time_s == 0.0
+    assert sol.solved and sol.build_time_s < nlp.build_time_s  # (at most its warm IPOPT solver was created)
+    assert nlp.solve(values, base.warm).build_time_s == 0.0  # then nothing is built again
     _agrees(sol, paper.slider, paper.device)  # shot with mu 0.25, torque scale 1.6, striker mu 0.13
     # the same commands in the old physics miss: the parameters really entered
     old = shoot(replace(sol, values=paper.values()), paper.slider, paper.device)

@@ -149,7 +149,7 @@ class NlpSolution:
     collocated final pose (solved) and ``goal_error`` its miss (position m, heading rad);
     ``objective`` the objective's value; ``iterations`` (IPOPT's, or Newton's steps); ``solve_time_s`` (s, the whole call:
     parameters, IPOPT, the commands' inverse impacts); ``ipopt_time_s`` (s, IPOPT or Newton alone; ``ipopt_cpu_time_s`` its CPU time);
-    ``build_time_s`` (s, building the transcription, 0 when reused); ``n_taps``; ``robust``
+    ``build_time_s`` (s, building the transcription and the IPOPT solver this solve first needed, 0 when reused); ``n_taps``; ``robust``
     whether margins were constraints; ``values`` the
     :class:`~taptraj.nlp.problem.ParameterValues` solved for; ``progress`` IPOPT's record per
     iteration, ``(objective, inf_pr, inf_du)``. ``warm`` holds the primal and dual values for warm starts

@@ -205,9 +205,11 @@ class TapSequenceNLP:
         deadline.check("building the NLP")  # (building a long one costs seconds; the command's clock counts)
         self._functions()
         self._build(hessian, jit, max_iter)
-        self._solver(False)  # (creating IPOPT's solver is most of the build: count it here)
+        #: seconds spent building: the transcription, and each IPOPT solver as it is first needed
+        #: (creating one derives the NLP's Hessian: most of a build; a closed loop's shorter NLPs
+        #: need only the solver for shifted starts)
         self.build_time_s = time.perf_counter() - t0
-        self._fresh = True
+        self._unreported_build = self.build_time_s  # (reported by the next solve)
 
     # ----------------------------------------------------------------- the physics, as Functions
     def _functions(self):
@@ -371,6 +373,7 @@ class TapSequenceNLP:
                           "max_cpu_time": IPOPT_CPU_SECONDS, "max_wall_time": IPOPT_WALL_SECONDS}}
         self._opts = opts
         self._solvers: dict[tuple, ca.Function] = {}
+        self._ipopt_of: dict = {}  # (each solver's IPOPT options)
         self._warm_ipopt = dict(WARM_IPOPT)
         self._shifted_ipopt = dict(SHIFTED_ROBUST_IPOPT if self.robust else WARM_IPOPT)
         outs = {"final": self.final}
@@ -404,6 +407,7 @@ class TapSequenceNLP:
         if warm is not None:
             self._warm_ipopt = dict(warm)
         self._solvers.clear()
+        self._ipopt_of.clear()
 
     def solver_stats(self, warm: bool = False) -> dict:
         """CasADi's statistics of the last solve by the cold (or warm) solver: IPOPT's return
@@ -421,7 +425,20 @@ class TapSequenceNLP:
                 opts["ipopt"].update(self._shifted_ipopt)
             elif warm:
                 opts["ipopt"].update(self._warm_ipopt)
-            self._solvers[warm] = ca.nlpsol("taps", "ipopt", self._nlp, opts)
+            # (one solver per set of IPOPT's options: the plain NLP's shifted and own starts share
+            # one; creating a solver derives the NLP's Hessian again, most of a build)
+            same = repr(sorted(opts["ipopt"].items()))
+            for other, solver in list(self._solvers.items()):
+                if repr(sorted(self._ipopt_of[other].items())) == same:
+                    self._solvers[warm] = solver
+                    break
+            else:
+                t0 = time.perf_counter()
+                self._solvers[warm] = ca.nlpsol("taps", "ipopt", self._nlp, opts)
+                dt = time.perf_counter() - t0
+                self.build_time_s += dt
+                self._unreported_build += dt
+            self._ipopt_of[warm] = opts["ipopt"]
         return self._solvers[warm]
 
     def parameter_vector(self, values: ParameterValues, objective_weight: float = 1.0) -> np.ndarray:
@@ -488,14 +505,13 @@ class TapSequenceNLP:
         lbg, ubg = (np.array(b).ravel() for b in self._bounds(pvec))
         x0 = self.initial_vector(warm)
         same = warm.owner is self and warm.lam_g is not None
-        build = self.build_time_s if self._fresh else 0.0
-        self._fresh = False
-        base = dict(n_taps=self.n_taps, build_time_s=build, robust=self.robust, values=values)
+        base = dict(n_taps=self.n_taps, build_time_s=self._unreported_build, robust=self.robust, values=values)
         if same and self.newton and callback is None:
             t1, c1 = time.perf_counter(), time.process_time()
             kkt = self._kkt()
             res = kkt.solve(x0, warm.lam_g, pvec, lbg, ubg)
             if res is not None:
+                self._unreported_build = 0.0
                 return self._solution(res.x, res.lam_g, np.zeros(len(res.x)), res.f, pvec, values, t0,
                                       dict(base, iterations=res.steps, ipopt_time_s=time.perf_counter() - t1,
                                            ipopt_cpu_time_s=time.process_time() - c1, progress=(), solver="newton"),
@@ -505,6 +521,7 @@ class TapSequenceNLP:
             args.update(lam_g0=warm.lam_g, lam_x0=warm.lam_x)
         key = ("shifted" if warm.shifted else True) if same else False
         solver = self._solver(key) if callback is None else self._live_solver(callback, lbg, ubg)
+        base["build_time_s"], self._unreported_build = self._unreported_build, 0.0
         t1, c1 = time.perf_counter(), time.process_time()
         res = solver(**args)
         ipopt_time_s, ipopt_cpu = time.perf_counter() - t1, time.process_time() - c1

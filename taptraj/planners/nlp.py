@@ -11,7 +11,9 @@ Receding horizon. :meth:`NlpPolicy.step` answers "which tap now?" from any pose:
 
 1. within the tolerance, None;
 2. if the pose is where the solution in effect predicted its next tap to start (to 1e-9 m and
-   rad), that tap: the rest of a plan is a plan from there, nothing is re-solved;
+   rad), that tap: the rest of a plan is a plan from there, nothing is re-solved; with no
+   solution in effect (after the goal was reached), a pose at the start of the policy's first
+   solution takes that solution's first tap (as after :meth:`reset`: the same problem);
 3. otherwise, if the solution in effect has taps left, they are re-solved from the pose,
    warm-started from it shifted by the taps taken, multipliers included
    (:meth:`~taptraj.nlp.planner.NlpPlanner.resume`);
@@ -115,6 +117,9 @@ class NlpPolicy(FeedbackPolicy):
             self._sol = None
             return None
         sol = self._sol
+        if sol is None and self._nominal is not None and _close(pose, self._nominal[0].taps[0].pose0):
+            self.reset()  # (back at the first solution's start: that solution, nothing re-solved)
+            sol = self._sol
         if not (sol is not None and self._next < sol.n_taps
                 and _close(pose, sol.taps[self._next].pose0)):
             self._sol, self._fallback = self._solve_from(pose, index)
