@@ -17,7 +17,9 @@ times far more than CPU times. Rows:
 * ``NlpPlanner.replan`` after the first tap (the documented closed-loop API);
 * the policy step ``taptraj.policy(problem, kind).step(pose)`` in a closed loop of noisy poses
   (each step re-solves from the pose the last tap's prediction missed by 0.2 mm and 0.17 deg,
-  1-sigma), paper and long tasks, ``nlp`` and ``robust_nlp``: median and worst step;
+  1-sigma; a step at the goal, or back at the start after it, may solve nothing), paper and long
+  tasks, ``nlp`` and ``robust_nlp``: median and worst step, and the median of the steps that
+  solved something;
 * resident memory over a closed loop of ``--steps`` policy steps (default 1000), growth from
   the first step;
 * a cold ``taptraj solve FILE --planner nlp|robust_nlp --json`` per shipped problem: the whole
@@ -100,11 +102,13 @@ def loop(task: str, kind: str, steps: int) -> dict:
     rng = np.random.default_rng(0)
     tap = pol.step(prob.start.copy(), 0)
     rss0, cpu, wall, errors, k = _rss_mb(), [], [], 0, 0
+    resolving = []  # (the CPU of the steps that solved something: on-plan steps cost nothing)
     for _ in range(steps):
         if tap is None:
             pose, k = prob.start.copy(), 0
         else:
             pose, k = tap.predicted_pose + rng.normal(size=3) * [2e-4, 2e-4, 0.003], k + 1
+        n0 = len(getattr(pol, "solves", ()))
         c0, t0 = time.process_time(), time.perf_counter()
         try:
             tap = pol.step(pose, k)
@@ -112,7 +116,10 @@ def loop(task: str, kind: str, steps: int) -> dict:
             tap, errors = None, errors + 1
         cpu.append(time.process_time() - c0)
         wall.append(time.perf_counter() - t0)
+        if len(getattr(pol, "solves", ())) > n0:
+            resolving.append(cpu[-1])
     return {"median": statistics.median(cpu), "worst": max(cpu), "wall": statistics.median(wall),
+            "solving": statistics.median(resolving) if resolving else 0.0, "n_solving": len(resolving),
             "errors": errors, "rss0": rss0, "growth": _rss_mb() - rss0, "steps": steps}
 
 
@@ -201,7 +208,8 @@ def main() -> None:
         if "replan" in groups:
             both("NlpPlanner.replan after the first tap, paper (its command included)", "replan", repeats, fmt=ms)
         step = lambda r: (f"{r['median'] * 1e3:.1f} ms median, {r['worst'] * 1e3:.0f} ms worst CPU "  # noqa: E731
-                          f"({r['wall'] * 1e3:.0f} ms wall median{', %d refused' % r['errors'] if r['errors'] else ''})")
+                          f"({r['solving'] * 1e3:.0f} ms median of the {r['n_solving']} steps that solved; "
+                          f"{r['wall'] * 1e3:.0f} ms wall median{', %d refused' % r['errors'] if r['errors'] else ''})")
         for task in ("paper", "long") if "policy" in groups else ():
             for kind in ("nlp", "robust_nlp"):
                 both(f"policy step, {task}, {kind} ({repeats * 4} noisy steps)", "loop", task, kind, repeats * 4, fmt=step)

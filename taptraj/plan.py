@@ -15,7 +15,7 @@ only then can the status be :attr:`PlanStatus.SOLVED`.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from enum import Enum
 
 import numpy as np
@@ -120,6 +120,28 @@ class PlannedTap:
         if self.extras:
             out["extras"] = dict(self.extras)
         return out
+
+
+@dataclass(frozen=True)
+class SolveRecord:
+    """One numerical solve a policy made (the NLP's): the plan tap ``tap`` it was made for,
+    ``n_taps``, ``robust`` (margins as constraints), ``start`` (how it was started: ``shifted``,
+    ``geometric`` or ``split``), ``solver`` (``ipopt``, ``newton``, ``bound`` or ``feasibility``),
+    IPOPT's ``ipopt_status`` verbatim, the outcome ``status`` (an ``NlpStatus`` value),
+    ``iterations`` and ``time_s`` (wall, s)."""
+
+    tap: int
+    n_taps: int
+    robust: bool
+    start: str
+    solver: str
+    ipopt_status: str
+    status: str
+    iterations: int
+    time_s: float
+
+    def to_dict(self) -> dict:
+        return asdict(self)
 
 
 @dataclass(frozen=True, eq=False)

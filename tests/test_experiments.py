@@ -72,7 +72,7 @@ def test_zero_noise_the_nlp_reaches_the_goal_in_exactly_its_planned_taps(paper):
         assert t.stop is StopReason.REACHED and t.success and t.n_taps == planned, (kind, t.message)
         assert t.taps[0].solves == ()  # after reset() the first tap is the nominal plan's: nothing re-solved
         assert all(len(tap.solves) >= 1 for tap in t.taps[1:])  # then re-solved after every observation
-        assert all(s["status"] == "solved" and (s["solver"] == "newton" or s["ipopt_status"] == "Solve_Succeeded")
+        assert all(s.status == "solved" and (s.solver == "newton" or s.ipopt_status == "Solve_Succeeded")
                    for tap in t.taps for s in tap.solves), [s for tap in t.taps for s in tap.solves]
         assert t.taps[0].planned.command == plan.taps[0].command
         if kind == "nlp":  # the plain NLP's re-solve lands where the plan did, to the collocation's accuracy
@@ -234,7 +234,7 @@ def test_parallel_and_serial_nlp_runs_agree():
     serial, parallel = run_jobs(jobs, workers=1), run_jobs(jobs, workers=2)
     assert _strip_times(parallel) == _strip_times(serial)
     solves = [s for t in serial for tap in t.taps for s in tap.solves]
-    assert solves and all("ipopt_status" in s and s["iterations"] >= 0 for s in solves)
+    assert solves and all(s.ipopt_status and s.iterations >= 0 for s in solves)
 
 
 def _same(a, b, rel=1e-9):

@@ -210,10 +210,10 @@ def test_the_policy_re_solves_warm_from_its_shifted_plan_and_reaches_the_goal(pr
                            d[2] * (1 + em.rotation * xi[1])]
         assert p.tolerance.holds(pose, p.goal), (trial, n)
         taps.append(n)
-    starts = [s["start"] for s in pol.solves]
-    shifted = [s for s in pol.solves if s["start"] == "shifted"]
-    assert starts.count("shifted") >= 4 and all(s["n_taps"] >= 1 for s in shifted)
-    assert np.median([s["iterations"] for s in shifted if s["status"] == "solved"]) <= 15
+    starts = [s.start for s in pol.solves]
+    shifted = [s for s in pol.solves if s.start == "shifted"]
+    assert starts.count("shifted") >= 4 and all(s.n_taps >= 1 for s in shifted)
+    assert np.median([s.iterations for s in shifted if s.status == "solved"]) <= 15
     assert np.mean(taps) < 6
 
 

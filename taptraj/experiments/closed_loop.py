@@ -20,8 +20,8 @@ solution); if it has ``reset()``, the loop calls it before the trial's first ste
 never depends on the trials that ran before it on the same worker (which keeps a run's numbers
 independent of the worker count).
 
-Solves. A policy that keeps a list ``solves`` of its numerical solves (the NLP: one dict per
-IPOPT solve with ``n_taps``, ``ipopt_status``, ``iterations``, ``time_s``, ``start``) has the
+Solves. A policy that keeps a list ``solves`` of its numerical solves (the NLP: one
+:class:`~taptraj.plan.SolveRecord` per solve) has the
 solves of each step copied into that step's :class:`TrialTap` (``solves``; none for a step on
 the plan in effect, which re-solves nothing), and a trial stopped by a failed step carries the
 last failed solve's status (``solver_status``, IPOPT's return status, e.g.
@@ -43,7 +43,7 @@ import numpy as np
 from taptraj.errors import InfeasibleError, SolveError
 from taptraj.experiments.camera import Camera
 from taptraj.experiments.plant import Execution, Plant
-from taptraj.plan import PlannedTap
+from taptraj.plan import PlannedTap, SolveRecord
 from taptraj.problem import GoalError, Problem
 
 
@@ -78,18 +78,18 @@ class TrialTap:
     execution: Execution
     plan_time_s: float
     observed_after: np.ndarray
-    solves: tuple[dict, ...] = ()
+    solves: tuple[SolveRecord, ...] = ()
 
     @property
     def solve_time_s(self) -> float:
         """Wall time of this step's numerical solves (s; 0 without any)."""
-        return float(sum(s["time_s"] for s in self.solves))
+        return float(sum(s.time_s for s in self.solves))
 
     def to_dict(self) -> dict:
         return {"index": self.index, "observed_pose": _lst(self.observed_pose), "true_pose": _lst(self.true_pose),
                 "planned": self.planned.to_dict(), "execution": self.execution.to_dict(),
                 "plan_time_s": self.plan_time_s, "observed_after": _lst(self.observed_after),
-                "solves": [dict(s) for s in self.solves]}
+                "solves": [s.to_dict() for s in self.solves]}
 
 
 @dataclass(frozen=True, eq=False)
@@ -198,13 +198,13 @@ def run_trial(problem: Problem, policy, plant: Plant, camera: Camera, rng: np.ra
             failed = StopReason.INFEASIBLE if isinstance(e, InfeasibleError) else StopReason.SOLVE_FAILED
             stop, message = failed, f"tap {k}: {e}"
             if isinstance(log, list) and len(log) > seen:
-                status = log[-1].get("ipopt_status")
+                status = log[-1].ipopt_status
             break
         except Exception as e:  # noqa: BLE001 - a planner's bug ends this trial, not the run
             stop, message = StopReason.POLICY_ERROR, f"tap {k}: {type(e).__name__}: {e}"
             break
         dt = time.perf_counter() - t0
-        solves = tuple(dict(s) for s in log[seen:]) if isinstance(log, list) else ()
+        solves = tuple(log[seen:]) if isinstance(log, list) else ()
         if tap is None:  # the policy says the pose is within the tolerance
             stop = StopReason.REACHED
             break

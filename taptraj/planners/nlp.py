@@ -59,7 +59,7 @@ import numpy as np
 
 from taptraj.errors import InfeasibleError, SolveError, TaptrajError
 from taptraj.model.slider import ValueCache
-from taptraj.plan import Plan, PlannedTap
+from taptraj.plan import Plan, PlannedTap, SolveRecord
 from taptraj.planners.base import FeedbackPolicy
 from taptraj.problem import PlannerKind, Problem, WarmStartSource
 
@@ -79,7 +79,7 @@ class NlpPolicy(FeedbackPolicy):
     >>> from taptraj.problem import load_problem
     >>> policy = NlpPolicy(load_problem("problems/paper_positioning.yaml"))
     >>> tap = policy.step(policy.problem.start)
-    >>> tap.expected_taps, policy.solves[-1]["ipopt_status"]
+    >>> tap.expected_taps, policy.solves[-1].ipopt_status
     (2, 'Solve_Succeeded')
     """
 
@@ -102,9 +102,8 @@ class NlpPolicy(FeedbackPolicy):
 
         self.nlp = planner(self.robust)
         self.plain = planner(False) if self.robust else self.nlp
-        #: every solve this policy made: n_taps, solver (ipopt, newton or bound), ipopt_status,
-        #: iterations, time_s, start, robust
-        self.solves: list[dict] = []
+        #: every solve this policy made (:class:`~taptraj.plan.SolveRecord`)
+        self.solves: list[SolveRecord] = []
         self._sol = None  # the solution in effect
         self._nominal = None  # (the first solution of the last plan(), whether it is a fallback)
         self._next = 0  # its next tap
@@ -151,9 +150,9 @@ class NlpPolicy(FeedbackPolicy):
 
     def solver_info(self) -> dict:
         """The solves so far: IPOPT's status of the last, the total iterations, and each solve."""
-        last = self.solves[-1] if self.solves else {}
-        return {"ipopt_status": last.get("ipopt_status"), "iterations": sum(s["iterations"] for s in self.solves),
-                "robust": self.robust, "solves": [dict(s) for s in self.solves]}
+        return {"ipopt_status": self.solves[-1].ipopt_status if self.solves else None,
+                "iterations": sum(s.iterations for s in self.solves), "robust": self.robust,
+                "solves": [s.to_dict() for s in self.solves]}
 
     # ------------------------------------------------------------------ solving
     def values(self, pose):
@@ -200,9 +199,8 @@ class NlpPolicy(FeedbackPolicy):
 
     def _record(self, index: int, sol, start: str):
         """Keep a solve's summary and log its IPOPT progress."""
-        self.solves.append({"tap": index, "n_taps": sol.n_taps, "robust": sol.robust, "start": start,
-                            "solver": sol.solver, "ipopt_status": sol.ipopt_status, "status": sol.status.value,
-                            "iterations": sol.iterations, "time_s": sol.solve_time_s})
+        self.solves.append(SolveRecord(index, sol.n_taps, sol.robust, start, sol.solver, sol.ipopt_status,
+                                       sol.status.value, sol.iterations, sol.solve_time_s))
         self.record.ipopt(sol.progress)
         return sol
 
