@@ -94,11 +94,12 @@ EDGE_INSET = 0.02
 WARM_IPOPT = {"warm_start_init_point": "yes", "mu_init": 1e-6, "mu_strategy": "adaptive", "mu_oracle": "probing",
               "warm_start_bound_push": 1e-9, "warm_start_mult_bound_push": 1e-9,
               "warm_start_slack_bound_push": 1e-9}
-#: the robust NLP's starts from a longer solution shifted by the taps taken (closed loop): a
-#: monotone barrier from 1e-3 (the re-solve moves off the margins' clearance: on the paper task's
-#: closed loop the adaptive 1e-6 took a median 27 and 35 iterations for 2 and 3 taps, 1 of 12 at
-#: the cap, this 26 and 30, none); from its own solution the adaptive 1e-6 stays better (start
-#: moved: 5 iterations against 10; goal moved: 8 of 8 solved against 6 of 8)
+#: the robust NLP's starts from a longer solution shifted by the taps taken (closed loop), when two
+#: or more taps remain: a monotone barrier from 1e-3 (the re-solve moves off the margins'
+#: clearance: on the paper task's closed loop the adaptive 1e-6 took a median 27 and 35 iterations
+#: for 2 and 3 taps, 1 of 12 at the cap, this 26 and 30, none); from its own solution, and for the
+#: last tap (3-4 iterations against 11), the adaptive 1e-6 stays better (start moved: 5
+#: iterations against 10; goal moved: 8 of 8 solved against 6 of 8)
 SHIFTED_ROBUST_IPOPT = {**WARM_IPOPT, "mu_strategy": "monotone", "mu_init": 1e-3}
 # |x| is smoothed as sqrt(x^2 + e^2) with e = 1e-4 of the object's size for lengths and 1e-3 of
 # the heading tolerance for angles: finite curvature (IPOPT diverges on e -> 0), negligible bias
@@ -375,7 +376,8 @@ class TapSequenceNLP:
         self._solvers: dict[tuple, ca.Function] = {}
         self._ipopt_of: dict = {}  # (each solver's IPOPT options)
         self._warm_ipopt = dict(WARM_IPOPT)
-        self._shifted_ipopt = dict(SHIFTED_ROBUST_IPOPT if self.robust else WARM_IPOPT)
+        # (a robust one-tap NLP has no next tap's margin to move off: the adaptive barrier, as warm)
+        self._shifted_ipopt = dict(SHIFTED_ROBUST_IPOPT if self.robust and self.n_taps > 1 else WARM_IPOPT)
         outs = {"final": self.final}
         if self.cone_slope is not None:
             outs["cone_slope"] = self.cone_slope
