@@ -7,7 +7,7 @@ object:
   vertices: [[0.036, 0.002], [0.010, 0.031], [-0.027, 0.022], [-0.031, -0.016], [0.006, -0.030]]  # m
   com: [0.004, -0.003]   # m, from the area centroid, body frame
   mass: 0.2         # kg
-  support: {kind: uniform, resolution: 8}
+  support: {kind: uniform, resolution: 4}  # 240 weighted points (8: 960, four times the cost of every slide and NLP iteration)
 surface:
   mu: 0.3
 striker:

@@ -40,6 +40,7 @@ def _doc(name: str) -> dict:
     ("paper_positioning.yaml", "nlp"), ("paper_positioning.yaml", "robust_nlp"),
     ("long_positioning.yaml", "nlp"), ("long_positioning.yaml", "robust_nlp"),
     ("precision_positioning.yaml", "nlp"), ("square_positioning.yaml", "nlp"),
+    ("rectangle_positioning.yaml", "nlp"), ("polygon_positioning.yaml", "nlp"),
 ])
 def test_every_shipped_problem_solves_and_verifies_with_the_nlp(problems, name, kind):
     p = problems(name)
@@ -67,10 +68,36 @@ def test_every_shipped_problem_solves_and_verifies_with_the_nlp(problems, name, 
         assert min(t.margin for t in plan.taps) < 0  # the plain NLP's ellipses do not fit
     if name == "precision_positioning.yaml":
         assert any(t.extras.get("rounded") for t in plan.taps) and len(plan.taps) >= 3
+    if name in ("square_positioning.yaml", "rectangle_positioning.yaml"):  # one tap is excluded outright
+        assert [s["n_taps"] for s in info["solves"]] == [2]
     if name == "square_positioning.yaml":  # a margin only for what was checked: no cone entry, no margin
         assert all(t.margin is None and "value" not in t.extras["nlp_margin"] and "speed" in t.extras["nlp_margin"]
                    for t in plan.taps[:-1])
         assert plan.taps[-1].margin is not None and "position" in plan.taps[-1].extras["nlp_margin"]
+
+
+@pytest.mark.parametrize("shape", ["rotated rectangle", "hexagon"])
+def test_an_unseen_polygon_is_planned_by_the_nlp_and_verified(problems, shape):
+    """Polygons nobody has seen: a 3:2 rectangle started at 37 degrees, and an irregular hexagon
+    with an offset centre of mass; the plan verifies and every collocated rest pose agrees with
+    the shooting verifier's to 1e-6 m and 1e-5 rad."""
+    doc = _doc("rectangle_positioning.yaml")
+    if shape == "rotated rectangle":
+        doc["object"].update(length=0.06, width=0.04)
+        doc["start"], doc["goal"] = [0.0, 0.0, "37deg"], [0.012, -0.006, "80deg"]
+    else:
+        a = np.array([0.1, 1.2, 2.0, 3.3, 4.1, 5.2])
+        r = np.array([0.032, 0.028, 0.034, 0.030, 0.027, 0.033])
+        doc["object"] = {"shape": "polygon", "vertices": np.column_stack([r * np.cos(a), r * np.sin(a)]).tolist(),
+                         "com": [0.002, -0.002], "mass": 0.15, "support": {"kind": "uniform", "resolution": 3}}
+        doc["start"], doc["goal"] = [0.0, 0.0, 0.0], [0.015, 0.004, "-40deg"]
+    doc.pop("planner", None)
+    p = problem_from_dict(doc, shape)
+    plan = solve(p, "nlp")
+    assert plan.status is PlanStatus.SOLVED and plan.verified, plan.message
+    assert p.tolerance.holds(plan.final_pose, p.goal)
+    for t in plan.taps:
+        assert np.hypot(*t.mismatch[:2]) < POS and abs(t.mismatch[2]) < HEAD, (t.index, t.mismatch)
 
 
 def test_the_robust_plan_is_longer_and_its_ellipses_fit(problems):

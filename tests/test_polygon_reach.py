@@ -189,3 +189,46 @@ def test_an_unseen_polygon_is_planned_and_verified():
         plan = solve(p, kind)
         assert plan.verified, (kind, plan.message)
         assert p.tolerance.holds(plan.taps[-1].verified_pose, p.goal)
+
+
+@pytest.mark.parametrize("name", ["square_positioning.yaml", "rectangle_positioning.yaml", "polygon_positioning.yaml",
+                                  "hexagon"])
+def test_the_outer_one_tap_test_never_excludes_a_fired_tap(name):
+    """:func:`one_tap_excluded` against the forward model: taps on random edges (anywhere clear of
+    the vertices by the NLP's 2%, impulses anywhere in the friction cone), slid to rest by the
+    polygon's own slide; the test must never exclude where such a tap came to rest (to 1e-6 m,
+    1e-5 rad), from any heading."""
+    from taptraj.inverse.polygon_reach import one_tap_excluded
+    from taptraj.model.impulse import impulse_twist
+    from taptraj.model.sliding import slide
+    from taptraj.problem import problem_from_dict
+
+    if name == "hexagon":  # an unseen shape: a regular hexagon, 30 mm across corners, COM off centre
+        a = np.linspace(0, 2 * math.pi, 6, endpoint=False) + 0.3
+        doc = {"object": {"shape": "polygon", "vertices": [[0.03 * math.cos(t), 0.03 * math.sin(t)] for t in a],
+                          "mass": 0.15, "com": [0.002, 0.001], "support": {"kind": "uniform", "resolution": 3}},
+               "surface": {"mu": 0.35}, "striker": {"mass": float("inf"), "mu": 0.5, "restitution": 0.3, "shape": "flat",
+                                                    "face_width": 0.02, "speed": {"min": 0.01, "max": 3.0}},
+               "start": [0, 0, 0], "goal": [0.01, 0, 0.3], "tolerance": {"position": 0.001, "heading": "1deg"}}
+        p = problem_from_dict(doc, "hexagon")
+    else:
+        p = load_problem(PROBLEMS / name)
+    body, dev = p.slider.body, p.device
+    V = np.asarray(body.footprint.vertices, float)
+    W = np.roll(V, -1, axis=0)
+    inward = -edge_normals(V)
+    rng = np.random.default_rng(7)
+    for _ in range(10):
+        j = int(rng.integers(len(V)))
+        c, a = rng.uniform(0.02, 0.98), rng.uniform(-1, 1) * dev.striker.half_angle * (1 - 1e-5)
+        pose = np.array([rng.uniform(-0.01, 0.01), rng.uniform(-0.01, 0.01), rng.uniform(-math.pi, math.pi)])
+        R = np.array([[math.cos(pose[2]), -math.sin(pose[2])], [math.sin(pose[2]), math.cos(pose[2])]])
+        r = R @ (V[j] + c * (W[j] - V[j]) - body.com)
+        n = math.atan2(inward[j, 1], inward[j, 0]) + pose[2] + a
+        P = body.mass * rng.uniform(0.1, 0.5) * np.array([math.cos(n), math.sin(n)])
+        vx, vy, w = impulse_twist(body.mass, body.inertia, r, P)
+        rest = slide(p.slider, [vx, vy], w, pose, rtol=1e-8).final_pose
+        assert not one_tap_excluded(p.slider, dev, pose, rest, (1e-6, 1e-5)), (j, c, a, pose)
+    if name in ("square_positioning.yaml", "rectangle_positioning.yaml"):  # and it does exclude: 60 deg in 16 mm
+        tol = p.tolerance
+        assert one_tap_excluded(p.slider, dev, p.start, p.goal, (tol.position, tol.heading))

@@ -30,6 +30,12 @@ Lengths. The device's speed range bounds every tap's length; :attr:`PolygonReach
 ``length_max`` (m) come from inverse impacts of taps across every edge (the slowest and the
 fastest strike per unit travel among them) and are checked again on the actual command.
 
+An outer test (:func:`one_tap_excluded`): the same sets with the NLP's contacts (edges clear of
+their vertices by :data:`OUTER_CLEARANCE` only, the whole friction cone), every push angle within
+:data:`DRIFT_ALLOWANCE` of the direction to the goal, and turns :data:`TURN_ALLOWANCE` times the
+turn map's, say when no single tap can reach a goal; the NLP's fewest-taps search starts above
+that count (a one-tap NLP that cannot succeed runs to IPOPT's cap: 6 to 12 s of CPU on a polygon).
+
 Everything here depends on the slider and the striker only (not on where the object is): the
 planners keep one per value of both (:func:`polygon_reach`).
 """
@@ -56,7 +62,19 @@ CONE_INSET = 0.1
 #: velocity-ratio samples of the turn map (twist directions atan(rho k) evenly spaced)
 _TURN_NODES = 401
 
+#: the outer test's fraction of each edge kept clear of its vertices (the NLP's contacts:
+#: :data:`taptraj.nlp.transcription.EDGE_INSET`)
+OUTER_CLEARANCE = 0.02
+#: the outer test's allowance on the slide's sideways drift: the angle between a tap's impulse and
+#: its centre of mass's travel to rest (sampled: up to 0.6 deg on the square, 1.9 on the pentagon,
+#: 4.9 on the 2:1 rectangle; ``tests/test_polygon_reach.py``)
+DRIFT_ALLOWANCE = math.radians(10.0)
+#: the outer test's factor on the turn map (sampled: the polygon's own turn is 0.83 to 1.21 times
+#: the map's on the rectangle, within 6% on the square and the pentagon)
+TURN_ALLOWANCE = 1.3
+
 _REACHES = ValueCache(8)
+_OUTER = ValueCache(8)
 
 
 @dataclass(frozen=True, eq=False)
@@ -152,14 +170,40 @@ def polygon_reach(slider: Slider, device: TappingDevice) -> PolygonReach:
     return _REACHES.get((slider.key, device), lambda: _build(slider, device))
 
 
-def _build(slider: Slider, device: TappingDevice) -> PolygonReach:
+def one_tap_excluded(slider: Slider, device: TappingDevice, start, goal, tolerance) -> bool:
+    """Whether no single tap can take the polygon from footprint pose ``start`` to within
+    ``tolerance`` (position m, heading rad) of ``goal`` (world frame): the heading the goal needs
+    per distance, at its least, beyond :data:`TURN_ALLOWANCE` times the most any edge's outer set
+    turns at push angles within :data:`DRIFT_ALLOWANCE` of the goal's direction (module
+    docstring). False means only "not excluded"."""
+    from taptraj.model.shapes import com_pose
+
+    reach = _OUTER.get((slider.key, device), lambda: _build(slider, device, OUTER_CLEARANCE, 0.0))
+    c, g = com_pose(slider.body, np.asarray(start, float)), com_pose(slider.body, np.asarray(goal, float))
+    d = g[:2] - c[:2]
+    tol_p, tol_h = tolerance
+    rot = float(g[2] - c[2])
+    need = max(abs(rot) - tol_h, 0.0) / (math.hypot(d[0], d[1]) + tol_p)
+    if need == 0.0:
+        return False
+    rel = math.atan2(d[1], d[0]) - c[2] + np.linspace(-DRIFT_ALLOWANCE, DRIFT_ALLOWANCE, 41)
+    lo, hi = reach.intervals(rel)
+    if np.all(np.isnan(lo)):
+        return True  # (no edge's cone holds a push near the goal's direction)
+    ratio = np.nanmax(hi) if rot > 0 else np.nanmin(lo)
+    most = abs(float(reach.turn(ratio))) if np.sign(float(reach.turn(ratio))) == np.sign(rot) else 0.0
+    return bool(need > TURN_ALLOWANCE * most)
+
+
+def _build(slider: Slider, device: TappingDevice, clearance: float = VERTEX_CLEARANCE,
+           inset: float = CONE_INSET) -> PolygonReach:
     body = slider.body
     fp = body.footprint
     if not isinstance(fp, Polygon):
         raise InfeasibleError("the reachable set of a polygon needs a polygonal footprint")
     v = np.asarray(fp.vertices, float) - np.asarray(body.com, float)  # from the centre of mass
     w = np.roll(v, -1, axis=0)
-    c = VERTEX_CLEARANCE
+    c = clearance
     ends = np.stack([v + c * (w - v), w - c * (w - v)], axis=1)
     inward = -edge_normals(fp.vertices)
     normal = np.arctan2(inward[:, 1], inward[:, 0])
@@ -172,8 +216,8 @@ def _build(slider: Slider, device: TappingDevice) -> PolygonReach:
     for j, k in enumerate(ratio):
         f, _ = table.final((1.0, 0.0), float(k))
         turn[j] = f[2] / math.hypot(f[0], f[1])
-    reach = PolygonReach(ends, normal, (1 - CONE_INSET) * device.striker.half_angle, rho2, ratio, turn, 0.0, math.inf)
-    return _with_lengths(reach, slider, device)
+    reach = PolygonReach(ends, normal, (1 - inset) * device.striker.half_angle, rho2, ratio, turn, 0.0, math.inf)
+    return _with_lengths(reach, slider, device) if clearance == VERTEX_CLEARANCE and inset == CONE_INSET else reach
 
 
 def _with_lengths(reach: PolygonReach, slider: Slider, device: TappingDevice) -> PolygonReach:

@@ -59,22 +59,26 @@ class NewtonResult:
 
 
 class KktNewton:
-    """Newton's method on the KKT system of ``{"x", "p", "f", "g"}`` (CasADi MX or SX; expanded to SX).
+    """Newton's method on the KKT system of ``{"x", "p", "f", "g"}`` (CasADi MX or SX; expanded to SX unless told not to).
 
     Parameters
     ----------
     nlp : dict
         The NLP as for ``casadi.nlpsol`` (``x``, ``p``, ``f``, ``g``).
+    expand : bool
+        Expand an MX graph to SX first (faster to evaluate; for large graphs, such as a polygon's
+        collocated limit surface, far slower to build: then its derivatives are taken in MX).
     """
 
-    def __init__(self, nlp: dict):
+    def __init__(self, nlp: dict, expand: bool = True):
         fg = ca.Function("fg", [nlp["x"], nlp["p"]], [nlp["f"], nlp["g"]])
-        if not fg.is_a("SXFunction"):
+        if expand and not fg.is_a("SXFunction"):
             fg = fg.expand()
-        x, p = fg.sx_in()
+        x, p = fg.sx_in() if fg.is_a("SXFunction") else fg.mx_in()
         f, g = fg(x, p)
         nx, ng = x.numel(), g.numel()
-        lam, active = ca.SX.sym("lam", ng), ca.SX.sym("active", ng)
+        sym = ca.SX if fg.is_a("SXFunction") else ca.MX
+        lam, active = sym.sym("lam", ng), sym.sym("active", ng)
         J = ca.jacobian(g, x)
         grad_f = ca.gradient(f, x)
         H = ca.hessian(f + ca.dot(lam, g), x)[0]

@@ -91,10 +91,13 @@ class NlpPlanner:
                                              newton=self.newton)
         return self._nlps[key]
 
-    def solve(self, n_taps: int, values: ParameterValues | None = None, warm: WarmStart | None = None) -> NlpSolution:
+    def solve(self, n_taps: int, values: ParameterValues | None = None, warm: WarmStart | None = None,
+              probe: int | None = None) -> NlpSolution:
         """One solve with ``n_taps`` taps (own initialiser unless ``warm`` is given). A robust
         planner first checks the necessary conditions of :mod:`taptraj.nlp.bounds`: when they
-        fail, the answer is INFEASIBLE without running IPOPT (``solver`` ``bound``)."""
+        fail, the answer is INFEASIBLE without running IPOPT (``solver`` ``bound``). ``probe``: at
+        most this many IPOPT iterations and no feasibility phase (stopped there, the tap count is
+        not proven infeasible and the solution says so)."""
         values = values or self.problem.values()
         refuted = self.refuted(n_taps, values)
         if refuted is not None:
@@ -102,6 +105,8 @@ class NlpPlanner:
         if warm is None:
             warm = split_guess(replace(self.problem, start=values.start, goal=values.goal), n_taps, self.mesh)
         nlp = self.nlp(n_taps, warm.edges[:n_taps] if warm.edges else None)
+        if probe is not None:
+            return nlp.solve(values, warm, max_iter=probe)
         return self.feasibility_phase(nlp, values, warm, nlp.solve(values, warm))
 
     def feasibility_phase(self, nlp: TapSequenceNLP, values: ParameterValues, warm: WarmStart,
@@ -145,7 +150,8 @@ class NlpPlanner:
                            ipopt_cpu_time=time.process_time() - c0, solver="bound")
 
     def plan(self, values: ParameterValues | None = None, n_taps: int | None = None,
-             guesses: dict[int, WarmStart] | None = None, first: int = 1, last: int | None = None) -> NlpSolution:
+             guesses: dict[int, WarmStart] | None = None, first: int = 1, last: int | None = None,
+             probe: int | None = None) -> NlpSolution:
         """The fewest feasible taps, N = ``first`` .. ``last`` (default ``max_taps``), unless
         ``n_taps`` fixes N; ``guesses`` maps N to a warm start (else :func:`split_guess`).
 
@@ -155,7 +161,7 @@ class NlpPlanner:
         values = values or self.problem.values()
         guesses = guesses or {}
         if n_taps is not None:
-            return self.solve(n_taps, values, guesses.get(n_taps))
+            return self.solve(n_taps, values, guesses.get(n_taps), probe)
         last_n = self.problem.max_taps if last is None else min(last, self.problem.max_taps)
         if max(first, 1) > last_n:
             raise ValueError(f"no tap count to try: {first} to {last_n}")

@@ -48,7 +48,11 @@ inertia about the centre of mass):
   NLP takes the multipliers of (tap j + k, name) of the longer one (zero where it has none).
 
 IPOPT: exact Hessian by default (``hessian="limited-memory"`` is the quasi-Newton option), the
-MX graph expanded to SX (``expand``). ``jit=True`` instead compiles the collocated rates (one
+MX graph expanded to SX (``expand``) when the collocated rates are small (:data:`EXPAND_OPS`: a
+disk's closed form); a polygon's rates (its limit surface in closed form, or hundreds of support
+points) stay one SX Function called from MX, with its derivatives generated once instead of
+once per node and tap (the pentagon's 2-tap NLP: 24 s of CPU to build expanded, 2 s not; its
+iterations cost about the same). ``jit=True`` instead compiles the collocated rates (one
 C function and its derivatives, a few seconds once; needs gcc) and keeps the rest as MX (compiling
 the whole expanded NLP costs minutes and gains nothing). Each slide is one mapped call of the rates and
 one matrix equality ``rates diag(h) = [z0, Z] D`` (a small graph either way).
@@ -100,6 +104,9 @@ WARM_IPOPT = {"warm_start_init_point": "yes", "mu_init": 1e-6, "mu_strategy": "a
 #: the cap, this 26 and 30, none); from its own solution the adaptive 1e-6 stays better (start
 #: moved: 5 iterations against 10; goal moved: 8 of 8 solved against 6 of 8)
 SHIFTED_ROBUST_IPOPT = {**WARM_IPOPT, "mu_strategy": "monotone", "mu_init": 1e-3}
+#: the collocated rates' SX operations up to which the NLP is expanded to SX (a disk: 331; the
+#: square's closed-form limit surface 5.6e3, the pentagon's 960 support points 2.2e4: those not)
+EXPAND_OPS = 2000
 # |x| is smoothed as sqrt(x^2 + e^2) with e = 1e-4 of the object's size for lengths and 1e-3 of
 # the heading tolerance for angles: finite curvature (IPOPT diverges on e -> 0), negligible bias
 
@@ -204,6 +211,8 @@ class TapSequenceNLP:
         self._newton: KktNewton | None = None
         deadline.check("building the NLP")  # (building a long one costs seconds; the command's clock counts)
         self._functions()
+        #: the NLP is expanded to SX (small rates; see the module docstring)
+        self.expand = not self._jit and self.rate.n_nodes() <= EXPAND_OPS
         self._build(hessian, jit, max_iter)
         self._solver(False)  # (creating IPOPT's solver is most of the build: count it here)
         self.build_time = time.perf_counter() - t0
@@ -360,7 +369,7 @@ class TapSequenceNLP:
         self._p = ca.vertcat(*[ca.vec(v) for v in self.p.values()])
         self._bounds = ca.Function("bounds", [self._p], [opti.lbg, opti.ubg])
         self._nlp = {"x": self._x, "p": self._p, "f": opti.f, "g": opti.g}
-        opts = {"expand": not jit, "print_time": False, "error_on_fail": False,
+        opts = {"expand": self.expand, "print_time": False, "error_on_fail": False,
                 "ipopt": {"print_level": 0, "sb": "yes", "max_iter": int(max_iter), "tol": 1e-10,
                           "bound_relax_factor": 1e-10,
                           "acceptable_tol": 1e-8, "acceptable_constr_viol_tol": 1e-9,
@@ -411,17 +420,21 @@ class TapSequenceNLP:
         solver = self._solvers.get(warm)
         return dict(solver.stats()) if solver is not None else {}
 
-    def _solver(self, warm) -> ca.Function:
+    def _solver(self, warm, max_iter: int | None = None) -> ca.Function:
         """IPOPT on the declared problem; a warm start (``True``: from this NLP's own solution;
-        ``"shifted"``: from a longer one's, :meth:`shifted`) keeps the barrier small and the iterate put."""
-        if warm not in self._solvers:
+        ``"shifted"``: from a longer one's, :meth:`shifted`) keeps the barrier small and the iterate
+        put; ``max_iter`` a lower iteration cap (a probe's)."""
+        key = warm if max_iter is None else (warm, int(max_iter))
+        if key not in self._solvers:
             opts = {**self._opts, "ipopt": dict(self._opts["ipopt"])}
             if warm == "shifted":
                 opts["ipopt"].update(self._shifted_ipopt)
             elif warm:
                 opts["ipopt"].update(self._warm_ipopt)
-            self._solvers[warm] = ca.nlpsol("taps", "ipopt", self._nlp, opts)
-        return self._solvers[warm]
+            if max_iter is not None:
+                opts["ipopt"]["max_iter"] = min(int(max_iter), int(opts["ipopt"]["max_iter"]))
+            self._solvers[key] = ca.nlpsol("taps", "ipopt", self._nlp, opts)
+        return self._solvers[key]
 
     def parameter_vector(self, values: ParameterValues) -> np.ndarray:
         vec = values.vector()
@@ -466,7 +479,7 @@ class TapSequenceNLP:
                       np.ravel(t["q_next"])]
         return np.concatenate([np.asarray(q, float) for q in parts])
 
-    def solve(self, values: ParameterValues, warm: WarmStart, callback=None) -> NlpSolution:
+    def solve(self, values: ParameterValues, warm: WarmStart, callback=None, max_iter: int | None = None) -> NlpSolution:
         """Solve for ``values`` from ``warm``; never raises for a failed solve (see the status).
 
         A warm start produced by this same NLP (``solution.warm``, or :meth:`shifted`) also
@@ -474,7 +487,9 @@ class TapSequenceNLP:
         that solution's active set (:mod:`taptraj.nlp.newton`; ``newton=False`` skips it), and
         IPOPT, started with a small barrier, only if that does not reach a KKT point.
         ``callback(iteration, objective, inf_pr)`` is called at every IPOPT iteration (for live
-        progress; it always runs IPOPT); IPOPT's own per-iteration record (objective, primal and
+        progress; it always runs IPOPT); ``max_iter`` caps this solve's IPOPT iterations below the
+        NLP's own cap (a probe: a tap count tried only to find out cheaply whether it solves);
+        IPOPT's own per-iteration record (objective, primal and
         dual infeasibility) is in ``solution.progress``. Only the first tap's command is
         recovered here; the others on first use (:attr:`~taptraj.nlp.result.NlpTap.command`).
         """
@@ -500,7 +515,7 @@ class TapSequenceNLP:
         if same:
             args.update(lam_g0=warm.lam_g, lam_x0=warm.lam_x)
         key = ("shifted" if warm.shifted else True) if same else False
-        solver = self._solver(key) if callback is None else self._live_solver(callback, lbg, ubg)
+        solver = self._solver(key, max_iter) if callback is None else self._live_solver(callback, lbg, ubg)
         t1, c1 = time.perf_counter(), time.process_time()
         res = solver(**args)
         ipopt_time, ipopt_cpu = time.perf_counter() - t1, time.process_time() - c1
@@ -562,7 +577,7 @@ class TapSequenceNLP:
     def _kkt(self) -> KktNewton:
         """Newton's method on this NLP's KKT system (built on first use)."""
         if self._newton is None:
-            self._newton = KktNewton(self._nlp)
+            self._newton = KktNewton(self._nlp, expand=self.expand)
         return self._newton
 
     def _live_solver(self, callback, lbg, ubg):

@@ -65,6 +65,10 @@ from taptraj.problem import PlannerKind, Problem, WarmStartSource
 ON_PLAN = 1e-9
 #: after a failed re-solve, a fresh search tries at most this many taps more than it had
 MORE_TAPS = 2
+#: a polygon's tap counts below the geometric planner's plan are probed with at most this many
+#: IPOPT iterations (no feasibility phase): a one-tap NLP the outer test does not exclude took 400
+#: iterations (16 s of CPU) on the pentagon task to stop unproven; solved counts took 13 to 22
+PROBE_ITERATIONS = 60
 #: the NLPs built so far, by the value of their models and options (building one takes about a second)
 _PLANNERS = ValueCache(8)
 
@@ -163,7 +167,7 @@ class NlpPolicy(FeedbackPolicy):
         is a fallback."""
         values = self.values(pose)
         prev, done = self._sol, self._next
-        first = max(self.minimum_taps(pose), 1)
+        first = self.fewest_possible(pose)
         last = self.problem.max_taps
         if first > last:
             raise InfeasibleError(f"from here the goal needs at least {first} taps (distance and rotation per "
@@ -179,19 +183,38 @@ class NlpPolicy(FeedbackPolicy):
         if sol.solved:
             return sol, False
         if self.robust:  # no robust plan: the plain NLP's, flagged
-            plain = self._search(index, self.plain, values, guesses, max(self.minimum_taps(pose), 1),
+            plain = self._search(index, self.plain, values, guesses, self.fewest_possible(pose),
                                  self.problem.max_taps)
             if plain.solved:
                 return plain, True
         self._raise(sol)
 
+    def fewest_possible(self, pose) -> int:
+        """The tap count a fresh search starts from: :meth:`minimum_taps` (at least 1), and for a
+        polygon at least 2 when the outer one-tap test excludes one tap
+        (:func:`~taptraj.inverse.polygon_reach.one_tap_excluded`)."""
+        first = max(self.minimum_taps(pose), 1)
+        if first == 1 and not self.model.axisymmetric:
+            from taptraj.inverse.polygon_reach import one_tap_excluded
+
+            tol = self.problem.tolerance
+            if one_tap_excluded(self.problem.slider, self.problem.device, pose, self.problem.goal,
+                                (tol.position, tol.heading)):
+                return 2
+        return first
+
     def _search(self, index: int, planner, values, guesses, first: int, last: int):
         """Fewest taps from ``first`` to ``last`` (each solve recorded)."""
         from taptraj.nlp.planner import fewest_taps
 
-        return fewest_taps(lambda n: self._record(index, planner.plan(values, n_taps=n, guesses=guesses),
-                                                  "geometric" if n in guesses else "split"),
-                           first, last, planner.max_iter)
+        known = min(guesses, default=None) if not self.model.axisymmetric else None  # (a polygon's geometric count)
+
+        def solve(n: int):
+            probe = PROBE_ITERATIONS if known is not None and n < known else None
+            start = "geometric" if n in guesses else ("probe" if probe else "split")
+            return self._record(index, planner.plan(values, n_taps=n, guesses=guesses, probe=probe), start)
+
+        return fewest_taps(solve, first, last, planner.max_iter)
 
     def _record(self, index: int, sol, start: str):
         """Keep a solve's summary and log its IPOPT progress."""
