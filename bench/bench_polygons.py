@@ -1,4 +1,4 @@
-"""Cold solves of the shipped polygon problems with every geometric planner that applies.
+"""Cold solves of the shipped polygon problems with every planner that applies (the NLP too).
 
 Run:  python bench/bench_polygons.py [--cold-reaim]
 
@@ -28,6 +28,7 @@ from taptraj.solving import solve
 ROOT = Path(__file__).resolve().parent.parent
 POLYGONS = ("square_positioning.yaml", "rectangle_positioning.yaml", "polygon_positioning.yaml")
 GEOMETRIC = (PlannerKind.EXACT, PlannerKind.CONSERVATIVE, PlannerKind.MULTITAP)
+KINDS = GEOMETRIC + (PlannerKind.NLP, PlannerKind.ROBUST_NLP)
 
 
 SLIDES = [0]
@@ -44,8 +45,11 @@ def _counted(self, *args, cold_reaim: bool = False, **kwargs):
 
 def cold(problem, kind) -> tuple[object, float, float]:
     """The plan and the CPU and wall seconds of one cold solve."""
+    from taptraj.planners import nlp as nlp_policy
+
     clear_caches()
     tapmodel._MODELS.clear()
+    nlp_policy._PLANNERS.clear()  # (the NLP's transcriptions: built again, as in a fresh process)
     SLIDES[0] = 0
     c, w = time.process_time(), time.perf_counter()
     plan = solve(problem, kind)
@@ -61,7 +65,7 @@ def main() -> None:
     print(f"{'problem':28s} {'planner':13s} {'status':10s} {'taps':>4s} {'CPU s':>7s} {'wall s':>7s} {'CPU / base':>10s} {'slides':>6s}")
     for name in POLYGONS:
         p = load_problem(ROOT / "problems" / name)
-        for kind in GEOMETRIC:
+        for kind in KINDS:
             why = planner_class(kind).applies(p)
             if why is not None:
                 print(f"{name:28s} {kind.value:13s} skipped: {why}")

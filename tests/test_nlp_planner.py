@@ -102,6 +102,21 @@ def test_an_unseen_polygon_is_planned_by_the_nlp_and_verified(problems, shape):
         assert np.hypot(*t.mismatch[:2]) < POS and abs(t.mismatch[2]) < HEAD, (t.index, t.mismatch)
 
 
+def test_a_polygon_plan_refines_its_mesh_where_the_collocation_misses_the_shot_slide():
+    """docs/planning.md's withheld rectangle (one tap; the default 4 intervals miss the shot slide
+    by 2.7e-5 rad): the plan is made again on 8 intervals, and then agrees to 1e-6 m, 1e-5 rad."""
+    doc = _doc("rectangle_positioning.yaml")
+    doc["object"].update(length=0.07, width=0.035)
+    doc["start"], doc["goal"] = [0.01, -0.004, "30deg"], [-0.008, 0.012, "75deg"]
+    doc["planner"] = {"kind": "nlp"}
+    p = problem_from_dict(doc, "withheld rectangle")
+    plan = solve(p, "nlp")
+    assert plan.status is PlanStatus.SOLVED and plan.verified, plan.message
+    assert plan.solver_info["mesh_intervals"] == 8
+    for t in plan.taps:
+        assert np.hypot(*t.mismatch[:2]) < POS and abs(t.mismatch[2]) < HEAD, (t.index, t.mismatch)
+
+
 def test_the_robust_plan_is_longer_and_its_ellipses_fit(problems):
     """§3.2.2-3.2.3 with the NLP: margins cost taps (the multitap chain's trade-off)."""
     p = problems("paper_positioning.yaml")

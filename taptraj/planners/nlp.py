@@ -69,6 +69,12 @@ MORE_TAPS = 2
 #: IPOPT iterations (no feasibility phase): a one-tap NLP the outer test does not exclude took 400
 #: iterations (16 s of CPU) on the pentagon task to stop unproven; solved counts took 13 to 22
 PROBE_ITERATIONS = 60
+#: a collocated tap may differ from the forward model's slide of its command by this much (m, rad;
+#: issue 18's bound) before :meth:`NlpPolicy.plan` refines the mesh
+COLLOCATION_BOUND = (1e-6, 1e-5)
+#: the most intervals per slide the refinement goes to (16: a hexagon with an offset centre of
+#: mass, whose weighted support points put kinks in the rates, within 6.6e-6 rad; 8: 1.7e-5)
+MAX_INTERVALS = 16
 #: the NLPs built so far, by the value of their models and options (building one takes about a second)
 _PLANNERS = ValueCache(8)
 
@@ -90,7 +96,7 @@ class NlpPolicy(FeedbackPolicy):
 
     def __init__(self, problem: Problem, logger=None):
         super().__init__(problem, logger)
-        from taptraj.nlp import LogSpeedMesh, NlpPlanner, TapSequenceProblem
+        from taptraj.nlp import LogSpeedMesh, TapSequenceProblem
 
         o = self.options
         p = self.problem
@@ -98,12 +104,8 @@ class NlpPolicy(FeedbackPolicy):
         m = o.mesh
         self.mesh = LogSpeedMesh(m.intervals, m.degree, m.horizon, m.grading)
 
-        def planner(robust: bool):
-            key = (robust, self.mesh, o.hessian, o.max_iter, o.objective, p.slider.key, p.device)
-            return _PLANNERS.get(key, lambda: NlpPlanner(self.task, self.mesh, robust, o.hessian.value, o.max_iter))
-
-        self.nlp = planner(self.robust)
-        self.plain = planner(False) if self.robust else self.nlp
+        self.nlp = self._planner(self.robust)
+        self.plain = self._planner(False) if self.robust else self.nlp
         #: every solve this policy made: n_taps, solver (ipopt, newton or bound), ipopt_status,
         #: iterations, time_s, start, robust
         self.solves: list[dict] = []
@@ -111,6 +113,14 @@ class NlpPolicy(FeedbackPolicy):
         self._nominal = None  # (the first solution of the last plan(), whether it is a fallback)
         self._next = 0  # its next tap
         self._fallback = False  # the solution in effect is the plain NLP's (robust policy)
+
+    def _planner(self, robust: bool):
+        """The NLP planner on this policy's mesh (kept across policies by value)."""
+        from taptraj.nlp import NlpPlanner
+
+        o, p = self.options, self.problem
+        key = (robust, self.mesh, o.hessian, o.max_iter, o.objective, p.slider.key, p.device)
+        return _PLANNERS.get(key, lambda: NlpPlanner(self.task, self.mesh, robust, o.hessian.value, o.max_iter))
 
     # ------------------------------------------------------------------ the policy
     def step(self, pose, index: int = 0) -> PlannedTap | None:
@@ -131,11 +141,41 @@ class NlpPolicy(FeedbackPolicy):
 
     def plan(self) -> Plan:
         """The policy rolled out (see the module docstring), with every solve in ``solver_info``.
-        Afterwards :meth:`reset` acts on this plan again."""
-        self._sol, self._next, self.solves = None, 0, []
-        self._nominal = None
-        plan = super().plan()
-        return replace(plan, solver_info=self.solver_info())
+        Afterwards :meth:`reset` acts on this plan again. On an object that is not axisymmetric
+        each collocated tap is shot through the forward model from where it starts; if one differs
+        by more than :data:`COLLOCATION_BOUND`, the mesh's intervals are doubled (up to
+        :data:`MAX_INTERVALS`) and the plan made again (``solver_info``: ``mesh_intervals``)."""
+        while True:
+            self._sol, self._next, self.solves = None, 0, []
+            self._nominal = None
+            plan = super().plan()
+            if self.model.axisymmetric or self.mesh.intervals * 2 > MAX_INTERVALS or self._collocated_within(plan):
+                break
+            self._refine()
+        return replace(plan, solver_info={**self.solver_info(), "mesh_intervals": self.mesh.intervals})
+
+    def _collocated_within(self, plan: Plan) -> bool:
+        """Whether every collocated tap of ``plan`` lands within :data:`COLLOCATION_BOUND` of
+        where the forward model's slide of its command, from the same pose, comes to rest."""
+        from taptraj.model.device import simulate_command
+
+        for t in plan.taps:
+            if t.extras.get("rounded") or "collocated_pose" not in t.extras:
+                continue
+            shot = simulate_command(self.problem.slider, self.problem.device, t.command, t.pose_before).final_pose
+            d = shot - np.asarray(t.extras["collocated_pose"], float)
+            if math.hypot(d[0], d[1]) > COLLOCATION_BOUND[0] or abs(d[2]) > COLLOCATION_BOUND[1]:
+                return False
+        return True
+
+    def _refine(self) -> None:
+        """The mesh with twice the intervals, and the NLPs on it."""
+        from taptraj.nlp import LogSpeedMesh
+
+        m = self.mesh
+        self.mesh = LogSpeedMesh(2 * m.intervals, m.degree, m.horizon, m.grading)
+        self.nlp = self._planner(self.robust)
+        self.plain = self._planner(False) if self.robust else self.nlp
 
     @property
     def solution(self):
