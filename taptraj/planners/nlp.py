@@ -20,7 +20,9 @@ Receding horizon. :meth:`NlpPolicy.step` answers "which tap now?" from any pose:
    than the failed re-solve had) up to ``max_taps`` (after a failed re-solve, at most two more
    than it had), each N warm-started from the geometric planner's plan from the same pose when
    that plan has N taps (``warm_start: exact`` or ``multitap``), else from the NLP's own split of
-   the move; a solve stopped at IPOPT's cap (iterations or CPU time), after its feasibility
+   the move; on a polygon the search starts at 2 where the outer one-tap test excludes one tap
+   (:meth:`fewest_possible`), and tap counts below the geometric plan's are only probed
+   (:data:`PROBE_ITERATIONS`, no feasibility phase); a solve stopped at IPOPT's cap (iterations or CPU time), after its feasibility
    phase (:meth:`~taptraj.nlp.planner.NlpPlanner.feasibility_phase`), is not proven
    infeasible: the search goes on, and the taps of the plan it finds say so
    (``extras: unproven_taps``, the capped counts); with no plan the error names ``max_iter``;
@@ -30,7 +32,8 @@ Receding horizon. :meth:`NlpPolicy.step` answers "which tap now?" from any pose:
 
 A plan (:meth:`NlpPolicy.plan`) is this policy rolled out in its nominal model, so it is one
 solve of the fewest taps followed by the on-plan steps of 2: each tap's ``predicted_pose`` is the
-NLP's collocated rest pose. With ``striker.round_to_resolution`` (§3.4) each command is rounded to
+NLP's collocated rest pose (on a polygon checked against the forward model's slide, and made
+again on a finer mesh where it misses by more than :data:`COLLOCATION_BOUND`). With ``striker.round_to_resolution`` (§3.4) each command is rounded to
 the device's grid and the next tap is planned from where the rounded command really leaves the
 object (the planners' nominal model, :meth:`~taptraj.planners.tapmodel.TapModel.rounded`): the
 plan is then a sequence of re-solves (step 3), as the paper's exact planner was run.
