@@ -22,7 +22,9 @@ Receding horizon. :meth:`NlpPolicy.step` answers "which tap now?" from any pose:
    than the failed re-solve had) up to ``max_taps`` (after a failed re-solve, at most two more
    than it had), each N warm-started from the geometric planner's plan from the same pose when
    that plan has N taps (``warm_start: exact`` or ``multitap``), else from the NLP's own split of
-   the move; a solve stopped at IPOPT's cap (iterations or CPU time), after its feasibility
+   the move; on a polygon the search starts at 2 where the outer one-tap test excludes one tap
+   (:meth:`fewest_possible`), and tap counts below the geometric plan's are only probed
+   (:data:`PROBE_ITERATIONS`, no feasibility phase); a solve stopped at IPOPT's cap (iterations or CPU time), after its feasibility
    phase (:meth:`~taptraj.nlp.planner.NlpPlanner.feasibility_phase`), is not proven
    infeasible: the search goes on, and the taps of the plan it finds say so
    (``extras: unproven_taps``, the capped counts); with no plan the error names ``max_iter``;
@@ -32,7 +34,8 @@ Receding horizon. :meth:`NlpPolicy.step` answers "which tap now?" from any pose:
 
 A plan (:meth:`NlpPolicy.plan`) is this policy rolled out in its nominal model, so it is one
 solve of the fewest taps followed by the on-plan steps of 2: each tap's ``predicted_pose`` is the
-NLP's collocated rest pose. With ``striker.round_to_resolution`` (§3.4) each command is rounded to
+NLP's collocated rest pose (on a polygon checked against the forward model's slide, and made
+again on a finer mesh where it misses by more than :data:`COLLOCATION_BOUND`). With ``striker.round_to_resolution`` (§3.4) each command is rounded to
 the device's grid and the next tap is planned from where the rounded command really leaves the
 object (the planners' nominal model, :meth:`~taptraj.planners.tapmodel.TapModel.rounded`): the
 plan is then a sequence of re-solves (step 3), as the paper's exact planner was run.
@@ -67,6 +70,16 @@ from taptraj.problem import PlannerKind, Problem, WarmStartSource
 ON_PLAN = 1e-9
 #: after a failed re-solve, a fresh search tries at most this many taps more than it had
 MORE_TAPS = 2
+#: a polygon's tap counts below the geometric planner's plan are probed with at most this many
+#: IPOPT iterations (no feasibility phase): a one-tap NLP the outer test does not exclude took 400
+#: iterations (16 s of CPU) on the pentagon task to stop unproven; solved counts took 13 to 22
+PROBE_ITERATIONS = 60
+#: a collocated tap may differ from the forward model's slide of its command by this much (m, rad;
+#: issue 18's bound) before :meth:`NlpPolicy.plan` refines the mesh
+COLLOCATION_BOUND = (1e-6, 1e-5)
+#: the most intervals per slide the refinement goes to (16: a hexagon with an offset centre of
+#: mass, whose weighted support points put kinks in the rates, within 6.6e-6 rad; 8: 1.7e-5)
+MAX_INTERVALS = 16
 #: the NLPs built so far, by the value of their models and options (building one takes about a second)
 _PLANNERS = ValueCache(8)
 
@@ -88,7 +101,7 @@ class NlpPolicy(FeedbackPolicy):
 
     def __init__(self, problem: Problem, logger=None):
         super().__init__(problem, logger)
-        from taptraj.nlp import LogSpeedMesh, NlpPlanner, TapSequenceProblem
+        from taptraj.nlp import LogSpeedMesh, TapSequenceProblem
 
         o = self.options
         p = self.problem
@@ -96,18 +109,22 @@ class NlpPolicy(FeedbackPolicy):
         m = o.mesh
         self.mesh = LogSpeedMesh(m.intervals, m.degree, m.horizon, m.grading)
 
-        def planner(robust: bool):
-            key = (robust, self.mesh, o.hessian, o.max_iter, o.objective, p.slider.key, p.device)
-            return _PLANNERS.get(key, lambda: NlpPlanner(self.task, self.mesh, robust, o.hessian.value, o.max_iter))
-
-        self.nlp = planner(self.robust)
-        self.plain = planner(False) if self.robust else self.nlp
+        self.nlp = self._planner(self.robust)
+        self.plain = self._planner(False) if self.robust else self.nlp
         #: every solve this policy made (:class:`~taptraj.plan.SolveRecord`)
         self.solves: list[SolveRecord] = []
         self._sol = None  # the solution in effect
         self._nominal = None  # (the first solution of the last plan(), whether it is a fallback)
         self._next = 0  # its next tap
         self._fallback = False  # the solution in effect is the plain NLP's (robust policy)
+
+    def _planner(self, robust: bool):
+        """The NLP planner on this policy's mesh (kept across policies by value)."""
+        from taptraj.nlp import NlpPlanner
+
+        o, p = self.options, self.problem
+        key = (robust, self.mesh, o.hessian, o.max_iter, o.objective, p.slider.key, p.device)
+        return _PLANNERS.get(key, lambda: NlpPlanner(self.task, self.mesh, robust, o.hessian.value, o.max_iter))
 
     # ------------------------------------------------------------------ the policy
     def step(self, pose, index: int = 0) -> PlannedTap | None:
@@ -131,11 +148,41 @@ class NlpPolicy(FeedbackPolicy):
 
     def plan(self) -> Plan:
         """The policy rolled out (see the module docstring), with every solve in ``solver_info``.
-        Afterwards :meth:`reset` acts on this plan again."""
-        self._sol, self._next, self.solves = None, 0, []
-        self._nominal = None
-        plan = super().plan()
-        return replace(plan, solver_info=self.solver_info())
+        Afterwards :meth:`reset` acts on this plan again. On an object that is not axisymmetric
+        each collocated tap is shot through the forward model from where it starts; if one differs
+        by more than :data:`COLLOCATION_BOUND`, the mesh's intervals are doubled (up to
+        :data:`MAX_INTERVALS`) and the plan made again (``solver_info``: ``mesh_intervals``)."""
+        while True:
+            self._sol, self._next, self.solves = None, 0, []
+            self._nominal = None
+            plan = super().plan()
+            if self.model.axisymmetric or self.mesh.intervals * 2 > MAX_INTERVALS or self._collocated_within(plan):
+                break
+            self._refine()
+        return replace(plan, solver_info={**self.solver_info(), "mesh_intervals": self.mesh.intervals})
+
+    def _collocated_within(self, plan: Plan) -> bool:
+        """Whether every collocated tap of ``plan`` lands within :data:`COLLOCATION_BOUND` of
+        where the forward model's slide of its command, from the same pose, comes to rest."""
+        from taptraj.model.device import simulate_command
+
+        for t in plan.taps:
+            if t.extras.get("rounded") or "collocated_pose" not in t.extras:
+                continue
+            shot = simulate_command(self.problem.slider, self.problem.device, t.command, t.pose_before).final_pose
+            d = shot - np.asarray(t.extras["collocated_pose"], float)
+            if math.hypot(d[0], d[1]) > COLLOCATION_BOUND[0] or abs(d[2]) > COLLOCATION_BOUND[1]:
+                return False
+        return True
+
+    def _refine(self) -> None:
+        """The mesh with twice the intervals, and the NLPs on it."""
+        from taptraj.nlp import LogSpeedMesh
+
+        m = self.mesh
+        self.mesh = LogSpeedMesh(2 * m.intervals, m.degree, m.horizon, m.grading)
+        self.nlp = self._planner(self.robust)
+        self.plain = self._planner(False) if self.robust else self.nlp
 
     @property
     def solution(self):
@@ -167,7 +214,7 @@ class NlpPolicy(FeedbackPolicy):
         is a fallback."""
         values = self.values(pose)
         prev, done = self._sol, self._next
-        first = max(self.minimum_taps(pose), 1)
+        first = self.fewest_possible(pose)
         last = self.problem.max_taps
         if first > last:
             raise InfeasibleError(f"from here the goal needs at least {first} taps (distance and rotation per "
@@ -183,19 +230,38 @@ class NlpPolicy(FeedbackPolicy):
         if sol.solved:
             return sol, False
         if self.robust:  # no robust plan: the plain NLP's, flagged
-            plain = self._search(index, self.plain, values, guesses, max(self.minimum_taps(pose), 1),
+            plain = self._search(index, self.plain, values, guesses, self.fewest_possible(pose),
                                  self.problem.max_taps)
             if plain.solved:
                 return plain, True
         self._raise(sol)
 
+    def fewest_possible(self, pose) -> int:
+        """The tap count a fresh search starts from: :meth:`minimum_taps` (at least 1), and for a
+        polygon at least 2 when the outer one-tap test excludes one tap
+        (:func:`~taptraj.inverse.polygon_reach.one_tap_excluded`)."""
+        first = max(self.minimum_taps(pose), 1)
+        if first == 1 and not self.model.axisymmetric:
+            from taptraj.inverse.polygon_reach import one_tap_excluded
+
+            tol = self.problem.tolerance
+            if one_tap_excluded(self.problem.slider, self.problem.device, pose, self.problem.goal,
+                                (tol.position, tol.heading)):
+                return 2
+        return first
+
     def _search(self, index: int, planner, values, guesses, first: int, last: int):
         """Fewest taps from ``first`` to ``last`` (each solve recorded)."""
         from taptraj.nlp.planner import fewest_taps
 
-        return fewest_taps(lambda n: self._record(index, planner.plan(values, n_taps=n, guesses=guesses),
-                                                  "geometric" if n in guesses else "split"),
-                           first, last, planner.max_iter)
+        known = min(guesses, default=None) if not self.model.axisymmetric else None  # (a polygon's geometric count)
+
+        def solve(n: int):
+            probe = PROBE_ITERATIONS if known is not None and n < known else None
+            start = "geometric" if n in guesses else ("probe" if probe else "split")
+            return self._record(index, planner.plan(values, n_taps=n, guesses=guesses, probe=probe), start)
+
+        return fewest_taps(solve, first, last, planner.max_iter)
 
     def _record(self, index: int, sol, start: str):
         """Keep a solve's summary and log its IPOPT progress."""
