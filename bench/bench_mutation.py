@@ -44,6 +44,7 @@ PACKAGES: dict[str, tuple[str, list[str]]] = {
     "diagnosis": ("taptraj/diagnosis/*", ["tests/test_diagnosis.py", "tests/test_synth.py", "tests/test_model_file.py",
                                           "tests/test_paths.py"]),
     "experiments": ("taptraj/experiments/*", ["tests/test_experiments.py", "tests/test_independent_experiments.py"]),
+    "inverse": ("taptraj/inverse/*", ["tests/test_inverse.py", "tests/test_polygon_reach.py", "tests/test_cones.py"]),
     # the parts a loaded machine can afford (each package's own tests take minutes of CPU before the first
     # mutant): the experiment folder's reader and the model file (diagnosis), and the world's plant
     "diagnosis-input": ("taptraj/diagnosis/experiment.py taptraj/diagnosis/model_file.py",
@@ -51,6 +52,19 @@ PACKAGES: dict[str, tuple[str, list[str]]] = {
     "planners-single-tap": ("taptraj/planners/single_tap.py taptraj/planners/cones.py",
                             ["tests/test_single_tap.py", "tests/test_cones.py"]),
     "experiments-world": ("taptraj/experiments/plant.py taptraj/experiments/camera.py", ["tests/test_experiments.py"]),
+    # the rest of each package, against one or two test files each (a loaded machine's second wave)
+    "nlp-core": ("taptraj/nlp/*", ["tests/test_nlp.py"]),
+    "planners-policies": ("taptraj/planners/base.py taptraj/planners/exact.py taptraj/planners/conservative.py "
+                          "taptraj/planners/multitap.py taptraj/planners/cspace.py taptraj/planners/tapmodel.py "
+                          "taptraj/planners/polygon.py taptraj/planners/polygon_chain.py",
+                          ["tests/test_planning.py", "tests/test_polygon_chain.py"]),
+    "diagnosis-fit": ("taptraj/diagnosis/diagnose.py taptraj/diagnosis/fit.py taptraj/diagnosis/gap.py "
+                      "taptraj/diagnosis/measure.py taptraj/diagnosis/statistics.py taptraj/diagnosis/synth.py",
+                      ["tests/test_diagnosis_fit.py", "tests/test_synth.py"]),
+    "experiments-studies": ("taptraj/experiments/summary.py taptraj/experiments/calibration.py "
+                            "taptraj/experiments/precision.py taptraj/experiments/tradeoff.py "
+                            "taptraj/experiments/positioning.py taptraj/experiments/closed_loop.py "
+                            "taptraj/experiments/runner.py", ["tests/test_experiments.py"]),
 }
 
 

@@ -174,7 +174,7 @@ def run(task: str, kind: str, draws: int, seed: int, confidence: float | None = 
             step_times.append(time.process_time() - t1)
             if tap is None:
                 break
-            fallbacks += tap.extras.get("fallback") is not None
+            fallbacks += tap.extras.fallback is not None
             pose = execute(pose, tap.predicted_pose, errors, rng.normal(size=3))
             n += 1
         if problem.tolerance.holds(pose, problem.goal):

@@ -15,7 +15,7 @@ only then can the status be :attr:`PlanStatus.SOLVED`.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from enum import Enum
 
 import numpy as np
@@ -36,6 +36,46 @@ class PlanStatus(str, Enum):
 
 def _pose_list(p) -> list[float] | None:
     return None if p is None else [float(q) for q in p]
+
+
+@dataclass(frozen=True)
+class TapExtras:
+    """What a planner says of one tap beyond :class:`PlannedTap`'s common fields; each field is
+    None (or False) where the planner has nothing to say, and only the others reach JSON.
+
+    ``rounded``: the command was rounded to the device's resolution (§3.4). ``fallback``: the
+    planner whose tap this is when the policy could not make its own (``"exact"``, ``"nlp"``).
+    ``two_tap`` (exact planners): the tap aims at a two-tap subgoal. ``cone``, ``entry`` (polygon
+    chain): the chain's cone the tap aims into (the start lies in cone ``cone`` when ``entry`` is
+    False; the tap enters it from outside the chain when True), ``beyond_goal`` (entering taps of the
+    disk's chain): the cone entered is its mirror image beyond the goal. NLP planner: ``collocated_pose``
+    (3,) the NLP's own rest pose (m, m, rad), ``nlp_margin`` its margin's entries
+    (:meth:`~taptraj.nlp.result.TapMargin.to_dict`), ``ipopt_status`` and ``iterations`` of the
+    solve the tap came from (0 for its later taps), ``unproven_taps`` the tap counts stopped at
+    IPOPT's iteration cap.
+    """
+
+    rounded: bool = False
+    fallback: str | None = None
+    two_tap: bool | None = None
+    cone: int | None = None
+    entry: bool | None = None
+    beyond_goal: bool | None = None
+    collocated_pose: tuple[float, ...] | None = None
+    nlp_margin: dict[str, float] | None = None
+    ipopt_status: str | None = None
+    iterations: int | None = None
+    unproven_taps: tuple[int, ...] | None = None
+
+    def to_dict(self) -> dict:
+        """The fields with something to say, as plain JSON values."""
+        out = {}
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if v is None or v is False and f.name == "rounded":
+                continue
+            out[f.name] = list(v) if isinstance(v, tuple) else dict(v) if isinstance(v, dict) else v
+        return out
 
 
 @dataclass(frozen=True, eq=False)
@@ -69,8 +109,8 @@ class PlannedTap:
         Predicted time from the impact to rest (s).
     verified_pose, verified_twist : ndarray, optional
         The shooting verifier's rest pose and initial twist (filled in by :func:`taptraj.verify.verify`).
-    extras : dict
-        Planner-specific numbers (plain JSON values).
+    extras : TapExtras
+        What the planner says of the tap beyond these fields.
     """
 
     index: int
@@ -86,7 +126,7 @@ class PlannedTap:
     stop_time: float = 0.0
     verified_pose: np.ndarray | None = None
     verified_twist: np.ndarray | None = None
-    extras: dict = field(default_factory=dict)
+    extras: TapExtras = field(default_factory=TapExtras)
 
     @property
     def mismatch(self) -> np.ndarray | None:
@@ -117,8 +157,9 @@ class PlannedTap:
         if self.verified_twist is not None:
             vt = self.verified_twist
             out["verified_twist"] = {"v0": [float(vt[0]), float(vt[1])], "omega0": float(vt[2])}
-        if self.extras:
-            out["extras"] = dict(self.extras)
+        extras = self.extras.to_dict()
+        if extras:
+            out["extras"] = extras
         return out
 
 

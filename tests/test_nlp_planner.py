@@ -51,8 +51,8 @@ def test_every_shipped_problem_solves_and_verifies_with_the_nlp(problems, name, 
     assert info["robust"] is (kind == "robust_nlp")
     for t in plan.taps:
         assert p.device.speed_min <= t.command.speed <= p.device.speed_max
-        collocated = np.array(t.extras["collocated_pose"])
-        if t.extras.get("rounded"):  # §3.4: on the grid, and predicted by the planners' model of the rounded command
+        collocated = np.array(t.extras.collocated_pose)
+        if t.extras.rounded:  # §3.4: on the grid, and predicted by the planners' model of the rounded command
             x, y, h = t.command.pose
             for q, step in ((x, 0.015), (y, 0.015), (h, math.radians(10))):
                 assert abs(q / step - round(q / step)) < 1e-9
@@ -61,16 +61,16 @@ def test_every_shipped_problem_solves_and_verifies_with_the_nlp(problems, name, 
             assert np.array_equal(t.predicted_pose, collocated)
             assert np.hypot(*t.mismatch[:2]) < POS and abs(t.mismatch[2]) < HEAD, (t.index, t.mismatch)
         if kind == "robust_nlp":  # every ellipse fits: the next tap stays commandable, the last fits the tolerance
-            assert t.margin >= -1e-7 and t.extras["nlp_margin"]["value"] >= -1e-6
+            assert t.margin >= -1e-7 and t.extras.nlp_margin["value"] >= -1e-6
     if kind == "nlp" and name == "paper_positioning.yaml":
         assert len(plan.taps) == 2  # as the exact planner: N = 1 lies outside the cone
         assert min(t.margin for t in plan.taps) < 0  # the plain NLP's ellipses do not fit
     if name == "precision_positioning.yaml":
-        assert any(t.extras.get("rounded") for t in plan.taps) and len(plan.taps) >= 3
+        assert any(t.extras.rounded for t in plan.taps) and len(plan.taps) >= 3
     if name == "square_positioning.yaml":  # a margin only for what was checked: no cone entry, no margin
-        assert all(t.margin is None and "value" not in t.extras["nlp_margin"] and "speed" in t.extras["nlp_margin"]
+        assert all(t.margin is None and "value" not in t.extras.nlp_margin and "speed" in t.extras.nlp_margin
                    for t in plan.taps[:-1])
-        assert plan.taps[-1].margin is not None and "position" in plan.taps[-1].extras["nlp_margin"]
+        assert plan.taps[-1].margin is not None and "position" in plan.taps[-1].extras.nlp_margin
 
 
 def test_the_robust_plan_is_longer_and_its_ellipses_fit(problems):
@@ -228,7 +228,7 @@ def test_the_robust_policy_closes_the_loop(problems):
             tap = pol.step(pose, n)
             if tap is None:
                 break
-            assert tap.margin >= -1e-7 or tap.extras.get("fallback") == "nlp"
+            assert tap.margin >= -1e-7 or tap.extras.fallback == "nlp"
             d = tap.predicted_pose - pose
             xi = rng.normal(size=2)
             pose = pose + [d[0] * (1 + em.translation * xi[0]), d[1] * (1 + em.translation * xi[0]),

@@ -162,7 +162,7 @@ def test_expected_taps(problems):
     assert [solve(p, k).expected_taps for k in ("exact", "conservative")] == [2, 2]
     multi = solve(p, "multitap")
     assert len(multi.taps) == multi.expected_taps  # nominally executed exactly as planned
-    assert [t.extras["cone"] for t in multi.taps][1:] == list(range(len(multi.taps) - 1, 0, -1))
+    assert [t.extras.cone for t in multi.taps][1:] == list(range(len(multi.taps) - 1, 0, -1))
 
 
 def test_the_square_drift_is_re_aimed_away(problems):
@@ -348,13 +348,13 @@ def test_policies_fall_back_to_the_exact_tap_when_their_margins_cannot_be_met():
     doc = yaml.safe_load((PROBLEMS / "paper_positioning.yaml").read_text())
     short = problem_from_dict(doc | {"planner": {"kind": "multitap", "cones": 1}})  # too short a chain to enter
     plan = solve(short)
-    assert plan.verified and plan.taps[0].extras["fallback"] == "exact"
+    assert plan.verified and plan.taps[0].extras.fallback == "exact"
     wide = problem_from_dict(doc | {"planner": "conservative",
                                     "error_model": {"translation": 0.5, "rotation": 0.9, "confidence": 3}},
                              "wide.yaml")
     plan = solve(wide)
     first = plan.taps[0]
-    assert plan.verified and first.extras["fallback"] == "exact" and first.margin < 0  # says it does not fit
+    assert plan.verified and first.extras.fallback == "exact" and first.margin < 0  # says it does not fit
 
 
 def test_rounding_takes_a_grid_neighbour_when_the_nearest_grid_pose_misses(problems):

@@ -130,7 +130,7 @@ def test_multitap_plans_verifies_and_closes_the_loop(name, hexagon):
     if name == "hexagon":
         plan = solve(p, "multitap")
         assert plan.status is PlanStatus.SOLVED and plan.verified, plan.message
-        assert all(t.margin is not None for t in plan.taps if "fallback" not in t.extras)
+        assert all(t.margin is not None for t in plan.taps if t.extras.fallback is None)
     pol = MultitapPolicy(p)
     em = p.error_model
     rng = np.random.default_rng(5)

@@ -30,6 +30,7 @@ import yaml
 
 from taptraj.diagnosis.synth import SynthCase, SynthSettings, _write_csv
 from taptraj.errors import ConfigError
+from taptraj.geometry import rotation
 
 TIMESTEP = 2e-4
 TIMECONST = 0.004
@@ -99,11 +100,10 @@ def simulate_tap(blocks: dict, mu: float, point, normal, incidence: float, speed
         mujoco.mj_step(model, data)
     data.qvel[:6] = 0.0
     # the sphere aimed at the boundary point, at the incidence, from 3 mm away
-    c, s = math.cos(rest[2]), math.sin(rest[2])
-    Rm = np.array([[c, -s], [s, c]])
+    Rm = rotation(rest[2])
     p_body, n_body = np.asarray(point, float), np.asarray(normal, float)
     n_world = Rm @ n_body
-    h = np.array([[math.cos(incidence), -math.sin(incidence)], [math.sin(incidence), math.cos(incidence)]]) @ n_world
+    h = rotation(incidence) @ n_world
     contact = np.array(data.qpos[:2]) + Rm @ p_body
     # the sphere's centre sits one radius out along the normal from the contact when they touch
     start = contact - STRIKER_RADIUS * n_world - 0.003 * h
@@ -181,7 +181,7 @@ def synthesize_mujoco(folder: Path, blocks: dict, settings: SynthSettings, seed:
         n = -out_n
         beta = rng.uniform(-settings.max_incidence, settings.max_incidence)
         # the striker speed that gives the aimed initial speed under the nominal (taptraj) impact
-        h = np.array([[math.cos(beta), -math.sin(beta)], [math.sin(beta), math.cos(beta)]]) @ n
+        h = rotation(beta) @ n
         unit = planar_impact(b.mass, b.inertia, point - b.com, n, h, striker)
         speed = rng.uniform(*settings.speed) / float(np.hypot(*unit.object_velocity))
         t, pose, tap = simulate_tap(blocks, mu, point, n, beta, speed, rest, settings.rate_hz, settings.before,

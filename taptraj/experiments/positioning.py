@@ -26,6 +26,7 @@ from taptraj.experiments.closed_loop import Trial
 from taptraj.experiments.runner import Variant, jobs_for, run_jobs
 from taptraj.experiments.setup import Setup, setup_from_dict
 from taptraj.experiments.summary import Summary, summarize
+from taptraj.plan import TapExtras
 
 #: the paper's positioning results (§3.3, a real aluminium disk on formica, 10 mm and 10 degrees)
 PAPER: dict[str, str] = {
@@ -65,15 +66,15 @@ def nominal_taps(setup: Setup, variant: Variant) -> tuple[int | None, str]:
     return (len(plan.taps) if plan.verified else None), (plan_reason(plan.taps[0].extras) if plan.taps else "")
 
 
-def plan_reason(extras: dict) -> str:
+def plan_reason(extras: TapExtras) -> str:
     """Why a plan starting with a tap of these ``extras`` has its number of taps, or ``""``."""
-    if "fallback" in extras:
+    if extras.fallback is not None:
         return (f"no tap of its own reaches its target region from the start with the whole error ellipse "
-                f"inside, so it takes the {extras['fallback']} planner's plan")
-    if extras.get("entry"):
-        return f"its first tap enters cone {extras['cone']} of the chain: 1 + {extras['cone']} taps expected"
-    if "cone" in extras:
-        return f"the start lies in cone {extras['cone']} of the chain: {extras['cone']} taps expected"
+                f"inside, so it takes the {extras.fallback} planner's plan")
+    if extras.entry:
+        return f"its first tap enters cone {extras.cone} of the chain: 1 + {extras.cone} taps expected"
+    if extras.cone is not None:
+        return f"the start lies in cone {extras.cone} of the chain: {extras.cone} taps expected"
     return ""
 
 

@@ -241,7 +241,7 @@ def nearest_twist(body: Body, pose, striker: Striker, v0, omega0: float,
     speed = float(np.hypot(*v0))
     psi = math.atan2(v0[1], v0[0])
     ratio = omega0 / speed
-    rho2 = body.inertia / body.mass
+    rho2 = body.rho2
 
     def best_at(a):  # (clipped a hair inside: the ends of an edge's interval are its vertices)
         deadline.check("the search for the nearest producible twist")

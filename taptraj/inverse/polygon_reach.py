@@ -46,6 +46,7 @@ from taptraj.geometry import edge_normals, wrap_angle
 from taptraj.inverse.impact import inverse_impact
 from taptraj.inverse.sliding import inverse_solver
 from taptraj.model.device import TappingDevice
+from taptraj.model.friction_cone import in_cone
 from taptraj.model.shapes import Polygon
 from taptraj.model.slider import Slider, ValueCache
 
@@ -92,7 +93,7 @@ class PolygonReach:
         a, b = self.ends[:, 0], self.ends[:, 1]  # (k, 2)
         ra = (a[None, :, 0] * e[:, None, 1] - a[None, :, 1] * e[:, None, 0]) / self.rho2
         rb = (b[None, :, 0] * e[:, None, 1] - b[None, :, 1] * e[:, None, 0]) / self.rho2
-        inside = np.abs(wrap_angle(rel[:, None] - self.normal[None, :])) <= (self.half_angle if masked else np.inf)
+        inside = in_cone(rel[:, None], self.normal[None, :], self.half_angle if masked else np.inf, tol=0.0)
         lo = np.where(inside, np.minimum(ra, rb), np.nan)
         hi = np.where(inside, np.maximum(ra, rb), np.nan)
         return lo, hi
@@ -163,7 +164,7 @@ def _build(slider: Slider, device: TappingDevice) -> PolygonReach:
     ends = np.stack([v + c * (w - v), w - c * (w - v)], axis=1)
     inward = -edge_normals(fp.vertices)
     normal = np.arctan2(inward[:, 1], inward[:, 0])
-    rho2 = body.inertia / body.mass
+    rho2 = body.rho2
     rho = math.sqrt(rho2)
     table = inverse_solver(slider).table
     phi = np.linspace(-math.pi / 2, math.pi / 2, _TURN_NODES)[1:-1]

@@ -71,7 +71,7 @@ def velocity_ratios(body: Body, pose, striker: Striker, direction: float) -> Rat
     direction (a point striker cannot choose a normal at a vertex).
     """
     e = np.array([math.cos(direction), math.sin(direction)])
-    rho2 = body.inertia / body.mass
+    rho2 = body.rho2
     com = com_world(body, pose) - np.asarray(pose[:2], float)  # centre of mass from the footprint centre
     fp = body.footprint
     gamma = striker.half_angle

@@ -34,8 +34,9 @@ def cone_half_angle(mu: float) -> float:
     return math.atan(mu)
 
 
-def in_cone(direction: float, normal_angle: float, half_angle: float, tol: float = ANGLE_TOL) -> bool:
-    """Whether world angle ``direction`` (rad) lies within ``half_angle`` (+ ``tol``) of ``normal_angle``."""
+def in_cone(direction, normal_angle, half_angle: float, tol: float = ANGLE_TOL):
+    """Whether world angle ``direction`` (rad) lies within ``half_angle`` (+ ``tol``) of ``normal_angle``:
+    a bool for numbers, a bool array for arrays (broadcast)."""
     return abs(wrap_angle(direction - normal_angle)) <= half_angle + tol
 
 
@@ -101,7 +102,7 @@ class FrictionCone:
 def friction_cone(body: Body, pose, contact: BoundaryPoint, mu: float, normal=None) -> FrictionCone:
     """The :class:`FrictionCone` at a boundary point (``normal`` overrides the point's own)."""
     n = contact.normal if normal is None else np.asarray(normal, float)
-    return FrictionCone(contact.point, n, mu, contact.point - com_world(body, pose), body.inertia / body.mass)
+    return FrictionCone(contact.point, n, mu, contact.point - com_world(body, pose), body.rho2)
 
 
 def disk_ratio_limit(radius: float, rho2: float, mu: float) -> float:

@@ -113,7 +113,7 @@ def pivot_about(slider: Slider, support: PointSupport, j: int, sign: float) -> P
     t_o = -float(wo[keep] @ (ri[:, 0] * u[:, 1] - ri[:, 1] * u[:, 0]))
     k = slider.mu * slider.g
     c = support.torque_scale
-    rho2 = slider.body.inertia / slider.body.mass
+    rho2 = slider.body.rho2
     alpha = c * k * (t_o - (rj[0] * f_o[1] - rj[1] * f_o[0])) / (rho2 + c * float(rj @ rj))
     A = -alpha * perp(rj) / k - f_o
     return Pivot(j, rj.copy(), float(sign), float(alpha), A, rj / k, float(w[j]))

@@ -287,9 +287,15 @@ class Body:
     height: float = 0.0
 
     @property
+    def rho2(self) -> float:
+        """rho^2 = I / M (m^2), the squared gyration radius: an impulse's moment arm d (m) about the COM
+        gives the velocity ratio omega0 / |v0| = d / rho2 (1/m)."""
+        return float(self.inertia / self.mass)
+
+    @property
     def gyration_radius(self) -> float:
         """rho = sqrt(I / M) (m): the length that makes rho*omega a speed."""
-        return float(np.sqrt(self.inertia / self.mass))
+        return float(np.sqrt(self.rho2))
 
     @property
     def axisymmetric(self) -> bool:

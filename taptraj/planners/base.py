@@ -29,7 +29,7 @@ import numpy as np
 
 from taptraj.errors import ConfigError, InfeasibleError, SolveError, TaptrajError
 from taptraj.model.device import TapOutcome
-from taptraj.plan import Plan, PlannedTap, PlanStatus
+from taptraj.plan import Plan, PlannedTap, PlanStatus, TapExtras
 from taptraj.geometry import Plane
 from taptraj.planners.recorder import PlanRecorder
 from taptraj.planners.tapmodel import TapModel
@@ -268,4 +268,4 @@ class FeedbackPolicy(Planner):
             extras["rounded"] = True
         return PlannedTap(index, np.asarray(pose, float).copy(), pred.command, pred.twist, pred.contact_point,
                           pred.impulse, pred.final_pose, plane.pose(aim), margin, expected, pred.stop_time,
-                          extras=extras)
+                          extras=TapExtras(**extras))

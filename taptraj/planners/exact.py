@@ -52,7 +52,7 @@ class ExactPolicy(FeedbackPolicy):
     >>> from taptraj.problem import load_problem
     >>> policy = ExactPolicy(load_problem("problems/paper_positioning.yaml"))
     >>> tap = policy.step(policy.problem.start)
-    >>> tap.expected_taps, tap.extras["two_tap"]
+    >>> tap.expected_taps, tap.extras.two_tap
     (2, True)
     """
 

@@ -40,6 +40,7 @@ previous cone, with the next tap's feasibility linearised in the pose error
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
@@ -185,5 +186,4 @@ class MultitapPolicy(FeedbackPolicy):
         if self._exact is None:
             self._exact = ExactPolicy(self.problem.with_planner(PlannerKind.EXACT))
         tap = self._exact.step(pose, index)
-        tap.extras["fallback"] = "exact"
-        return tap
+        return replace(tap, extras=replace(tap.extras, fallback="exact"))

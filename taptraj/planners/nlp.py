@@ -57,7 +57,7 @@ import numpy as np
 
 from taptraj.errors import InfeasibleError, SolveError, TaptrajError
 from taptraj.model.slider import ValueCache
-from taptraj.plan import Plan, PlannedTap
+from taptraj.plan import Plan, PlannedTap, TapExtras
 from taptraj.planners.base import FeedbackPolicy
 from taptraj.problem import PlannerKind, Problem, WarmStartSource
 
@@ -238,15 +238,14 @@ class NlpPolicy(FeedbackPolicy):
     def _planned(self, index: int, pose, sol, k: int) -> PlannedTap:
         """Tap k of ``sol`` as the plan's tap ``index`` from ``pose`` (rounded when asked)."""
         t = sol.taps[k]
-        extras = {"collocated_pose": [float(q) for q in t.rest_pose], "nlp_margin": t.margin.to_dict(),
-                  "ipopt_status": sol.ipopt_status, "iterations": sol.iterations if k == 0 else 0}
-        if self._fallback:
-            extras["fallback"] = "nlp"
-        if sol.unproven:  # (fewer taps stopped at IPOPT's cap: not proven infeasible)
-            extras["unproven_taps"] = list(sol.unproven)
-        if self.problem.device.round_to_resolution:
+        rounded = bool(self.problem.device.round_to_resolution)
+        extras = TapExtras(rounded=rounded, fallback="nlp" if self._fallback else None,
+                           collocated_pose=tuple(float(q) for q in t.rest_pose), nlp_margin=t.margin.to_dict(),
+                           ipopt_status=sol.ipopt_status, iterations=sol.iterations if k == 0 else 0,
+                           # (fewer taps stopped at IPOPT's cap: not proven infeasible)
+                           unproven_taps=tuple(sol.unproven) if sol.unproven else None)
+        if rounded:
             pred = self.model.rounded(t.command, pose, t.rest_pose)
-            extras["rounded"] = True
             out = PlannedTap(index, pose.copy(), pred.command, pred.twist, pred.contact_point, pred.impulse,
                              pred.final_pose, t.rest_pose.copy(), t.margin.clearance, sol.n_taps - k,
                              pred.stop_time, extras=extras)
