@@ -183,3 +183,58 @@ def test_table_splines_slopes_are_their_derivatives(solver):
         for f in (t._X, t._TH, t._T):
             fd = (f(phi + h) - f(phi - h)) / (2 * h)
             assert f.slope(phi) == pytest.approx(fd, rel=1e-5, abs=1e-9 * abs(f(phi)))
+
+
+def test_not_a_knot_coefficients_are_scipys():
+    """The table's own spline solve against scipy's CubicSpline (not-a-knot), on uneven nodes."""
+    from scipy.interpolate import CubicSpline
+
+    from taptraj.inverse.sliding import not_a_knot_coefficients
+
+    rng = np.random.default_rng(3)
+    for n in (4, 5, 9):
+        x = np.cumsum(rng.uniform(0.1, 1.0, n))
+        y = rng.standard_normal(n)
+        assert not_a_knot_coefficients(x, y) == pytest.approx(CubicSpline(x, y).c, rel=1e-9, abs=1e-9)
+
+
+def test_inverse_slide_json_residual_is_verified_minus_goal(solver):
+    d = solver.solve(0.03, 0.4, direction=0.7).to_dict()
+    assert d["residual"] == pytest.approx(np.subtract(d["verified_final_pose"], d["goal_pose"]), abs=1e-15)
+    assert np.hypot(*d["v0"]) > 0 and d["method"] and d["verified_stop_time"] > 0
+
+
+def test_ratio_set_nearest_clips_an_inset_inside():
+    """Worked by hand: intervals (-1, 1) and (2, 3); a clipped ratio moves ``inset`` of its interval's width in."""
+    from taptraj.inverse.ratios import RatioSet
+
+    rs = RatioSet(0.0, ((-1.0, 1.0), (2.0, 3.0)))
+    assert rs.nearest(5.0, inset=0.1) == pytest.approx(2.9)
+    assert rs.nearest(-5.0, inset=0.1) == pytest.approx(-0.8)
+    assert rs.nearest(0.5, inset=0.1) == 0.5 and rs.nearest(1.8) == 2.0
+    assert RatioSet(0.0, ()).nearest(1.0) is None
+
+
+def test_nearest_twist_of_too_much_spin_is_the_disk_limit():
+    """A uniform disk struck by a point: the moment arm is at most R sin(atan mu), so the ratio
+    omega0 / |v0| is at most 2 mu / (R sqrt(1 + mu^2)) (rho^2 = R^2 / 2); a larger spin is clipped
+    to it, ``inset`` of the interval (-L, L)'s width inside; a producible one is kept."""
+    from taptraj.inverse.impact import nearest_twist
+    from taptraj.model.impact import Striker
+
+    R, mu = 0.05, 0.3
+    body, striker = disk(radius=R).body, Striker(mass=0.1, mu=mu, restitution=0.5)
+    limit = 2 * mu / (R * math.sqrt(1 + mu * mu))
+    for inset in (0.0, 0.05):
+        v, w = nearest_twist(body, np.zeros(3), striker, (0.4, 0.0), 1e3, inset=inset)
+        assert list(v) == [0.4, 0.0] and w / 0.4 == pytest.approx(limit * (1 - 2 * inset), rel=1e-9)
+    v, w = nearest_twist(body, np.zeros(3), striker, (0.0, 0.4), -0.5 * 0.4 * limit)
+    assert list(v) == [0.0, 0.4] and w == pytest.approx(-0.5 * 0.4 * limit, rel=1e-12)
+
+
+def test_inverse_impact_refuses_spin_without_motion():
+    from taptraj.inverse.impact import inverse_impact
+    from taptraj.model.impact import Striker
+
+    with pytest.raises(InfeasibleError, match=r"cannot start the object spinning without moving it \(\|v0\| = 0\)"):
+        inverse_impact(disk().body, np.zeros(3), Striker(mu=0.3), (0.0, 0.0), 2.0)
