@@ -105,6 +105,8 @@ def test_nonaxisymmetric_ignore_normal_and_full(square_solver):
     # the full root find removes the lateral miss as well
     assert np.max(np.abs(full.residual)) < 1e-10
     assert full.ignore_normal_lateral_error == pytest.approx(ign.lateral_error, rel=1e-6)
+    # the full root find starts from the ignore-normal answer: it counts that search's slides and its own
+    assert full.evaluations > ign.evaluations > 0
 
 
 def test_ignore_normal_started_from_a_nearby_answer(square_solver):
@@ -238,3 +240,24 @@ def test_inverse_impact_refuses_spin_without_motion():
 
     with pytest.raises(InfeasibleError, match=r"cannot start the object spinning without moving it \(\|v0\| = 0\)"):
         inverse_impact(disk().body, np.zeros(3), Striker(mu=0.3), (0.0, 0.0), 2.0)
+
+
+def test_inverse_impact_of_a_flat_face_on_a_vertex():
+    """A line of action through a square's corner, with a flat striker: the face normal must lie in
+    the corner's normal cone, and the forward (Routh) impact of that approach at that speed gives
+    the wanted twist (P = M v0, r x P = I omega0)."""
+    from taptraj.geometry import perp
+    from taptraj.inverse.impact import inverse_impact
+    from taptraj.model.impact import planar_impact, Striker
+
+    body = square(side=0.06).body
+    striker = Striker(mass=0.1, mu=0.3, restitution=0.5, shape="flat", face_width=0.01)
+    e, corner, speed = np.array([-math.cos(0.5), -math.sin(0.5)]), np.array([0.03, 0.03]), 0.3
+    omega0 = -float(corner @ perp(e)) * body.mass * speed / body.inertia  # the arm that puts the line on the corner
+    sol = inverse_impact(body, np.zeros(3), striker, speed * e, omega0)
+    assert sol.contact.vertex is not None and sol.contact.point == pytest.approx(corner, abs=1e-12)
+    h = sol.approach
+    assert h[0] < 0 and h[1] < 0  # between the two edges' inward normals (-1, 0) and (0, -1)
+    fwd = planar_impact(body.mass, body.inertia, corner, h, sol.speed * h, striker)
+    assert fwd.object_velocity == pytest.approx(speed * e, rel=1e-9)
+    assert fwd.object_omega == pytest.approx(omega0, rel=1e-9)
