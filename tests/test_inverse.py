@@ -53,7 +53,7 @@ def test_subdivision_agrees_with_table_to_1e6(solver):
         p, _ = tab.final((v, 0.0), w)
         return p[0], p[2]
 
-    for d, a in [(0.01, math.radians(3)), (0.04, 1.2), (0.005, 0.02)]:
+    for d, a in [(0.01, math.radians(3)), (0.04, 1.2), (0.005, 0.02), (1.0, 0.5)]:
         r = inverse_subdivision(disk(), d, a, tol=1e-9, forward=forward)
         v, w = tab.inverse(d, a)
         assert r.speed == pytest.approx(v, rel=1e-6)
