@@ -195,6 +195,8 @@ def test_warm_starts_from_a_geometric_plan_and_shifted(planner, paper):
     assert np.allclose(again.values.start, observed)
     warm = shifted(cold)
     assert len(warm.taps) == 1 and warm.owner is None
+    one = planner.nlp(1).shifted(cold.warm)  # by default one tap is dropped: the closed loop after each tap
+    assert len(one.taps) == 1 and one.shifted and len(one.x) == len(cold.warm.x) // 2
     _agrees(again, paper.slider, paper.device)
 
 
