@@ -65,6 +65,7 @@ import numpy as np
 
 from taptraj import deadline
 from taptraj.errors import TaptrajError
+from taptraj.geometry import rotate, rotation
 from taptraj.inverse.command import command_for_twist
 from taptraj.model.device import TappingDevice
 from taptraj.model.friction_cone import friction_cone_slacks
@@ -595,11 +596,9 @@ class TapSequenceNLP:
         c = np.asarray(self.slider.body.com, float)
         s2 = raw["s0"] ** 2
         th = pose0[2] + s2 * raw["Z"][2]
-        R0 = np.array([[math.cos(pose0[2]), -math.sin(pose0[2])], [math.sin(pose0[2]), math.cos(pose0[2])]])
-        com = pose0[:2] + R0 @ c
-        cx, cy = com[0] + s2 * raw["Z"][0], com[1] + s2 * raw["Z"][1]
-        x = cx - (np.cos(th) * c[0] - np.sin(th) * c[1])
-        y = cy - (np.sin(th) * c[0] + np.cos(th) * c[1])
+        com = pose0[:2] + rotation(pose0[2]) @ c
+        ox, oy = rotate(np.cos(th), np.sin(th), c[0], c[1])  # the COM offset turned to each node's heading
+        x, y = com[0] + s2 * raw["Z"][0] - ox, com[1] + s2 * raw["Z"][1] - oy
         return np.vstack([pose0, np.column_stack([x, y, th]), rest])
 
     def _taps(self, val: dict, values: ParameterValues, x: np.ndarray, pvec: np.ndarray) -> tuple[NlpTap, ...]:
@@ -714,5 +713,7 @@ _CONES = ValueCache(64)
 
 
 def _rot(theta):
+    """:func:`~taptraj.geometry.rotation` as a CasADi matrix (its columns :func:`~taptraj.geometry.rotate`'s
+    images of the unit vectors)."""
     c, s = ca.cos(theta), ca.sin(theta)
-    return ca.vertcat(ca.horzcat(c, -s), ca.horzcat(s, c))
+    return ca.horzcat(ca.vertcat(*rotate(c, s, 1, 0)), ca.vertcat(*rotate(c, s, 0, 1)))
