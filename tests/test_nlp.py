@@ -502,3 +502,35 @@ def test_a_robust_resume_the_bound_refutes_runs_no_ipopt(paper, robust):
     planner, plan = robust
     rest = planner.resume(plan.values, plan, 1)
     assert rest.status is NlpStatus.INFEASIBLE and rest.solver == "bound" and rest.iterations == 0
+
+
+def test_parameter_values_take_errors_as_numbers_or_a_model(paper):
+    """``replace(errors=...)`` reads (translation, rotation, lateral, confidence) or an error model,
+    and the transcription's parameter vector carries them in that order."""
+    from taptraj.problem import ErrorModel
+
+    values = paper.values()
+    for given in ((0.1, 0.05, 0.02, 3.0), ErrorModel(0.1, 0.05, 0.02, 3.0)):
+        got = values.replace(errors=given)
+        assert (got.errors.translation, got.errors.rotation, got.errors.lateral, got.errors.confidence) == \
+            (0.1, 0.05, 0.02, 3.0)
+        assert list(got.vector()["errors"]) == [0.1, 0.05, 0.02, 3.0]
+    with pytest.raises(TypeError, match="unknown parameter 'friction'"):
+        values.replace(friction=0.3)
+
+
+def test_a_solution_whose_command_cannot_be_recovered_fails(planner, paper, monkeypatch):
+    """When the inverse impact cannot give the first tap's command (forced here), the solve is a
+    FAILED solution that says why, with no taps, no goal error and no objective."""
+    import taptraj.nlp.transcription as transcription
+    from taptraj.errors import InfeasibleError
+
+    def refuse(*args, **kwargs):
+        raise InfeasibleError("no tap gives that twist")
+
+    warm = planner.plan().warm  # (a two-tap plan)
+    monkeypatch.setattr(transcription, "command_for_twist", refuse)
+    sol = planner.nlp(2).solve(paper.values(), warm)
+    assert sol.status is NlpStatus.FAILED and not sol.solved
+    assert "2-tap solution cannot be commanded: no tap gives that twist" in sol.message
+    assert sol.taps == () and sol.goal_error is None and math.isnan(sol.objective)
