@@ -469,3 +469,31 @@ def test_the_fan_started_from_its_neighbours_is_the_grid_search(name, monkeypatc
     np.testing.assert_allclose(fast.incidence, slow.incidence, rtol=0, atol=1e-12)
     np.testing.assert_allclose(fast.length_min, slow.length_min, rtol=1e-12)
     np.testing.assert_allclose(fast.length_max, slow.length_max, rtol=1e-12)
+
+
+def test_polygon_policies_fall_back_to_the_exact_tap_and_refuse_a_goal_out_of_reach():
+    """On the square: an error model so wide that no ellipse fits any subgoal makes the conservative
+    policy take the exact two-tap subgoal (saying so, with a negative margin); a goal 3 m away is
+    beyond two taps of a 3 m/s striker (v^2 / (2 mu g) = 1.5 m each) and the refusal names its distance."""
+    doc = yaml.safe_load((PROBLEMS / "square_positioning.yaml").read_text())
+    wide = problem_from_dict(doc | {"planner": "conservative",
+                                    "error_model": {"translation": 0.5, "rotation": 0.9, "confidence": 3}},
+                             "wide.yaml")
+    plan = solve(wide)
+    first = plan.taps[0]
+    assert plan.verified and first.extras.fallback == "exact" and first.extras.two_tap and first.margin < 0
+    assert plan.to_dict()["taps"][0]["extras"]["fallback"] == "exact"
+    far = problem_from_dict(doc | {"goal": [3.0, 0.0, "30deg"]}, "far.yaml")
+    plan = solve(far)
+    assert plan.status is PlanStatus.INFEASIBLE and not plan.taps
+    assert plan.message.startswith("no two-tap plan reaches the goal (3000 mm, 30 deg)")
+
+
+def test_the_polygon_chain_expects_its_cones_taps():
+    """The multitap policy on the square: a tap entering cone i of the chain expects 1 + i taps, a
+    tap from inside cone i expects i; the last expects one."""
+    doc = yaml.safe_load((PROBLEMS / "square_positioning.yaml").read_text())
+    plan = solve(problem_from_dict(doc | {"planner": "multitap"}, "chain.yaml"))
+    assert plan.verified and plan.taps[-1].expected_taps == 1
+    for t in plan.taps:
+        assert t.expected_taps == (1 + t.extras.cone if t.extras.entry else t.extras.cone)
