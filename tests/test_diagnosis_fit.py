@@ -75,3 +75,19 @@ def test_null_and_holm():
     assert n.scale == pytest.approx(2.5, rel=0.1) and n.dof == pytest.approx(40, rel=0.1)
     assert 0.4 < n.p_value(n.mean) < 0.6 and n.p_value(3 * n.mean) < 1e-6
     assert holm([0.01, 0.04, 0.03]) == pytest.approx([0.03, 0.06, 0.06])
+
+
+def test_fitting_an_effect_the_data_lack_buys_no_more_than_chance():
+    """Constant-deceleration slides (the nominal model is the truth) fitted with one more parameter
+    (velocity-dependent friction): the nested fit is at least as good, and its improvement, a
+    likelihood-ratio statistic ~ chi2(1) under the truth, stays below 16 (about 4 sigma)."""
+    sl = slider_from_blocks({"shape": "disk", "radius": 0.05, "mass": 0.2}, {"mu": 0.3})
+    model = Model(sl, Striker(mass=0.1, mu=0.3, restitution=0.5))
+    trials = [_translation_trial(v0, 0.3, seed=10 + k) for k, v0 in enumerate((0.4, 0.3, 0.15))]
+    sigma = pose_noise(trials, sl.rho)
+    setup = Setup([record(measure(tr, sl.rho, sigma=sigma), sl.rho) for tr in trials], model, sigma, sl.rho,
+                  Priors(mu_scatter=0.2))
+    nominal, extended = fit(setup), fit(setup, ("velocity_friction",))
+    assert extended.names == ("velocity_friction",) and len(extended.psi) == 1
+    assert extended.cost <= nominal.cost * (1 + 1e-6)
+    assert nominal.cost - extended.cost < 16
