@@ -220,6 +220,15 @@ def test_untapped_synth_is_diagnosed_on_the_sliding_stage(tmp_path):
     assert d.location.stage.value == "sliding" and "impact" not in d.location.chi2
     assert d.effect == "support_friction"
     assert d.ranking[0].params["mu_ratio"] == pytest.approx(1.4, rel=0.05)
+    # the JSON's keys as docs/diagnosis.md lists them
+    doc = d.to_dict()
+    assert {"verdict", "effect", "location", "noise", "ranking", "residual_p", "gap", "notes", "trials",
+            "skipped"} <= set(doc)
+    assert {"stage", "channel", "when", "tests", "p_values", "chi2", "channels", "profile"} <= set(doc["location"])
+    assert {"effect", "effects", "stage", "params", "sigma", "at_bound", "improvement", "p_value", "p_holm",
+            "heldout_improvement", "excess_shrink", "heldout_gap"} <= set(doc["ranking"][0])
+    assert {"before", "after", "shrink", "excess_shrink", "channels", "paper"} <= set(doc["gap"])
+    assert doc["gap"]["shrink"] == pytest.approx(1 - doc["gap"]["after"] / doc["gap"]["before"])
 
 
 # --------------------------------------------------------------------------- real data
