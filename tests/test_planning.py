@@ -497,3 +497,21 @@ def test_the_polygon_chain_expects_its_cones_taps():
     assert plan.verified and plan.taps[-1].expected_taps == 1
     for t in plan.taps:
         assert t.expected_taps == (1 + t.extras.cone if t.extras.entry else t.extras.cone)
+
+
+def test_the_plane_planners_refuse_a_disk_whose_centre_of_mass_is_off_its_centre(tmp_path, capsys):
+    """Such a disk is neither axisymmetric (no one reachable cone) nor a polygon (no reach in (x, y, theta)):
+    the exact, conservative and multitap planners say so in one line (exit 2) and name the nlp planner,
+    which plans it."""
+    doc = yaml.safe_load((PROBLEMS / "paper_positioning.yaml").read_text())
+    doc["object"]["com"] = [0.004, 0.002]
+    p = problem_from_dict(doc, "offset.yaml")
+    for kind in ("exact", "conservative", "multitap"):
+        why = planner_class(kind).applies(p)
+        assert why.startswith(f"the {kind} planner plans axisymmetric objects and polygons") and why.endswith("use nlp")
+    assert planner_class("nlp").applies(p) is None
+    path = tmp_path / "offset.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    assert main(["solve", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "planner.kind: the exact planner plans axisymmetric objects" in err

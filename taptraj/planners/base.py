@@ -29,6 +29,7 @@ import numpy as np
 
 from taptraj.errors import ConfigError, InfeasibleError, SolveError, TaptrajError
 from taptraj.model.device import TapOutcome
+from taptraj.model.shapes import Polygon
 from taptraj.plan import Plan, PlannedTap, PlanStatus, TapExtras
 from taptraj.geometry import Plane
 from taptraj.planners.recorder import PlanRecorder
@@ -64,6 +65,10 @@ class Planner(ABC):
     kind: ClassVar[PlannerKind]
     #: (why, what else to use) if this planner plans axisymmetric objects only, else None
     axisymmetric_only: ClassVar[tuple[str, str] | None] = None
+    #: True for the planners of the configuration plane (§3.1) that plan an axisymmetric object by
+    #: its reachable cone and a polygon in (x, y, theta): no other object (a disk whose centre of
+    #: mass or support is off its centre is neither)
+    cone_or_polygon: ClassVar[bool] = False
 
     def __init__(self, problem: Problem, logger=None):
         why = self.applies(problem)
@@ -76,10 +81,15 @@ class Planner(ABC):
     @classmethod
     def applies(cls, problem: Problem) -> str | None:
         """None if this planner can plan ``problem``, else why not (one line)."""
-        if cls.axisymmetric_only is None:
-            return None
         law = problem.slider.friction
         if law.axisymmetric and law.homogeneous:
+            return None
+        footprint = problem.slider.body.footprint
+        if cls.cone_or_polygon and not isinstance(footprint, Polygon):
+            return (f"the {cls.kind.value} planner plans axisymmetric objects and polygons; this "
+                    f"{type(footprint).__name__.lower()} is not axisymmetric (its centre of mass or support is off "
+                    "its centre): use nlp")
+        if cls.axisymmetric_only is None:
             return None
         why, instead = cls.axisymmetric_only
         return f"the {cls.kind.value} planner needs an axisymmetric object ({why}); use {instead}"

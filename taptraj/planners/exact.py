@@ -57,6 +57,7 @@ class ExactPolicy(FeedbackPolicy):
     """
 
     kind = PlannerKind.EXACT
+    cone_or_polygon = True
 
     def step(self, pose, index: int = 0) -> PlannedTap | None:
         if self.done(pose):

@@ -73,6 +73,7 @@ class MultitapPolicy(FeedbackPolicy):
     """
 
     kind = PlannerKind.MULTITAP
+    cone_or_polygon = True
 
     def __init__(self, problem: Problem, logger=None):
         super().__init__(problem, logger)
