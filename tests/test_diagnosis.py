@@ -225,6 +225,7 @@ def test_untapped_synth_is_diagnosed_on_the_sliding_stage(tmp_path):
     assert {"verdict", "effect", "location", "noise", "ranking", "residual_p", "gap", "notes", "trials",
             "skipped"} <= set(doc)
     assert {"stage", "channel", "when", "tests", "p_values", "chi2", "channels", "profile"} <= set(doc["location"])
+    assert set(doc["location"]["tests"]) == {"sliding"}  # per stage; untapped trials have no impact stage
     assert {"effect", "effects", "stage", "params", "sigma", "at_bound", "improvement", "p_value", "p_holm",
             "heldout_improvement", "excess_shrink", "heldout_gap"} <= set(doc["ranking"][0])
     assert {"before", "after", "shrink", "excess_shrink", "channels", "paper"} <= set(doc["gap"])

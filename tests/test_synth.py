@@ -122,3 +122,14 @@ def test_mujoco_strikes_a_box_as_well_as_a_cylinder(tmp_path):
         moved, want = rows[-1, 1:3] - rest[:2], ref[:2] - rest[:2]
         assert moved @ want > 0.9 * np.linalg.norm(moved) * np.linalg.norm(want)  # the same way, within 25 deg
         assert 0.5 < np.linalg.norm(moved) / np.linalg.norm(want) < 2.0
+
+
+def test_untapped_trials_are_sampled_at_the_stated_rate(tmp_path):
+    """An untapped trial's rows are 1 / rate_hz apart, from 0 s, as experiment.yaml says."""
+    from taptraj.diagnosis.experiment import load_experiment
+
+    synthesize(tmp_path / "u", BLOCKS, [], SynthSettings(**{**CLEAN.to_dict(), "trials": 6, "taps": False,
+                                                            "rate_hz": 250.0}), seed=2)
+    assert yaml.safe_load((tmp_path / "u" / "experiment.yaml").read_text())["rate_hz"] == 250.0
+    for trial in load_experiment(tmp_path / "u").trials:
+        assert trial.t[0] == 0.0 and np.diff(trial.t) == pytest.approx(1 / 250.0, rel=1e-9)
