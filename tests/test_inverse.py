@@ -53,7 +53,7 @@ def test_subdivision_agrees_with_table_to_1e6(solver):
         p, _ = tab.final((v, 0.0), w)
         return p[0], p[2]
 
-    for d, a in [(0.01, math.radians(3)), (0.04, 1.2), (0.005, 0.02)]:
+    for d, a in [(0.01, math.radians(3)), (0.04, 1.2), (0.005, 0.02), (1.0, 0.5)]:
         r = inverse_subdivision(disk(), d, a, tol=1e-9, forward=forward)
         v, w = tab.inverse(d, a)
         assert r.speed == pytest.approx(v, rel=1e-6)
@@ -105,6 +105,8 @@ def test_nonaxisymmetric_ignore_normal_and_full(square_solver):
     # the full root find removes the lateral miss as well
     assert np.max(np.abs(full.residual)) < 1e-10
     assert full.ignore_normal_lateral_error == pytest.approx(ign.lateral_error, rel=1e-6)
+    # the full root find starts from the ignore-normal answer: it counts that search's slides and its own
+    assert full.evaluations > ign.evaluations > 0
 
 
 def test_ignore_normal_started_from_a_nearby_answer(square_solver):
@@ -183,3 +185,79 @@ def test_table_splines_slopes_are_their_derivatives(solver):
         for f in (t._X, t._TH, t._T):
             fd = (f(phi + h) - f(phi - h)) / (2 * h)
             assert f.slope(phi) == pytest.approx(fd, rel=1e-5, abs=1e-9 * abs(f(phi)))
+
+
+def test_not_a_knot_coefficients_are_scipys():
+    """The table's own spline solve against scipy's CubicSpline (not-a-knot), on uneven nodes."""
+    from scipy.interpolate import CubicSpline
+
+    from taptraj.inverse.sliding import not_a_knot_coefficients
+
+    rng = np.random.default_rng(3)
+    for n in (4, 5, 9):
+        x = np.cumsum(rng.uniform(0.1, 1.0, n))
+        y = rng.standard_normal(n)
+        assert not_a_knot_coefficients(x, y) == pytest.approx(CubicSpline(x, y).c, rel=1e-9, abs=1e-9)
+
+
+def test_inverse_slide_json_residual_is_verified_minus_goal(solver):
+    d = solver.solve(0.03, 0.4, direction=0.7).to_dict()
+    assert d["residual"] == pytest.approx(np.subtract(d["verified_final_pose"], d["goal_pose"]), abs=1e-15)
+    assert np.hypot(*d["v0"]) > 0 and d["method"] and d["verified_stop_time"] > 0
+
+
+def test_ratio_set_nearest_clips_an_inset_inside():
+    """Worked by hand: intervals (-1, 1) and (2, 3); a clipped ratio moves ``inset`` of its interval's width in."""
+    from taptraj.inverse.ratios import RatioSet
+
+    rs = RatioSet(0.0, ((-1.0, 1.0), (2.0, 3.0)))
+    assert rs.nearest(5.0, inset=0.1) == pytest.approx(2.9)
+    assert rs.nearest(-5.0, inset=0.1) == pytest.approx(-0.8)
+    assert rs.nearest(0.5, inset=0.1) == 0.5 and rs.nearest(1.8) == 2.0
+    assert RatioSet(0.0, ()).nearest(1.0) is None
+
+
+def test_nearest_twist_of_too_much_spin_is_the_disk_limit():
+    """A uniform disk struck by a point: the moment arm is at most R sin(atan mu), so the ratio
+    omega0 / |v0| is at most 2 mu / (R sqrt(1 + mu^2)) (rho^2 = R^2 / 2); a larger spin is clipped
+    to it, ``inset`` of the interval (-L, L)'s width inside; a producible one is kept."""
+    from taptraj.inverse.impact import nearest_twist
+    from taptraj.model.impact import Striker
+
+    R, mu = 0.05, 0.3
+    body, striker = disk(radius=R).body, Striker(mass=0.1, mu=mu, restitution=0.5)
+    limit = 2 * mu / (R * math.sqrt(1 + mu * mu))
+    for inset in (0.0, 0.05):
+        v, w = nearest_twist(body, np.zeros(3), striker, (0.4, 0.0), 1e3, inset=inset)
+        assert list(v) == [0.4, 0.0] and w / 0.4 == pytest.approx(limit * (1 - 2 * inset), rel=1e-9)
+    v, w = nearest_twist(body, np.zeros(3), striker, (0.0, 0.4), -0.5 * 0.4 * limit)
+    assert list(v) == [0.0, 0.4] and w == pytest.approx(-0.5 * 0.4 * limit, rel=1e-12)
+
+
+def test_inverse_impact_refuses_spin_without_motion():
+    from taptraj.inverse.impact import inverse_impact
+    from taptraj.model.impact import Striker
+
+    with pytest.raises(InfeasibleError, match=r"cannot start the object spinning without moving it \(\|v0\| = 0\)"):
+        inverse_impact(disk().body, np.zeros(3), Striker(mu=0.3), (0.0, 0.0), 2.0)
+
+
+def test_inverse_impact_of_a_flat_face_on_a_vertex():
+    """A line of action through a square's corner, with a flat striker: the face normal must lie in
+    the corner's normal cone, and the forward (Routh) impact of that approach at that speed gives
+    the wanted twist (P = M v0, r x P = I omega0)."""
+    from taptraj.geometry import perp
+    from taptraj.inverse.impact import inverse_impact
+    from taptraj.model.impact import planar_impact, Striker
+
+    body = square(side=0.06).body
+    striker = Striker(mass=0.1, mu=0.3, restitution=0.5, shape="flat", face_width=0.01)
+    e, corner, speed = np.array([-math.cos(0.5), -math.sin(0.5)]), np.array([0.03, 0.03]), 0.3
+    omega0 = -float(corner @ perp(e)) * body.mass * speed / body.inertia  # the arm that puts the line on the corner
+    sol = inverse_impact(body, np.zeros(3), striker, speed * e, omega0)
+    assert sol.contact.vertex is not None and sol.contact.point == pytest.approx(corner, abs=1e-12)
+    h = sol.approach
+    assert h[0] < 0 and h[1] < 0  # between the two edges' inward normals (-1, 0) and (0, -1)
+    fwd = planar_impact(body.mass, body.inertia, corner, h, sol.speed * h, striker)
+    assert fwd.object_velocity == pytest.approx(speed * e, rel=1e-9)
+    assert fwd.object_omega == pytest.approx(omega0, rel=1e-9)

@@ -162,7 +162,7 @@ def test_expected_taps(problems):
     assert [solve(p, k).expected_taps for k in ("exact", "conservative")] == [2, 2]
     multi = solve(p, "multitap")
     assert len(multi.taps) == multi.expected_taps  # nominally executed exactly as planned
-    assert [t.extras["cone"] for t in multi.taps][1:] == list(range(len(multi.taps) - 1, 0, -1))
+    assert [t.extras.cone for t in multi.taps][1:] == list(range(len(multi.taps) - 1, 0, -1))
 
 
 def test_the_square_drift_is_re_aimed_away(problems):
@@ -348,13 +348,13 @@ def test_policies_fall_back_to_the_exact_tap_when_their_margins_cannot_be_met():
     doc = yaml.safe_load((PROBLEMS / "paper_positioning.yaml").read_text())
     short = problem_from_dict(doc | {"planner": {"kind": "multitap", "cones": 1}})  # too short a chain to enter
     plan = solve(short)
-    assert plan.verified and plan.taps[0].extras["fallback"] == "exact"
+    assert plan.verified and plan.taps[0].extras.fallback == "exact"
     wide = problem_from_dict(doc | {"planner": "conservative",
                                     "error_model": {"translation": 0.5, "rotation": 0.9, "confidence": 3}},
                              "wide.yaml")
     plan = solve(wide)
     first = plan.taps[0]
-    assert plan.verified and first.extras["fallback"] == "exact" and first.margin < 0  # says it does not fit
+    assert plan.verified and first.extras.fallback == "exact" and first.margin < 0  # says it does not fit
 
 
 def test_rounding_takes_a_grid_neighbour_when_the_nearest_grid_pose_misses(problems):
@@ -469,3 +469,49 @@ def test_the_fan_started_from_its_neighbours_is_the_grid_search(name, monkeypatc
     np.testing.assert_allclose(fast.incidence, slow.incidence, rtol=0, atol=1e-12)
     np.testing.assert_allclose(fast.length_min, slow.length_min, rtol=1e-12)
     np.testing.assert_allclose(fast.length_max, slow.length_max, rtol=1e-12)
+
+
+def test_polygon_policies_fall_back_to_the_exact_tap_and_refuse_a_goal_out_of_reach():
+    """On the square: an error model so wide that no ellipse fits any subgoal makes the conservative
+    policy take the exact two-tap subgoal (saying so, with a negative margin); a goal 3 m away is
+    beyond two taps of a 3 m/s striker (v^2 / (2 mu g) = 1.5 m each) and the refusal names its distance."""
+    doc = yaml.safe_load((PROBLEMS / "square_positioning.yaml").read_text())
+    wide = problem_from_dict(doc | {"planner": "conservative",
+                                    "error_model": {"translation": 0.5, "rotation": 0.9, "confidence": 3}},
+                             "wide.yaml")
+    plan = solve(wide)
+    first = plan.taps[0]
+    assert plan.verified and first.extras.fallback == "exact" and first.extras.two_tap and first.margin < 0
+    assert plan.to_dict()["taps"][0]["extras"]["fallback"] == "exact"
+    far = problem_from_dict(doc | {"goal": [3.0, 0.0, "30deg"]}, "far.yaml")
+    plan = solve(far)
+    assert plan.status is PlanStatus.INFEASIBLE and not plan.taps
+    assert plan.message.startswith("no two-tap plan reaches the goal (3000 mm, 30 deg)")
+
+
+def test_the_polygon_chain_expects_its_cones_taps():
+    """The multitap policy on the square: a tap entering cone i of the chain expects 1 + i taps, a
+    tap from inside cone i expects i; the last expects one."""
+    doc = yaml.safe_load((PROBLEMS / "square_positioning.yaml").read_text())
+    plan = solve(problem_from_dict(doc | {"planner": "multitap"}, "chain.yaml"))
+    assert plan.verified and plan.taps[-1].expected_taps == 1
+    for t in plan.taps:
+        assert t.expected_taps == (1 + t.extras.cone if t.extras.entry else t.extras.cone)
+
+
+def test_the_plane_planners_refuse_a_disk_whose_centre_of_mass_is_off_its_centre(tmp_path, capsys):
+    """Such a disk is neither axisymmetric (no one reachable cone) nor a polygon (no reach in (x, y, theta)):
+    the exact, conservative and multitap planners say so in one line (exit 2) and name the nlp planner,
+    which plans it."""
+    doc = yaml.safe_load((PROBLEMS / "paper_positioning.yaml").read_text())
+    doc["object"]["com"] = [0.004, 0.002]
+    p = problem_from_dict(doc, "offset.yaml")
+    for kind in ("exact", "conservative", "multitap"):
+        why = planner_class(kind).applies(p)
+        assert why.startswith(f"the {kind} planner plans axisymmetric objects and polygons") and why.endswith("use nlp")
+    assert planner_class("nlp").applies(p) is None
+    path = tmp_path / "offset.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    assert main(["solve", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "planner.kind: the exact planner plans axisymmetric objects" in err

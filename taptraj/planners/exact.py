@@ -52,11 +52,12 @@ class ExactPolicy(FeedbackPolicy):
     >>> from taptraj.problem import load_problem
     >>> policy = ExactPolicy(load_problem("problems/paper_positioning.yaml"))
     >>> tap = policy.step(policy.problem.start)
-    >>> tap.expected_taps, tap.extras["two_tap"]
+    >>> tap.expected_taps, tap.extras.two_tap
     (2, True)
     """
 
     kind = PlannerKind.EXACT
+    cone_or_polygon = True
 
     def step(self, pose, index: int = 0) -> PlannedTap | None:
         if self.done(pose):

@@ -40,6 +40,7 @@ previous cone, with the next tap's feasibility linearised in the pose error
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
@@ -72,6 +73,7 @@ class MultitapPolicy(FeedbackPolicy):
     """
 
     kind = PlannerKind.MULTITAP
+    cone_or_polygon = True
 
     def __init__(self, problem: Problem, logger=None):
         super().__init__(problem, logger)
@@ -185,5 +187,4 @@ class MultitapPolicy(FeedbackPolicy):
         if self._exact is None:
             self._exact = ExactPolicy(self.problem.with_planner(PlannerKind.EXACT))
         tap = self._exact.step(pose, index)
-        tap.extras["fallback"] = "exact"
-        return tap
+        return replace(tap, extras=replace(tap.extras, fallback="exact"))
