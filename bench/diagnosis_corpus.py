@@ -17,7 +17,13 @@ A *case* is a regime, a trial count (8-40), an engine (``synth``: taptraj's own 
 physics, a cylinder or a box) and a truth: none (a control), one catalogue effect at a ``small``,
 ``medium`` or ``large`` size (:data:`SIZES`), two at once (:data:`PAIRS`), or a truth outside
 the catalogue (:data:`OUTSIDE`: friction patch, striker mass, camera latency and scale, a
-tilted table). Seeds: the ``quick`` and ``full`` profiles use the *tuning* seeds
+tilted table). A centre-of-mass offset is drawn inside the footprint's kern (:func:`kern_clip`):
+the linear pressure tilt that puts the centre of pressure under it (the rigid body on an elastic
+foundation, as both simulators model it) must leave at least :data:`KERN_MARGIN` of the mean
+pressure at the footprint's most unloaded point, so that no part of the footprint lifts off (a
+truth neither simulator nor the catalogue represents); a larger drawn offset is shortened along
+its own direction to that limit. The criterion is geometry alone (footprint and offset), fixed
+before any diagnosis is run. Seeds: the ``quick`` and ``full`` profiles use the *tuning* seeds
 (:data:`TUNING_SEED` + case index) with the ``synth`` engine; the ``heldout`` profile uses the
 *held-out* seeds (:data:`HELDOUT_SEED` + case index) with the ``independent`` and ``mujoco``
 engines, and is never to be tuned on.
@@ -30,6 +36,8 @@ import math
 import sys
 from dataclasses import dataclass
 from pathlib import Path
+
+import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -85,6 +93,9 @@ OUTSIDE: dict[str, dict[str, float]] = {
 }
 #: catalogue effects bench/independent_experiments.py simulates (it has no load transfer)
 INDEPENDENT_CATALOGUE = [e for e in SIZES if e != "load_transfer"]
+
+#: the least pressure a centre-of-mass truth may leave on the footprint, in units of its mean
+KERN_MARGIN = 0.1
 
 TUNING_SEED = 1000
 HELDOUT_SEED = 9000
@@ -181,14 +192,60 @@ def independent():
 
 
 def truth(name: str, size: str, shape: str) -> Truth:
-    """The truth ``name`` at ``size`` for ``shape`` (a com_offset is scaled by the shape's half-extent)."""
+    """The truth ``name`` at ``size`` for ``shape`` (a com_offset is scaled by the shape's half-extent
+    and kept inside its kern: :func:`kern_clip`)."""
     if size == "outside":
         values = OUTSIDE[name]
     else:
         values = SIZES[name][size]
         if name == "com_offset":
-            values = {k: v * HALF[shape] for k, v in values.items()}
+            dx, dy = kern_clip(shape, values["dx"] * HALF[shape], values["dy"] * HALF[shape])
+            values = {"dx": dx, "dy": dy}
     return Truth(name, size, tuple(sorted(values.items())))
+
+
+def footprint_moments(shape: str) -> tuple[np.ndarray | None, np.ndarray]:
+    """The footprint of ``shape``: its vertices about the centroid (m; None for a disk) and its
+    second moment of area per unit area about the centroid (2 x 2, m^2)."""
+    block = SHAPES[shape]
+    if block["shape"] == "disk":
+        return None, np.eye(2) * block["radius"] ** 2 / 4
+    if block["shape"] == "square":
+        a = b = block["side"] / 2
+        v = np.array([[a, b], [-a, b], [-a, -b], [a, -b]])
+    elif block["shape"] == "rectangle":
+        a, b = block["length"] / 2, block["width"] / 2
+        v = np.array([[a, b], [-a, b], [-a, -b], [a, -b]])
+    else:
+        v = np.asarray(block["vertices"], float)
+    p, q = v, np.roll(v, -1, axis=0)
+    areas = (p[:, 0] * q[:, 1] - p[:, 1] * q[:, 0]) / 2  # the fan of triangles (0, p_i, p_i+1)
+    area = areas.sum()
+    centroid = (areas[:, None] * (p + q)).sum(0) / (3 * area)
+    # integral of x x^T over a triangle (0, a, b): A / 12 (a a^T + b b^T + (a + b)(a + b)^T)
+    j = sum(A / 12 * (np.outer(a, a) + np.outer(b, b) + np.outer(a + b, a + b)) for A, a, b in zip(areas, p, q))
+    return v - centroid, j / area - np.outer(centroid, centroid)
+
+
+def least_pressure(shape: str, offset) -> float:
+    """The least pressure on the footprint (units of its mean) of the linear tilt p = 1 + x . b that
+    puts the centre of pressure at ``offset`` (m, from the centroid): b = M^-1 offset, M the
+    footprint's second moment per unit area; the least is at a vertex (on the rim for a disk)."""
+    v, m = footprint_moments(shape)
+    b = np.linalg.solve(m, np.asarray(offset, float))
+    if v is None:
+        return 1.0 - SHAPES[shape]["radius"] * float(np.hypot(*b))
+    return 1.0 + float(np.min(v @ b))
+
+
+def kern_clip(shape: str, dx: float, dy: float) -> tuple[float, float]:
+    """The offset (dx, dy) shortened along its own direction, if need be, so that its pressure tilt
+    leaves at least :data:`KERN_MARGIN` of the mean pressure everywhere (see the module docstring)."""
+    drop = 1.0 - least_pressure(shape, (dx, dy))  # linear in the offset's length
+    if drop <= 1.0 - KERN_MARGIN:
+        return dx, dy
+    k = (1.0 - KERN_MARGIN) / drop
+    return dx * k, dy * k
 
 
 def regimes(shapes=SHAPES, cameras=CAMERAS, lengths=LENGTHS) -> list[tuple[str, str, str]]:

@@ -121,3 +121,33 @@ def test_a_diagnosis_json_is_read_in_either_form_of_a_pair():
     negative = bench.outcome({**base, "effect": "unexplained", "ranking": [],
                               "combination": {"effects": ["a", "b"], "shrink": -2.97}})
     assert negative["named"] == []  # a combination with negative shrink explains nothing
+
+
+def test_the_kern_of_a_square_is_its_middle_third_and_of_a_disk_a_quarter_radius():
+    """The lift-off criterion against the textbook kern: a linear pressure on a square of side 2a
+    stays >= 0 for centres of pressure within a/3 of the centre along an axis (a/6 along a diagonal,
+    where both coordinates count); on a disk of radius R within R/4."""
+    a = dc.SHAPES["square"]["side"] / 2
+    assert dc.least_pressure("square", (a / 3, 0.0)) == pytest.approx(0.0, abs=1e-12)
+    assert dc.least_pressure("square", (a / 6, a / 6)) == pytest.approx(0.0, abs=1e-12)
+    r = dc.SHAPES["disk"]["radius"]
+    assert dc.least_pressure("disk", (0.0, r / 4)) == pytest.approx(0.0, abs=1e-12)
+    assert dc.least_pressure("disk", (0.0, 0.0)) == 1.0
+
+
+def test_no_profile_draws_a_centre_of_mass_offset_that_lifts_off():
+    """Every com_offset truth of every profile keeps, on the independent simulator's own quadrature
+    (no lift-off check of its own to rely on), at least the margin of its pressure everywhere."""
+    ie = dc.independent()
+    seen = 0
+    for c in dc.corpus("full") + dc.corpus("heldout"):
+        for t in (t for t in c.truths if t.name == "com_offset"):
+            v = t.values
+            body, flat = ie.body_of(dc.SHAPES[c.shape], (v["dx"], v["dy"])), ie.body_of(dc.SHAPES[c.shape])
+            assert min(body.weights / flat.weights) >= dc.KERN_MARGIN - 1e-9, c.id
+            seen += 1
+    assert seen >= 20
+    large = dc.truth("com_offset", "large", "pentagon").values  # drawn outside the kern, so shortened
+    drawn = dc.SIZES["com_offset"]["large"]
+    assert large["dx"] / large["dy"] == pytest.approx(drawn["dx"] / drawn["dy"])
+    assert abs(large["dx"]) < drawn["dx"] * dc.HALF["pentagon"]
