@@ -75,3 +75,27 @@ def test_null_and_holm():
     assert n.scale == pytest.approx(2.5, rel=0.1) and n.dof == pytest.approx(40, rel=0.1)
     assert 0.4 < n.p_value(n.mean) < 0.6 and n.p_value(3 * n.mean) < 1e-6
     assert holm([0.01, 0.04, 0.03]) == pytest.approx([0.03, 0.06, 0.06])
+
+
+def test_a_replicate_fit_with_its_jacobians_frozen_at_its_truth_reaches_the_same_minimum():
+    """The bootstrap's replicate fit (Jacobians taken at its truth and held) against the
+    same fit with its Jacobians recomputed every iteration: the sliding statistic (a minimum)
+    agrees to 5% of the null's own spread (sqrt(2 dof) for a chi-square), the impact statistic
+    (whose twist covariance is then the one at the truth, not at the estimate: asymptotically the
+    same) to 20%, replicate by replicate."""
+    from taptraj.diagnosis.statistics import BOOTSTRAP_ITERATIONS, replicate, stage_statistics
+
+    sl = slider_from_blocks({"shape": "disk", "radius": 0.05, "mass": 0.2}, {"mu": 0.3})
+    model = Model(sl, Striker(mass=0.1, mu=0.3, restitution=0.5))
+    trials = [_translation_trial(v0, 0.3, seed=k) for k, v0 in enumerate((0.4, 0.25, 0.08))]
+    sigma = pose_noise(trials, sl.rho)
+    setup = Setup([record(measure(tr, sl.rho, sigma=sigma), sl.rho) for tr in trials], model, sigma, sl.rho, Priors())
+    nominal = fit(setup)
+    for seed in range(3):
+        rep, truths = replicate(setup, nominal, seed)
+        a = stage_statistics(fit(rep, phis0=truths, max_iterations=BOOTSTRAP_ITERATIONS), rep)
+        b = stage_statistics(fit(rep, phis0=truths, max_iterations=BOOTSTRAP_ITERATIONS,
+                                 frozen=True), rep)
+        spread = math.sqrt(2 * nominal.dof)
+        assert abs(a.sliding - b.sliding) < 0.05 * spread
+        assert abs(a.impact - b.impact) < 0.2 * math.sqrt(2 * 3 * len(trials))

@@ -310,9 +310,12 @@ def _task(args):
     kind, arg = args
     if kind == "bootstrap":
         return bootstrap_one(_STATE["setup"], _STATE["nominal_fit"], arg)
-    names, psi0 = arg
+    names, psi0, B0 = (*arg, None)[:3]
     base = _STATE["prior_fit"]
-    return fit(_STATE["setup"], names, prior=True, psi0=psi0, phis0=base.phis)
+    # a fit from the nominal starts where the prior fit ended and its score test was taken:
+    # their Jacobians serve its first iteration
+    first = dict(jacobians=base.A, psi_jacobians=B0) if B0 is not None and psi0 is None else {}
+    return fit(_STATE["setup"], names, prior=True, psi0=psi0, phis0=base.phis, **first)
 
 
 def _run(tasks, workers, state, progress=None):
@@ -398,13 +401,13 @@ RESOLUTION_Z = 2.576
 def _screen(setup: Setup, prior_fit: Fit, names: list[str], scale: float):
     """Each effect's chi-square decrease predicted by one Gauss-Newton step from the nominal,
     and its resolution there (per parameter, in its unit)."""
-    out, res = {}, {}
+    out, res, jac = {}, {}, {}
     for n in names:
         sc = score(setup, prior_fit, (n,))
-        out[n] = sc.decrease
+        out[n], jac[n] = sc.decrease, sc.B
         res[n] = {p.name: float(RESOLUTION_Z * sd * np.sqrt(scale))
                   for p, sd in zip(CATALOGUE[n].parameters(setup.nominal), sc.sd)}
-    return out, res
+    return out, res, jac
 
 
 def _candidate(names, f: Fit, setup: Setup, nominal_heldout: np.ndarray, excess0: float, parts, e, use,
@@ -482,7 +485,7 @@ def diagnose(exp: Experiment, settings: DiagnoseSettings = DiagnoseSettings(), p
     # inflates it, which errs towards no gap)
     unit = max(prior_fit.cost / max(prior_fit.dof, 1), 1e-12)
     names = [k for k, ef in CATALOGUE.items() if not ef.needs_striker or nominal.striker is not None]
-    screened, resolution = _screen(setup, prior_fit, names, unit)
+    screened, resolution, score_jacobians = _screen(setup, prior_fit, names, unit)
     # each effect's score test (its one-step decrease ~ unit chi2_k without a gap), Holm over
     # the effects: a gap the stage statistics (sums over every pose) dilute shows here
     k_of = {k: len(CATALOGUE[k].parameters(nominal)) for k in names}
@@ -532,7 +535,8 @@ def diagnose(exp: Experiment, settings: DiagnoseSettings = DiagnoseSettings(), p
     # impact gap; an impact effect is invisible with the twists free): all were screened
     top = sorted(names, key=lambda k: -screened[k])[: settings.screen]
     total = 1 + settings.replicates + len(top)
-    fits = _run([("fit", ((k,), None)) for k in top], settings.workers, state, tick(total, "fitting"))
+    fits = _run([("fit", ((k,), None, score_jacobians[k])) for k in top], settings.workers, state,
+                tick(total, "fitting"))
     parts = folds(n, settings.folds, settings.seed)
     nominal_ho = prior_fit.chi2_trials
     excess0 = float(np.sum(nominal_ho)) - cal.total.mean

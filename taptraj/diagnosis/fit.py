@@ -309,9 +309,15 @@ class Fit:
 
 
 def fit(setup: Setup, names: tuple[str, ...] = (), prior: bool = False, psi0=None, phis0=None,
-        max_iterations: int = MAX_ITERATIONS) -> Fit:
+        max_iterations: int = MAX_ITERATIONS, frozen: bool = False, jacobians: list | None = None,
+        psi_jacobians: list | None = None) -> Fit:
     """Fit the nuisance of every trial and the parameters of effects ``names`` (none: the nominal
-    model) by Levenberg-Marquardt (see the module notes); ``prior`` turns the impact prior on."""
+    model) by Levenberg-Marquardt (see the module notes); ``prior`` turns the impact prior on.
+
+    ``frozen`` (nominal fits only): each trial's dr_j/dphi_j is taken once at the start and held
+    (Gauss-Newton with a frozen Jacobian: for a start within noise of the optimum, e.g. a
+    bootstrap replicate started at its truth). With effects, ``jacobians`` and ``psi_jacobians``
+    are each trial's dr_j/dphi_j and dr_j/dpsi at the start if known (the first iteration's)."""
     lo, hi, nom = effect_parameters(names, setup.nominal)
     k = len(nom)
     psi = np.clip(np.asarray(nom if psi0 is None else psi0, float), lo, hi)
@@ -326,10 +332,11 @@ def fit(setup: Setup, names: tuple[str, ...] = (), prior: bool = False, psi0=Non
     # the Jacobians of the last iteration serve the covariances and the profiled gradients (the
     # last accepted step is small at convergence)
     if k == 0:
-        phis, r, it, A = _fit_trials(setup, model, phis, r, prior, max_iterations)
+        phis, r, it, A = _fit_trials(setup, model, phis, r, prior, max_iterations, frozen)
         B = None
     else:
-        psi, model, phis, r, it, A, B = _fit_joint(setup, names, psi, model, phis, r, prior, lo, hi, max_iterations)
+        psi, model, phis, r, it, A, B = _fit_joint(setup, names, psi, model, phis, r, prior, lo, hi, max_iterations,
+                                                   (jacobians, psi_jacobians))
     if A is None or any(a is None for a in A):
         A = _phi_jacobians(setup, model, phis, prior, r)
     if A is None:
@@ -359,8 +366,9 @@ def _cost(r) -> np.ndarray:
     return np.array([float(x @ x) for x in r])
 
 
-def _fit_trials(setup, model, phis, r, prior, max_iterations):
-    """The nominal fit: independent trials, each with its own damping; converged ones leave."""
+def _fit_trials(setup, model, phis, r, prior, max_iterations, frozen=False):
+    """The nominal fit: independent trials, each with its own damping; converged ones leave
+    (``frozen``: the first iteration's Jacobians held)."""
     phis, r = list(phis), list(r)
     lam = np.full(len(phis), 1e-3)
     moved = np.zeros(len(phis), bool)
@@ -369,7 +377,10 @@ def _fit_trials(setup, model, phis, r, prior, max_iterations):
     it = 0
     for it in range(1, max_iterations + 1):
         sub = setup.subset(active)
-        A = _phi_jacobians(sub, model, [phis[j] for j in active], prior, [r[j] for j in active])
+        if frozen and it > 1:
+            A = [jac[j] for j in active]
+        else:
+            A = _phi_jacobians(sub, model, [phis[j] for j in active], prior, [r[j] for j in active])
         if A is None:
             break
         for j, a in zip(active, A):
@@ -403,8 +414,9 @@ def _fit_trials(setup, model, phis, r, prior, max_iterations):
     return phis, r, it, jac
 
 
-def _fit_joint(setup, names, psi, model, phis, r, prior, lo, hi, max_iterations):
-    """Effect parameters with every trial's nuisance: one damping, steps accepted as a whole."""
+def _fit_joint(setup, names, psi, model, phis, r, prior, lo, hi, max_iterations, first=(None, None)):
+    """Effect parameters with every trial's nuisance: one damping, steps accepted as a whole
+    (``first``: the phi and psi Jacobians at the start, if known)."""
     k = len(psi)
     span = hi - lo
     cost = float(np.sum(_cost(r)))
@@ -413,8 +425,9 @@ def _fit_joint(setup, names, psi, model, phis, r, prior, lo, hi, max_iterations)
     it = 0
     A = B = None
     for it in range(1, max_iterations + 1):
-        A = _phi_jacobians(setup, model, phis, prior, r)
-        B = _psi_jacobian(setup, names, psi, model, phis, prior, r, lo, hi)
+        known = it == 1 and first[0] is not None and first[1] is not None
+        A = first[0] if known else _phi_jacobians(setup, model, phis, prior, r)
+        B = first[1] if known else _psi_jacobian(setup, names, psi, model, phis, prior, r, lo, hi)
         if A is None or B is None:
             A = B = None
             break
@@ -447,6 +460,7 @@ class Score:
 
     decrease: float
     sd: np.ndarray
+    B: list | None = None  # each trial's dr_j/dpsi at the nominal (what a fit from there starts with)
 
 
 def score(setup: Setup, f: Fit, names: tuple[str, ...]) -> Score:
@@ -460,7 +474,7 @@ def score(setup: Setup, f: Fit, names: tuple[str, ...]) -> Score:
     G, Hs = g.sum(axis=0), H.sum(axis=0)
     d = np.clip(nom - np.linalg.lstsq(Hs, G, rcond=None)[0], lo, hi) - nom
     sd = np.sqrt(np.maximum(np.diag(np.linalg.pinv(0.5 * Hs)), 0.0))
-    return Score(float(-(G @ d + 0.5 * d @ Hs @ d)), sd)
+    return Score(float(-(G @ d + 0.5 * d @ Hs @ d)), sd, B)
 
 
 def _psi_jacobian(setup, names, psi, model, phis, prior, r, lo, hi):

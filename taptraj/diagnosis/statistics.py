@@ -153,9 +153,10 @@ def replicate(setup: Setup, nominal_fit: Fit, seed: int) -> tuple[Setup, list[np
 
 
 def bootstrap_one(setup: Setup, nominal_fit: Fit, seed: int) -> StageStatistics:
-    """The stage statistics of one null replicate (its fit starts at its truth)."""
+    """The stage statistics of one null replicate. Its fit starts at its truth, with the nuisance
+    Jacobians taken there once and held (the optimum lies within noise of the truth)."""
     rep, truths = replicate(setup, nominal_fit, seed)
-    f = fit(rep, phis0=truths, max_iterations=BOOTSTRAP_ITERATIONS)
+    f = fit(rep, phis0=truths, max_iterations=BOOTSTRAP_ITERATIONS, frozen=True)
     return stage_statistics(f, rep)
 
 
