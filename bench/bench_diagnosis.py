@@ -20,7 +20,8 @@ issue's target terms with the targets beside:
   any for a camera error).
 * **none on controls**, **median held-out shrink** (``gap.shrink``, catalogue and pair cases),
   **2-sigma coverage** (named right: every fitted parameter within 2 sigma of the truth), and
-  **CPU s / case** (the diagnosing process's user + system time; wall time beside it).
+  **CPU s / case** (the diagnosing process's user + system time; wall time beside it); the
+  totals give the CPU of a 30-trial case (:func:`cpu_at_30`).
 
 A case the diagnosis refuses (exit code 2) is wrong in every column and counted as ``refused``.
 Seeds: quick and full use the tuning seeds, heldout the held-out ones (never tuned on); see
@@ -252,7 +253,7 @@ def totals(rows: list[dict]) -> list[str]:
     away, _ = pct(j["explained_away"] for j in js)
     cov, _ = pct(j["covered"] for j in js)
     shr = [j["shrink"] for j in js if j["shrink"] is not None]
-    cpu30 = [r["cpu_s"] * 30 / r["trials"] for r in scored if r["status"] == "ok"]
+    cpu = cpu_at_30(scored)
     lines = [
         f"* effect right, catalogue cases: {e} lenient, {es} strict (target >= {100 * TARGETS['effect']:.0f}%)",
         f"* stage right, all scored cases: {st} (target >= {100 * TARGETS['stage']:.0f}%)",
@@ -263,12 +264,30 @@ def totals(rows: list[dict]) -> list[str]:
         f"* outside the catalogue: unexplained, none or shrink >= {EXPLAINED_AWAY} in {out_ok}; "
         f"explained away (named, shrink < {EXPLAINED_AWAY}) in {away} (target 0)",
         f"* 2-sigma coverage of named effects: {cov} (target >= {100 * TARGETS['coverage']:.0f}%)",
-        f"* CPU per case scaled to 30 trials: median "
-        f"{'-' if not cpu30 else format(float(np.median(cpu30)), '.1f')} s, max "
-        f"{'-' if not cpu30 else format(float(np.max(cpu30)), '.1f')} s (target <= {TARGETS['cpu']:.0f} s)",
+        f"* CPU per 30-trial case: {cpu} (target <= {TARGETS['cpu']:.0f} s)",
         f"* refused or failed: {sum(r['status'] != 'ok' for r in rows)} of {len(rows)}",
     ]
     return lines
+
+
+def cpu_at_30(rows: list[dict]) -> str:
+    """The CPU of a 30-trial case, three ways: the median over the cases of exactly 30 trials; the
+    line ``a + b trials`` fitted (least squares) to every diagnosed case, at 30 (the CPU has a
+    fixed part, Python's start and imports, and a part per trial); and the median of each case's
+    CPU times 30 / its trials (an upper bound when most cases have fewer trials)."""
+    ok = [r for r in rows if r["status"] == "ok"]
+    if not ok:
+        return "-"
+    at30 = [r["cpu_s"] for r in ok if r["trials"] == 30]
+    n = np.array([r["trials"] for r in ok], float)
+    c = np.array([r["cpu_s"] for r in ok], float)
+    parts = [f"median of the {len(at30)} 30-trial cases {np.median(at30):.1f} s" if at30 else "no 30-trial case"]
+    if len(set(n)) > 1:
+        b, a = np.polyfit(n, c, 1)
+        parts.append(f"line fit {a:.1f} + {b:.2f} s/trial over {len(ok)} cases: {a + 30 * b:.1f} s at 30")
+    scaled = c * 30 / n
+    parts.append(f"median scaled x 30/trials {np.median(scaled):.1f} s (max {np.max(scaled):.1f} s)")
+    return "; ".join(parts)
 
 
 def cases_table(rows: list[dict]) -> list[str]:

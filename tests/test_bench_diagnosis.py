@@ -151,3 +151,13 @@ def test_no_profile_draws_a_centre_of_mass_offset_that_lifts_off():
     drawn = dc.SIZES["com_offset"]["large"]
     assert large["dx"] / large["dy"] == pytest.approx(drawn["dx"] / drawn["dy"])
     assert abs(large["dx"]) < drawn["dx"] * dc.HALF["pentagon"]
+
+
+def test_the_cpu_of_a_30_trial_case_counts_the_fixed_part_once():
+    """Cases costing 3 s + 0.5 s per trial: 18 s at 30 trials by the line fit and the 30-trial
+    median; scaling an 8-trial case by 30/8 would say 26.2 s."""
+    rows = [_row("control", [], "none", "none", cpu=3 + 0.5 * n, trials=n) for n in (8, 20, 30, 40)]
+    text = bench.cpu_at_30(rows)
+    assert "median of the 1 30-trial cases 18.0 s" in text
+    assert "3.0 + 0.50 s/trial over 4 cases: 18.0 s at 30" in text
+    assert "max 26.2 s" in text
