@@ -116,3 +116,39 @@ def test_a_calibration_as_json_names_each_effect_with_its_values():
         {"effect": "impact_restitution", "params": {"restitution": 0.7}, "sigma": {"restitution": 0.02}},
         {"effect": "torque_scale", "params": {"scale": 1.8}, "sigma": {"scale": 0.05}}]}
     assert Calibration(Verdict.NONE).to_dict() == {"verdict": "none", "effects": []}
+
+
+def _diagnosis(verdict, effects=(), chosen=None):
+    from taptraj.diagnosis.diagnose import Channel, DiagnoseSettings, Diagnosis, Gap, Location, When
+    from taptraj.model.effects import Stage
+
+    loc = Location(Stage.BOTH, Channel.MIXED, When.NONE, {}, {}, {})
+    gap = Gap(0.2, 0.05, 0.75, {}, {}, {}, {})
+    return Diagnosis("exp", 12, [], loc, verdict, [chosen] if chosen else [], gap, DiagnoseSettings(), 1.0,
+                     np.array([1e-4, 1e-4, 1e-3]), effects=effects, chosen=chosen)
+
+
+def test_a_diagnosis_verdict_is_typed_and_its_json_text_is_the_same():
+    """The verdict is a Verdict and the named effects a tuple; the JSON keeps ``effect`` as text
+    (``a+b``, ``none``, ``unexplained``), and a pair's calibration splits its parameters."""
+    from taptraj.diagnosis.diagnose import Candidate
+    from taptraj.diagnosis.model_file import calibration_of
+    from taptraj.model.effects import Stage
+
+    pair = ("impact_restitution", "torque_scale")
+    c = Candidate(pair, Stage.BOTH, {"impact_restitution.restitution": 0.7, "torque_scale.scale": 1.8},
+                  {"impact_restitution.restitution": 0.02, "torque_scale.scale": 0.05}, [], 10.0, 5.0, 1e-6,
+                  11.0, 4.0, 0.8)
+    d = _diagnosis(Verdict.NAMED, pair, c)
+    assert d.verdict is Verdict.NAMED and d.effects == pair
+    js = d.to_dict()
+    assert js["effect"] == "impact_restitution+torque_scale" and js["verdict"] == "named"
+    cal = calibration_of(d)
+    assert cal.effects == pair and cal.params == {"impact_restitution": {"restitution": 0.7},
+                                                  "torque_scale": {"scale": 1.8}}
+    for v in (Verdict.NONE, Verdict.UNEXPLAINED):
+        assert _diagnosis(v).to_dict()["effect"] == v.value == _diagnosis(v).to_dict()["verdict"]
+    with pytest.raises(ValueError):
+        _diagnosis(Verdict.NAMED)
+    with pytest.raises(ValueError):
+        _diagnosis(Verdict.UNEXPLAINED, ("torque_scale",), c)

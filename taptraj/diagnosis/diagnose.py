@@ -79,10 +79,6 @@ class When(str, Enum):
     NONE = "none"
 
 
-NONE = "none"
-UNEXPLAINED = "unexplained"
-
-
 class Verdict(str, Enum):
     """The status of a diagnosis: an effect (or a pair) named, no gap, or a gap no catalogue
     effect removes."""
@@ -234,8 +230,9 @@ class Gap:
 class Diagnosis:
     """The result of :func:`diagnose` (``to_dict`` gives the JSON of ``taptraj diagnose --json``).
 
-    ``effect`` a catalogue name, two joined by ``+``, ``none`` or ``unexplained``; ``named`` the
-    candidate behind it; ``residual_p`` the p-value of what the named (or best) candidate
+    ``verdict`` named, none or unexplained; ``effects`` the catalogue effects named (one or a
+    pair; empty unless named), ``chosen`` the candidate behind them; ``effect`` their text as the
+    JSON writes it (names joined by ``+``, else the verdict's value); ``residual_p`` the p-value of what the named (or best) candidate
     leaves; ``notes`` what the reader should know (trials set aside from the gap, bounds);
     ``resolution`` per effect and parameter the smallest shift from the nominal this experiment
     resolves (a test at 1% finds it half the time: 2.576 standard errors at the null's scale)."""
@@ -244,12 +241,13 @@ class Diagnosis:
     trials: int
     skipped: list
     location: Location
-    effect: str
+    verdict: Verdict
     ranking: list
     gap: Gap
     settings: DiagnoseSettings
     seconds: float
     noise: np.ndarray
+    effects: tuple = ()
     residual_p: float | None = None
     combination: Candidate | None = None
     notes: list = field(default_factory=list)
@@ -260,11 +258,13 @@ class Diagnosis:
     calibration: Calibration | None = field(default=None, repr=False)
     resolution: dict = field(default_factory=dict)
 
+    def __post_init__(self):
+        if (self.verdict is Verdict.NAMED) != bool(self.effects):
+            raise ValueError(f"a diagnosis {self.verdict.value} with effects {self.effects}")
+
     @property
-    def verdict(self) -> Verdict:
-        if self.effect == NONE:
-            return Verdict.NONE
-        return Verdict.UNEXPLAINED if self.effect == UNEXPLAINED else Verdict.NAMED
+    def effect(self) -> str:
+        return "+".join(self.effects) if self.verdict is Verdict.NAMED else self.verdict.value
 
     @property
     def nominal(self) -> Model:
@@ -528,7 +528,7 @@ def diagnose(exp: Experiment, settings: DiagnoseSettings = DiagnoseSettings(), p
     if stage is Stage.NONE:
         gap = Gap(before.scalar, before.scalar, 0.0, before.channels, before.channels, before.paper(),
                   before.paper(), 0.0, int(np.sum(use)))
-        return Diagnosis(exp.name, n, list(exp.skipped), location, NONE, [], gap, settings,
+        return Diagnosis(exp.name, n, list(exp.skipped), location, Verdict.NONE, [], gap, settings,
                          time.perf_counter() - t_start, **common)
     # ---------------------------------------------------------------- which
     # every effect can make either gap (a sliding law fitted wrongly biases the twists: an
@@ -550,7 +550,7 @@ def diagnose(exp: Experiment, settings: DiagnoseSettings = DiagnoseSettings(), p
         c.p_holm = p
     ranking = sorted(cands, key=lambda c: c.heldout_chi2)
     good = [c for c in ranking if c.p_holm < settings.alpha and c.heldout_improvement > 0]
-    effect, chosen, combination, residual_p = UNEXPLAINED, None, None, None
+    chosen, combination, residual_p = None, None, None
     if good:
         best = good[0]
         residual_p = cal.total.p_value(best.fit.cost, len(best.fit.psi))
@@ -558,7 +558,7 @@ def diagnose(exp: Experiment, settings: DiagnoseSettings = DiagnoseSettings(), p
         # (twists fitted under a wrong law) or a second effect?
         p_imp = _impact_left(best, setup, cal) if gap_imp and best.stage is Stage.SLIDING else 1.0
         if residual_p >= settings.alpha and p_imp >= settings.alpha:
-            effect, chosen = best.effect, best
+            chosen = best
         else:
             others = good[1:] or ranking[1:]
             if p_imp < settings.alpha:
@@ -570,9 +570,9 @@ def diagnose(exp: Experiment, settings: DiagnoseSettings = DiagnoseSettings(), p
             if pair is not None:
                 combination = pair
                 residual_p = cal.total.p_value(pair.fit.cost, len(pair.fit.psi))
-                effect, chosen = pair.effect, pair
+                chosen = pair
             elif best.excess_shrink >= settings.min_shrink and p_imp >= settings.alpha:
-                effect, chosen = best.effect, best
+                chosen = best
                 notes.append(f"{best.effect} leaves a significant residual (p = {residual_p:.2g}) but removes "
                              f"{100 * best.excess_shrink:.0f}% of the held-out chi-square's excess")
         if chosen is best and gap_imp and best.stage is Stage.SLIDING:
@@ -590,7 +590,7 @@ def diagnose(exp: Experiment, settings: DiagnoseSettings = DiagnoseSettings(), p
             why = f"with {', '.join(chosen.at_bound)} at a bound" if sh > 0 else "which widens it"
             notes.append(f"{chosen.effect} lowers the chi-square but is not named: held-out gap shrink "
                          f"{sh:.2f}, {why}")
-            effect, chosen, combination = UNEXPLAINED, None, None
+            chosen, combination = None, None
             location.stage = _located(gap_imp, gap_sl)
             notes[:] = [n for n in notes if not n.startswith("the impact stage's gap goes with")]
     if chosen is not None and chosen.stage is Stage.BOTH and location.stage is Stage.IMPACT:
@@ -604,9 +604,10 @@ def diagnose(exp: Experiment, settings: DiagnoseSettings = DiagnoseSettings(), p
               chosen.excess_shrink if chosen is not None else 0.0, int(np.sum(use)))
     if chosen is not None:
         per_trial["chosen_e2e"] = chosen.heldout_errors
-    return Diagnosis(exp.name, n, list(exp.skipped), location, effect, ranking, gap, settings,
-                     time.perf_counter() - t_start, residual_p=residual_p, combination=combination, chosen=chosen,
-                     **common)
+    verdict = Verdict.NAMED if chosen is not None else Verdict.UNEXPLAINED
+    return Diagnosis(exp.name, n, list(exp.skipped), location, verdict, ranking, gap, settings,
+                     time.perf_counter() - t_start, effects=chosen.effects if chosen is not None else (),
+                     residual_p=residual_p, combination=combination, chosen=chosen, **common)
 
 
 def _test(stat: float, null, p: float) -> StageTest:
@@ -649,4 +650,4 @@ def _best_pair(best: Candidate, others: list, setup, prior_fit, state, settings,
 
 
 __all__ = ["diagnose", "DiagnoseSettings", "Diagnosis", "Candidate", "Gap", "Location", "StageTest", "Channel",
-           "When", "Verdict", "NONE", "UNEXPLAINED"]
+           "When", "Verdict"]

@@ -64,12 +64,8 @@ def calibration_of(d: Diagnosis) -> Calibration:
     verdict = d.verdict
     if verdict is not Verdict.NAMED:
         return Calibration(verdict)
-    names = tuple(d.effect) if isinstance(d.effect, (tuple, list)) else (d.effect,)
-    if len(names) == 1:
-        chosen = next(c for c in d.ranking if c.effect == names[0])
-        return Calibration(verdict, names, {names[0]: dict(chosen.params)}, {names[0]: dict(chosen.sigma)})
-    combo = d.combination or {}
-    return Calibration(verdict, names, _split(combo["params"], names), _split(combo["sigma"], names))
+    names, chosen = tuple(d.effects), d.chosen
+    return Calibration(verdict, names, _split(chosen.params, names), _split(chosen.sigma, names))
 
 
 def model_document(blocks: dict, cal: Calibration, source: str = "") -> str:

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from taptraj.diagnosis.diagnose import NONE, UNEXPLAINED, Diagnosis
+from taptraj.diagnosis.diagnose import Diagnosis, Verdict
 from taptraj.diagnosis.fit import impact_twists
 from taptraj.diagnosis.gap import CHANNELS
 from taptraj.model.shapes import com_twist
@@ -36,7 +36,7 @@ def summary_lines(d: Diagnosis) -> list[str]:
            + (f" ({len(d.skipped)} skipped)" if d.skipped else "")
            + f"; camera noise {1e3 * d.noise[0]:.3g} mm, {math.degrees(d.noise[2]):.3g} deg (from the data)."]
     tests = ", ".join(f"{k} {t.reduced:.2f} ({_p(t.p_value)})" for k, t in loc.tests.items())
-    if d.effect == NONE:
+    if d.verdict is Verdict.NONE:
         out.append(f"No gap beyond what this experiment's noise and scatter explain (statistic over its "
                    f"bootstrap null: {tests}; false-alarm rate {d.settings.alpha:g}). "
                    f"End-to-end rest-pose error {100 * g.before:.1f}%.")
@@ -49,7 +49,7 @@ def summary_lines(d: Diagnosis) -> list[str]:
     ch = "no single channel (mixed)" if loc.channel.value == "mixed" else loc.channel.value
     out.append(f"Where: {where} (statistic over its bootstrap null: {tests}), mostly in {ch}"
                + (f", {loc.when.value} in the slide" if loc.when.value != "none" else "") + ".")
-    if d.effect == UNEXPLAINED:
+    if d.verdict is Verdict.UNEXPLAINED:
         if d.ranking:
             best = d.ranking[0]
             out.append(f"Which: unexplained. The best candidate, {best.effect} ({_params(best)}), removes "
@@ -62,7 +62,7 @@ def summary_lines(d: Diagnosis) -> list[str]:
         c = d.chosen
         out.append(f"Which: {d.effect} ({_params(c)}); held-out chi-square excess removed "
                    f"{100 * c.excess_shrink:.0f}%, residual {_p(d.residual_p)}.")
-    if d.effect != UNEXPLAINED:
+    if d.verdict is not Verdict.UNEXPLAINED:
         pb, pa = g.paper_before, g.paper_after
         rot = (f"; rotation {pb['rotation_pct']:.1f}% -> {pa['rotation_pct']:.1f}%"
                if pb["rotation_pct"] is not None and pa["rotation_pct"] is not None else "")
