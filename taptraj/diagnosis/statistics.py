@@ -30,7 +30,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import stats
+from scipy.special import chdtrc  # chi-square survival function (scipy.stats costs ~1 s to import)
 
 from taptraj.diagnosis.experiment import Trial
 from taptraj.diagnosis.fit import Fit, Setup, TrialRecord, _slides, fit, impact_twists
@@ -79,7 +79,7 @@ class Null:
 
     def p_value(self, value: float, less_dof: float = 0.0) -> float:
         """P(null >= value), with ``less_dof`` degrees of freedom fitted away."""
-        return float(stats.chi2.sf(value / self.scale, max(self.dof - less_dof, 0.5)))
+        return float(chdtrc(max(self.dof - less_dof, 0.5), value / self.scale))
 
 
 def stage_statistics(f: Fit, setup: Setup) -> StageStatistics:
@@ -249,7 +249,7 @@ def p_improvement(delta: float, k: int, scale: float) -> float:
     ``scale`` (``delta / scale ~ chi2_k``; the residual chi-square per degree of freedom)."""
     if delta <= 0:
         return 1.0
-    return float(stats.chi2.sf(delta / max(scale, 1e-12), k))
+    return float(chdtrc(k, delta / max(scale, 1e-12)))
 
 
 __all__ = ["StageStatistics", "Null", "Calibration", "HeldOut", "stage_statistics", "impact_discrepancy",
