@@ -3,6 +3,7 @@
     python bench/bench_diagnosis.py OUT [--profile quick|full|heldout] [--workers 2] [--only TEXT]
     python bench/bench_diagnosis.py OUT --rescore      # the tables again from OUT/results.json
     python bench/bench_diagnosis.py OUT --profile P --resume   # go on with an interrupted run
+    python bench/bench_diagnosis.py OUT --profile quick --trials 30   # every case at 30 trials (CPU per 30)
 
 Writes every case of the profile (bench/diagnosis_corpus.py: regimes, truths, seeds) into
 ``OUT/<case id>/`` (the folder must not hold results yet), runs ``taptraj diagnose <folder> --json``
@@ -39,6 +40,7 @@ import subprocess
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -331,6 +333,8 @@ def main(argv=None) -> int:
     ap.add_argument("--profile", choices=["quick", "full", "heldout"], default="quick")
     ap.add_argument("--workers", type=int, default=1, help="cases diagnosed at once (processes)")
     ap.add_argument("--only", default=None, metavar="TEXT", help="only the cases whose id contains TEXT")
+    ap.add_argument("--trials", type=int, default=None, metavar="N",
+                    help="every case with N trials instead of its own count (same truths and seeds)")
     ap.add_argument("--rescore", action="store_true", help="print the tables of OUT/results.json again")
     ap.add_argument("--resume", action="store_true", help="go on with the interrupted run in OUT (OUT/rows.jsonl)")
     args = ap.parse_args(argv)
@@ -345,6 +349,8 @@ def main(argv=None) -> int:
         return 0
     if args.workers < 1:
         ap.error("--workers: must be >= 1")
+    if args.trials is not None and not 6 <= args.trials <= 200:
+        ap.error("--trials: must be 6 (the fewest the diagnosis takes) to 200")
     if results.exists():
         ap.error(f"{results} exists: choose another folder (or --rescore)")
     if partial.exists() and not args.resume:
@@ -352,6 +358,8 @@ def main(argv=None) -> int:
     done = [json.loads(line) for line in partial.read_text().splitlines() if line.strip()] if partial.exists() else []
     cases = [c for c in dc.corpus(args.profile) if (args.only is None or args.only in c.id)
              and c.id not in {r["id"] for r in done}]
+    if args.trials is not None:
+        cases = [replace(c, trials=args.trials) for c in cases]
     stride = next(k for k in range(29, 10**4) if np.gcd(k, max(len(cases), 1)) == 1)
     # interleaved, so that a partial run spans the regimes
     cases = [cases[(i * stride) % len(cases)] for i in range(len(cases))]
