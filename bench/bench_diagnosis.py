@@ -3,6 +3,7 @@
     python bench/bench_diagnosis.py OUT [--profile quick|full|heldout] [--workers 2] [--only TEXT]
     python bench/bench_diagnosis.py OUT --rescore      # the tables again from OUT/results.json
     python bench/bench_diagnosis.py OUT --profile P --resume   # go on with an interrupted run
+    python bench/bench_diagnosis.py OUT --profile quick --trials 30   # every case at 30 trials (CPU per 30)
 
 Writes every case of the profile (bench/diagnosis_corpus.py: regimes, truths, seeds) into
 ``OUT/<case id>/`` (the folder must not hold results yet), runs ``taptraj diagnose <folder> --json``
@@ -20,7 +21,8 @@ issue's target terms with the targets beside:
   any for a camera error).
 * **none on controls**, **median held-out shrink** (``gap.shrink``, catalogue and pair cases),
   **2-sigma coverage** (named right: every fitted parameter within 2 sigma of the truth), and
-  **CPU s / case** (the diagnosing process's user + system time; wall time beside it).
+  **CPU s / case** (the diagnosing process's user + system time; wall time beside it); the
+  totals give the CPU of a 30-trial case (:func:`cpu_at_30`).
 
 A case the diagnosis refuses (exit code 2) is wrong in every column and counted as ``refused``.
 Seeds: quick and full use the tuning seeds, heldout the held-out ones (never tuned on); see
@@ -38,6 +40,7 @@ import subprocess
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -252,7 +255,7 @@ def totals(rows: list[dict]) -> list[str]:
     away, _ = pct(j["explained_away"] for j in js)
     cov, _ = pct(j["covered"] for j in js)
     shr = [j["shrink"] for j in js if j["shrink"] is not None]
-    cpu30 = [r["cpu_s"] * 30 / r["trials"] for r in scored if r["status"] == "ok"]
+    cpu = cpu_at_30(scored)
     lines = [
         f"* effect right, catalogue cases: {e} lenient, {es} strict (target >= {100 * TARGETS['effect']:.0f}%)",
         f"* stage right, all scored cases: {st} (target >= {100 * TARGETS['stage']:.0f}%)",
@@ -263,12 +266,30 @@ def totals(rows: list[dict]) -> list[str]:
         f"* outside the catalogue: unexplained, none or shrink >= {EXPLAINED_AWAY} in {out_ok}; "
         f"explained away (named, shrink < {EXPLAINED_AWAY}) in {away} (target 0)",
         f"* 2-sigma coverage of named effects: {cov} (target >= {100 * TARGETS['coverage']:.0f}%)",
-        f"* CPU per case scaled to 30 trials: median "
-        f"{'-' if not cpu30 else format(float(np.median(cpu30)), '.1f')} s, max "
-        f"{'-' if not cpu30 else format(float(np.max(cpu30)), '.1f')} s (target <= {TARGETS['cpu']:.0f} s)",
+        f"* CPU per 30-trial case: {cpu} (target <= {TARGETS['cpu']:.0f} s)",
         f"* refused or failed: {sum(r['status'] != 'ok' for r in rows)} of {len(rows)}",
     ]
     return lines
+
+
+def cpu_at_30(rows: list[dict]) -> str:
+    """The CPU of a 30-trial case, three ways: the median over the cases of exactly 30 trials; the
+    line ``a + b trials`` fitted (least squares) to every diagnosed case, at 30 (the CPU has a
+    fixed part, Python's start and imports, and a part per trial); and the median of each case's
+    CPU times 30 / its trials (an upper bound when most cases have fewer trials)."""
+    ok = [r for r in rows if r["status"] == "ok"]
+    if not ok:
+        return "-"
+    at30 = [r["cpu_s"] for r in ok if r["trials"] == 30]
+    n = np.array([r["trials"] for r in ok], float)
+    c = np.array([r["cpu_s"] for r in ok], float)
+    parts = [f"median of the {len(at30)} 30-trial cases {np.median(at30):.1f} s" if at30 else "no 30-trial case"]
+    if len(set(n)) > 1:
+        b, a = np.polyfit(n, c, 1)
+        parts.append(f"line fit {a:.1f} + {b:.2f} s/trial over {len(ok)} cases: {a + 30 * b:.1f} s at 30")
+    scaled = c * 30 / n
+    parts.append(f"median scaled x 30/trials {np.median(scaled):.1f} s (max {np.max(scaled):.1f} s)")
+    return "; ".join(parts)
 
 
 def cases_table(rows: list[dict]) -> list[str]:
@@ -312,6 +333,8 @@ def main(argv=None) -> int:
     ap.add_argument("--profile", choices=["quick", "full", "heldout"], default="quick")
     ap.add_argument("--workers", type=int, default=1, help="cases diagnosed at once (processes)")
     ap.add_argument("--only", default=None, metavar="TEXT", help="only the cases whose id contains TEXT")
+    ap.add_argument("--trials", type=int, default=None, metavar="N",
+                    help="every case with N trials instead of its own count (same truths and seeds)")
     ap.add_argument("--rescore", action="store_true", help="print the tables of OUT/results.json again")
     ap.add_argument("--resume", action="store_true", help="go on with the interrupted run in OUT (OUT/rows.jsonl)")
     args = ap.parse_args(argv)
@@ -326,6 +349,8 @@ def main(argv=None) -> int:
         return 0
     if args.workers < 1:
         ap.error("--workers: must be >= 1")
+    if args.trials is not None and not 6 <= args.trials <= 200:
+        ap.error("--trials: must be 6 (the fewest the diagnosis takes) to 200")
     if results.exists():
         ap.error(f"{results} exists: choose another folder (or --rescore)")
     if partial.exists() and not args.resume:
@@ -333,6 +358,8 @@ def main(argv=None) -> int:
     done = [json.loads(line) for line in partial.read_text().splitlines() if line.strip()] if partial.exists() else []
     cases = [c for c in dc.corpus(args.profile) if (args.only is None or args.only in c.id)
              and c.id not in {r["id"] for r in done}]
+    if args.trials is not None:
+        cases = [replace(c, trials=args.trials) for c in cases]
     stride = next(k for k in range(29, 10**4) if np.gcd(k, max(len(cases), 1)) == 1)
     # interleaved, so that a partial run spans the regimes
     cases = [cases[(i * stride) % len(cases)] for i in range(len(cases))]
