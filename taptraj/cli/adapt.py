@@ -6,13 +6,14 @@ from __future__ import annotations
 import argparse
 import math
 
-from taptraj.cli.common import add_command, count, emit_json, open_recording, real, recording_note, refuse_overwrite
+from taptraj.cli.common import add_command, count, emit_json, real, refuse_overwrite
+from taptraj.cli.report_folder import out_dir, print_written, run_reported
 from taptraj.errors import TaptrajError
 
 TEXT = "a world with effects the planner does not know: nominal, self-calibrating (adapted) and oracle planners"
 
 
-def register(kinds, common, trials_cap: int, budget_cap: int, bar) -> None:
+def register(kinds, common, trials_cap: int, budget_cap: int) -> None:
     """The ``adapt`` kind of ``taptraj experiment`` (``common`` adds FILE and --out)."""
     q = add_command(kinds, "adapt", shared=("json", "rrd", "spawn", "force", "seed", "workers"), help=TEXT,
                     description="Tap toward a sequence of goals in a world whose plant: effects the planner does not "
@@ -33,36 +34,28 @@ def register(kinds, common, trials_cap: int, budget_cap: int, bar) -> None:
     q.add_argument("--rate", type=real(10.0, 100_000.0, "Hz"), default=500.0, metavar="HZ",
                    help="the camera's frame rate while filming a slide, 10 to 100000 Hz (default 500)")
     q.add_argument("--planner", default=None, metavar="KIND", help="planner kind (default: the file's)")
-    q.set_defaults(run=lambda args: run(args, bar), time_limit=None)
+    q.set_defaults(run=run, time_limit=None)
 
 
-def run(args: argparse.Namespace, bar) -> int:
+def run(args: argparse.Namespace) -> int:
     from taptraj.adaptation.loop import AdaptSettings, run_adapt
     from taptraj.adaptation.report import (AFTER, log_adaptation, percent, report_text, summaries, targets, to_dict,
                                           write_report)
-    from taptraj.cli.experiment import _command, _out_dir
     from taptraj.config import read_yaml
     from taptraj.experiments.setup import setup_from_dict
     from taptraj.problem import planner_kind
 
     if args.workers < 1:
         raise TaptrajError(f"--workers: must be >= 1 (got {args.workers})")
-    out = _out_dir(args)
+    out = out_dir(args)
     refuse_overwrite(args.rrd, args.force)
     doc = read_yaml(args.file)
     setup = setup_from_dict(doc, str(args.file))
     kind = planner_kind(args.planner).value if args.planner is not None else None
     settings = AdaptSettings(trials=args.trials, seed=args.seed, goals=args.goals, budget=args.budget,
                              every=args.every, min_taps=args.min_taps, rate_hz=args.rate, planner=kind)
-    with open_recording(args, "experiment adapt") as rec:
-        progress = bar("adapt")
-        try:
-            result = run_adapt(setup, doc, settings, args.workers, progress)
-        finally:
-            progress.close()
-        written = write_report(result, out, _command(args))
-        if rec is not None:
-            log_adaptation(rec, result, report_text(result))
+    result, written = run_reported(args, out, "adapt", lambda bar: run_adapt(setup, doc, settings, args.workers, bar),
+                                   write_report, lambda rec, r: log_adaptation(rec, r, report_text(r)))
     if args.json:
         emit_json(to_dict(result))
         return 0
@@ -76,7 +69,4 @@ def run(args: argparse.Namespace, bar) -> int:
               f"{percent(a.overall['rotation']):>8s} {percent(a.after['rotation']):>6s}")
     t = targets(s)
     print("targets  " + ", ".join(f"{k} {v:.2f}" for k, v in t.items() if math.isfinite(v)))
-    print(f"wrote        {', '.join(str(p) for p in written)}")
-    if recording_note(args):
-        print(recording_note(args))
-    return 0
+    return print_written(args, written)

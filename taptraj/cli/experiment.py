@@ -5,12 +5,11 @@ from __future__ import annotations
 
 import argparse
 import math
-import shlex
-import sys
 from pathlib import Path
 
-from taptraj.cli.common import (add_command, claim_folder, count, emit_json, open_recording, recording_note,
-                                refuse_overwrite)
+from taptraj.cli import adapt
+from taptraj.cli.common import add_command, count, emit_json, refuse_overwrite
+from taptraj.cli.report_folder import ProgressBar, out_dir, print_written, run_reported
 from taptraj.errors import TaptrajError
 
 CLOSED_LOOP = {
@@ -54,43 +53,13 @@ def register(sub) -> None:
                                      "10 mm, 3 degree example, and its norm over the space of taps (Fig. 11).")
     _common(q, "sensitivity")
     q.set_defaults(run=run_sensitivity, time_limit=None)
-    from taptraj.cli import adapt
-
-    adapt.register(kinds, _common, MAX_TRIALS, MAX_BUDGET, _Bar)
+    adapt.register(kinds, _common, MAX_TRIALS, MAX_BUDGET)
 
 
 def _common(q, kind: str) -> None:
     q.add_argument("file", help="YAML problem (optionally with plant: and camera: blocks)")
     q.add_argument("--out", type=Path, metavar="DIR",
                    help=f"report folder, new or empty unless --force (default ./{kind}_<file name>)")
-
-
-def _out_dir(args) -> Path:
-    """The report folder, checked (new or empty, in a directory that takes new files) before any work."""
-    out = args.out if args.out is not None else Path(f"{args.experiment}_{Path(args.file).stem}")
-    return claim_folder(out, "--out", args.force, inputs=(args.file,))
-
-
-def _command(args) -> str:
-    return "taptraj " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:2] == ["experiment"] else ""
-
-
-class _Bar:
-    """A tqdm progress bar on stderr (hidden when stderr is not a terminal)."""
-
-    def __init__(self, desc: str):
-        from tqdm import tqdm
-
-        self.bar = tqdm(total=1, desc=desc, file=sys.stderr, disable=None, leave=False, unit="trial")
-
-    def __call__(self, done: int, total: int) -> None:
-        if self.bar.total != total:
-            self.bar.total = total
-        self.bar.n = done
-        self.bar.refresh()
-
-    def close(self) -> None:
-        self.bar.close()
 
 
 def _kinds(text: str | None):
@@ -126,25 +95,21 @@ def run_closed_loop(args: argparse.Namespace) -> int:
     cal = getattr(args, "calibration_taps", 0)
     if cal < 0:
         raise TaptrajError(f"--calibration-taps: must be >= 0 (got {cal})")
-    out = _out_dir(args)
+    out = out_dir(args)
     refuse_overwrite(args.rrd, args.force)
     setup = load_setup(args.file)
     kw = dict(workers=args.workers, dask=args.dask, budget=budget)
-    with open_recording(args, f"experiment {args.experiment}") as rec:
-        bar = _Bar(args.experiment)
-        try:
-            if args.experiment == "positioning":
-                result = run_positioning(setup, args.trials, args.seed, progress=bar, calibration_taps=cal,
-                                         kinds=_kinds(args.planners), **kw)
-            elif args.experiment == "precision":
-                result = run_precision(setup, args.trials, args.seed, progress=bar, **kw)
-            else:
-                result = run_tradeoff(setup, args.trials, args.seed, progress=bar, **kw)
-        finally:
-            bar.close()
-        written = write_report(result, out, _command(args))
-        if rec is not None:
-            log_experiment(rec, result, experiment_text(result))
+
+    def compute(bar):
+        if args.experiment == "positioning":
+            return run_positioning(setup, args.trials, args.seed, progress=bar, calibration_taps=cal,
+                                   kinds=_kinds(args.planners), **kw)
+        if args.experiment == "precision":
+            return run_precision(setup, args.trials, args.seed, progress=bar, **kw)
+        return run_tradeoff(setup, args.trials, args.seed, progress=bar, **kw)
+
+    result, written = run_reported(args, out, args.experiment, compute, write_report,
+                                   lambda rec, r: log_experiment(rec, r, experiment_text(r)))
     if args.json:
         emit_json(result.to_dict())
         return 0
@@ -165,10 +130,7 @@ def run_closed_loop(args: argparse.Namespace) -> int:
         c = result.calibration
         print(f"calibration  {c.taps} single taps: translation {100 * c.stats['translation']['mean']:.1f}%, rotation "
               f"{100 * c.stats['rotation']['mean']:.1f}% (means); in the paper's bands: {'yes' if c.matches else 'no'}")
-    print(f"wrote        {', '.join(str(p) for p in written)}")
-    if recording_note(args):
-        print(recording_note(args))
-    return 0
+    return print_written(args, written)
 
 
 def run_sensitivity(args: argparse.Namespace) -> int:
@@ -177,22 +139,19 @@ def run_sensitivity(args: argparse.Namespace) -> int:
     from taptraj.model.device import simulate_command
     from taptraj.experiments.setup import load_setup
 
-    out = _out_dir(args)
+    out = out_dir(args)
     refuse_overwrite(args.rrd, args.force)
     problem = load_setup(args.file).problem  # an experiment file: its plant: and camera: blocks are allowed
-    with open_recording(args, "experiment sensitivity") as rec:
-        bar = _Bar("sensitivity")
-        try:
-            result = sensitivity(problem, str(args.file), progress=bar)
-        finally:
-            bar.close()
-        written = write_report(result, out, _command(args))
-        if rec is not None:
-            main = result.example.cases[0]
-            tap = simulate_command(problem.slider, problem.device, main.command)
-            rec.log_tap(0, main.command.pose, tap.contact_point, tap.impulse, main.command.speed, slide=tap.slide,
-                        normal=tap.contact.normal, mu_contact=problem.device.striker.mu)
-            rec.log_results({"norm_mm_deg": main.norm}, text=sensitivity_text(result))
+
+    def log(rec, result):
+        main = result.example.cases[0]
+        tap = simulate_command(problem.slider, problem.device, main.command)
+        rec.log_tap(0, main.command.pose, tap.contact_point, tap.impulse, main.command.speed, slide=tap.slide,
+                    normal=tap.contact.normal, mu_contact=problem.device.striker.mu)
+        rec.log_results({"norm_mm_deg": main.norm}, text=sensitivity_text(result))
+
+    result, written = run_reported(args, out, "sensitivity",
+                                   lambda bar: sensitivity(problem, str(args.file), progress=bar), write_report, log)
     if args.json:
         emit_json(result.to_dict())
         return 0
@@ -206,7 +165,4 @@ def run_sensitivity(args: argparse.Namespace) -> int:
     hm = result.heat_map
     print(f"heat map     norm below one for {100 * hm.below_one:.0f}% of the taps, every tap up to "
           f"{hm.longest_below_one * 1e3:.3g} mm")
-    print(f"wrote        {', '.join(str(p) for p in written)}")
-    if recording_note(args):
-        print(recording_note(args))
-    return 0
+    return print_written(args, written)
