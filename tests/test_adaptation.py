@@ -141,7 +141,7 @@ def test_the_learner_plans_on_what_the_outcome_fit_accepts(setup, monkeypatch, f
     seen = []
     fit = OutcomeFit((("torque_scale", {"scale": 2.1}),), {"torque_scale": {"scale": 0.1}}, 0.01, 0.1, 5.0)
 
-    def fake_fit(nominal, outcomes, candidates, usable):
+    def fake_fit(nominal, outcomes, candidates, usable, whiten=None):
         seen.append(candidates)
         return (fit if fitted and usable(fit) else None), [fit]
 

@@ -36,7 +36,7 @@ import numpy as np
 import yaml
 
 from taptraj.adaptation.mujoco_world import make_world
-from taptraj.adaptation.outcomes import OutcomeFit, fit_outcomes, outcome_of_film
+from taptraj.adaptation.outcomes import OutcomeFit, fit_outcomes, outcome_of_film, whiteners
 from taptraj.diagnosis.diagnose import DiagnoseSettings, Verdict, diagnose
 from taptraj.diagnosis.experiment import MIN_TRIALS, load_experiment
 from taptraj.diagnosis.model_file import MODEL_BLOCKS, Calibration, calibration_of
@@ -55,6 +55,9 @@ ARMS = ("nominal", "adapted", "oracle")
 MIN_ROTATION = math.radians(0.5)
 #: the diagnosis's best-ranked effects fitted to the taps' outcomes (besides the one it names)
 CANDIDATES = 2
+#: fitted when the diagnosis ranks nothing (it found no gap): the model's four scalar quantities
+#: the plant also scatters (table mu, frictional torque, striker friction, restitution)
+FALLBACK = ("torque_scale", "support_friction", "impact_friction", "impact_restitution")
 #: the diagnosis's bootstrap replicates in the loop (it hands candidates over; the outcome fit decides)
 REPLICATES = 8
 
@@ -70,7 +73,9 @@ class AdaptSettings:
     tried again after every tap); ``rate_hz`` the camera's frame rate while filming (Hz);
     ``before``, ``tail`` (s) filmed before the impact and after rest; ``folds`` the diagnosis's
     cross-validation folds (it cross-validates its two best candidates); ``planner`` the planner
-    kind (None: the problem's).
+    kind (None: the problem's); ``refit`` between diagnoses, fit the last diagnosis's candidates
+    to the outcomes again after every new tap (the outcome fit only, seconds cheaper than a
+    diagnosis).
     """
 
     trials: int = 20
@@ -84,6 +89,7 @@ class AdaptSettings:
     tail: float = 0.05
     folds: int = 3
     planner: str | None = None
+    refit: bool = True
 
     def to_dict(self) -> dict:
         return dict(self.__dict__)
@@ -94,7 +100,8 @@ class Identified:
     """One calibration of an adapted trial: after ``after_taps`` filmed taps, the diagnosis's
     :class:`Calibration` (``used`` taps: those the diagnosis could measure) and the
     :class:`~taptraj.adaptation.outcomes.OutcomeFit` planned with from then on (None: the nominal
-    model; ``fits`` every candidate fitted to the taps' outcomes)."""
+    model; ``fits`` every candidate fitted to the taps' outcomes); ``refit`` a fit between
+    diagnoses (the last diagnosis's candidates and calibration, the outcomes so far)."""
 
     trial: int
     after_taps: int
@@ -102,6 +109,7 @@ class Identified:
     used: int
     model: OutcomeFit | None = None
     fits: tuple = ()
+    refit: bool = False
 
     @property
     def effects(self) -> tuple[str, ...]:
@@ -110,7 +118,7 @@ class Identified:
 
     def to_dict(self) -> dict:
         c, m = self.calibration, self.model
-        return {"trial": self.trial, "after_taps": self.after_taps,
+        return {"trial": self.trial, "after_taps": self.after_taps, "refit": self.refit,
                 "effect": "+".join(m.names) if m is not None else "nominal",
                 "params": {n: v for n, v in m.pairs} if m is not None else {},
                 "sigma": m.sigma if m is not None else {},
@@ -225,12 +233,20 @@ class Learner:
         self.problem = model_problem(setup, oracle_pairs(setup)) if arm == "oracle" else self.nominal
         self.films: list = []
         self.outcomes: list = []
+        self._whiten: list = []  # each outcome's whitening at the nominal model (fixed: computed once)
         # the video camera: the overhead camera's noise, tracked to sub-pixel (no rounding: a rounded
         # still scene has no frame-to-frame scatter, which the diagnosis's noise estimate reads as none)
         self.video = Camera(setup.camera.model_copy(update={"position_resolution": 0.0, "heading_resolution": 0.0}))
         self.taps: list[TapRecord] = []
         self.identified: list[Identified] = []
         self._last = 0
+        self._fitted = 0  # outcomes the model in use was fitted to
+        self._candidates: list = []  # the last diagnosis's candidates
+        # the per-tap scatter the robot expects (weighs the taps in the outcome fit): the plant's; MuJoCo's
+        # world scatters only the table's mu and the device (its impact is its own)
+        sc = setup.plant.scatter
+        self.scatter = sc if setup.plant.engine == "taptraj" else sc.model_copy(
+            update={"torque_scale": 0.0, "striker_mu": 0.0, "restitution": 0.0})
 
     def record(self, command, execution, observed_rest, rng) -> None:
         """Predict the tap in the model in use from the true rest pose; film it (adaptive arm)."""
@@ -251,9 +267,46 @@ class Learner:
         self.outcomes.append(outcome_of_film(command, t, poses, t_tap, self.settings.tail))
 
     def due(self) -> bool:
+        """A diagnosis is due (``min_taps`` filmed, then every ``every`` more)."""
         s = self.settings
         n = len(self.films)
         return self.adaptive and n >= s.min_taps and (self._last == 0 or n - self._last >= s.every)
+
+    def refit_due(self) -> bool:
+        """Between diagnoses (``settings.refit``): a tap filmed since the model in use was fitted."""
+        return self.adaptive and self.settings.refit and self._last > 0 and len(self.outcomes) > self._fitted
+
+    def _whitening(self):
+        """(N, 3, 3) the outcomes' whitening at the nominal model, the new ones computed."""
+        new = self.outcomes[len(self._whiten):]
+        if new:
+            self._whiten.extend(whiteners(self.nominal.slider, self.nominal.device, new, self.scatter))
+        return np.array(self._whiten)
+
+    def _usable(self, f, models: dict) -> bool:
+        """Whether the planner can take the fit's model (its kind may refuse an effect's law)."""
+        try:
+            models[f] = model_problem(self.setup, f.pairs)
+            check_planner(models[f], self.settings.planner)
+        except TaptrajError:
+            return False
+        return True
+
+    def _fit(self, cal: Calibration, used: int, candidates: list, refit: bool) -> None:
+        models: dict = {}
+        best, fits = fit_outcomes(self.nominal, self.outcomes, candidates, lambda f: self._usable(f, models),
+                                  self._whitening())
+        self._fitted = len(self.outcomes)
+        self.identified.append(Identified(self.index, len(self.films), cal, used, best, tuple(fits), refit))
+        self.problem = models[best] if best is not None else self.nominal
+
+    def refit(self) -> None:
+        """The last diagnosis's candidates fitted again to every outcome so far (the outcome fit
+        only: no diagnosis), each from its values in the last fit."""
+        last = self.identified[-1]
+        start = {"+".join(f.names): dict(f.pairs) for f in last.fits}
+        cands = [(names, start.get("+".join(names), values)) for names, values in self._candidates]
+        self._fit(last.calibration, last.used, cands, True)
 
     def calibrate(self) -> None:
         """Diagnose the films so far; plan with the nominal blocks plus what was identified."""
@@ -270,25 +323,16 @@ class Learner:
                 return
         self._last = n
         cal = calibration_of(d)
-        models: dict = {}
-
-        def usable(f) -> bool:  # a model the planner can take (its kind may refuse an effect's law)
-            try:
-                models[f] = model_problem(self.setup, f.pairs)
-                check_planner(models[f], s.planner)
-            except TaptrajError:
-                return False
-            return True
-
-        best, fits = fit_outcomes(self.nominal, self.outcomes, candidates(d, cal), usable)
-        self.identified.append(Identified(self.index, n, cal, d.trials, best, tuple(fits)))
-        self.problem = models[best] if best is not None else self.nominal
+        self._candidates = candidates(d, cal)
+        self._fit(cal, d.trials, self._candidates, False)
 
 
 def candidates(d, cal: Calibration, ranked: int = CANDIDATES) -> list[tuple[tuple[str, ...], dict]]:
     """The effects to fit to the taps' outcomes, each ``(names, start values)``: the diagnosis's
     named effect or pair, then its ``ranked`` best-ranked single effects (whatever its verdict) and,
-    when it names none, the best two of them as a pair."""
+    when it names none, the best two of them as a pair; when it ranks nothing (no gap found), the
+    :data:`FALLBACK` effects from their nominal values (the outcome fit, with the impact model's
+    spin, can see a torque the free twists hid)."""
     out = [(tuple(cal.effects), cal.params)] if cal.effects else []
     singles = [c for c in d.ranking[:ranked] if len(c.effects) == 1]
     for c in singles:
@@ -297,6 +341,8 @@ def candidates(d, cal: Calibration, ranked: int = CANDIDATES) -> list[tuple[tupl
     if not cal.effects and len(singles) >= 2:  # nothing named: the two best-ranked together, too
         a, b = singles[:2]
         out.append(((a.effects[0], b.effects[0]), {a.effects[0]: dict(a.params), b.effects[0]: dict(b.params)}))
+    if not out:
+        out = [((name,), None) for name in FALLBACK]
     return out
 
 
@@ -316,6 +362,8 @@ class LearningPolicy:
 
         if self.learner.due():
             self.learner.calibrate()
+        elif self.learner.refit_due():
+            self.learner.refit()
         p = self.learner.problem
         if self._for is not p:
             self._policy = policy(replace(p, start=np.asarray(pose, float), goal=self.goal), self.kind)

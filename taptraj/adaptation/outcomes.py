@@ -7,9 +7,15 @@ in its ranking. The planner needs less: the rest pose each commanded tap leads t
 takes the diagnosis's candidates (the named effect or pair; else its best-ranked effects) and fits
 each one's parameters to the **outcomes** of the taps: the commanded tap fired through the impact
 model (the known tap's predicted twist, not a free one) from the observed start pose, against the
-observed rest pose, residuals relative to the observed move (:func:`residuals`). A candidate is
-used only when it predicts held-out taps better than the nominal model, significantly
-(:func:`fit_outcomes`: leave-one-tap-out errors from the fit's hat matrix, a paired z-test).
+observed rest pose. The residuals are **whitened** by each tap's expected scatter
+(:func:`whiteners`): the world's per-tap scatter the robot expects (``plant.scatter``: table and
+striker friction, torque, restitution, the device's placement error) carried through that tap's
+prediction by finite differences, plus the camera's noise on the two rest poses measured from the
+still frames. A tap whose turn is mostly the device's placement error (a small lever arm) then
+weighs little, one whose turn is mostly the effect weighs much. Without a scatter the residuals
+are relative to the observed move (:func:`residuals`). A candidate is used only when it predicts
+held-out taps better than the nominal model, significantly (:func:`fit_outcomes`:
+leave-one-tap-out errors from the fit's hat matrix, a paired z-test).
 
 Poses footprint-centre ``(x, y, theta)`` in the world frame, m and rad.
 """
@@ -17,15 +23,17 @@ Poses footprint-centre ``(x, y, theta)`` in the world frame, m and rad.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.optimize import least_squares
 
 from taptraj.config.effects import EffectSpec, apply_effects
 from taptraj.errors import TaptrajError
+from taptraj.experiments.plant import ScatterSpec
+from taptraj.geometry import wrap_angle
 from taptraj.model.device import Command, simulate_command
-from taptraj.model.effects import Model, effect
+from taptraj.model.effects import Model, apply_all, effect
 
 #: the relative residuals' floors: moves below 0.5 mm and turns below 0.5 degree count as these
 POSITION_FLOOR = 5e-4
@@ -36,20 +44,26 @@ Z_ACCEPT = 2.0
 RTOL = 1e-8
 
 
+#: the whitening's floor on a tap's rest-pose scatter (m, m, rad): no tap is trusted beyond it
+SCATTER_FLOOR = np.array([1e-5, 1e-5, math.radians(0.01)])
+
+
 @dataclass(frozen=True)
 class Outcome:
-    """One observed tap: the ``command``, the observed start ``pose0`` (3,) and rest ``rest`` (3,)."""
+    """One observed tap: the ``command``, the observed start ``pose0`` (3,) and rest ``rest`` (3,);
+    ``noise`` (3,) the 1-sigma camera error of ``rest - pose0`` (m, m, rad; None: unknown)."""
 
     command: Command
     pose0: np.ndarray
     rest: np.ndarray
+    noise: np.ndarray | None = None
 
 
 @dataclass(frozen=True, eq=False)
 class OutcomeFit:
     """One candidate fitted to the outcomes: ``pairs`` ``(name, values)`` with every parameter,
     ``sigma`` their standard errors (same keys), ``cost`` and ``nominal_cost`` the mean
-    leave-one-out squared relative error per tap, ``z`` the paired z of the improvement,
+    leave-one-out squared relative error per tap (:func:`residuals`' relative units), ``z`` the paired z of the improvement,
     ``accepted`` whether it beats the nominal model (``z >= Z_ACCEPT``)."""
 
     pairs: tuple
@@ -69,33 +83,75 @@ class OutcomeFit:
 
 def outcome_of_film(command: Command, t, poses, t_tap: float, tail: float) -> Outcome:
     """The :class:`Outcome` of a filmed tap: the mean of the frames before ``t_tap`` and of those
-    in the last ``tail`` s (at rest)."""
+    in the last ``tail`` s (at rest); its ``noise`` from the still frames' scatter."""
     t, poses = np.asarray(t), np.asarray(poses)
     before, after = t < t_tap, t >= t[-1] - 0.8 * tail
-    return Outcome(command, poses[before].mean(axis=0), poses[after].mean(axis=0))
+    var = sum(poses[m].var(axis=0, ddof=1) / m.sum() for m in (before, after) if m.sum() > 1)
+    return Outcome(command, poses[before].mean(axis=0), poses[after].mean(axis=0), np.sqrt(var))
 
 
-def _wrap(a):
-    return (np.asarray(a) + math.pi) % (2 * math.pi) - math.pi
+def _relative_scale(o: Outcome) -> np.ndarray:
+    move = o.rest - o.pose0
+    return np.array([max(math.hypot(move[0], move[1]), POSITION_FLOOR)] * 2 + [max(abs(wrap_angle(move[2])), HEADING_FLOOR)])
 
 
-def residuals(slider, device, outcomes) -> np.ndarray:
-    """(3 N,) each tap's predicted minus observed rest pose, x and y in units of the observed move
-    (at least :data:`POSITION_FLOOR`), theta in units of the observed turn (at least
-    :data:`HEADING_FLOOR`): the one-tap prediction error in the loop's sense. A tap the model
-    says misses counts as the whole move (1 per component)."""
+def residuals(slider, device, outcomes, whiten=None) -> np.ndarray:
+    """(3 N,) each tap's predicted minus observed rest pose: without ``whiten``, x and y in units
+    of the observed move (at least :data:`POSITION_FLOOR`), theta in units of the observed turn
+    (at least :data:`HEADING_FLOOR`), the one-tap prediction error in the loop's sense; with
+    ``whiten`` (N, 3, 3, :func:`whiteners`) the absolute difference (m, m, rad) times each tap's
+    whitening matrix (units of its expected scatter). A tap the model says misses counts as its
+    whole move plus the floors."""
     out = np.empty((len(outcomes), 3))
     for i, o in enumerate(outcomes):
-        move = o.rest - o.pose0
-        scale = np.array([max(math.hypot(move[0], move[1]), POSITION_FLOOR)] * 2
-                         + [max(abs(_wrap(move[2])), HEADING_FLOOR)])
+        scale = _relative_scale(o)
         try:
             pred = simulate_command(slider, device, o.command, o.pose0, rtol=RTOL).final_pose
-            d = np.array([pred[0] - o.rest[0], pred[1] - o.rest[1], _wrap(pred[2] - o.rest[2])])
+            d = np.array([pred[0] - o.rest[0], pred[1] - o.rest[1], wrap_angle(pred[2] - o.rest[2])])
         except TaptrajError:  # the model puts the command off the object
-            d = np.abs(move) + scale
-        out[i] = d / scale
+            d = np.abs(o.rest - o.pose0) + scale
+        out[i] = d / scale if whiten is None else whiten[i] @ d
     return out.ravel()
+
+
+def _scatter_steps(scatter: ScatterSpec, striker) -> list:
+    """The per-tap scatter's 1-sigma steps, each ``(effects, device offset (3,))``: what the
+    plant (:meth:`~taptraj.experiments.plant.Plant.draw`) varies from tap to tap."""
+    z = np.zeros(3)
+    steps = [([("support_friction", {"mu_ratio": math.exp(scatter.mu)})], z),
+             ([("torque_scale", {"scale": math.exp(scatter.torque_scale)})], z)]
+    if striker is not None:
+        steps += [([("impact_friction", {"mu": min(striker.mu * math.exp(scatter.striker_mu), 2.0)})], z),
+                  ([("impact_restitution", {"restitution": min(striker.restitution + scatter.restitution, 1.0)})], z)]
+    steps += [([], np.array([scatter.device_position, 0, 0])), ([], np.array([0, scatter.device_position, 0])),
+              ([], np.array([0, 0, scatter.device_heading]))]
+    nonzero = [scatter.mu, scatter.torque_scale] + ([scatter.striker_mu, scatter.restitution] if striker else []) + \
+        [scatter.device_position] * 2 + [scatter.device_heading]
+    return [s for s, v in zip(steps, nonzero) if v > 0]
+
+
+def whiteners(slider, device, outcomes, scatter: ScatterSpec) -> np.ndarray:
+    """(N, 3, 3) each tap's whitening matrix ``L^-1`` (``C = L L^T``): ``C`` the covariance of
+    its rest pose (m, m, rad) the model predicts under the per-tap ``scatter`` (each source's
+    1-sigma step through the prediction, one finite difference each), plus the outcome's camera
+    noise and :data:`SCATTER_FLOOR`. A tap the model cannot fire gets its relative scale."""
+    model = Model(slider, device.striker)
+    steps = _scatter_steps(scatter, device.striker)
+    out = np.empty((len(outcomes), 3, 3))
+    for i, o in enumerate(outcomes):
+        C = np.diag(SCATTER_FLOOR ** 2 + (o.noise ** 2 if o.noise is not None else 0.0))
+        try:
+            base = simulate_command(slider, device, o.command, o.pose0, rtol=RTOL).final_pose
+            for pairs, offset in steps:
+                m = apply_all(model, pairs) if pairs else model
+                cmd = Command(np.asarray(o.command.pose, float) + offset, float(o.command.speed))
+                d = simulate_command(m.slider, replace(device, striker=m.striker), cmd, o.pose0, rtol=RTOL).final_pose - base
+                d[2] = wrap_angle(d[2])
+                C += np.outer(d, d)
+        except TaptrajError:  # a step off the object: the tap is too uncertain to weigh by its scatter
+            C = np.diag(_relative_scale(o) ** 2)
+        out[i] = np.linalg.inv(np.linalg.cholesky(C))
+    return out
 
 
 def _model(nominal, pairs):
@@ -104,29 +160,30 @@ def _model(nominal, pairs):
     return slider, device
 
 
-def _loo_costs(r: np.ndarray, J: np.ndarray | None) -> np.ndarray:
-    """(N,) each tap's squared residual with that tap left out of the fit (the hat matrix's
-    per-tap 3x3 blocks; ``J`` None: nothing fitted)."""
-    e = r.reshape(-1, 3)
-    if J is None:
-        return (e ** 2).sum(axis=1)
-    G = np.linalg.pinv(J.T @ J)
-    out = np.empty(len(e))
-    for i in range(len(e)):
-        Ji = J[3 * i:3 * i + 3]
-        H = Ji @ G @ Ji.T
-        try:
-            ei = np.linalg.solve(np.eye(3) - H, e[i])
-        except np.linalg.LinAlgError:
-            ei = e[i] * 1e3
-        out[i] = ei @ ei
-    return out
+def _loo_costs(r: np.ndarray, J: np.ndarray | None, outcomes, whiten=None) -> np.ndarray:
+    """(N,) each tap's squared relative residual (the prediction error of :func:`residuals`
+    without ``whiten``) with that tap left out of the fit: the hat matrix's per-tap 3x3 blocks on
+    the fitted residuals ``r`` (whitened by ``whiten`` if given, then mapped back: ``L e`` over the
+    tap's relative scale); ``J`` None: nothing fitted."""
+    e = r.reshape(-1, 3).copy()
+    if J is not None:
+        G = np.linalg.pinv(J.T @ J)
+        for i in range(len(e)):
+            Ji = J[3 * i:3 * i + 3]
+            try:
+                e[i] = np.linalg.solve(np.eye(3) - Ji @ G @ Ji.T, e[i])
+            except np.linalg.LinAlgError:
+                e[i] = e[i] * 1e3
+    if whiten is not None:
+        e = np.array([np.linalg.solve(w, ei) / _relative_scale(o) for w, ei, o in zip(whiten, e, outcomes)])
+    return (e ** 2).sum(axis=1)
 
 
-def fit_candidate(nominal, outcomes, names, start=None) -> OutcomeFit:
+def fit_candidate(nominal, outcomes, names, start=None, whiten=None) -> OutcomeFit:
     """Fit the effects ``names`` (one, or a pair) to the ``outcomes`` on the problem ``nominal``
     (its slider and device), from ``start`` (``{name: {param: value}}``, e.g. the diagnosis's
-    values; default the nominal parameters) within the catalogue's bounds."""
+    values; default the nominal parameters) within the catalogue's bounds; ``whiten`` the
+    residuals' whitening (:func:`residuals`; None: relative)."""
     base = Model(nominal.slider, nominal.device.striker)
     layout = []  # (effect, parameter) per free parameter
     x0, lo, hi = [], [], []
@@ -148,12 +205,12 @@ def fit_candidate(nominal, outcomes, names, start=None) -> OutcomeFit:
         return tuple((n, d[n]) for n in names)
 
     def fun(x):
-        return residuals(*_model(nominal, pairs_of(x)), outcomes)
+        return residuals(*_model(nominal, pairs_of(x)), outcomes, whiten)
 
-    r0 = residuals(nominal.slider, nominal.device, outcomes)
+    r0 = residuals(nominal.slider, nominal.device, outcomes, whiten)
     sol = least_squares(fun, x0, bounds=(lo, hi), x_scale=(hi - lo) / 10, diff_step=1e-4, max_nfev=20 * len(x0))
     J = sol.jac
-    c0, c1 = _loo_costs(r0, None), _loo_costs(sol.fun, J)
+    c0, c1 = _loo_costs(r0, None, outcomes, whiten), _loo_costs(sol.fun, J, outcomes, whiten)
     diff = c0 - c1
     se = diff.std(ddof=1) / math.sqrt(len(diff)) if len(diff) > 1 else math.inf
     z = float(diff.mean() / se) if se > 0 else (math.inf if diff.mean() > 0 else 0.0)
@@ -165,14 +222,16 @@ def fit_candidate(nominal, outcomes, names, start=None) -> OutcomeFit:
     return OutcomeFit(pairs_of(sol.x), sig, float(c1.mean()), float(c0.mean()), z)
 
 
-def fit_outcomes(nominal, outcomes, candidates, usable=None) -> tuple[OutcomeFit | None, list[OutcomeFit]]:
-    """Fit each candidate (``(names, start)``) to the outcomes; the best accepted one by held-out
-    cost for which ``usable(fit)`` holds (e.g. the planner can plan on it; None: keep the nominal
-    model), and every fit."""
+def fit_outcomes(nominal, outcomes, candidates, usable=None, whiten=None) -> tuple[OutcomeFit | None, list[OutcomeFit]]:
+    """Fit each candidate (``(names, start)``) to the outcomes, residuals whitened by ``whiten``
+    (:func:`whiteners` at the nominal model: the same weights for every candidate; None: relative
+    residuals); held-out costs are relative prediction errors either way, so candidates compare;
+    the best accepted one by held-out cost for which ``usable(fit)`` holds (e.g. the planner can
+    plan on it; None: keep the nominal model), and every fit."""
     fits = []
     for names, start in candidates:
         try:
-            fits.append(fit_candidate(nominal, outcomes, tuple(names), start))
+            fits.append(fit_candidate(nominal, outcomes, tuple(names), start, whiten))
         except (TaptrajError, ValueError, np.linalg.LinAlgError):  # a model the fit cannot take
             continue
     ok = sorted((f for f in fits if f.accepted), key=lambda f: f.cost)

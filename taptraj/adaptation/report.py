@@ -164,7 +164,7 @@ def report_text(result: AdaptResult, command: str = "") -> str:
             used: dict = {}
             values: dict = {}
             for i in at:
-                key = "+".join(i.calibration.effects) or i.calibration.verdict.value
+                key = "refit" if i.refit else "+".join(i.calibration.effects) or i.calibration.verdict.value
                 verdicts[key] = verdicts.get(key, 0) + 1
                 name = "+".join(i.effects) or "nominal"
                 used[name] = used.get(name, 0) + 1
