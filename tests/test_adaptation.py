@@ -107,6 +107,33 @@ def test_outcome_residuals_vanish_for_the_world_itself(setup):
     assert abs(r[2]) > 0.2 and abs(r[0]) < 0.1
 
 
+def test_the_whitening_is_the_covariance_the_world_scatters_with(setup):
+    """Monte Carlo against the linearised covariance: one command fired 60 times into the world
+    (its per-tap scatter) scatters its rest pose with the covariance :func:`whiteners` carries
+    through the prediction at the world's own model (its floor taken off): variances within the
+    sample's few tens of %, correlations within 0.25; whitened, the residuals are unit-free."""
+    from taptraj.adaptation.outcomes import SCATTER_FLOOR, Outcome, residuals, whiteners
+
+    oracle = loop.model_problem(setup, loop.oracle_pairs(setup))
+    plant, rng = setup.make_plant(), np.random.default_rng(5)
+    cmd = Command(np.array([-0.07, 0.012, 0.0]), 0.3)
+    rests = np.array([plant.execute(cmd, np.zeros(3), rng).final_pose for _ in range(60)])
+    outs = [Outcome(cmd, np.zeros(3), r, np.zeros(3)) for r in rests]
+    W = whiteners(oracle.slider, oracle.device, outs[:1], setup.plant.scatter)
+    pred = np.linalg.inv(W[0].T @ W[0]) - np.diag(SCATTER_FLOOR ** 2)
+    sample = np.cov(rests.T)
+    assert np.all((np.diag(pred) / np.diag(sample) > 0.6) & (np.diag(pred) / np.diag(sample) < 1.6))
+
+    def corr(c):
+        d = np.sqrt(np.diag(c))
+        return c / np.outer(d, d)
+
+    assert np.max(np.abs(corr(pred) - corr(sample))) < 0.25
+    assert math.radians(0.005) < math.sqrt(sample[2, 2]) < math.radians(2)  # a real scatter, not a trivial one
+    r = residuals(oracle.slider, oracle.device, outs, np.repeat(W, len(outs), axis=0)).reshape(-1, 3)
+    assert np.all(np.abs(r.mean(axis=0)) < 0.5) and np.all(r.std(axis=0) < 1.3)
+
+
 def test_the_outcome_fit_finds_the_papers_torque_scale_from_eight_taps(setup):
     from taptraj.adaptation.outcomes import fit_outcomes
 
@@ -116,6 +143,40 @@ def test_the_outcome_fit_finds_the_papers_torque_scale_from_eight_taps(setup):
     scale, sd = best.pairs[0][1]["scale"], best.sigma["torque_scale"]["scale"]
     assert abs(scale - 2.17) < max(3 * sd, 0.05) and sd < 0.2  # the world's 2.17, within its standard error
     assert best.cost < 0.2 * best.nominal_cost
+
+
+def test_the_outcome_fit_pairs_the_best_two_singles(setup):
+    """A world with two effects (torque 1.5 and striker friction 0.06): the two singles, then the
+    pair of the best two (from the best's values and the second's grid), which predicts held-out
+    taps better than either single and finds the striker friction."""
+    from taptraj.adaptation.outcomes import EffectSpec, fit_outcomes
+
+    cands = [(("torque_scale",), None), (("impact_friction",), None)]
+    two = [EffectSpec(name="torque_scale", values={"scale": 1.5}), EffectSpec(name="impact_friction", values={"mu": 0.06})]
+    best, fits = fit_outcomes(setup.problem, _outcomes(setup, 8, 6, world_effects=two), cands, pair=True)
+    pair = fits[-1]
+    assert len(fits) == 3 and set(pair.names) == {"torque_scale", "impact_friction"} and pair.accepted
+    assert pair.cost < min(f.cost for f in fits[:2]) and abs(dict(pair.pairs)["impact_friction"]["mu"] - 0.06) < 0.015
+
+
+def test_a_pair_replaces_the_best_single_only_when_it_beats_it_tap_by_tap(monkeypatch):
+    from taptraj.adaptation import outcomes
+    from taptraj.adaptation.outcomes import OutcomeFit
+
+    nominal = np.full(8, 1.0)
+    single = np.array([0.10, 0.12, 0.08, 0.11, 0.09, 0.10, 0.12, 0.08])
+    fits = {"a": OutcomeFit((("a", {}),), {}, single.mean(), 1.0, 9.0, single),
+            "close": OutcomeFit((("a", {}), ("b", {})), {}, single.mean() - 0.005, 1.0, 9.0,
+                                single - np.array([0.02, -0.01, 0.0, 0.01, -0.01, 0.02, -0.02, 0.02])),
+            "far": OutcomeFit((("a", {}), ("c", {})), {}, 0.5 * single.mean(), 1.0, 9.0, 0.5 * single)}
+    monkeypatch.setattr(outcomes, "fit_candidate", lambda nom, outs, names, start, whiten: fits[names[0]])
+    assert all(f.accepted for f in fits.values()) and nominal.mean() > single.mean()
+    best, _ = outcomes.fit_outcomes(None, [], [(("a",), None), (("close",), None)])
+    assert best is fits["a"]  # lower held-out cost, but not significantly: the single
+    best, _ = outcomes.fit_outcomes(None, [], [(("a",), None), (("close",), None), (("far",), None)])
+    assert best is fits["far"]
+    best, _ = outcomes.fit_outcomes(None, [], [(("a",), None), (("far",), None)], usable=lambda f: f is not fits["far"])
+    assert best is fits["a"]  # the planner cannot take the pair
 
 
 def test_the_outcome_fit_keeps_the_nominal_model_on_a_world_without_effects(setup):
@@ -141,7 +202,7 @@ def test_the_learner_plans_on_what_the_outcome_fit_accepts(setup, monkeypatch, f
     seen = []
     fit = OutcomeFit((("torque_scale", {"scale": 2.1}),), {"torque_scale": {"scale": 0.1}}, 0.01, 0.1, 5.0)
 
-    def fake_fit(nominal, outcomes, candidates, usable, whiten=None):
+    def fake_fit(nominal, outcomes, candidates, usable, whiten=None, pair=False):
         seen.append(candidates)
         return (fit if fitted and usable(fit) else None), [fit]
 
@@ -153,8 +214,10 @@ def test_the_learner_plans_on_what_the_outcome_fit_accepts(setup, monkeypatch, f
     monkeypatch.setattr(loop, "write_experiment", lambda *a: None)
     assert learner.due()
     learner.calibrate()
-    # an unexplained diagnosis still hands its best-ranked effect to the outcome fit, from its values
-    assert seen == [[(("torque_scale",), {"torque_scale": {"scale": 1.9}})]]
+    # an unexplained diagnosis still hands its best-ranked effect to the outcome fit, from its values,
+    # and the model's other scalar effects from their nominal values
+    assert seen == [[(("torque_scale",), {"torque_scale": {"scale": 1.9}}), (("support_friction",), None),
+                     (("impact_friction",), None), (("impact_restitution",), None)]]
     assert not learner.due() and learner.identified[-1].after_taps == 6
     learner.films = [None] * 9
     assert learner.due()

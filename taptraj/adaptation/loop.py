@@ -12,10 +12,13 @@ with ``budget`` taps per goal. Three **arms** tap the same worlds (common random
   written in the diagnosis's experiment format (the tap as commanded, its contact from the
   *observed* rest pose: the robot's knowledge, not the truth), diagnosed
   (:func:`~taptraj.diagnosis.diagnose.diagnose`); the diagnosis's candidates (the effect or pair it
-  names, its best-ranked effects) are fitted to the taps' outcomes (:mod:`taptraj.adaptation.outcomes`:
-  each commanded tap through the impact model, its rest pose against the observed one), and the
-  planner re-plans from then on with the nominal blocks plus the best candidate that predicts
-  held-out taps significantly better than the nominal model; when none does, the nominal model;
+  names, its best-ranked effects), the model's scalar effects (:data:`SCALARS`) and the best two
+  singles as a pair are fitted to the taps' outcomes (:mod:`taptraj.adaptation.outcomes`: each
+  commanded tap through the impact model, its rest pose against the observed one, every tap
+  weighed by its expected scatter), and the planner re-plans from then on with the nominal blocks
+  plus the best candidate that predicts held-out taps significantly better than the nominal
+  model; when none does, the nominal model. Between diagnoses, after every new tap, that model
+  (else the best fit) is fitted again to all the outcomes so far (``refit``);
 * ``oracle`` plans with the world's systematic effects (the ``plant.effects`` block) from the start.
 
 The **one-tap prediction error** of a tap is how far the arm's model in use, firing the tap's
@@ -55,9 +58,10 @@ ARMS = ("nominal", "adapted", "oracle")
 MIN_ROTATION = math.radians(0.5)
 #: the diagnosis's best-ranked effects fitted to the taps' outcomes (besides the one it names)
 CANDIDATES = 2
-#: fitted when the diagnosis ranks nothing (it found no gap): the model's four scalar quantities
-#: the plant also scatters (table mu, frictional torque, striker friction, restitution)
-FALLBACK = ("torque_scale", "support_friction", "impact_friction", "impact_restitution")
+#: fitted at every diagnosis besides its candidates: the model's four scalar quantities the plant
+#: also scatters (table mu, frictional torque, striker friction, restitution); the two best of all
+#: singles are then fitted as a pair (a world such as MuJoCo's differs in two at once)
+SCALARS = ("torque_scale", "support_friction", "impact_friction", "impact_restitution")
 #: the diagnosis's bootstrap replicates in the loop (it hands candidates over; the outcome fit decides)
 REPLICATES = 8
 
@@ -241,7 +245,6 @@ class Learner:
         self.identified: list[Identified] = []
         self._last = 0
         self._fitted = 0  # outcomes the model in use was fitted to
-        self._candidates: list = []  # the last diagnosis's candidates
         # the per-tap scatter the robot expects (weighs the taps in the outcome fit): the plant's; MuJoCo's
         # world scatters only the table's mu and the device (its impact is its own)
         sc = setup.plant.scatter
@@ -295,18 +298,20 @@ class Learner:
     def _fit(self, cal: Calibration, used: int, candidates: list, refit: bool) -> None:
         models: dict = {}
         best, fits = fit_outcomes(self.nominal, self.outcomes, candidates, lambda f: self._usable(f, models),
-                                  self._whitening())
+                                  self._whitening(), pair=not refit)
         self._fitted = len(self.outcomes)
         self.identified.append(Identified(self.index, len(self.films), cal, used, best, tuple(fits), refit))
         self.problem = models[best] if best is not None else self.nominal
 
     def refit(self) -> None:
-        """The last diagnosis's candidates fitted again to every outcome so far (the outcome fit
-        only: no diagnosis), each from its values in the last fit."""
+        """Between diagnoses: the model in use (else the last fit's best by held-out cost) fitted
+        again to every outcome so far, from its values (the outcome fit only: no diagnosis)."""
         last = self.identified[-1]
-        start = {"+".join(f.names): dict(f.pairs) for f in last.fits}
-        cands = [(names, start.get("+".join(names), values)) for names, values in self._candidates]
-        self._fit(last.calibration, last.used, cands, True)
+        f = last.model or min(last.fits, key=lambda f: f.cost, default=None)
+        if f is None:
+            self._fitted = len(self.outcomes)
+            return
+        self._fit(last.calibration, last.used, [(f.names, dict(f.pairs))], True)
 
     def calibrate(self) -> None:
         """Diagnose the films so far; plan with the nominal blocks plus what was identified."""
@@ -323,16 +328,15 @@ class Learner:
                 return
         self._last = n
         cal = calibration_of(d)
-        self._candidates = candidates(d, cal)
-        self._fit(cal, d.trials, self._candidates, False)
+        self._fit(cal, d.trials, candidates(d, cal), False)
 
 
 def candidates(d, cal: Calibration, ranked: int = CANDIDATES) -> list[tuple[tuple[str, ...], dict]]:
     """The effects to fit to the taps' outcomes, each ``(names, start values)``: the diagnosis's
     named effect or pair, then its ``ranked`` best-ranked single effects (whatever its verdict) and,
-    when it names none, the best two of them as a pair; when it ranks nothing (no gap found), the
-    :data:`FALLBACK` effects from their nominal values (the outcome fit, with the impact model's
-    spin, can see a torque the free twists hid)."""
+    when it names none, the best two of them as a pair; then the :data:`SCALARS` it did not rank,
+    from their nominal values (with the impact model's spin the outcome fit can see a torque the
+    diagnosis's free twists hid, even where it found no gap)."""
     out = [(tuple(cal.effects), cal.params)] if cal.effects else []
     singles = [c for c in d.ranking[:ranked] if len(c.effects) == 1]
     for c in singles:
@@ -341,8 +345,7 @@ def candidates(d, cal: Calibration, ranked: int = CANDIDATES) -> list[tuple[tupl
     if not cal.effects and len(singles) >= 2:  # nothing named: the two best-ranked together, too
         a, b = singles[:2]
         out.append(((a.effects[0], b.effects[0]), {a.effects[0]: dict(a.params), b.effects[0]: dict(b.params)}))
-    if not out:
-        out = [((name,), None) for name in FALLBACK]
+    out += [((name,), None) for name in SCALARS if all(names != (name,) for names, _ in out)]
     return out
 
 

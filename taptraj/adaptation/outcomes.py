@@ -42,6 +42,9 @@ HEADING_FLOOR = math.radians(0.5)
 Z_ACCEPT = 2.0
 #: the slides' integration tolerance in the fit (the finite-difference steps are far above it)
 RTOL = 1e-8
+#: a one-parameter effect fitted without a start value starts from the best of this many values
+#: across its bounds (and its nominal one): a rest pose can be far from linear in it
+GRID = 7
 
 
 #: the whitening's floor on a tap's rest-pose scatter (m, m, rad): no tap is trusted beyond it
@@ -63,14 +66,16 @@ class Outcome:
 class OutcomeFit:
     """One candidate fitted to the outcomes: ``pairs`` ``(name, values)`` with every parameter,
     ``sigma`` their standard errors (same keys), ``cost`` and ``nominal_cost`` the mean
-    leave-one-out squared relative error per tap (:func:`residuals`' relative units), ``z`` the paired z of the improvement,
-    ``accepted`` whether it beats the nominal model (``z >= Z_ACCEPT``)."""
+    leave-one-out squared relative error per tap (:func:`residuals`' relative units; ``loo`` (N,)
+    each tap's), ``z`` the paired z of the improvement, ``accepted`` whether it beats the nominal
+    model (``z >= Z_ACCEPT``)."""
 
     pairs: tuple
     sigma: dict
     cost: float
     nominal_cost: float
     z: float
+    loo: np.ndarray | None = None
 
     @property
     def accepted(self) -> bool:
@@ -182,8 +187,9 @@ def _loo_costs(r: np.ndarray, J: np.ndarray | None, outcomes, whiten=None) -> np
 def fit_candidate(nominal, outcomes, names, start=None, whiten=None) -> OutcomeFit:
     """Fit the effects ``names`` (one, or a pair) to the ``outcomes`` on the problem ``nominal``
     (its slider and device), from ``start`` (``{name: {param: value}}``, e.g. the diagnosis's
-    values; default the nominal parameters) within the catalogue's bounds; ``whiten`` the
-    residuals' whitening (:func:`residuals`; None: relative)."""
+    values; default the nominal parameters) within the catalogue's bounds; a lone
+    one-parameter effect without a start value starts from the best of :data:`GRID` values
+    across its bounds; ``whiten`` the residuals' whitening (:func:`residuals`; None: relative)."""
     base = Model(nominal.slider, nominal.device.striker)
     layout = []  # (effect, parameter) per free parameter
     x0, lo, hi = [], [], []
@@ -197,6 +203,7 @@ def fit_candidate(nominal, outcomes, names, start=None, whiten=None) -> OutcomeF
             hi.append(b - 1e-3 * span)
             x0.append(min(max(v, lo[-1]), hi[-1]))
     lo, hi, x0 = np.array(lo), np.array(hi), np.array(x0)
+    free = [n for n in names if n not in (start or {})]  # no start given: the best of a grid across the bounds
 
     def pairs_of(x):
         d: dict = {n: {} for n in names}
@@ -208,31 +215,61 @@ def fit_candidate(nominal, outcomes, names, start=None, whiten=None) -> OutcomeF
         return residuals(*_model(nominal, pairs_of(x)), outcomes, whiten)
 
     r0 = residuals(nominal.slider, nominal.device, outcomes, whiten)
+    if len(free) == 1 and len(effect(free[0]).parameters(base)) == 1:
+        j = [n for n, _ in layout].index(free[0])
+        tries = [x0] + [np.where(np.arange(len(x0)) == j, v, x0) for v in np.linspace(lo[j], hi[j], GRID)]
+        x0 = min(tries, key=lambda x: float(np.sum(fun(x) ** 2)))
     sol = least_squares(fun, x0, bounds=(lo, hi), x_scale=(hi - lo) / 10, diff_step=1e-4, max_nfev=20 * len(x0))
     J = sol.jac
     c0, c1 = _loo_costs(r0, None, outcomes, whiten), _loo_costs(sol.fun, J, outcomes, whiten)
-    diff = c0 - c1
-    se = diff.std(ddof=1) / math.sqrt(len(diff)) if len(diff) > 1 else math.inf
-    z = float(diff.mean() / se) if se > 0 else (math.inf if diff.mean() > 0 else 0.0)
+    z = paired_z(c0, c1)
     dof = max(len(sol.fun) - len(x0), 1)
     cov = np.linalg.pinv(J.T @ J) * (2 * sol.cost / dof)
     sig: dict = {n: {} for n in names}
     for (n, p), s in zip(layout, np.sqrt(np.maximum(np.diag(cov), 0))):
         sig[n][p] = float(s)
-    return OutcomeFit(pairs_of(sol.x), sig, float(c1.mean()), float(c0.mean()), z)
+    return OutcomeFit(pairs_of(sol.x), sig, float(c1.mean()), float(c0.mean()), z, c1)
 
 
-def fit_outcomes(nominal, outcomes, candidates, usable=None, whiten=None) -> tuple[OutcomeFit | None, list[OutcomeFit]]:
+def paired_z(a: np.ndarray, b: np.ndarray) -> float:
+    """The paired z of ``b`` improving on ``a`` (per-tap costs): mean(a - b) over its standard error."""
+    diff = np.asarray(a) - np.asarray(b)
+    se = diff.std(ddof=1) / math.sqrt(len(diff)) if len(diff) > 1 else math.inf
+    return float(diff.mean() / se) if se > 0 else (math.inf if diff.mean() > 0 else 0.0)
+
+
+def fit_outcomes(nominal, outcomes, candidates, usable=None, whiten=None, pair: bool = False
+                 ) -> tuple[OutcomeFit | None, list[OutcomeFit]]:
     """Fit each candidate (``(names, start)``) to the outcomes, residuals whitened by ``whiten``
     (:func:`whiteners` at the nominal model: the same weights for every candidate; None: relative
-    residuals); held-out costs are relative prediction errors either way, so candidates compare;
-    the best accepted one by held-out cost for which ``usable(fit)`` holds (e.g. the planner can
-    plan on it; None: keep the nominal model), and every fit."""
+    residuals); held-out costs are relative prediction errors either way, so candidates compare.
+    With ``pair``, the two best single effects that each predict held-out taps better than the
+    nominal model are fitted together too (from the best one's values and the second's best grid
+    value), unless that pair was a candidate. Returns the fit planned with, and every fit: of
+    the accepted fits for which ``usable(fit)`` holds (e.g. the planner can plan on it), the single
+    effect with the least held-out cost, replaced by the best pair only where the pair's held-out
+    errors beat it by a paired z of :data:`Z_ACCEPT` (the simpler model unless the data need two);
+    None: keep the nominal model."""
     fits = []
-    for names, start in candidates:
+
+    def fit(names, start):
         try:
             fits.append(fit_candidate(nominal, outcomes, tuple(names), start, whiten))
         except (TaptrajError, ValueError, np.linalg.LinAlgError):  # a model the fit cannot take
-            continue
-    ok = sorted((f for f in fits if f.accepted), key=lambda f: f.cost)
-    return next((f for f in ok if usable is None or usable(f)), None), fits
+            pass
+
+    for names, start in candidates:
+        fit(names, start)
+    if pair:
+        singles = sorted((f for f in fits if len(f.names) == 1 and f.cost < f.nominal_cost), key=lambda f: f.cost)
+        if len(singles) >= 2:
+            names = (singles[0].names[0], singles[1].names[0])
+            if all(set(f.names) != set(names) for f in fits):
+                fit(names, dict(singles[0].pairs))  # from the best single's values, the second's grid
+    ok = [f for f in sorted((f for f in fits if f.accepted), key=lambda f: f.cost) if usable is None or usable(f)]
+    best = next((f for f in ok if len(f.names) == 1), None)
+    for f in ok:  # a pair only where it beats the best single significantly, tap by tap
+        if len(f.names) > 1 and (best is None or (f.cost < best.cost and paired_z(best.loo, f.loo) >= Z_ACCEPT)):
+            best = f
+            break
+    return best, fits
