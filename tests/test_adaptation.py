@@ -177,6 +177,9 @@ def test_a_pair_replaces_the_best_single_only_when_it_beats_it_tap_by_tap(monkey
     assert best is fits["far"]
     best, _ = outcomes.fit_outcomes(None, [], [(("a",), None), (("far",), None)], usable=lambda f: f is not fits["far"])
     assert best is fits["a"]  # the planner cannot take the pair
+    fits["far"] = OutcomeFit(fits["far"].pairs, {}, fits["far"].cost, 1.0, 9.0, fits["far"].loo, ("c.x",))
+    best, _ = outcomes.fit_outcomes(None, [], [(("a",), None), (("far",), None)])
+    assert not fits["far"].accepted and best is fits["a"]  # a parameter at its bound: not the world's effect
 
 
 def test_the_outcome_fit_keeps_the_nominal_model_on_a_world_without_effects(setup):

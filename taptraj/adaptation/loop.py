@@ -130,7 +130,7 @@ class Identified:
                               "params": {n: c.params[n] for n in c.effects}, "sigma": {n: c.sigmas[n] for n in c.effects}},
                 "outcome_fits": [{"effect": "+".join(f.names), "params": {n: v for n, v in f.pairs},
                                   "heldout_error": f.cost, "nominal_heldout_error": f.nominal_cost, "z": f.z,
-                                  "accepted": f.accepted} for f in self.fits],
+                                  "at_bound": list(f.at_bound), "accepted": f.accepted} for f in self.fits],
                 "taps_used": self.used}
 
 

@@ -67,8 +67,10 @@ class OutcomeFit:
     """One candidate fitted to the outcomes: ``pairs`` ``(name, values)`` with every parameter,
     ``sigma`` their standard errors (same keys), ``cost`` and ``nominal_cost`` the mean
     leave-one-out squared relative error per tap (:func:`residuals`' relative units; ``loo`` (N,)
-    each tap's), ``z`` the paired z of the improvement, ``accepted`` whether it beats the nominal
-    model (``z >= Z_ACCEPT``)."""
+    each tap's), ``z`` the paired z of the improvement, ``at_bound`` the ``effect.parameter``
+    names fitted at a bound of the catalogue's range (the optimum lies outside it: the effect is
+    not what the world differs in), ``accepted`` whether it beats the nominal model
+    (``z >= Z_ACCEPT``) with no parameter at a bound."""
 
     pairs: tuple
     sigma: dict
@@ -76,10 +78,11 @@ class OutcomeFit:
     nominal_cost: float
     z: float
     loo: np.ndarray | None = None
+    at_bound: tuple = ()
 
     @property
     def accepted(self) -> bool:
-        return bool(self.z >= Z_ACCEPT and self.cost < self.nominal_cost)
+        return bool(self.z >= Z_ACCEPT and self.cost < self.nominal_cost and not self.at_bound)
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -228,7 +231,9 @@ def fit_candidate(nominal, outcomes, names, start=None, whiten=None) -> OutcomeF
     sig: dict = {n: {} for n in names}
     for (n, p), s in zip(layout, np.sqrt(np.maximum(np.diag(cov), 0))):
         sig[n][p] = float(s)
-    return OutcomeFit(pairs_of(sol.x), sig, float(c1.mean()), float(c0.mean()), z, c1)
+    edge = 1e-6 * (hi - lo)
+    at_bound = tuple(f"{n}.{q}" for (n, q), v, a, b, t in zip(layout, sol.x, lo, hi, edge) if v <= a + t or v >= b - t)
+    return OutcomeFit(pairs_of(sol.x), sig, float(c1.mean()), float(c0.mean()), z, c1, at_bound)
 
 
 def paired_z(a: np.ndarray, b: np.ndarray) -> float:

@@ -5,7 +5,8 @@
 
     {"adaptation": {"nominal" | "adapted" | "oracle": {"success_rate", "taps_mean", "prediction_error": [
         {"taps_observed", "position", "rotation", "taps"}, ...], ...}},
-     "identified": [{"trial", "after_taps", "verdict", "effect", "params", "sigma", "taps_used"}, ...],
+     "identified": [{"trial", "after_taps", "refit", "effect", "params", "sigma", "diagnosis", "outcome_fits",
+                     "taps_used"}, ...],
      "settings": {...}, "targets": {...}}
 
 ``success_rate`` is over goals (the true final pose within the tolerance), ``taps_mean`` the taps
