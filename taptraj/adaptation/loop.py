@@ -12,10 +12,13 @@ with ``budget`` taps per goal. Three **arms** tap the same worlds (common random
   written in the diagnosis's experiment format (the tap as commanded, its contact from the
   *observed* rest pose: the robot's knowledge, not the truth), diagnosed
   (:func:`~taptraj.diagnosis.diagnose.diagnose`); the diagnosis's candidates (the effect or pair it
-  names, its best-ranked effects) are fitted to the taps' outcomes (:mod:`taptraj.adaptation.outcomes`:
-  each commanded tap through the impact model, its rest pose against the observed one), and the
-  planner re-plans from then on with the nominal blocks plus the best candidate that predicts
-  held-out taps significantly better than the nominal model; when none does, the nominal model;
+  names, its best-ranked effects), the model's scalar effects (:data:`SCALARS`) and the best two
+  singles as a pair are fitted to the taps' outcomes (:mod:`taptraj.adaptation.outcomes`: each
+  commanded tap through the impact model, its rest pose against the observed one, every tap
+  weighed by its expected scatter), and the planner re-plans from then on with the nominal blocks
+  plus the best candidate that predicts held-out taps significantly better than the nominal
+  model; when none does, the nominal model. Between diagnoses, after every new tap, that model
+  (else the best fit) is fitted again to all the outcomes so far (``refit``);
 * ``oracle`` plans with the world's systematic effects (the ``plant.effects`` block) from the start.
 
 The **one-tap prediction error** of a tap is how far the arm's model in use, firing the tap's
@@ -36,7 +39,7 @@ import numpy as np
 import yaml
 
 from taptraj.adaptation.mujoco_world import make_world
-from taptraj.adaptation.outcomes import OutcomeFit, fit_outcomes, outcome_of_film
+from taptraj.adaptation.outcomes import OutcomeFit, fit_outcomes, outcome_of_film, whiteners
 from taptraj.diagnosis.diagnose import DiagnoseSettings, Verdict, diagnose
 from taptraj.diagnosis.experiment import MIN_TRIALS, load_experiment
 from taptraj.diagnosis.model_file import MODEL_BLOCKS, Calibration, calibration_of
@@ -55,6 +58,10 @@ ARMS = ("nominal", "adapted", "oracle")
 MIN_ROTATION = math.radians(0.5)
 #: the diagnosis's best-ranked effects fitted to the taps' outcomes (besides the one it names)
 CANDIDATES = 2
+#: fitted at every diagnosis besides its candidates: the model's four scalar quantities the plant
+#: also scatters (table mu, frictional torque, striker friction, restitution); the two best of all
+#: singles are then fitted as a pair (a world such as MuJoCo's differs in two at once)
+SCALARS = ("torque_scale", "support_friction", "impact_friction", "impact_restitution")
 #: the diagnosis's bootstrap replicates in the loop (it hands candidates over; the outcome fit decides)
 REPLICATES = 8
 
@@ -70,7 +77,9 @@ class AdaptSettings:
     tried again after every tap); ``rate_hz`` the camera's frame rate while filming (Hz);
     ``before``, ``tail`` (s) filmed before the impact and after rest; ``folds`` the diagnosis's
     cross-validation folds (it cross-validates its two best candidates); ``planner`` the planner
-    kind (None: the problem's).
+    kind (None: the problem's); ``refit`` between diagnoses, fit the last diagnosis's candidates
+    to the outcomes again after every new tap (the outcome fit only, seconds cheaper than a
+    diagnosis).
     """
 
     trials: int = 20
@@ -84,6 +93,7 @@ class AdaptSettings:
     tail: float = 0.05
     folds: int = 3
     planner: str | None = None
+    refit: bool = True
 
     def to_dict(self) -> dict:
         return dict(self.__dict__)
@@ -94,7 +104,8 @@ class Identified:
     """One calibration of an adapted trial: after ``after_taps`` filmed taps, the diagnosis's
     :class:`Calibration` (``used`` taps: those the diagnosis could measure) and the
     :class:`~taptraj.adaptation.outcomes.OutcomeFit` planned with from then on (None: the nominal
-    model; ``fits`` every candidate fitted to the taps' outcomes)."""
+    model; ``fits`` every candidate fitted to the taps' outcomes); ``refit`` a fit between
+    diagnoses (the last diagnosis's candidates and calibration, the outcomes so far)."""
 
     trial: int
     after_taps: int
@@ -102,6 +113,7 @@ class Identified:
     used: int
     model: OutcomeFit | None = None
     fits: tuple = ()
+    refit: bool = False
 
     @property
     def effects(self) -> tuple[str, ...]:
@@ -110,7 +122,7 @@ class Identified:
 
     def to_dict(self) -> dict:
         c, m = self.calibration, self.model
-        return {"trial": self.trial, "after_taps": self.after_taps,
+        return {"trial": self.trial, "after_taps": self.after_taps, "refit": self.refit,
                 "effect": "+".join(m.names) if m is not None else "nominal",
                 "params": {n: v for n, v in m.pairs} if m is not None else {},
                 "sigma": m.sigma if m is not None else {},
@@ -118,7 +130,7 @@ class Identified:
                               "params": {n: c.params[n] for n in c.effects}, "sigma": {n: c.sigmas[n] for n in c.effects}},
                 "outcome_fits": [{"effect": "+".join(f.names), "params": {n: v for n, v in f.pairs},
                                   "heldout_error": f.cost, "nominal_heldout_error": f.nominal_cost, "z": f.z,
-                                  "accepted": f.accepted} for f in self.fits],
+                                  "at_bound": list(f.at_bound), "accepted": f.accepted} for f in self.fits],
                 "taps_used": self.used}
 
 
@@ -225,12 +237,19 @@ class Learner:
         self.problem = model_problem(setup, oracle_pairs(setup)) if arm == "oracle" else self.nominal
         self.films: list = []
         self.outcomes: list = []
+        self._whiten: list = []  # each outcome's whitening at the nominal model (fixed: computed once)
         # the video camera: the overhead camera's noise, tracked to sub-pixel (no rounding: a rounded
         # still scene has no frame-to-frame scatter, which the diagnosis's noise estimate reads as none)
         self.video = Camera(setup.camera.model_copy(update={"position_resolution": 0.0, "heading_resolution": 0.0}))
         self.taps: list[TapRecord] = []
         self.identified: list[Identified] = []
         self._last = 0
+        self._fitted = 0  # outcomes the model in use was fitted to
+        # the per-tap scatter the robot expects (weighs the taps in the outcome fit): the plant's; MuJoCo's
+        # world scatters only the table's mu and the device (its impact is its own)
+        sc = setup.plant.scatter
+        self.scatter = sc if setup.plant.engine == "taptraj" else sc.model_copy(
+            update={"torque_scale": 0.0, "striker_mu": 0.0, "restitution": 0.0})
 
     def record(self, command, execution, observed_rest, rng) -> None:
         """Predict the tap in the model in use from the true rest pose; film it (adaptive arm)."""
@@ -251,9 +270,48 @@ class Learner:
         self.outcomes.append(outcome_of_film(command, t, poses, t_tap, self.settings.tail))
 
     def due(self) -> bool:
+        """A diagnosis is due (``min_taps`` filmed, then every ``every`` more)."""
         s = self.settings
         n = len(self.films)
         return self.adaptive and n >= s.min_taps and (self._last == 0 or n - self._last >= s.every)
+
+    def refit_due(self) -> bool:
+        """Between diagnoses (``settings.refit``): a tap filmed since the model in use was fitted."""
+        return self.adaptive and self.settings.refit and self._last > 0 and len(self.outcomes) > self._fitted
+
+    def _whitening(self):
+        """(N, 3, 3) the outcomes' whitening at the nominal model, the new ones computed."""
+        new = self.outcomes[len(self._whiten):]
+        if new:
+            self._whiten.extend(whiteners(self.nominal.slider, self.nominal.device, new, self.scatter))
+        return np.array(self._whiten)
+
+    def _usable(self, f, models: dict) -> bool:
+        """Whether the planner can take the fit's model (its kind may refuse an effect's law)."""
+        try:
+            models[f] = model_problem(self.setup, f.pairs)
+            check_planner(models[f], self.settings.planner)
+        except TaptrajError:
+            return False
+        return True
+
+    def _fit(self, cal: Calibration, used: int, candidates: list, refit: bool) -> None:
+        models: dict = {}
+        best, fits = fit_outcomes(self.nominal, self.outcomes, candidates, lambda f: self._usable(f, models),
+                                  self._whitening(), pair=not refit)
+        self._fitted = len(self.outcomes)
+        self.identified.append(Identified(self.index, len(self.films), cal, used, best, tuple(fits), refit))
+        self.problem = models[best] if best is not None else self.nominal
+
+    def refit(self) -> None:
+        """Between diagnoses: the model in use (else the last fit's best by held-out cost) fitted
+        again to every outcome so far, from its values (the outcome fit only: no diagnosis)."""
+        last = self.identified[-1]
+        f = last.model or min(last.fits, key=lambda f: f.cost, default=None)
+        if f is None:
+            self._fitted = len(self.outcomes)
+            return
+        self._fit(last.calibration, last.used, [(f.names, dict(f.pairs))], True)
 
     def calibrate(self) -> None:
         """Diagnose the films so far; plan with the nominal blocks plus what was identified."""
@@ -270,25 +328,15 @@ class Learner:
                 return
         self._last = n
         cal = calibration_of(d)
-        models: dict = {}
-
-        def usable(f) -> bool:  # a model the planner can take (its kind may refuse an effect's law)
-            try:
-                models[f] = model_problem(self.setup, f.pairs)
-                check_planner(models[f], s.planner)
-            except TaptrajError:
-                return False
-            return True
-
-        best, fits = fit_outcomes(self.nominal, self.outcomes, candidates(d, cal), usable)
-        self.identified.append(Identified(self.index, n, cal, d.trials, best, tuple(fits)))
-        self.problem = models[best] if best is not None else self.nominal
+        self._fit(cal, d.trials, candidates(d, cal), False)
 
 
 def candidates(d, cal: Calibration, ranked: int = CANDIDATES) -> list[tuple[tuple[str, ...], dict]]:
     """The effects to fit to the taps' outcomes, each ``(names, start values)``: the diagnosis's
     named effect or pair, then its ``ranked`` best-ranked single effects (whatever its verdict) and,
-    when it names none, the best two of them as a pair."""
+    when it names none, the best two of them as a pair; then the :data:`SCALARS` it did not rank,
+    from their nominal values (with the impact model's spin the outcome fit can see a torque the
+    diagnosis's free twists hid, even where it found no gap)."""
     out = [(tuple(cal.effects), cal.params)] if cal.effects else []
     singles = [c for c in d.ranking[:ranked] if len(c.effects) == 1]
     for c in singles:
@@ -297,6 +345,7 @@ def candidates(d, cal: Calibration, ranked: int = CANDIDATES) -> list[tuple[tupl
     if not cal.effects and len(singles) >= 2:  # nothing named: the two best-ranked together, too
         a, b = singles[:2]
         out.append(((a.effects[0], b.effects[0]), {a.effects[0]: dict(a.params), b.effects[0]: dict(b.params)}))
+    out += [((name,), None) for name in SCALARS if all(names != (name,) for names, _ in out)]
     return out
 
 
@@ -316,6 +365,8 @@ class LearningPolicy:
 
         if self.learner.due():
             self.learner.calibrate()
+        elif self.learner.refit_due():
+            self.learner.refit()
         p = self.learner.problem
         if self._for is not p:
             self._policy = policy(replace(p, start=np.asarray(pose, float), goal=self.goal), self.kind)

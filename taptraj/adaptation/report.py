@@ -5,7 +5,8 @@
 
     {"adaptation": {"nominal" | "adapted" | "oracle": {"success_rate", "taps_mean", "prediction_error": [
         {"taps_observed", "position", "rotation", "taps"}, ...], ...}},
-     "identified": [{"trial", "after_taps", "verdict", "effect", "params", "sigma", "taps_used"}, ...],
+     "identified": [{"trial", "after_taps", "refit", "effect", "params", "sigma", "diagnosis", "outcome_fits",
+                     "taps_used"}, ...],
      "settings": {...}, "targets": {...}}
 
 ``success_rate`` is over goals (the true final pose within the tolerance), ``taps_mean`` the taps
@@ -164,7 +165,7 @@ def report_text(result: AdaptResult, command: str = "") -> str:
             used: dict = {}
             values: dict = {}
             for i in at:
-                key = "+".join(i.calibration.effects) or i.calibration.verdict.value
+                key = "refit" if i.refit else "+".join(i.calibration.effects) or i.calibration.verdict.value
                 verdicts[key] = verdicts.get(key, 0) + 1
                 name = "+".join(i.effects) or "nominal"
                 used[name] = used.get(name, 0) + 1
