@@ -20,13 +20,14 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-from taptraj.errors import TaptrajError
+from taptraj.errors import ConfigError, TaptrajError
 from taptraj.experiments.calibration import Calibration, calibrate
 from taptraj.experiments.closed_loop import Trial
 from taptraj.experiments.runner import Variant, jobs_for, run_jobs
 from taptraj.experiments.setup import Setup, setup_from_dict
 from taptraj.experiments.summary import Summary, summarize
 from taptraj.plan import TapExtras
+from taptraj.problem import check_planner
 
 #: the paper's positioning results (§3.3, a real aluminium disk on formica, 10 mm and 10 degrees)
 PAPER: dict[str, str] = {
@@ -43,7 +44,11 @@ def planner_variants(setup: Setup, kinds=None) -> tuple[list[Variant], dict[str,
     rows, skipped = [], {}
     for kind in PLANNERS:
         cls = planner_class(kind)
-        why = cls.applies(setup.problem)
+        try:  # an effects: block the kind cannot plan on: that reason first (it names who accepts it)
+            check_planner(setup.problem, kind)
+            why = cls.applies(setup.problem)
+        except ConfigError as e:
+            why = str(e)
         if why is None and kinds is not None and kind not in kinds:
             why = "not asked for (--planners)"
         if why is None and not hasattr(cls, "step"):
