@@ -58,7 +58,8 @@ PACKAGES: dict[str, tuple[str, list[str]]] = {
                           "taptraj/planners/multitap.py taptraj/planners/cspace.py taptraj/planners/tapmodel.py "
                           "taptraj/planners/polygon.py taptraj/planners/polygon_chain.py",
                           ["tests/test_planning.py", "tests/test_polygon_chain.py"]),
-    "diagnosis-fit": ("taptraj/diagnosis/diagnose.py taptraj/diagnosis/fit.py taptraj/diagnosis/gap.py "
+    "diagnosis-fit": ("taptraj/diagnosis/diagnose.py taptraj/diagnosis/result.py taptraj/diagnosis/fit.py "
+                      "taptraj/diagnosis/gap.py "
                       "taptraj/diagnosis/measure.py taptraj/diagnosis/statistics.py taptraj/diagnosis/synth.py",
                       ["tests/test_diagnosis_fit.py", "tests/test_synth.py"]),
     "experiments-studies": ("taptraj/experiments/summary.py taptraj/experiments/calibration.py "

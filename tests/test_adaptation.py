@@ -15,7 +15,7 @@ from taptraj.adaptation.loop import AdaptSettings, Learner, TapRecord, run_adapt
 from taptraj.adaptation.report import AFTER
 from taptraj.cli import main
 from taptraj.config import read_yaml
-from taptraj.diagnosis.diagnose import Verdict
+from taptraj.diagnosis.result import Verdict
 from taptraj.diagnosis.experiment import load_experiment
 from taptraj.diagnosis.model_file import Calibration
 from taptraj.experiments.camera import Camera

@@ -11,7 +11,8 @@ import yaml
 
 from cases import G
 from taptraj.cli import main
-from taptraj.diagnosis.diagnose import DiagnoseSettings, diagnose
+from taptraj.diagnosis.diagnose import diagnose
+from taptraj.diagnosis.result import DiagnoseSettings
 from taptraj.diagnosis.experiment import Trial, load_experiment
 from taptraj.diagnosis.measure import measure, noise_scale, pose_noise
 from taptraj.diagnosis.synth import SynthSettings, synthesize

@@ -9,7 +9,7 @@ import yaml
 
 from taptraj.cli import main
 from taptraj.config import load_slider, load_tap_problem, read_yaml
-from taptraj.diagnosis.diagnose import Verdict
+from taptraj.diagnosis.result import Verdict
 from taptraj.diagnosis.model_file import Calibration, model_document
 from taptraj.errors import TaptrajError
 from taptraj.problem import load_problem
@@ -119,7 +119,7 @@ def test_a_calibration_as_json_names_each_effect_with_its_values():
 
 
 def _diagnosis(verdict, effects=(), chosen=None):
-    from taptraj.diagnosis.diagnose import Channel, DiagnoseSettings, Diagnosis, Gap, Location, When
+    from taptraj.diagnosis.result import Channel, DiagnoseSettings, Diagnosis, Gap, Location, When
     from taptraj.model.effects import Stage
 
     loc = Location(Stage.BOTH, Channel.MIXED, When.NONE, {}, {}, {})
@@ -131,7 +131,7 @@ def _diagnosis(verdict, effects=(), chosen=None):
 def test_a_diagnosis_verdict_is_typed_and_its_json_text_is_the_same():
     """The verdict is a Verdict and the named effects a tuple; the JSON keeps ``effect`` as text
     (``a+b``, ``none``, ``unexplained``), and a pair's calibration splits its parameters."""
-    from taptraj.diagnosis.diagnose import Candidate
+    from taptraj.diagnosis.result import Candidate
     from taptraj.diagnosis.model_file import calibration_of
     from taptraj.model.effects import Stage
 

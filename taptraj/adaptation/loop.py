@@ -40,7 +40,8 @@ import yaml
 
 from taptraj.adaptation.mujoco_world import make_world
 from taptraj.adaptation.outcomes import OutcomeFit, fit_outcomes, outcome_of_film, whiteners
-from taptraj.diagnosis.diagnose import DiagnoseSettings, Verdict, diagnose
+from taptraj.diagnosis.diagnose import diagnose
+from taptraj.diagnosis.result import DiagnoseSettings
 from taptraj.diagnosis.experiment import MIN_TRIALS, load_experiment
 from taptraj.diagnosis.model_file import MODEL_BLOCKS, Calibration, calibration_of
 from taptraj.errors import TaptrajError

@@ -96,7 +96,8 @@ class _Progress:
 
 
 def run_diagnose(args: argparse.Namespace) -> int:
-    from taptraj.diagnosis.diagnose import DiagnoseSettings, diagnose
+    from taptraj.diagnosis.diagnose import diagnose
+    from taptraj.diagnosis.result import DiagnoseSettings
     from taptraj.diagnosis.experiment import load_experiment
     from taptraj.diagnosis.report import figure_paths, summary_lines, write_report
 

@@ -1,6 +1,6 @@
 """From a diagnosis to a calibrated model: what it identified, and the problem-file blocks that say so.
 
-:func:`calibration_of` is the one place that reads a :class:`~taptraj.diagnosis.diagnose.Diagnosis`
+:func:`calibration_of` is the one place that reads a :class:`~taptraj.diagnosis.result.Diagnosis`
 for its consumers (``taptraj diagnose --write-model``, the adaptive closed loop of
 :mod:`taptraj.experiments.adapt`): it returns a :class:`Calibration`, the verdict, the effect (or
 the pair of effects) identified and their fitted values with standard errors. :func:`model_document`
@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 
 import yaml
 
-from taptraj.diagnosis.diagnose import Diagnosis, Verdict
+from taptraj.diagnosis.result import Diagnosis, Verdict
 from taptraj.errors import TaptrajError
 
 #: the blocks of an experiment's ``experiment.yaml`` a model file keeps (the nominal model)

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from taptraj.diagnosis.diagnose import Diagnosis
+from taptraj.diagnosis.result import Diagnosis
 from taptraj.diagnosis.gap import CHANNELS, sizes
 from taptraj.diagnosis.report import predicted_profiles, summary_lines
 

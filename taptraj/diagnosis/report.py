@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from taptraj.diagnosis.diagnose import Diagnosis, Verdict
+from taptraj.diagnosis.result import Diagnosis, Verdict
 from taptraj.diagnosis.fit import impact_twists
 from taptraj.diagnosis.gap import CHANNELS
 from taptraj.model.shapes import com_twist
