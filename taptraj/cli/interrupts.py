@@ -17,6 +17,7 @@ from __future__ import annotations
 import os
 import signal
 import sys
+import warnings
 from collections.abc import Iterator
 from contextlib import contextmanager
 
@@ -95,11 +96,20 @@ def received() -> bool:
     return _received
 
 
+def _quiet(unraisable) -> None:  # an interrupted command's unraisable exceptions: not reported
+    pass
+
+
 def _interrupt(signum, frame) -> None:  # the running handler
     global _received
     if os.getpid() != _parent:  # a forked worker: the parent answers Ctrl-C and stops it
         return
     _received = True
+    # what unwinding may say besides the one line is noise (e.g. a source file an interrupted import
+    # left open: its ResourceWarning, an error under the command's filter, "Exception ignored in")
+    warnings.simplefilter("ignore")
+    if is_command():
+        sys.unraisablehook = _quiet
     mp = sys.modules.get("multiprocessing")
     if mp is not None:  # stop the workers first: a pool would otherwise finish its queue before unwinding
         for child in mp.active_children():
