@@ -356,13 +356,7 @@ COLLOCATING = (PlannerKind.NLP, PlannerKind.ROBUST_NLP)
 
 
 def _collocatable(law) -> bool:
-    if not law.homogeneous or law.heading_dependent:
-        return False
-    try:
-        law.casadi_function()
-    except Exception:  # noqa: BLE001 - a numeric-only law fails on CasADi symbols, whatever it raises
-        return False
-    return True
+    return law.homogeneous and not law.heading_dependent and law.has_symbolic_form()
 
 
 def _accepts(kind: PlannerKind, slider: Slider) -> bool:

@@ -235,3 +235,23 @@ def test_rectangle_inertia_and_polygon_moments():
     r = rectangle(0.08, 0.02)
     assert r.area == pytest.approx(0.0016)
     assert r.polar_moment == pytest.approx((0.08**2 + 0.02**2) / 12)
+
+
+def test_which_laws_have_a_symbolic_form():
+    """The closed forms and the weighted points evaluate on CasADi symbols (the NLP and the compiled
+    slides use them); load transfer (a numeric root) and heading-dependent anisotropy do not, and
+    then slides integrate in Python with the same result."""
+    from taptraj.config.objects import slider_from_blocks
+    from taptraj.model.effects import Model, effect
+    from taptraj.model.sliding import _timed_block, slide_in_time
+
+    sl = slider_from_blocks({"shape": "disk", "radius": 0.05, "mass": 0.2}, {"mu": 0.3})
+    assert DiskFriction(0.05).has_symbolic_form() and TorqueScaled(DiskFriction(0.05), 2.17).has_symbolic_form()
+    assert PolygonFriction(np.array(rectangle(0.06, 0.03).vertices)).has_symbolic_form()
+    for name, symbolic in (("velocity_friction", True), ("load_transfer", False), ("anisotropic_friction", False)):
+        e = effect(name)
+        law = e.apply(Model(sl), {}).slider.friction
+        assert law.has_symbolic_form() is symbolic, name
+        changed = e.apply(Model(sl), {}).slider
+        assert (_timed_block(changed) is not None) is symbolic, name
+        assert slide_in_time(changed, (0.3, 0.05), 2.0).stop_time > 0

@@ -491,8 +491,8 @@ def test_robust_margins_compose_over_sampled_errors(paper, robust):
     draws = [np.array([2.0, 0, 2]), np.array([-2.0, 0, -2]), np.array([2.0, 0, -2]), rng.normal(size=3)]
     for xi in draws:
         xi = xi * min(1.0, 2.0 / np.linalg.norm(xi))  # (inside the c = 2 ellipse)
-        landed = t0.pose0 + np.array([*(d * (1 + e.translation * xi[0]) * u), D[2] * (1 + e.rotation * xi[2])])
-        rest = planner.resume(plan.values.replace(start=landed), plan, 1)
+        came_to_rest = t0.pose0 + np.array([*(d * (1 + e.translation * xi[0]) * u), D[2] * (1 + e.rotation * xi[2])])
+        rest = planner.resume(plan.values.replace(start=came_to_rest), plan, 1)
         assert rest.solved and rest.n_taps == 3, (xi, rest.message)
         assert rest.taps[-1].margin.position >= 0 and rest.taps[-1].margin.heading >= 0
 

@@ -62,7 +62,7 @@ def _boundary(axes, count):
 
 @pytest.mark.parametrize("name", SHAPES + ["hexagon"])
 def test_the_linearised_next_tap_holds_for_errors_on_the_ellipse(name, hexagon):
-    """Cone i's centre is landed on with the error ellipse of its tap: from every point of that
+    """Cone i's centre is reached with the error ellipse of its tap: from every point of that
     ellipse's boundary the next tap, re-aimed at the next centre on the same edge, is feasible
     (its constraints evaluated exactly), and the linearisation's error is second order: a small
     part of the linear term, and about a quarter of it at half the error."""

@@ -222,6 +222,22 @@ class FrictionLaw(ABC):
         """The same wrench on CasADi expressions (defaults to :meth:`wrench`)."""
         return self.wrench(vx, vy, omega)
 
+    def has_symbolic_form(self) -> bool:
+        """Whether the wrench evaluates on CasADi symbols as the slider calls it (:meth:`wrench_at`
+        for a heading-dependent law, else :meth:`symbolic`): the NLP and the compiled slides need
+        it. A numeric-only law raises on symbols, whatever it raises."""
+        import casadi as ca
+
+        theta, tw = ca.SX.sym("theta"), ca.SX.sym("twist", 3)
+        try:
+            if self.heading_dependent:
+                self.wrench_at(theta, tw[0], tw[1], tw[2])
+            else:
+                self.symbolic(tw[0], tw[1], tw[2])
+        except Exception:  # noqa: BLE001 - see the docstring
+            return False
+        return True
+
     def casadi_function(self):
         """A CasADi ``Function`` ``(twist[3]) -> (wrench[3])`` for the NLP."""
         import casadi as ca

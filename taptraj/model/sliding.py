@@ -576,11 +576,10 @@ def _timed_block(slider: Slider):
             d = -(y[3] * f[3] + y[4] * f[4] + rho**2 * y[5] * f[5]) / speed(y)
             return ca.if_else(d > 0, 0.5 * speed(y) / ca.fmax(d, 1e-300), ca.inf)
 
-        y = ca.SX.sym("y", 6)
-        try:
-            rate = ca.Function("planar_rates", [y], [ca.vertcat(*planar_rates(slider, y))])
-        except (TypeError, AttributeError, NotImplementedError, RuntimeError):  # (no symbolic form)
+        if not slider.friction.has_symbolic_form():
             return None
+        y = ca.SX.sym("y", 6)
+        rate = ca.Function("planar_rates", [y], [ca.vertcat(*planar_rates(slider, y))])
         if rate.n_instructions() > COMPILED_RATE_INSTRUCTIONS:
             return None
         return dop853_block(rate, speed, half_the_stop, 6)
