@@ -19,7 +19,8 @@ import time
 import numpy as np
 
 from taptraj.config import slider_from_blocks
-from taptraj.inverse.sliding import inverse_subdivision, SlideTable
+from taptraj.inverse.slide_table import SlideTable
+from taptraj.inverse.subdivision import inverse_subdivision
 from taptraj.model.sliding import slide
 
 

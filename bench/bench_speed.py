@@ -49,7 +49,7 @@ BOOT = ("import sys\n"
 TABLE = BOOT + """
 import json, time
 from taptraj.config import load_slider, slider_from_blocks
-from taptraj.inverse.sliding import SlideTable
+from taptraj.inverse.slide_table import SlideTable
 SlideTable(slider_from_blocks({"shape": "disk", "radius": 0.04, "mass": 0.1}, {"mu": 0.2}), samples=0)  # imports
 s = load_slider("problems/paper_positioning.yaml")
 t = time.process_time(); SlideTable(s, samples=0); built = time.process_time() - t

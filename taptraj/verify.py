@@ -3,7 +3,7 @@
 Each tap's device command is fired through the forward model from the pose the previous
 *verified* tap really reached (the start for the first): first contact of the striker with the
 object and Routh's impact (:func:`~taptraj.model.device.simulate_command`), then the slide
-integrated **in the time domain** by DOP853 (:func:`~taptraj.model.sliding.slide_in_time`; not the
+integrated **in the time domain** by DOP853 (:func:`~taptraj.model.timed_slide.slide_in_time`; not the
 scaling-law table and not a collocation, so a planner's model and the verifier share only the
 equations of motion; step by step in Python, or the same steps compiled as CasADi blocks when
 CasADi is loaded and no logger needs the slides' paths). Each
@@ -29,7 +29,7 @@ import numpy as np
 
 from taptraj.errors import InfeasibleError
 from taptraj.model.device import simulate_command
-from taptraj.model.sliding import slide_in_time
+from taptraj.model.timed_slide import slide_in_time
 from taptraj.plan import Plan, PlanStatus
 from taptraj.problem import Problem
 from taptraj.recording import begin_recording, log_summary

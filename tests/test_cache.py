@@ -13,7 +13,7 @@ import pytest
 from taptraj import cache
 from taptraj.cli import main
 from taptraj.config import slider_from_blocks
-from taptraj.inverse.sliding import SlideTable
+from taptraj.inverse.slide_table import SlideTable
 from taptraj.model.slider import clear_caches
 from taptraj.model.sliding import slide
 
@@ -127,7 +127,7 @@ def test_cache_info_and_clear_commands(folder, capsys):
 def test_a_warm_solve_reads_the_table_and_fan_from_disk(folder):
     paper = str(ROOT / "problems" / "paper_positioning.yaml")
     env = dict(os.environ, TAPTRAJ_CACHE_DIR=str(folder))
-    probe = ("import sys, taptraj.cli, taptraj.inverse.sliding as s, taptraj.planners.tapmodel as t\n"
+    probe = ("import sys, taptraj.cli, taptraj.inverse.slide_table as s, taptraj.planners.tapmodel as t\n"
              "built = []\n"
              "def spy(owner, name):\n"
              "    f = getattr(owner, name)\n"

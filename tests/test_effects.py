@@ -8,12 +8,13 @@ import pytest
 from cases import G, disk, square
 from independent import disk_grid
 from taptraj.model.effect_laws import LoadTransferFriction, element_directions
-from taptraj.inverse.sliding import slide_table
+from taptraj.inverse.slide_table import slide_table
 from taptraj.model.effects import CATALOGUE, OUTSIDE, Model, ScalingLawBroken, apply_all, effect
 from taptraj.model.friction import PointSupportFriction
 from taptraj.model.impact import Striker
 from taptraj.model.shapes import Support, shift_pressure_to
-from taptraj.model.sliding import slide, slide_batch
+from taptraj.model.slide_batch import slide_batch
+from taptraj.model.sliding import slide
 
 
 def _model(slider):

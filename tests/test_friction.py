@@ -243,7 +243,7 @@ def test_which_laws_have_a_symbolic_form():
     then slides integrate in Python with the same result."""
     from taptraj.config.objects import slider_from_blocks
     from taptraj.model.effects import Model, effect
-    from taptraj.model.sliding import _timed_block, slide_in_time
+    from taptraj.model.timed_slide import _timed_block, slide_in_time
 
     sl = slider_from_blocks({"shape": "disk", "radius": 0.05, "mass": 0.2}, {"mu": 0.3})
     assert DiskFriction(0.05).has_symbolic_form() and TorqueScaled(DiskFriction(0.05), 2.17).has_symbolic_form()

@@ -7,7 +7,9 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from taptraj.errors import InfeasibleError
-from taptraj.inverse.sliding import inverse_subdivision, InverseSolver, SlideTable
+from taptraj.inverse.slide_table import SlideTable
+from taptraj.inverse.sliding import InverseSolver
+from taptraj.inverse.subdivision import inverse_subdivision
 from taptraj.model.sliding import slide
 
 from cases import disk, ring, square, translation_distance
@@ -137,7 +139,7 @@ def test_bad_requests(solver):
 
 
 def test_property_1_closed_forms():
-    from taptraj.inverse.sliding import pure_rotation_spin, pure_translation_speed
+    from taptraj.inverse.subdivision import pure_rotation_spin, pure_translation_speed
 
     from cases import disk_spin_angle
 
@@ -157,7 +159,7 @@ def test_direction_flow_near_translation_is_one_minus_half_the_torque_scale(k):
     (torque (omega/v) M <y^2> = (omega/v) M R^2/4, I = M R^2/2) while v' / v = -mu g / v, so
     phi = rho omega / v obeys d ln(phi)/du = 1 - k/2: translation attracts for k > 2."""
     from taptraj.config import slider_from_blocks
-    from taptraj.inverse.sliding import _direction_rates
+    from taptraj.inverse.slide_table import _direction_rates
 
     s = slider_from_blocks({"shape": "disk", "radius": 0.05, "mass": 0.2}, {"mu": 0.3, "torque_scale": k})
     phi = 1e-4
@@ -191,7 +193,7 @@ def test_not_a_knot_coefficients_are_scipys():
     """The table's own spline solve against scipy's CubicSpline (not-a-knot), on uneven nodes."""
     from scipy.interpolate import CubicSpline
 
-    from taptraj.inverse.sliding import not_a_knot_coefficients
+    from taptraj.inverse.slide_table import not_a_knot_coefficients
 
     rng = np.random.default_rng(3)
     for n in (4, 5, 9):

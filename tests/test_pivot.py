@@ -136,7 +136,8 @@ def test_the_pivot_starts_where_scipys_event_location_puts_it(obj):
     from taptraj.integrate import dop853
     from taptraj.model.pivot import pivot_event
     from taptraj.model.shapes import com_pose
-    from taptraj.model.sliding import U_END, rate_in_u
+    from taptraj.model.slide_rates import rate_in_u
+    from taptraj.model.sliding import U_END
 
     s = slider_from_blocks(obj, {"mu": 0.3})
     v0, omega0, rtol = np.array([0.5, 0.0]), 10.0, 1e-10

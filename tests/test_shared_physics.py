@@ -19,7 +19,7 @@ from taptraj.model.impulse import (contact_inverse_mass, contact_inverse_mass_nt
     impulse_twist, striker_velocity_for_impulse)
 from taptraj.geometry import perp
 from taptraj.model.slider import Slider
-from taptraj.model.sliding import add_tail, frozen_tail, rate_in_u
+from taptraj.model.slide_rates import add_tail, frozen_tail, rate_in_u
 
 
 def _twists(rng, n):

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from taptraj.inverse.sliding import SlideTable
+from taptraj.inverse.slide_table import SlideTable
 from taptraj.model.sliding import slide
 
 from cases import (G, RATIO_AT_REST, REFERENCE, disk, disk_spin_angle, ring, square, translation_distance,
@@ -216,7 +216,7 @@ def test_properties_3_and_4_level_curves(disk_table, d, a, t1, t2):
 
 def test_time_domain_rates_match_log_speed_formulation():
     """planar_rates (time domain, for transcriptions) and the integrator's rates agree: d/du = d/dt * dt/du."""
-    from taptraj.model.sliding import axisymmetric_rates, planar_rates, rate_in_u
+    from taptraj.model.slide_rates import axisymmetric_rates, planar_rates, rate_in_u
 
     s = square()
     rng = np.random.default_rng(5)
@@ -243,7 +243,7 @@ def test_planar_rates_in_casadi_match_numpy(slider):
     """The same equations of motion evaluate on CasADi symbols (for the NLP) and on numbers."""
     import casadi as ca
 
-    from taptraj.model.sliding import planar_rates
+    from taptraj.model.slide_rates import planar_rates
 
     x = ca.SX.sym("x", 6)
     f = ca.Function("f", [x], [ca.vertcat(*planar_rates(slider, [x[i] for i in range(6)]))])
@@ -279,7 +279,7 @@ def test_table_splines_are_scipys_not_a_knot_splines(disk_table):
     the table's nodes and on random ones; a cubic is reproduced exactly (not-a-knot's property)."""
     from scipy.interpolate import CubicSpline
 
-    from taptraj.inverse.sliding import not_a_knot_coefficients
+    from taptraj.inverse.slide_table import not_a_knot_coefficients
 
     rng = np.random.default_rng(7)
     x = np.sort(rng.uniform(-1.0, 2.0, 40))
@@ -297,7 +297,7 @@ def test_a_slide_survives_pickling_as_from_a_worker_process(timed):
     """A slide sent back from a worker (``--workers``) samples as the one computed in place."""
     import pickle
 
-    from taptraj.model.sliding import slide_in_time
+    from taptraj.model.timed_slide import slide_in_time
 
     r = (slide_in_time if timed else slide)(square(), (0.3, 0.05), 2.0)
     times = np.linspace(0.0, r.stop_time, 7)

@@ -7,8 +7,9 @@ import numpy as np
 import pytest
 
 import taptraj.errors
-import taptraj.model.sliding
-from taptraj.model.sliding import slide, slide_in_time
+import taptraj.model.timed_slide
+from taptraj.model.sliding import slide
+from taptraj.model.timed_slide import slide_in_time
 
 from cases import G, disk, disk_spin_angle, ring, square, translation_distance, translation_time
 
@@ -103,7 +104,7 @@ def test_bad_input():
 
 def test_docstring_example():
     finder = doctest.DocTestFinder()
-    tests = [t for t in finder.find(taptraj.model.sliding) if t.name.endswith("slide_in_time")]
+    tests = [t for t in finder.find(taptraj.model.timed_slide) if t.name.endswith("slide_in_time")]
     runner = doctest.DocTestRunner()
     for t in tests:
         runner.run(t)

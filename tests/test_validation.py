@@ -268,7 +268,8 @@ def test_booleans_are_not_numbers_in_the_planning_and_world_blocks(tmp_path, blo
 
 def test_time_domain_slide_and_batch_are_bounded():
     from taptraj.errors import SolveError
-    from taptraj.model.sliding import slide_batch, slide_in_time
+    from taptraj.model.slide_batch import slide_batch
+    from taptraj.model.timed_slide import slide_in_time
 
     s = slider_from_blocks({"shape": "disk", "radius": 0.05, "mass": 0.2}, {"mu": 0.3})
     with pytest.raises(SolveError, match="did not come to rest within 20 evaluations"):

@@ -47,7 +47,7 @@ from taptraj.geometry import wrap_angle
 from taptraj.model.effects import CATALOGUE, Model, Stage, apply_all
 from taptraj.model.impact import planar_impact
 from taptraj.model.shapes import com_twist, footprint_twist, rotation
-from taptraj.model.sliding import slide_batch
+from taptraj.model.slide_batch import slide_batch
 
 #: integration tolerance and end of the integrated range (u = ln(s0/s)) of the fit's slides
 RTOL = 1e-5

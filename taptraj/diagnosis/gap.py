@@ -25,7 +25,7 @@ import numpy as np
 from taptraj.diagnosis.fit import TrialRecord, impact_twists
 from taptraj.model.effects import Model
 from taptraj.model.shapes import com_twist
-from taptraj.model.sliding import slide_batch
+from taptraj.model.slide_batch import slide_batch
 
 #: trials whose measured rotation is below this (rad) are left out of the rotation error in %
 MIN_ROTATION = math.radians(2.0)

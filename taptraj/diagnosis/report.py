@@ -11,7 +11,7 @@ from taptraj.diagnosis.result import Diagnosis, Verdict
 from taptraj.diagnosis.fit import impact_twists
 from taptraj.diagnosis.gap import CHANNELS
 from taptraj.model.shapes import com_twist
-from taptraj.model.sliding import slide_batch
+from taptraj.model.slide_batch import slide_batch
 from taptraj.plotting import tight_layout
 
 

@@ -14,7 +14,7 @@ How the slopes are found.
 
 * Axisymmetric objects (the paper's disks): the producible velocity-ratio interval comes from
   :func:`~taptraj.inverse.ratios.velocity_ratios` (analytic for the disk) and each end is mapped to
-  a displacement slope by the slide table (:class:`~taptraj.inverse.sliding.SlideTable`):
+  a displacement slope by the slide table (:class:`~taptraj.inverse.slide_table.SlideTable`):
   exact, and the same for every direction.
 * Other objects: the ratio interval along the direction (boundary search over contacts) is
   mapped to slopes by forward slides of the two extreme twists with v0 along the direction. The
@@ -38,7 +38,7 @@ from enum import Enum
 import numpy as np
 
 from taptraj.inverse.ratios import velocity_ratios
-from taptraj.inverse.sliding import SlideTable
+from taptraj.inverse.slide_table import SlideTable
 from taptraj.model.device import TappingDevice
 from taptraj.model.slider import Slider
 from taptraj.model.sliding import slide

@@ -192,7 +192,7 @@ def simulate_command(slider: Slider, device: TappingDevice, command: Command, po
     rest : callable, optional
         ``rest(slider, v0, omega0, pose0)``: the slide to rest from the impact's twist. Default
         :func:`~taptraj.model.sliding.slide` at ``rtol``; the shooting verifier integrates in time
-        (:func:`~taptraj.model.sliding.slide_in_time`), the planners' nominal model reads the
+        (:func:`~taptraj.model.timed_slide.slide_in_time`), the planners' nominal model reads the
         scaling-law table.
 
     Returns

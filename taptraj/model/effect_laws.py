@@ -13,7 +13,7 @@ nominal value it *is* the nominal law; the support-element sums are
   centre-heavy support is the uniform footprint combined with a uniform half-size footprint.
 * :class:`SpeedDependentFriction` — mu(s) = mu (1 + beta s) with s the speed norm
   ``sqrt(|v|^2 + (rho omega)^2)``: Stribeck-like for beta < 0, viscous-like for beta > 0. Not
-  homogeneous, so the scaling law (and :class:`~taptraj.inverse.sliding.SlideTable`) fails.
+  homogeneous, so the scaling law (and :class:`~taptraj.inverse.slide_table.SlideTable`) fails.
 * :class:`LoadTransferFriction` — a tall object braking shifts its pressure forward. With
   the centre of mass at height ``h`` above the table, the horizontal moment balance of a rigid
   block in planar motion (no tipping) gives the centre of pressure at ``c = -h mu f`` from the

@@ -26,9 +26,9 @@ name                        stage      change      scaling law  parameters
 ==========================  =========  ==========  ===========  ================================
 
 (*) The law stays homogeneous (the final pose scales with s0^2) but is no longer axisymmetric,
-so slides are not straight and :class:`~taptraj.inverse.sliding.SlideTable` (which needs
+so slides are not straight and :class:`~taptraj.inverse.slide_table.SlideTable` (which needs
 both) cannot be used. :meth:`Model.check_scaling_law` (and
-:func:`taptraj.inverse.sliding.slide_table`) says so instead of falling back silently:
+:func:`taptraj.inverse.slide_table.slide_table`) says so instead of falling back silently:
 ``Model.scaling_law`` is False after ``velocity_friction``, ``Model.axisymmetric`` False after
 the starred effects. The laws are in :mod:`taptraj.model.effect_laws`.
 
@@ -119,7 +119,7 @@ class Model:
 
     def check_scaling_law(self) -> None:
         """:class:`ScalingLawBroken` unless this model's slides obey the scaling law and run straight
-        (what :func:`taptraj.inverse.sliding.slide_table` needs)."""
+        (what :func:`taptraj.inverse.slide_table.slide_table` needs)."""
         if not self.scaling_law or not self.slider.friction.homogeneous:
             raise ScalingLawBroken(f"effects {self.effect_names} break the scaling law: integrate slides directly")
         if not self.axisymmetric:

@@ -131,7 +131,7 @@ def slide_jacobian(slider: Slider, twist, pose0, table=None, rtol: float = 1e-11
                    step: float = SLIDE_STEP) -> np.ndarray:
     """d(final pose)/d(twist) (3, 3) at ``twist`` from ``pose0``, by central differences.
 
-    ``table`` (a :class:`~taptraj.inverse.sliding.SlideTable`) evaluates the slides by the
+    ``table`` (a :class:`~taptraj.inverse.slide_table.SlideTable`) evaluates the slides by the
     scaling law (microseconds, exact to about 2e-10); else :func:`~taptraj.model.sliding.slide`
     at ``rtol``. The step is ``step`` times the twist's speed norm (in each component's units).
     """

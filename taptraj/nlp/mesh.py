@@ -9,7 +9,7 @@ IIA, order ``2 degree - 1``, stiffly accurate); the collocation equations are
 ``h_i f(u_ij, z_ij) = sum_r C[r, j] z_ir``.
 
 The remainder after ``u = U`` is closed exactly for a frozen direction
-(:func:`taptraj.model.sliding.frozen_tail`). The speed norm there is ``s0 e^{-U}``, so the
+(:func:`taptraj.model.slide_rates.frozen_tail`). The speed norm there is ``s0 e^{-U}``, so the
 displacement left is ``e^{-2U}`` of the slide's scale and the tail's only error is the
 direction's remaining turn times that; with the default ``U = 5`` (``e^{-10} = 4.5e-5`` of the
 displacement is left to the tail, whose direction is by then within a few per cent of the

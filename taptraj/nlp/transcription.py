@@ -24,8 +24,8 @@ inertia about the centre of mass):
   recovered after the solve by the inverse impact
   (:func:`~taptraj.inverse.command.command_for_twist`).
 * **Slides.** Each slide is collocated in u = ln(s0/s) (:mod:`taptraj.nlp.mesh`) with the forward
-  model's rates :func:`~taptraj.model.sliding.rate_in_u` and closed by its
-  :func:`~taptraj.model.sliding.frozen_tail` — the same functions the simulator integrates, on
+  model's rates :func:`~taptraj.model.slide_rates.rate_in_u` and closed by its
+  :func:`~taptraj.model.slide_rates.frozen_tail` — the same functions the simulator integrates, on
   CasADi symbols. Since every law the NLP takes is homogeneous, the state is collocated *per unit
   s0^2*: ``z = (xi, eta, Theta, n)`` with the centre-of-mass displacement ``s0^2 (xi, eta)``, the
   heading ``theta_k + s0^2 Theta`` and ``n`` the unit twist direction; ``s0`` (speed norm
@@ -77,7 +77,7 @@ from taptraj.model.impulse import (contact_inverse_mass_nt, impulse_contact_comp
     striker_velocity_for_impulse)
 from taptraj.model.shapes import Disk
 from taptraj.model.slider import Slider, ValueCache
-from taptraj.model.sliding import frozen_tail, rate_in_u
+from taptraj.model.slide_rates import frozen_tail, rate_in_u
 from taptraj.nlp.mesh import LogSpeedMesh
 from taptraj.nlp.newton import KktNewton
 from taptraj.nlp.problem import ParameterValues, numeric_models

@@ -4,7 +4,7 @@ Three sources, each a :class:`~taptraj.nlp.transcription.WarmStart`:
 
 * :func:`from_guesses` — per tap an initial twist (and optionally the pose before it and the
   contact point): the form the geometric planners' plans take. Each tap's slide is integrated
-  with the forward model's rates (:func:`~taptraj.model.sliding.rate_in_u`, scipy, rtol
+  with the forward model's rates (:func:`~taptraj.model.slide_rates.rate_in_u`, scipy, rtol
   :data:`GUESS_RTOL`: a guess) at the mesh's nodes and closed by the frozen-direction tail, as
   the NLP collocates it, so the collocation starts on a true trajectory. The integration is
   bounded (:data:`GUESS_EVALUATIONS` rate evaluations, and the command's clock): past that the
@@ -34,7 +34,8 @@ from taptraj.model.shapes import com_world, footprint_pose
 from taptraj.inverse.sliding import InverseSolver, inverse_solver
 from taptraj.model.shapes import Disk, perp, to_body
 from taptraj.model.slider import Slider
-from taptraj.model.sliding import Budgeted, OutOfBudget, add_tail, rate_in_u
+from taptraj.model.slide_rates import add_tail, rate_in_u
+from taptraj.model.sliding import Budgeted, OutOfBudget
 from taptraj.nlp.mesh import LogSpeedMesh
 from taptraj.nlp.problem import TapSequenceProblem, move_of, numeric_models
 from taptraj.nlp.result import NlpSolution
