@@ -1,0 +1,111 @@
+"""The diagnosis's measures by hand: the gap's paper terms and channels, the impact statistic's
+scatter, the score of an effect whose slides fail, the start of a fit from given parameters."""
+
+import math
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+import taptraj.diagnosis.fit as fit_module
+import taptraj.diagnosis.statistics as statistics
+from taptraj.config import slider_from_blocks
+from taptraj.diagnosis.fit import Priors, Setup, fit, record, residuals, score, with_effects
+from taptraj.diagnosis.gap import CHANNELS, MIN_ROTATION, measure_gap
+from taptraj.diagnosis.measure import measure, pose_noise
+from taptraj.model.effects import Model
+from taptraj.model.impact import Striker
+
+from test_diagnosis_fit import _translation_trial
+
+
+def _recs(*displacements):
+    return [SimpleNamespace(m=SimpleNamespace(displacement=np.array(d, float))) for d in displacements]
+
+
+def test_the_gap_by_hand():
+    """Two trials with rho = 0.02 m: one slides 0.1 m along +x turning 0.5 rad, one 0.05 m along +y
+    without turning. In their path frames (along, lateral, rho theta) the sizes are
+    sqrt(0.1^2 + 0.01^2) and 0.05; the paper's translation error is |along error| / along move,
+    the rotation error counts only the trial that turned."""
+    rho = 0.02
+    recs = _recs((0.1, 0.0, 0.5), (0.0, 0.05, 0.0))
+    e = np.array([[1.0, 0.0], [0.0, 1.0]])
+    errors = np.array([[0.002, 0.001, 0.0002], [-0.001, 0.0, 0.0]])
+    g = measure_gap(errors, recs, e, rho, np.array([True, True]))
+    d1 = math.sqrt(0.1**2 + 0.01**2)
+    rel = [np.array([0.002, 0.001, 0.0002]) / d1, np.array([-0.001, 0.0, 0.0]) / 0.05]
+    assert g.scalar == pytest.approx(math.sqrt((rel[0] @ rel[0] + rel[1] @ rel[1]) / 2), rel=1e-12)
+    for k, c in enumerate(CHANNELS):
+        assert g.channels[c] == pytest.approx(math.sqrt((rel[0][k] ** 2 + rel[1][k] ** 2) / 2), rel=1e-12)
+    assert g.translation_pct == pytest.approx(100 * (0.002 / 0.1 + 0.001 / 0.05) / 2, rel=1e-12)  # 2 %
+    assert g.rotation_pct == pytest.approx(100 * 0.0002 / 0.01, rel=1e-12) and g.rotation_trials == 1
+    assert g.paper() == {"translation_pct": g.translation_pct, "rotation_pct": g.rotation_pct, "rotation_trials": 1}
+    # only the second trial: it did not turn, so there is no rotation term
+    g2 = measure_gap(errors, recs, e, rho, np.array([False, True]))
+    assert g2.translation_pct == pytest.approx(2.0) and g2.rotation_pct is None and g2.rotation_trials == 0
+    assert g2.scalar == pytest.approx(0.02)
+    # a turn just below MIN_ROTATION is left out of the rotation term
+    g3 = measure_gap(errors, _recs((0.1, 0.0, 0.99 * MIN_ROTATION), (0.0, 0.05, 0.0)), e, rho, np.array([True, True]))
+    assert g3.rotation_pct is None
+    # no trials: a gap of nothing
+    g0 = measure_gap(errors, recs, e, rho, np.array([False, False]))
+    assert g0.scalar == 0.0 and g0.channels == {c: 0.0 for c in CHANNELS}
+    assert g0.translation_pct == 0.0 and g0.rotation_pct is None and g0.rotation_trials == 0
+
+
+def test_the_impact_statistic_by_hand(monkeypatch):
+    """sum over tapped trials of d^T (C_fit + (impact_scatter |twist|)^2 I)^-1 d, d the fitted
+    minus predicted twist (Priors: the impact's scatter is relative to its speed norm);
+    untapped trials add nothing, and without taps there is no impact statistic."""
+    imp = np.array([[0.3, 0.0, 0.4], [0.0, 0.0, 0.0], [0.6, 0.8, 0.0]])  # |twist| 0.5, -, 1.0
+    monkeypatch.setattr(statistics, "impact_twists", lambda model, recs, rho: imp)
+    d = [np.array([0.01, -0.02, 0.005]), None, np.array([0.0, 0.03, -0.01])]
+    cov = [np.diag([1e-4, 4e-4, 1e-4]), None, np.diag([2e-4, 1e-4, 3e-4])]
+    phis = [np.concatenate([imp[0] + d[0], [0.0, 0.0]]), np.zeros(7), np.concatenate([imp[2] + d[2], [0.0, 0.0]])]
+    phi_cov = [np.pad(cov[0], (0, 2)), np.zeros((7, 7)), np.pad(cov[2], (0, 2))]
+    setup = SimpleNamespace(recs=[SimpleNamespace(tapped=True), SimpleNamespace(tapped=False),
+                                  SimpleNamespace(tapped=True)], rho=0.02, priors=Priors(impact_scatter=0.05))
+    f = SimpleNamespace(model=None, phis=phis, phi_cov=phi_cov, cost=12.5)
+    s = statistics.stage_statistics(f, setup)
+    want = sum(float(np.sum(d[j] ** 2 / (np.diag(cov[j]) + (0.05 * speed) ** 2))) for j, speed in ((0, 0.5), (2, 1.0)))
+    assert s.sliding == 12.5 and s.impact == pytest.approx(want, rel=1e-12) and s.total == pytest.approx(12.5 + want)
+    untapped = SimpleNamespace(recs=[SimpleNamespace(tapped=False)] * 3, rho=0.02, priors=Priors())
+    assert statistics.stage_statistics(f, untapped).impact is None
+
+
+@pytest.fixture(scope="module")
+def analytic_setup():
+    """Constant-deceleration slides of a disk (the nominal model is their truth)."""
+    sl = slider_from_blocks({"shape": "disk", "radius": 0.05, "mass": 0.2}, {"mu": 0.3})
+    model = Model(sl, Striker(mass=0.1, mu=0.3, restitution=0.5))
+    trials = [_translation_trial(v0, 0.3, seed=20 + k) for k, v0 in enumerate((0.4, 0.2))]
+    sigma = pose_noise(trials, sl.rho)
+    return Setup([record(measure(tr, sl.rho, sigma=sigma), sl.rho) for tr in trials], model, sigma, sl.rho,
+                 Priors(mu_scatter=0.2))
+
+
+def test_an_effect_whose_slides_fail_scores_nothing(analytic_setup, monkeypatch):
+    """When the slides of a stepped effect cannot be integrated (residuals None) the score test
+    offers no decrease and no resolution (infinite standard errors), rather than a number."""
+    nominal = fit(analytic_setup)
+    good = score(analytic_setup, nominal, ("velocity_friction",))
+    assert math.isfinite(good.decrease) and np.all(np.isfinite(good.sd)) and good.B is not None
+    monkeypatch.setattr(fit_module, "residuals", lambda *a, **k: None)
+    s = score(analytic_setup, nominal, ("velocity_friction",))
+    assert s.decrease == 0.0 and s.sd.shape == (1,) and np.all(np.isinf(s.sd)) and s.B is None
+
+
+def test_a_fit_from_given_parameters_starts_from_their_model(analytic_setup):
+    """Given ``psi0`` and no iterations, the fit's residuals are those of the model with the effect
+    at ``psi0`` (not the nominal one), evaluated independently here."""
+    names = ("velocity_friction",)
+    nominal = fit(analytic_setup)
+    psi0 = np.array([0.8])
+    f = fit(analytic_setup, names, psi0=psi0, phis0=nominal.phis, max_iterations=0)
+    assert f.psi == pytest.approx(psi0)
+    model = with_effects(analytic_setup.nominal, names, psi0)
+    r = residuals(analytic_setup, model, [np.asarray(p, float) for p in nominal.phis], False)
+    assert f.cost == pytest.approx(sum(float(x @ x) for x in r), rel=1e-9)
+    r_nominal = residuals(analytic_setup, analytic_setup.nominal, [np.asarray(p, float) for p in nominal.phis], False)
+    assert abs(f.cost - sum(float(x @ x) for x in r_nominal)) > 1e-3 * f.cost  # the effect shows at psi0
