@@ -40,7 +40,8 @@ PACKAGES: dict[str, tuple[str, list[str]]] = {
                                   "tests/test_timed_slide.py"]),
     "nlp": ("taptraj/nlp/*", ["tests/test_nlp.py", "tests/test_nlp_planner.py"]),
     "planners": ("taptraj/planners/*", ["tests/test_planning.py", "tests/test_single_tap.py",
-                                        "tests/test_polygon_reach.py", "tests/test_planners_records.py"]),
+                                        "tests/test_polygon_reach.py", "tests/test_planners_records.py",
+                                        "tests/test_single_tap_refusals.py"]),
     "verify": ("taptraj/verify.py", ["tests/test_verify.py", "tests/test_planning.py", "tests/test_timed_slide.py"]),
     "diagnosis": ("taptraj/diagnosis/*", ["tests/test_diagnosis.py", "tests/test_synth.py", "tests/test_model_file.py",
                                           "tests/test_paths.py", "tests/test_diagnosis_measures.py"]),
@@ -51,7 +52,7 @@ PACKAGES: dict[str, tuple[str, list[str]]] = {
     "diagnosis-input": ("taptraj/diagnosis/experiment.py taptraj/diagnosis/model_file.py",
                         ["tests/test_paths.py", "tests/test_model_file.py"]),
     "planners-single-tap": ("taptraj/planners/single_tap.py taptraj/planners/cones.py",
-                            ["tests/test_single_tap.py", "tests/test_cones.py"]),
+                            ["tests/test_single_tap.py", "tests/test_cones.py", "tests/test_single_tap_refusals.py"]),
     "experiments-world": ("taptraj/experiments/plant.py taptraj/experiments/camera.py", ["tests/test_experiments.py"]),
     # the rest of each package, against one or two test files each (a loaded machine's second wave)
     "nlp-core": ("taptraj/nlp/*", ["tests/test_nlp.py"]),
