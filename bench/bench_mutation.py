@@ -41,7 +41,7 @@ PACKAGES: dict[str, tuple[str, list[str]]] = {
     "nlp": ("taptraj/nlp/*", ["tests/test_nlp.py", "tests/test_nlp_planner.py"]),
     "planners": ("taptraj/planners/*", ["tests/test_planning.py", "tests/test_single_tap.py",
                                         "tests/test_polygon_reach.py", "tests/test_planners_records.py",
-                                        "tests/test_single_tap_refusals.py"]),
+                                        "tests/test_single_tap_refusals.py", "tests/test_planners_bounds.py"]),
     "verify": ("taptraj/verify.py", ["tests/test_verify.py", "tests/test_planning.py", "tests/test_timed_slide.py"]),
     "diagnosis": ("taptraj/diagnosis/*", ["tests/test_diagnosis.py", "tests/test_synth.py", "tests/test_model_file.py",
                                           "tests/test_paths.py", "tests/test_diagnosis_measures.py"]),
@@ -59,7 +59,8 @@ PACKAGES: dict[str, tuple[str, list[str]]] = {
     "planners-policies": ("taptraj/planners/base.py taptraj/planners/exact.py taptraj/planners/conservative.py "
                           "taptraj/planners/multitap.py taptraj/planners/cspace.py taptraj/planners/tapmodel.py "
                           "taptraj/planners/polygon.py taptraj/planners/polygon_chain.py",
-                          ["tests/test_planning.py", "tests/test_polygon_chain.py", "tests/test_planners_records.py"]),
+                          ["tests/test_planning.py", "tests/test_polygon_chain.py", "tests/test_planners_records.py",
+                           "tests/test_planners_bounds.py"]),
     "diagnosis-fit": ("taptraj/diagnosis/diagnose.py taptraj/diagnosis/result.py taptraj/diagnosis/fit.py "
                       "taptraj/diagnosis/gap.py "
                       "taptraj/diagnosis/measure.py taptraj/diagnosis/statistics.py taptraj/diagnosis/synth.py",

@@ -109,3 +109,32 @@ def test_a_fit_from_given_parameters_starts_from_their_model(analytic_setup):
     assert f.cost == pytest.approx(sum(float(x @ x) for x in r), rel=1e-9)
     r_nominal = residuals(analytic_setup, analytic_setup.nominal, [np.asarray(p, float) for p in nominal.phis], False)
     assert abs(f.cost - sum(float(x @ x) for x in r_nominal)) > 1e-3 * f.cost  # the effect shows at psi0
+
+
+def test_a_nominal_fit_with_the_impact_prior_keeps_it_in_its_residuals(analytic_setup):
+    """With the impact prior on, the fitted residuals are the poses' and the prior's, as
+    :func:`residuals` evaluates them again at the fitted nuisance (every accepted step included
+    the prior)."""
+    f = fit(analytic_setup, prior=True)
+    again = residuals(analytic_setup, f.model, f.phis, True)
+    without = residuals(analytic_setup, f.model, f.phis, False)
+    for rec, r, a, w in zip(analytic_setup.recs, f.r, again, without):
+        assert len(r) == len(a) > len(w) >= 3 * len(rec.tau)
+        assert r == pytest.approx(a, abs=1e-6)  # whitened: in noise sigmas (slides batched otherwise)
+
+
+def test_an_impact_effect_changes_only_the_impact_prior(analytic_setup):
+    """An impact effect (the striker's restitution) leaves every slide as it is: its Jacobian is
+    zero in the pose rows; without the impact prior it offers no decrease at all, with it the
+    prior rows of the tapped trials move."""
+    names = ("impact_restitution",)
+    off = fit(analytic_setup)
+    s_off = score(analytic_setup, off, names)
+    assert s_off.decrease == pytest.approx(0.0, abs=1e-12)
+    for rec, b in zip(analytic_setup.recs, s_off.B):
+        assert np.all(b == 0.0)
+    on = fit(analytic_setup, prior=True)
+    s_on = score(analytic_setup, on, names)
+    for rec, b in zip(analytic_setup.recs, s_on.B):
+        n = 3 * len(rec.tau)
+        assert np.all(b[:n] == 0.0) and np.any(b[n:] != 0.0)
