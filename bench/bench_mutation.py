@@ -45,7 +45,8 @@ PACKAGES: dict[str, tuple[str, list[str]]] = {
     "verify": ("taptraj/verify.py", ["tests/test_verify.py", "tests/test_planning.py", "tests/test_timed_slide.py"]),
     "diagnosis": ("taptraj/diagnosis/*", ["tests/test_diagnosis.py", "tests/test_synth.py", "tests/test_model_file.py",
                                           "tests/test_paths.py", "tests/test_diagnosis_measures.py"]),
-    "experiments": ("taptraj/experiments/*", ["tests/test_experiments.py", "tests/test_independent_experiments.py"]),
+    "experiments": ("taptraj/experiments/*", ["tests/test_experiments.py", "tests/test_independent_experiments.py",
+                                              "tests/test_experiments_trials.py"]),
     "inverse": ("taptraj/inverse/*", ["tests/test_inverse.py", "tests/test_polygon_reach.py", "tests/test_cones.py"]),
     # the parts a loaded machine can afford (each package's own tests take minutes of CPU before the first
     # mutant): the experiment folder's reader and the model file (diagnosis), and the world's plant

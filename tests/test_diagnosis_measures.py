@@ -138,3 +138,35 @@ def test_an_impact_effect_changes_only_the_impact_prior(analytic_setup):
     for rec, b in zip(analytic_setup.recs, s_on.B):
         n = 3 * len(rec.tau)
         assert np.all(b[:n] == 0.0) and np.any(b[n:] != 0.0)
+
+
+def test_a_fit_from_parameters_beyond_their_bounds_starts_at_the_bounds(analytic_setup):
+    """The catalogue's bounds hold for a start given outside them: clipped at both ends."""
+    from taptraj.model.effects import CATALOGUE
+
+    names = ("velocity_friction",)
+    lo, hi = CATALOGUE["velocity_friction"].bounds(analytic_setup.nominal)
+    nominal = fit(analytic_setup)
+    for start, end in ((hi[0] + 5.0, hi[0]), (lo[0] - 5.0, lo[0])):
+        f = fit(analytic_setup, names, psi0=[start], phis0=nominal.phis, max_iterations=0)
+        assert f.psi == pytest.approx([end])
+
+
+def test_an_untapped_trial_is_recorded_from_its_slide_start():
+    """An untapped trial (slide_start 0.05 s, 100 Hz): the fit sees the samples from the first at
+    or after the start, times from there, and starts from that sample's pose."""
+    from pathlib import Path
+
+    from taptraj.diagnosis.experiment import Trial
+
+    t = np.arange(0.0, 0.3, 0.01)
+    x = np.where(t < 0.05, 0.0, np.minimum(0.4 * (t - 0.05) - 1.47 * (t - 0.05) ** 2, 0.4**2 / (4 * 1.47)))
+    pose = np.column_stack([x + 0.1, np.full_like(t, -0.02), np.full_like(t, 0.3)])
+    start = 0.055  # between samples: the first one used is at 0.06 s
+    tr = Trial("u", Path("u.csv"), t, pose, None, start)
+    rho = 0.035
+    rec = record(measure(tr, rho, sigma=np.array([1e-4, 1e-4, 1e-3])), rho)
+    first = 6
+    assert rec.tau == pytest.approx(t[first:] - start) and rec.tau[0] > 0
+    assert rec.poses == pytest.approx(pose[first:]) and rec.pose0 == pytest.approx(pose[first])
+    assert rec.guess[4:7] == pytest.approx(pose[first]) and not rec.tapped and rec.n_phi == 7

@@ -1,0 +1,38 @@
+"""A closed-loop trial that could not start: the policy of a variant refused the problem."""
+
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import taptraj
+from taptraj.experiments.closed_loop import StopReason, unplanned_trial
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_an_unplanned_trial_stays_at_its_start():
+    """No taps: it ends where it started, and its error is the start's: 10 mm and 10 deg from the
+    paper's goal (problems/paper_positioning.yaml), outside the tolerance."""
+    problem = taptraj.load_problem(ROOT / "problems" / "paper_positioning.yaml")
+    t = unplanned_trial(problem, "robust_nlp", 4, "the planner needs an axisymmetric object")
+    assert t.stop is StopReason.INFEASIBLE and t.label == "robust_nlp" and t.index == 4
+    assert t.message == "the planner needs an axisymmetric object" and t.n_taps == 0
+    assert not t.success and not t.observed_success and t.expected_taps is None
+    start, goal = np.asarray(problem.start, float), np.asarray(problem.goal, float)
+    assert t.final_pose == pytest.approx(start) and t.final_observed == pytest.approx(start)
+    assert t.goal.dtype == float and t.goal == pytest.approx(goal)
+    assert t.error.position == pytest.approx(float(np.hypot(*(goal - start)[:2])), rel=1e-12)
+    assert abs(t.error.heading) == pytest.approx(abs(goal[2] - start[2]), rel=1e-12)
+    t.final_pose[0] += 1.0  # its poses are its own
+    assert problem.start[0] == pytest.approx(start[0])
+
+
+def test_an_unplanned_trial_at_the_goal_succeeds():
+    """A start already within the tolerance of the goal needs no tap: the trial is a success."""
+    problem = taptraj.load_problem(ROOT / "problems" / "paper_positioning.yaml")
+    near = problem.goal + np.array([0.3 * problem.tolerance.position, 0.0, 0.0])
+    at_goal = replace(problem, start=near)
+    t = unplanned_trial(at_goal, "exact", 0, "")
+    assert t.success and t.error.position == pytest.approx(0.3 * problem.tolerance.position)
