@@ -36,3 +36,27 @@ def test_an_unplanned_trial_at_the_goal_succeeds():
     at_goal = replace(problem, start=near)
     t = unplanned_trial(at_goal, "exact", 0, "")
     assert t.success and t.error.position == pytest.approx(0.3 * problem.tolerance.position)
+
+
+def test_a_trial_as_json_holds_where_each_tap_left_the_object():
+    """A trial's JSON (``tap_records``): ``true_pose`` the pose before each tap (the world's; the start for the
+    first, the previous tap's rest pose after), the execution's own rest pose after it, in a
+    noisy world where the observed poses differ from the true ones."""
+    from taptraj.experiments.camera import Camera, CameraSpec
+    from taptraj.experiments.closed_loop import run_trial
+    from taptraj.experiments.plant import Plant, PlantSpec
+
+    problem = taptraj.load_problem(ROOT / "problems" / "paper_positioning.yaml")
+    plant = Plant(problem.slider, problem.device, PlantSpec())
+    camera = Camera(CameraSpec())
+    t = run_trial(problem, taptraj.policy(problem, "exact"), plant, camera, np.random.default_rng(2), budget=4)
+    d = t.to_dict()
+    assert t.n_taps >= 1 and d["taps"] == t.n_taps == len(d["tap_records"])
+    before = np.asarray(problem.start, float)
+    for tap, js in zip(t.taps, d["tap_records"]):
+        assert js["true_pose"] == pytest.approx(before.tolist(), abs=1e-12)
+        assert js["execution"]["final_pose"] == pytest.approx(tap.execution.final_pose.tolist(), abs=1e-12)
+        assert js["observed_pose"] == pytest.approx(tap.observed_pose.tolist(), abs=1e-12)
+        before = tap.execution.final_pose
+    assert d["final_pose"] == pytest.approx(before.tolist(), abs=1e-12)
+    assert any(np.max(np.abs(tap.observed_pose - tap.true_pose)) > 1e-6 for tap in t.taps)  # the camera's noise
