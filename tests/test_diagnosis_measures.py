@@ -165,8 +165,25 @@ def test_an_untapped_trial_is_recorded_from_its_slide_start():
     start = 0.055  # between samples: the first one used is at 0.06 s
     tr = Trial("u", Path("u.csv"), t, pose, None, start)
     rho = 0.035
-    rec = record(measure(tr, rho, sigma=np.array([1e-4, 1e-4, 1e-3])), rho)
+    sigma = np.array([1e-4, 1e-4, 1e-3])
+    m = measure(tr, rho, sigma=sigma)
+    assert m.start == start and m.sigma == pytest.approx(sigma) and m.moved
+    assert len(m.profile_t) == len(m.profile_speed) == len(m.profile_omega) > 0
+    rec = record(m, rho)
     first = 6
     assert rec.tau == pytest.approx(t[first:] - start) and rec.tau[0] > 0
     assert rec.poses == pytest.approx(pose[first:]) and rec.pose0 == pytest.approx(pose[first])
     assert rec.guess[4:7] == pytest.approx(pose[first]) and not rec.tapped and rec.n_phi == 7
+
+
+def test_the_noise_scale_of_white_noise_is_its_sigma():
+    """Second differences of white noise of sd s have sd sqrt(6) s; their median absolute deviation
+    times 1.4826 estimates that: 20000 samples of sd 1e-4 give 1e-4 within 3 %, and a parabola
+    (constant second difference: a uniform deceleration) adds nothing."""
+    from taptraj.diagnosis.measure import noise_scale
+
+    rng = np.random.default_rng(5)
+    t = np.arange(20000) / 500.0
+    q = 0.4 * t - 1.47 * t**2 + rng.normal(0.0, 1e-4, len(t))
+    assert noise_scale(q) == pytest.approx(1e-4, rel=0.03)
+    assert noise_scale(q[:3]) == 0.0
