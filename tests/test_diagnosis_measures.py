@@ -187,3 +187,22 @@ def test_the_noise_scale_of_white_noise_is_its_sigma():
     q = 0.4 * t - 1.47 * t**2 + rng.normal(0.0, 1e-4, len(t))
     assert noise_scale(q) == pytest.approx(1e-4, rel=0.03)
     assert noise_scale(q[:3]) == 0.0
+
+
+def test_the_end_to_end_error_of_a_central_tap_by_hand(analytic_setup):
+    """The analytic trials' tap strikes the disk's rim head-on through its centre at 0.3 m/s: by
+    momentum and restitution the disk leaves at (1 + e) m_s v_s / (m_s + M) = 0.15 m/s without
+    spin, and slides v^2 / (2 mu g) along +x. The end-to-end error is that rest pose minus the
+    measured one, in the path frame (along +x here; rotation times rho)."""
+    from taptraj.diagnosis.gap import end_to_end
+
+    from cases import G
+
+    v = (1 + 0.5) * 0.1 * 0.3 / (0.1 + 0.2)
+    d = v**2 / (2 * 0.3 * G)
+    recs, rho = analytic_setup.recs, analytic_setup.rho
+    e = np.array([[1.0, 0.0]] * len(recs))
+    err = end_to_end(analytic_setup.nominal, recs, e, rho)
+    for rec, row in zip(recs, err):
+        measured = rec.m.final_pose
+        assert row == pytest.approx([d - measured[0], -measured[1], -rho * measured[2]], abs=2e-6)
