@@ -2,6 +2,7 @@
 scatter, the score of an effect whose slides fail, the start of a fit from given parameters."""
 
 import math
+from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
@@ -17,6 +18,8 @@ from taptraj.model.effects import Model
 from taptraj.model.impact import Striker
 
 from test_diagnosis_fit import _translation_trial
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def _recs(*displacements):
@@ -155,8 +158,6 @@ def test_a_fit_from_parameters_beyond_their_bounds_starts_at_the_bounds(analytic
 def test_an_untapped_trial_is_recorded_from_its_slide_start():
     """An untapped trial (slide_start 0.05 s, 100 Hz): the fit sees the samples from the first at
     or after the start, times from there, and starts from that sample's pose."""
-    from pathlib import Path
-
     from taptraj.diagnosis.experiment import Trial
 
     t = np.arange(0.0, 0.3, 0.01)
@@ -206,3 +207,32 @@ def test_the_end_to_end_error_of_a_central_tap_by_hand(analytic_setup):
     for rec, row in zip(recs, err):
         measured = rec.m.final_pose
         assert row == pytest.approx([d - measured[0], -measured[1], -rho * measured[2]], abs=2e-6)
+
+
+def test_the_null_p_value_loses_the_fitted_degrees_of_freedom():
+    """P(scale chi2(dof - k) >= value) against scipy's chi-square survival function (an independent
+    evaluation): fitting k parameters away leaves dof - k, never fewer than 0.5."""
+    from scipy.stats import chi2
+
+    from taptraj.diagnosis.statistics import Null
+
+    n = Null(scale=2.0, dof=10.0, replicates=100)
+    assert n.p_value(24.0) == pytest.approx(chi2.sf(12.0, 10.0), rel=1e-10)
+    assert n.p_value(24.0, less_dof=3.0) == pytest.approx(chi2.sf(12.0, 7.0), rel=1e-10)
+    assert n.p_value(3.0, less_dof=20.0) == pytest.approx(chi2.sf(1.5, 0.5), rel=1e-10)
+
+
+def test_synth_writes_into_an_empty_folder_that_exists(tmp_path):
+    """A folder made beforehand (empty) is the experiment's folder: six trials (the fewest a
+    diagnosis takes), their files in it."""
+    import yaml
+
+    from taptraj.diagnosis.experiment import load_experiment
+    from taptraj.diagnosis.synth import SynthSettings, synthesize
+
+    blocks = yaml.safe_load((ROOT / "problems" / "disk_tap.yaml").read_text())
+    out = tmp_path / "made"
+    out.mkdir()
+    synthesize(out, blocks, [], SynthSettings(trials=6), seed=3)
+    exp = load_experiment(out)
+    assert len(exp.trials) == 6 and all(tr.file.parent == out for tr in exp.trials)
