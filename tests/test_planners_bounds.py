@@ -24,3 +24,19 @@ def test_one_tap_reaches_a_goal_inside_its_cone_and_refuses_one_outside(tmp_path
     else:
         assert plan.status is PlanStatus.INFEASIBLE and not plan.taps
         assert "outside the reachable cone, so at least two taps; max_taps is 1" in plan.message
+
+
+@pytest.mark.parametrize("turns, says", [(3.0, "the goal needs"), (0.5, "within the device's speed range")])
+def test_no_two_tap_plan_says_which_bound_the_goal_breaks(turns, says):
+    """10 mm away, the goal turns ``turns`` times what two of the longest taps turn at the cone's
+    edge (its half-width times the tap's length, twice): beyond it the refusal names the rotation,
+    within it the speed range."""
+    from taptraj.inverse.cone import reachable_cone
+
+    problem = taptraj.load_problem(ROOT / "problems" / "paper_positioning.yaml")
+    policy = taptraj.policy(problem, "exact")
+    fan, _ = policy.model.fan(problem.start, 0.0)
+    k = reachable_cone(problem.slider, problem.device).half_width
+    alpha = turns * 2 * k * fan.longest
+    message = policy.why_no_subgoal(fan, (0.01, alpha))
+    assert message.startswith("no two-tap plan") and says in message
