@@ -60,3 +60,15 @@ def test_a_trial_as_json_holds_where_each_tap_left_the_object():
         before = tap.execution.final_pose
     assert d["final_pose"] == pytest.approx(before.tolist(), abs=1e-12)
     assert any(np.max(np.abs(tap.observed_pose - tap.true_pose)) > 1e-6 for tap in t.taps)  # the camera's noise
+
+
+def test_the_precision_study_summarises_errors_by_hand():
+    """Median, mean, 90th percentile (linear between order statistics) and maximum of five errors;
+    none: every entry NaN."""
+    import math
+
+    from taptraj.experiments.precision import _stats
+
+    s = _stats(np.array([4.0, 1.0, 10.0, 3.0, 2.0]))
+    assert s == {"median": 3.0, "mean": 4.0, "p90": pytest.approx(4.0 + 0.6 * (10.0 - 4.0)), "max": 10.0}
+    assert all(math.isnan(v) for v in _stats(np.array([])).values())
