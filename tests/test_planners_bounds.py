@@ -40,3 +40,20 @@ def test_no_two_tap_plan_says_which_bound_the_goal_breaks(turns, says):
     alpha = turns * 2 * k * fan.longest
     message = policy.why_no_subgoal(fan, (0.01, alpha))
     assert message.startswith("no two-tap plan") and says in message
+
+
+def test_the_chain_measures_poses_in_x_y_and_rho_theta():
+    """The multitap chain's distance between poses: sqrt(dx^2 + dy^2 + (rho dtheta)^2), the heading
+    difference wrapped (a full turn is no turn), or the position's alone; by hand."""
+    import math
+
+    import numpy as np
+
+    from taptraj.planners.polygon_chain import PolygonChain
+
+    chain = PolygonChain.__new__(PolygonChain)  # the metric needs only the gyration radius
+    chain.rho = 0.02
+    a = np.array([[0.03, -0.04, 0.0], [-0.03, 0.04, 2 * math.pi + 0.1], [0.0, 0.0, -0.3]])
+    got = chain._distance(a, (0.0, 0.0, 0.0))
+    assert got == pytest.approx([0.05, math.hypot(0.05, 0.02 * 0.1), 0.02 * 0.3], rel=1e-12)
+    assert chain._distance(a, (0.0, 0.0, 0.0), position=True) == pytest.approx([0.05, 0.05, 0.0], abs=1e-15)
