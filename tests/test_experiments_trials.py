@@ -72,3 +72,30 @@ def test_the_precision_study_summarises_errors_by_hand():
     s = _stats(np.array([4.0, 1.0, 10.0, 3.0, 2.0]))
     assert s == {"median": 3.0, "mean": 4.0, "p90": pytest.approx(4.0 + 0.6 * (10.0 - 4.0)), "max": 10.0}
     assert all(math.isnan(v) for v in _stats(np.array([])).values())
+
+
+def test_the_precision_study_tests_the_conjecture_on_its_trials(tmp_path, monkeypatch, capsys):
+    """`experiment precision` on the rounded device (one trial of the exact planner, the paper's
+    row): results.json's conjecture agrees with itself (one trial: ``better`` is whether its final
+    errors lie below the device's median errors, ``ratio`` their quotients) and the report shows it."""
+    import json
+
+    import taptraj.experiments.precision as precision
+    from taptraj.cli import main
+
+    every = precision.planner_variants
+    monkeypatch.setattr(precision, "planner_variants",
+                        lambda setup: ([v for v in every(setup)[0] if v.label == "exact"], {}))
+    out = tmp_path / "prec"
+    code = main(["experiment", "precision", str(ROOT / "problems" / "precision_positioning.yaml"), "--trials", "1",
+                 "--out", str(out)])
+    assert code == 0, capsys.readouterr().err
+    res = json.loads((out / "results.json").read_text())
+    c = res["conjecture"]["exact"]
+    dev_p, dev_h = c["device_position"]["median"], c["device_heading"]["median"]
+    obj_p, obj_h = c["object_position"]["median"], c["object_heading"]["median"]
+    assert c["object_position"]["max"] == obj_p == c["object_position"]["mean"]  # one trial
+    assert c["better"] == float(obj_p < dev_p and obj_h < dev_h)
+    assert c["ratio"] == pytest.approx({"position": obj_p / dev_p, "heading": obj_h / dev_h})
+    assert c["device_position"]["max"] >= c["device_position"]["p90"] >= dev_p > 0
+    assert (out / "conjecture.png").stat().st_size > 0 and "onjecture" in (out / "report.md").read_text()
