@@ -535,3 +535,25 @@ def test_a_solution_whose_command_cannot_be_recovered_fails(planner, paper, monk
     assert sol.status is NlpStatus.FAILED and not sol.solved
     assert "2-tap solution cannot be commanded: no tap gives that twist" in sol.message
     assert sol.taps == () and sol.goal_error is None and math.isnan(sol.objective)
+
+
+def test_a_plan_moved_rigidly_keeps_its_physics_and_misses_only_the_goal(paper, robust):
+    """A uniform table's physics does not change under a rigid motion of the plane: the robust
+    plan moved onto another start (1 mm, -0.5 mm, 3 deg off) satisfies every collocation, chain,
+    cone, speed and margin row as the plan does from its own start, and only the goal rows move."""
+    planner, plan = robust
+    nlp = planner.nlp(plan.n_taps)
+    g = ca.Function("g", [nlp._x, nlp._p], [nlp._nlp["g"]])
+    start = plan.values.start + np.array([1e-3, -5e-4, math.radians(3)])
+    moved = nlp.moved(plan.warm, plan.values.start, start)
+    before = np.array(g(plan.warm.x, nlp.parameter_vector(plan.values))).ravel()
+    after = np.array(g(moved.x, nlp.parameter_vector(plan.values.replace(start=start)))).ravel()
+    goal = [r for (k, name), rows in nlp._groups.items() if k is None and name.startswith("goal") for r in rows]
+    rest = np.setdiff1d(np.arange(len(before)), goal)
+    assert np.max(np.abs(after[rest] - before[rest])) < 1e-9 * max(1.0, np.max(np.abs(before[rest])))
+    assert np.max(np.abs(after[goal] - before[goal])) > 0.1  # (the goal is missed by about the motion)
+    # the moved first tap, fired through the forward model from the new start, rests where the moved plan says
+    sol = nlp.solve(plan.values.replace(start=start), moved)
+    assert sol.solved, sol.message
+    shot = simulate_command(paper.slider, paper.device, sol.taps[0].command, start).final_pose
+    assert np.allclose(shot, sol.taps[0].rest_pose, atol=1e-6)

@@ -36,6 +36,10 @@ from taptraj.nlp.transcription import TapSequenceNLP, WarmStart, cone_half_width
 from taptraj.nlp.warmstart import split_guess
 
 
+#: a robust resume's first try (the adaptive barrier from the moved plan) stops here and the
+#: monotone barrier takes over: on the paper task's closed loop the first try solved in a median 28
+#: iterations, and the tries that failed ran to the cap without converging
+RESUME_ITERATIONS = 100
 #: transcriptions one planner keeps (a closed loop on an N-tap plan uses N of them, N, N - 1, ..., 1)
 KEPT_NLPS = 8
 
@@ -169,8 +173,14 @@ class NlpPlanner:
 
     def resume(self, values: ParameterValues, previous: NlpSolution, k: int = 1) -> NlpSolution:
         """The taps of ``previous`` after its first ``k``, re-solved for ``values`` (the measured
-        start), warm from ``previous`` shifted by k taps with its multipliers (a robust planner
-        first checks the bound, as :meth:`solve` does)."""
+        start), warm from ``previous`` shifted by k taps with its multipliers. A robust planner
+        first checks the bound, as :meth:`solve` does; then IPOPT starts from the shifted plan
+        moved rigidly onto the measured start (:meth:`~taptraj.nlp.transcription.TapSequenceNLP.moved`:
+        every constraint but the goal holds there) with the adaptive barrier, at most
+        :data:`RESUME_ITERATIONS`; if that does not solve, once more from the shifted plan as it
+        is with the monotone barrier (a last tap: from the single tap re-aimed at the goal,
+        :func:`~taptraj.nlp.warmstart.split_guess`); the answer's iterations and times are both
+        tries'."""
         if not previous.solved or previous.n_taps <= k:
             raise ValueError(f"cannot resume a {previous.n_taps}-tap {previous.status.value} solution after {k} tap(s)")
         refuted = self.refuted(previous.n_taps - k, values)
@@ -178,7 +188,24 @@ class NlpPlanner:
             return refuted
         edges = None if previous.warm.edges is None else tuple(previous.warm.edges[k:])
         nlp = self.nlp(previous.n_taps - k, edges)
-        return nlp.solve(values, nlp.shifted(previous.warm, k))
+        warm = nlp.shifted(previous.warm, k)
+        if not self.robust:
+            return nlp.solve(values, warm)
+        # the rest of the plan moved rigidly onto the measured start (only the goal is off), IPOPT's
+        # adaptive barrier from it; stopped or refuted there, the plan as it was (its first slide
+        # off the measured start) with the monotone barrier, or a last tap re-aimed at the goal
+        moved = nlp.moved(warm, previous.taps[k].pose0, values.start)
+        first = nlp.solve(values, replace(moved, shifted=False), max_iter=min(RESUME_ITERATIONS, self.max_iter))
+        if first.solved or first.solver != "ipopt":
+            return first
+        if nlp.n_taps == 1:
+            warm = split_guess(replace(self.problem, start=values.start, goal=values.goal), 1, self.mesh)
+        again = nlp.solve(values, warm)
+        spent = dict(iterations=first.iterations + again.iterations,
+                     ipopt_cpu_time_s=first.ipopt_cpu_time_s + again.ipopt_cpu_time_s,
+                     solve_time_s=first.solve_time_s + again.solve_time_s)
+        return replace(again, message=f"{again.message} (after the adaptive barrier's {first.ipopt_status} in "
+                                      f"{first.iterations} iterations)", **spent)
 
     def replan(self, pose, previous: NlpSolution, values: ParameterValues | None = None) -> NlpSolution:
         """Closed loop: the taps after ``previous``'s first, re-solved from the measured ``pose``."""

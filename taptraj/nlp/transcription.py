@@ -489,6 +489,36 @@ class TapSequenceNLP:
         return WarmStart([dict(t) for t in warm.taps[k:]], None if warm.edges is None else tuple(warm.edges[k:]),
                          x=x, lam_g=lam_g, lam_x=np.zeros(len(x)), owner=self, shifted=True)
 
+    def moved(self, warm: WarmStart, pose_from, pose_to) -> WarmStart:
+        """``warm`` (this NLP's own or shifted start) carried by the rigid motion of the plane that
+        takes the pose ``pose_from`` (where its first tap starts) to ``pose_to`` (3,; world frame):
+        every rest pose moved, the impulses, slide displacements and twist directions turned with
+        it (a disk's contact angle too; a polygon's edge fraction is in the body). On a uniform
+        table the physics does not change under a rigid motion, so the moved plan's collocation,
+        cones, speeds and margins hold exactly from the measured start and only the goal is
+        missed, by the motion; the multipliers are kept. A closed loop's re-solve starts from it
+        instead of a plan whose first slide starts off the measured pose."""
+        if warm.x is None or warm.owner is not self:
+            raise ValueError("moved() takes this NLP's own or shifted warm start")
+        a, b = np.asarray(pose_from, float), np.asarray(pose_to, float)
+        dth = float(b[2] - a[2])
+        R = rotation(dth)
+        per, n_z = self._slices()
+        x = np.asarray(warm.x, float).copy()
+        for k in range(self.n_taps):
+            t = x[k * per:(k + 1) * per]  # (a view: edited in place)
+            if self.disk:
+                t[0] += dth
+            t[1:3] = R @ t[1:3]
+            Z = t[4:4 + n_z].reshape((6, -1), order="F")
+            Z[0:2], Z[3:5] = R @ Z[0:2], R @ Z[3:5]
+            t[4:4 + n_z] = Z.ravel(order="F")
+            q = t[4 + n_z:]
+            q[:2] = b[:2] + R @ (q[:2] - a[:2])
+            q[2] += dth
+        taps = [self._raw(x, k) for k in range(self.n_taps)]
+        return WarmStart(taps, warm.edges, x=x, lam_g=warm.lam_g, lam_x=warm.lam_x, owner=self, shifted=warm.shifted)
+
     def initial_vector(self, warm: WarmStart) -> np.ndarray:
         """The primal start ``x0`` for opti.x from a warm start's per-tap values."""
         if warm.x is not None and warm.owner is self:
