@@ -5,6 +5,8 @@ Run:  python bench/bench_robustness.py [--draws 200] [--task paper|long|both]
       [--planners exact,conservative,multitap,nlp,robust_nlp] [--seed 1] [--json rows.json]
       [--confidence C]   (the planners' margins at C sigma; the draws keep the error model's sigmas)
       python bench/bench_robustness.py --merge rows_a.json rows_b.json     (print one table)
+      [--failures]   (also list every failed shifted re-solve: its tap count, IPOPT's status and
+                      iterations, and whether the policy's fresh start of the same count solved)
 
 Tasks: the shipped problems/paper_positioning.yaml (10 mm and 10 deg to 1 mm and 1 deg) and
 problems/long_positioning.yaml (40 mm, 10 mm sideways and 60 deg), each with its own error model
@@ -182,10 +184,19 @@ def run(task: str, kind: str, draws: int, seed: int, confidence: float | None = 
             counts.append(n)
         bar.set_postfix_str(f"rest feasible {feasible / (i + 1) * 100:.1f} %, reached {reached / (i + 1) * 100:.1f} %")
     bar.close()
-    shifted = [s for s in getattr(pol, "solves", ())[solves0:] if s["start"] == "shifted"]
+    solves = list(getattr(pol, "solves", ())[solves0:])
+    shifted = [s for s in solves if s.start == "shifted"]
+    # each failed shifted re-solve, and whether the policy's fresh start of the same count then solved
+    failed = []
+    for i, s in enumerate(solves):
+        if s.start == "shifted" and s.status != "solved":
+            after = next((t for t in solves[i + 1:] if t.tap == s.tap and t.n_taps == s.n_taps), None)
+            failed.append(dict(n_taps=s.n_taps, ipopt_status=s.ipopt_status, iterations=s.iterations,
+                               fresh_same_count=None if after is None else after.status))
     return row | dict(feasible=feasible / draws, reached=reached / draws,
                       within=sum(c <= len(nominal.taps) for c in counts) / draws,
-                      shifted=len(shifted), shifted_failed=sum(s["status"] != "solved" for s in shifted),
+                      shifted=len(shifted), shifted_failed=sum(s.status != "solved" for s in shifted),
+                      shifted_failures=failed,
                       mean=statistics.mean(counts) if counts else math.nan,
                       sd=statistics.pstdev(counts) if counts else math.nan,
                       step=statistics.median(step_times) if step_times else math.nan,
@@ -215,6 +226,17 @@ def table(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
+def failures(rows: list[dict]) -> str:
+    """Every failed shifted re-solve of the rows, one line each."""
+    lines = ["", "Failed shifted re-solves (remaining taps, IPOPT's status, iterations; then the policy's fresh "
+             "start of the same count)", ""]
+    for r in rows:
+        for f in r.get("shifted_failures", ()):
+            lines.append(f"{r['task']} {label(r)}: {f['n_taps']} taps, {f['ipopt_status']}, {f['iterations']} "
+                         f"iterations; fresh start of {f['n_taps']}: {f['fresh_same_count'] or 'not tried'}")
+    return "\n".join(lines)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--draws", type=int, default=200)
@@ -224,10 +246,14 @@ def main() -> None:
     ap.add_argument("--confidence", type=float, help="the planners' margins at this many sigma (default: the task's)")
     ap.add_argument("--json", type=Path, help="write the rows here (JSON) as well")
     ap.add_argument("--merge", type=Path, nargs="+", help="print one table from rows written by --json")
+    ap.add_argument("--failures", action="store_true",
+                    help="list every failed shifted re-solve and whether a fresh start of the same tap count solved")
     args = ap.parse_args()
     if args.merge:
         rows = [r for path in args.merge for r in json.loads(path.read_text())]
         print(table(rows))
+        if args.failures:
+            print(failures(rows))
         return
     kinds = [k.strip() for k in args.planners.split(",") if k.strip()]
     unknown = sorted(set(kinds) - set(KINDS))
@@ -243,6 +269,8 @@ def main() -> None:
                 args.json.write_text(json.dumps(rows, indent=1))
     print(f"\nRobustness ({args.draws} draws per row, seed {args.seed}; errors from each task's error model)\n")
     print(table(rows))
+    if args.failures:
+        print(failures(rows))
 
 
 if __name__ == "__main__":
