@@ -15,8 +15,8 @@ Receding horizon. :meth:`NlpPolicy.step` answers "which tap now?" from any pose:
    solution in effect (after the goal was reached), a pose at the start of the policy's first
    solution takes that solution's first tap (as after :meth:`reset`: the same problem);
 3. otherwise, if the solution in effect has taps left, they are re-solved from the pose,
-   warm-started from it shifted by the taps taken, multipliers included
-   (:meth:`~taptraj.nlp.planner.NlpPlanner.resume`);
+   warm-started from it shifted by the taps taken, multipliers included (robust: moved onto
+   the pose first, then the tries of :meth:`~taptraj.nlp.planner.NlpPlanner.resume`);
 4. otherwise, or if that fails, a fresh solve: N from a lower bound (the taps the distance and
    the rotation need, :meth:`~taptraj.planners.base.FeedbackPolicy.minimum_taps`, and no fewer
    than the failed re-solve had) up to ``max_taps`` (after a failed re-solve, at most two more
