@@ -375,6 +375,28 @@ def test_newtons_re_solve_is_the_kkt_point_ipopt_finds(planner, paper):
     assert again.solved and again.solver == "newton"
 
 
+def test_re_solves_from_one_point_reuse_its_kkt_factors(planner, paper):
+    """Two re-solves from the same warm start: the second takes its first step on the factors the
+    first made at that point (memoised on the warm start) and reaches the KKT point a fresh
+    factorisation reaches."""
+    base = planner.plan()
+    nlp = planner.nlp(2)
+    warm = nlp.solve(paper.values(start=paper.start + [1e-4, 0.0, 0.0]), base.warm).warm
+    kkt = nlp._kkt()
+    pvec = nlp.parameter_vector(paper.values(start=paper.start + [2e-4, -3e-4, 0.003]))
+    lbg, ubg = (np.array(b).ravel() for b in nlp._bounds(pvec))
+    assert not warm.factors
+    first = kkt.solve(warm.x, warm.lam_g, nlp.parameter_vector(paper.values()), lbg, ubg, factors=warm.factors)
+    assert first is not None and len(warm.factors) == 1
+    fresh = kkt.solve(warm.x, warm.lam_g, pvec, lbg, ubg)
+    memo = kkt.solve(warm.x, warm.lam_g, pvec, lbg, ubg, factors=warm.factors)
+    assert fresh is not None and memo is not None
+    assert memo.factorisations < fresh.factorisations
+    assert np.allclose(memo.x, fresh.x, atol=1e-9) and np.allclose(memo.lam_g, fresh.lam_g, atol=1e-7)
+    again = nlp.solve(paper.values(start=paper.start + [2e-4, -3e-4, 0.003]), warm)
+    assert again.solver == "newton" and np.allclose(again.warm.x, fresh.x, atol=1e-9)
+
+
 def test_newton_hands_a_changed_active_set_to_ipopt(planner, paper):
     """A goal moved so far that other constraints bind: Newton cannot certify a KKT point, IPOPT
     answers (and an infeasible move stays infeasible)."""

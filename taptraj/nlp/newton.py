@@ -50,7 +50,8 @@ ACTIVE_SET_CHANGES = 3
 @dataclass(frozen=True)
 class NewtonResult:
     """A KKT point: primal ``x``, multipliers ``lam_g``, objective ``f``, ``g`` (constraint values),
-    ``steps`` (Newton steps over all active sets) and ``active`` (the rows at a bound)."""
+    ``steps`` (Newton steps over all active sets), ``active`` (the rows at a bound) and
+    ``factorisations`` (KKT matrices evaluated and factored on the way)."""
 
     x: np.ndarray
     lam_g: np.ndarray
@@ -58,6 +59,7 @@ class NewtonResult:
     g: np.ndarray
     steps: int
     active: np.ndarray
+    factorisations: int = 0
 
 
 class KktNewton:
@@ -94,9 +96,16 @@ class KktNewton:
         self._residual = ca.Function("kkt_residual", [x, p, lam], [f, g, grad_f + J.T @ lam])
 
     # ------------------------------------------------------------------ solving
-    def solve(self, x0, lam0, p, lbg, ubg) -> NewtonResult | None:
+    def solve(self, x0, lam0, p, lbg, ubg, factors: dict | None = None) -> NewtonResult | None:
         """The KKT point near ``(x0, lam0)`` for parameters ``p`` and bounds ``lbg``, ``ubg``, or
-        None if Newton does not reach one that passes the checks (see the module docstring)."""
+        None if Newton does not reach one that passes the checks (see the module docstring).
+
+        ``factors``: a memo of the KKT matrix's factors at ``(x0, lam0)`` per active set, for a
+        caller that re-solves from the same point again (a solution's own warm start, for other
+        parameters): the first re-solve fills it, the later ones take their first step on those
+        factors (a chord step: the matrix at the same point for the first re-solve's parameters,
+        within the parameters' change of this one's) instead of evaluating and factoring the matrix
+        again; the next steps refresh it by the usual rule (:data:`CONTRACTION`)."""
         x, lam = np.array(x0, float), np.array(lam0, float)
         p = np.asarray(p, float)
         lbg, ubg = np.asarray(lbg, float), np.asarray(ubg, float)
@@ -107,12 +116,13 @@ class KktNewton:
         lower = (g - lbg) <= (ubg - g)  # the nearer bound of each row
         slack = np.where(lower, g - lbg, ubg - g)
         active = equality | (np.abs(lam) > np.maximum(slack, 0.0))
-        steps = 0
+        steps = factorisations = 0
         for _ in range(ACTIVE_SET_CHANGES + 1):
             target = np.where(equality | lower, lbg, ubg)
             target = np.where(active, target, 0.0)
             lam = np.where(active, lam, 0.0)
-            lu, last = None, math.inf
+            key = active.tobytes() if factors is not None and steps == 0 else None  # (still at (x0, lam0))
+            lu, last = (None, math.inf) if key is None else (factors.get(key), math.inf)
             for _ in range(MAX_STEPS):
                 F = np.concatenate([stat, np.where(active, g - target, 0.0)])
                 size = np.max(np.abs(F), initial=0.0)
@@ -120,8 +130,11 @@ class KktNewton:
                     break
                 if lu is None or size > CONTRACTION * last:  # (a fresh matrix when the old one stalls)
                     lu = self._factor(x, p, lam, active)
+                    factorisations += 1
                     if lu is None:
                         return self._fail("singular KKT matrix")
+                    if key is not None and steps == 0:
+                        factors[key] = lu
                 last = size
                 d = lu.solve(-F)
                 x, lam = x + d[:self.nx], np.where(active, lam + d[self.nx:], 0.0)
@@ -135,7 +148,7 @@ class KktNewton:
             over = ~active & ((g < lbg - TOLERANCE) | (g > ubg + TOLERANCE))
             wrong = active & ~equality & np.where(lower, lam > TOLERANCE, lam < -TOLERANCE)
             if not (over.any() or wrong.any()):
-                return NewtonResult(x, lam, float(f), g, steps, active)
+                return NewtonResult(x, lam, float(f), g, steps, active, factorisations)
             lower = np.where(over, g < lbg, lower)
             active = (active & ~wrong) | over
         return self._fail("the active set kept changing")

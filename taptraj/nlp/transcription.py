@@ -62,7 +62,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
@@ -130,7 +130,8 @@ class WarmStart:
     and ``q_next`` (3,); ``edges`` the struck polygon edges (None for a disk). A solution's own
     warm start (and one made by :meth:`TapSequenceNLP.shifted`) also carries the full primal
     vector ``x`` and the multipliers ``lam_g``, ``lam_x`` of the NLP ``owner`` it is for (used
-    only by that NLP).
+    only by that NLP); ``factors`` memoises the KKT matrix's factors at that point for Newton's
+    re-solves from it (:meth:`~taptraj.nlp.newton.KktNewton.solve`).
     """
 
     taps: list[dict]
@@ -140,6 +141,7 @@ class WarmStart:
     lam_x: np.ndarray | None = None
     owner: object = None
     shifted: bool = False
+    factors: dict = field(default_factory=dict, repr=False)
 
 
 class TapSequenceNLP:
@@ -527,7 +529,7 @@ class TapSequenceNLP:
         if same and self.newton and callback is None:
             t1, c1 = time.perf_counter(), time.process_time()
             kkt = self._kkt()
-            res = kkt.solve(x0, warm.lam_g, pvec, lbg, ubg)
+            res = kkt.solve(x0, warm.lam_g, pvec, lbg, ubg, factors=warm.factors)
             if res is not None:
                 self._unreported_build = 0.0
                 return self._solution(res.x, res.lam_g, np.zeros(len(res.x)), res.f, pvec, values, t0,
