@@ -99,13 +99,24 @@ EDGE_INSET = 0.02
 WARM_IPOPT = {"warm_start_init_point": "yes", "mu_init": 1e-6, "mu_strategy": "adaptive", "mu_oracle": "probing",
               "warm_start_bound_push": 1e-9, "warm_start_mult_bound_push": 1e-9,
               "warm_start_slack_bound_push": 1e-9}
-#: the robust NLP's starts from a longer solution shifted by the taps taken (closed loop), when two
-#: or more taps remain: a monotone barrier from 1e-3 (the re-solve moves off the margins'
-#: clearance: on the paper task's closed loop the adaptive 1e-6 took a median 27 and 35 iterations
-#: for 2 and 3 taps, 1 of 12 at the cap, this 26 and 30, none); from its own solution, and for the
-#: last tap (3-4 iterations against 11), the adaptive 1e-6 stays better (start moved: 5
-#: iterations against 10; goal moved: 8 of 8 solved against 6 of 8)
-SHIFTED_ROBUST_IPOPT = {**WARM_IPOPT, "mu_strategy": "monotone", "mu_init": 1e-3}
+#: the robust NLP's starts from a longer solution shifted by the taps taken (closed loop), by the
+#: taps that remain (:func:`shifted_ipopt_options`): from :data:`MONOTONE_FROM` taps on a monotone
+#: barrier from 1e-2, for two and three an adaptive one from 1e-3, for the last tap the adaptive
+#: 1e-6 of :data:`WARM_IPOPT` (3-4 iterations). Measured (IPOPT's iterations and solved draws,
+#: against the monotone barrier from 1e-3 used before for every count) on re-solves of the rest
+#: of a plan from its predicted pose missed by 0.2 mm and 0.17 deg (1-sigma), from the plan
+#: itself: the long task's 5 taps left of 7, a median of 32 and 7/8 (90, 6/8); 3 left, 41-73 and
+#: 8/8 (7 of 8 at the 200 cap, as with the monotone 1e-2); 2 left, a median of 46 and 7/8 (104,
+#: 8/8); the paper task's 3 left of 4, 28-64 and 15/16 (30-69, 14/16; the monotone 1e-2: 17-28,
+#: 16/16, but 1/8 on the long task's 3); its 2 left, 19-36 and 16/16 (32-62, 15/16); 4 and 6 left
+#: about the same; and from a chain of such re-solves (as a closed loop goes on): the long
+#: task's 3 left, 7-56 and 6/6 (12-54, 6/6), the paper task's 2 left, 27-133 and 11/11 (22-70,
+#: 11/11: no choice was best everywhere). From its own solution the adaptive 1e-6 stays better
+#: (start moved: 5 iterations against 10; goal moved: 8 of 8 solved against 6 of 8)
+SHIFTED_ROBUST_IPOPT = {**WARM_IPOPT, "mu_strategy": "monotone", "mu_init": 1e-2}
+SHIFTED_ROBUST_FEW_IPOPT = {**WARM_IPOPT, "mu_init": 1e-3}
+#: the robust NLP's shifted starts take the monotone barrier from this many taps on
+MONOTONE_FROM = 4
 #: the collocated rates' SX operations up to which the NLP is expanded to SX (a disk: 331; the
 #: square's closed-form limit surface 5.6e3, the pentagon's 960 support points 2.2e4: those not)
 EXPAND_OPS = 2000
@@ -388,8 +399,7 @@ class TapSequenceNLP:
         self._solvers: dict[tuple, ca.Function] = {}
         self._ipopt_of: dict = {}  # (each solver's IPOPT options)
         self._warm_ipopt = dict(WARM_IPOPT)
-        # (a robust one-tap NLP has no next tap's margin to move off: the adaptive barrier, as warm)
-        self._shifted_ipopt = dict(SHIFTED_ROBUST_IPOPT if self.robust and self.n_taps > 1 else WARM_IPOPT)
+        self._shifted_ipopt = shifted_ipopt_options(self.robust, self.n_taps)
         outs = {"final": self.final}
         if self.cone_slope is not None:
             outs["cone_slope"] = self.cone_slope
@@ -738,6 +748,15 @@ class _Progress(ca.Callback):
         self.fn(self.k, float(arg[names.index("f")]), viol)
         self.k += 1
         return [0]
+
+
+def shifted_ipopt_options(robust: bool, n_taps: int) -> dict:
+    """IPOPT's options for an ``n_taps`` NLP started from a longer solution shifted by the taps
+    taken (see :data:`SHIFTED_ROBUST_IPOPT`; a robust one-tap NLP has no next tap's margin to move
+    off, and the plain NLP none at all: the adaptive barrier of a warm start)."""
+    if not robust or n_taps < 2:
+        return dict(WARM_IPOPT)
+    return dict(SHIFTED_ROBUST_IPOPT if n_taps >= MONOTONE_FROM else SHIFTED_ROBUST_FEW_IPOPT)
 
 
 def cone_half_width(slider: Slider, device: TappingDevice) -> float:
