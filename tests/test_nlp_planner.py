@@ -234,6 +234,37 @@ def test_options_are_typed_and_bad_ones_name_their_key(tmp_path, capsys):
 
 
 # --------------------------------------------------------------------------- feedback
+def test_a_closed_loop_builds_its_shorter_nlps_at_the_step_that_solves(problems):
+    """NlpPlanner.prepare builds the NLPs with fewer taps and their shifted solvers, so the next
+    re-solve builds (and reports) nothing; a policy's step that solves does it, its plan() not."""
+    from taptraj.planners import nlp as nlp_policies
+
+    p = problems("paper_positioning.yaml")
+    task = TapSequenceProblem.from_problem(p)
+    observed = lambda sol: task.values(start=sol.taps[0].rest_pose + [3e-4, -2e-4, 0.004])  # noqa: E731
+    cold = NlpPlanner(task)
+    sol = cold.plan()
+    assert sol.n_taps == 2 and cold.resume(observed(sol), sol).build_time_s > 0.01  # (built in the re-solve)
+    planner = NlpPlanner(task)
+    sol = planner.plan()
+    assert planner.nlp(1)._newton is None
+    planner.prepare(sol)
+    one = planner.nlp(1)
+    assert "shifted" in one._solvers and one._newton is not None
+    kkt, solvers = one._newton, dict(one._solvers)
+    later = planner.resume(observed(sol), sol)
+    assert later.solved and later.build_time_s == 0.0 and one._newton is kkt and one._solvers == solvers
+    nlp_policies._PLANNERS.clear()
+    try:
+        pol = policy(p, "nlp")
+        pol.plan()
+        assert (1, None) not in pol.nlp._nlps
+        pol.step(p.start, 0)
+        assert "shifted" in pol.nlp._nlps[(1, None)]._solvers
+    finally:
+        nlp_policies._PLANNERS.clear()
+
+
 def test_the_policy_re_solves_warm_from_its_shifted_plan_and_reaches_the_goal(problems):
     """Closed loop (errors drawn from the error model): every re-solve after an observation starts
     from the previous solution shifted by the taps taken, multipliers included; the goal is reached."""

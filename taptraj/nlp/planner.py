@@ -91,6 +91,19 @@ class NlpPlanner:
                                              newton=self.newton)
         return self._nlps[key]
 
+    def prepare(self, solution: NlpSolution) -> float:
+        """Build ahead what re-solving the rest of ``solution`` in closed loop needs (after 1, 2,
+        ... of its taps: :meth:`resume`): the transcriptions with fewer taps, on its edges, and each
+        one's solver for shifted starts (:meth:`TapSequenceNLP.prepare_shifted`). Returns the CPU
+        seconds it took (nothing when they exist). A policy does this after a fresh solve, so that
+        the closed loop's steps do not build (a robust three-tap NLP and its solver: about 0.5 s)."""
+        c0 = time.process_time()
+        n = solution.n_taps if solution.solved else 0
+        edges = solution.warm.edges if n and solution.warm is not None else None
+        for m in range(min(n - 1, KEPT_NLPS - 1), 0, -1):
+            self.nlp(m, None if edges is None else tuple(edges[n - m:])).prepare_shifted()
+        return time.process_time() - c0
+
     def solve(self, n_taps: int, values: ParameterValues | None = None, warm: WarmStart | None = None,
               probe: int | None = None) -> NlpSolution:
         """One solve with ``n_taps`` taps (own initialiser unless ``warm`` is given). A robust

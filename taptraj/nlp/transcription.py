@@ -469,6 +469,17 @@ class TapSequenceNLP:
             self._ipopt_of[key] = opts["ipopt"]
         return self._solvers[key]
 
+    def prepare_shifted(self) -> float:
+        """Build now what a re-solve from a shifted start needs (IPOPT's solver for it; for Newton's
+        re-solve, the KKT functions), instead of in that re-solve. Returns the seconds it took
+        (wall); the build is then not reported again by a solve."""
+        t0 = time.perf_counter()
+        self._solver("shifted")
+        if self.newton:
+            self._kkt()
+        self._unreported_build = 0.0
+        return time.perf_counter() - t0
+
     def parameter_vector(self, values: ParameterValues, objective_weight: float = 1.0) -> np.ndarray:
         """The NLP's parameters for ``values`` (the objective weighted by ``objective_weight``: 0
         leaves the constraints alone, the feasibility phase)."""
@@ -537,13 +548,13 @@ class TapSequenceNLP:
         same = warm.owner is self and warm.lam_g is not None
         base = dict(n_taps=self.n_taps, build_time_s=self._unreported_build, robust=self.robust, values=values)
         if same and self.newton and callback is None:
-            t1, c1 = time.perf_counter(), time.process_time()
             kkt = self._kkt()
+            t1, c1 = time.perf_counter(), time.process_time()
             res = kkt.solve(x0, warm.lam_g, pvec, lbg, ubg, factors=warm.factors)
             if res is not None:
-                self._unreported_build = 0.0
+                built, self._unreported_build = self._unreported_build, 0.0
                 return self._solution(res.x, res.lam_g, np.zeros(len(res.x)), res.f, pvec, values, t0,
-                                      dict(base, iterations=res.steps, ipopt_time_s=time.perf_counter() - t1,
+                                      dict(base, build_time_s=built, iterations=res.steps, ipopt_time_s=time.perf_counter() - t1,
                                            ipopt_cpu_time_s=time.process_time() - c1, progress=(), solver="newton"),
                                       "not_run", f"re-solved with {self.n_taps} tap(s) in {res.steps} Newton steps")
         args = dict(x0=x0, p=pvec, lbg=lbg, ubg=ubg)
@@ -613,7 +624,11 @@ class TapSequenceNLP:
     def _kkt(self) -> KktNewton:
         """Newton's method on this NLP's KKT system (built on first use)."""
         if self._newton is None:
+            t0 = time.perf_counter()
             self._newton = KktNewton(self._nlp, expand=self.expand)
+            dt = time.perf_counter() - t0  # (a build, as a solver's: reported by the next solve)
+            self.build_time_s += dt
+            self._unreported_build += dt
         return self._newton
 
     def _live_solver(self, callback, lbg, ubg):

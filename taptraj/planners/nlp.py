@@ -32,6 +32,12 @@ Receding horizon. :meth:`NlpPolicy.step` answers "which tap now?" from any pose:
    negative margin says the ellipse does not fit), as the paper's conservative planners fall back
    to the exact tap.
 
+In closed loop (steps called from outside :meth:`NlpPolicy.plan`), a step that takes the first
+tap of a solution (a fresh one, or the first one again) also builds what re-solving the rest of
+it needs, the NLPs with fewer taps and their solvers for shifted starts
+(:meth:`~taptraj.nlp.planner.NlpPlanner.prepare`): that step costs more, the loop's later steps
+build nothing.
+
 A plan (:meth:`NlpPolicy.plan`) is this policy rolled out in its nominal model, so it is one
 solve of the fewest taps followed by the on-plan steps of 2: each tap's ``predicted_pose`` is the
 NLP's collocated rest pose (on a polygon checked against the forward model's slide, and made
@@ -117,6 +123,7 @@ class NlpPolicy(FeedbackPolicy):
         self._nominal = None  # (the first solution of the last plan(), whether it is a fallback)
         self._next = 0  # its next tap
         self._fallback = False  # the solution in effect is the plain NLP's (robust policy)
+        self._planning = False  # (in plan(): a rollout on the nominal model re-solves nothing)
 
     def _planner(self, robust: bool):
         """The NLP planner on this policy's mesh (kept across policies by value)."""
@@ -143,6 +150,8 @@ class NlpPolicy(FeedbackPolicy):
             if self._nominal is None:
                 self._nominal = (self._sol, self._fallback)
         k = self._next
+        if k == 0 and not self._planning:  # (a closed loop: its shorter NLPs built now, not in its later steps)
+            (self.plain if self._fallback else self.nlp).prepare(self._sol)
         self._next += 1
         return self._planned(index, pose, self._sol, k)
 
@@ -155,7 +164,11 @@ class NlpPolicy(FeedbackPolicy):
         while True:
             self._sol, self._next, self.solves = None, 0, []
             self._nominal = None
-            plan = super().plan()
+            self._planning = True
+            try:
+                plan = super().plan()
+            finally:
+                self._planning = False
             if self.model.axisymmetric or self.mesh.intervals * 2 > MAX_INTERVALS or self._collocated_within(plan):
                 break
             self._refine()
