@@ -16,6 +16,7 @@ times far more than CPU times. Rows:
   whole ``TapSequenceNLP.solve`` call (the command recovery it does included);
 * ``NlpPlanner.replan`` after the first tap (the documented closed-loop API);
 * the policy step ``taptraj.policy(problem, kind).step(pose)`` in a closed loop of noisy poses
+  after the first step from the start (the plan, its CPU time reported apart)
   (each step re-solves from the pose the last tap's prediction missed by 0.2 mm and 0.17 deg,
   1-sigma; a step at the goal, or back at the start after it, may solve nothing), paper and long
   tasks, ``nlp`` and ``robust_nlp``: median and worst step, and the median of the steps that
@@ -100,7 +101,9 @@ def loop(task: str, kind: str, steps: int) -> dict:
     prob = load_problem(PROBLEMS / f"{task}_positioning.yaml")
     pol = taptraj.policy(prob, kind)
     rng = np.random.default_rng(0)
-    tap = pol.step(prob.start.copy(), 0)
+    c0 = time.process_time()
+    tap = pol.step(prob.start.copy(), 0)  # (the plan: not one of the loop's steps, its CPU reported apart)
+    first = time.process_time() - c0
     rss0, cpu, wall, errors, k = _rss_mb(), [], [], 0, 0
     resolving = []  # (the CPU of the steps that solved something: on-plan steps cost nothing)
     for _ in range(steps):
@@ -120,7 +123,7 @@ def loop(task: str, kind: str, steps: int) -> dict:
             resolving.append(cpu[-1])
     return {"median": statistics.median(cpu), "worst": max(cpu), "wall": statistics.median(wall),
             "solving": statistics.median(resolving) if resolving else 0.0, "n_solving": len(resolving),
-            "errors": errors, "rss0": rss0, "growth": _rss_mb() - rss0, "steps": steps}
+            "errors": errors, "rss0": rss0, "growth": _rss_mb() - rss0, "steps": steps, "first": first}
 
 
 WORKERS = {"resolve": resolve, "replan": replan, "loop": loop}
@@ -209,7 +212,8 @@ def main() -> None:
             both("NlpPlanner.replan after the first tap, paper (its command included)", "replan", repeats, fmt=ms)
         step = lambda r: (f"{r['median'] * 1e3:.1f} ms median, {r['worst'] * 1e3:.0f} ms worst CPU "  # noqa: E731
                           f"({r['solving'] * 1e3:.0f} ms median of the {r['n_solving']} steps that solved; "
-                          f"{r['wall'] * 1e3:.0f} ms wall median{', %d refused' % r['errors'] if r['errors'] else ''})")
+                          f"{r['wall'] * 1e3:.0f} ms wall median{', %d refused' % r['errors'] if r['errors'] else ''}; "
+                          f"the first step, the plan, {r['first']:.2f} s CPU)")
         for task in ("paper", "long") if "policy" in groups else ():
             for kind in ("nlp", "robust_nlp"):
                 both(f"policy step, {task}, {kind} ({repeats * 4} noisy steps)", "loop", task, kind, repeats * 4, fmt=step)
