@@ -101,19 +101,20 @@ WARM_IPOPT = {"warm_start_init_point": "yes", "mu_init": 1e-6, "mu_strategy": "a
               "warm_start_slack_bound_push": 1e-9}
 #: the robust NLP's starts from a longer solution shifted by the taps taken (closed loop), by the
 #: taps that remain (:func:`shifted_ipopt_options`): from :data:`MONOTONE_FROM` taps on a monotone
-#: barrier from 1e-2, for two and three an adaptive one from 1e-3, for the last tap the adaptive
-#: 1e-6 of :data:`WARM_IPOPT` (3-4 iterations). Measured (IPOPT's iterations and solved draws,
-#: against the monotone barrier from 1e-3 used before for every count) on re-solves of the rest
-#: of a plan from its predicted pose missed by 0.2 mm and 0.17 deg (1-sigma), from the plan
-#: itself: the long task's 5 taps left of 7, a median of 32 and 7/8 (90, 6/8); 3 left, 41-73 and
-#: 8/8 (7 of 8 at the 200 cap, as with the monotone 1e-2); 2 left, a median of 46 and 7/8 (104,
-#: 8/8); the paper task's 3 left of 4, 28-64 and 15/16 (30-69, 14/16; the monotone 1e-2: 17-28,
-#: 16/16, but 1/8 on the long task's 3); its 2 left, 19-36 and 16/16 (32-62, 15/16); 4 and 6 left
-#: about the same; and from a chain of such re-solves (as a closed loop goes on): the long
-#: task's 3 left, 7-56 and 6/6 (12-54, 6/6), the paper task's 2 left, 27-133 and 11/11 (22-70,
-#: 11/11: no choice was best everywhere). From its own solution the adaptive 1e-6 stays better
-#: (start moved: 5 iterations against 10; goal moved: 8 of 8 solved against 6 of 8)
-SHIFTED_ROBUST_IPOPT = {**WARM_IPOPT, "mu_strategy": "monotone", "mu_init": 1e-2}
+#: barrier from 1e-3, for two and three an adaptive one from 1e-3 (the monotone one before), for
+#: the last tap the adaptive 1e-6 of :data:`WARM_IPOPT` (3-4 iterations). Measured (IPOPT's
+#: iterations and solved draws, the monotone 1e-3 in brackets) on re-solves of the rest of a plan
+#: from its predicted pose missed by 0.2 mm and 0.17 deg (1-sigma): the long task's 3 taps left
+#: of 7, 41-73 and 8/8 (7 of 8 at the 200 cap); 2 left, a median of 46 and 7/8 (104, 8/8); the
+#: paper task's 3 left of 4, 28-64 and 15/16 (30-69, 14/16); 2 left, 19-36 and 16/16 (32-62,
+#: 15/16); from a chain of such re-solves (as a closed loop goes on): the long task's 3 left,
+#: 7-56 and 6/6 (12-54, 6/6), the paper task's 2 left, 27-133 and 11/11 (22-70, 11/11). For
+#: four taps and more no choice was better everywhere: a monotone barrier from 1e-2 took the long
+#: task's 5 left in a median of 32 iterations (90) and its 6 left in 10/10 (9/10), but in its
+#: closed loop (24 steps) stopped at the cap on 2 of 6 re-solves of 6 and 4 taps (the 1e-3: 0 of 6).
+#: From its own solution the adaptive 1e-6 stays better (start moved: 5 iterations against 10;
+#: goal moved: 8 of 8 solved against 6 of 8)
+SHIFTED_ROBUST_IPOPT = {**WARM_IPOPT, "mu_strategy": "monotone", "mu_init": 1e-3}
 SHIFTED_ROBUST_FEW_IPOPT = {**WARM_IPOPT, "mu_init": 1e-3}
 #: the robust NLP's shifted starts take the monotone barrier from this many taps on
 MONOTONE_FROM = 4
