@@ -102,7 +102,8 @@ WARM_IPOPT = {"warm_start_init_point": "yes", "mu_init": 1e-6, "mu_strategy": "a
 #: the robust NLP's starts from a longer solution shifted by the taps taken (closed loop), by the
 #: taps that remain (:func:`shifted_ipopt_options`): from :data:`MONOTONE_FROM` taps on a monotone
 #: barrier from 1e-3, for two and three an adaptive one from 1e-3 (the monotone one before), for
-#: the last tap the adaptive 1e-6 of :data:`WARM_IPOPT` (3-4 iterations). Measured (IPOPT's
+#: the last tap the adaptive 1e-6 of :data:`WARM_IPOPT` (3-4 iterations). Measured
+#: (``python bench/bench_nlp_shifted.py --task paper|long [--chain --left 2|3]``: IPOPT's
 #: iterations and solved draws, the monotone 1e-3 in brackets) on re-solves of the rest of a plan
 #: from its predicted pose missed by 0.2 mm and 0.17 deg (1-sigma): the long task's 3 taps left
 #: of 7, 41-73 and 8/8 (7 of 8 at the 200 cap); 2 left, a median of 46 and 7/8 (104, 8/8); the
