@@ -62,7 +62,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
@@ -99,13 +99,26 @@ EDGE_INSET = 0.02
 WARM_IPOPT = {"warm_start_init_point": "yes", "mu_init": 1e-6, "mu_strategy": "adaptive", "mu_oracle": "probing",
               "warm_start_bound_push": 1e-9, "warm_start_mult_bound_push": 1e-9,
               "warm_start_slack_bound_push": 1e-9}
-#: the robust NLP's starts from a longer solution shifted by the taps taken (closed loop), when two
-#: or more taps remain: a monotone barrier from 1e-3 (the re-solve moves off the margins'
-#: clearance: on the paper task's closed loop the adaptive 1e-6 took a median 27 and 35 iterations
-#: for 2 and 3 taps, 1 of 12 at the cap, this 26 and 30, none); from its own solution, and for the
-#: last tap (3-4 iterations against 11), the adaptive 1e-6 stays better (start moved: 5
-#: iterations against 10; goal moved: 8 of 8 solved against 6 of 8)
+#: the robust NLP's starts from a longer solution shifted by the taps taken (closed loop), by the
+#: taps that remain (:func:`shifted_ipopt_options`): from :data:`MONOTONE_FROM` taps on a monotone
+#: barrier from 1e-3, for two and three an adaptive one from 1e-3 (the monotone one before), for
+#: the last tap the adaptive 1e-6 of :data:`WARM_IPOPT` (3-4 iterations). Measured
+#: (``python bench/bench_nlp_shifted.py --task paper|long [--chain --left 2|3]``: IPOPT's
+#: iterations and solved draws, the monotone 1e-3 in brackets) on re-solves of the rest of a plan
+#: from its predicted pose missed by 0.2 mm and 0.17 deg (1-sigma): the long task's 3 taps left
+#: of 7, 41-73 and 8/8 (7 of 8 at the 200 cap); 2 left, a median of 46 and 7/8 (104, 8/8); the
+#: paper task's 3 left of 4, 28-64 and 15/16 (30-69, 14/16); 2 left, 19-36 and 16/16 (32-62,
+#: 15/16); from a chain of such re-solves (as a closed loop goes on): the long task's 3 left,
+#: 7-56 and 6/6 (12-54, 6/6), the paper task's 2 left, 27-133 and 11/11 (22-70, 11/11). For
+#: four taps and more no choice was better everywhere: a monotone barrier from 1e-2 took the long
+#: task's 5 left in a median of 32 iterations (90) and its 6 left in 10/10 (9/10), but in its
+#: closed loop (24 steps) stopped at the cap on 2 of 6 re-solves of 6 and 4 taps (the 1e-3: 0 of 6).
+#: From its own solution the adaptive 1e-6 stays better (start moved: 5 iterations against 10;
+#: goal moved: 8 of 8 solved against 6 of 8)
 SHIFTED_ROBUST_IPOPT = {**WARM_IPOPT, "mu_strategy": "monotone", "mu_init": 1e-3}
+SHIFTED_ROBUST_FEW_IPOPT = {**WARM_IPOPT, "mu_init": 1e-3}
+#: the robust NLP's shifted starts take the monotone barrier from this many taps on
+MONOTONE_FROM = 4
 #: the collocated rates' SX operations up to which the NLP is expanded to SX (a disk: 331; the
 #: square's closed-form limit surface 5.6e3, the pentagon's 960 support points 2.2e4: those not)
 EXPAND_OPS = 2000
@@ -130,7 +143,8 @@ class WarmStart:
     and ``q_next`` (3,); ``edges`` the struck polygon edges (None for a disk). A solution's own
     warm start (and one made by :meth:`TapSequenceNLP.shifted`) also carries the full primal
     vector ``x`` and the multipliers ``lam_g``, ``lam_x`` of the NLP ``owner`` it is for (used
-    only by that NLP).
+    only by that NLP); ``factors`` memoises the KKT matrix's factors at that point for Newton's
+    re-solves from it (:meth:`~taptraj.nlp.newton.KktNewton.solve`).
     """
 
     taps: list[dict]
@@ -140,6 +154,7 @@ class WarmStart:
     lam_x: np.ndarray | None = None
     owner: object = None
     shifted: bool = False
+    factors: dict = field(default_factory=dict, repr=False)
 
 
 class TapSequenceNLP:
@@ -386,8 +401,7 @@ class TapSequenceNLP:
         self._solvers: dict[tuple, ca.Function] = {}
         self._ipopt_of: dict = {}  # (each solver's IPOPT options)
         self._warm_ipopt = dict(WARM_IPOPT)
-        # (a robust one-tap NLP has no next tap's margin to move off: the adaptive barrier, as warm)
-        self._shifted_ipopt = dict(SHIFTED_ROBUST_IPOPT if self.robust and self.n_taps > 1 else WARM_IPOPT)
+        self._shifted_ipopt = shifted_ipopt_options(self.robust, self.n_taps)
         outs = {"final": self.final}
         if self.cone_slope is not None:
             outs["cone_slope"] = self.cone_slope
@@ -456,6 +470,17 @@ class TapSequenceNLP:
                 self._unreported_build += dt
             self._ipopt_of[key] = opts["ipopt"]
         return self._solvers[key]
+
+    def prepare_shifted(self) -> float:
+        """Build now what a re-solve from a shifted start needs (IPOPT's solver for it; for Newton's
+        re-solve, the KKT functions), instead of in that re-solve. Returns the seconds it took
+        (wall); the build is then not reported again by a solve."""
+        t0 = time.perf_counter()
+        self._solver("shifted")
+        if self.newton:
+            self._kkt()
+        self._unreported_build = 0.0
+        return time.perf_counter() - t0
 
     def parameter_vector(self, values: ParameterValues, objective_weight: float = 1.0) -> np.ndarray:
         """The NLP's parameters for ``values`` (the objective weighted by ``objective_weight``: 0
@@ -555,13 +580,13 @@ class TapSequenceNLP:
         same = warm.owner is self and warm.lam_g is not None
         base = dict(n_taps=self.n_taps, build_time_s=self._unreported_build, robust=self.robust, values=values)
         if same and self.newton and callback is None:
-            t1, c1 = time.perf_counter(), time.process_time()
             kkt = self._kkt()
-            res = kkt.solve(x0, warm.lam_g, pvec, lbg, ubg)
+            t1, c1 = time.perf_counter(), time.process_time()
+            res = kkt.solve(x0, warm.lam_g, pvec, lbg, ubg, factors=warm.factors)
             if res is not None:
-                self._unreported_build = 0.0
+                built, self._unreported_build = self._unreported_build, 0.0
                 return self._solution(res.x, res.lam_g, np.zeros(len(res.x)), res.f, pvec, values, t0,
-                                      dict(base, iterations=res.steps, ipopt_time_s=time.perf_counter() - t1,
+                                      dict(base, build_time_s=built, iterations=res.steps, ipopt_time_s=time.perf_counter() - t1,
                                            ipopt_cpu_time_s=time.process_time() - c1, progress=(), solver="newton"),
                                       "not_run", f"re-solved with {self.n_taps} tap(s) in {res.steps} Newton steps")
         args = dict(x0=x0, p=pvec, lbg=lbg, ubg=ubg)
@@ -631,7 +656,11 @@ class TapSequenceNLP:
     def _kkt(self) -> KktNewton:
         """Newton's method on this NLP's KKT system (built on first use)."""
         if self._newton is None:
+            t0 = time.perf_counter()
             self._newton = KktNewton(self._nlp, expand=self.expand)
+            dt = time.perf_counter() - t0  # (a build, as a solver's: reported by the next solve)
+            self.build_time_s += dt
+            self._unreported_build += dt
         return self._newton
 
     def _live_solver(self, callback, lbg, ubg):
@@ -766,6 +795,15 @@ class _Progress(ca.Callback):
         self.fn(self.k, float(arg[names.index("f")]), viol)
         self.k += 1
         return [0]
+
+
+def shifted_ipopt_options(robust: bool, n_taps: int) -> dict:
+    """IPOPT's options for an ``n_taps`` NLP started from a longer solution shifted by the taps
+    taken (see :data:`SHIFTED_ROBUST_IPOPT`; a robust one-tap NLP has no next tap's margin to move
+    off, and the plain NLP none at all: the adaptive barrier of a warm start)."""
+    if not robust or n_taps < 2:
+        return dict(WARM_IPOPT)
+    return dict(SHIFTED_ROBUST_IPOPT if n_taps >= MONOTONE_FROM else SHIFTED_ROBUST_FEW_IPOPT)
 
 
 def cone_half_width(slider: Slider, device: TappingDevice) -> float:
