@@ -191,7 +191,8 @@ class NlpPlanner:
         moved rigidly onto the measured start (:meth:`~taptraj.nlp.transcription.TapSequenceNLP.moved`:
         every constraint but the goal holds there) with the adaptive barrier, at most
         :data:`RESUME_ITERATIONS`; if that does not solve, once more from the shifted plan as it
-        is with the monotone barrier (a last tap: from the single tap re-aimed at the goal,
+        is with a shifted start's barrier (:func:`~taptraj.nlp.transcription.shifted_ipopt_options`;
+        a last tap: from the single tap re-aimed at the goal,
         :func:`~taptraj.nlp.warmstart.split_guess`); the answer's iterations and times are both
         tries'."""
         if not previous.solved or previous.n_taps <= k:
@@ -206,7 +207,7 @@ class NlpPlanner:
             return nlp.solve(values, warm)
         # the rest of the plan moved rigidly onto the measured start (only the goal is off), IPOPT's
         # adaptive barrier from it; stopped or refuted there, the plan as it was (its first slide
-        # off the measured start) with the monotone barrier, or a last tap re-aimed at the goal
+        # off the measured start) with a shifted start's barrier, or a last tap re-aimed at the goal
         moved = nlp.moved(warm, previous.taps[k].pose0, values.start)
         first = nlp.solve(values, replace(moved, shifted=False), max_iter=min(RESUME_ITERATIONS, self.max_iter))
         if first.solved or first.solver != "ipopt":
