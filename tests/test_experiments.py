@@ -3,6 +3,7 @@
 import json
 import math
 import re
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -463,3 +464,33 @@ def test_an_ideal_worlds_perturbation_is_the_nominal_striker_and_no_offset():
         assert world.draw(np.random.default_rng(seed)).to_dict() == {
             "mu_ratio": 1.0, "torque_factor": 1.0, "striker_mu": 0.155, "restitution": 0.5,
             "device_offset": [0.0, 0.0, 0.0]}
+
+
+def test_a_reading_on_the_tolerance_does_not_stop_the_loop():
+    """The camera rounds headings to 0.25 deg: a reading of exactly 1.00 deg off stands for true
+    errors from 0.875 to 1.125 deg, so the loop stops only on readings within the tolerance less
+    half a step (and half a pixel's diagonal in position); success is judged on the true pose."""
+    from taptraj.problem import Tolerance
+
+    p = taptraj.load_problem("problems/paper_positioning.yaml")
+    cam = Camera(CameraSpec(position_noise=0, heading_noise=0))
+    seen = cam.reading_tolerance(p.tolerance)
+    assert seen.heading == pytest.approx(p.tolerance.heading - math.radians(0.125), rel=1e-12)
+    assert seen.position == pytest.approx(p.tolerance.position - 2.5e-4 / math.sqrt(2), rel=1e-12)
+    wide = Camera(CameraSpec(position_resolution=0.01, heading_resolution=math.radians(10)))
+    assert wide.reading_tolerance(p.tolerance) == Tolerance(p.tolerance.position / 2, p.tolerance.heading / 2)
+
+    off = p.goal + np.array([0.0, 0.0, math.radians(1.05)])  # true: outside; read: 1.00 deg, on the bound
+    asked = []
+
+    class Stub:
+        def step(self, pose, index=0):
+            asked.append(np.asarray(pose).copy())
+            return None  # "within the tolerance"
+
+    start = replace(p, start=off)
+    plant = Plant(p.slider, p.device, PlantSpec.ideal())
+    t = run_trial(start, Stub(), plant, cam, np.random.default_rng(0), budget=3)
+    assert t.stop is StopReason.REACHED and not asked and not t.success  # stopped on the reading
+    t = run_trial(start, Stub(), plant, cam, np.random.default_rng(0), budget=3, stop_tolerance=seen)
+    assert len(asked) == 1 and math.degrees(asked[0][2] - p.goal[2]) == pytest.approx(1.0, abs=1e-9)

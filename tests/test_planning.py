@@ -20,6 +20,7 @@ from hypothesis import given, settings, strategies as st
 from taptraj.cli import main
 from taptraj.plan import PlanStatus
 from taptraj.planners.registry import PLANNERS, planner_class
+from taptraj.planners.multitap import MultitapPolicy
 from taptraj.solving import policy, solve
 from taptraj.problem import PlannerKind, load_problem, problem_from_dict
 
@@ -491,12 +492,22 @@ def test_polygon_policies_fall_back_to_the_exact_tap_and_refuse_a_goal_out_of_re
 
 def test_the_polygon_chain_expects_its_cones_taps():
     """The multitap policy on the square: a tap entering cone i of the chain expects 1 + i taps, a
-    tap from inside cone i expects i; the last expects one."""
+    tap from inside cone i expects i; the last expects one. Where the exact planner expects fewer
+    taps than the chain (its two-tap plan from the start against the chain's entry, 1 + 2), the
+    policy takes the exact planner's tap (``fallback: exact``)."""
     doc = yaml.safe_load((PROBLEMS / "square_positioning.yaml").read_text())
-    plan = solve(problem_from_dict(doc | {"planner": "multitap"}, "chain.yaml"))
+    problem = problem_from_dict(doc | {"planner": "multitap"}, "chain.yaml")
+    plan = solve(problem)
     assert plan.verified and plan.taps[-1].expected_taps == 1
+    policy = MultitapPolicy(problem)
     for t in plan.taps:
-        assert t.expected_taps == (1 + t.extras.cone if t.extras.entry else t.extras.cone)
+        chain = policy.polygon.step(t.pose_before)
+        if t.extras.fallback == "exact":  # fewer taps than the chain's, or no cone to enter
+            assert chain is None or t.expected_taps < chain.expected
+        else:
+            assert t.expected_taps == chain.expected
+            assert t.expected_taps == (1 + t.extras.cone if t.extras.entry else t.extras.cone)
+    assert plan.taps[0].extras.fallback == "exact" and plan.taps[0].expected_taps == 2
 
 
 def test_the_plane_planners_refuse_a_disk_whose_centre_of_mass_is_off_its_centre(tmp_path, capsys):

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from taptraj.geometry import edge_normals, wrap_angle
-from taptraj.inverse.polygon_reach import CONE_INSET, VERTEX_CLEARANCE, polygon_reach
+from taptraj.inverse.polygon_reach import CONE_INSET, FLUSH_CLEARANCE, VERTEX_CLEARANCE, polygon_reach
 from taptraj.model.device import Command, first_contact
 from taptraj.model.impact import impact_on_body, planar_impact
 from taptraj.model.shapes import com_pose
@@ -54,10 +54,13 @@ def test_fired_taps_land_in_the_reachable_set(name):
     reach = polygon_reach(p.slider, dev)
     rng = np.random.default_rng(1)
     size = body.footprint.size
-    hits, slid = 0, 0
-    for _ in range(400):
+    hits, slid, flush = 0, 0, 0
+    for k in range(400):
         pose = np.array([0.0, 0.0, rng.uniform(-math.pi, math.pi)])
         h = rng.uniform(-math.pi, math.pi)
+        if k % 8 == 0:  # every eighth nearly flush with an edge the striker faces
+            normals = pose[2] + reach.normal
+            h = float(normals[np.argmin(np.abs(wrap_angle(normals - h)))]) + rng.uniform(-2, 2) * FLUSH_CLEARANCE
         u = np.array([math.cos(h), math.sin(h)])
         side = np.array([-u[1], u[0]])
         start = -(size + dev.standoff) * u + rng.uniform(-0.9, 0.9) * size * side
@@ -70,10 +73,18 @@ def test_fired_taps_land_in_the_reachable_set(name):
         edge = _modelled_contact(body, pose, contact.point, imp.impulse, dev.striker.half_angle)
         if edge is None:
             continue
-        hits += 1
         v0, om = imp.object_velocity, imp.object_omega
         rel = math.atan2(v0[1], v0[0]) - pose[2]
         ratio = om / math.hypot(*v0)
+        # the face's approach from the struck edge's normal: near flush the set leaves the tap out
+        beta = abs(wrap_angle(h - math.atan2(contact.normal[1], contact.normal[0])))
+        if beta < 0.9 * FLUSH_CLEARANCE:
+            flush += 1
+            assert reach.slack([rel], [ratio])[0] < 0
+            continue
+        if beta < 1.1 * FLUSH_CLEARANCE:  # at the band's edge: its table is interpolated
+            continue
+        hits += 1
         assert reach.slack([rel], [ratio])[0] >= -1e-9
         lo, hi = reach.intervals([rel])
         assert lo[0, edge] - 1e-9 <= ratio <= hi[0, edge] + 1e-9
@@ -85,6 +96,7 @@ def test_fired_taps_land_in_the_reachable_set(name):
             along = float(d[:2] @ (v0 / math.hypot(*v0)))
             assert d[2] / along == pytest.approx(float(reach.turn(ratio)), rel=2e-2, abs=1e-3)
     assert hits >= 30  # enough of the random taps struck a modelled contact
+    assert flush >= 5  # and enough nearly flush
 
 
 def test_the_cone_boundary_is_the_sliding_impulse():

@@ -6,7 +6,8 @@ rounded to the camera's resolution (``position_resolution`` a grid of world posi
 pixel; ``heading_resolution`` a step of headings; 0 turns rounding off). The paper's 1 mm and
 1 degree accuracy was "limited in part by ... the resolution of the overhead camera"; the
 defaults (0.1 mm and 0.1 degree noise, a 0.25 mm pixel and 0.25 degree steps) keep the camera's
-error a few times smaller than that tolerance.
+error a few times smaller than that tolerance. The closed loop stops on a reading within the
+tolerance less the rounding (:meth:`Camera.reading_tolerance`), not on one that merely equals it.
 
 :meth:`Camera.observe` draws exactly three standard normals per observation (see
 :mod:`taptraj.experiments.plant` on common random numbers).
@@ -20,6 +21,7 @@ import numpy as np
 from pydantic import Field, field_validator
 
 from taptraj.config import Block, angle_field
+from taptraj.problem import Tolerance
 
 #: standard normals one observation draws
 DRAWS_PER_OBSERVATION = 3
@@ -55,6 +57,16 @@ class Camera:
 
     def __init__(self, spec: CameraSpec | None = None):
         self.spec = spec or CameraSpec()
+
+    def reading_tolerance(self, tolerance: Tolerance) -> Tolerance:
+        """The tolerance a reading must meet so that every pose it could have been rounded from is
+        within ``tolerance``: the position less half a pixel's diagonal, the heading less half a
+        heading step (each at least half of ``tolerance``'s). A reading exactly on the tolerance
+        stands for true poses on both sides of it: with 0.25 degree steps and a 1 degree
+        tolerance, the reading 1.00 degree for any true error from 0.875 to 1.125 degree."""
+        s = self.spec
+        return Tolerance(max(tolerance.position - s.position_resolution / math.sqrt(2), tolerance.position / 2),
+                         max(tolerance.heading - s.heading_resolution / 2, tolerance.heading / 2))
 
     def observe(self, pose, rng: np.random.Generator) -> np.ndarray:
         """The observed pose (3,) of the true ``pose`` (3,)."""

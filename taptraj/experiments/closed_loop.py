@@ -6,7 +6,8 @@ it; while the observed pose is outside the tolerance and taps remain in the budg
 the planner's own nominal model from the *observed* pose), the plant fires its command at the
 *true* pose (:class:`~taptraj.experiments.plant.Plant`), and the camera observes where the
 object came to rest. The loop stops when the camera sees the object within the tolerance
-(``reached``), the budget is spent (``budget``), the policy finds no tap (``infeasible``), a
+(``reached``; in the experiments the tolerance less the camera's rounding,
+:meth:`~taptraj.experiments.camera.Camera.reading_tolerance`, to which the policy also plans), the budget is spent (``budget``), the policy finds no tap (``infeasible``), a
 numerical solve inside it fails (``solve_failed``) or the policy raises anything else
 (``policy_error``: a planner's bug, e.g. a warm start it cannot build from some pose; the trial
 is a failure with the exception in its message, and the run goes on). ``success`` is the truth: the *true* final
@@ -44,7 +45,7 @@ from taptraj.errors import InfeasibleError, SolveError
 from taptraj.experiments.camera import Camera
 from taptraj.experiments.plant import Execution, Plant
 from taptraj.plan import PlannedTap, SolveRecord
-from taptraj.problem import GoalError, Problem
+from taptraj.problem import GoalError, Problem, Tolerance
 
 
 class StopReason(str, Enum):
@@ -140,7 +141,7 @@ class Trial:
 
 
 def run_trial(problem: Problem, policy, plant: Plant, camera: Camera, rng: np.random.Generator,
-              budget: int, label: str = "", index: int = 0) -> Trial:
+              budget: int, label: str = "", index: int = 0, stop_tolerance: Tolerance | None = None) -> Trial:
     """Run one closed-loop trial (see the module docstring).
 
     Parameters
@@ -160,6 +161,10 @@ def run_trial(problem: Problem, policy, plant: Plant, camera: Camera, rng: np.ra
         Names the planner variant in the result.
     index : int
         The trial's number.
+    stop_tolerance : Tolerance, optional
+        The loop stops when the camera sees the object within this (default: the problem's
+        tolerance; the experiments' runner passes :meth:`Camera.reading_tolerance`, and the
+        policy plans to it). ``success`` is always judged by the problem's tolerance.
 
     Returns
     -------
@@ -181,13 +186,14 @@ def run_trial(problem: Problem, policy, plant: Plant, camera: Camera, rng: np.ra
     if hasattr(policy, "reset"):
         policy.reset()
     tol, goal = problem.tolerance, problem.goal
+    stop_tol = stop_tolerance or tol
     pose = np.asarray(problem.start, float).copy()
     observed = camera.observe(pose, rng)
     taps: list[TrialTap] = []
     stop, message, expected, status = StopReason.BUDGET, "", None, None
     log = getattr(policy, "solves", None)
     for k in range(budget):
-        if tol.holds(observed, goal):
+        if stop_tol.holds(observed, goal):
             stop = StopReason.REACHED
             break
         seen = len(log) if isinstance(log, list) else 0
@@ -216,7 +222,7 @@ def run_trial(problem: Problem, policy, plant: Plant, camera: Camera, rng: np.ra
         taps.append(TrialTap(k, observed, ex.pose0, tap, ex, dt, after, solves))
         observed = after
     else:
-        if tol.holds(observed, goal):
+        if stop_tol.holds(observed, goal):
             stop = StopReason.REACHED
     if stop is StopReason.BUDGET:
         e = tol.error(observed, goal)

@@ -33,7 +33,7 @@ from __future__ import annotations
 import json
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -95,7 +95,8 @@ _CONTEXTS: dict[str, tuple] = {}
 
 
 def context(job: TrialJob) -> tuple:
-    """``(problem, policy, plant, camera)`` for ``job``'s setup and variant, built once per process."""
+    """``(problem, policy, plant, camera, stop tolerance)`` for ``job``'s setup and variant, built once
+    per process; the policy plans to the stop tolerance (:meth:`Camera.reading_tolerance`)."""
     key = json.dumps([job.document, job.source, job.variant.kind, job.variant.overrides, job.plant, job.camera],
                      sort_keys=True, default=str)
     if key not in _CONTEXTS:
@@ -105,8 +106,10 @@ def context(job: TrialJob) -> tuple:
                                 job.variant.overrides)
         problem = setup.problem.with_planner(job.variant.kind)
         plant = setup.make_plant()
+        camera = Camera(setup.camera)
+        seen = camera.reading_tolerance(problem.tolerance)  # what a reading must show (the camera rounds)
         try:
-            pol = policy(problem, job.variant.kind)
+            pol = policy(replace(problem, tolerance=seen), job.variant.kind)
         except TaptrajError as e:  # e.g. a multitap chain that cannot hold this error model
             pol = f"the {job.variant.label} planner cannot be set up: {e}"
         else:
@@ -114,17 +117,17 @@ def context(job: TrialJob) -> tuple:
                 pol.plan()  # the one-time set-up, outside the trials (see the module docstring)
             except TaptrajError:
                 pass  # no nominal plan: the trials say what happens from their poses
-        _CONTEXTS[key] = (problem, pol, plant, Camera(setup.camera))
+        _CONTEXTS[key] = (problem, pol, plant, camera, seen)
     return _CONTEXTS[key]
 
 
 def run_job(job: TrialJob) -> Trial:
     """Run one job (in whichever process or machine it lands)."""
-    problem, pol, plant, camera = context(job)
+    problem, pol, plant, camera, seen = context(job)
     if isinstance(pol, str):
         return unplanned_trial(problem, job.variant.label, job.index, pol)
     return run_trial(problem, pol, plant, camera, trial_rng(job.seed, job.index), job.budget, job.variant.label,
-                     job.index)
+                     job.index, seen)
 
 
 # --------------------------------------------------------------------------- driver side

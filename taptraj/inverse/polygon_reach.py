@@ -17,6 +17,17 @@ edge (the flush rule of :mod:`taptraj.model.contact`); a planner that needs them
 placement error away from a different tap. With the clearance and the inset, a re-aimed tap a
 little off its plan still strikes the same edge within its cone.
 
+Near-flush strikes are left out too (a flat face only). The striker approaches at its incidence
+``beta`` from the edge's normal (the inverse impact's root), and its face lies across its travel,
+so at ``beta = 0`` the face is flush with the edge and the impulse acts at the middle of the
+overlap; a heading error of the device either side of flush makes one *end* of the face touch
+first, half the face's width away (on the square of ``square_positioning.yaml``: a 0.01 deg error
+either way turns a 0.6 deg tap into 0.0 or 1.1 deg). Every tap keeps ``|beta| >=``
+:data:`FLUSH_CLEARANCE`: then a heading error smaller than that leaves the same end on the same
+point. The band of push angles it excludes at a contact is ``(a(-c), a(c))``, ``a(beta)`` the
+impulse's angle from the normal for a strike at ``beta`` (Routh's impulse, monotone there),
+tabulated along each edge (:data:`_FLUSH_NODES` contacts) once per slider and striker.
+
 Slopes. By the scaling law a tap's slide grows with the speed squared along a fixed path, so
 each (``rel``, ratio) is a ray of displacements; its rotation per distance travelled (``turn``,
 rad/m) is taken from the equivalent disk's slide table (:func:`~taptraj.inverse.sliding.inverse_solver`),
@@ -43,7 +54,7 @@ planners keep one per value of both (:func:`polygon_reach`).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -53,6 +64,8 @@ from taptraj.inverse.impact import inverse_impact
 from taptraj.inverse.sliding import inverse_solver
 from taptraj.model.device import TappingDevice
 from taptraj.model.friction_cone import in_cone
+from taptraj.model.impact import routh_impulse
+from taptraj.model.impulse import contact_inverse_mass_nt, contact_matrix
 from taptraj.model.shapes import Polygon
 from taptraj.model.slider import Slider, ValueCache
 
@@ -60,6 +73,13 @@ from taptraj.model.slider import Slider, ValueCache
 VERTEX_CLEARANCE = 0.1
 #: fraction of the friction cone's half-angle kept clear at both of its edges
 CONE_INSET = 0.1
+#: the least angle (rad) between a flat face's approach and the struck edge's normal: three times the
+#: device heading scatter of the noisy worlds (``problems/*_noisy_world.yaml``: 1 deg, 1-sigma)
+FLUSH_CLEARANCE = math.radians(3.0)
+#: how far outside the flush band (a fraction of its half-width) the fan's rays keep (:meth:`PolygonReach.rays`)
+FLUSH_DEPTH = 0.25
+#: contacts along each edge at which the flush band is tabulated
+_FLUSH_NODES = 33
 #: velocity-ratio samples of the turn map (twist directions atan(rho k) evenly spaced)
 _TURN_NODES = 401
 
@@ -86,7 +106,10 @@ class PolygonReach:
     from the centre of mass (m, body frame); ``normal`` (k,) the edges' inward normal angles
     (rad, body frame); ``half_angle`` (rad) the friction cone's, inset; ``rho2`` = I / M (m^2);
     ``ratio_grid``, ``turn_grid`` (n,) the turn map (rad/m against rad/m, increasing);
-    ``length_min``, ``length_max`` (m) the tap lengths the device's speed range allows.
+    ``length_min``, ``length_max`` (m) the tap lengths the device's speed range allows;
+    ``flush`` (k, 2, m) the band of impulse angles from each edge's normal (rad; low, high) that a
+    strike within :data:`FLUSH_CLEARANCE` of flush gives, at ``m`` contacts evenly along its
+    contact segment (None: no band, a point striker).
     """
 
     ends: np.ndarray
@@ -97,37 +120,67 @@ class PolygonReach:
     turn_grid: np.ndarray
     length_min: float
     length_max: float
+    flush: np.ndarray | None = None
 
     @property
     def edges(self) -> int:
         return len(self.normal)
+
+    def end_ratios(self, rel) -> tuple[np.ndarray, np.ndarray]:
+        """The ratios (n, k) (rad/m) of a push along body angle ``rel`` (n,) (rad) at the two ends of
+        each edge's contact segment (``r x e / rho^2``; along the segment the ratio is linear)."""
+        rel = np.atleast_1d(np.asarray(rel, float))
+        e = np.stack([np.cos(rel), np.sin(rel)], axis=-1)  # (n, 2)
+        a, b = self.ends[:, 0], self.ends[:, 1]  # (k, 2)
+        ra = (a[None, :, 0] * e[:, None, 1] - a[None, :, 1] * e[:, None, 0]) / self.rho2
+        rb = (b[None, :, 0] * e[:, None, 1] - b[None, :, 1] * e[:, None, 0]) / self.rho2
+        return ra, rb
 
     def intervals(self, rel, masked: bool = True) -> tuple[np.ndarray, np.ndarray]:
         """Ratio intervals per push angle and edge: ``lo``, ``hi`` (n, k) (rad/m), NaN where the
         edge's (inset) friction cone does not hold body angle ``rel`` (n,) (rad) (every edge's
         interval, cone or not, with ``masked=False``)."""
         rel = np.atleast_1d(np.asarray(rel, float))
-        e = np.stack([np.cos(rel), np.sin(rel)], axis=-1)  # (n, 2)
-        a, b = self.ends[:, 0], self.ends[:, 1]  # (k, 2)
-        ra = (a[None, :, 0] * e[:, None, 1] - a[None, :, 1] * e[:, None, 0]) / self.rho2
-        rb = (b[None, :, 0] * e[:, None, 1] - b[None, :, 1] * e[:, None, 0]) / self.rho2
+        ra, rb = self.end_ratios(rel)
         inside = in_cone(rel[:, None], self.normal[None, :], self.half_angle if masked else np.inf, tol=0.0)
         lo = np.where(inside, np.minimum(ra, rb), np.nan)
         hi = np.where(inside, np.maximum(ra, rb), np.nan)
         return lo, hi
 
     def fractions(self, rel, ratio) -> np.ndarray:
-        """Per push angle and edge (n, k, 4): how far body angle ``rel`` (n,) (rad) is inside the
+        """Per push angle and edge (n, k, 5): how far body angle ``rel`` (n,) (rad) is inside the
         edge's (inset) friction cone from its one side and from its other, as fractions of the
-        half-angle, and how far ``ratio`` (n,) (rad/m) is above the low end of the edge's interval
-        and below its high end, as fractions of its width (each negative outside; the interval of
-        every edge, its cone holding ``rel`` or not). Each is linear in ``rel`` near the cone."""
+        half-angle, how far ``ratio`` (n,) (rad/m) is above the low end of the edge's interval
+        and below its high end, as fractions of its width, and how far the push is outside the
+        flush band at its contact, as a fraction of the band's half-width (:meth:`outside_flush`;
+        each negative outside; the interval of every edge, its cone holding ``rel`` or not). Each
+        is linear in ``rel`` near the cone (the last piecewise: either side of the band)."""
         rel = np.atleast_1d(np.asarray(rel, float))
         ratio = np.broadcast_to(np.asarray(ratio, float), rel.shape)
-        lo, hi = self.intervals(rel, masked=False)
+        ra, rb = self.end_ratios(rel)
+        lo, hi = np.minimum(ra, rb), np.maximum(ra, rb)
         width = np.maximum(hi - lo, 1e-300)
-        off = wrap_angle(rel[:, None] - self.normal[None, :]) / self.half_angle
-        return np.stack([1 + off, 1 - off, (ratio[:, None] - lo) / width, (hi - ratio[:, None]) / width], axis=-1)
+        along = (ratio[:, None] - lo) / width
+        off = wrap_angle(rel[:, None] - self.normal[None, :])
+        s = np.where(ra <= rb, along, 1 - along)  # the contact's place along the segment, from its first end
+        return np.stack([1 + off / self.half_angle, 1 - off / self.half_angle, along, 1 - along,
+                         self.outside_flush(off, s)], axis=-1)
+
+    def outside_flush(self, off, s) -> np.ndarray:
+        """How far (n, k) impulse angles ``off`` (n, k) (rad from each edge's normal) are outside
+        the flush band at the contact a fraction ``s`` (n, k) along each edge's contact segment
+        (from its first end), in units of the band's half-width (1 without a band)."""
+        if self.flush is None:
+            return np.ones_like(off)
+        m = self.flush.shape[-1]
+        x = np.clip(s, 0.0, 1.0) * (m - 1)
+        i = np.clip(np.floor(x).astype(int), 0, m - 2)
+        w = (x - i)[..., None]
+        k = np.broadcast_to(np.arange(self.edges)[None, :], off.shape)
+        band = self.flush[k, :, i] * (1 - w) + self.flush[k, :, i + 1] * w  # (n, k, 2)
+        centre = band.mean(axis=-1)
+        half = np.maximum(np.abs(band[..., 1] - band[..., 0]) / 2, 1e-12)
+        return np.abs(off - centre) / half - 1.0
 
     def slack(self, rel, ratio) -> np.ndarray:
         """How far inside the reachable set the tap (``rel``, ``ratio``) is: the largest, over the
@@ -151,8 +204,8 @@ class PolygonReach:
     def rays(self, per_edge: int = 9, angles: int = 7, inset: float = 0.05) -> tuple[np.ndarray, np.ndarray]:
         """A fan of taps over every edge: ``rel`` (m,) body push angles (``angles`` across each
         edge's cone) and ``ratio`` (m,) (``per_edge`` across its interval, ``inset`` of its width
-        clear of the ends)."""
-        rels, ratios = [], []
+        clear of the ends), those in or near the flush band left out (:data:`FLUSH_DEPTH`)."""
+        rels, ratios, edge = [], [], []
         for i in range(self.edges):
             for f in np.linspace(-1 + inset, 1 - inset, angles):
                 rel = self.normal[i] + f * self.half_angle
@@ -163,7 +216,13 @@ class PolygonReach:
                 for q in np.linspace(lo[0, i] + pad, hi[0, i] - pad, per_edge):
                     rels.append(rel)
                     ratios.append(q)
-        return np.array(rels), np.array(ratios)
+                    edge.append(i)
+        rels, ratios = np.array(rels), np.array(ratios)
+        if self.flush is None or not len(rels):
+            return rels, ratios
+        # off the flush band at the ray's own edge, with room to spare
+        clear = self.fractions(rels, ratios)[np.arange(len(rels)), edge, 4] >= FLUSH_DEPTH
+        return rels[clear], ratios[clear]
 
 
 def polygon_reach(slider: Slider, device: TappingDevice) -> PolygonReach:
@@ -217,8 +276,27 @@ def _build(slider: Slider, device: TappingDevice, clearance: float = VERTEX_CLEA
     for j, k in enumerate(ratio):
         f, _ = table.final((1.0, 0.0), float(k))
         turn[j] = f[2] / math.hypot(f[0], f[1])
-    reach = PolygonReach(ends, normal, (1 - inset) * device.striker.half_angle, rho2, ratio, turn, 0.0, math.inf)
-    return _with_lengths(reach, slider, device) if clearance == VERTEX_CLEARANCE and inset == CONE_INSET else reach
+    planned = clearance == VERTEX_CLEARANCE and inset == CONE_INSET  # the planners' set (else the outer test's)
+    flush = _flush_bands(slider, device, ends, inward) if planned and device.striker.flat else None
+    reach = PolygonReach(ends, normal, (1 - inset) * device.striker.half_angle, rho2, ratio, turn, 0.0, math.inf,
+                         flush)
+    return _with_lengths(reach, slider, device) if planned else reach
+
+
+def _flush_bands(slider: Slider, device: TappingDevice, ends, inward) -> np.ndarray:
+    """The flush bands (k, 2, :data:`_FLUSH_NODES`) of :class:`PolygonReach`: the impulse's angle from
+    each edge's normal (rad) for strikes at -/+ :data:`FLUSH_CLEARANCE` from it, at contacts evenly
+    along the edge's contact segment (``ends`` from the centre of mass, ``inward`` unit normals)."""
+    body, striker = slider.body, device.striker
+    out = np.empty((len(ends), 2, _FLUSH_NODES))
+    c = FLUSH_CLEARANCE
+    for k, ((a, b), n) in enumerate(zip(ends, inward)):
+        for j, s in enumerate(np.linspace(0.0, 1.0, _FLUSH_NODES)):
+            K = contact_matrix(contact_inverse_mass_nt(body.mass, body.inertia, a + s * (b - a), n, striker.mass))
+            ang = [math.atan2(*routh_impulse(K, [math.cos(beta), math.sin(beta)], striker.mu,
+                                             striker.restitution).impulse[::-1]) for beta in (-c, c)]
+            out[k, :, j] = sorted(ang)
+    return out
 
 
 def _with_lengths(reach: PolygonReach, slider: Slider, device: TappingDevice) -> PolygonReach:
@@ -238,5 +316,4 @@ def _with_lengths(reach: PolygonReach, slider: Slider, device: TappingDevice) ->
         raise InfeasibleError("no tap of the striker on any edge of the polygon is possible")
     lmin = device.speed_min**2 * max(per_speed2)
     lmax = device.speed_max**2 * min(per_speed2)
-    return PolygonReach(reach.ends, reach.normal, reach.half_angle, reach.rho2, reach.ratio_grid,
-                        reach.turn_grid, float(lmin), float(lmax))
+    return replace(reach, length_min=float(lmin), length_max=float(lmax))

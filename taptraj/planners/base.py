@@ -255,8 +255,9 @@ class FeedbackPolicy(Planner):
     # ------------------------------------------------------------------ making a tap
     def fire(self, pose, plane: Plane, aim) -> TapOutcome:
         """The command aiming at plane point ``aim`` (the current state is (0, 0)) and its
-        predicted outcome; rounded to the device's resolution when the problem asks (§3.4)."""
-        command, _ = self.model.command(plane.move(aim), pose)
+        predicted outcome; rounded to the device's resolution when the problem asks (§3.4). A
+        polygon's nearly flush tap is refused (InfeasibleError; :meth:`TapModel.command`)."""
+        command, _ = self.model.command(plane.move(aim), pose, clear_of_flush=True)
         if self.problem.device.round_to_resolution:
             return self.model.rounded(command, pose, plane.pose(aim))
         return self.model.predict(command, pose)

@@ -97,11 +97,12 @@ class ExactPolicy(FeedbackPolicy):
         the closest subgoal of a two-tap plan in (x, y, theta)."""
         return self.first_feasible(index, pose, self.polygon_subgoals(pose, None))
 
-    def polygon_subgoals(self, pose, errors) -> list[Subgoal]:
-        """The search's targets from ``pose``, best first; InfeasibleError if there is none."""
+    def polygon_subgoals(self, pose, errors, required: bool = True) -> list[Subgoal]:
+        """The search's targets from ``pose``, best first; InfeasibleError if there is none (an
+        empty list if not ``required``)."""
         found = self.model.two_taps.subgoals(pose, self.problem.goal, errors,
                                              self.options.closest_to is SubgoalChoice.GOAL)
-        if not found and errors is None:
+        if not found and errors is None and required:
             e = self.problem.tolerance.error(pose, self.problem.goal)
             raise InfeasibleError(f"no two-tap plan reaches the goal ({e.position * 1e3:.4g} mm, "
                                   f"{math.degrees(e.heading):.4g} deg) with taps on the polygon's edges within the "

@@ -173,18 +173,36 @@ class MultitapPolicy(FeedbackPolicy):
 
     def polygon_step(self, pose, index: int) -> PlannedTap:
         """The polygon chain's tap (:meth:`~taptraj.planners.polygon_chain.PolygonChain.step`), or
-        the exact planner's if no cone can be entered (or its command cannot be fired)."""
+        the exact planner's if no cone can be entered (or its command cannot be fired), or if the
+        exact planner expects fewer taps from here (one straight to the goal against the chain's
+        two or more, two against its three or more: outside the error model a tap often lands
+        short of the cone it aimed into, and following the chain from there would spend taps the
+        exact planner does not need; on ties the chain)."""
         tap = self.polygon.step(pose)
         if tap is None:
             return self._fallback(index, pose)
+        if tap.expected >= 2:
+            fewer = [s for s in self._exact_policy().polygon_subgoals(pose, None, required=False)
+                     if s.expected < tap.expected]
+            if fewer:
+                try:
+                    return self._tagged(self._exact_policy().first_feasible(index, pose, fewer))
+                except InfeasibleError:
+                    pass
         try:
             return self.tap_to(index, pose, tap.target, tap.expected, tap.margin, cone=tap.cone,
                                entry=tap.entry)
         except InfeasibleError:
             return self._fallback(index, pose)
 
-    def _fallback(self, index, pose) -> PlannedTap:
+    def _exact_policy(self) -> ExactPolicy:
         if self._exact is None:
             self._exact = ExactPolicy(self.problem.with_planner(PlannerKind.EXACT))
-        tap = self._exact.step(pose, index)
+        return self._exact
+
+    @staticmethod
+    def _tagged(tap: PlannedTap) -> PlannedTap:
         return replace(tap, extras=replace(tap.extras, fallback="exact"))
+
+    def _fallback(self, index, pose) -> PlannedTap:
+        return self._tagged(self._exact_policy().step(pose, index))

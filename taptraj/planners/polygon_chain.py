@@ -71,7 +71,7 @@ BOUNDARY = np.array([[math.cos(a) * math.cos(b), math.sin(a) * math.cos(b), math
 #: the largest second-order part of the next tap's constraints over the ellipse, a fraction of the linear part
 NONLINEAR = 0.25
 #: constraints per tap (:func:`tap_constraints`)
-G = 6
+G = 7
 #: central-difference steps of the linearisation: position (fraction of the object's size), heading (rad)
 STEP_POSITION, STEP_HEADING = 1e-6, 1e-6
 
@@ -79,8 +79,8 @@ STEP_POSITION, STEP_HEADING = 1e-6, 1e-6
 def tap_constraints(reach: PolygonReach, start, target, edge=None) -> tuple[np.ndarray, np.ndarray]:
     """The feasibility of the taps from centre-of-mass poses ``start`` (n, 3) to ``target`` ((3,) or
     (n, 3)), each nonnegative when it holds: ``g`` (n, G) = the push angle inside the edge's cone
-    from either side, the ratio above and below the ends of its interval (fractions,
-    :meth:`PolygonReach.fractions`),
+    from either side, the ratio above and below the ends of its interval, the push outside the
+    flush band (fractions, :meth:`PolygonReach.fractions`),
     the length above the device's shortest and below its longest (fractions of the length); and
     the edge (n,) each tap strikes (``edge``, or the edge of most slack when None). A rotation
     beyond the turn map's range counts as -1 on both ratio constraints."""
@@ -91,15 +91,15 @@ def tap_constraints(reach: PolygonReach, start, target, edge=None) -> tuple[np.n
     rel = wrap_angle(np.arctan2(d[:, 1], d[:, 0]) - start[:, 2])
     ratio = reach.ratio_for(wrap_angle(target[:, 2] - start[:, 2]) / dist)
     beyond = ~np.isfinite(ratio)
-    f = reach.fractions(rel, np.nan_to_num(ratio, nan=0.0))  # (n, k, 4)
+    f = reach.fractions(rel, np.nan_to_num(ratio, nan=0.0))  # (n, k, 5)
     if edge is None:
         edge = np.argmax(np.where(f[..., :2].min(axis=-1) < 0, -np.inf, f.min(axis=-1)), axis=1)
     edge = np.broadcast_to(np.asarray(edge, int), (len(start),))
     g = np.empty((len(start), G))
-    g[:, :4] = f[np.arange(len(start)), edge]
+    g[:, :5] = f[np.arange(len(start)), edge]
     g[beyond, 2:4] = -1.0
-    g[:, 4] = 1.0 - reach.length_min / dist
-    g[:, 5] = 1.0 - dist / reach.length_max
+    g[:, 5] = 1.0 - reach.length_min / dist
+    g[:, 6] = 1.0 - dist / reach.length_max
     return g, edge
 
 
@@ -264,7 +264,7 @@ class PolygonChain:
             top = 2.0 * float(self._distance(start, prev)[0]) + self.size
             cand = self._fan(prev, self._lengths(top), backwards=True).reshape(-1, 3)
             g, edge = tap_constraints(self.reach, cand, prev)
-            ok = np.all(g[:, :4] >= DEPTH, axis=1) & np.all(g[:, 4:] >= 0, axis=1)
+            ok = np.all(g[:, :5] >= DEPTH, axis=1) & np.all(g[:, 5:] >= 0, axis=1)
             ok[ok] = self.lands(i - 1, cand[ok], prev) >= 0
             if i >= 2:
                 ok[ok] = self._holds(i - 1, cand[ok])

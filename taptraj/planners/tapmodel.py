@@ -46,8 +46,9 @@ from taptraj.geometry import wrap_heading
 from taptraj.inverse.command import command_for_twist
 from taptraj.inverse.cone import ReachableCone, reachable_cone
 from taptraj.inverse.impact import InverseImpact, inverse_impact
-from taptraj.inverse.polygon_reach import polygon_reach
+from taptraj.inverse.polygon_reach import FLUSH_CLEARANCE, polygon_reach
 from taptraj.inverse.sliding import inverse_solver
+from taptraj.model.contact import ContactKind
 from taptraj.model.device import Command, TapOutcome, round_command, simulate_command
 from taptraj.model.slider import ValueCache, value_key
 from taptraj.model.sliding import Rest, Slide, slide
@@ -187,14 +188,18 @@ class TapModel:
         return ratios, fan.incidence[first]
 
     # ------------------------------------------------------------------ inverse and forward
-    def command(self, move, pose) -> tuple[Command, InverseImpact]:
+    def command(self, move, pose, clear_of_flush: bool = False) -> tuple[Command, InverseImpact]:
         """The command that moves the object resting at ``pose`` by ``move`` = (dx, dy, dtheta).
+
+        ``clear_of_flush``: refuse a polygon's tap whose flat face approaches the struck edge within
+        :data:`~taptraj.inverse.polygon_reach.FLUSH_CLEARANCE` of its normal (nearly flush: a small
+        heading error of the device moves the contact to either end of the face).
 
         Raises
         ------
         InfeasibleError
-            If no tap gives the move (outside the friction cone, a pure rotation) or it needs a
-            striker speed outside the device's range.
+            If no tap gives the move (outside the friction cone, a pure rotation), it needs a
+            striker speed outside the device's range, or (``clear_of_flush``) it is nearly flush.
         """
         move = np.asarray(move, float)
         pose = np.asarray(pose, float)
@@ -217,7 +222,13 @@ class TapModel:
             inv = self.solver.solve(along, float(move[2]), direction - math.atan2(drift, along), pose,
                                     method="ignore-normal", rtol=SLIDE_RTOL * 10,
                                     guess=inv)
-        return command_for_twist(self.slider, self.device, inv.v0, inv.omega0, pose)
+        command, sol = command_for_twist(self.slider, self.device, inv.v0, inv.omega0, pose)
+        if (clear_of_flush and self.device.striker.flat and sol.kind is ContactKind.EDGE
+                and abs(sol.incidence) < FLUSH_CLEARANCE):
+            raise InfeasibleError(f"the tap's flat face would meet the edge {math.degrees(abs(sol.incidence)):.2g} deg "
+                                  f"from flush (at least {math.degrees(FLUSH_CLEARANCE):.2g} deg: nearer, a heading "
+                                  "error of the device moves the contact to either end of the face)")
+        return command, sol
 
     def predict(self, command: Command, pose) -> TapOutcome:
         """Fire ``command`` at the object resting at ``pose`` in the nominal model.
