@@ -83,6 +83,7 @@ class TapModel:
         self.size = self.slider.body.footprint.size
         self._fan: Fan | None = None
         self._cone: ReachableCone | None = None
+        self._solved: Rest | None = None  # the last polygon inverse's own slide (:meth:`_rest`)
 
     @classmethod
     def for_problem(cls, problem: Problem, rays: int = 41, inset: float = 0.05) -> "TapModel":
@@ -222,6 +223,7 @@ class TapModel:
             inv = self.solver.solve(along, float(move[2]), direction - math.atan2(drift, along), pose,
                                     method="ignore-normal", rtol=SLIDE_RTOL * 10,
                                     guess=inv)
+        self._solved = Rest(pose.copy(), np.array([*inv.v0, inv.omega0]), inv.verified_pose, inv.stop_time)
         command, sol = command_for_twist(self.slider, self.device, inv.v0, inv.omega0, pose)
         if (clear_of_flush and self.device.striker.flat and sol.kind is ContactKind.EDGE
                 and abs(sol.incidence) < FLUSH_CLEARANCE):
@@ -242,10 +244,17 @@ class TapModel:
 
     def _rest(self, slider, v0, omega0: float, pose0) -> Rest | Slide:
         """The nominal slide to rest: the scaling-law table for axisymmetric sliders, else the
-        log-speed slide at :data:`SLIDE_RTOL`."""
+        log-speed slide at :data:`SLIDE_RTOL`, or, for the twist the last inverse just solved for
+        (the command's impact reproduces it to 1e-12), that inverse's own slide (at 10
+        :data:`SLIDE_RTOL`; one slide fewer per tap)."""
         if self.axisymmetric:
             final, stop = self.table.final(v0, omega0, pose0)
             return Rest(np.asarray(pose0, float), np.array([v0[0], v0[1], omega0]), final, stop)
+        twist = np.array([v0[0], v0[1], omega0])
+        last = self._solved
+        if (last is not None and slider.key == self.slider.key and np.array_equal(last.pose0, pose0)
+                and np.max(np.abs(last.twist0 - twist) * [1, 1, slider.rho]) <= 1e-12 * np.hypot(*twist[:2])):
+            return Rest(last.pose0, twist, last.final_pose, last.stop_time)  # the inverse slid this twist already
         return slide(slider, v0, omega0, pose0, rtol=SLIDE_RTOL)
 
     def rounded(self, command: Command, pose, target) -> TapOutcome:
