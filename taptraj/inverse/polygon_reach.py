@@ -21,8 +21,8 @@ Near-flush strikes are left out too (a flat face only). The striker approaches a
 ``beta`` from the edge's normal (the inverse impact's root), and its face lies across its travel,
 so at ``beta = 0`` the face is flush with the edge and the impulse acts at the middle of the
 overlap; a heading error of the device either side of flush makes one *end* of the face touch
-first, half the face's width away (on the square of ``square_positioning.yaml``: a 0.01 deg error
-either way turns a 0.6 deg tap into 0.0 or 1.1 deg). Every tap keeps ``|beta| >=``
+first, half the face's width away (on the square of ``square_positioning.yaml``: a tap planned to
+move it 1.2 mm without turning it turns it by -0.57 or +0.57 deg with a 0.01 deg error either way). Every tap keeps ``|beta| >=``
 :data:`FLUSH_CLEARANCE`: then a heading error smaller than that leaves the same end on the same
 point. The band of push angles it excludes at a contact is ``(a(-c), a(c))``, ``a(beta)`` the
 impulse's angle from the normal for a strike at ``beta`` (Routh's impulse, monotone there),
