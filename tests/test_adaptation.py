@@ -182,6 +182,57 @@ def test_a_pair_replaces_the_best_single_only_when_it_beats_it_tap_by_tap(monkey
     assert not fits["far"].accepted and best is fits["a"]  # a parameter at its bound: not the world's effect
 
 
+def test_the_named_pairs_are_fitted_from_their_singles_values(monkeypatch):
+    """Besides the best two singles, each of ``pairs`` whose singles were both fitted is fitted
+    together, from the singles' fitted values; one already fitted is not fitted again."""
+    from taptraj.adaptation import outcomes
+    from taptraj.adaptation.outcomes import OutcomeFit
+
+    costs = {"a": 0.1, "b": 0.2, "c": 0.3}
+    calls = []
+
+    def fake(nom, outs, names, start, whiten):
+        calls.append((names, start))
+        cost = costs[names[0]] if len(names) == 1 else 0.05
+        return OutcomeFit(tuple((n, {"x": costs[n]}) for n in names), {}, cost, 1.0, 9.0, np.full(4, cost))
+
+    monkeypatch.setattr(outcomes, "fit_candidate", fake)
+    outcomes.fit_outcomes(None, [], [(("a",), None), (("b",), None), (("c",), None)], pair=True,
+                          pairs=(("c", "a"), ("a", "b"), ("a", "d")))
+    assert calls[3:] == [(("a", "b"), {"a": {"x": 0.1}}), (("c", "a"), {"c": {"x": 0.3}, "a": {"x": 0.1}})]
+    calls.clear()
+    outcomes.fit_outcomes(None, [], [(("a",), None), (("c",), None)], pair=False, pairs=(("c", "a"),))
+    assert len(calls) == 2  # a refit: no pairs
+
+
+def test_a_refused_diagnosis_still_fits_the_scalars(setup, monkeypatch):
+    """Where the diagnosis refuses the films (too few slides it can measure), the outcome fit still
+    fits the model's scalar effects and the learner plans on what it accepts."""
+    from taptraj.adaptation.outcomes import OutcomeFit
+    from taptraj.errors import TaptrajError
+
+    def refuse(*a, **k):
+        raise TaptrajError("too few trials")
+
+    monkeypatch.setattr(loop, "write_experiment", lambda *a: None)
+    monkeypatch.setattr(loop, "load_experiment", refuse)
+    fit = OutcomeFit((("impact_friction", {"mu": 0.1}),), {"impact_friction": {"mu": 0.01}}, 0.01, 0.1, 5.0)
+    seen = []
+
+    def fake_fit(nominal, outcomes, candidates, usable, whiten=None, pair=False, pairs=()):
+        seen.append(candidates)
+        return (fit if usable(fit) else None), [fit]
+
+    monkeypatch.setattr(loop, "fit_outcomes", fake_fit)
+    learner = Learner(setup, AdaptSettings(min_taps=6, every=3), "adapted", 0)
+    learner.films = [None] * 6
+    learner.calibrate()
+    assert seen == [[((name,), None) for name in loop.SCALARS]] and not learner.due()
+    ident = learner.identified[-1]
+    assert ident.calibration is None and ident.to_dict()["diagnosis"] is None and ident.after_taps == 6
+    assert learner.problem.effects == (("impact_friction", {"mu": 0.1}),)
+
+
 def test_the_outcome_fit_keeps_the_nominal_model_on_a_world_without_effects(setup):
     from taptraj.adaptation.outcomes import fit_outcomes
 
@@ -205,7 +256,7 @@ def test_the_learner_plans_on_what_the_outcome_fit_accepts(setup, monkeypatch, f
     seen = []
     fit = OutcomeFit((("torque_scale", {"scale": 2.1}),), {"torque_scale": {"scale": 0.1}}, 0.01, 0.1, 5.0)
 
-    def fake_fit(nominal, outcomes, candidates, usable, whiten=None, pair=False):
+    def fake_fit(nominal, outcomes, candidates, usable, whiten=None, pair=False, pairs=()):
         seen.append(candidates)
         return (fit if fitted and usable(fit) else None), [fit]
 

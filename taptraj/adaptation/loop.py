@@ -63,6 +63,11 @@ CANDIDATES = 2
 #: also scatters (table mu, frictional torque, striker friction, restitution); the two best of all
 #: singles are then fitted as a pair (a world such as MuJoCo's differs in two at once)
 SCALARS = ("torque_scale", "support_friction", "impact_friction", "impact_restitution")
+#: pairs of scalars fitted together at every diagnosis (from their singles' fitted values), besides
+#: the best two singles: the diagnosis names torque scale and striker friction for MuJoCo's taps (a
+#: rim-supported cylinder that brakes its spin harder, a soft impact that spins it up less), and
+#: the two singles' fits can each absorb part of the other
+PAIRS = (("torque_scale", "impact_friction"),)
 #: the diagnosis's bootstrap replicates in the loop (it hands candidates over; the outcome fit decides)
 REPLICATES = 8
 
@@ -74,8 +79,8 @@ class AdaptSettings:
     ``trials`` worlds (seeds) per arm; ``seed``; ``goals`` moves per trial; ``budget`` taps per
     goal (None: the problem's ``max_taps``); ``every`` diagnose after every this many new taps
     (1: after every tap); ``min_taps`` taps filmed before the first diagnosis (the diagnosis needs
-    :data:`~taptraj.diagnosis.experiment.MIN_TRIALS` taps it can measure: until it has them, it is
-    tried again after every tap); ``rate_hz`` the camera's frame rate while filming (Hz);
+    :data:`~taptraj.diagnosis.experiment.MIN_TRIALS` taps it can measure: where it has fewer, only
+    the :data:`SCALARS` are fitted to the outcomes); ``rate_hz`` the camera's frame rate while filming (Hz);
     ``before``, ``tail`` (s) filmed before the impact and after rest; ``folds`` the diagnosis's
     cross-validation folds (it cross-validates its two best candidates); ``planner`` the planner
     kind (None: the problem's); ``refit`` between diagnoses, fit the last diagnosis's candidates
@@ -103,14 +108,15 @@ class AdaptSettings:
 @dataclass(frozen=True)
 class Identified:
     """One calibration of an adapted trial: after ``after_taps`` filmed taps, the diagnosis's
-    :class:`Calibration` (``used`` taps: those the diagnosis could measure) and the
+    :class:`Calibration` (``used`` taps: those the diagnosis could measure; None, 0: the diagnosis
+    refused the films, e.g. too few measurable slides, and only :data:`SCALARS` were fitted) and the
     :class:`~taptraj.adaptation.outcomes.OutcomeFit` planned with from then on (None: the nominal
     model; ``fits`` every candidate fitted to the taps' outcomes); ``refit`` a fit between
     diagnoses (the last diagnosis's candidates and calibration, the outcomes so far)."""
 
     trial: int
     after_taps: int
-    calibration: Calibration
+    calibration: Calibration | None
     used: int
     model: OutcomeFit | None = None
     fits: tuple = ()
@@ -127,8 +133,9 @@ class Identified:
                 "effect": "+".join(m.names) if m is not None else "nominal",
                 "params": {n: v for n, v in m.pairs} if m is not None else {},
                 "sigma": m.sigma if m is not None else {},
-                "diagnosis": {"verdict": c.verdict.value, "effect": "+".join(c.effects) if c.effects else c.verdict.value,
-                              "params": {n: c.params[n] for n in c.effects}, "sigma": {n: c.sigmas[n] for n in c.effects}},
+                "diagnosis": None if c is None else {
+                    "verdict": c.verdict.value, "effect": "+".join(c.effects) if c.effects else c.verdict.value,
+                    "params": {n: c.params[n] for n in c.effects}, "sigma": {n: c.sigmas[n] for n in c.effects}},
                 "outcome_fits": [{"effect": "+".join(f.names), "params": {n: v for n, v in f.pairs},
                                   "heldout_error": f.cost, "nominal_heldout_error": f.nominal_cost, "z": f.z,
                                   "at_bound": list(f.at_bound), "accepted": f.accepted} for f in self.fits],
@@ -296,10 +303,10 @@ class Learner:
             return False
         return True
 
-    def _fit(self, cal: Calibration, used: int, candidates: list, refit: bool) -> None:
+    def _fit(self, cal: Calibration | None, used: int, candidates: list, refit: bool) -> None:
         models: dict = {}
         best, fits = fit_outcomes(self.nominal, self.outcomes, candidates, lambda f: self._usable(f, models),
-                                  self._whitening(), pair=not refit)
+                                  self._whitening(), pair=not refit, pairs=PAIRS)
         self._fitted = len(self.outcomes)
         self.identified.append(Identified(self.index, len(self.films), cal, used, best, tuple(fits), refit))
         self.problem = models[best] if best is not None else self.nominal
@@ -315,7 +322,9 @@ class Learner:
         self._fit(last.calibration, last.used, [(f.names, dict(f.pairs))], True)
 
     def calibrate(self) -> None:
-        """Diagnose the films so far; plan with the nominal blocks plus what was identified."""
+        """Diagnose the films so far; plan with the nominal blocks plus what was identified. Where
+        the diagnosis refuses the films (too few slides it can measure: short or clipped ones), the
+        outcome fit still fits the :data:`SCALARS` (it needs only the rest poses)."""
         n = len(self.films)
         s = self.settings
         with tempfile.TemporaryDirectory(prefix="taptraj-adapt-") as tmp:
@@ -325,9 +334,12 @@ class Learner:
                 d = diagnose(exp, DiagnoseSettings(folds=s.folds, seed=s.seed, workers=1, skip_bad=True, screen=2,
                                                    replicates=REPLICATES,
                                                    mu_scatter=max(self.setup.plant.scatter.mu, 0.01)))
-            except TaptrajError:  # too few measurable taps yet: keep the model in use, try after the next tap
-                return
+            except TaptrajError:
+                d = None
         self._last = n
+        if d is None:
+            self._fit(None, 0, [((name,), None) for name in SCALARS], False)
+            return
         cal = calibration_of(d)
         self._fit(cal, d.trials, candidates(d, cal), False)
 

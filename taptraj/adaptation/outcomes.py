@@ -243,14 +243,15 @@ def paired_z(a: np.ndarray, b: np.ndarray) -> float:
     return float(diff.mean() / se) if se > 0 else (math.inf if diff.mean() > 0 else 0.0)
 
 
-def fit_outcomes(nominal, outcomes, candidates, usable=None, whiten=None, pair: bool = False
+def fit_outcomes(nominal, outcomes, candidates, usable=None, whiten=None, pair: bool = False, pairs=()
                  ) -> tuple[OutcomeFit | None, list[OutcomeFit]]:
     """Fit each candidate (``(names, start)``) to the outcomes, residuals whitened by ``whiten``
     (:func:`whiteners` at the nominal model: the same weights for every candidate; None: relative
     residuals); held-out costs are relative prediction errors either way, so candidates compare.
     With ``pair``, the two best single effects that each predict held-out taps better than the
     nominal model are fitted together too (from the best one's values and the second's best grid
-    value), unless that pair was a candidate. Returns the fit planned with, and every fit: of
+    value), and so is each of ``pairs`` (two effect names) whose singles were both fitted (from
+    their fitted values), unless that pair was already fitted. Returns the fit planned with, and every fit: of
     the accepted fits for which ``usable(fit)`` holds (e.g. the planner can plan on it), the single
     effect with the least held-out cost, replaced by the best pair only where the pair's held-out
     errors beat it by a paired z of :data:`Z_ACCEPT` (the simpler model unless the data need two);
@@ -271,6 +272,10 @@ def fit_outcomes(nominal, outcomes, candidates, usable=None, whiten=None, pair: 
             names = (singles[0].names[0], singles[1].names[0])
             if all(set(f.names) != set(names) for f in fits):
                 fit(names, dict(singles[0].pairs))  # from the best single's values, the second's grid
+        fitted = {f.names[0]: f for f in fits if len(f.names) == 1}
+        for names in pairs:
+            if all(n in fitted for n in names) and all(set(f.names) != set(names) for f in fits):
+                fit(names, {n: dict(fitted[n].pairs)[n] for n in names})
     ok = [f for f in sorted((f for f in fits if f.accepted), key=lambda f: f.cost) if usable is None or usable(f)]
     best = next((f for f in ok if len(f.names) == 1), None)
     for f in ok:  # a pair only where it beats the best single significantly, tap by tap

@@ -165,7 +165,8 @@ def report_text(result: AdaptResult, command: str = "") -> str:
             used: dict = {}
             values: dict = {}
             for i in at:
-                key = "refit" if i.refit else "+".join(i.calibration.effects) or i.calibration.verdict.value
+                c = i.calibration
+                key = "refit" if i.refit else "no diagnosis" if c is None else "+".join(c.effects) or c.verdict.value
                 verdicts[key] = verdicts.get(key, 0) + 1
                 name = "+".join(i.effects) or "nominal"
                 used[name] = used.get(name, 0) + 1
