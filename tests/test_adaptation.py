@@ -58,6 +58,9 @@ def test_prediction_error_in_percent():
     r = TapRecord(0, np.zeros(3), np.array([0.0105, 0.0, 0.06]), np.array([0.010, 0.0, 0.05]))
     pos, rot = r.errors()
     assert pos == pytest.approx(5.0) and rot == pytest.approx(20.0)
+    # the pose error in the speed norm's metric: (0.5 mm, rho 0.01 rad) against (10 mm, rho 0.05 rad)
+    rho = 0.04
+    assert r.pose_error(rho) == pytest.approx(100 * math.hypot(0.0005, rho * 0.01) / math.hypot(0.010, rho * 0.05))
     still = TapRecord(0, np.zeros(3), np.array([0.01, 0.0, 0.001]), np.array([0.01, 0.0, 0.001]))
     assert still.errors()[0] == 0.0 and math.isnan(still.errors()[1])  # turned less than MIN_ROTATION
 

@@ -164,6 +164,18 @@ class TapRecord:
         rot = 100 * abs((self.predicted[2] - self.pose0[2]) - d[2]) / turn if turn >= MIN_ROTATION else math.nan
         return pos, rot
 
+    def pose_error(self, rho: float) -> float:
+        """The rest pose's error in the speed norm's metric, ``sqrt(|dp|^2 + (rho dtheta)^2)``, in %
+        of the true move in the same metric (``rho`` the gyration radius, m: position and rotation
+        in one number, the rotation weighed as the sliding friction weighs it); NaN where the tap
+        did not move or the model predicted a miss."""
+        if self.predicted is None:
+            return math.nan
+        d = self.true_pose - self.pose0
+        e = self.predicted - self.true_pose
+        move = math.sqrt(d[0] ** 2 + d[1] ** 2 + (rho * d[2]) ** 2)
+        return 100 * math.sqrt(e[0] ** 2 + e[1] ** 2 + (rho * e[2]) ** 2) / move if move > 1e-6 else math.nan
+
 
 @dataclass(frozen=True, eq=False)
 class ArmTrial:

@@ -4,7 +4,7 @@
 ``results.json``::
 
     {"adaptation": {"nominal" | "adapted" | "oracle": {"success_rate", "taps_mean", "prediction_error": [
-        {"taps_observed", "position", "rotation", "taps"}, ...], ...}},
+        {"taps_observed", "position", "rotation", "pose", "taps"}, ...], ...}},
      "identified": [{"trial", "after_taps", "refit", "effect", "params", "sigma", "diagnosis", "outcome_fits",
                      "taps_used"}, ...],
      "settings": {...}, "targets": {...}}
@@ -12,7 +12,9 @@
 ``success_rate`` is over goals (the true final pose within the tolerance), ``taps_mean`` the taps
 per goal; ``prediction_error`` the mean one-tap errors (%) of the taps made after
 ``taps_observed`` observed taps (over the trials that made one); ``after`` the same over every tap
-made after at least ``AFTER`` observed taps (the targets' window).
+made after at least ``AFTER`` observed taps (the targets' window). ``position`` and ``rotation`` in %
+of the tap's true translation and rotation; ``pose`` both in one number, in the speed norm's metric
+(the rotation times the gyration radius; :meth:`~taptraj.adaptation.loop.TapRecord.pose_error`).
 """
 
 from __future__ import annotations
@@ -63,14 +65,17 @@ class ArmSummary:
 
 
 def _errors(errs) -> dict:
-    return {"position": _nanmean([e[1] for e in errs]), "rotation": _nanmean([e[2] for e in errs]), "taps": len(errs)}
+    return {"position": _nanmean([e[1] for e in errs]), "rotation": _nanmean([e[2] for e in errs]),
+            "pose": _nanmean([e[3] for e in errs]), "taps": len(errs)}
 
 
-def summarize_arm(arm: str, trials) -> ArmSummary:
+def summarize_arm(arm: str, trials, rho: float) -> ArmSummary:
+    """``trials`` the arm's :class:`~taptraj.adaptation.loop.ArmTrial` list; ``rho`` the object's
+    gyration radius (m) of the pose error (:meth:`~taptraj.adaptation.loop.TapRecord.pose_error`)."""
     goals = [g for t in trials for g in t.goals]
     per_goal = max(len(t.goals) for t in trials)
     by_goal = [float(np.mean([t.goals[k].n_taps for t in trials if len(t.goals) > k])) for k in range(per_goal)]
-    errs = [(r.observed, *r.errors()) for t in trials for r in t.taps]
+    errs = [(r.observed, *r.errors(), r.pose_error(rho)) for t in trials for r in t.taps]
     top = max((e[0] for e in errs), default=-1)
     curve = [{"taps_observed": j, **_errors([e for e in errs if e[0] == j])} for j in range(top + 1)]
     return ArmSummary(arm, float(np.mean([g.success for g in goals])), float(np.mean([g.n_taps for g in goals])),
@@ -78,7 +83,8 @@ def summarize_arm(arm: str, trials) -> ArmSummary:
 
 
 def summaries(result: AdaptResult) -> dict[str, ArmSummary]:
-    return {arm: summarize_arm(arm, result.runs[arm]) for arm in result.arms}
+    rho = result.setup.problem.slider.rho
+    return {arm: summarize_arm(arm, result.runs[arm], rho) for arm in result.arms}
 
 
 def targets(s: dict[str, ArmSummary]) -> dict:
@@ -95,8 +101,10 @@ def targets(s: dict[str, ArmSummary]) -> dict:
     return {"position_error_ratio": ratio(a.after["position"], o.overall["position"]) if o else nan,
             "rotation_error_ratio": ratio(a.after["rotation"], o.overall["rotation"]) if o else nan,
             "taps_ratio_last_goal": ratio(a.taps_by_goal[-1], o.taps_by_goal[-1]) if o else nan,
+            "pose_error_ratio": ratio(a.after["pose"], o.overall["pose"]) if o else nan,
             "position_error_vs_nominal": ratio(a.after["position"], n.after["position"]),
-            "rotation_error_vs_nominal": ratio(a.after["rotation"], n.after["rotation"])}
+            "rotation_error_vs_nominal": ratio(a.after["rotation"], n.after["rotation"]),
+            "pose_error_vs_nominal": ratio(a.after["pose"], n.after["pose"])}
 
 
 def _finite(obj):
@@ -143,18 +151,21 @@ def report_text(result: AdaptResult, command: str = "") -> str:
              "with the world's effects. Prediction errors: the model in use firing each tap's command from the "
              "true rest pose, against the world (% of the true translation and rotation).", "",
              f"| arm | success (goals) | taps per goal | taps, goal by goal | position error: all taps, after {AFTER} "
-             f"| rotation error: all taps, after {AFTER} |", "|---|---|---|---|---|---|"]
+             f"| rotation error: all taps, after {AFTER} | pose error: all taps, after {AFTER} |",
+             "|---|---|---|---|---|---|---|"]
     for arm in result.arms:
         a = s[arm]
         lines.append(f"| {arm} | {100 * a.success_rate:.0f}% of {a.goals} | {a.taps_mean:.2f} | "
                      f"{' / '.join(f'{x:.2f}' for x in a.taps_by_goal)} | {percent(a.overall['position'])}, "
-                     f"{percent(a.after['position'])} | {percent(a.overall['rotation'])}, {percent(a.after['rotation'])} |")
+                     f"{percent(a.after['position'])} | {percent(a.overall['rotation'])}, {percent(a.after['rotation'])} | "
+                     f"{percent(a.overall['pose'])}, {percent(a.after['pose'])} |")
     t = targets(s)
     lines += ["", f"Adapted (after {AFTER} observed taps) against oracle (all taps): position error "
               f"{times(t['position_error_ratio'])}, rotation error {times(t['rotation_error_ratio'])}; taps "
               f"on the last goal {times(t['taps_ratio_last_goal'])}. Against nominal (after {AFTER}): position "
               f"error {times(t['position_error_vs_nominal'])}, rotation error "
-              f"{times(t['rotation_error_vs_nominal'])}.", ""]
+              f"{times(t['rotation_error_vs_nominal'])}, pose error (both in the speed norm's metric) "
+              f"{times(t['pose_error_vs_nominal'])}.", ""]
     if ids:
         lines += ["## What the diagnoses found, and the model planned with", "",
                   "| after taps | calibrations | diagnosis verdicts | planned with | mean fitted values |",
