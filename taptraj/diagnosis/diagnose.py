@@ -13,15 +13,21 @@ the documented gap: :mod:`taptraj.diagnosis.gap`):
    ``none``. The channel is the one with the largest residual excess (whitened, over its noise
    expectation) by a margin of ``CHANNEL_MARGIN``, else ``mixed``; ``when`` compares the excess
    in the first and second half of the slides.
-3. **Which.** Every catalogue effect acting on a stage with a gap is screened by one
-   Gauss-Newton step from the nominal fit (impact prior on); the best ``screen`` are fitted
-   jointly with all nuisance. An effect is a candidate when its chi-square decrease is
-   significant (Holm over the fitted candidates, at the null's scale) and it improves the
-   held-out chi-square (leave-fold-out). The best candidate by held-out chi-square is named if
-   what it leaves is within the null (p >= ``alpha``) or it removes at least ``min_shrink`` of
-   the held-out chi-square's excess; when it leaves a significant residual, the best pairs are
-   fitted and cross-validated, and a pair is named when it beats the single on held-out trials
-   significantly and its excess shrink is positive. Else ``unexplained``.
+3. **Which.** Every catalogue effect is screened by its score test, one Gauss-Newton step from
+   the nominal fit (impact prior on), its decrease read against ``unit * scale * chi2_k``: the
+   nominal fit's residual per degree of freedom times the effect's score scale from the same
+   bootstrap (:func:`taptraj.diagnosis.statistics.calibrate`; >= 1); the best ``screen`` are
+   fitted jointly with all nuisance. An effect is a candidate when its chi-square decrease is
+   significant (Holm over the fitted candidates, at that scale) and it improves the held-out
+   chi-square (leave-fold-out). The best candidate by held-out chi-square is chosen if what it
+   leaves is within the null (p >= ``alpha``) or it removes at least ``min_shrink`` of the
+   held-out chi-square's excess; when it leaves a significant residual, the best pairs are
+   fitted and cross-validated, and a pair is chosen when it beats the single on held-out trials
+   significantly and its excess shrink is positive. The choice is **named** only if it closes
+   at least ``name_shrink`` (0.3) of the documented gap on held-out trials (``min_shrink`` with
+   a parameter at a bound). Else ``unexplained``, in the located stage. Its sigmas:
+   :func:`taptraj.diagnosis.statistics.sigma_of` (Gauss-Newton at the score scale, or the
+   trial-clustered sandwich, whichever is wider).
 4. **How far.** The documented gap scalar (:mod:`taptraj.diagnosis.gap`) before (nominal) and
    after (each trial predicted with the parameters fitted without its fold);
    ``shrink = 1 - after / before``, and the held-out chi-square's ``excess_shrink``.
@@ -39,7 +45,7 @@ from dataclasses import replace
 import numpy as np
 
 from taptraj.diagnosis.experiment import MIN_TRIALS, Experiment
-from taptraj.diagnosis.fit import Fit, Setup, effect_parameters, fit, record, score, with_effects
+from taptraj.diagnosis.fit import Fit, Setup, changes_slides, effect_parameters, fit, record, score, with_effects
 from taptraj.diagnosis.gap import CHANNELS, GapMeasure, counted, directions, end_to_end, measure_gap, path_frame
 from taptraj.diagnosis.measure import measure, pose_noise
 from taptraj.diagnosis.result import (
@@ -78,14 +84,14 @@ AT_BOUND = 0.01
 _STATE: dict = {}
 
 
-def _init(setup, nominal_fit, prior_fit):
-    _STATE.update(setup=setup, nominal_fit=nominal_fit, prior_fit=prior_fit)
+def _init(setup, nominal_fit, prior_fit, tested=()):
+    _STATE.update(setup=setup, nominal_fit=nominal_fit, prior_fit=prior_fit, tested=tested)
 
 
 def _task(args):
     kind, arg = args
     if kind == "bootstrap":
-        return bootstrap_one(_STATE["setup"], _STATE["nominal_fit"], arg)
+        return bootstrap_one(_STATE["setup"], _STATE["nominal_fit"], arg, _STATE["tested"])
     names, psi0, B0 = (*arg, None)[:3]
     base = _STATE["prior_fit"]
     # a fit from the nominal starts where the prior fit ended and its score test was taken:
@@ -174,25 +180,25 @@ def _impact_excess(setup: Setup, f: Fit, e: np.ndarray) -> dict:
 RESOLUTION_Z = 2.576
 
 
-def _screen(setup: Setup, prior_fit: Fit, names: list[str], scale: float):
+def _screen(setup: Setup, prior_fit: Fit, names: list[str], scale: float, cal: Calibration):
     """Each effect's chi-square decrease predicted by one Gauss-Newton step from the nominal,
-    and its resolution there (per parameter, in its unit)."""
+    and its resolution there (per parameter, in its unit; at the bootstrap's score scale)."""
     out, res, jac = {}, {}, {}
     for n in names:
         sc = score(setup, prior_fit, (n,))
         out[n], jac[n] = sc.decrease, sc.B
-        res[n] = {p.name: float(RESOLUTION_Z * sd * np.sqrt(scale))
+        res[n] = {p.name: float(RESOLUTION_Z * sd * np.sqrt(scale * cal.scale_of(n)))
                   for p, sd in zip(CATALOGUE[n].parameters(setup.nominal), sc.sd)}
     return out, res, jac
 
 
 def _candidate(names, f: Fit, setup: Setup, nominal_heldout: np.ndarray, excess0: float, parts, e, use,
-               before: GapMeasure) -> Candidate:
+               before: GapMeasure, cal: Calibration) -> Candidate:
     lo, hi, _ = effect_parameters(names, setup.nominal)
     ho = heldout(f, parts, lo, hi)
     pnames = [p.name if len(names) == 1 else f"{n}.{p.name}" for n in names
               for p in CATALOGUE[n].parameters(setup.nominal)]
-    sd = sigma_of(f, f.cost / max(f.dof, 1))
+    sd = sigma_of(f, f.cost / max(f.dof, 1), max(cal.scale_of(n) for n in names))
     span = hi - lo
     bound = [pn for pn, v, a, b, s in zip(pnames, f.psi, lo, hi, span) if min(v - a, b - v) <= AT_BOUND * s]
     improvement = float(np.sum(nominal_heldout)) - ho.chi2
@@ -236,7 +242,10 @@ def diagnose(exp: Experiment, settings: DiagnoseSettings = DiagnoseSettings(), p
     observed = stage_statistics(nominal_fit, setup)
     seeds = [settings.seed * 100_003 + i for i in range(settings.replicates)]
     prior_fit = fit(setup, prior=True, phis0=nominal_fit.phis) if tapped else nominal_fit
-    state = (setup, nominal_fit, prior_fit)
+    names = [k for k, ef in CATALOGUE.items() if not ef.needs_striker or nominal.striker is not None]
+    # the sliding effects' score tests are calibrated by the bootstrap too (an impact effect's
+    # acts on the impact prior alone, linear in the twists: its chi2_k holds)
+    state = (setup, nominal_fit, prior_fit, tuple(k for k in names if changes_slides((k,))))
     done = [1]
 
     def tick(total, what):
@@ -260,17 +269,16 @@ def diagnose(exp: Experiment, settings: DiagnoseSettings = DiagnoseSettings(), p
     # freedom (the F-test's denominator: a noise estimate off by a factor cancels; an effect
     # inflates it, which errs towards no gap)
     unit = max(prior_fit.cost / max(prior_fit.dof, 1), 1e-12)
-    names = [k for k, ef in CATALOGUE.items() if not ef.needs_striker or nominal.striker is not None]
-    screened, resolution, score_jacobians = _screen(setup, prior_fit, names, unit)
+    screened, resolution, score_jacobians = _screen(setup, prior_fit, names, unit, cal)
     # each effect's score test (its one-step decrease ~ unit chi2_k without a gap), Holm over
     # the effects: a gap the stage statistics (sums over every pose) dilute shows here
     k_of = {k: len(CATALOGUE[k].parameters(nominal)) for k in names}
-    p_score = dict(zip(names, holm([p_improvement(screened[k], k_of[k], unit) for k in names])))
+    p_score = dict(zip(names, holm([p_improvement(screened[k], k_of[k], unit * cal.scale_of(k)) for k in names])))
     hits = [k for k in names if p_score[k] < settings.alpha]
     gap_imp = tapped and (p_adj["impact"] < settings.alpha or any(CATALOGUE[k].stage is Stage.IMPACT for k in hits))
     # a sliding effect's score with the impact prior on may be an impact effect's shadow: the
     # sliding stage is what it scores with the twists free
-    free = {k: p_improvement(score(setup, nominal_fit, (k,)).decrease, k_of[k], unit) * len(names)
+    free = {k: p_improvement(score(setup, nominal_fit, (k,)).decrease, k_of[k], unit * cal.scale_of(k)) * len(names)
             for k in hits if CATALOGUE[k].stage is not Stage.IMPACT} if tapped else {}
     gap_sl = p_adj["sliding"] < settings.alpha or any(
         CATALOGUE[k].stage is not Stage.IMPACT and free.get(k, p_score[k]) < settings.alpha for k in hits)
@@ -318,9 +326,9 @@ def diagnose(exp: Experiment, settings: DiagnoseSettings = DiagnoseSettings(), p
     excess0 = float(np.sum(nominal_ho)) - cal.total.mean
     cands = []
     for k, f in zip(top, fits):
-        c = _candidate((k,), f, setup, nominal_ho, excess0, parts, e, use, before)
+        c = _candidate((k,), f, setup, nominal_ho, excess0, parts, e, use, before, cal)
         c.improvement = prior_fit.cost - f.cost
-        c.p_value = p_improvement(c.improvement, len(f.psi), unit)
+        c.p_value = p_improvement(c.improvement, len(f.psi), unit * cal.scale_of(k))
         cands.append(c)
     for c, p in zip(cands, holm([c.p_value for c in cands])):
         c.p_holm = p
@@ -342,7 +350,7 @@ def diagnose(exp: Experiment, settings: DiagnoseSettings = DiagnoseSettings(), p
                 fitted = {c.effect: c for c in ranking}
                 others = [fitted[k] if k in fitted else k for k in sorted(imp, key=lambda k: -screened[k])]
             pair = _best_pair(best, others, setup, prior_fit, state, settings, nominal_ho, excess0,
-                              unit, parts, e, use, before)
+                              unit, parts, e, use, before, cal)
             if pair is not None:
                 combination = pair
                 residual_p = cal.total.p_value(pair.fit.cost, len(pair.fit.psi))
@@ -358,12 +366,14 @@ def diagnose(exp: Experiment, settings: DiagnoseSettings = DiagnoseSettings(), p
     elif ranking:
         residual_p = cal.total.p_value(ranking[0].fit.cost, len(ranking[0].fit.psi))
     if chosen is not None and before.scalar > 0:
-        # named only if it closes the documented gap on held-out trials: a fit that makes it worse
-        # explains nothing, and one pinned at a bound of its range (the optimum lies outside the
+        # named only if it closes at least name_shrink of the documented gap on held-out trials:
+        # a fit that closes less explains little of it (a camera's scale error is partly absorbed
+        # by a restitution), and one pinned at a bound of its range (the optimum lies outside the
         # catalogue's range) only if it closes most of it
         sh = 1 - chosen.heldout_gap / before.scalar
-        if sh <= 0 or (chosen.at_bound and sh < settings.min_shrink):
-            why = f"with {', '.join(chosen.at_bound)} at a bound" if sh > 0 else "which widens it"
+        if sh < settings.name_shrink or (chosen.at_bound and sh < settings.min_shrink):
+            why = (f"with {', '.join(chosen.at_bound)} at a bound" if sh >= settings.name_shrink else
+                   "which widens it" if sh <= 0 else f"below {settings.name_shrink:g}")
             notes.append(f"{chosen.effect} lowers the chi-square but is not named: held-out gap shrink "
                          f"{sh:.2f}, {why}")
             chosen, combination = None, None
@@ -397,7 +407,7 @@ def _impact_left(c: Candidate, setup: Setup, cal: Calibration) -> float:
 
 
 def _best_pair(best: Candidate, others: list, setup, prior_fit, state, settings, nominal_ho, excess0, unit, parts,
-               e, use, before) -> Candidate | None:
+               e, use, before, cal: Calibration) -> Candidate | None:
     """The best single with each of the next candidates (up to two; a candidate or an effect's
     name, started at its nominal): fitted, cross-validated; a pair counts when its decrease over
     the single is significant, it beats the single on held-out trials and its excess shrink is
@@ -415,9 +425,10 @@ def _best_pair(best: Candidate, others: list, setup, prior_fit, state, settings,
     fits = _run(tasks, settings.workers, state)
     out = None
     for (_, (names, _)), f in zip(tasks, fits):
-        c = _candidate(names, f, setup, nominal_ho, excess0, parts, e, use, before)
+        c = _candidate(names, f, setup, nominal_ho, excess0, parts, e, use, before, cal)
         c.improvement = prior_fit.cost - f.cost
-        c.p_value = p_improvement(best.fit.cost - f.cost, len(f.psi) - len(best.fit.psi), unit)
+        c.p_value = p_improvement(best.fit.cost - f.cost, len(f.psi) - len(best.fit.psi),
+                                  unit * max(cal.scale_of(n) for n in names))
         c.p_holm = min(1.0, c.p_value * len(tasks))
         if (c.p_holm < settings.alpha and c.heldout_chi2 < best.heldout_chi2 and c.excess_shrink > 0
                 and (out is None or c.heldout_chi2 < out.heldout_chi2)):

@@ -5,8 +5,13 @@ the per-trial nuisance (errors in variables).
 
 * tapped: the footprint-centre twist after the impact ``(vx, vy, rho omega)`` (m/s, world
   frame, ``rho`` the nominal gyration radius), the log friction factor ``l`` (the trial's table
-  mu is ``mu e^l``) and the onset delay ``delta`` (s): the pose at sample time t is the slide's
-  pose at ``t - t_tap - delta``, and the rest pose before it;
+  mu is ``mu e^l``), the onset delay ``delta`` (s) and the rest pose ``(x0, y0, theta0)``: the
+  pose at sample time t is the slide's pose from the rest pose at ``t - t_tap - delta``, and the
+  rest pose before it. The rest pose is fitted from every sample before the tap and the slide
+  together, not fixed at the pre-tap samples' median: that median's error (``sigma / sqrt(n)``
+  for n samples before the tap) would shift every pose of the slide, which no twist absorbs; it
+  leaked into the effects' score tests (a start heading off by 0.4 sigma, on a short spinning
+  slide of the square at 500 Hz, moved the load-transfer score by 3 standard errors);
 * untapped: the twist, ``l`` and the start pose ``(x0, y0, theta0)`` at ``slide_start``.
 
 **Residuals** of trial j (the ``whitened`` vector ``r_j``, unit variance when the model is
@@ -94,14 +99,19 @@ class TrialRecord:
 
     @property
     def n_phi(self) -> int:
-        return 5 if self.tapped else 7
+        return 8 if self.tapped else 7
+
+    @property
+    def start_pose(self) -> slice:
+        """Where the start (rest) pose sits in ``phi``."""
+        return slice(5, 8) if self.tapped else slice(4, 7)
 
 
 def record(m: Measurement, rho: float) -> TrialRecord:
-    """The fit's view of a measured trial (samples from two before the impact on, when tapped)."""
+    """The fit's view of a measured trial (every sample, when tapped: the rest pose is fitted)."""
     tr = m.trial
     if tr.tap is not None:
-        first = max(int(np.searchsorted(tr.t, tr.start)) - 2, 0)
+        first = 0
         pose0 = tr.rest_pose
     else:
         first = int(np.searchsorted(tr.t, tr.start))
@@ -110,7 +120,7 @@ def record(m: Measurement, rho: float) -> TrialRecord:
     v = m.twist0 if m.moved else np.array([1e-3, 0.0, 0.0])
     centre = footprint_twist(v, pose0[2], (0.0, 0.0))  # m.twist0 is measured with com = 0 here
     tw = np.array([centre[0], centre[1], rho * centre[2]])
-    guess = np.concatenate([tw, [0.0, 0.0]]) if tr.tap is not None else np.concatenate([tw, [0.0], pose0])
+    guess = np.concatenate([tw, [0.0, 0.0], pose0]) if tr.tap is not None else np.concatenate([tw, [0.0], pose0])
     return TrialRecord(m, tau, poses, np.asarray(pose0, float), guess)
 
 
@@ -157,7 +167,7 @@ def _slides(model: Model, cols: list[tuple[np.ndarray, np.ndarray, float, np.nda
 def _columns(rec: TrialRecord, phi: np.ndarray):
     """(twist, pose0, l, times) of trial ``rec`` at nuisance ``phi``."""
     if rec.tapped:
-        return phi[:3], rec.pose0, phi[3], rec.tau - phi[4]
+        return phi[:3], phi[5:8], phi[3], rec.tau - phi[4]
     return phi[:3], phi[4:7], phi[3], rec.tau
 
 
@@ -209,8 +219,7 @@ def _phi_steps(rec: TrialRecord, phi: np.ndarray) -> np.ndarray:
     h[3] = 1e-3
     if rec.tapped:
         h[4] = 2e-5
-    else:
-        h[4:] = [1e-6, 1e-6, 1e-5]
+    h[rec.start_pose] = [1e-6, 1e-6, 1e-5]
     return h
 
 
@@ -219,8 +228,9 @@ def _phi_jacobians(setup: Setup, model: Model, phis: list[np.ndarray], prior: bo
     cols, index = [], []
     for j, (r, p) in enumerate(zip(setup.recs, phis)):
         h = _phi_steps(r, p)
+        x0 = r.start_pose.start
         for k in range(r.n_phi):
-            if not r.tapped and k in (4, 5):
+            if k in (x0, x0 + 1):
                 continue  # a start-pose shift moves every pose by itself
             q = p.copy()
             q[k] += h[k]
@@ -238,12 +248,11 @@ def _phi_jacobians(setup: Setup, model: Model, phis: list[np.ndarray], prior: bo
                              _prior_residual(r, p, setup.priors, imp[j] if prior and r.tapped else None)])
         jac[j][:, k] = (rj - base[j]) / h
     for j, r in enumerate(setup.recs):
-        if not r.tapped:
-            n = len(r.tau)
-            for k, c in ((4, 0), (5, 1)):
-                col = np.zeros(len(base[j]))
-                col[c: 3 * n: 3] = -1.0 / setup.sigma[c]
-                jac[j][:, k] = col
+        n, x0 = len(r.tau), r.start_pose.start
+        for k, c in ((x0, 0), (x0 + 1, 1)):
+            col = np.zeros(len(base[j]))
+            col[c: 3 * n: 3] = -1.0 / setup.sigma[c]
+            jac[j][:, k] = col
     return jac
 
 
@@ -271,7 +280,8 @@ def with_effects(nominal: Model, names: tuple[str, ...], psi) -> Model:
     return apply_all(nominal, out)
 
 
-def _changes_slides(names) -> bool:
+def changes_slides(names) -> bool:
+    """Whether any of effects ``names`` acts on the slides (not on the impact alone)."""
     return any(CATALOGUE[n].stage is not Stage.IMPACT for n in names)
 
 
@@ -488,7 +498,7 @@ def _psi_jacobian(setup, names, psi, model, phis, prior, r, lo, hi):
         q = psi.copy()
         q[i] += h
         m = with_effects(setup.nominal, names, q)
-        if _changes_slides(names):
+        if changes_slides(names):
             new = residuals(setup, m, phis, prior)
             if new is None:
                 return None
@@ -550,6 +560,6 @@ def _profiled(A, B, r, k):
         if k:
             b = B[j]
             Pb = b - a @ (Ni @ (a.T @ b))
-            g[j] = 2 * b.T @ x
+            g[j] = 2 * Pb.T @ x
             H[j] = 2 * b.T @ Pb
     return g, H, cov

@@ -50,7 +50,10 @@ class DiagnoseSettings:
     of each decision; ``mu_scatter`` the relative trial-to-trial scatter of mu, ``impact_scatter``
     the impact's twist uncertainty relative to its speed (the tap's own) and ``onset_sd`` (s) of
     the onset delay (the fit's priors); ``min_shrink`` excess shrink that names an effect which
-    leaves a significant residual; ``screen`` effects fitted after the screening step;
+    leaves a significant residual; ``name_shrink`` the held-out gap shrink an effect must reach to
+    be named (the issue's bar: a catalogue effect that closes less of the documented gap on
+    held-out trials does not explain it, however significant its fit; it is ``unexplained``);
+    ``screen`` effects fitted after the screening step;
     ``skip_bad`` skips trials whose file cannot be read instead of stopping.
     """
 
@@ -63,6 +66,7 @@ class DiagnoseSettings:
     impact_scatter: float = 0.02
     onset_sd: float = 0.01
     min_shrink: float = 0.6
+    name_shrink: float = 0.3
     screen: int = 4
     skip_bad: bool = False
 

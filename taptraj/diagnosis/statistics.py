@@ -33,7 +33,7 @@ import numpy as np
 from scipy.special import chdtrc  # chi-square survival function (scipy.stats costs ~1 s to import)
 
 from taptraj.diagnosis.experiment import Trial
-from taptraj.diagnosis.fit import Fit, Setup, TrialRecord, _slides, fit, impact_twists
+from taptraj.diagnosis.fit import Fit, Setup, TrialRecord, _slides, fit, impact_twists, score
 from taptraj.diagnosis.measure import pose_noise
 from taptraj.geometry import wrap_angle
 
@@ -127,55 +127,93 @@ def replicate(setup: Setup, nominal_fit: Fit, seed: int) -> tuple[Setup, list[np
         phi[3] = pr.mu_scatter * rng.standard_normal()
         truths.append(phi)
         tr = rec.trial
-        if rec.tapped:
-            cols.append((phi[:3], rec.pose0, phi[3], tr.t - tr.start))
-        else:
-            cols.append((phi[:3], phi[4:7], phi[3], tr.t - tr.start))
+        cols.append((phi[:3], phi[rec.start_pose], phi[3], tr.t - tr.start))
     poses = _slides(setup.nominal, cols, setup.rho)
     sigma = setup.sigma
     trials = []
     for rec, p, (_, p0, _, tt) in zip(setup.recs, poses, cols):
         tr = rec.trial
         q = np.where((tt <= 0)[:, None], p0, p) + rng.standard_normal(p.shape) * sigma
-        trials.append(Trial(tr.id, tr.file, tr.t, q, tr.tap, tr.start, rec.pose0 if rec.tapped else None))
+        rest = None
+        if rec.tapped:  # measured as the loader does: the median of the samples before the tap
+            rest = np.median(q[tr.t < tr.start], axis=0)
+            rest[2] = p0[2] + wrap_angle(rest[2] - p0[2])
+        trials.append(Trial(tr.id, tr.file, tr.t, q, tr.tap, tr.start, rest))
     new_sigma = pose_noise(trials, setup.rho)
     recs = []
     for rec, tr, phi in zip(setup.recs, trials, truths):
         first = len(tr.t) - len(rec.tau)
-        pose0 = rec.pose0
-        if rec.tapped:
-            before = tr.pose[tr.t < tr.start]
-            pose0 = np.median(before, axis=0)
-            pose0[2] = rec.pose0[2] + wrap_angle(pose0[2] - rec.pose0[2])
+        pose0 = tr.rest_pose if rec.tapped else rec.pose0
         recs.append(TrialRecord(rec.m, rec.tau, tr.pose[first:], pose0, phi))
     new = Setup(recs, setup.nominal, new_sigma, setup.rho, setup.priors)
     return new, truths
 
 
-def bootstrap_one(setup: Setup, nominal_fit: Fit, seed: int) -> StageStatistics:
-    """The stage statistics of one null replicate. Its fit starts at its truth, with the nuisance
-    Jacobians taken there once and held (the optimum lies within noise of the truth)."""
+@dataclass(frozen=True)
+class Replicate:
+    """What one null replicate gives: its stage statistics and, per sliding effect tested, its
+    score test's chi-square decrease per parameter at the replicate's own noise scale
+    (``scores``; chi2_k / k has mean 1 where the linear-Gaussian theory holds)."""
+
+    stages: StageStatistics
+    scores: dict
+
+
+def bootstrap_one(setup: Setup, nominal_fit: Fit, seed: int, effects: tuple = ()) -> Replicate:
+    """The stage statistics and the score tests of ``effects`` of one null replicate. Its fit
+    starts at its truth, with the nuisance Jacobians taken there once and held (the optimum lies
+    within noise of the truth); the score tests are taken, as the data's, with the impact prior on
+    (two frozen-Jacobian iterations from the free fit)."""
     rep, truths = replicate(setup, nominal_fit, seed)
     f = fit(rep, phis0=truths, max_iterations=BOOTSTRAP_ITERATIONS, frozen=True)
-    return stage_statistics(f, rep)
+    scores = {}
+    if effects:
+        # the data's score tests are taken with the impact prior on: so are the replicate's
+        tapped = any(r.tapped for r in rep.recs)
+        fp = fit(rep, prior=True, phis0=f.phis, max_iterations=2, frozen=True) if tapped else f
+        unit = max(fp.cost / max(fp.dof, 1), 1e-12)
+        for name in effects:
+            sc = score(rep, fp, (name,))
+            scores[name] = max(sc.decrease, 0.0) / unit / max(len(sc.sd), 1)
+    return Replicate(stage_statistics(f, rep), scores)
 
 
 @dataclass(frozen=True)
 class Calibration:
-    """The nulls of the sliding, impact (None without taps) and total statistics."""
+    """The nulls of the sliding, impact (None without taps) and total statistics, and per sliding
+    effect its score test's ``score_scale`` (>= 1): the replicates' mean decrease per parameter
+    (at their noise scale), by which the linear-Gaussian chi2_k under-states the spread."""
 
     sliding: Null
     impact: Null | None
     total: Null
     samples: tuple
+    score_scale: dict = None
+
+    def scale_of(self, name: str) -> float:
+        """The score test's and the sigmas' variance factor of effect ``name`` (1 if not tested)."""
+        return (self.score_scale or {}).get(name, 1.0)
 
 
-def calibrate(samples: list[StageStatistics]) -> Calibration:
-    sl = Null.from_samples([s.sliding for s in samples])
-    has_imp = samples[0].impact is not None
-    im = Null.from_samples([s.impact for s in samples]) if has_imp else None
-    tot = Null.from_samples([s.total for s in samples])
-    return Calibration(sl, im, tot, tuple(samples))
+def calibrate(samples: list) -> Calibration:
+    """The nulls from the replicates (:class:`Replicate`, or bare :class:`StageStatistics`).
+
+    A score test's decrease is ``unit * chi2_k`` only where the slide is linear in the nuisance
+    within the noise: the twists of short slides are not (their stop, the heading's coupling to
+    the rotation), and the profiled score of a parameter nearly collinear with the twists (the
+    torque scale, the rim pressure, the anisotropy) then spreads wider than its Gauss-Newton
+    information says. The replicates, fitted the same way, measure by how much: each effect's
+    factor is their mean decrease per parameter, floored at 1 (the linear-Gaussian limit; a
+    factor below it, from few replicates, would only be the bootstrap's own noise)."""
+    stages = [s.stages if isinstance(s, Replicate) else s for s in samples]
+    sl = Null.from_samples([s.sliding for s in stages])
+    has_imp = stages[0].impact is not None
+    im = Null.from_samples([s.impact for s in stages]) if has_imp else None
+    tot = Null.from_samples([s.total for s in stages])
+    reps = [s for s in samples if isinstance(s, Replicate)]
+    names = set().union(*(r.scores for r in reps)) if reps else set()
+    scale = {n: max(1.0, float(np.mean([r.scores[n] for r in reps if n in r.scores]))) for n in sorted(names)}
+    return Calibration(sl, im, tot, tuple(stages), scale)
 
 
 # --------------------------------------------------------------------------- held out
@@ -235,13 +273,27 @@ def holm(p: list[float]) -> list[float]:
     return out.tolist()
 
 
-def sigma_of(f: Fit, scale: float) -> np.ndarray:
-    """Standard errors of the effect parameters: the profiled Gauss-Newton covariance times the
-    noise scale (the fit's residual per degree of freedom; ``H = 2 J^T J``)."""
+def sigma_of(f: Fit, scale: float, factor: float = 1.0) -> np.ndarray:
+    """Standard errors of the effect parameters, the larger per parameter of two estimates:
+
+    * the profiled Gauss-Newton covariance ``(H / 2)^-1`` (``H = 2 J^T J``) times the noise scale
+      (the fit's residual per degree of freedom) and ``factor``, the bootstrap's score scale of
+      the effect (:meth:`Calibration.scale_of`: where the score spreads ``factor`` times wider
+      than the information says, so does the one-step estimate ``H^-1 g``);
+    * the sandwich clustered by trial, ``(H / 2)^-1 (sum_j g_j g_j^T / 4) (H / 2)^-1 m / (m - k)``
+      with ``g_j`` trial j's profiled gradient: the trials are independent, so the spread of
+      their scores is the variance of the total score whatever the residuals' correlation within
+      a trial, the nuisance's nonlinearity or a model error the effect absorbs (m trials, k
+      parameters; the small-sample factor of the Huber-White estimator).
+    """
     if not len(f.psi):
         return np.zeros(0)
-    cov = np.linalg.pinv(0.5 * f.H.sum(axis=0)) * max(scale, 1e-12)
-    return np.sqrt(np.maximum(np.diag(cov), 0.0))
+    info = np.linalg.pinv(0.5 * f.H.sum(axis=0))
+    gn = np.diag(info) * max(scale, 1e-12) * max(factor, 1.0)
+    m, k = f.g.shape
+    meat = 0.25 * f.g.T @ f.g
+    sandwich = np.diag(info @ meat @ info) * m / max(m - k, 1)
+    return np.sqrt(np.maximum(np.maximum(gn, sandwich), 0.0))
 
 
 def p_improvement(delta: float, k: int, scale: float) -> float:
@@ -252,6 +304,6 @@ def p_improvement(delta: float, k: int, scale: float) -> float:
     return float(chdtrc(k, delta / max(scale, 1e-12)))
 
 
-__all__ = ["StageStatistics", "Null", "Calibration", "HeldOut", "stage_statistics", "impact_discrepancy",
+__all__ = ["StageStatistics", "Null", "Replicate", "Calibration", "HeldOut", "stage_statistics", "impact_discrepancy",
            "replicate", "bootstrap_one", "calibrate", "folds", "heldout", "holm", "sigma_of", "p_improvement",
 ]
