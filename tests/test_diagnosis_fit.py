@@ -115,3 +115,59 @@ def test_a_replicate_fit_with_its_jacobians_frozen_at_its_truth_reaches_the_same
         spread = math.sqrt(2 * nominal.dof)
         assert abs(a.sliding - b.sliding) < 0.05 * spread
         assert abs(a.impact - b.impact) < 0.2 * math.sqrt(2 * 3 * len(trials))
+
+
+def test_the_rest_pose_before_the_tap_is_fitted_not_taken_from_the_stated_median():
+    """Constant-deceleration slides from the rest pose (0, 0, 0) whose stated pre-tap median is
+    3 noise sigmas off in x and y: the whole-trial fit puts the rest pose back at the truth
+    (within 4 of its standard errors), from the samples before the tap and the slide together."""
+    sl = slider_from_blocks({"shape": "disk", "radius": 0.05, "mass": 0.2}, {"mu": 0.3})
+    model = Model(sl, Striker(mass=0.1, mu=0.3, restitution=0.5))
+    trials = []
+    for k, v0 in enumerate((0.3, 0.12)):
+        tr = _translation_trial(v0, 0.3, seed=20 + k)
+        trials.append(Trial(tr.id, tr.file, tr.t, tr.pose, tr.tap, tr.start, np.array([3e-4, -3e-4, 0.0])))
+    sigma = pose_noise(trials, sl.rho)
+    recs = [record(measure(tr, sl.rho, sigma=sigma), sl.rho) for tr in trials]
+    assert all(len(r.tau) == len(r.trial.t) for r in recs)  # every sample, the rest before the tap too
+    f = fit(Setup(recs, model, sigma, sl.rho, Priors(mu_scatter=0.2)))
+    for rec, phi, cov in zip(recs, f.phis, f.phi_cov):
+        sd = np.sqrt(np.diag(cov))[rec.start_pose]
+        assert sd[0] < 1e-4  # constrained by the data: the noise is 1e-4 per sample
+        assert np.all(np.abs(phi[rec.start_pose][:2]) < 4 * sd[:2] + 1e-6)
+
+
+def _fit_with_scores(g, H):
+    from taptraj.diagnosis.fit import Fit
+
+    m, k = g.shape
+    return Fit((), np.zeros(k), None, [], [], False, g, H, [], 0)
+
+
+def test_sigmas_are_the_wider_of_gauss_newton_and_the_trial_clustered_sandwich():
+    """Per-trial profiled gradients whose spread matches the information give the Gauss-Newton
+    sigma; a spread twice as wide (a model error or a nonlinearity the information misses) gives
+    twice the sigma, the sandwich's; the bootstrap's score scale widens the Gauss-Newton one."""
+    from taptraj.diagnosis.statistics import sigma_of
+
+    rng = np.random.default_rng(3)
+    m, h = 4000, 2.0  # H_j = 2 J_j^T J_j with J_j^T J_j = 1; g_j = 2 J_j^T r_j ~ N(0, 2 H_j)
+    H = np.full((m, 1, 1), h)
+    gn = 1 / math.sqrt(0.5 * h * m)
+    honest = _fit_with_scores(rng.normal(0, math.sqrt(2 * h), (m, 1)), H)
+    assert sigma_of(honest, 1.0)[0] == pytest.approx(gn, rel=0.05)
+    wide = _fit_with_scores(rng.normal(0, 2 * math.sqrt(2 * h), (m, 1)), H)
+    assert sigma_of(wide, 1.0)[0] == pytest.approx(2 * gn, rel=0.05)
+    assert sigma_of(_fit_with_scores(np.zeros((m, 1)), H), 1.0, factor=4.0)[0] == pytest.approx(2 * gn)
+
+
+def test_score_scales_from_the_replicates_are_their_mean_decrease_per_parameter_floored_at_one():
+    from taptraj.diagnosis.statistics import Replicate, StageStatistics, calibrate
+
+    rng = np.random.default_rng(4)
+    reps = [Replicate(StageStatistics(float(rng.chisquare(100)), float(rng.chisquare(9))),
+                      {"wide": 3.0 * rng.chisquare(1), "narrow": 0.5 * rng.chisquare(1)}) for _ in range(4000)]
+    cal = calibrate(reps)
+    assert cal.scale_of("wide") == pytest.approx(3.0, rel=0.1)
+    assert cal.scale_of("narrow") == 1.0 and cal.scale_of("impact_restitution") == 1.0
+    assert cal.sliding.dof == pytest.approx(100, rel=0.15)

@@ -40,7 +40,7 @@ from __future__ import annotations
 
 import time
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -192,8 +192,12 @@ def _screen(setup: Setup, prior_fit: Fit, names: list[str], scale: float, cal: C
     return out, res, jac
 
 
-def _candidate(names, f: Fit, setup: Setup, nominal_heldout: np.ndarray, excess0: float, parts, e, use,
-               before: GapMeasure, cal: Calibration) -> Candidate:
+def _candidate(names, f: Fit, w: "_Work") -> Candidate:
+    """Effects ``names`` fitted as ``f``: cross-validated, their sigmas, bounds and held-out gap."""
+    setup, cal, e, use = w.setup, w.cal, w.e, w.use
+    parts = folds(len(setup.recs), w.settings.folds, w.settings.seed)
+    nominal_heldout = w.prior_fit.chi2_trials
+    excess0 = float(np.sum(nominal_heldout)) - cal.total.mean
     lo, hi, _ = effect_parameters(names, setup.nominal)
     ho = heldout(f, parts, lo, hi)
     pnames = [p.name if len(names) == 1 else f"{n}.{p.name}" for n in names
@@ -218,34 +222,42 @@ def _candidate(names, f: Fit, setup: Setup, nominal_heldout: np.ndarray, excess0
 
 
 # --------------------------------------------------------------------------- the diagnosis
+@dataclass
+class _Work:
+    """What the steps of one diagnosis share (filled in step by step)."""
+
+    exp: Experiment
+    settings: DiagnoseSettings
+    setup: Setup
+    notes: list
+    tick: object
+    nominal_fit: Fit = None
+    prior_fit: Fit = None
+    state: tuple = ()
+    cal: Calibration = None
+    observed: object = None
+    names: list = field(default_factory=list)
+    unit: float = 1.0
+    screened: dict = field(default_factory=dict)
+    resolution: dict = field(default_factory=dict)
+    score_jacobians: dict = field(default_factory=dict)
+    gap_imp: bool = False
+    gap_sl: bool = False
+    e: np.ndarray = None
+    use: np.ndarray = None
+    e2e0: np.ndarray = None
+    before: GapMeasure = None
+    location: Location = None
+
+    @property
+    def tapped(self) -> bool:
+        return any(r.tapped for r in self.setup.recs)
+
+
 def diagnose(exp: Experiment, settings: DiagnoseSettings = DiagnoseSettings(), progress=None) -> Diagnosis:
     """Diagnose ``exp`` (see the module notes). ``progress(n_done, n_total, what)`` is called as it works."""
     t_start = time.perf_counter()
-    nominal = exp.model
-    sl = nominal.slider
     say = progress or (lambda *a: None)
-    if len(exp.trials) < MIN_TRIALS:
-        raise ConfigError(f"{exp.path}: {len(exp.trials)} trial(s), need at least {MIN_TRIALS}")
-    rho = sl.rho
-    sigma = pose_noise(exp.trials, rho)
-    ms = [measure(tr, rho, sigma=sigma) for tr in exp.trials]
-    recs = [record(m, rho) for m in ms]
-    notes = []
-    still = [m.trial.id for m in ms if not m.at_rest]
-    if still:
-        notes.append(f"still moving at the last sample (fitted without a rest pose): {', '.join(still)}")
-    setup = Setup(recs, nominal, sigma, rho, settings.priors)
-    n = len(recs)
-    tapped = any(r.tapped for r in recs)
-    nominal_fit = fit(setup)
-    say(1, 3, "nominal fit")
-    observed = stage_statistics(nominal_fit, setup)
-    seeds = [settings.seed * 100_003 + i for i in range(settings.replicates)]
-    prior_fit = fit(setup, prior=True, phis0=nominal_fit.phis) if tapped else nominal_fit
-    names = [k for k, ef in CATALOGUE.items() if not ef.needs_striker or nominal.striker is not None]
-    # the sliding effects' score tests are calibrated by the bootstrap too (an impact effect's
-    # acts on the impact prior alone, linear in the twists: its chi2_k holds)
-    state = (setup, nominal_fit, prior_fit, tuple(k for k in names if changes_slides((k,))))
     done = [1]
 
     def tick(total, what):
@@ -254,146 +266,203 @@ def diagnose(exp: Experiment, settings: DiagnoseSettings = DiagnoseSettings(), p
             say(done[0], total, what)
         return f
 
-    samples = _run([("bootstrap", s) for s in seeds], settings.workers, state,
-                   tick(settings.replicates + 1, "bootstrap"))
-    cal = calibrate(samples)
-    # ---------------------------------------------------------------- where
-    p_raw = {"sliding": cal.sliding.p_value(observed.sliding)}
+    w = _prepare(exp, settings, tick)
+    _fit_and_calibrate(w, say)
+    _locate(w)
+    n, recs = len(w.setup.recs), w.setup.recs
+    per_trial = {"nominal_e2e": w.e2e0, "directions": w.e, "counted": w.use}
+    common = dict(noise=w.setup.sigma, notes=w.notes, setup=w.setup, nominal_fit=w.nominal_fit,
+                  per_trial=per_trial, calibration=w.cal, resolution=w.resolution)
+    before = w.before
+    if w.location.stage is Stage.NONE:
+        gap = Gap(before.scalar, before.scalar, 0.0, before.channels, before.channels, before.paper(),
+                  before.paper(), 0.0, int(np.sum(w.use)))
+        return Diagnosis(exp.name, n, list(exp.skipped), w.location, Verdict.NONE, [], gap, settings,
+                         time.perf_counter() - t_start, **common)
+    ranking = _candidates(w)
+    chosen, combination, residual_p = _choose(w, ranking)
+    chosen, combination = _named(w, chosen, combination)
+    shown = chosen if chosen is not None else (ranking[0] if ranking else None)
+    if shown is not None and shown.at_bound:
+        w.notes.append(f"{shown.effect}: {', '.join(shown.at_bound)} at a bound of its range")
+    rho = w.setup.rho
+    after = measure_gap(shown.heldout_errors, recs, w.e, rho, w.use) if chosen is not None else before
+    shrink = 1 - after.scalar / before.scalar if before.scalar > 0 and chosen is not None else 0.0
+    gap = Gap(before.scalar, after.scalar, shrink, before.channels, after.channels, before.paper(), after.paper(),
+              chosen.excess_shrink if chosen is not None else 0.0, int(np.sum(w.use)))
+    if chosen is not None:
+        per_trial["chosen_e2e"] = chosen.heldout_errors
+    verdict = Verdict.NAMED if chosen is not None else Verdict.UNEXPLAINED
+    return Diagnosis(exp.name, n, list(exp.skipped), w.location, verdict, ranking, gap, settings,
+                     time.perf_counter() - t_start, effects=chosen.effects if chosen is not None else (),
+                     residual_p=residual_p, combination=combination, chosen=chosen, **common)
+
+
+def _prepare(exp: Experiment, settings: DiagnoseSettings, tick) -> _Work:
+    """Step 0: the camera noise, each trial measured and recorded for the fit."""
+    if len(exp.trials) < MIN_TRIALS:
+        raise ConfigError(f"{exp.path}: {len(exp.trials)} trial(s), need at least {MIN_TRIALS}")
+    rho = exp.model.slider.rho
+    sigma = pose_noise(exp.trials, rho)
+    ms = [measure(tr, rho, sigma=sigma) for tr in exp.trials]
+    recs = [record(m, rho) for m in ms]
+    notes = []
+    still = [m.trial.id for m in ms if not m.at_rest]
+    if still:
+        notes.append(f"still moving at the last sample (fitted without a rest pose): {', '.join(still)}")
+    return _Work(exp, settings, Setup(recs, exp.model, sigma, rho, settings.priors), notes, tick)
+
+
+def _fit_and_calibrate(w: _Work, say) -> None:
+    """Step 1: the nominal fits (twists free, and with the impact prior) and the bootstrap."""
+    st, setup, nominal = w.settings, w.setup, w.setup.nominal
+    w.nominal_fit = fit(setup)
+    say(1, 3, "nominal fit")
+    w.observed = stage_statistics(w.nominal_fit, setup)
+    w.prior_fit = fit(setup, prior=True, phis0=w.nominal_fit.phis) if w.tapped else w.nominal_fit
+    w.names = [k for k, ef in CATALOGUE.items() if not ef.needs_striker or nominal.striker is not None]
+    # the sliding effects' score tests are calibrated by the bootstrap too (an impact effect's
+    # acts on the impact prior alone, linear in the twists: its chi2_k holds)
+    w.state = (setup, w.nominal_fit, w.prior_fit, tuple(k for k in w.names if changes_slides((k,))))
+    seeds = [st.seed * 100_003 + i for i in range(st.replicates)]
+    samples = _run([("bootstrap", s) for s in seeds], st.workers, w.state, w.tick(st.replicates + 1, "bootstrap"))
+    w.cal = calibrate(samples)
+
+
+def _locate(w: _Work) -> None:
+    """Step 2, where: the stage tests, the score tests, the stage, channel and timing, the
+    documented gap before."""
+    st, setup, cal, obs = w.settings, w.setup, w.cal, w.observed
+    nominal, tapped, recs, rho = setup.nominal, w.tapped, setup.recs, setup.rho
+    p_raw = {"sliding": cal.sliding.p_value(obs.sliding)}
     if tapped:
-        p_raw["impact"] = cal.impact.p_value(observed.impact)
+        p_raw["impact"] = cal.impact.p_value(obs.impact)
     p_adj = dict(zip(p_raw, holm(list(p_raw.values()))))
-    tests = {"sliding": _test(observed.sliding, cal.sliding, p_adj["sliding"])}
+    tests = {"sliding": _test(obs.sliding, cal.sliding, p_adj["sliding"])}
     if tapped:
-        tests = {"impact": _test(observed.impact, cal.impact, p_adj["impact"]), **tests}
+        tests = {"impact": _test(obs.impact, cal.impact, p_adj["impact"]), **tests}
     # the scale the fits' chi-square decreases are read at: the nominal's residual per degree of
     # freedom (the F-test's denominator: a noise estimate off by a factor cancels; an effect
     # inflates it, which errs towards no gap)
-    unit = max(prior_fit.cost / max(prior_fit.dof, 1), 1e-12)
-    screened, resolution, score_jacobians = _screen(setup, prior_fit, names, unit, cal)
-    # each effect's score test (its one-step decrease ~ unit chi2_k without a gap), Holm over
-    # the effects: a gap the stage statistics (sums over every pose) dilute shows here
+    w.unit = unit = max(w.prior_fit.cost / max(w.prior_fit.dof, 1), 1e-12)
+    names = w.names
+    w.screened, w.resolution, w.score_jacobians = _screen(setup, w.prior_fit, names, unit, cal)
+    # each effect's score test (its one-step decrease ~ unit scale chi2_k without a gap), Holm
+    # over the effects: a gap the stage statistics (sums over every pose) dilute shows here
     k_of = {k: len(CATALOGUE[k].parameters(nominal)) for k in names}
-    p_score = dict(zip(names, holm([p_improvement(screened[k], k_of[k], unit * cal.scale_of(k)) for k in names])))
-    hits = [k for k in names if p_score[k] < settings.alpha]
-    gap_imp = tapped and (p_adj["impact"] < settings.alpha or any(CATALOGUE[k].stage is Stage.IMPACT for k in hits))
+    p_score = dict(zip(names, holm([p_improvement(w.screened[k], k_of[k], unit * cal.scale_of(k)) for k in names])))
+    hits = [k for k in names if p_score[k] < st.alpha]
+    w.gap_imp = tapped and (p_adj["impact"] < st.alpha or any(CATALOGUE[k].stage is Stage.IMPACT for k in hits))
     # a sliding effect's score with the impact prior on may be an impact effect's shadow: the
     # sliding stage is what it scores with the twists free
-    free = {k: p_improvement(score(setup, nominal_fit, (k,)).decrease, k_of[k], unit * cal.scale_of(k)) * len(names)
+    free = {k: p_improvement(score(setup, w.nominal_fit, (k,)).decrease, k_of[k], unit * cal.scale_of(k)) * len(names)
             for k in hits if CATALOGUE[k].stage is not Stage.IMPACT} if tapped else {}
-    gap_sl = p_adj["sliding"] < settings.alpha or any(
-        CATALOGUE[k].stage is not Stage.IMPACT and free.get(k, p_score[k]) < settings.alpha for k in hits)
-    if hits and not (p_adj["sliding"] < settings.alpha or (tapped and p_adj["impact"] < settings.alpha)):
-        notes.append("the gap shows in the score test of " + ", ".join(
+    w.gap_sl = p_adj["sliding"] < st.alpha or any(
+        CATALOGUE[k].stage is not Stage.IMPACT and free.get(k, p_score[k]) < st.alpha for k in hits)
+    if hits and not (p_adj["sliding"] < st.alpha or (tapped and p_adj["impact"] < st.alpha)):
+        w.notes.append("the gap shows in the score test of " + ", ".join(
             f"{k} (p = {p_score[k]:.2g})" for k in sorted(hits, key=p_score.get)))
-    stage = _located(gap_imp, gap_sl)
-    e = directions(recs, nominal_fit.phis)
-    use = counted(recs, e, rho, sigma)
+    stage = _located(w.gap_imp, w.gap_sl)
+    w.e = e = directions(recs, w.nominal_fit.phis)
+    w.use = use = counted(recs, e, rho, setup.sigma)
     small = [r.trial.id for r, u in zip(recs, use) if not u]
     if small:
-        notes.append(f"moved less than the noise allows to measure (fitted, left out of the gap scalar): "
-                     f"{', '.join(small)}")
-    e2e0 = end_to_end(nominal, recs, e, rho)
-    before = measure_gap(e2e0, recs, e, rho, use)
-    sl_ex, prof = _sliding_excess(setup, nominal_fit, e)
-    im_ex = _impact_excess(setup, nominal_fit, e) if tapped else {c: 0.0 for c in CHANNELS}
-    channels = {c: max(sl_ex[c] if gap_sl else -np.inf, im_ex[c] if gap_imp else -np.inf) for c in CHANNELS}
+        w.notes.append(f"moved less than the noise allows to measure (fitted, left out of the gap scalar): "
+                       f"{', '.join(small)}")
+    w.e2e0 = end_to_end(nominal, recs, e, rho)
+    w.before = measure_gap(w.e2e0, recs, e, rho, use)
+    sl_ex, prof = _sliding_excess(setup, w.nominal_fit, e)
+    im_ex = _impact_excess(setup, w.nominal_fit, e) if tapped else {c: 0.0 for c in CHANNELS}
+    channels = {c: max(sl_ex[c] if w.gap_sl else -np.inf, im_ex[c] if w.gap_imp else -np.inf) for c in CHANNELS}
     channel, when = Channel.NONE, When.NONE
     if stage is not Stage.NONE:
         channel = _channel(channels)
-        if gap_sl:
+        if w.gap_sl:
             a, b = prof["early"], prof["late"]
             when = When.EARLY if a > CHANNEL_MARGIN * b else When.LATE if b > CHANNEL_MARGIN * a else When.THROUGHOUT
-    location = Location(stage, channel, when, tests,
-                        {c: (v if np.isfinite(v) else 0.0) for c, v in channels.items()}, prof)
-    per_trial = {"nominal_e2e": e2e0, "directions": e, "counted": use}
-    common = dict(noise=sigma, notes=notes, setup=setup, nominal_fit=nominal_fit, per_trial=per_trial,
-                  calibration=cal)
-    common["resolution"] = resolution
-    if stage is Stage.NONE:
-        gap = Gap(before.scalar, before.scalar, 0.0, before.channels, before.channels, before.paper(),
-                  before.paper(), 0.0, int(np.sum(use)))
-        return Diagnosis(exp.name, n, list(exp.skipped), location, Verdict.NONE, [], gap, settings,
-                         time.perf_counter() - t_start, **common)
-    # ---------------------------------------------------------------- which
+    w.location = Location(stage, channel, when, tests,
+                          {c: (v if np.isfinite(v) else 0.0) for c, v in channels.items()}, prof)
+
+
+def _candidates(w: _Work) -> list[Candidate]:
+    """Step 3a, which: the best screened effects fitted jointly, cross-validated, tested; ranked
+    by held-out chi-square."""
     # every effect can make either gap (a sliding law fitted wrongly biases the twists: an
     # impact gap; an impact effect is invisible with the twists free): all were screened
-    top = sorted(names, key=lambda k: -screened[k])[: settings.screen]
-    total = 1 + settings.replicates + len(top)
-    fits = _run([("fit", ((k,), None, score_jacobians[k])) for k in top], settings.workers, state,
-                tick(total, "fitting"))
-    parts = folds(n, settings.folds, settings.seed)
-    nominal_ho = prior_fit.chi2_trials
-    excess0 = float(np.sum(nominal_ho)) - cal.total.mean
+    st, cal = w.settings, w.cal
+    top = sorted(w.names, key=lambda k: -w.screened[k])[: st.screen]
+    total = 1 + st.replicates + len(top)
+    fits = _run([("fit", ((k,), None, w.score_jacobians[k])) for k in top], st.workers, w.state,
+                w.tick(total, "fitting"))
     cands = []
     for k, f in zip(top, fits):
-        c = _candidate((k,), f, setup, nominal_ho, excess0, parts, e, use, before, cal)
-        c.improvement = prior_fit.cost - f.cost
-        c.p_value = p_improvement(c.improvement, len(f.psi), unit * cal.scale_of(k))
+        c = _candidate((k,), f, w)
+        c.improvement = w.prior_fit.cost - f.cost
+        c.p_value = p_improvement(c.improvement, len(f.psi), w.unit * cal.scale_of(k))
         cands.append(c)
     for c, p in zip(cands, holm([c.p_value for c in cands])):
         c.p_holm = p
-    ranking = sorted(cands, key=lambda c: c.heldout_chi2)
-    good = [c for c in ranking if c.p_holm < settings.alpha and c.heldout_improvement > 0]
+    return sorted(cands, key=lambda c: c.heldout_chi2)
+
+
+def _choose(w: _Work, ranking: list[Candidate]):
+    """Step 3b: the best significant candidate, or a pair where it leaves a significant residual
+    (or the impact stage's gap); ``(chosen, combination, residual_p)``."""
+    st, cal, setup, notes = w.settings, w.cal, w.setup, w.notes
+    good = [c for c in ranking if c.p_holm < st.alpha and c.heldout_improvement > 0]
     chosen, combination, residual_p = None, None, None
     if good:
         best = good[0]
         residual_p = cal.total.p_value(best.fit.cost, len(best.fit.psi))
         # a sliding effect with the impact stage's gap left: is that gap the effect's shadow
         # (twists fitted under a wrong law) or a second effect?
-        p_imp = _impact_left(best, setup, cal) if gap_imp and best.stage is Stage.SLIDING else 1.0
-        if residual_p >= settings.alpha and p_imp >= settings.alpha:
+        p_imp = _impact_left(best, setup, cal) if w.gap_imp and best.stage is Stage.SLIDING else 1.0
+        if residual_p >= st.alpha and p_imp >= st.alpha:
             chosen = best
         else:
             others = good[1:] or ranking[1:]
-            if p_imp < settings.alpha:
-                imp = [k for k in names if CATALOGUE[k].stage is Stage.IMPACT]
+            if p_imp < st.alpha:
+                imp = [k for k in w.names if CATALOGUE[k].stage is Stage.IMPACT]
                 fitted = {c.effect: c for c in ranking}
-                others = [fitted[k] if k in fitted else k for k in sorted(imp, key=lambda k: -screened[k])]
-            pair = _best_pair(best, others, setup, prior_fit, state, settings, nominal_ho, excess0,
-                              unit, parts, e, use, before, cal)
+                others = [fitted[k] if k in fitted else k for k in sorted(imp, key=lambda k: -w.screened[k])]
+            pair = _best_pair(best, others, w)
             if pair is not None:
                 combination = pair
                 residual_p = cal.total.p_value(pair.fit.cost, len(pair.fit.psi))
                 chosen = pair
-            elif best.excess_shrink >= settings.min_shrink and p_imp >= settings.alpha:
+            elif best.excess_shrink >= st.min_shrink and p_imp >= st.alpha:
                 chosen = best
                 notes.append(f"{best.effect} leaves a significant residual (p = {residual_p:.2g}) but removes "
                              f"{100 * best.excess_shrink:.0f}% of the held-out chi-square's excess")
-        if chosen is best and gap_imp and best.stage is Stage.SLIDING:
-            location.stage = Stage.SLIDING
+        if chosen is best and w.gap_imp and best.stage is Stage.SLIDING:
+            w.location.stage = Stage.SLIDING
             notes.append(f"the impact stage's gap goes with {best.effect} (the impact statistic under it: "
                          f"p = {p_imp:.2g})")
     elif ranking:
         residual_p = cal.total.p_value(ranking[0].fit.cost, len(ranking[0].fit.psi))
+    return chosen, combination, residual_p
+
+
+def _named(w: _Work, chosen, combination):
+    """Step 4, how far: the choice is named only if it closes at least ``name_shrink`` of the
+    documented gap on held-out trials; ``(chosen, combination)``, both None if not named."""
+    st, before, notes = w.settings, w.before, w.notes
     if chosen is not None and before.scalar > 0:
-        # named only if it closes at least name_shrink of the documented gap on held-out trials:
-        # a fit that closes less explains little of it (a camera's scale error is partly absorbed
-        # by a restitution), and one pinned at a bound of its range (the optimum lies outside the
-        # catalogue's range) only if it closes most of it
+        # a fit that closes less explains little of the gap (a camera's scale error is partly
+        # absorbed by a restitution), and one pinned at a bound of its range (the optimum lies
+        # outside the catalogue's range) is named only if it closes most of it
         sh = 1 - chosen.heldout_gap / before.scalar
-        if sh < settings.name_shrink or (chosen.at_bound and sh < settings.min_shrink):
-            why = (f"with {', '.join(chosen.at_bound)} at a bound" if sh >= settings.name_shrink else
-                   "which widens it" if sh <= 0 else f"below {settings.name_shrink:g}")
+        if sh < st.name_shrink or (chosen.at_bound and sh < st.min_shrink):
+            why = (f"with {', '.join(chosen.at_bound)} at a bound" if sh >= st.name_shrink else
+                   "which widens it" if sh <= 0 else f"below {st.name_shrink:g}")
             notes.append(f"{chosen.effect} lowers the chi-square but is not named: held-out gap shrink "
                          f"{sh:.2f}, {why}")
             chosen, combination = None, None
-            location.stage = _located(gap_imp, gap_sl)
+            w.location.stage = _located(w.gap_imp, w.gap_sl)
             notes[:] = [n for n in notes if not n.startswith("the impact stage's gap goes with")]
-    if chosen is not None and chosen.stage is Stage.BOTH and location.stage is Stage.IMPACT:
-        location.stage = Stage.BOTH  # a body effect acts on both, though the slides alone did not show it
-    shown = chosen if chosen is not None else (ranking[0] if ranking else None)
-    if shown is not None and shown.at_bound:
-        notes.append(f"{shown.effect}: {', '.join(shown.at_bound)} at a bound of its range")
-    after = measure_gap(shown.heldout_errors, recs, e, rho, use) if chosen is not None else before
-    shrink = 1 - after.scalar / before.scalar if before.scalar > 0 and chosen is not None else 0.0
-    gap = Gap(before.scalar, after.scalar, shrink, before.channels, after.channels, before.paper(), after.paper(),
-              chosen.excess_shrink if chosen is not None else 0.0, int(np.sum(use)))
-    if chosen is not None:
-        per_trial["chosen_e2e"] = chosen.heldout_errors
-    verdict = Verdict.NAMED if chosen is not None else Verdict.UNEXPLAINED
-    return Diagnosis(exp.name, n, list(exp.skipped), location, verdict, ranking, gap, settings,
-                     time.perf_counter() - t_start, effects=chosen.effects if chosen is not None else (),
-                     residual_p=residual_p, combination=combination, chosen=chosen, **common)
+    if chosen is not None and chosen.stage is Stage.BOTH and w.location.stage is Stage.IMPACT:
+        w.location.stage = Stage.BOTH  # a body effect acts on both, though the slides alone did not show it
+    return chosen, combination
 
 
 def _test(stat: float, null, p: float) -> StageTest:
@@ -406,12 +475,12 @@ def _impact_left(c: Candidate, setup: Setup, cal: Calibration) -> float:
     return min(1.0, 2 * cal.impact.p_value(stage_statistics(fit(under, phis0=c.fit.phis), under).impact))
 
 
-def _best_pair(best: Candidate, others: list, setup, prior_fit, state, settings, nominal_ho, excess0, unit, parts,
-               e, use, before, cal: Calibration) -> Candidate | None:
+def _best_pair(best: Candidate, others: list, w: "_Work") -> Candidate | None:
     """The best single with each of the next candidates (up to two; a candidate or an effect's
     name, started at its nominal): fitted, cross-validated; a pair counts when its decrease over
     the single is significant, it beats the single on held-out trials and its excess shrink is
     positive."""
+    setup, settings, cal = w.setup, w.settings, w.cal
     tasks = []
     for o in others[:2]:
         if isinstance(o, str):
@@ -422,13 +491,13 @@ def _best_pair(best: Candidate, others: list, setup, prior_fit, state, settings,
         tasks.append(("fit", (best.effects + o_names, np.concatenate([best.fit.psi, o_psi]))))
     if not tasks:
         return None
-    fits = _run(tasks, settings.workers, state)
+    fits = _run(tasks, settings.workers, w.state)
     out = None
     for (_, (names, _)), f in zip(tasks, fits):
-        c = _candidate(names, f, setup, nominal_ho, excess0, parts, e, use, before, cal)
-        c.improvement = prior_fit.cost - f.cost
+        c = _candidate(names, f, w)
+        c.improvement = w.prior_fit.cost - f.cost
         c.p_value = p_improvement(best.fit.cost - f.cost, len(f.psi) - len(best.fit.psi),
-                                  unit * max(cal.scale_of(n) for n in names))
+                                  w.unit * max(cal.scale_of(n) for n in names))
         c.p_holm = min(1.0, c.p_value * len(tasks))
         if (c.p_holm < settings.alpha and c.heldout_chi2 < best.heldout_chi2 and c.excess_shrink > 0
                 and (out is None or c.heldout_chi2 < out.heldout_chi2)):
