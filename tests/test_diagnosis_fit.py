@@ -147,7 +147,7 @@ def _fit_with_scores(g, H):
 def test_sigmas_are_the_wider_of_gauss_newton_and_the_trial_clustered_sandwich():
     """Per-trial profiled gradients whose spread matches the information give the Gauss-Newton
     sigma; a spread twice as wide (a model error or a nonlinearity the information misses) gives
-    twice the sigma, the sandwich's; the bootstrap's score scale widens the Gauss-Newton one."""
+    twice the sigma, the sandwich's; no spread at all leaves the Gauss-Newton one at the noise scale."""
     from taptraj.diagnosis.statistics import sigma_of
 
     rng = np.random.default_rng(3)
@@ -158,16 +158,4 @@ def test_sigmas_are_the_wider_of_gauss_newton_and_the_trial_clustered_sandwich()
     assert sigma_of(honest, 1.0)[0] == pytest.approx(gn, rel=0.05)
     wide = _fit_with_scores(rng.normal(0, 2 * math.sqrt(2 * h), (m, 1)), H)
     assert sigma_of(wide, 1.0)[0] == pytest.approx(2 * gn, rel=0.05)
-    assert sigma_of(_fit_with_scores(np.zeros((m, 1)), H), 1.0, factor=4.0)[0] == pytest.approx(2 * gn)
-
-
-def test_score_scales_from_the_replicates_are_their_mean_decrease_per_parameter_floored_at_one():
-    from taptraj.diagnosis.statistics import Replicate, StageStatistics, calibrate
-
-    rng = np.random.default_rng(4)
-    reps = [Replicate(StageStatistics(float(rng.chisquare(100)), float(rng.chisquare(9))),
-                      {"wide": 3.0 * rng.chisquare(1), "narrow": 0.5 * rng.chisquare(1)}) for _ in range(4000)]
-    cal = calibrate(reps)
-    assert cal.scale_of("wide") == pytest.approx(3.0, rel=0.1)
-    assert cal.scale_of("narrow") == 1.0 and cal.scale_of("impact_restitution") == 1.0
-    assert cal.sliding.dof == pytest.approx(100, rel=0.15)
+    assert sigma_of(_fit_with_scores(np.zeros((m, 1)), H), 4.0)[0] == pytest.approx(2 * gn)

@@ -14,10 +14,9 @@ the documented gap: :mod:`taptraj.diagnosis.gap`):
    expectation) by a margin of ``CHANNEL_MARGIN``, else ``mixed``; ``when`` compares the excess
    in the first and second half of the slides.
 3. **Which.** Every catalogue effect is screened by its score test, one Gauss-Newton step from
-   the nominal fit (impact prior on), its decrease read against ``unit * scale * chi2_k``: the
-   nominal fit's residual per degree of freedom times the effect's score scale from the same
-   bootstrap (:func:`taptraj.diagnosis.statistics.calibrate`; >= 1); the best ``screen`` are
-   fitted jointly with all nuisance. An effect is a candidate when its chi-square decrease is
+   the nominal fit (impact prior on), its decrease read against ``unit * chi2_k`` (``unit`` the
+   nominal fit's residual per degree of freedom); the best ``screen`` are fitted jointly with
+   all nuisance. An effect is a candidate when its chi-square decrease is
    significant (Holm over the fitted candidates, at that scale) and it improves the held-out
    chi-square (leave-fold-out). The best candidate by held-out chi-square is chosen if what it
    leaves is within the null (p >= ``alpha``) or it removes at least ``min_shrink`` of the
@@ -26,8 +25,8 @@ the documented gap: :mod:`taptraj.diagnosis.gap`):
    significantly and its excess shrink is positive. The choice is **named** only if it closes
    at least ``name_shrink`` (0.3) of the documented gap on held-out trials (``min_shrink`` with
    a parameter at a bound). Else ``unexplained``, in the located stage. Its sigmas:
-   :func:`taptraj.diagnosis.statistics.sigma_of` (Gauss-Newton at the score scale, or the
-   trial-clustered sandwich, whichever is wider).
+   :func:`taptraj.diagnosis.statistics.sigma_of` (Gauss-Newton, or the trial-clustered
+   sandwich, whichever is wider).
 4. **How far.** The documented gap scalar (:mod:`taptraj.diagnosis.gap`) before (nominal) and
    after (each trial predicted with the parameters fitted without its fold);
    ``shrink = 1 - after / before``, and the held-out chi-square's ``excess_shrink``.
@@ -45,7 +44,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from taptraj.diagnosis.experiment import MIN_TRIALS, Experiment
-from taptraj.diagnosis.fit import Fit, Setup, changes_slides, effect_parameters, fit, record, score, with_effects
+from taptraj.diagnosis.fit import Fit, Setup, effect_parameters, fit, record, score, with_effects
 from taptraj.diagnosis.gap import CHANNELS, GapMeasure, counted, directions, end_to_end, measure_gap, path_frame
 from taptraj.diagnosis.measure import measure, pose_noise
 from taptraj.diagnosis.result import (
@@ -84,14 +83,14 @@ AT_BOUND = 0.01
 _STATE: dict = {}
 
 
-def _init(setup, nominal_fit, prior_fit, tested=()):
-    _STATE.update(setup=setup, nominal_fit=nominal_fit, prior_fit=prior_fit, tested=tested)
+def _init(setup, nominal_fit, prior_fit):
+    _STATE.update(setup=setup, nominal_fit=nominal_fit, prior_fit=prior_fit)
 
 
 def _task(args):
     kind, arg = args
     if kind == "bootstrap":
-        return bootstrap_one(_STATE["setup"], _STATE["nominal_fit"], arg, _STATE["tested"])
+        return bootstrap_one(_STATE["setup"], _STATE["nominal_fit"], arg)
     names, psi0, B0 = (*arg, None)[:3]
     base = _STATE["prior_fit"]
     # a fit from the nominal starts where the prior fit ended and its score test was taken:
@@ -180,14 +179,14 @@ def _impact_excess(setup: Setup, f: Fit, e: np.ndarray) -> dict:
 RESOLUTION_Z = 2.576
 
 
-def _screen(setup: Setup, prior_fit: Fit, names: list[str], scale: float, cal: Calibration):
+def _screen(setup: Setup, prior_fit: Fit, names: list[str], scale: float):
     """Each effect's chi-square decrease predicted by one Gauss-Newton step from the nominal,
-    and its resolution there (per parameter, in its unit; at the bootstrap's score scale)."""
+    and its resolution there (per parameter, in its unit)."""
     out, res, jac = {}, {}, {}
     for n in names:
         sc = score(setup, prior_fit, (n,))
         out[n], jac[n] = sc.decrease, sc.B
-        res[n] = {p.name: float(RESOLUTION_Z * sd * np.sqrt(scale * cal.scale_of(n)))
+        res[n] = {p.name: float(RESOLUTION_Z * sd * np.sqrt(scale))
                   for p, sd in zip(CATALOGUE[n].parameters(setup.nominal), sc.sd)}
     return out, res, jac
 
@@ -202,7 +201,7 @@ def _candidate(names, f: Fit, w: "_Work") -> Candidate:
     ho = heldout(f, parts, lo, hi)
     pnames = [p.name if len(names) == 1 else f"{n}.{p.name}" for n in names
               for p in CATALOGUE[n].parameters(setup.nominal)]
-    sd = sigma_of(f, f.cost / max(f.dof, 1), max(cal.scale_of(n) for n in names))
+    sd = sigma_of(f, f.cost / max(f.dof, 1))
     span = hi - lo
     bound = [pn for pn, v, a, b, s in zip(pnames, f.psi, lo, hi, span) if min(v - a, b - v) <= AT_BOUND * s]
     improvement = float(np.sum(nominal_heldout)) - ho.chi2
@@ -321,9 +320,7 @@ def _fit_and_calibrate(w: _Work, say) -> None:
     w.observed = stage_statistics(w.nominal_fit, setup)
     w.prior_fit = fit(setup, prior=True, phis0=w.nominal_fit.phis) if w.tapped else w.nominal_fit
     w.names = [k for k, ef in CATALOGUE.items() if not ef.needs_striker or nominal.striker is not None]
-    # the sliding effects' score tests are calibrated by the bootstrap too (an impact effect's
-    # acts on the impact prior alone, linear in the twists: its chi2_k holds)
-    w.state = (setup, w.nominal_fit, w.prior_fit, tuple(k for k in w.names if changes_slides((k,))))
+    w.state = (setup, w.nominal_fit, w.prior_fit)
     seeds = [st.seed * 100_003 + i for i in range(st.replicates)]
     samples = _run([("bootstrap", s) for s in seeds], st.workers, w.state, w.tick(st.replicates + 1, "bootstrap"))
     w.cal = calibrate(samples)
@@ -346,16 +343,16 @@ def _locate(w: _Work) -> None:
     # inflates it, which errs towards no gap)
     w.unit = unit = max(w.prior_fit.cost / max(w.prior_fit.dof, 1), 1e-12)
     names = w.names
-    w.screened, w.resolution, w.score_jacobians = _screen(setup, w.prior_fit, names, unit, cal)
-    # each effect's score test (its one-step decrease ~ unit scale chi2_k without a gap), Holm
+    w.screened, w.resolution, w.score_jacobians = _screen(setup, w.prior_fit, names, unit)
+    # each effect's score test (its one-step decrease ~ unit chi2_k without a gap), Holm
     # over the effects: a gap the stage statistics (sums over every pose) dilute shows here
     k_of = {k: len(CATALOGUE[k].parameters(nominal)) for k in names}
-    p_score = dict(zip(names, holm([p_improvement(w.screened[k], k_of[k], unit * cal.scale_of(k)) for k in names])))
+    p_score = dict(zip(names, holm([p_improvement(w.screened[k], k_of[k], unit) for k in names])))
     hits = [k for k in names if p_score[k] < st.alpha]
     w.gap_imp = tapped and (p_adj["impact"] < st.alpha or any(CATALOGUE[k].stage is Stage.IMPACT for k in hits))
     # a sliding effect's score with the impact prior on may be an impact effect's shadow: the
     # sliding stage is what it scores with the twists free
-    free = {k: p_improvement(score(setup, w.nominal_fit, (k,)).decrease, k_of[k], unit * cal.scale_of(k)) * len(names)
+    free = {k: p_improvement(score(setup, w.nominal_fit, (k,)).decrease, k_of[k], unit) * len(names)
             for k in hits if CATALOGUE[k].stage is not Stage.IMPACT} if tapped else {}
     w.gap_sl = p_adj["sliding"] < st.alpha or any(
         CATALOGUE[k].stage is not Stage.IMPACT and free.get(k, p_score[k]) < st.alpha for k in hits)
@@ -389,7 +386,7 @@ def _candidates(w: _Work) -> list[Candidate]:
     by held-out chi-square."""
     # every effect can make either gap (a sliding law fitted wrongly biases the twists: an
     # impact gap; an impact effect is invisible with the twists free): all were screened
-    st, cal = w.settings, w.cal
+    st = w.settings
     top = sorted(w.names, key=lambda k: -w.screened[k])[: st.screen]
     total = 1 + st.replicates + len(top)
     fits = _run([("fit", ((k,), None, w.score_jacobians[k])) for k in top], st.workers, w.state,
@@ -398,7 +395,7 @@ def _candidates(w: _Work) -> list[Candidate]:
     for k, f in zip(top, fits):
         c = _candidate((k,), f, w)
         c.improvement = w.prior_fit.cost - f.cost
-        c.p_value = p_improvement(c.improvement, len(f.psi), w.unit * cal.scale_of(k))
+        c.p_value = p_improvement(c.improvement, len(f.psi), w.unit)
         cands.append(c)
     for c, p in zip(cands, holm([c.p_value for c in cands])):
         c.p_holm = p
@@ -480,7 +477,7 @@ def _best_pair(best: Candidate, others: list, w: "_Work") -> Candidate | None:
     name, started at its nominal): fitted, cross-validated; a pair counts when its decrease over
     the single is significant, it beats the single on held-out trials and its excess shrink is
     positive."""
-    setup, settings, cal = w.setup, w.settings, w.cal
+    setup, settings = w.setup, w.settings
     tasks = []
     for o in others[:2]:
         if isinstance(o, str):
@@ -496,8 +493,7 @@ def _best_pair(best: Candidate, others: list, w: "_Work") -> Candidate | None:
     for (_, (names, _)), f in zip(tasks, fits):
         c = _candidate(names, f, w)
         c.improvement = w.prior_fit.cost - f.cost
-        c.p_value = p_improvement(best.fit.cost - f.cost, len(f.psi) - len(best.fit.psi),
-                                  w.unit * max(cal.scale_of(n) for n in names))
+        c.p_value = p_improvement(best.fit.cost - f.cost, len(f.psi) - len(best.fit.psi), w.unit)
         c.p_holm = min(1.0, c.p_value * len(tasks))
         if (c.p_holm < settings.alpha and c.heldout_chi2 < best.heldout_chi2 and c.excess_shrink > 0
                 and (out is None or c.heldout_chi2 < out.heldout_chi2)):

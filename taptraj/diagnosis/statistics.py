@@ -33,7 +33,7 @@ import numpy as np
 from scipy.special import chdtrc  # chi-square survival function (scipy.stats costs ~1 s to import)
 
 from taptraj.diagnosis.experiment import Trial
-from taptraj.diagnosis.fit import Fit, Setup, TrialRecord, _slides, fit, impact_twists, score
+from taptraj.diagnosis.fit import Fit, Setup, TrialRecord, _slides, fit, impact_twists
 from taptraj.diagnosis.measure import pose_noise
 from taptraj.geometry import wrap_angle
 
@@ -149,71 +149,30 @@ def replicate(setup: Setup, nominal_fit: Fit, seed: int) -> tuple[Setup, list[np
     return new, truths
 
 
-@dataclass(frozen=True)
-class Replicate:
-    """What one null replicate gives: its stage statistics and, per sliding effect tested, its
-    score test's chi-square decrease per parameter at the replicate's own noise scale
-    (``scores``; chi2_k / k has mean 1 where the linear-Gaussian theory holds)."""
-
-    stages: StageStatistics
-    scores: dict
-
-
-def bootstrap_one(setup: Setup, nominal_fit: Fit, seed: int, effects: tuple = ()) -> Replicate:
-    """The stage statistics and the score tests of ``effects`` of one null replicate. Its fit
-    starts at its truth, with the nuisance Jacobians taken there once and held (the optimum lies
-    within noise of the truth); the score tests are taken, as the data's, with the impact prior on
-    (two frozen-Jacobian iterations from the free fit)."""
+def bootstrap_one(setup: Setup, nominal_fit: Fit, seed: int) -> StageStatistics:
+    """The stage statistics of one null replicate. Its fit starts at its truth, with the nuisance
+    Jacobians taken there once and held (the optimum lies within noise of the truth)."""
     rep, truths = replicate(setup, nominal_fit, seed)
     f = fit(rep, phis0=truths, max_iterations=BOOTSTRAP_ITERATIONS, frozen=True)
-    scores = {}
-    if effects:
-        # the data's score tests are taken with the impact prior on: so are the replicate's
-        tapped = any(r.tapped for r in rep.recs)
-        fp = fit(rep, prior=True, phis0=f.phis, max_iterations=2, frozen=True) if tapped else f
-        unit = max(fp.cost / max(fp.dof, 1), 1e-12)
-        for name in effects:
-            sc = score(rep, fp, (name,))
-            scores[name] = max(sc.decrease, 0.0) / unit / max(len(sc.sd), 1)
-    return Replicate(stage_statistics(f, rep), scores)
+    return stage_statistics(f, rep)
 
 
 @dataclass(frozen=True)
 class Calibration:
-    """The nulls of the sliding, impact (None without taps) and total statistics, and per sliding
-    effect its score test's ``score_scale`` (>= 1): the replicates' mean decrease per parameter
-    (at their noise scale), by which the linear-Gaussian chi2_k under-states the spread."""
+    """The nulls of the sliding, impact (None without taps) and total statistics."""
 
     sliding: Null
     impact: Null | None
     total: Null
     samples: tuple
-    score_scale: dict = None
-
-    def scale_of(self, name: str) -> float:
-        """The score test's and the sigmas' variance factor of effect ``name`` (1 if not tested)."""
-        return (self.score_scale or {}).get(name, 1.0)
 
 
-def calibrate(samples: list) -> Calibration:
-    """The nulls from the replicates (:class:`Replicate`, or bare :class:`StageStatistics`).
-
-    A score test's decrease is ``unit * chi2_k`` only where the slide is linear in the nuisance
-    within the noise: the twists of short slides are not (their stop, the heading's coupling to
-    the rotation), and the profiled score of a parameter nearly collinear with the twists (the
-    torque scale, the rim pressure, the anisotropy) then spreads wider than its Gauss-Newton
-    information says. The replicates, fitted the same way, measure by how much: each effect's
-    factor is their mean decrease per parameter, floored at 1 (the linear-Gaussian limit; a
-    factor below it, from few replicates, would only be the bootstrap's own noise)."""
-    stages = [s.stages if isinstance(s, Replicate) else s for s in samples]
-    sl = Null.from_samples([s.sliding for s in stages])
-    has_imp = stages[0].impact is not None
-    im = Null.from_samples([s.impact for s in stages]) if has_imp else None
-    tot = Null.from_samples([s.total for s in stages])
-    reps = [s for s in samples if isinstance(s, Replicate)]
-    names = set().union(*(r.scores for r in reps)) if reps else set()
-    scale = {n: max(1.0, float(np.mean([r.scores[n] for r in reps if n in r.scores]))) for n in sorted(names)}
-    return Calibration(sl, im, tot, tuple(stages), scale)
+def calibrate(samples: list[StageStatistics]) -> Calibration:
+    sl = Null.from_samples([s.sliding for s in samples])
+    has_imp = samples[0].impact is not None
+    im = Null.from_samples([s.impact for s in samples]) if has_imp else None
+    tot = Null.from_samples([s.total for s in samples])
+    return Calibration(sl, im, tot, tuple(samples))
 
 
 # --------------------------------------------------------------------------- held out
@@ -273,13 +232,12 @@ def holm(p: list[float]) -> list[float]:
     return out.tolist()
 
 
-def sigma_of(f: Fit, scale: float, factor: float = 1.0) -> np.ndarray:
+def sigma_of(f: Fit, scale: float) -> np.ndarray:
     """Standard errors of the effect parameters, the larger per parameter of two estimates:
 
     * the profiled Gauss-Newton covariance ``(H / 2)^-1`` (``H = 2 J^T J``) times the noise scale
-      (the fit's residual per degree of freedom) and ``factor``, the bootstrap's score scale of
-      the effect (:meth:`Calibration.scale_of`: where the score spreads ``factor`` times wider
-      than the information says, so does the one-step estimate ``H^-1 g``);
+      (the fit's residual per degree of freedom), right where the residuals are the camera's
+      white noise and the model is linear in its unknowns within it;
     * the sandwich clustered by trial, ``(H / 2)^-1 (sum_j g_j g_j^T / 4) (H / 2)^-1 m / (m - k)``
       with ``g_j`` trial j's profiled gradient: the trials are independent, so the spread of
       their scores is the variance of the total score whatever the residuals' correlation within
@@ -289,7 +247,7 @@ def sigma_of(f: Fit, scale: float, factor: float = 1.0) -> np.ndarray:
     if not len(f.psi):
         return np.zeros(0)
     info = np.linalg.pinv(0.5 * f.H.sum(axis=0))
-    gn = np.diag(info) * max(scale, 1e-12) * max(factor, 1.0)
+    gn = np.diag(info) * max(scale, 1e-12)
     m, k = f.g.shape
     meat = 0.25 * f.g.T @ f.g
     sandwich = np.diag(info @ meat @ info) * m / max(m - k, 1)
@@ -304,6 +262,6 @@ def p_improvement(delta: float, k: int, scale: float) -> float:
     return float(chdtrc(k, delta / max(scale, 1e-12)))
 
 
-__all__ = ["StageStatistics", "Null", "Replicate", "Calibration", "HeldOut", "stage_statistics", "impact_discrepancy",
+__all__ = ["StageStatistics", "Null", "Calibration", "HeldOut", "stage_statistics", "impact_discrepancy",
            "replicate", "bootstrap_one", "calibrate", "folds", "heldout", "holm", "sigma_of", "p_improvement",
 ]
