@@ -127,26 +127,23 @@ def replicate(setup: Setup, nominal_fit: Fit, seed: int) -> tuple[Setup, list[np
         phi[3] = pr.mu_scatter * rng.standard_normal()
         truths.append(phi)
         tr = rec.trial
-        if rec.tapped:
-            cols.append((phi[:3], rec.pose0, phi[3], tr.t - tr.start))
-        else:
-            cols.append((phi[:3], phi[4:7], phi[3], tr.t - tr.start))
+        cols.append((phi[:3], phi[rec.start_pose], phi[3], tr.t - tr.start))
     poses = _slides(setup.nominal, cols, setup.rho)
     sigma = setup.sigma
     trials = []
     for rec, p, (_, p0, _, tt) in zip(setup.recs, poses, cols):
         tr = rec.trial
         q = np.where((tt <= 0)[:, None], p0, p) + rng.standard_normal(p.shape) * sigma
-        trials.append(Trial(tr.id, tr.file, tr.t, q, tr.tap, tr.start, rec.pose0 if rec.tapped else None))
+        rest = None
+        if rec.tapped:  # measured as the loader does: the median of the samples before the tap
+            rest = np.median(q[tr.t < tr.start], axis=0)
+            rest[2] = p0[2] + wrap_angle(rest[2] - p0[2])
+        trials.append(Trial(tr.id, tr.file, tr.t, q, tr.tap, tr.start, rest))
     new_sigma = pose_noise(trials, setup.rho)
     recs = []
     for rec, tr, phi in zip(setup.recs, trials, truths):
         first = len(tr.t) - len(rec.tau)
-        pose0 = rec.pose0
-        if rec.tapped:
-            before = tr.pose[tr.t < tr.start]
-            pose0 = np.median(before, axis=0)
-            pose0[2] = rec.pose0[2] + wrap_angle(pose0[2] - rec.pose0[2])
+        pose0 = tr.rest_pose if rec.tapped else rec.pose0
         recs.append(TrialRecord(rec.m, rec.tau, tr.pose[first:], pose0, phi))
     new = Setup(recs, setup.nominal, new_sigma, setup.rho, setup.priors)
     return new, truths
@@ -236,12 +233,25 @@ def holm(p: list[float]) -> list[float]:
 
 
 def sigma_of(f: Fit, scale: float) -> np.ndarray:
-    """Standard errors of the effect parameters: the profiled Gauss-Newton covariance times the
-    noise scale (the fit's residual per degree of freedom; ``H = 2 J^T J``)."""
+    """Standard errors of the effect parameters, the larger per parameter of two estimates:
+
+    * the profiled Gauss-Newton covariance ``(H / 2)^-1`` (``H = 2 J^T J``) times the noise scale
+      (the fit's residual per degree of freedom), right where the residuals are the camera's
+      white noise and the model is linear in its unknowns within it;
+    * the sandwich clustered by trial, ``(H / 2)^-1 (sum_j g_j g_j^T / 4) (H / 2)^-1 m / (m - k)``
+      with ``g_j`` trial j's profiled gradient: the trials are independent, so the spread of
+      their scores is the variance of the total score whatever the residuals' correlation within
+      a trial, the nuisance's nonlinearity or a model error the effect absorbs (m trials, k
+      parameters; the small-sample factor of the Huber-White estimator).
+    """
     if not len(f.psi):
         return np.zeros(0)
-    cov = np.linalg.pinv(0.5 * f.H.sum(axis=0)) * max(scale, 1e-12)
-    return np.sqrt(np.maximum(np.diag(cov), 0.0))
+    info = np.linalg.pinv(0.5 * f.H.sum(axis=0))
+    gn = np.diag(info) * max(scale, 1e-12)
+    m, k = f.g.shape
+    meat = 0.25 * f.g.T @ f.g
+    sandwich = np.diag(info @ meat @ info) * m / max(m - k, 1)
+    return np.sqrt(np.maximum(np.maximum(gn, sandwich), 0.0))
 
 
 def p_improvement(delta: float, k: int, scale: float) -> float:
