@@ -473,10 +473,16 @@ def test_the_library_solve_takes_a_time_limit():
     from taptraj.problem import load_problem
     from taptraj.solving import solve
 
-    plan = solve(load_problem(ROOT / "problems" / "square_positioning.yaml"), time_limit=1e-9)
-    assert plan.status.value == "solve_failed" and "time limit (raise it with time_limit=SECONDS)" in plan.message
-    with pytest.raises(SolveError, match=r"time limit \(raise it with time_limit=SECONDS\)"):  # in the verifier
-        solve(load_problem(ROOT / "problems" / "paper_positioning.yaml"), time_limit=1e-9)
+    from taptraj import deadline
+    from taptraj.verify import verify
+
+    for name in ("square_positioning.yaml", "paper_positioning.yaml"):  # the planner checks it once a tap
+        plan = solve(load_problem(ROOT / "problems" / name), time_limit=1e-9)
+        assert plan.status.value == "solve_failed" and "time limit (raise it with time_limit=SECONDS)" in plan.message
+    problem = load_problem(ROOT / "problems" / "paper_positioning.yaml")
+    nominal = solve(problem)
+    with deadline.time_limit(1e-9), pytest.raises(SolveError, match=r"time limit \(raise it with time_limit=SECONDS\)"):
+        verify(problem, nominal)  # the verifier's slides check it too
 
 
 def test_a_full_disk_is_one_line_and_leaves_no_file(tmp_path, monkeypatch, capsys):

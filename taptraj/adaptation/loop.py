@@ -50,7 +50,7 @@ from taptraj.experiments.closed_loop import Trial, run_trial
 from taptraj.experiments.plant import Plant
 from taptraj.experiments.setup import Setup, setup_from_dict
 from taptraj.model.device import first_contact, simulate_command
-from taptraj.model.shapes import rotation
+from taptraj.geometry import rotation
 from taptraj.problem import Problem, check_planner, problem_from_dict
 
 #: the arms, in table order

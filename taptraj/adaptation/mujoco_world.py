@@ -23,7 +23,7 @@ from taptraj.diagnosis.mujoco_engine import simulate_tap
 from taptraj.errors import ConfigError, InfeasibleError
 from taptraj.experiments.plant import Execution, Perturbation, Plant
 from taptraj.model.device import Command, first_contact
-from taptraj.model.shapes import rotation
+from taptraj.geometry import rotation
 
 #: the rate (Hz) at which MuJoCo's trajectory is recorded (the film interpolates it)
 RECORD_HZ = 2000.0

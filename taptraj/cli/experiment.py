@@ -9,7 +9,7 @@ from pathlib import Path
 
 from taptraj.cli import adapt
 from taptraj.cli.common import add_command, count, emit_json, refuse_overwrite
-from taptraj.cli.report_folder import ProgressBar, out_dir, print_written, run_reported
+from taptraj.cli.report_folder import out_dir, print_written, run_reported
 from taptraj.errors import TaptrajError
 
 CLOSED_LOOP = {

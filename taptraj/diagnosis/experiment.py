@@ -47,7 +47,7 @@ from taptraj.config import (Block, ObjectSpec, Real, StrikerSpec, SurfaceSpec, b
                             validate)
 from taptraj.errors import ConfigError
 from taptraj.model.effects import Model
-from taptraj.model.shapes import rotation
+from taptraj.geometry import rotation
 from taptraj.model.slider import Slider
 
 #: samples needed before the impact (the rest pose and the object frame) and in the slide

@@ -48,10 +48,10 @@ import numpy as np
 from taptraj.diagnosis.experiment import Trial
 from taptraj.diagnosis.measure import Measurement
 from taptraj.errors import TaptrajError
-from taptraj.geometry import wrap_angle
+from taptraj.geometry import rotation, wrap_angle
 from taptraj.model.effects import CATALOGUE, Model, Stage, apply_all
 from taptraj.model.impact import planar_impact
-from taptraj.model.shapes import com_twist, footprint_twist, rotation
+from taptraj.model.shapes import com_twist, footprint_twist
 from taptraj.model.slide_batch import slide_batch
 
 #: integration tolerance and end of the integrated range (u = ln(s0/s)) of the fit's slides

@@ -26,7 +26,6 @@ not explain; the documented scale of "shrink" in the chi-square).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np

@@ -36,7 +36,7 @@ from typing import Literal
 import numpy as np
 from pydantic import Field, field_validator, model_validator
 
-from taptraj.config import Block, EffectSpec, Real, angle_field, effect_pairs
+from taptraj.config import Block, EffectSpec, angle_field, effect_pairs
 from taptraj.errors import ConfigError, InfeasibleError
 from taptraj.model.device import Command, TappingDevice, simulate_command
 from taptraj.model.effects import Model, apply_all

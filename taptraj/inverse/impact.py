@@ -18,7 +18,7 @@ import numpy as np
 
 from taptraj import deadline
 from taptraj.errors import InfeasibleError, SolveError
-from taptraj.geometry import cross, perp, wrap_angle
+from taptraj.geometry import perp, wrap_angle
 from taptraj.inverse.ratios import velocity_ratios, vertex_normals_for
 from taptraj.model.contact import BoundaryPoint, ContactKind, line_entry
 from taptraj.model.friction_cone import ANGLE_TOL, friction_cone

@@ -32,7 +32,7 @@ from enum import Enum
 import numpy as np
 
 from taptraj.errors import InfeasibleError, SolveError
-from taptraj.geometry import cross, perp
+from taptraj.geometry import perp
 from taptraj.model.friction_cone import cone_half_angle
 from taptraj.model.impulse import contact_inverse_mass_nt, contact_matrix, impulse_twist
 from taptraj.model.shapes import Body, com_world

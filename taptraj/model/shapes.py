@@ -22,8 +22,7 @@ from functools import cached_property
 import numpy as np
 
 from taptraj.errors import ConfigError
-from taptraj.geometry import (cross, perp, polygon_centroid, rotate, rotation, signed_area,  # noqa: F401 (frames: used here and by importers)
-                              to_body, to_world, wrap_angle)
+from taptraj.geometry import polygon_centroid, rotate, rotation, signed_area
 
 
 # --------------------------------------------------------------------------- footprints

@@ -32,7 +32,8 @@ from scipy.integrate import solve_ivp
 from taptraj.model.contact import line_entry
 from taptraj.model.shapes import com_world, footprint_pose
 from taptraj.inverse.sliding import InverseSolver, inverse_solver
-from taptraj.model.shapes import Disk, perp, to_body
+from taptraj.geometry import perp, to_body
+from taptraj.model.shapes import Disk
 from taptraj.model.slider import Slider
 from taptraj.model.slide_rates import add_tail, rate_in_u
 from taptraj.model.sliding import Budgeted, OutOfBudget

@@ -27,6 +27,7 @@ from typing import ClassVar
 
 import numpy as np
 
+from taptraj import deadline
 from taptraj.errors import ConfigError, InfeasibleError, SolveError, TaptrajError
 from taptraj.model.device import TapOutcome
 from taptraj.model.shapes import Polygon
@@ -147,6 +148,7 @@ class FeedbackPolicy(Planner):
         try:
             self.check_bounds()
             for k in range(p.max_taps):
+                deadline.check(f"the {self.kind.value} planner")  # once a tap: a step on cached tables may run no slide
                 tap = self.step(pose, k)
                 if tap is None:
                     break

@@ -31,7 +31,7 @@ from taptraj.geometry import Plane
 from taptraj.plan import PlannedTap
 from taptraj.planners.cspace import cast, ellipse_margin, Fan, nearest, Region
 from taptraj.planners.exact import ExactPolicy
-from taptraj.problem import PlannerKind, SubgoalChoice
+from taptraj.problem import PlannerKind
 
 
 class ConservativePolicy(ExactPolicy):
