@@ -35,7 +35,7 @@ import numpy as np
 
 from taptraj.nlp import LogSpeedMesh, NlpPlanner, shoot, split_guess
 from taptraj.nlp import TapSequenceNLP, TapSequenceProblem
-from taptraj.nlp.transcription import WARM_IPOPT
+from taptraj.nlp.ipopt import WARM_IPOPT
 from taptraj.problem import load_problem
 
 PROBLEMS = Path(__file__).resolve().parents[1] / "problems"

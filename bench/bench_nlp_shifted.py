@@ -26,7 +26,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def variants() -> dict:
-    from taptraj.nlp.transcription import WARM_IPOPT
+    from taptraj.nlp.ipopt import WARM_IPOPT
 
     return {
         "monotone-1e-3": {**WARM_IPOPT, "mu_strategy": "monotone", "mu_init": 1e-3},

@@ -191,7 +191,7 @@ class NlpPlanner:
         moved rigidly onto the measured start (:meth:`~taptraj.nlp.transcription.TapSequenceNLP.moved`:
         every constraint but the goal holds there) with the adaptive barrier, at most
         :data:`RESUME_ITERATIONS`; if that does not solve, once more from the shifted plan as it
-        is with a shifted start's barrier (:func:`~taptraj.nlp.transcription.shifted_ipopt_options`;
+        is with a shifted start's barrier (:func:`~taptraj.nlp.ipopt.shifted_ipopt_options`;
         a last tap: from the single tap re-aimed at the goal,
         :func:`~taptraj.nlp.warmstart.split_guess`); the answer's iterations and times are both
         tries'."""
