@@ -123,7 +123,9 @@ def test_a_nominal_fit_with_the_impact_prior_keeps_it_in_its_residuals(analytic_
     without = residuals(analytic_setup, f.model, f.phis, False)
     for rec, r, a, w in zip(analytic_setup.recs, f.r, again, without):
         assert len(r) == len(a) > len(w) >= 3 * len(rec.tau)
-        assert r == pytest.approx(a, abs=1e-6)  # whitened: in noise sigmas (slides batched otherwise)
+        # whitened, in noise sigmas: the fit's slides are batched, these one by one (to 1.4e-6 since
+        # the rest pose is a fitted nuisance); a prior row left out would differ by O(1)
+        assert r == pytest.approx(a, abs=1e-5)
 
 
 def test_an_impact_effect_changes_only_the_impact_prior(analytic_setup):
