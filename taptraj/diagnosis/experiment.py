@@ -213,6 +213,12 @@ def load_experiment(folder: str | Path, skip_bad: bool = False, allow_outside: b
     return Experiment(spec.name, folder, model, spec.rate_hz, trials, skipped)
 
 
+def rest_before(t, pose, t_tap: float) -> np.ndarray:
+    """The rest pose (3,) before a tap at ``t_tap`` (s): the median of each coordinate of the
+    samples ``pose`` (n, 3) taken at times ``t`` (n,) before it."""
+    return np.median(np.asarray(pose, float)[np.asarray(t) < t_tap], axis=0)
+
+
 def read_poses(path: Path) -> tuple[np.ndarray, np.ndarray]:
     """``t`` (N,) and poses (N, 3) from a ``t,x,y,theta`` CSV; ConfigError naming the row."""
     try:
@@ -325,8 +331,7 @@ def _load_trial(folder: Path, yml: Path, i: int, ts: TrialSpec, model: Model, al
     if n_slide < MIN_SLIDE:
         raise ConfigError(f"{path}: {n_slide} sample(s) after the impact at t = {tap.time:g} s "
                           f"(need at least {MIN_SLIDE})")
-    before = pose[t < tap.time]
-    rest = np.array([np.median(before[:, 0]), np.median(before[:, 1]), np.median(before[:, 2])])
+    rest = rest_before(t, pose, tap.time)
     fp = model.slider.body.footprint
     if not fp.contains(0.95 * tap.point[None, :])[0] or fp.contains(1.05 * tap.point[None, :])[0]:
         raise ConfigError(f"{where}.tap.point: {tap.point.tolist()} is not on the object's boundary")

@@ -31,10 +31,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.special import chdtrc  # chi-square survival function (scipy.stats costs ~1 s to import)
 
-from taptraj.diagnosis.experiment import Trial
+from taptraj.diagnosis.experiment import Trial, rest_before
 from taptraj.diagnosis.fit import Fit, Setup, TrialRecord, _slides, fit, impact_twists
 from taptraj.diagnosis.measure import pose_noise
-from taptraj.geometry import wrap_angle
 
 
 #: largest leave-fold-out step, in standard errors of the fit on all trials
@@ -133,10 +132,7 @@ def replicate(setup: Setup, nominal_fit: Fit, seed: int) -> tuple[Setup, list[np
     for rec, p, (_, p0, _, tt) in zip(setup.recs, poses, cols):
         tr = rec.trial
         q = np.where((tt <= 0)[:, None], p0, p) + rng.standard_normal(p.shape) * sigma
-        rest = None
-        if rec.tapped:  # measured as the loader does: the median of the samples before the tap
-            rest = np.median(q[tr.t < tr.start], axis=0)
-            rest[2] = p0[2] + wrap_angle(rest[2] - p0[2])
+        rest = rest_before(tr.t, q, tr.start) if rec.tapped else None  # measured as the loader does
         trials.append(Trial(tr.id, tr.file, tr.t, q, tr.tap, tr.start, rest))
     new_sigma = pose_noise(trials, setup.rho)
     recs = []

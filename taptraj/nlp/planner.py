@@ -36,9 +36,10 @@ from taptraj.nlp.transcription import TapSequenceNLP, WarmStart, cone_half_width
 from taptraj.nlp.warmstart import split_guess
 
 
-#: a robust resume's first try (the adaptive barrier from the moved plan) stops here and the
-#: monotone barrier takes over: on the paper task's closed loop the first try solved in a median 28
-#: iterations, and the tries that failed ran to the cap without converging
+#: a robust resume's first try (the adaptive barrier from the moved plan) stops here and the second
+#: (the shifted plan, :func:`~taptraj.nlp.ipopt.shifted_ipopt_options`) takes over: on the paper
+#: task's closed loop the first try solved in a median 28 iterations, and the tries that failed ran
+#: to the cap without converging
 RESUME_ITERATIONS = 100
 #: transcriptions one planner keeps (a closed loop on an N-tap plan uses N of them, N, N - 1, ..., 1)
 KEPT_NLPS = 8
@@ -95,18 +96,16 @@ class NlpPlanner:
                                              newton=self.newton)
         return self._nlps[key]
 
-    def prepare(self, solution: NlpSolution) -> float:
+    def prepare(self, solution: NlpSolution) -> None:
         """Build ahead what re-solving the rest of ``solution`` in closed loop needs (after 1, 2,
         ... of its taps: :meth:`resume`): the transcriptions with fewer taps, on its edges, and each
-        one's solver for shifted starts (:meth:`TapSequenceNLP.prepare_shifted`). Returns the CPU
-        seconds it took (nothing when they exist). A policy does this after a fresh solve, so that
-        the closed loop's steps do not build (a robust three-tap NLP and its solver: about 0.5 s)."""
-        c0 = time.process_time()
+        one's solver for shifted starts (:meth:`TapSequenceNLP.prepare_shifted`). A policy does this
+        after a fresh solve, so that the closed loop's steps do not build (a robust three-tap NLP and
+        its solver: about 0.5 s)."""
         n = solution.n_taps if solution.solved else 0
         edges = solution.warm.edges if n and solution.warm is not None else None
         for m in range(min(n - 1, KEPT_NLPS - 1), 0, -1):
             self.nlp(m, None if edges is None else tuple(edges[n - m:])).prepare_shifted()
-        return time.process_time() - c0
 
     def solve(self, n_taps: int, values: ParameterValues | None = None, warm: WarmStart | None = None,
               probe: int | None = None) -> NlpSolution:

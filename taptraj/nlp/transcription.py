@@ -441,16 +441,14 @@ class TapSequenceNLP:
             self._ipopt_of[key] = opts["ipopt"]
         return self._solvers[key]
 
-    def prepare_shifted(self) -> float:
+    def prepare_shifted(self) -> None:
         """Build now what a re-solve from a shifted start needs (IPOPT's solver for it; for Newton's
-        re-solve, the KKT functions), instead of in that re-solve. Returns the seconds it took
-        (wall); the build is then not reported again by a solve."""
-        t0 = time.perf_counter()
+        re-solve, the KKT functions), instead of in that re-solve; the build is then not reported
+        again by a solve."""
         self._solver("shifted")
         if self.newton:
             self._kkt()
         self._unreported_build = 0.0
-        return time.perf_counter() - t0
 
     def parameter_vector(self, values: ParameterValues, objective_weight: float = 1.0) -> np.ndarray:
         """The NLP's parameters for ``values`` (the objective weighted by ``objective_weight``: 0
