@@ -244,3 +244,25 @@ def test_the_outer_one_tap_test_never_excludes_a_fired_tap(name):
     if name in ("square_positioning.yaml", "rectangle_positioning.yaml"):  # and it does exclude: 60 deg in 16 mm
         tol = p.tolerance
         assert one_tap_excluded(p.slider, dev, p.start, p.goal, (tol.position, tol.heading))
+
+
+def test_the_flush_band_at_an_edge_middle_is_the_sticking_impacts_angle_in_closed_form():
+    """At the middle of an edge of a centred square the contact lies on the normal through the
+    centre of mass, so the contact mass is diagonal in (normal, tangent): Knn = 1/M + 1/m,
+    Ktt = 1/M + a^2/I + 1/m (a the half-side). A strike at angle c from the normal that sticks
+    gives the compression impulse (cos c / Knn, sin c / Ktt) per unit speed; Poisson's restitution
+    adds e times its normal part, and a stuck contact keeps the tangential one. The band's ends are
+    then -/+ atan(tan c Knn / ((1 + e) Ktt)) (worked by hand, not by the Routh integration the
+    band is built from)."""
+    p = load_problem(PROBLEMS / "square_positioning.yaml")
+    body, striker = p.slider.body, p.device.striker
+    a = float(np.max(np.abs(np.asarray(body.footprint.vertices, float))))
+    knn = 1 / body.mass + 1 / striker.mass
+    ktt = 1 / body.mass + a * a / body.inertia + 1 / striker.mass
+    edge = math.atan(math.tan(FLUSH_CLEARANCE) * knn / ((1 + striker.restitution) * ktt))
+    assert abs(math.tan(FLUSH_CLEARANCE) * knn / ktt) < striker.mu * (1 + striker.restitution)  # it sticks
+    band = polygon_reach(p.slider, p.device).flush
+    middle = band.shape[-1] // 2  # (an odd count of nodes: the middle one at the edge's middle)
+    assert band.shape[-1] % 2 == 1
+    for k in range(band.shape[0]):
+        assert band[k, :, middle] == pytest.approx([-edge, edge], rel=1e-9, abs=1e-12)
